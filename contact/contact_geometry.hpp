@@ -1,0 +1,66 @@
+#pragma once
+// What every contact law receives: the geometry and kinematics of one contact, computed once
+// by the pair (or wall) kernel. Orientation is canonical: "i" is the grain with the smaller
+// tag (for walls: i is the grain), n points from j to i, the returned force acts on i.
+#include "core/vec3.hpp"
+
+namespace kdem {
+
+struct ContactGeometry {
+  Vec3 n;           // unit normal, from j to i
+  real r = 0;       // centre distance (for walls: distance to the plane)
+  real delta = 0;   // overlap, > 0 in contact
+  real R_star = 0;  // effective radius R_i R_j / (R_i + R_j); wall: R_i
+  real m_star = 0;  // effective mass; wall: m_i
+  Vec3 v_rel;       // velocity of i relative to j at the contact point
+  real v_n = 0;     // v_rel . n  (< 0 approaching)
+  Vec3 v_t;         // tangential part of v_rel
+};
+
+// What a law returns. force acts on i (j gets -force); tangential is its tangential part,
+// from which the kernel forms the torques tau_i = -R_i n x F_t, tau_j = -R_j n x F_t.
+struct ContactForce {
+  Vec3 force;
+  Vec3 tangential;
+  real normal_stiffness = 0;  // current dF_n/d delta (servo gain, stability checks)
+};
+
+// Build the geometry from the two grains' state. d = x_i - x_j, r = |d| > 0.
+// Relative velocity uses the full radii to the contact point (PHYSICS.md, LAMMPS' choice).
+KOKKOS_INLINE_FUNCTION ContactGeometry make_pair_geometry(const Vec3& d, real r, real Ri, real Rj,
+                                                          real mi, real mj, const Vec3& vi,
+                                                          const Vec3& vj, const Vec3& wi,
+                                                          const Vec3& wj) {
+  ContactGeometry g;
+  const real rinv = real(1) / r;
+  g.n = rinv * d;
+  g.r = r;
+  g.delta = Ri + Rj - r;
+  g.R_star = Ri * Rj / (Ri + Rj);
+  g.m_star = mi * mj / (mi + mj);
+  g.v_rel = (vi - vj) - cross(Ri * wi + Rj * wj, g.n);
+  g.v_n = dot(g.v_rel, g.n);
+  g.v_t = g.v_rel - g.v_n * g.n;
+  return g;
+}
+
+// Fixed-size history storage in registers; N == 0 costs nothing.
+template <int N>
+struct History {
+  real v[N > 0 ? N : 1];
+  KOKKOS_INLINE_FUNCTION real& operator[](int k) { return v[k]; }
+  KOKKOS_INLINE_FUNCTION real operator[](int k) const { return v[k]; }
+};
+
+// Rotate a tangential vector s (kept from the last step) onto the plane normal to n,
+// keeping its magnitude (PHYSICS.md: "project out n each step, rescale to keep |s|").
+KOKKOS_INLINE_FUNCTION Vec3 rotate_onto_plane(const Vec3& s, const Vec3& n) {
+  const real s2 = norm2(s);
+  if (s2 == real(0)) return s;
+  Vec3 p = s - dot(s, n) * n;
+  const real p2 = norm2(p);
+  if (p2 == real(0)) return Vec3{0, 0, 0};
+  return math::sqrt(s2 / p2) * p;
+}
+
+}  // namespace kdem

@@ -1,0 +1,32 @@
+#pragma once
+// Scene-level choice of contact law and damping stages (what [contact] and [damping] say).
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "contact/material.hpp"
+
+namespace kdem {
+
+enum class ContactLawKind { hooke, hertz, hertz_mindlin };
+
+struct FrictionOverride {
+  int material_a = 0, material_b = 0;
+  real friction = 0;
+};
+
+struct ContactSettings {
+  ContactLawKind law = ContactLawKind::hooke;
+  // hooke / hertz (LAMMPS gran/*/history semantics): spring constants and damping rates.
+  real kn = 0, kt = 0;            // N/m (hertz: multiplied by sqrt(delta R*))
+  real gamma_n = 0, gamma_t = 0;  // 1/s
+  std::vector<FrictionOverride> friction_overrides;
+};
+
+struct DampingSettings {
+  real viscous = 0;           // c_v (1/s): F += -c_v m v, T += -c_v I w
+  real viscous_rotational = -1;  // < 0: same as viscous
+  real local = 0;             // PFC-style local damping alpha in [0, 1)
+};
+
+}  // namespace kdem

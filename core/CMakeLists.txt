@@ -1,0 +1,12 @@
+add_library(kdem_core
+  particles.cpp
+  domain.cpp
+  neighbor_list.cpp
+  simulation.cpp
+)
+add_library(kdem::core ALIAS kdem_core)
+target_include_directories(kdem_core PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:include/kdem>)
+target_compile_features(kdem_core PUBLIC cxx_std_17)
+target_link_libraries(kdem_core PUBLIC Kokkos::kokkos)

@@ -1,0 +1,111 @@
+#pragma once
+// The Simulation owns the state and the ordered list of stages built from a scene, and runs
+// the velocity-Verlet step of ARCHITECTURE.md.
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/domain.hpp"
+#include "core/neighbor_list.hpp"
+#include "core/particles.hpp"
+#include "core/stage.hpp"
+
+namespace kdem {
+
+struct RunSettings {
+  real dt = 1e-6;
+  long steps = 0;
+  real skin = 0;          // neighbour skin (absolute length); 0 = 0.1 x mean diameter
+  int thermo_every = 1000;
+  std::uint64_t seed = 42;
+};
+
+// A named set of grains with prescribed motion (held every step).
+struct GroupMotion {
+  std::string name;
+  int bit = 0;  // bit in Particles::group_mask
+  bool set_velocity = false;
+  Vec3 velocity{0, 0, 0};
+  bool set_angular_velocity = false;
+  Vec3 angular_velocity{0, 0, 0};
+};
+
+class Simulation {
+ public:
+  Simulation(const DomainSettings& domain, const RunSettings& run);
+  ~Simulation();
+  Simulation(const Simulation&) = delete;
+  Simulation& operator=(const Simulation&) = delete;
+
+  Particles& particles() { return particles_; }
+  const Particles& particles() const { return particles_; }
+  Domain& domain() { return domain_; }
+  NeighborList& neighbors() { return neighbors_; }
+  const RunSettings& run_settings() const { return run_; }
+  RunSettings& run_settings() { return run_; }
+
+  void add_stage(std::unique_ptr<Stage> s);
+  const std::vector<std::unique_ptr<Stage>>& stages() const { return stages_; }
+  template <class T>
+  T* find_stage() const {
+    for (auto& s : stages_)
+      if (auto* t = dynamic_cast<T*>(s.get())) return t;
+    return nullptr;
+  }
+
+  // Groups: mark grains by tag, prescribe motion.
+  void add_group(GroupMotion g, const std::vector<tag_t>& tags);
+  const std::vector<GroupMotion>& groups() const { return groups_; }
+
+  // Prepare for stepping: builds ghosts, the neighbour list, calls on_rebuild, computes the
+  // initial forces. Called by the first step() if not called before.
+  void setup();
+  void step();
+  void run(long n);
+  // Force a neighbour rebuild at the next step (tests, phase changes).
+  void request_rebuild() { rebuild_requested_ = true; }
+
+  long current_step() const { return step_; }
+  double time() const { return time_; }
+  void set_step_and_time(long s, double t) { step_ = s; time_ = t; }
+  long rebuild_count() const { return rebuilds_; }
+  real dt() const { return run_.dt; }
+
+  // Distances derived at setup: largest radius, skin, bin/ghost width.
+  real max_radius() const { return max_radius_; }
+  real skin() const { return skin_; }
+  real interaction_width() const;
+
+  // Thermo row (all columns, in order): step, time, kinetic_energy, then each stage's.
+  std::vector<std::string> thermo_columns() const;
+  ThermoValues thermo_values();
+  double kinetic_energy() const;  // translational + rotational, owned grains
+
+  std::size_t memory_bytes() const;
+
+ private:
+  void rebuild();
+  void compute_forces();
+  bool needs_rebuild() const;
+  void apply_group_motion();
+  void half_kick();
+  void drift();
+
+  Particles particles_;
+  Domain domain_;
+  RunSettings run_;
+  NeighborList neighbors_;
+  std::vector<std::unique_ptr<Stage>> stages_;
+  std::vector<GroupMotion> groups_;
+  long step_ = 0;
+  double time_ = 0.0;
+  long rebuilds_ = 0;
+  bool set_up_ = false;
+  bool rebuild_requested_ = false;
+  real max_radius_ = 0;
+  real skin_ = 0;
+};
+
+}  // namespace kdem

@@ -1,0 +1,34 @@
+#pragma once
+// The stage interface: one step's force contributions are an ordered list of stages, built
+// only for what the scene asks for. Stages are host objects (a virtual call per step is free);
+// each launches its own labelled, templated kernels, so no virtual call reaches the device.
+#include <cstddef>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace kdem {
+
+class Simulation;
+
+// Named values for one thermo row (column name, value); order is the column order.
+using ThermoValues = std::vector<std::pair<std::string, double>>;
+
+class Stage {
+ public:
+  virtual ~Stage() = default;
+  virtual std::string name() const = 0;
+  // Extra interaction distance this stage needs beyond R_i + R_j (for bin and ghost width).
+  virtual double interaction_reach() const { return 0.0; }
+  // Called after every neighbour-list rebuild (history remap, per-pair buffers).
+  virtual void on_rebuild(Simulation&) {}
+  // Add this stage's forces and torques to the grains.
+  virtual void apply(Simulation&) = 0;
+  // Device bytes this stage holds (contact history, buffers).
+  virtual std::size_t memory_bytes() const { return 0; }
+  // Thermo columns: names are fixed over a run; values computed only when a row is due.
+  virtual std::vector<std::string> thermo_columns() const { return {}; }
+  virtual void thermo_values(Simulation&, ThermoValues&) {}
+};
+
+}  // namespace kdem

@@ -1,0 +1,44 @@
+#pragma once
+// A scene: everything a run needs, as plain data. Filled by the TOML reader (io/scene_reader)
+// or by code, consumed by build_simulation (io/build_simulation).
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "contact/contact_settings.hpp"
+#include "core/domain.hpp"
+#include "core/particles.hpp"
+#include "core/simulation.hpp"
+
+namespace kdem {
+
+struct GroupSpec {
+  std::string name;
+  std::vector<tag_t> ids;
+  bool fixed = false;
+  std::optional<Vec3> velocity;
+  std::optional<Vec3> angular_velocity;
+};
+
+struct OutputSettings {
+  std::string dir = "out";
+};
+
+struct Scene {
+  std::string source_path;  // the scene file ("" when built in code)
+  std::string source_text;  // its text, for checkpoints
+  RunSettings run;
+  bool dt_auto = false;       // dt = "auto": safety x critical time step
+  real dt_safety = 0.2;
+  bool force_dt = false;      // accept a dt above the critical step
+  DomainSettings domain;
+  MaterialList materials;
+  ContactSettings contact;
+  std::optional<DampingSettings> damping;  // absent = no damping stage
+  GrainSet grains;           // tags 0..n-1 unless the source gave them
+  std::vector<GroupSpec> groups;
+  OutputSettings output;
+};
+
+}  // namespace kdem
