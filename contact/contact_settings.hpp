@@ -8,7 +8,9 @@
 
 namespace kdem {
 
-enum class ContactLawKind { hooke, hertz, hertz_mindlin };
+// hooke: LAMMPS gran/hooke/history; hooke_no_history: LAMMPS gran/hooke (tangential dashpot
+// only, no per-pair history); hertz: gran/hertz/history; hertz_mindlin: the seed's shm.
+enum class ContactLawKind { hooke, hertz, hertz_mindlin, hooke_no_history };
 
 struct FrictionOverride {
   int material_a = 0, material_b = 0;

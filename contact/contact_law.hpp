@@ -1,0 +1,270 @@
+#pragma once
+// Compile-time composition of contact laws from normal, normal-damping and tangential parts
+// (PHYSICS.md laws 1-3; the split follows LAMMPS' granular sub-models).
+//
+//   template <class Normal, class Damping, class Tangential> struct ContactLaw
+//
+// keeps the interface the pair kernel expects of every law:
+//   static constexpr int history_size;        // sum of the parts' history sizes
+//   struct PairParams;                         // the parts' parameter structs + mu, flat
+//   KOKKOS_INLINE_FUNCTION static ContactForce compute(const PairParams&,
+//                                                      const ContactGeometry&, real dt, real* hist);
+//   static PairParams mix(settings, material_a, material_b, mu);   // host only
+// A part that is switched off (NoDamping, NoTangential) has no parameters, no history and no
+// code: its branch is removed with `if constexpr`.
+//
+// Each part declares
+//   static constexpr int history_size;          // values it keeps in the per-pair history
+//   struct Params { ... };                      // its per-pair parameters (may be empty)
+//   static void mix(Params&, const ContactSettings&, const Material& a, const Material& b);
+// Normal parts return a NormalState; the damping and tangential parts of the LAMMPS
+// gran/*/history family scale their coefficients with NormalState::scale (1 for Hooke,
+// sqrt(delta R*) for Hertz), exactly as LAMMPS' "polyhertz" factor.
+//
+// History is the tail of one fixed-size per-pair record in CANONICAL orientation (i = smaller
+// tag, n from j to i); parts take consecutive slices in the order normal, damping, tangential.
+#include <type_traits>
+
+#include "contact/contact_geometry.hpp"
+#include "contact/contact_settings.hpp"
+
+namespace kdem {
+
+// What a normal part hands on to the damping and tangential parts.
+struct NormalState {
+  real elastic = 0;    // elastic normal force magnitude (> 0 repulsive)
+  real stiffness = 0;  // d(elastic)/d(delta), for time-step and servo estimates
+  real scale = 1;      // coefficient scale of the LAMMPS gran/* family (1 or sqrt(delta R*))
+};
+
+// ---------------------------------------------------------------------------------------------
+// Normal parts
+
+// Linear spring: F_n = k_n delta (LAMMPS gran/hooke*).
+struct HookeNormal {
+  static constexpr int history_size = 0;
+  struct Params {
+    real kn = 0;  // N/m
+  };
+  KOKKOS_INLINE_FUNCTION static NormalState evaluate(const Params& p, const ContactGeometry& g) {
+    NormalState s;
+    s.elastic = p.kn * g.delta;
+    s.stiffness = p.kn;
+    s.scale = real(1);
+    return s;
+  }
+  static void mix(Params& out, const ContactSettings& c, const Material&, const Material&) {
+    out.kn = c.kn;
+  }
+};
+
+// LAMMPS gran/hertz/history normal part: F_n = k_n delta sqrt(delta R*); every other
+// coefficient of the pair (gamma_n, k_t, gamma_t) is multiplied by the same sqrt(delta R*).
+struct HertzNormal {
+  static constexpr int history_size = 0;
+  struct Params {
+    real kn = 0;  // N/m^2 (LAMMPS' Kn for hertz: F = Kn delta sqrt(delta R*))
+  };
+  KOKKOS_INLINE_FUNCTION static NormalState evaluate(const Params& p, const ContactGeometry& g) {
+    NormalState s;
+    const real a = math::sqrt(math::max(g.delta, real(0)) * g.R_star);
+    s.elastic = p.kn * g.delta * a;
+    s.stiffness = real(1.5) * p.kn * a;
+    s.scale = a;
+    return s;
+  }
+  static void mix(Params& out, const ContactSettings& c, const Material&, const Material&) {
+    out.kn = c.kn;
+  }
+};
+
+// Hertz from the materials: F_n = (4/3) E* sqrt(R*) delta^(3/2), stiffness 2 E* sqrt(R* delta).
+// E* from the mixing rule 1/E* = (1-nu_i^2)/E_i + (1-nu_j^2)/E_j (contact/material_table.hpp).
+struct HertzMaterialNormal {
+  static constexpr int history_size = 0;
+  struct Params {
+    real E_star = 0;  // Pa
+  };
+  KOKKOS_INLINE_FUNCTION static NormalState evaluate(const Params& p, const ContactGeometry& g) {
+    NormalState s;
+    const real a = math::sqrt(math::max(g.delta, real(0)) * g.R_star);  // contact radius
+    s.elastic = real(4) / real(3) * p.E_star * a * g.delta;
+    s.stiffness = real(2) * p.E_star * a;
+    s.scale = a;
+    return s;
+  }
+  static void mix(Params& out, const ContactSettings&, const Material& a, const Material& b);
+};
+
+// ---------------------------------------------------------------------------------------------
+// Normal damping parts
+
+struct NoDamping {
+  static constexpr int history_size = 0;
+  struct Params {};
+  static void mix(Params&, const ContactSettings&, const Material&, const Material&) {}
+};
+
+// LAMMPS gran/*/history: F_d = -scale m* gamma_n (v_rel . n)  (gamma_n in 1/s).
+struct MassVelocityDamping {
+  static constexpr int history_size = 0;
+  struct Params {
+    real gamma_n = 0;  // 1/s
+  };
+  KOKKOS_INLINE_FUNCTION static real normal(const Params& p, const ContactGeometry& g,
+                                            const NormalState& s) {
+    return -s.scale * g.m_star * p.gamma_n * g.v_n;
+  }
+  static void mix(Params& out, const ContactSettings& c, const Material&, const Material&) {
+    out.gamma_n = c.gamma_n;
+  }
+};
+
+// ---------------------------------------------------------------------------------------------
+// Tangential parts. Each receives the total normal force magnitude fn (damping included, as
+// LAMMPS does) for the Coulomb limit |F_t| <= mu |fn|, and returns F_t acting on i.
+
+struct NoTangential {
+  static constexpr int history_size = 0;
+  struct Params {};
+  static void mix(Params&, const ContactSettings&, const Material&, const Material&) {}
+};
+
+// LAMMPS gran/hooke (no history): F_t = -scale m* gamma_t v_t, limited to mu |F_n|.
+struct ViscousTangential {
+  static constexpr int history_size = 0;
+  struct Params {
+    real gamma_t = 0;  // 1/s
+  };
+  KOKKOS_INLINE_FUNCTION static Vec3 evaluate(const Params& p, const ContactGeometry& g,
+                                              const NormalState& s, real fn, real mu, real,
+                                              real*) {
+    const real vt = norm(g.v_t);
+    if (vt == real(0)) return Vec3{0, 0, 0};
+    const real fs = s.scale * g.m_star * p.gamma_t * vt;
+    const real limit = mu * math::abs(fn);
+    const real f = math::min(fs, limit);
+    return (-f / vt) * g.v_t;
+  }
+  static void mix(Params& out, const ContactSettings& c, const Material&, const Material&) {
+    out.gamma_t = c.gamma_t;
+  }
+};
+
+// LAMMPS gran/*/history: shear displacement s (3 values) rotated onto the current tangent
+// plane (magnitude kept), s += v_t dt, F_t = -scale (k_t s + m* gamma_t v_t); when
+// |F_t| > mu |F_n| the force is scaled to the limit and s is reset so that the spring-dashpot
+// gives exactly the limited force (LAMMPS' rescaling).
+struct LinearHistoryTangential {
+  static constexpr int history_size = 3;
+  struct Params {
+    real kt = 0;       // N/m (hertz: times sqrt(delta R*))
+    real gamma_t = 0;  // 1/s
+  };
+  KOKKOS_INLINE_FUNCTION static Vec3 evaluate(const Params& p, const ContactGeometry& g,
+                                              const NormalState& st, real fn, real mu, real dt,
+                                              real* hist) {
+    Vec3 s = rotate_onto_plane(Vec3{hist[0], hist[1], hist[2]}, g.n);
+    s += dt * g.v_t;
+    const Vec3 damp = (g.m_star * p.gamma_t) * g.v_t;
+    Vec3 ft = (-st.scale) * (p.kt * s + damp);
+    const real ft_mag = norm(ft);
+    const real limit = mu * math::abs(fn);
+    if (ft_mag > limit) {  // implies ft_mag > 0
+      ft = (limit / ft_mag) * ft;
+      // kt s = -(ft / scale) - m* gamma_t v_t  (scale > 0 whenever ft != 0)
+      if (p.kt > real(0) && st.scale > real(0))
+        s = (real(-1) / p.kt) * ((real(1) / st.scale) * ft + damp);
+      else
+        s = Vec3{0, 0, 0};
+    }
+    hist[0] = s.x;
+    hist[1] = s.y;
+    hist[2] = s.z;
+    return ft;
+  }
+  static void mix(Params& out, const ContactSettings& c, const Material&, const Material&) {
+    out.kt = c.kt;
+    out.gamma_t = c.gamma_t;
+  }
+};
+
+// Mindlin (no-slip) incremental shear force, the seed's gran/shm/history: the history is the
+// shear FORCE F_s (3 values): F_s <- rotate(F_s onto the new tangent plane) - k_s v_t dt with
+// k_s = 8 G* sqrt(R* delta), then |F_s| <= mu |F_n| (the stored force is the limited one).
+// 1/G* = (2-nu_i)/G_i + (2-nu_j)/G_j.
+struct MindlinTangential {
+  static constexpr int history_size = 3;
+  struct Params {
+    real G_star = 0;  // Pa
+  };
+  KOKKOS_INLINE_FUNCTION static Vec3 evaluate(const Params& p, const ContactGeometry& g,
+                                              const NormalState&, real fn, real mu, real dt,
+                                              real* hist) {
+    const real a = math::sqrt(math::max(g.delta, real(0)) * g.R_star);
+    const real ks = real(8) * p.G_star * a;
+    Vec3 fs = rotate_onto_plane(Vec3{hist[0], hist[1], hist[2]}, g.n);
+    fs -= (ks * dt) * g.v_t;
+    const real fs_mag = norm(fs);
+    const real limit = mu * math::abs(fn);
+    if (fs_mag > limit) fs = (limit / fs_mag) * fs;
+    hist[0] = fs.x;
+    hist[1] = fs.y;
+    hist[2] = fs.z;
+    return fs;
+  }
+  static void mix(Params& out, const ContactSettings&, const Material& a, const Material& b);
+};
+
+// ---------------------------------------------------------------------------------------------
+// The composition
+
+template <class Normal, class Damping, class Tangential>
+struct ContactLaw {
+  using normal_part = Normal;
+  using damping_part = Damping;
+  using tangential_part = Tangential;
+
+  static constexpr int history_size =
+      Normal::history_size + Damping::history_size + Tangential::history_size;
+  static constexpr bool has_damping = !std::is_same<Damping, NoDamping>::value;
+  static constexpr bool has_tangential = !std::is_same<Tangential, NoTangential>::value;
+
+  // Flat parameter record: the parts' fields (empty parts take no space) and the friction.
+  struct PairParams : Normal::Params, Damping::Params, Tangential::Params {
+    real mu = 0;  // Coulomb friction coefficient of the pair (mixing rule or override)
+  };
+
+  KOKKOS_INLINE_FUNCTION static ContactForce compute(const PairParams& p, const ContactGeometry& g,
+                                                     real dt, real* hist) {
+    ContactForce out;
+    const NormalState st = Normal::evaluate(p, g);
+    real fn = st.elastic;
+    if constexpr (has_damping) fn += Damping::normal(p, g, st);
+    out.force = fn * g.n;
+    out.normal_stiffness = st.stiffness;
+    if constexpr (has_tangential) {
+      real* th = nullptr;
+      if constexpr (Tangential::history_size > 0)
+        th = hist + (Normal::history_size + Damping::history_size);
+      const Vec3 ft = Tangential::evaluate(p, g, st, fn, p.mu, dt, th);
+      out.force += ft;
+      out.tangential = ft;
+    }
+    (void)dt;
+    (void)hist;
+    return out;
+  }
+
+  // Host: the pair's parameters from the settings, the two materials and the pair friction.
+  static PairParams mix(const ContactSettings& c, const Material& a, const Material& b, real mu) {
+    PairParams p;
+    Normal::mix(p, c, a, b);
+    Damping::mix(p, c, a, b);
+    Tangential::mix(p, c, a, b);
+    p.mu = mu;
+    return p;
+  }
+};
+
+}  // namespace kdem

@@ -1,0 +1,22 @@
+#pragma once
+// Hertzian laws (PHYSICS.md laws 2 and 3).
+//  - HertzLaw: LAMMPS gran/hertz/history: HookeLaw with k_n, k_t, gamma_n, gamma_t each
+//    multiplied by sqrt(delta R*).
+//  - HertzMindlinLaw: the seed's gran/shm/history: F_n = (4/3) E* sqrt(R*) delta^(3/2),
+//    incremental Mindlin shear force with k_s = 8 G* sqrt(R* delta), Coulomb limit, no dashpot
+//    (energy is taken out by a damping stage).
+#include "contact/contact_law.hpp"
+
+namespace kdem {
+
+// PairParams fields: kn, gamma_n, kt, gamma_t, mu.
+struct HertzLaw : ContactLaw<HertzNormal, MassVelocityDamping, LinearHistoryTangential> {
+  static constexpr const char* name = "hertz";
+};
+
+// PairParams fields: E_star, G_star, mu (mixed on the host, contact/material_table.hpp).
+struct HertzMindlinLaw : ContactLaw<HertzMaterialNormal, NoDamping, MindlinTangential> {
+  static constexpr const char* name = "hertz-mindlin";
+};
+
+}  // namespace kdem

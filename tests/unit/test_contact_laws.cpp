@@ -1,0 +1,416 @@
+// Contact laws called on the host (the same KOKKOS_INLINE_FUNCTION code the pair kernel runs)
+// against hand-computed forces, plus the mixing rules, input validation and time-step figures.
+#include <catch2/catch_approx.hpp>
+#include <catch2/catch_test_macros.hpp>
+
+#include <cmath>
+#include <functional>
+#include <string>
+
+#include "contact/contact_factory.hpp"
+#include "contact/hertz.hpp"
+#include "contact/hooke.hpp"
+#include "contact/material_table.hpp"
+#include "core/error.hpp"
+
+using namespace kdem;
+using Catch::Approx;
+
+namespace {
+
+// Grain i at the origin-side of +x: d = x_i - x_j = (r, 0, 0) so n = +x.
+// Two grains of radius 1 and mass 2 (m* = 1, R* = 0.5).
+ContactGeometry geometry(real r, Vec3 v_rel, Vec3 n = {1, 0, 0}, real R = 1, real m = 2) {
+  return make_pair_geometry(r * n, r, R, R, m, m, v_rel, Vec3{0, 0, 0}, Vec3{0, 0, 0},
+                            Vec3{0, 0, 0});
+}
+
+HookeLaw::PairParams hooke_params(real kn, real kt, real gn, real gt, real mu) {
+  HookeLaw::PairParams p;
+  p.kn = kn;
+  p.kt = kt;
+  p.gamma_n = gn;
+  p.gamma_t = gt;
+  p.mu = mu;
+  return p;
+}
+
+Material material(const char* name, real E, real nu, real rho, real mu) {
+  Material m;
+  m.name = name;
+  m.youngs_modulus = E;
+  m.poisson_ratio = nu;
+  m.density = rho;
+  m.friction = mu;
+  return m;
+}
+
+bool throws_naming(const std::function<void()>& f, const std::string& key) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return std::string(e.what()).find(key) != std::string::npos;
+  }
+  return false;
+}
+
+}  // namespace
+
+TEST_CASE("geometry: overlap, effective radius and mass, relative velocity", "[contact][unit]") {
+  const auto g = geometry(1.9, Vec3{-0.5, 0.2, 0});
+  CHECK(g.delta == Approx(0.1));
+  CHECK(g.R_star == Approx(0.5));
+  CHECK(g.m_star == Approx(1.0));
+  CHECK(g.v_n == Approx(-0.5));
+  CHECK(g.v_t.y == Approx(0.2));
+  CHECK(g.v_t.x == Approx(0.0).margin(1e-15));
+}
+
+TEST_CASE("hooke: normal spring-dashpot force", "[contact][unit][hooke]") {
+  const auto p = hooke_params(1000, 800, 10, 5, 1.0);
+  real h[3] = {0, 0, 0};
+  const auto g = geometry(1.9, Vec3{-0.5, 0, 0});  // approaching at 0.5
+  const auto f = HookeLaw::compute(p, g, 1e-3, h);
+  // F_n = kn delta - m* gamma_n v_n = 1000 * 0.1 + 1 * 10 * 0.5 = 105
+  CHECK(f.force.x == Approx(105.0));
+  CHECK(f.force.y == Approx(0.0).margin(1e-14));
+  CHECK(f.normal_stiffness == Approx(1000.0));
+  // separating at 0.5: 100 - 5 = 95
+  const auto f2 = HookeLaw::compute(p, geometry(1.9, Vec3{0.5, 0, 0}), 1e-3, h);
+  CHECK(f2.force.x == Approx(95.0));
+}
+
+TEST_CASE("hooke: tangential spring-dashpot with shear history", "[contact][unit][hooke]") {
+  const auto p = hooke_params(1000, 800, 10, 5, 1.0);
+  real h[3] = {0, 0, 0};
+  const auto g = geometry(1.9, Vec3{-0.5, 0.2, 0});
+  const real dt = 1e-3;
+  const auto f = HookeLaw::compute(p, g, dt, h);
+  // s = v_t dt = 2e-4; F_t = -(kt s + m* gamma_t v_t) = -(0.16 + 1.0)
+  CHECK(h[1] == Approx(2e-4));
+  CHECK(f.tangential.y == Approx(-1.16));
+  CHECK(f.force.y == Approx(-1.16));
+  CHECK(f.force.x == Approx(105.0));
+  // Second step: s accumulates.
+  const auto f2 = HookeLaw::compute(p, g, dt, h);
+  CHECK(h[1] == Approx(4e-4));
+  CHECK(f2.tangential.y == Approx(-(800 * 4e-4 + 1.0)));
+}
+
+TEST_CASE("hooke: Coulomb limit and history consistent with the limited force",
+          "[contact][unit][hooke]") {
+  const auto p = hooke_params(1000, 800, 10, 5, 0.005);
+  real h[3] = {0, 0, 0};
+  const auto g = geometry(1.9, Vec3{-0.5, 0.2, 0});
+  const auto f = HookeLaw::compute(p, g, 1e-3, h);
+  // |F_t| = mu |F_n| = 0.005 * 105, along -v_t
+  CHECK(f.tangential.y == Approx(-0.525));
+  CHECK(std::abs(f.tangential.x) < 1e-15);
+  // kt s = -(F_t + m* gamma_t v_t) = -(-0.525 + 1.0)
+  CHECK(h[1] == Approx(-0.475 / 800));
+  // The stored s reproduces the limited force exactly.
+  CHECK(-(p.kt * h[1] + 1.0 * p.gamma_t * 0.2) == Approx(f.tangential.y));
+  // Keep sliding: the force stays at the limit.
+  for (int k = 0; k < 10; ++k) {
+    const auto fk = HookeLaw::compute(p, g, 1e-3, h);
+    CHECK(norm(fk.tangential) == Approx(0.525));
+  }
+}
+
+TEST_CASE("hooke: shear history follows a rotating contact plane, magnitude kept",
+          "[contact][unit][hooke]") {
+  const auto p = hooke_params(1000, 800, 0, 0, 10.0);
+  real h[3] = {0, 0, 0};
+  HookeLaw::compute(p, geometry(1.9, Vec3{0, 0.2, 0}), 1e-3, h);  // s = (0, 2e-4, 0)
+  const real s0 = 2e-4;
+  // Rotate n about z by 30 degrees, no relative motion: s must rotate with the plane.
+  const real th = M_PI / 6;
+  const Vec3 n{std::cos(th), std::sin(th), 0};
+  const auto f = HookeLaw::compute(p, geometry(1.9, Vec3{0, 0, 0}, n), 1e-3, h);
+  const Vec3 s{h[0], h[1], h[2]};
+  CHECK(norm(s) == Approx(s0));
+  CHECK(std::abs(dot(s, n)) < 1e-18);
+  CHECK(s.x == Approx(-s0 * std::sin(th)));
+  CHECK(s.y == Approx(s0 * std::cos(th)));
+  CHECK(norm(f.tangential) == Approx(800 * s0));
+}
+
+TEST_CASE("hooke-no-history: dashpot-only tangential force, no history", "[contact][unit][hooke]") {
+  static_assert(HookeNoHistoryLaw::history_size == 0, "gran/hooke keeps no per-pair history");
+  static_assert(HookeLaw::history_size == 3, "gran/hooke/history keeps the shear displacement");
+  HookeNoHistoryLaw::PairParams p;
+  p.kn = 1000;
+  p.gamma_n = 10;
+  p.gamma_t = 5;
+  p.mu = 1.0;
+  const auto g = geometry(1.9, Vec3{-0.5, 0.2, 0});
+  const auto f = HookeNoHistoryLaw::compute(p, g, 1e-3, nullptr);
+  CHECK(f.force.x == Approx(105.0));
+  CHECK(f.tangential.y == Approx(-1.0));  // -m* gamma_t v_t
+  p.mu = 0.005;
+  const auto f2 = HookeNoHistoryLaw::compute(p, g, 1e-3, nullptr);
+  CHECK(f2.tangential.y == Approx(-0.525));
+}
+
+TEST_CASE("hertz (gran/hertz/history): every coefficient scaled by sqrt(delta R*)",
+          "[contact][unit][hertz]") {
+  HertzLaw::PairParams p;
+  p.kn = 1000;
+  p.kt = 800;
+  p.gamma_n = 10;
+  p.gamma_t = 5;
+  p.mu = 1.0;
+  real h[3] = {0, 0, 0};
+  const auto g = geometry(1.9, Vec3{-0.5, 0.2, 0});
+  const real a = std::sqrt(0.1 * 0.5);
+  const auto f = HertzLaw::compute(p, g, 1e-3, h);
+  CHECK(f.force.x == Approx(a * (1000 * 0.1 + 10 * 0.5)));
+  CHECK(f.tangential.y == Approx(-a * (800 * 2e-4 + 5 * 0.2)));
+  CHECK(f.normal_stiffness == Approx(1.5 * 1000 * a));
+  // Coulomb limit with the scaled coefficients, history consistent with the limit.
+  p.mu = 0.005;
+  real h2[3] = {0, 0, 0};
+  const auto f2 = HertzLaw::compute(p, g, 1e-3, h2);
+  CHECK(norm(f2.tangential) == Approx(0.005 * a * 105));
+  CHECK(-a * (p.kt * h2[1] + p.gamma_t * 0.2) == Approx(f2.tangential.y));
+}
+
+TEST_CASE("hertz-mindlin: Hertz normal force and incremental Mindlin shear force",
+          "[contact][unit][mindlin]") {
+  static_assert(HertzMindlinLaw::history_size == 3, "shear force history");
+  HertzMindlinLaw::PairParams p;
+  p.E_star = 2.5e10;
+  p.G_star = 1.1e10;
+  p.mu = 0.3;
+  // R = 0.01, m = 0.0117: R* = 0.005; overlap 1e-5.
+  const real R = 0.01, m = 0.0117, delta = 1e-5, dt = 1e-7;
+  real h[3] = {0, 0, 0};
+  const auto g = geometry(2 * R - delta, Vec3{-1.0, 0.05, 0}, {1, 0, 0}, R, m);
+  const auto f = HertzMindlinLaw::compute(p, g, dt, h);
+  const real Fn = 4.0 / 3.0 * 2.5e10 * std::sqrt(0.005) * std::pow(delta, 1.5);
+  CHECK(f.force.x == Approx(Fn));  // no dashpot: independent of v_n
+  CHECK(f.normal_stiffness == Approx(2 * 2.5e10 * std::sqrt(0.005 * delta)));
+  const real ks = 8 * 1.1e10 * std::sqrt(0.005 * delta);
+  CHECK(f.tangential.y == Approx(-ks * 0.05 * dt));
+  CHECK(h[1] == Approx(-ks * 0.05 * dt));
+  // The history is the force itself: a second step adds another increment.
+  const auto f2 = HertzMindlinLaw::compute(p, g, dt, h);
+  CHECK(f2.tangential.y == Approx(-2 * ks * 0.05 * dt));
+}
+
+TEST_CASE("hertz-mindlin: sliding reaches and stays at the Coulomb limit",
+          "[contact][unit][mindlin]") {
+  HertzMindlinLaw::PairParams p;
+  p.E_star = 2.5e10;
+  p.G_star = 1.1e10;
+  p.mu = 0.3;
+  const real R = 0.01, m = 0.0117, delta = 1e-5, dt = 1e-7;
+  const real Fn = 4.0 / 3.0 * 2.5e10 * std::sqrt(0.005) * std::pow(delta, 1.5);
+  const real ks = 8 * 1.1e10 * std::sqrt(0.005 * delta);
+  real h[3] = {0, 0, 0};
+  const auto g = geometry(2 * R - delta, Vec3{0, 0, 0.5}, {1, 0, 0}, R, m);
+  // Steps until the spring alone would exceed mu F_n.
+  const int n_stick = static_cast<int>(std::floor(0.3 * Fn / (ks * 0.5 * dt)));
+  REQUIRE(n_stick > 10);
+  ContactForce f;
+  for (int k = 1; k <= n_stick; ++k) {
+    f = HertzMindlinLaw::compute(p, g, dt, h);
+    REQUIRE(f.tangential.z == Approx(-k * ks * 0.5 * dt));  // linear growth while sticking
+  }
+  for (int k = 0; k < 20; ++k) {
+    f = HertzMindlinLaw::compute(p, g, dt, h);
+    CHECK(f.tangential.z == Approx(-0.3 * Fn));
+    CHECK(h[2] == Approx(-0.3 * Fn));
+  }
+  // Reversal: unloads elastically from the limit by ks v dt per step.
+  const auto gr = geometry(2 * R - delta, Vec3{0, 0, -0.5}, {1, 0, 0}, R, m);
+  f = HertzMindlinLaw::compute(p, gr, dt, h);
+  CHECK(f.tangential.z == Approx(-0.3 * Fn + ks * 0.5 * dt));
+}
+
+TEST_CASE("hertz-mindlin: rigid rotation of the contact plane keeps |F_s|",
+          "[contact][unit][mindlin]") {
+  HertzMindlinLaw::PairParams p;
+  p.E_star = 2.5e10;
+  p.G_star = 1.1e10;
+  p.mu = 0.5;
+  const real R = 0.01, m = 0.0117, delta = 1e-5, dt = 1e-7;
+  real h[3] = {0, 0, 0};
+  // Load tangentially along y (a few steps), then stop.
+  for (int k = 0; k < 50; ++k)
+    HertzMindlinLaw::compute(p, geometry(2 * R - delta, Vec3{0, 0.2, 0}, {1, 0, 0}, R, m), dt, h);
+  const Vec3 F0{h[0], h[1], h[2]};
+  const real F0mag = norm(F0);
+  REQUIRE(F0mag > 0);
+  // Rotate the whole loaded pair about z in 200 steps of 0.9 degrees (180 degrees in all) with
+  // no relative motion at the contact: the shear force turns with the plane, |F_s| unchanged.
+  const int steps = 200;
+  Vec3 fs;
+  for (int k = 1; k <= steps; ++k) {
+    const real th = M_PI * k / steps;
+    const Vec3 n{std::cos(th), std::sin(th), 0};
+    const auto f = HertzMindlinLaw::compute(p, geometry(2 * R - delta, Vec3{0, 0, 0}, n, R, m), dt, h);
+    fs = f.tangential;
+    REQUIRE(norm(fs) == Approx(F0mag).epsilon(1e-12));
+    REQUIRE(std::abs(dot(fs, n)) < 1e-12 * F0mag);
+  }
+  // After a half turn about z, the force that pointed along -y points along +y.
+  CHECK(fs.y == Approx(-F0.y).epsilon(1e-9));
+  // A rotation about an axis in the plane (x -> z) also keeps the magnitude.
+  for (int k = 1; k <= steps; ++k) {
+    const real th = 0.5 * M_PI * k / steps;
+    const Vec3 n{-std::cos(th), 0, std::sin(th)};
+    const auto f = HertzMindlinLaw::compute(p, geometry(2 * R - delta, Vec3{0, 0, 0}, n, R, m), dt, h);
+    REQUIRE(norm(f.tangential) == Approx(F0mag).epsilon(1e-12));
+  }
+}
+
+TEST_CASE("materials: mixing rules give the hand-computed pair values", "[contact][unit][materials]") {
+  MaterialList mats{material("glass", 48e9, 0.20, 2800, 0.3),
+                    material("steel", 210e9, 0.30, 7800, 0.6)};
+  ContactSettings c;
+  c.law = ContactLawKind::hertz_mindlin;
+  // Hand values: G_glass = 48e9 / 2.4 = 2.0e10, G_steel = 210e9 / 2.6 = 8.0769230769e10.
+  const real E_gs = 1.0 / (0.96 / 48e9 + 0.91 / 210e9);       // 4.10958904e10
+  const real G_gs = 1.0 / (1.8 / 2.0e10 + 1.7 / 8.0769230769e10);  // 9.0051457976e9
+  const real E_gg = 48e9 / (2 * 0.96);                        // 2.5e10
+  const real G_gg = 2.0e10 / (2 * 1.8);
+  CHECK(shear_modulus_of(mats[0]) == Approx(2.0e10));
+  CHECK(effective_youngs_modulus(mats[0], mats[1]) == Approx(E_gs));
+  CHECK(effective_shear_modulus(mats[0], mats[1]) == Approx(G_gs));
+  CHECK(E_gs == Approx(4.10958904e10));
+  CHECK(G_gs == Approx(9.0051457976e9));
+
+  const auto pgs = pair_params<HertzMindlinLaw>(c, mats, 0, 1);
+  const auto psg = pair_params<HertzMindlinLaw>(c, mats, 1, 0);
+  const auto pgg = pair_params<HertzMindlinLaw>(c, mats, 0, 0);
+  CHECK(pgs.E_star == Approx(E_gs));
+  CHECK(pgs.G_star == Approx(G_gs));
+  CHECK(psg.E_star == pgs.E_star);
+  CHECK(pgg.E_star == Approx(E_gg));
+  CHECK(pgg.G_star == Approx(G_gg));
+  CHECK(pgs.mu == Approx(std::sqrt(0.3 * 0.6)));  // geometric mean
+  CHECK(pgg.mu == Approx(0.3));
+
+  // The force of a glass (R 10 mm) - steel (R 5 mm) pair at 20 um overlap, by hand.
+  const real Ri = 0.01, Rj = 0.005, delta = 2e-5;
+  const real Rs = Ri * Rj / (Ri + Rj);
+  const auto g = make_pair_geometry(Vec3{Ri + Rj - delta, 0, 0}, Ri + Rj - delta, Ri, Rj, 0.01,
+                                    0.004, Vec3{0, 0, 0}, Vec3{0, 0, 0}, Vec3{0, 0, 0},
+                                    Vec3{0, 0, 0});
+  real h[3] = {0, 0, 0};
+  const auto f = HertzMindlinLaw::compute(pgs, g, 1e-7, h);
+  CHECK(f.force.x == Approx(4.0 / 3.0 * 4.10958904e10 * std::sqrt(Rs) * std::pow(delta, 1.5)));
+
+  // Per-pair override, either order; the table on the device holds the same values.
+  c.friction_overrides.push_back({1, 0, 0.11});
+  CHECK(pair_friction(c, mats, 0, 1) == Approx(0.11));
+  CHECK(pair_friction(c, mats, 1, 0) == Approx(0.11));
+  CHECK(pair_friction(c, mats, 1, 1) == Approx(0.6));
+  auto table = make_pair_table<HertzMindlinLaw>(c, mats);
+  auto ht = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), table);
+  REQUIRE(ht.extent(0) == 2);
+  CHECK(ht(0, 1).mu == Approx(0.11));
+  CHECK(ht(1, 0).E_star == Approx(E_gs));
+  CHECK(ht(1, 1).G_star == Approx(8.0769230769e10 / (2 * 1.7)));
+
+  // A wall of steel: grain material rows mixed with the wall material.
+  auto wall = make_wall_table<HertzMindlinLaw>(c, mats, 1);
+  auto hw = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), wall);
+  CHECK(hw(0).E_star == Approx(E_gs));
+  CHECK(hw(0).mu == Approx(0.11));
+  CHECK(hw(1).E_star == Approx(210e9 / (2 * 0.91)));
+
+  // Hooke takes kn etc from the settings and friction from the materials.
+  ContactSettings ch;
+  ch.kn = 1e5;
+  ch.kt = 2e4;
+  ch.gamma_n = 50;
+  ch.gamma_t = 25;
+  const auto ph = pair_params<HookeLaw>(ch, mats, 0, 1);
+  CHECK(ph.kn == 1e5);
+  CHECK(ph.kt == 2e4);
+  CHECK(ph.gamma_n == 50);
+  CHECK(ph.gamma_t == 25);
+  CHECK(ph.mu == Approx(std::sqrt(0.18)));
+}
+
+TEST_CASE("materials: shear modulus given instead of Young's modulus", "[contact][unit][materials]") {
+  Material m;
+  m.shear_modulus = 2.9e10;
+  m.poisson_ratio = 0.2;
+  m.density = 2500;
+  CHECK(youngs_modulus_of(m) == Approx(2 * 2.9e10 * 1.2));
+  MaterialList mats{m};
+  ContactSettings c;
+  c.law = ContactLawKind::hertz_mindlin;
+  const auto p = pair_params<HertzMindlinLaw>(c, mats, 0, 0);
+  CHECK(p.E_star == Approx(2 * 2.9e10 * 1.2 / (2 * 0.96)));
+  CHECK(p.G_star == Approx(2.9e10 / (2 * 1.8)));
+}
+
+TEST_CASE("validation: bad inputs are InputErrors naming the key", "[contact][unit][validation]") {
+  MaterialList mats{material("glass", 48e9, 0.20, 2800, 0.3)};
+  ContactSettings c;
+  c.law = ContactLawKind::hooke;
+  c.kn = 1e5;
+  REQUIRE_NOTHROW(validate_contact(c, mats));
+  c.kn = 0;
+  CHECK(throws_naming([&] { validate_contact(c, mats); }, "kn"));
+  c.kn = 1e5;
+  c.kt = -1;
+  CHECK(throws_naming([&] { validate_contact(c, mats); }, "kt"));
+  c.kt = 0;
+  c.gamma_n = -1;
+  CHECK(throws_naming([&] { validate_contact(c, mats); }, "gamma_n"));
+  c.gamma_n = 0;
+  c.gamma_t = -1;
+  CHECK(throws_naming([&] { validate_contact(c, mats); }, "gamma_t"));
+  c.gamma_t = 0;
+  mats[0].friction = -0.1;
+  CHECK(throws_naming([&] { validate_contact(c, mats); }, "friction"));
+  mats[0].friction = 0.3;
+  c.friction_overrides.push_back({0, 3, 0.2});
+  CHECK(throws_naming([&] { validate_contact(c, mats); }, "friction override"));
+  c.friction_overrides.clear();
+
+  c.law = ContactLawKind::hertz_mindlin;
+  REQUIRE_NOTHROW(validate_contact(c, mats));
+  mats[0].poisson_ratio = 0.5;
+  CHECK(throws_naming([&] { validate_contact(c, mats); }, "poisson_ratio"));
+  mats[0].poisson_ratio = -1.0;
+  CHECK(throws_naming([&] { validate_contact(c, mats); }, "poisson_ratio"));
+  mats[0].poisson_ratio = 0.2;
+  mats[0].youngs_modulus = 0;
+  CHECK(throws_naming([&] { validate_contact(c, mats); }, "youngs_modulus"));
+  mats[0].shear_modulus = 2e10;
+  REQUIRE_NOTHROW(validate_contact(c, mats));
+  mats[0].youngs_modulus = 50e9;  // inconsistent with G and nu
+  CHECK(throws_naming([&] { validate_contact(c, mats); }, "youngs_modulus"));
+  CHECK(throws_naming([&] { validate_contact(c, MaterialList{}); }, "material"));
+}
+
+TEST_CASE("critical time step: spring and Rayleigh figures", "[contact][unit][timestep]") {
+  MaterialList mats{material("glass", 48e9, 0.20, 2800, 0.3),
+                    material("limestone", 20e9, 0.25, 2500, 0.3)};
+  ContactSettings c;
+  c.law = ContactLawKind::hooke;
+  c.kn = 1e5;
+  const auto e1 = critical_time_step(c, mats, 0.001, 1e-5);
+  CHECK(e1.critical_dt == Approx(2 * std::sqrt(1e-5 / 1e5)));
+  CHECK(e1.basis.find("spring") != std::string::npos);
+
+  c.law = ContactLawKind::hertz_mindlin;
+  const auto e2 = critical_time_step(c, mats, 0.01, 1e-3);
+  // glass: G = 2e10; limestone: G = 8e9 -> limestone is slower: T_R = pi R sqrt(rho/G)/(...)
+  const real tg = M_PI * 0.01 * std::sqrt(2800 / 2e10) / (0.1631 * 0.20 + 0.8766);
+  const real tl = M_PI * 0.01 * std::sqrt(2500 / 8e9) / (0.1631 * 0.25 + 0.8766);
+  CHECK(e2.critical_dt == Approx(std::min(tg, tl)));
+  CHECK(e2.critical_dt == Approx(1.292843e-5).epsilon(1e-5));
+  CHECK(e2.basis.find("Rayleigh") != std::string::npos);
+
+  c.law = ContactLawKind::hertz;
+  const auto e3 = critical_time_step(c, mats, 0.01, 1e-3);
+  const real k = 1.5 * 1e5 * std::sqrt(0.05 * 0.01 * 0.005);
+  CHECK(e3.critical_dt == Approx(2 * std::sqrt(1e-3 / k)));
+}
