@@ -2,6 +2,7 @@ add_library(kdem_core
   particles.cpp
   domain.cpp
   neighbor_list.cpp
+  pair_state.cpp
   simulation.cpp
 )
 add_library(kdem::core ALIAS kdem_core)

@@ -43,6 +43,8 @@ class Simulation {
   const Particles& particles() const { return particles_; }
   Domain& domain() { return domain_; }
   NeighborList& neighbors() { return neighbors_; }
+  const NeighborList& neighbors() const { return neighbors_; }
+  const Domain& domain() const { return domain_; }
   const RunSettings& run_settings() const { return run_; }
   RunSettings& run_settings() { return run_; }
 
@@ -106,6 +108,7 @@ class Simulation {
   bool rebuild_requested_ = false;
   real max_radius_ = 0;
   real skin_ = 0;
+  real max_displacement2_ = 0;  // since the last build, from the last drift
 };
 
 }  // namespace kdem

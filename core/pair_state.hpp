@@ -1,0 +1,50 @@
+#pragma once
+// Per-pair state (contact history, later bonds) keyed by the two global tags of the pair.
+// Values are stored in canonical orientation (the smaller tag is "i"), so an entry found under
+// either key order needs no sign flip. Keys are directed (row tag, partner tag): with ghosts,
+// both owners of a straddling pair hold the pair, each under its own row's key.
+// After every rebuild, remap() carries values over by key on the device (found: keep; new:
+// zero; gone: drop). An entry whose values are all zero is not carried (nothing to keep).
+#include <Kokkos_UnorderedMap.hpp>
+
+#include <cstddef>
+#include <cstdint>
+
+#include "core/neighbor_list.hpp"
+#include "core/particles.hpp"
+
+namespace kdem {
+
+using pair_key_t = std::uint64_t;
+
+KOKKOS_INLINE_FUNCTION pair_key_t make_pair_key(tag_t row, tag_t partner) {
+  return (static_cast<pair_key_t>(static_cast<std::uint32_t>(row)) << 32) |
+         static_cast<pair_key_t>(static_cast<std::uint32_t>(partner));
+}
+KOKKOS_INLINE_FUNCTION pair_key_t reverse_pair_key(pair_key_t k) { return (k << 32) | (k >> 32); }
+
+class PairState {
+ public:
+  explicit PairState(int width) : width_(width) {}
+
+  int width() const { return width_; }
+  // values(k, c): component c of pair k of the current neighbour list.
+  Kokkos::View<real**, Kokkos::LayoutRight, MemSpace> values{"kdem::pair_state::values", 0, 0};
+  Kokkos::View<pair_key_t*, MemSpace> keys{"kdem::pair_state::keys", 0};
+
+  // Re-key to the new list, carrying values of pairs present before and after.
+  void remap(const NeighborList& list, const Particles& p);
+
+  // Number of entries carried over by the last remap (statistics and tests).
+  int carried() const { return carried_; }
+  std::size_t memory_bytes() const {
+    return values.span() * sizeof(real) + keys.span() * sizeof(pair_key_t);
+  }
+
+ private:
+  int width_;
+  int n_entries_ = 0;
+  int carried_ = 0;
+};
+
+}  // namespace kdem

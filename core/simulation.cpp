@@ -1,0 +1,233 @@
+#include "core/simulation.hpp"
+
+#include <algorithm>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "core/math.hpp"
+
+namespace kdem {
+
+Simulation::Simulation(const DomainSettings& domain, const RunSettings& run)
+    : domain_(domain), run_(run) {}
+
+Simulation::~Simulation() = default;
+
+void Simulation::add_stage(std::unique_ptr<Stage> s) {
+  stages_.push_back(std::move(s));
+  set_up_ = false;
+}
+
+void Simulation::add_group(GroupMotion g, const std::vector<tag_t>& tags) {
+  if (groups_.size() >= 32) throw InputError("[[group]]: at most 32 groups are supported");
+  g.bit = static_cast<int>(groups_.size());
+  const std::uint32_t bit = 1u << g.bit;
+  // Tags are matched on the host once; groups are set up before the run.
+  auto htag = Kokkos::create_mirror_view_and_copy(HostSpace(), particles_.tag);
+  auto hmask = Kokkos::create_mirror_view_and_copy(HostSpace(), particles_.group_mask);
+  std::vector<tag_t> sorted(tags);
+  std::sort(sorted.begin(), sorted.end());
+  std::vector<bool> found(sorted.size(), false);
+  for (int i = 0; i < particles_.n_local; ++i) {
+    auto it = std::lower_bound(sorted.begin(), sorted.end(), htag(i));
+    if (it != sorted.end() && *it == htag(i)) {
+      hmask(i) |= bit;
+      found[static_cast<std::size_t>(it - sorted.begin())] = true;
+    }
+  }
+  for (std::size_t k = 0; k < sorted.size(); ++k)
+    if (!found[k]) {
+      std::ostringstream msg;
+      msg << "[[group]] '" << g.name << "' ids: no grain has id " << sorted[k];
+      throw InputError(msg.str());
+    }
+  Kokkos::deep_copy(particles_.group_mask, hmask);
+  groups_.push_back(std::move(g));
+}
+
+real Simulation::interaction_width() const {
+  real extra = 0;
+  for (auto& s : stages_) extra = std::max(extra, static_cast<real>(s->interaction_reach()));
+  return 2 * max_radius_ + skin_ + extra;
+}
+
+void Simulation::setup() {
+  const auto radius = particles_.radius;
+  const int n = particles_.n_local;
+  real rmax = 0, rsum = 0;
+  Kokkos::parallel_reduce(
+      "kdem::core::max_radius", Kokkos::RangePolicy<ExecSpace>(0, n),
+      KOKKOS_LAMBDA(const int i, real& m) {
+        if (radius(i) > m) m = radius(i);
+      },
+      Kokkos::Max<real>(rmax));
+  Kokkos::parallel_reduce(
+      "kdem::core::sum_radius", Kokkos::RangePolicy<ExecSpace>(0, n),
+      KOKKOS_LAMBDA(const int i, real& s) { s += radius(i); }, rsum);
+  max_radius_ = rmax;
+  // Default skin: 10 % of the mean diameter (LAMMPS granular inputs typically use 0.1-0.5 d).
+  skin_ = run_.skin > 0 ? run_.skin : (n > 0 ? 0.2 * rsum / n : 0.0);
+  domain_.check_width(interaction_width());
+  rebuild();
+  compute_forces();
+  set_up_ = true;
+}
+
+void Simulation::rebuild() {
+  domain_.wrap_and_check(particles_, step_);
+  const real width = interaction_width();
+  domain_.build_ghosts(particles_, width);
+  real extra = 0;
+  for (auto& s : stages_) extra = std::max(extra, static_cast<real>(s->interaction_reach()));
+  neighbors_.build(particles_, domain_, skin_ + extra, width);
+  Kokkos::deep_copy(Kokkos::subview(particles_.x_at_build, std::make_pair(0, particles_.n_local), Kokkos::ALL),
+                    Kokkos::subview(particles_.x, std::make_pair(0, particles_.n_local), Kokkos::ALL));
+  for (auto& s : stages_) s->on_rebuild(*this);
+  ++rebuilds_;
+  rebuild_requested_ = false;
+}
+
+void Simulation::compute_forces() {
+  const auto f = particles_.f, t = particles_.torque;
+  const auto mass = particles_.mass;
+  const real gx = domain_.settings().gravity.x, gy = domain_.settings().gravity.y,
+             gz = domain_.settings().gravity.z;
+  Kokkos::parallel_for(
+      "kdem::core::zero_forces", Kokkos::RangePolicy<ExecSpace>(0, particles_.n_local),
+      KOKKOS_LAMBDA(const int i) {
+        const real m = mass(i);
+        f(i, 0) = m * gx;
+        f(i, 1) = m * gy;
+        f(i, 2) = m * gz;
+        t(i, 0) = t(i, 1) = t(i, 2) = 0;
+      });
+  for (auto& s : stages_) s->apply(*this);
+}
+
+void Simulation::half_kick() {
+  const auto v = particles_.v, w = particles_.w, f = particles_.f, t = particles_.torque;
+  const auto mass = particles_.mass, inertia = particles_.inertia;
+  const real half_dt = 0.5 * run_.dt;
+  Kokkos::parallel_for(
+      "kdem::core::half_kick", Kokkos::RangePolicy<ExecSpace>(0, particles_.n_local),
+      KOKKOS_LAMBDA(const int i) {
+        const real a = half_dt / mass(i), b = half_dt / inertia(i);
+        for (int d = 0; d < 3; ++d) {
+          v(i, d) += a * f(i, d);
+          w(i, d) += b * t(i, d);
+        }
+      });
+}
+
+void Simulation::apply_group_motion() {
+  if (groups_.empty()) return;
+  const auto v = particles_.v, w = particles_.w;
+  const auto mask = particles_.group_mask;
+  for (const auto& g : groups_) {
+    if (!g.set_velocity && !g.set_angular_velocity) continue;
+    const std::uint32_t bit = 1u << g.bit;
+    const bool sv = g.set_velocity, sw = g.set_angular_velocity;
+    const Vec3 gv = g.velocity, gw = g.angular_velocity;
+    Kokkos::parallel_for(
+        "kdem::core::group_motion", Kokkos::RangePolicy<ExecSpace>(0, particles_.n_local),
+        KOKKOS_LAMBDA(const int i) {
+          if (!(mask(i) & bit)) return;
+          if (sv) {
+            v(i, 0) = gv.x; v(i, 1) = gv.y; v(i, 2) = gv.z;
+          }
+          if (sw) {
+            w(i, 0) = gw.x; w(i, 1) = gw.y; w(i, 2) = gw.z;
+          }
+        });
+  }
+}
+
+void Simulation::drift() {
+  const auto x = particles_.x, v = particles_.v, x0 = particles_.x_at_build;
+  const real dt = run_.dt;
+  real max_d2 = 0;
+  // The rebuild criterion is reduced in the same pass as the drift (one read of x).
+  Kokkos::parallel_reduce(
+      "kdem::core::drift", Kokkos::RangePolicy<ExecSpace>(0, particles_.n_local),
+      KOKKOS_LAMBDA(const int i, real& m) {
+        real d2 = 0;
+        for (int d = 0; d < 3; ++d) {
+          x(i, d) += dt * v(i, d);
+          const real dd = x(i, d) - x0(i, d);
+          d2 += dd * dd;
+        }
+        if (d2 > m) m = d2;
+      },
+      Kokkos::Max<real>(max_d2));
+  max_displacement2_ = max_d2;
+}
+
+bool Simulation::needs_rebuild() const {
+  // Half the skin: two grains approaching each other each move at most skin/2.
+  // (Under MPI this maximum is reduced over ranks: every rank must rebuild together.)
+  const real half = 0.5 * skin_;
+  return rebuild_requested_ || max_displacement2_ > half * half;
+}
+
+void Simulation::step() {
+  if (!set_up_) setup();
+  half_kick();
+  apply_group_motion();
+  drift();
+  if (needs_rebuild())
+    rebuild();
+  else
+    domain_.update_ghosts(particles_);
+  compute_forces();
+  half_kick();
+  apply_group_motion();
+  ++step_;
+  time_ += run_.dt;
+}
+
+void Simulation::run(long n) {
+  for (long k = 0; k < n; ++k) step();
+}
+
+double Simulation::kinetic_energy() const {
+  const auto v = particles_.v, w = particles_.w;
+  const auto mass = particles_.mass, inertia = particles_.inertia;
+  double ke = 0;
+  Kokkos::parallel_reduce(
+      "kdem::core::kinetic_energy", Kokkos::RangePolicy<ExecSpace>(0, particles_.n_local),
+      KOKKOS_LAMBDA(const int i, double& e) {
+        real v2 = 0, w2 = 0;
+        for (int d = 0; d < 3; ++d) {
+          v2 += v(i, d) * v(i, d);
+          w2 += w(i, d) * w(i, d);
+        }
+        e += 0.5 * (mass(i) * v2 + inertia(i) * w2);
+      },
+      ke);
+  return ke;
+}
+
+std::vector<std::string> Simulation::thermo_columns() const {
+  std::vector<std::string> cols = {"step", "time", "kinetic_energy"};
+  for (auto& s : stages_)
+    for (auto& c : s->thermo_columns()) cols.push_back(c);
+  return cols;
+}
+
+ThermoValues Simulation::thermo_values() {
+  if (!set_up_) setup();
+  ThermoValues row;
+  row.emplace_back("step", static_cast<double>(step_));
+  row.emplace_back("time", time_);
+  row.emplace_back("kinetic_energy", kinetic_energy());
+  for (auto& s : stages_) s->thermo_values(*this, row);
+  return row;
+}
+
+std::size_t Simulation::memory_bytes() const {
+  std::size_t b = particles_.memory_bytes() + neighbors_.memory_bytes();
+  for (auto& s : stages_) b += s->memory_bytes();
+  return b;
+}
+
+}  // namespace kdem
