@@ -122,6 +122,8 @@ void Domain::build_ghosts(Particles& p, real width) const {
       const auto tag = p.tag;
       const auto mask = p.group_mask;
       const auto src = p.ghost_source;
+      const auto aux = p.aux;
+      const int n_aux = p.aux_columns();
       Kokkos::parallel_scan(
           "kdem::core::ghost_fill", Kokkos::RangePolicy<ExecSpace>(0, n_src),
           KOKKOS_LAMBDA(const int i, int& offset, const bool final) {
@@ -148,6 +150,7 @@ void Domain::build_ghosts(Particles& p, real width) const {
               mat(g) = mat(owner);
               tag(g) = tag(owner);
               mask(g) = mask(owner);
+              for (int c = 0; c < n_aux; ++c) aux(g, c) = aux(owner, c);
             }
             ++offset;
           });

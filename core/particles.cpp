@@ -1,5 +1,7 @@
 #include "core/particles.hpp"
 
+#include <algorithm>
+
 #include "core/math.hpp"
 
 namespace kdem {
@@ -18,6 +20,14 @@ void Particles::reserve(int n) {
   grow(x, cap); grow(v, cap); grow(w, cap); grow(f, cap); grow(torque, cap);
   grow(radius, cap); grow(mass, cap); grow(inertia, cap); grow(material, cap); grow(tag, cap);
   grow(group_mask, cap); grow(x_at_build, cap);
+  if (aux.extent(1) > 0) Kokkos::resize(aux, cap, aux.extent(1));
+}
+
+int Particles::add_aux(const std::string& name, int count) {
+  const int first = aux_columns();
+  aux_fields_.emplace_back(name, first);
+  Kokkos::resize(aux, std::max<std::size_t>(x.extent(0), 1), static_cast<std::size_t>(first + count));
+  return first;
 }
 
 void Particles::reserve_ghosts(int n) {
@@ -30,7 +40,7 @@ void Particles::reserve_ghosts(int n) {
 std::size_t Particles::memory_bytes() const {
   const std::size_t c = static_cast<std::size_t>(capacity());
   const std::size_t g = ghost_source.extent(0);
-  return c * (6 * 3 * sizeof(real) + 3 * sizeof(real) + sizeof(int) + sizeof(tag_t) +
+  return aux.span() * sizeof(real) + c * (6 * 3 * sizeof(real) + 3 * sizeof(real) + sizeof(int) + sizeof(tag_t) +
               sizeof(std::uint32_t)) +
          g * (sizeof(int) + 3 * sizeof(real));
 }

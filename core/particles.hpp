@@ -6,6 +6,7 @@
 // owns the real grain (see docs/architecture.md, "newton off across ghosts").
 #include <cstddef>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/types.hpp"
@@ -25,6 +26,15 @@ struct Particles {
   IntView material{"kdem::material", 0};
   TagView tag{"kdem::tag", 0};           // global id, unique over ranks
   Kokkos::View<std::uint32_t*, MemSpace> group_mask{"kdem::group_mask", 0};  // bit g = in group g
+
+  // Extra per-grain state that stages register (wall contact history, later membrane or bond
+  // counters): aux(i, c). It travels with its grain wherever grains are copied (ghosts,
+  // migration, sorting, checkpoints), so a stage never has to follow grains itself.
+  Kokkos::View<real**, Kokkos::LayoutRight, MemSpace> aux{"kdem::aux", 0, 0};
+  // Register `count` aux columns under `name`; returns the first column. Existing values kept.
+  int add_aux(const std::string& name, int count);
+  int aux_columns() const { return static_cast<int>(aux.extent(1)); }
+  const std::vector<std::pair<std::string, int>>& aux_fields() const { return aux_fields_; }
 
   // Owned grains only: position at the last neighbour build (rebuild trigger).
   VecView x_at_build{"kdem::x_at_build", 0};
@@ -46,6 +56,9 @@ struct Particles {
 
   // Bytes of device memory held by the per-grain arrays.
   std::size_t memory_bytes() const;
+
+ private:
+  std::vector<std::pair<std::string, int>> aux_fields_;  // (name, first column), in order
 };
 
 // Host-side description of grains, as read from a scene (explicit lists, a file, a generator).
