@@ -1,0 +1,1 @@
+# Benchmarks (owned by the performance work). Empty for now.

@@ -1,0 +1,296 @@
+#!/usr/bin/env bash
+# Sets up everything kdem needs on Debian 12 and builds it (Release, build/drivers/kdem).
+#
+#   scripts/setup.sh [--kokkos PATH] [--no-apt] [--no-build] [--jobs N] [--preset NAME]
+#
+# Steps (each one is skipped when already done, so reruns take seconds):
+#   1. apt: the Debian packages below, plus Catch2 v3 from bookworm-backports. The backports
+#      entry is derived from the machine's own Debian apt source (same archive URI).
+#   2. Kokkos 3.4.01 (Serial+OpenMP, static, PIC, C++17) built from the pykokkos-base 0.0.7
+#      sdist on PyPI (fetched with pip, sha256-checked) into a cached prefix outside the tree:
+#      ${KDEM_KOKKOS_PREFIX:-$HOME/.cache/kdem/kokkos-3.4.01-openmp}, reused while its stamp
+#      matches. A Kokkos of your own wins: --kokkos PATH or Kokkos_ROOT=PATH in the environment.
+#   3. kdem: `cmake --preset release` + `cmake --build --preset release`.
+#
+# Environment: KDEM_CACHE (default ~/.cache/kdem), KDEM_KOKKOS_PREFIX, Kokkos_ROOT,
+# KDEM_JOBS, KDEM_DEBIAN_URI (archive URI when the machine's apt sources cannot tell it).
+set -euo pipefail
+
+ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+# shellcheck source=lib/debian-apt.sh
+source "$ROOT/scripts/lib/debian-apt.sh"
+
+CACHE=${KDEM_CACHE:-$HOME/.cache/kdem}
+JOBS=${KDEM_JOBS:-$(nproc 2>/dev/null || echo 2)}
+PRESET=release
+DO_APT=1
+DO_BUILD=1
+USER_KOKKOS=${Kokkos_ROOT:-}
+
+KOKKOS_VERSION=3.4.01
+PYKOKKOS_VERSION=0.0.7
+PYKOKKOS_SHA256=6339daced1e81a2748f381847d8717cd77d824407da3c263b9491b5630c642b0
+KOKKOS_OPTIONS=(
+  -DCMAKE_BUILD_TYPE=Release
+  -DKokkos_ENABLE_SERIAL=ON
+  -DKokkos_ENABLE_OPENMP=ON
+  -DCMAKE_CXX_STANDARD=17
+  -DBUILD_SHARED_LIBS=OFF
+  -DCMAKE_POSITION_INDEPENDENT_CODE=ON
+)
+
+APT_PACKAGES=(
+  build-essential cmake ninja-build pkg-config
+  libopenmpi-dev openmpi-bin libhdf5-openmpi-dev
+  libeigen3-dev libtomlplusplus-dev voro++-dev libmuparser-dev libvtk9-dev
+  python3-matplotlib python3-h5py python3-venv python3-pip
+)
+# Catch2 v3 lives in bookworm-backports (bookworm itself has 2.13).
+BACKPORTS_PACKAGES=(catch2 libcatch2-dev)
+APT_LOCK_TIMEOUT=600
+
+log() { echo "[setup] $*"; }
+die() { echo "[setup] error: $*" >&2; exit 1; }
+
+usage() {
+  sed -n '2,17p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
+  exit "${1:-0}"
+}
+
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --kokkos) [[ $# -ge 2 ]] || die "--kokkos needs a path"; USER_KOKKOS=$2; shift 2 ;;
+    --kokkos=*) USER_KOKKOS=${1#--kokkos=}; shift ;;
+    --no-apt) DO_APT=0; shift ;;
+    --no-build) DO_BUILD=0; shift ;;
+    --jobs|-j) [[ $# -ge 2 ]] || die "$1 needs a number"; JOBS=$2; shift 2 ;;
+    --preset) [[ $# -ge 2 ]] || die "--preset needs a name"; PRESET=$2; shift 2 ;;
+    --cuda)
+      die "--cuda is not supported yet (a CUDA build of Kokkos comes with the GPU work, issue 10);
+       for now build a CUDA Kokkos yourself and pass it with --kokkos PATH" ;;
+    -h|--help) usage 0 ;;
+    *) echo "unknown option: $1" >&2; usage 2 ;;
+  esac
+done
+
+SECONDS=0
+
+# ---------------------------------------------------------------------------------------------
+# 1. Debian packages
+# ---------------------------------------------------------------------------------------------
+SUDO=()
+if [[ $(id -u) -ne 0 ]]; then
+  if command -v sudo >/dev/null; then SUDO=(sudo); fi
+fi
+
+pkg_installed() {
+  [[ "$(dpkg-query -W -f='${db:Status-Status}' "$1" 2>/dev/null)" == installed ]]
+}
+
+catch2_v3_installed() {
+  local v
+  v=$(dpkg-query -W -f='${Version}' libcatch2-dev 2>/dev/null) || return 1
+  pkg_installed libcatch2-dev && dpkg --compare-versions "$v" ge 3
+}
+
+apt_get() {
+  log "+ apt-get $*"
+  "${SUDO[@]}" env DEBIAN_FRONTEND=noninteractive \
+    apt-get -o DPkg::Lock::Timeout="$APT_LOCK_TIMEOUT" "$@"
+}
+
+# Writes $KDEM_APT_ETC/sources.list.d/kdem-backports.sources unless an apt source already
+# serves <codename>-backports. The URI is the one the machine uses for <codename> itself.
+ensure_backports() {
+  local codename suite found line uri signed file
+  codename=$(kdem_debian_codename)
+  suite="$codename-backports"
+  if found=$(kdem_apt_find_suite "$suite"); then
+    log "apt: $suite already enabled ($(cut -f3 <<<"$found"))"
+    return 0
+  fi
+  line=$(kdem_debian_archive_uri) || die "cannot derive the $suite source"
+  uri=$(cut -f1 <<<"$line")
+  signed=$(cut -f2 <<<"$line")
+  file="$KDEM_APT_ETC/sources.list.d/kdem-backports.sources"
+  log "apt: enabling $suite from the machine's own Debian source: $uri -> $file"
+  {
+    echo "# Written by kdem scripts/setup.sh: $suite from the same archive as $codename."
+    echo "Types: deb"
+    echo "URIs: $uri"
+    echo "Suites: $suite"
+    echo "Components: main"
+    [[ -n "$signed" ]] && echo "Signed-By: $signed"
+  } | "${SUDO[@]}" tee "$file" >/dev/null
+}
+
+step_apt() {
+  local missing=() p
+  for p in "${APT_PACKAGES[@]}"; do
+    pkg_installed "$p" || missing+=("$p")
+  done
+  local need_catch2=0
+  catch2_v3_installed || need_catch2=1
+  if [[ ${#missing[@]} -eq 0 && $need_catch2 -eq 0 ]]; then
+    log "apt: all ${#APT_PACKAGES[@]} packages and Catch2 v3 already installed, nothing to do"
+    return 0
+  fi
+  command -v apt-get >/dev/null || die "apt-get not found: install the packages by hand: ${missing[*]} catch2 (v3)"
+  if [[ ${#SUDO[@]} -eq 0 && $(id -u) -ne 0 ]]; then
+    die "need root (or sudo) to install: ${missing[*]} ${BACKPORTS_PACKAGES[*]}"
+  fi
+  [[ ${#missing[@]} -gt 0 ]] && log "apt: missing: ${missing[*]}"
+  [[ $need_catch2 -eq 1 ]] && log "apt: Catch2 v3 missing (from backports)"
+  [[ $need_catch2 -eq 1 ]] && ensure_backports
+  apt_get update
+  if [[ ${#missing[@]} -gt 0 ]]; then
+    apt_get install -y --no-install-recommends "${missing[@]}"
+  fi
+  if [[ $need_catch2 -eq 1 ]]; then
+    local suite pkgs=()
+    suite="$(kdem_debian_codename)-backports"
+    for p in "${BACKPORTS_PACKAGES[@]}"; do pkgs+=("$p/$suite"); done
+    apt_get install -y --no-install-recommends "${pkgs[@]}"
+  fi
+  catch2_v3_installed || die "Catch2 v3 is still not installed"
+}
+
+# ---------------------------------------------------------------------------------------------
+# 2. Kokkos
+# ---------------------------------------------------------------------------------------------
+kokkos_stamp() {
+  # What the prefix was built from: a change in any line triggers a rebuild.
+  echo "kokkos=$KOKKOS_VERSION"
+  echo "source=pykokkos-base-$PYKOKKOS_VERSION.tar.gz sha256=$PYKOKKOS_SHA256"
+  echo "options=${KOKKOS_OPTIONS[*]}"
+  echo "cxx=$(${CXX:-c++} -dumpfullversion -dumpversion 2>/dev/null | head -1)"
+}
+
+fetch_kokkos_source() {
+  # Prints the path of the verified sdist.
+  local dl="$CACHE/downloads" venv="$CACHE/venv-fetch"
+  local tarball="$dl/pykokkos-base-$PYKOKKOS_VERSION.tar.gz"
+  mkdir -p "$dl"
+  if [[ -f "$tarball" ]] && echo "$PYKOKKOS_SHA256  $tarball" | sha256sum -c --status; then
+    log "kokkos: using cached $tarball (sha256 ok)" >&2
+    echo "$tarball"
+    return 0
+  fi
+  rm -f "$tarball"
+  if [[ ! -x "$venv/bin/pip" ]]; then
+    log "kokkos: creating a venv for pip in $venv" >&2
+    python3 -m venv "$venv" >&2
+  fi
+  if ! "$venv/bin/python" -c 'import skbuild, setuptools_scm' 2>/dev/null; then
+    log "kokkos: + pip install scikit-build setuptools_scm (venv)" >&2
+    "$venv/bin/pip" install --quiet --disable-pip-version-check scikit-build setuptools_scm >&2
+  fi
+  log "kokkos: + pip download pykokkos-base==$PYKOKKOS_VERSION (sdist)" >&2
+  "$venv/bin/pip" download --quiet --disable-pip-version-check --no-deps --no-binary :all: \
+    --no-build-isolation "pykokkos-base==$PYKOKKOS_VERSION" -d "$dl" >&2
+  [[ -f "$tarball" ]] || die "pip did not produce $tarball"
+  if ! echo "$PYKOKKOS_SHA256  $tarball" | sha256sum -c --status; then
+    local got
+    got=$(sha256sum "$tarball" | cut -d' ' -f1)
+    rm -f "$tarball"
+    die "sha256 mismatch for pykokkos-base-$PYKOKKOS_VERSION.tar.gz: got $got, want $PYKOKKOS_SHA256"
+  fi
+  log "kokkos: sha256 ok" >&2
+  echo "$tarball"
+}
+
+build_kokkos() {
+  local prefix=$1 tarball work src build stage
+  tarball=$(fetch_kokkos_source)
+  mkdir -p "$CACHE/tmp"
+  work=$(mktemp -d "$CACHE/tmp/kokkos-build.XXXXXX")
+  trap 'rm -rf "$work"' EXIT
+  log "kokkos: unpacking external/kokkos from the sdist"
+  tar -xzf "$tarball" -C "$work" "pykokkos-base-$PYKOKKOS_VERSION/external/kokkos"
+  src="$work/pykokkos-base-$PYKOKKOS_VERSION/external/kokkos"
+  [[ -f "$src/CMakeLists.txt" ]] || die "no external/kokkos in the sdist"
+  build="$work/build"
+  stage="$work/stage"
+  log "kokkos: configuring ${KOKKOS_OPTIONS[*]}"
+  cmake -S "$src" -B "$build" -G Ninja "${KOKKOS_OPTIONS[@]}" \
+    -DCMAKE_INSTALL_PREFIX="$prefix" > "$work/configure.log" 2>&1 ||
+    { tail -40 "$work/configure.log"; die "Kokkos configure failed"; }
+  log "kokkos: building with $JOBS jobs (about 2 minutes on 2 cores)"
+  cmake --build "$build" -j "$JOBS" > "$work/build.log" 2>&1 ||
+    { tail -40 "$work/build.log"; die "Kokkos build failed"; }
+  # Install into a staging copy, then swap it in, so that a build that is using the old prefix
+  # never sees a half-written one.
+  DESTDIR="$stage" cmake --install "$build" > "$work/install.log" 2>&1 ||
+    { tail -40 "$work/install.log"; die "Kokkos install failed"; }
+  kokkos_stamp > "$stage$prefix/.kdem-stamp"
+  mkdir -p "$(dirname "$prefix")"
+  if [[ -e "$prefix" ]]; then
+    mv "$prefix" "$work/old-prefix"
+  fi
+  mv "$stage$prefix" "$prefix"
+  rm -rf "$work"
+  trap - EXIT
+  log "kokkos: installed into $prefix"
+}
+
+step_kokkos() {
+  if [[ -n "$USER_KOKKOS" ]]; then
+    [[ -d "$USER_KOKKOS" ]] || die "Kokkos path $USER_KOKKOS does not exist"
+    USER_KOKKOS=$(cd "$USER_KOKKOS" && pwd)
+    if ! find "$USER_KOKKOS" -maxdepth 5 -name KokkosConfig.cmake 2>/dev/null | grep -q .; then
+      die "no KokkosConfig.cmake under $USER_KOKKOS (give the Kokkos install prefix)"
+    fi
+    KOKKOS_PREFIX=$USER_KOKKOS
+    log "kokkos: using your Kokkos at $KOKKOS_PREFIX (not building one)"
+    return 0
+  fi
+  KOKKOS_PREFIX=${KDEM_KOKKOS_PREFIX:-$CACHE/kokkos-$KOKKOS_VERSION-openmp}
+  if [[ -f "$KOKKOS_PREFIX/.kdem-stamp" ]] && [[ "$(cat "$KOKKOS_PREFIX/.kdem-stamp")" == "$(kokkos_stamp)" ]]; then
+    log "kokkos: $KOKKOS_PREFIX is up to date (stamp matches), reusing it"
+    return 0
+  fi
+  if [[ -e "$KOKKOS_PREFIX" ]]; then
+    log "kokkos: $KOKKOS_PREFIX has no matching stamp, rebuilding it"
+  else
+    log "kokkos: building Kokkos $KOKKOS_VERSION into $KOKKOS_PREFIX"
+  fi
+  local t0=$SECONDS
+  build_kokkos "$KOKKOS_PREFIX"
+  log "kokkos: done in $((SECONDS - t0)) s"
+}
+
+# ---------------------------------------------------------------------------------------------
+# 3. kdem
+# ---------------------------------------------------------------------------------------------
+cache_value() {  # cache_value BUILD_DIR VAR
+  sed -n "s/^$2:[A-Z]*=//p" "$1/CMakeCache.txt" 2>/dev/null | head -1
+}
+
+step_build() {
+  # Preset "release" builds in build/, every other preset NAME in build-NAME/ (CMakePresets.json).
+  local bdir="$ROOT/build"
+  [[ "$PRESET" == release ]] || bdir="$ROOT/build-$PRESET"
+  # A build dir made by hand with another generator or another Kokkos cannot be reused as is.
+  if [[ -f "$bdir/CMakeCache.txt" ]]; then
+    local gen kroot
+    gen=$(cache_value "$bdir" CMAKE_GENERATOR)
+    kroot=$(cache_value "$bdir" Kokkos_ROOT)
+    if [[ "$gen" != Ninja || "$kroot" != "$KOKKOS_PREFIX" ]]; then
+      log "kdem: $bdir was configured with generator '$gen' and Kokkos '$kroot': reconfiguring from scratch"
+      rm -rf "$bdir/CMakeCache.txt" "$bdir/CMakeFiles"
+    fi
+  fi
+  log "kdem: + Kokkos_ROOT=$KOKKOS_PREFIX cmake --preset $PRESET"
+  (cd "$ROOT" && Kokkos_ROOT="$KOKKOS_PREFIX" cmake --preset "$PRESET") ||
+    die "kdem configure failed"
+  log "kdem: + cmake --build --preset $PRESET -j $JOBS"
+  (cd "$ROOT" && cmake --build --preset "$PRESET" -j "$JOBS") || die "kdem build failed"
+  if [[ -x "$bdir/drivers/kdem" ]]; then
+    log "kdem: built ${bdir#"$ROOT"/}/drivers/kdem"
+  fi
+}
+
+if [[ $DO_APT -eq 1 ]]; then step_apt; else log "apt: skipped (--no-apt)"; fi
+step_kokkos
+if [[ $DO_BUILD -eq 1 ]]; then step_build; else log "kdem: build skipped (--no-build)"; fi
+log "done in ${SECONDS} s"
