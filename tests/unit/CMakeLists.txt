@@ -3,3 +3,5 @@
 #   kdem_add_test(test_scatter_race SOURCES test_scatter_race.cpp THREADS 2 LABELS threads)
 # See tests/CMakeLists.txt for all options.
 kdem_add_test(test_math_shim SOURCES test_math_shim.cpp)
+kdem_add_test(test_neighbor_list SOURCES test_neighbor_list.cpp)
+kdem_add_test(test_pipeline SOURCES test_pipeline.cpp THREADS 2 LABELS threads)
