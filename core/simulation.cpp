@@ -174,6 +174,7 @@ void Simulation::step() {
   half_kick();
   apply_group_motion();
   drift();
+  for (auto& s : stages_) s->post_drift(*this);
   if (needs_rebuild())
     rebuild();
   else
@@ -183,6 +184,7 @@ void Simulation::step() {
   apply_group_motion();
   ++step_;
   time_ += run_.dt;
+  for (auto& s : stages_) s->end_step(*this);
 }
 
 void Simulation::run(long n) {

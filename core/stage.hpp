@@ -24,6 +24,12 @@ class Stage {
   virtual void on_rebuild(Simulation&) {}
   // Add this stage's forces and torques to the grains.
   virtual void apply(Simulation&) = 0;
+  // Called every step right after the grains' drift, before the rebuild check: boundaries
+  // move here (walls: p += u dt, PHYSICS.md "Integration").
+  virtual void post_drift(Simulation&) {}
+  // Called at the end of every step, after the second half kick and the step/time increment:
+  // controllers update here (the wall servo sets the velocity for the next drift).
+  virtual void end_step(Simulation&) {}
   // Device bytes this stage holds (contact history, buffers).
   virtual std::size_t memory_bytes() const { return 0; }
   // Thermo columns: names are fixed over a run; values computed only when a row is due.
