@@ -37,8 +37,12 @@ struct Scene {
   ContactSettings contact;
   std::optional<DampingSettings> damping;  // absent = no damping stage
   GrainSet grains;           // tags 0..n-1 unless the source gave them
+  std::string grains_source;  // how the grains were made, for `kdem check` and logs
   std::vector<GroupSpec> groups;
   OutputSettings output;
+  // Where keys were given (dotted key -> "file:line:col" or "--set key=value"), for errors
+  // found after reading (build_simulation's dt check). Filled by the reader; may be empty.
+  std::map<std::string, std::string> locations;
 };
 
 }  // namespace kdem

@@ -1,0 +1,3 @@
+# The kdem command (build/drivers/kdem): kdem run | check | --help | --version.
+add_executable(kdem kdem.cpp)
+target_link_libraries(kdem PRIVATE kdem::kdem)

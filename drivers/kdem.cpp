@@ -1,0 +1,376 @@
+// The kdem command: kdem run | check | --help | --version (docs/scenes.md).
+// Exit status: 0 success, 2 bad input or usage (InputError), 3 numerical failure
+// (NumericalError), 1 anything else (an internal error: please report it).
+#include <Kokkos_Core.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "core/error.hpp"
+#include "core/kdem_config.hpp"
+#include "io/build_simulation.hpp"
+#include "io/number_format.hpp"
+#include "io/output_file.hpp"
+#include "io/progress.hpp"
+#include "io/scene_reader.hpp"
+#include "io/summary.hpp"
+#include "io/thermo_log.hpp"
+
+namespace {
+
+using namespace kdem;
+
+const char* usage_text =
+    "usage:\n"
+    "  kdem run SCENE.toml [--out DIR] [--set KEY=VALUE]... [--quiet] [--threads N]\n"
+    "  kdem check SCENE.toml [--set KEY=VALUE]... [--out DIR]\n"
+    "  kdem --help | --version\n";
+
+const char* help_text =
+    "kdem: discrete element simulations of granular materials (Kokkos).\n"
+    "\n"
+    "commands:\n"
+    "  run SCENE.toml     run the scene; writes DIR/thermo.csv and DIR/summary.json\n"
+    "  check SCENE.toml   validate the scene and print grains, critical time step, dt,\n"
+    "                     estimated memory and the stages that will run; runs no step\n"
+    "\n"
+    "options:\n"
+    "  --out DIR          output directory (relative to the current directory); default:\n"
+    "                     [output] dir, relative to the scene file (\"out\" next to it)\n"
+    "  --set KEY=VALUE    override a scene key by its dotted path, e.g. --set run.steps=100,\n"
+    "                     --set contact.kn=1e6, --set material[0].density=2600;\n"
+    "                     VALUE is a TOML value (a bare word is a string); repeatable\n"
+    "  --quiet, -q        no progress line on stderr\n"
+    "  --threads N        host threads (default: OMP_NUM_THREADS, else all cores)\n"
+    "  --restart FILE     continue from a checkpoint (not supported yet)\n"
+    "  --kokkos-...       passed to Kokkos (e.g. --kokkos-device-id=1)\n"
+    "  --help, -h         this text\n"
+    "  --version          version and build information\n"
+    "\n"
+    "exit status: 0 success, 2 bad input or usage, 3 numerical failure (NaN/Inf, overlap\n"
+    "limit, grain lost), 1 internal error. Errors are printed on stderr as \"kdem: error: ...\".\n"
+    "Scene format: docs/scenes.md.\n";
+
+struct Options {
+  std::string command;
+  std::string scene;
+  std::string out;
+  std::string restart;
+  std::vector<std::string> sets;
+  bool quiet = false;
+  int threads = 0;
+  std::vector<std::string> kokkos_args;
+};
+
+struct UsageError : InputError {
+  using InputError::InputError;
+};
+
+Options parse_args(int argc, char** argv) {
+  Options o;
+  std::vector<std::string> args(argv + 1, argv + argc);
+  auto value_of = [&](std::size_t& i, const std::string& flag) -> std::string {
+    const std::string& a = args[i];
+    if (a.size() > flag.size() && a.compare(0, flag.size() + 1, flag + "=") == 0) return a.substr(flag.size() + 1);
+    if (i + 1 >= args.size()) throw UsageError(flag + " needs a value");
+    return args[++i];
+  };
+  auto is_flag = [](const std::string& a, const std::string& flag) {
+    return a == flag || a.compare(0, flag.size() + 1, flag + "=") == 0;
+  };
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a == "--help" || a == "-h" || a == "help") {
+      o.command = "help";
+      return o;
+    }
+    if (a == "--version") {
+      o.command = "version";
+      return o;
+    }
+    if (a.rfind("--kokkos-", 0) == 0) {
+      o.kokkos_args.push_back(a);
+    } else if (is_flag(a, "--out")) {
+      o.out = value_of(i, "--out");
+      if (o.out.empty()) throw UsageError("--out needs a directory");
+    } else if (is_flag(a, "--set")) {
+      o.sets.push_back(value_of(i, "--set"));
+    } else if (is_flag(a, "--restart")) {
+      o.restart = value_of(i, "--restart");
+    } else if (is_flag(a, "--threads")) {
+      const std::string v = value_of(i, "--threads");
+      char* end = nullptr;
+      const long n = std::strtol(v.c_str(), &end, 10);
+      if (v.empty() || *end != '\0' || n <= 0 || n > 4096) throw UsageError("--threads expects a positive integer, got '" + v + "'");
+      o.threads = static_cast<int>(n);
+    } else if (a == "--quiet" || a == "-q") {
+      o.quiet = true;
+    } else if (!a.empty() && a[0] == '-') {
+      throw UsageError("unknown option '" + a + "'");
+    } else if (o.command.empty()) {
+      if (a != "run" && a != "check") throw UsageError("unknown command '" + a + "' (commands: run, check)");
+      o.command = a;
+    } else if (o.scene.empty()) {
+      o.scene = a;
+    } else {
+      throw UsageError("unexpected argument '" + a + "' (one scene file per command)");
+    }
+  }
+  if (o.command.empty()) throw UsageError("no command given");
+  if (o.scene.empty()) throw UsageError("kdem " + o.command + " needs a scene file");
+  if (o.command == "check" && !o.restart.empty()) throw UsageError("--restart is an option of kdem run");
+  return o;
+}
+
+std::string version_text() {
+  std::ostringstream os;
+  os << "kdem " << KDEM_VERSION << " (git " << KDEM_GIT_HASH << ")\n"
+     << "Kokkos " << KOKKOS_VERSION / 10000 << "." << (KOKKOS_VERSION / 100) % 100 << "." << KOKKOS_VERSION % 100
+     << ", default execution space " << Kokkos::DefaultExecutionSpace::name() << "\n"
+     << "optional: MPI " << (KDEM_HAVE_MPI ? "on" : "off") << ", HDF5 " << (KDEM_HAVE_HDF5 ? "on" : "off") << ", VTK "
+     << (KDEM_HAVE_VTK ? "on" : "off") << "\n";
+  return os.str();
+}
+
+std::string axis_list(const std::array<real, 3>& lo, const std::array<real, 3>& hi) {
+  std::string s = "[";
+  for (int d = 0; d < 3; ++d)
+    s += std::string(d ? ", " : "") + "[" + format_double(lo[d]) + ", " + format_double(hi[d]) + "]";
+  return s + "]";
+}
+
+const char* law_name(ContactLawKind k) {
+  switch (k) {
+    case ContactLawKind::hooke: return "hooke";
+    case ContactLawKind::hooke_no_history: return "hooke-no-history";
+    case ContactLawKind::hertz: return "hertz";
+    case ContactLawKind::hertz_mindlin: return "hertz-mindlin";
+  }
+  return "?";
+}
+
+std::string stage_list(const Simulation& sim) {
+  std::string s;
+  for (const auto& st : sim.stages()) s += (s.empty() ? "" : ", ") + st->name();
+  return s;
+}
+
+void print_scene_figures(std::ostream& os, const Scene& scene, const BuildReport& rep) {
+  const long steps = scene.run.steps;
+  os << "scene:               " << scene.source_path << "\n";
+  os << "grains:              " << rep.grains << " (" << scene.grains_source << ")\n";
+  os << "radius:              " << format_double(rep.radius_min) << " .. " << format_double(rep.radius_max) << " m\n";
+  os << "mass:                " << format_double(rep.mass_min) << " .. " << format_double(rep.mass_max) << " kg\n";
+  os << "materials:           ";
+  for (std::size_t i = 0; i < scene.materials.size(); ++i) os << (i ? ", " : "") << scene.materials[i].name;
+  os << "\n";
+  os << "box:                 " << axis_list(scene.domain.lo, scene.domain.hi) << " periodic ["
+     << (scene.domain.periodic[0] ? "x" : "-") << (scene.domain.periodic[1] ? "y" : "-")
+     << (scene.domain.periodic[2] ? "z" : "-") << "]\n";
+  double solid = 0;
+  for (real r : scene.grains.radius) solid += 4.0 / 3.0 * M_PI * r * r * r;
+  double vol = 1;
+  for (int d = 0; d < 3; ++d) vol *= scene.domain.hi[d] - scene.domain.lo[d];
+  os << "solid fraction:      " << format_double(std::round(solid / vol * 1e4) / 1e4) << " (of the box)\n";
+  os << "contact law:         " << law_name(scene.contact.law) << "\n";
+  os << "critical time step:  " << format_double(rep.critical.critical_dt) << " s (" << rep.critical.basis << ")\n";
+  os << "dt:                  " << format_double(rep.dt) << " s";
+  if (rep.dt_auto)
+    os << " (auto: " << format_double(scene.dt_safety) << " x critical)";
+  else
+    os << " (" << format_double(std::round(rep.dt / rep.critical.critical_dt * 1e4) / 1e4) << " x critical)";
+  os << "\n";
+  os << "steps:               " << steps << " (simulated time " << format_double(steps * rep.dt) << " s), thermo every "
+     << scene.run.thermo_every << " steps\n";
+  if (!scene.groups.empty()) {
+    os << "groups:              ";
+    for (std::size_t i = 0; i < scene.groups.size(); ++i)
+      os << (i ? ", " : "") << scene.groups[i].name << " (" << scene.groups[i].ids.size() << " grains)";
+    os << "\n";
+  }
+  for (const auto& n : rep.notes) os << "warning:             " << n << "\n";
+}
+
+using clock_type = std::chrono::steady_clock;
+double seconds_since(clock_type::time_point t0) {
+  return std::chrono::duration<double>(clock_type::now() - t0).count();
+}
+
+int cmd_check(const Options& o) {
+  Scene scene = read_scene(o.scene, o.sets);
+  if (!o.out.empty()) scene.output.dir = o.out;
+  BuildReport rep;
+  auto sim = build_simulation(scene, &rep);
+  sim->setup();  // ghosts, neighbour list, first forces: what the run allocates
+  print_scene_figures(std::cout, scene, rep);
+  std::cout << "stages:              " << stage_list(*sim) << "\n";
+  std::cout << "neighbour skin:       " << format_double(sim->skin()) << " m, interaction width "
+            << format_double(sim->interaction_width()) << " m\n";
+  std::cout << "estimated memory:    " << format_bytes(static_cast<double>(sim->memory_bytes()))
+            << " of simulation state after setup (" << format_double(std::round(static_cast<double>(sim->memory_bytes()) /
+                                                                                static_cast<double>(rep.grains)))
+            << " bytes per grain)\n";
+  std::cout << "thermo columns:      ";
+  const auto cols = sim->thermo_columns();
+  for (std::size_t i = 0; i < cols.size(); ++i) std::cout << (i ? "," : "") << cols[i];
+  std::cout << "\n";
+  std::cout << "output:              " << scene.output.dir << "/ (thermo.csv, summary.json)\n";
+  std::cout << "backend:             " << ExecSpace::name() << ", " << ExecSpace().concurrency() << " threads\n";
+  std::cout << "scene OK\n";
+  return 0;
+}
+
+int cmd_run(const Options& o) {
+  if (!o.restart.empty())
+    throw InputError("--restart " + o.restart + ": restarting from a checkpoint is not supported yet by this kdem version");
+  const auto t_start = clock_type::now();
+  Scene scene = read_scene(o.scene, o.sets);
+  if (!o.out.empty()) scene.output.dir = o.out;
+  BuildReport rep;
+  auto sim = build_simulation(scene, &rep);
+  const std::string dir = scene.output.dir;
+  make_output_dir(dir);
+  // A previous run's outputs must not pass for this run's if this one fails.
+  std::remove((dir + "/thermo.csv").c_str());
+  std::remove((dir + "/summary.json").c_str());
+  for (const auto& n : rep.notes) std::cerr << "kdem: warning: " << n << "\n";
+
+  const long steps = scene.run.steps;
+  const long every = scene.run.thermo_every;
+  if (!o.quiet)
+    std::cerr << "kdem: " << rep.grains << " grains, " << steps << " steps of " << format_double(rep.dt) << " s ("
+              << format_double(std::round(rep.dt / rep.critical.critical_dt * 1e4) / 1e4) << " x critical), " << ExecSpace::name() << " x"
+              << ExecSpace().concurrency() << ", output " << dir << "/\n";
+
+  RunSummary sum;
+  sum.scene = scene.source_path;
+  sum.kdem_version = KDEM_VERSION;
+  sum.git_hash = KDEM_GIT_HASH;
+  sum.backend = ExecSpace::name();
+  sum.threads = ExecSpace().concurrency();
+  sum.ranks = 1;
+  sum.grains = rep.grains;
+  sum.steps_requested = steps;
+  sum.dt = rep.dt;
+  sum.critical_dt = rep.critical.critical_dt;
+  sum.critical_dt_basis = rep.critical.basis;
+  for (const auto& st : sim->stages()) sum.stages.push_back(st->name());
+
+  ThermoLog log(dir, sim->thermo_columns());
+  clock_type::time_point t_loop = clock_type::now();
+  long first_step = 0;
+  auto fill_summary = [&]() {
+    sum.wall_seconds = seconds_since(t_loop);
+    sum.steps = sim->current_step() - first_step;
+    sum.particle_steps_per_second =
+        sum.wall_seconds > 0 ? static_cast<double>(sum.steps) * static_cast<double>(rep.grains) / sum.wall_seconds : 0.0;
+    sum.peak_memory_bytes = peak_rss_bytes();
+    sum.simulation_memory_bytes = static_cast<std::int64_t>(sim->memory_bytes());
+    sum.rebuilds = sim->rebuild_count();
+    sum.final_thermo = log.last_row();
+  };
+  try {
+    sim->setup();
+    first_step = sim->current_step();
+    log.write(sim->thermo_values());
+    sum.setup_seconds = seconds_since(t_start);
+    Progress progress(first_step, steps, rep.grains, !o.quiet);
+    t_loop = clock_type::now();
+    while (sim->current_step() < steps) {
+      sim->step();
+      const long s = sim->current_step();
+      if (s % every == 0 || s == steps) log.write(sim->thermo_values());
+      progress.update(s);
+    }
+    Kokkos::fence();
+    progress.finish(sim->current_step());
+  } catch (const NumericalError& e) {
+    // Keep the rows up to the failure and say what happened in the summary (docs/scenes.md).
+    fill_summary();
+    sum.status = "numerical_error";
+    sum.error = e.what();
+    log.finish();
+    write_summary(dir + "/summary.json", sum);
+    if (!o.quiet) std::cerr << "\n";
+    throw;
+  } catch (const InputError&) {
+    log.abandon();  // the run never started (e.g. the box is too small for the grains)
+    throw;
+  }
+  fill_summary();
+  log.finish();
+  write_summary(dir + "/summary.json", sum);
+  std::printf("kdem: %ld grains x %ld steps in %.3g s (%.3g grain-steps/s); wrote %s/thermo.csv (%ld rows), %s/summary.json\n",
+              static_cast<long>(rep.grains), sum.steps, sum.wall_seconds, sum.particle_steps_per_second, dir.c_str(),
+              log.rows(), dir.c_str());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options opts;
+  try {
+    opts = parse_args(argc, argv);
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "kdem: error: %s\n%s", e.what(), usage_text);
+    return InputError::exit_code;
+  }
+  if (opts.command == "help") {
+    std::fputs(usage_text, stdout);
+    std::fputs("\n", stdout);
+    std::fputs(help_text, stdout);
+    return 0;
+  }
+  if (opts.command == "version") {
+    std::fputs(version_text().c_str(), stdout);
+    return 0;
+  }
+
+  // Kokkos gets only its own arguments (it would also answer --help). Threads: --threads, else
+  // OMP_NUM_THREADS (read by the OpenMP runtime), else all cores. OMP_PROC_BIND unset means no
+  // binding for libgomp (it reads the environment at load time); say so to Kokkos too, which
+  // otherwise prints a warning on every run.
+  if (!std::getenv("OMP_PROC_BIND")) setenv("OMP_PROC_BIND", "false", 0);
+  std::vector<std::string> kargs_s = {argv[0]};
+  for (const auto& a : opts.kokkos_args) kargs_s.push_back(a);
+  if (opts.threads > 0) {
+#if KOKKOS_VERSION >= 40000
+    kargs_s.push_back("--kokkos-num-threads=" + std::to_string(opts.threads));
+#else
+    kargs_s.push_back("--kokkos-threads=" + std::to_string(opts.threads));
+#endif
+  }
+  std::vector<char*> kargv;
+  for (auto& s : kargs_s) kargv.push_back(s.data());
+  kargv.push_back(nullptr);
+  int kargc = static_cast<int>(kargs_s.size());
+
+  int rc = 0;
+  Kokkos::initialize(kargc, kargv.data());
+  try {
+    rc = opts.command == "run" ? cmd_run(opts) : cmd_check(opts);
+  } catch (const InputError& e) {
+    std::fflush(stdout);
+    std::fprintf(stderr, "kdem: error: %s\n", e.what());
+    rc = InputError::exit_code;
+  } catch (const NumericalError& e) {
+    std::fflush(stdout);
+    std::fprintf(stderr, "kdem: error: %s\n", e.what());
+    rc = NumericalError::exit_code;
+  } catch (const std::exception& e) {
+    std::fflush(stdout);
+    std::fprintf(stderr, "kdem: error: internal error: %s (please report it)\n", e.what());
+    rc = 1;
+  }
+  Kokkos::finalize();
+  return rc;
+}

@@ -1,0 +1,39 @@
+# Scene reader, grain sources (generator, CSV), thermo log, summary, progress, and the
+# scene -> Simulation builder.
+#
+# toml++ is used header-only inside scene_reader.cpp only (TOML_HEADER_ONLY=1), so kdem_io has
+# no link-time or exported package dependency on it: only its headers are needed at build time
+# (Debian: libtomlplusplus-dev; or set KDEM_TOMLPLUSPLUS_INCLUDE_DIR to any toml++ v3 checkout).
+find_path(KDEM_TOMLPLUSPLUS_INCLUDE_DIR toml++/toml.h
+  DOC "Directory that holds toml++/toml.h (toml++ v3, header-only use)")
+if(NOT KDEM_TOMLPLUSPLUS_INCLUDE_DIR)
+  message(FATAL_ERROR "toml++ headers not found (toml++/toml.h): install libtomlplusplus-dev "
+                      "(scripts/setup.sh does) or set KDEM_TOMLPLUSPLUS_INCLUDE_DIR")
+endif()
+
+add_library(kdem_io
+  number_format.cpp
+  json_writer.cpp
+  output_file.cpp
+  grain_sources.cpp
+  scene_reader.cpp
+  build_simulation.cpp
+  thermo_log.cpp
+  summary.cpp
+  progress.cpp
+)
+add_library(kdem::io ALIAS kdem_io)
+target_include_directories(kdem_io PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:include/kdem>)
+# toml++ is private to scene_reader.cpp. Its directory is added only when it is not one the
+# compiler searches anyway (-isystem /usr/include breaks the C++ headers' #include_next).
+set_source_files_properties(scene_reader.cpp PROPERTIES COMPILE_DEFINITIONS "TOML_HEADER_ONLY=1")
+if(NOT KDEM_TOMLPLUSPLUS_INCLUDE_DIR IN_LIST CMAKE_CXX_IMPLICIT_INCLUDE_DIRECTORIES)
+  set_source_files_properties(scene_reader.cpp PROPERTIES INCLUDE_DIRECTORIES "${KDEM_TOMLPLUSPLUS_INCLUDE_DIR}")
+endif()
+target_compile_features(kdem_io PUBLIC cxx_std_17)
+if(TARGET kdem_boundary)
+  target_link_libraries(kdem_io PUBLIC kdem::boundary)
+endif()
+target_link_libraries(kdem_io PUBLIC kdem::contact)

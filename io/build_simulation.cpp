@@ -1,0 +1,121 @@
+#include "io/build_simulation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "core/error.hpp"
+#include "core/math.hpp"
+#include "io/number_format.hpp"
+
+namespace kdem {
+
+namespace {
+
+std::string location_of(const Scene& s, const std::string& key) {
+  auto it = s.locations.find(key);
+  if (it != s.locations.end()) return it->second;
+  return s.source_path.empty() ? std::string("scene") : s.source_path;
+}
+
+// Errors from the contact layer name the key but not the file: add it.
+[[noreturn]] void rethrow_with_file(const Scene& s, const InputError& e, const char* key = "contact.law") {
+  const std::string at = location_of(s, key);
+  throw InputError(at + ": " + e.what());
+}
+
+}  // namespace
+
+BuildReport time_step_report(const Scene& scene) {
+  BuildReport rep;
+  const GrainSet& g = scene.grains;
+  rep.grains = static_cast<long>(g.size());
+  if (g.size() == 0) throw InputError(location_of(scene, "grains") + ": grains: the scene has no grains");
+  rep.radius_min = std::numeric_limits<real>::infinity();
+  rep.mass_min = std::numeric_limits<real>::infinity();
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    const int m = g.material[i];
+    if (m < 0 || m >= static_cast<int>(scene.materials.size()))
+      throw InputError(location_of(scene, "grains") + ": grain " + std::to_string(i) + ": material index " +
+                       std::to_string(m) + " out of range");
+    const real r = g.radius[i];
+    const real mass = scene.materials[static_cast<std::size_t>(m)].density * (4.0 / 3.0) * math::pi * r * r * r;
+    rep.radius_min = std::min(rep.radius_min, r);
+    rep.radius_max = std::max(rep.radius_max, r);
+    rep.mass_min = std::min(rep.mass_min, mass);
+    rep.mass_max = std::max(rep.mass_max, mass);
+  }
+  try {
+    rep.critical = critical_time_step(scene.contact, scene.materials, rep.radius_min, rep.mass_min);
+  } catch (const InputError& e) {
+    rethrow_with_file(scene, e);
+  }
+  rep.dt_auto = scene.dt_auto;
+  if (scene.dt_auto) {
+    rep.dt = scene.dt_safety * rep.critical.critical_dt;
+  } else {
+    rep.dt = scene.run.dt;
+    if (rep.dt > rep.critical.critical_dt) {
+      if (!scene.force_dt)
+        throw InputError(location_of(scene, "run.dt") + ": run.dt: " + format_double(rep.dt) +
+                         " s is above the critical time step " + format_double(rep.critical.critical_dt) + " s (" +
+                         rep.critical.basis + "); use dt = \"auto\" (dt_safety x critical, dt_safety = " +
+                         format_double(scene.dt_safety) + ") or a smaller dt, or force it with run.force_dt = true");
+      rep.dt_above_critical = true;
+      rep.notes.push_back("dt " + format_double(rep.dt) + " s is above the critical time step " +
+                          format_double(rep.critical.critical_dt) + " s (forced by run.force_dt)");
+    }
+  }
+  if (!(rep.dt > 0) || !std::isfinite(rep.dt))
+    throw InputError(location_of(scene, "run.dt") + ": run.dt: the time step is not a positive number (" +
+                     format_double(rep.dt) + ")");
+  return rep;
+}
+
+std::unique_ptr<Simulation> build_simulation(const Scene& scene, BuildReport* report) {
+  BuildReport rep = time_step_report(scene);
+  RunSettings run = scene.run;
+  run.dt = rep.dt;
+  auto sim = std::make_unique<Simulation>(scene.domain, run);
+
+  std::vector<real> densities;
+  for (const auto& m : scene.materials) densities.push_back(m.density);
+  load_grains(sim->particles(), scene.grains, densities);
+
+  for (const GroupSpec& gs : scene.groups) {
+    GroupMotion gm;
+    gm.name = gs.name;
+    if (gs.fixed) {
+      gm.set_velocity = true;
+      gm.velocity = Vec3{0, 0, 0};
+      gm.set_angular_velocity = true;
+      gm.angular_velocity = Vec3{0, 0, 0};
+    }
+    if (gs.velocity) {
+      gm.set_velocity = true;
+      gm.velocity = *gs.velocity;
+    }
+    if (gs.angular_velocity) {
+      gm.set_angular_velocity = true;
+      gm.angular_velocity = *gs.angular_velocity;
+    }
+    sim->add_group(gm, gs.ids);  // the bit is the group's index
+  }
+
+  try {
+    sim->add_stage(make_pair_stage(scene.contact, scene.materials));
+  } catch (const InputError& e) {
+    rethrow_with_file(scene, e);
+  }
+  if (scene.damping) {
+    try {
+      if (auto d = make_damping_stage(*scene.damping)) sim->add_stage(std::move(d));
+    } catch (const InputError& e) {
+      rethrow_with_file(scene, e, "damping");
+    }
+  }
+  if (report) *report = rep;
+  return sim;
+}
+
+}  // namespace kdem

@@ -1,0 +1,806 @@
+// The TOML scene reader. toml++ is used header-only here (this translation unit only), so the
+// kdem libraries carry no link or package dependency on it.
+#include "io/scene_reader.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <set>
+#include <sstream>
+
+#ifndef TOML_HEADER_ONLY
+#define TOML_HEADER_ONLY 1
+#endif
+#include <toml++/toml.h>
+
+#include "core/error.hpp"
+#include "io/grain_sources.hpp"
+#include "io/number_format.hpp"
+
+namespace kdem {
+
+namespace {
+
+std::string join_key(const std::string& prefix, const std::string& key) {
+  return prefix.empty() ? key : prefix + "." + key;
+}
+
+std::string list_names(std::initializer_list<const char*> names) {
+  std::string s;
+  for (const char* n : names) s += (s.empty() ? "" : ", ") + std::string(n);
+  return s;
+}
+
+std::string trim(const std::string& s) {
+  std::size_t a = 0, b = s.size();
+  while (a < b && std::isspace(static_cast<unsigned char>(s[a]))) ++a;
+  while (b > a && std::isspace(static_cast<unsigned char>(s[b - 1]))) --b;
+  return s.substr(a, b - a);
+}
+
+// A short TOML rendering of a value for "got ..." in messages.
+std::string describe(const toml::node& n) {
+  if (n.is_table()) return "a table";
+  std::ostringstream os;
+  n.visit([&](auto&& v) { os << v; });
+  std::string s = os.str();
+  for (char& c : s)
+    if (c == '\n') c = ' ';
+  if (s.size() > 60) s = s.substr(0, 57) + "...";
+  if (n.is_array()) return "the array " + s;
+  return s;
+}
+
+struct Section {
+  const toml::table* tbl = nullptr;
+  std::string path;  // dotted key of this table ("" = the root)
+};
+
+class Reader {
+ public:
+  Reader(std::string file) : file_(std::move(file)) {
+    dir_ = std::filesystem::path(file_).parent_path();
+  }
+
+  // ---- locations and errors -----------------------------------------------------------
+  std::string where(const toml::node* n, const toml::source_region* src = nullptr) const {
+    if (n) {
+      auto it = origin_.find(n);
+      if (it != origin_.end()) return it->second;
+    }
+    const toml::source_region& r = src ? *src : (n ? n->source() : no_source_);
+    if (r.begin.line > 0) return file_ + ":" + std::to_string(r.begin.line) + ":" + std::to_string(r.begin.column);
+    return file_;
+  }
+  [[noreturn]] void fail(const toml::node* n, const std::string& key, const std::string& msg,
+                         const toml::source_region* src = nullptr) const {
+    throw InputError(where(n, src) + ": " + key + ": " + msg);
+  }
+  [[noreturn]] void fail_missing(const Section& s, const std::string& key, const std::string& what) const {
+    // A missing key is reported at its table's header ([run] line); for the root, the file.
+    const toml::node* at = s.path.empty() ? nullptr : s.tbl;
+    throw InputError(where(at) + ": " + join_key(s.path, key) + ": " + what);
+  }
+
+  // ---- overrides ------------------------------------------------------------------------
+  void mark_origin(const toml::node* n, const std::string& origin) {
+    origin_[n] = origin;
+    if (auto* t = n->as_table())
+      for (auto&& kv : *t) mark_origin(&kv.second, origin);
+    if (auto* a = n->as_array())
+      for (auto& e : *a) mark_origin(&e, origin);
+  }
+
+  void apply_override(toml::table& root, const std::string& text) {
+    const std::string origin = "--set " + text;
+    const auto eq = text.find('=');
+    if (eq == std::string::npos || eq == 0)
+      throw InputError(origin + ": expected key=value with a dotted key, e.g. --set run.steps=100");
+    const std::string key = trim(text.substr(0, eq));
+    const std::string value = trim(text.substr(eq + 1));
+    // Segments: names, [N] indices, or all-digit names (material.0.density).
+    struct Seg {
+      std::string name;
+      long index = -1;
+    };
+    std::vector<Seg> segs;
+    {
+      std::string cur;
+      auto flush = [&](bool required) {
+        if (cur.empty()) {
+          if (required) throw InputError(origin + ": malformed key '" + key + "'");
+          return;
+        }
+        const bool digits = std::all_of(cur.begin(), cur.end(), [](char c) { return c >= '0' && c <= '9'; });
+        segs.push_back(digits ? Seg{cur, std::stol(cur)} : Seg{cur, -1});
+        cur.clear();
+      };
+      for (std::size_t i = 0; i < key.size(); ++i) {
+        const char c = key[i];
+        if (c == '.') {
+          flush(segs.empty() || key[i - 1] != ']');
+        } else if (c == '[') {
+          flush(true);
+          const auto close = key.find(']', i);
+          if (close == std::string::npos) throw InputError(origin + ": malformed key '" + key + "'");
+          const std::string idx = key.substr(i + 1, close - i - 1);
+          if (idx.empty() || !std::all_of(idx.begin(), idx.end(), [](char d) { return d >= '0' && d <= '9'; }))
+            throw InputError(origin + ": malformed index in key '" + key + "'");
+          segs.push_back(Seg{idx, std::stol(idx)});
+          i = close;
+        } else {
+          cur += c;
+        }
+      }
+      flush(key.back() != ']');
+    }
+    if (segs.empty()) throw InputError(origin + ": empty key");
+    // The value, parsed as TOML; a bare word that is not TOML is a string (--set output.dir=run1).
+    toml::table holder;
+    try {
+      const std::string doc = "v = " + value;
+      holder = toml::parse(std::string_view(doc), std::string_view("--set"));
+    } catch (const toml::parse_error&) {
+      holder = toml::table{};
+      holder.insert_or_assign("v", value);
+    }
+    toml::node* newval = holder.get("v");
+    if (!newval) {  // "v = 1 \n w = 2" style injections
+      holder = toml::table{};
+      holder.insert_or_assign("v", value);
+      newval = holder.get("v");
+    }
+    if (holder.size() != 1) throw InputError(origin + ": the value must be a single TOML value");
+
+    toml::node* cur = &root;
+    std::string path;
+    for (std::size_t k = 0; k < segs.size(); ++k) {
+      const Seg& s = segs[k];
+      const bool last = k + 1 == segs.size();
+      path = s.index >= 0 ? path + "[" + s.name + "]" : join_key(path, s.name);
+      if (s.index >= 0 && cur->is_array()) {
+        toml::array& arr = *cur->as_array();
+        if (static_cast<std::size_t>(s.index) >= arr.size())
+          throw InputError(origin + ": " + path + ": index out of range (the array has " +
+                           std::to_string(arr.size()) + " elements)");
+        if (last) {
+          newval->visit([&](auto&& v) { arr.replace(arr.cbegin() + s.index, std::move(v)); });
+          mark_origin(arr.get(static_cast<std::size_t>(s.index)), origin);
+          return;
+        }
+        cur = arr.get(static_cast<std::size_t>(s.index));
+        continue;
+      }
+      toml::table* tbl = cur->as_table();
+      if (!tbl) throw InputError(origin + ": " + path + ": cannot set a key inside " + describe(*cur));
+      if (last) {
+        newval->visit([&](auto&& v) { tbl->insert_or_assign(s.name, std::move(v)); });
+        mark_origin(tbl->get(s.name), origin);
+        return;
+      }
+      toml::node* child = tbl->get(s.name);
+      if (!child) {
+        tbl->insert_or_assign(s.name, toml::table{});
+        child = tbl->get(s.name);
+        mark_origin(child, origin);
+      }
+      cur = child;
+    }
+  }
+
+  // ---- typed access -----------------------------------------------------------------------
+  const toml::node* get(const Section& s, const char* key) const { return s.tbl->get(key); }
+
+  void check_keys(const Section& s, std::initializer_list<const char*> allowed,
+                  std::initializer_list<const char*> later = {}) const {
+    for (auto&& kv : *s.tbl) {
+      const std::string k(kv.first.str());
+      if (std::find_if(allowed.begin(), allowed.end(), [&](const char* a) { return k == a; }) != allowed.end())
+        continue;
+      const std::string dotted = join_key(s.path, k);
+      if (std::find_if(later.begin(), later.end(), [&](const char* a) { return k == a; }) != later.end())
+        fail(&kv.second, dotted, "not supported yet by this kdem version (planned); remove it to run");
+      if (s.path.empty())
+        fail(&kv.second, dotted, "unknown section; allowed: " + list_names(allowed), &kv.first.source());
+      fail(&kv.second, dotted, "unknown key; allowed: " + list_names(allowed), &kv.first.source());
+    }
+  }
+
+  Section table(const Section& parent, const char* key, bool required) const {
+    const toml::node* n = get(parent, key);
+    const std::string dotted = join_key(parent.path, key);
+    if (!n) {
+      if (required) fail_missing(parent, key, parent.path.empty() ? "required section missing" : "required key missing");
+      return {};
+    }
+    if (!n->is_table()) fail(n, dotted, "expected a table ([" + dotted + "] or { ... }), got " + describe(*n));
+    return {n->as_table(), dotted};
+  }
+
+  double number(const toml::node& n, const std::string& key) const {
+    if (auto* i = n.as_integer()) return static_cast<double>(i->get());
+    if (auto* f = n.as_floating_point()) {
+      if (!std::isfinite(f->get())) fail(&n, key, "expected a finite number, got " + describe(n));
+      return f->get();
+    }
+    fail(&n, key, "expected a number, got " + describe(n));
+  }
+  double positive(const toml::node& n, const std::string& key) const {
+    const double v = number(n, key);
+    if (!(v > 0)) fail(&n, key, "expected a positive number, got " + describe(n));
+    return v;
+  }
+  double non_negative(const toml::node& n, const std::string& key) const {
+    const double v = number(n, key);
+    if (!(v >= 0)) fail(&n, key, "expected a number >= 0, got " + describe(n));
+    return v;
+  }
+  long long integer(const toml::node& n, const std::string& key) const {
+    if (auto* i = n.as_integer()) return i->get();
+    if (auto* f = n.as_floating_point()) {  // steps = 2e4
+      const double v = f->get();
+      if (std::isfinite(v) && v == std::floor(v) && std::fabs(v) < 9.0e15) return static_cast<long long>(v);
+    }
+    fail(&n, key, "expected an integer, got " + describe(n));
+  }
+  bool boolean(const toml::node& n, const std::string& key) const {
+    if (auto* b = n.as_boolean()) return b->get();
+    fail(&n, key, "expected true or false, got " + describe(n));
+  }
+  std::string string(const toml::node& n, const std::string& key) const {
+    if (auto* s = n.as_string()) return s->get();
+    fail(&n, key, "expected a string, got " + describe(n));
+  }
+  const toml::array& array(const toml::node& n, const std::string& key, const std::string& what) const {
+    if (auto* a = n.as_array()) return *a;
+    fail(&n, key, "expected " + what + ", got " + describe(n));
+  }
+  Vec3 vec3(const toml::node& n, const std::string& key) const {
+    const auto* a = n.as_array();
+    if (!a || a->size() != 3) fail(&n, key, "expected an array of 3 numbers, got " + describe(n));
+    Vec3 v;
+    v.x = number(*a->get(0), key + "[0]");
+    v.y = number(*a->get(1), key + "[1]");
+    v.z = number(*a->get(2), key + "[2]");
+    return v;
+  }
+  std::string choice(const toml::node& n, const std::string& key, std::initializer_list<const char*> options) const {
+    const std::string v = string(n, key);
+    for (const char* o : options)
+      if (v == o) return v;
+    fail(&n, key, "expected one of " + list_names(options) + ", got \"" + v + "\"");
+  }
+
+  std::string resolve(const std::string& p) const {
+    std::filesystem::path fp(p);
+    if (fp.is_absolute() || dir_.empty()) return fp.lexically_normal().string();
+    return (dir_ / fp).lexically_normal().string();
+  }
+
+  // ---- sections ---------------------------------------------------------------------------
+  void read(const toml::table& root, Scene& s);
+
+ private:
+  void read_run(const Section& sec, Scene& s);
+  void read_domain(const Section& sec, Scene& s);
+  void read_materials(const toml::node& n, Scene& s);
+  void read_contact(const Section& sec, Scene& s);
+  void read_damping(const Section& sec, Scene& s);
+  void read_grains(const Section& sec, Scene& s);
+  void read_generate(const toml::node& n, const std::string& key, Scene& s, int material);
+  void read_groups(const toml::node& n, Scene& s);
+  void read_output(const Section& sec, Scene& s);
+  int material_index(const Scene& s, const toml::node& n, const std::string& key) const;
+
+  std::string file_;
+  std::filesystem::path dir_;
+  std::map<const toml::node*, std::string> origin_;
+  toml::source_region no_source_{};
+  bool thermo_every_given_ = false;
+};
+
+// ---------------------------------------------------------------------------------------------
+
+void Reader::read(const toml::table& root, Scene& s) {
+  const Section top{&root, ""};
+  check_keys(top, {"run", "domain", "material", "contact", "damping", "grains", "group", "output"},
+             {"bond", "wall", "membrane", "phase"});
+  read_run(table(top, "run", true), s);
+  read_domain(table(top, "domain", true), s);
+  const toml::node* mats = root.get("material");
+  if (!mats) fail_missing(top, "material", "required section missing: add at least one [[material]]");
+  read_materials(*mats, s);
+  read_contact(table(top, "contact", true), s);
+  if (const Section d = table(top, "damping", false); d.tbl) read_damping(d, s);
+  read_grains(table(top, "grains", true), s);
+  if (const toml::node* g = root.get("group")) read_groups(*g, s);
+  s.output.dir = resolve("out");
+  if (const Section o = table(top, "output", false); o.tbl) read_output(o, s);
+}
+
+void Reader::read_run(const Section& sec, Scene& s) {
+  check_keys(sec, {"dt", "steps", "thermo_every", "seed", "skin", "dt_safety", "force_dt"});
+  RunSettings& r = s.run;
+  const std::string p = sec.path;
+  if (const toml::node* n = get(sec, "dt")) {
+    s.locations["run.dt"] = where(n);
+    if (n->is_string()) {
+      if (string(*n, p + ".dt") != "auto") fail(n, p + ".dt", "expected a positive number or \"auto\", got " + describe(*n));
+      s.dt_auto = true;
+    } else {
+      const double v = number(*n, p + ".dt");
+      if (!(v > 0)) fail(n, p + ".dt", "expected a positive number or \"auto\", got " + describe(*n));
+      r.dt = v;
+      s.dt_auto = false;
+    }
+  } else {
+    s.dt_auto = true;
+  }
+  const toml::node* st = get(sec, "steps");
+  if (!st) fail_missing(sec, "steps", "required key missing (number of time steps)");
+  const long long steps = integer(*st, p + ".steps");
+  if (steps < 0) fail(st, p + ".steps", "expected an integer >= 0, got " + describe(*st));
+  r.steps = static_cast<long>(steps);
+  if (const toml::node* n = get(sec, "thermo_every")) {
+    const long long t = integer(*n, p + ".thermo_every");
+    if (t <= 0) fail(n, p + ".thermo_every", "expected a positive integer, got " + describe(*n));
+    r.thermo_every = static_cast<int>(std::min<long long>(t, 2000000000LL));
+    thermo_every_given_ = true;
+  } else {
+    r.thermo_every = static_cast<int>(std::max<long>(1, std::min<long>(r.steps / 100, 2000000000L)));
+  }
+  if (const toml::node* n = get(sec, "seed")) {
+    const long long v = integer(*n, p + ".seed");
+    if (v < 0) fail(n, p + ".seed", "expected an integer >= 0, got " + describe(*n));
+    r.seed = static_cast<std::uint64_t>(v);
+  }
+  if (const toml::node* n = get(sec, "skin")) r.skin = positive(*n, p + ".skin");
+  if (const toml::node* n = get(sec, "dt_safety")) {
+    const double v = number(*n, p + ".dt_safety");
+    if (!(v > 0 && v <= 1)) fail(n, p + ".dt_safety", "expected a number in (0, 1], got " + describe(*n));
+    s.dt_safety = v;
+  }
+  if (const toml::node* n = get(sec, "force_dt")) s.locations["run.force_dt"] = where(n);
+  if (const toml::node* n = get(sec, "force_dt")) s.force_dt = boolean(*n, p + ".force_dt");
+}
+
+void Reader::read_domain(const Section& sec, Scene& s) {
+  check_keys(sec, {"box", "periodic", "gravity"});
+  DomainSettings& d = s.domain;
+  const toml::node* b = get(sec, "box");
+  if (!b) fail_missing(sec, "box", "required key missing: box = [[x0, x1], [y0, y1], [z0, z1]]");
+  const toml::array* a = b->as_array();
+  if (!a || a->size() != 3) fail(b, "domain.box", "expected [[x0, x1], [y0, y1], [z0, z1]], got " + describe(*b));
+  for (int k = 0; k < 3; ++k) {
+    const std::string key = "domain.box[" + std::to_string(k) + "]";
+    const toml::array* r = a->get(static_cast<std::size_t>(k))->as_array();
+    if (!r || r->size() != 2)
+      fail(a->get(static_cast<std::size_t>(k)), key, "expected [lo, hi], got " + describe(*a->get(static_cast<std::size_t>(k))));
+    d.lo[k] = number(*r->get(0), key + "[0]");
+    d.hi[k] = number(*r->get(1), key + "[1]");
+    if (!(d.hi[k] > d.lo[k]))
+      fail(r, key, "the upper bound must be above the lower bound, got " + describe(*r));
+  }
+  if (const toml::node* n = get(sec, "periodic")) {
+    if (n->is_boolean()) {
+      const bool v = boolean(*n, "domain.periodic");
+      d.periodic = {v, v, v};
+    } else {
+      const toml::array* pa = n->as_array();
+      if (!pa || pa->size() != 3) fail(n, "domain.periodic", "expected [bool, bool, bool] (x, y, z), got " + describe(*n));
+      for (int k = 0; k < 3; ++k)
+        d.periodic[k] = boolean(*pa->get(static_cast<std::size_t>(k)), "domain.periodic[" + std::to_string(k) + "]");
+    }
+  }
+  if (const toml::node* n = get(sec, "gravity")) d.gravity = vec3(*n, "domain.gravity");
+}
+
+void Reader::read_materials(const toml::node& n, Scene& s) {
+  const toml::array* arr = n.as_array();
+  if (!arr || !arr->is_array_of_tables() || arr->empty())
+    fail(&n, "material", "expected an array of tables: write each material as a [[material]] section");
+  for (std::size_t i = 0; i < arr->size(); ++i) {
+    const Section sec{arr->get(i)->as_table(), "material[" + std::to_string(i) + "]"};
+    check_keys(sec, {"name", "density", "shear_modulus", "youngs_modulus", "poisson_ratio", "friction", "restitution"});
+    Material m;
+    const std::string p = sec.path;
+    const toml::node* name = get(sec, "name");
+    if (!name) fail_missing(sec, "name", "required key missing");
+    m.name = string(*name, p + ".name");
+    if (m.name.empty()) fail(name, p + ".name", "must not be empty");
+    for (const auto& other : s.materials)
+      if (other.name == m.name) fail(name, p + ".name", "material \"" + m.name + "\" is defined twice");
+    const toml::node* dens = get(sec, "density");
+    if (!dens) fail_missing(sec, "density", "required key missing (kg/m^3)");
+    m.density = positive(*dens, p + ".density");
+    const toml::node* G = get(sec, "shear_modulus");
+    const toml::node* E = get(sec, "youngs_modulus");
+    const toml::node* nu = get(sec, "poisson_ratio");
+    if (G && E) fail(E, p + ".youngs_modulus", "give shear_modulus or youngs_modulus, not both");
+    if (nu) {
+      m.poisson_ratio = number(*nu, p + ".poisson_ratio");
+      if (!(m.poisson_ratio > -1 && m.poisson_ratio < 0.5))
+        fail(nu, p + ".poisson_ratio", "expected a number in (-1, 0.5), got " + describe(*nu));
+    }
+    if (G || E) {
+      if (!nu) fail_missing(sec, "poisson_ratio", "required with " + std::string(G ? "shear_modulus" : "youngs_modulus"));
+      if (G) {
+        m.shear_modulus = positive(*G, p + ".shear_modulus");
+        m.youngs_modulus = 2 * m.shear_modulus * (1 + m.poisson_ratio);
+      } else {
+        m.youngs_modulus = positive(*E, p + ".youngs_modulus");
+        m.shear_modulus = m.youngs_modulus / (2 * (1 + m.poisson_ratio));
+      }
+    }
+    const toml::node* mu = get(sec, "friction");
+    if (!mu) fail_missing(sec, "friction", "required key missing (Coulomb coefficient, >= 0)");
+    m.friction = non_negative(*mu, p + ".friction");
+    if (const toml::node* e = get(sec, "restitution")) {
+      m.restitution = number(*e, p + ".restitution");
+      if (!(m.restitution > 0 && m.restitution <= 1))
+        fail(e, p + ".restitution", "expected a number in (0, 1], got " + describe(*e));
+    }
+    s.materials.push_back(m);
+  }
+}
+
+int Reader::material_index(const Scene& s, const toml::node& n, const std::string& key) const {
+  const std::string name = string(n, key);
+  for (std::size_t i = 0; i < s.materials.size(); ++i)
+    if (s.materials[i].name == name) return static_cast<int>(i);
+  std::string names;
+  for (const auto& m : s.materials) names += (names.empty() ? "\"" : ", \"") + m.name + "\"";
+  fail(&n, key, "no material named \"" + name + "\" (defined: " + names + ")");
+}
+
+void Reader::read_contact(const Section& sec, Scene& s) {
+  check_keys(sec, {"law", "kn", "kt", "gamma_n", "gamma_t", "friction"});
+  ContactSettings& c = s.contact;
+  const toml::node* law = get(sec, "law");
+  if (!law) fail_missing(sec, "law", "required key missing: hooke, hertz or hertz-mindlin");
+  const std::string l = choice(*law, "contact.law", {"hooke", "hooke-no-history", "hertz", "hertz-mindlin"});
+  c.law = l == "hooke"              ? ContactLawKind::hooke
+          : l == "hooke-no-history" ? ContactLawKind::hooke_no_history
+          : l == "hertz"            ? ContactLawKind::hertz
+                                    : ContactLawKind::hertz_mindlin;
+  s.locations["contact.law"] = where(law);
+  const bool spring = c.law != ContactLawKind::hertz_mindlin;
+  for (const char* k : {"kn", "kt", "gamma_n", "gamma_t"}) {
+    const toml::node* n = get(sec, k);
+    const std::string key = std::string("contact.") + k;
+    if (!spring) {
+      if (n) fail(n, key, "not used by law \"hertz-mindlin\" (its stiffness comes from the materials' elastic "
+                          "constants; damping is the [damping] section)");
+      continue;
+    }
+    const bool stiffness = k[0] == 'k';
+    if (!n) {
+      if (stiffness) fail_missing(sec, k, std::string("required key missing for law \"") + l + "\" (" +
+                                              (k[1] == 'n' ? "normal" : "tangential") + " spring constant, N/m)");
+      continue;
+    }
+    const double v = std::string(k) == "kn" ? positive(*n, key) : non_negative(*n, key);
+    if (std::string(k) == "kn") c.kn = v;
+    if (std::string(k) == "kt") c.kt = v;
+    if (std::string(k) == "gamma_n") c.gamma_n = v;
+    if (std::string(k) == "gamma_t") c.gamma_t = v;
+  }
+  if (c.law == ContactLawKind::hertz_mindlin) {
+    for (std::size_t i = 0; i < s.materials.size(); ++i)
+      if (!(s.materials[i].shear_modulus > 0))
+        throw InputError(where(law) + ": contact.law: law \"hertz-mindlin\" needs material[" + std::to_string(i) +
+                         "] (\"" + s.materials[i].name + "\") to give shear_modulus or youngs_modulus, and poisson_ratio");
+  }
+  if (const toml::node* f = get(sec, "friction")) {
+    const toml::array* arr = f->as_array();
+    if (!arr || !arr->is_array_of_tables())
+      fail(f, "contact.friction",
+           "expected an array of tables: [[contact.friction]] materials = [\"a\", \"b\"], value = 0.3");
+    for (std::size_t i = 0; i < arr->size(); ++i) {
+      const Section fs{arr->get(i)->as_table(), "contact.friction[" + std::to_string(i) + "]"};
+      check_keys(fs, {"materials", "value"});
+      const toml::node* mats = get(fs, "materials");
+      if (!mats) fail_missing(fs, "materials", "required key missing: materials = [\"a\", \"b\"]");
+      const toml::array* ma = mats->as_array();
+      if (!ma || ma->size() != 2) fail(mats, fs.path + ".materials", "expected two material names, got " + describe(*mats));
+      const toml::node* v = get(fs, "value");
+      if (!v) fail_missing(fs, "value", "required key missing (friction coefficient)");
+      FrictionOverride o;
+      o.material_a = material_index(s, *ma->get(0), fs.path + ".materials[0]");
+      o.material_b = material_index(s, *ma->get(1), fs.path + ".materials[1]");
+      o.friction = non_negative(*v, fs.path + ".value");
+      for (const auto& prev : c.friction_overrides)
+        if ((prev.material_a == o.material_a && prev.material_b == o.material_b) ||
+            (prev.material_a == o.material_b && prev.material_b == o.material_a))
+          fail(mats, fs.path + ".materials", "this pair of materials already has a friction override");
+      c.friction_overrides.push_back(o);
+    }
+  }
+}
+
+void Reader::read_damping(const Section& sec, Scene& s) {
+  check_keys(sec, {"viscous", "viscous_rotational", "local"});
+  s.locations["damping"] = where(sec.tbl);
+  DampingSettings d;
+  if (const toml::node* n = get(sec, "viscous")) d.viscous = non_negative(*n, "damping.viscous");
+  if (const toml::node* n = get(sec, "viscous_rotational"))
+    d.viscous_rotational = non_negative(*n, "damping.viscous_rotational");
+  if (const toml::node* n = get(sec, "local")) {
+    d.local = number(*n, "damping.local");
+    if (!(d.local >= 0 && d.local < 1)) fail(n, "damping.local", "expected a number in [0, 1), got " + describe(*n));
+  }
+  s.damping = d;
+}
+
+void Reader::read_generate(const toml::node& n, const std::string& key, Scene& s, int material) {
+  if (!n.is_table()) fail(&n, key, "expected a table: generate = { count = ..., radius = ..., method = ... }");
+  const Section sec{n.as_table(), key};
+  check_keys(sec, {"count", "radius", "region", "method", "lattice", "spacing", "velocity_rms", "max_attempts"});
+  GenerateSpec g;
+  g.seed = s.run.seed;
+  g.material = material;
+  const toml::node* c = get(sec, "count");
+  if (!c) fail_missing(sec, "count", "required key missing (number of grains)");
+  const long long count = integer(*c, key + ".count");
+  if (count <= 0) fail(c, key + ".count", "expected a positive integer, got " + describe(*c));
+  g.count = static_cast<long>(count);
+  const toml::node* r = get(sec, "radius");
+  if (!r) fail_missing(sec, "radius", "required key missing: a number, or { distribution = \"uniform\", min, max }");
+  if (r->is_table()) {
+    const Section rs{r->as_table(), key + ".radius"};
+    check_keys(rs, {"distribution", "min", "max", "value"});
+    const toml::node* dist = get(rs, "distribution");
+    const std::string dname = dist ? choice(*dist, rs.path + ".distribution", {"uniform", "constant"}) : "uniform";
+    if (dname == "constant") {
+      const toml::node* v = get(rs, "value");
+      if (!v) fail_missing(rs, "value", "required for distribution \"constant\"");
+      if (get(rs, "min") || get(rs, "max")) fail(r, rs.path, "distribution \"constant\" takes value, not min/max");
+      g.radius.kind = RadiusSpec::Kind::constant;
+      g.radius.min = g.radius.max = positive(*v, rs.path + ".value");
+    } else {
+      const toml::node* mn = get(rs, "min");
+      const toml::node* mx = get(rs, "max");
+      if (!mn) fail_missing(rs, "min", "required for distribution \"uniform\"");
+      if (!mx) fail_missing(rs, "max", "required for distribution \"uniform\"");
+      if (get(rs, "value")) fail(get(rs, "value"), rs.path + ".value", "distribution \"uniform\" takes min and max");
+      g.radius.kind = RadiusSpec::Kind::uniform;
+      g.radius.min = positive(*mn, rs.path + ".min");
+      g.radius.max = positive(*mx, rs.path + ".max");
+      if (g.radius.max < g.radius.min)
+        fail(mx, rs.path + ".max", "must be >= min (" + format_double(g.radius.min) + "), got " + describe(*mx));
+    }
+  } else {
+    g.radius.kind = RadiusSpec::Kind::constant;
+    g.radius.min = g.radius.max = positive(*r, key + ".radius");
+  }
+  g.lo = s.domain.lo;
+  g.hi = s.domain.hi;
+  if (const toml::node* rg = get(sec, "region")) {
+    if (rg->is_string()) {
+      choice(*rg, key + ".region", {"box"});
+    } else {
+      const toml::array* a = rg->as_array();
+      if (!a || a->size() != 3) fail(rg, key + ".region", "expected \"box\" or [[x0, x1], [y0, y1], [z0, z1]], got " + describe(*rg));
+      for (int k = 0; k < 3; ++k) {
+        const std::string rk = key + ".region[" + std::to_string(k) + "]";
+        const toml::array* ra = a->get(static_cast<std::size_t>(k))->as_array();
+        if (!ra || ra->size() != 2) fail(a->get(static_cast<std::size_t>(k)), rk, "expected [lo, hi]");
+        g.lo[k] = number(*ra->get(0), rk + "[0]");
+        g.hi[k] = number(*ra->get(1), rk + "[1]");
+        if (!(g.hi[k] > g.lo[k])) fail(ra, rk, "the upper bound must be above the lower bound, got " + describe(*ra));
+        if (g.lo[k] < s.domain.lo[k] || g.hi[k] > s.domain.hi[k])
+          fail(ra, rk, "the region must lie inside domain.box (" + format_double(s.domain.lo[k]) + ", " +
+                           format_double(s.domain.hi[k]) + "), got " + describe(*ra));
+      }
+    }
+  }
+  const toml::node* meth = get(sec, "method");
+  const std::string m = meth ? choice(*meth, key + ".method", {"random-loose", "lattice"}) : "random-loose";
+  g.method = m == "lattice" ? GenerateSpec::Method::lattice : GenerateSpec::Method::random_loose;
+  if (const toml::node* lt = get(sec, "lattice")) {
+    if (g.method != GenerateSpec::Method::lattice) fail(lt, key + ".lattice", "only with method = \"lattice\"");
+    g.lattice = choice(*lt, key + ".lattice", {"simple-cubic", "hcp"}) == "hcp" ? GenerateSpec::Lattice::hcp
+                                                                              : GenerateSpec::Lattice::simple_cubic;
+  }
+  if (const toml::node* sp = get(sec, "spacing")) {
+    if (g.method != GenerateSpec::Method::lattice) fail(sp, key + ".spacing", "only with method = \"lattice\"");
+    g.spacing = positive(*sp, key + ".spacing");
+    if (g.spacing < 2 * g.radius.max)
+      fail(sp, key + ".spacing", "must be at least the largest diameter " + format_double(2 * g.radius.max) +
+                                     " (grains would overlap), got " + describe(*sp));
+  }
+  if (const toml::node* v = get(sec, "velocity_rms")) g.velocity_rms = non_negative(*v, key + ".velocity_rms");
+  if (const toml::node* ma = get(sec, "max_attempts")) {
+    if (g.method != GenerateSpec::Method::random_loose) fail(ma, key + ".max_attempts", "only with method = \"random-loose\"");
+    const long long v = integer(*ma, key + ".max_attempts");
+    if (v <= 0 || v > 100000000) fail(ma, key + ".max_attempts", "expected an integer in [1, 1e8], got " + describe(*ma));
+    g.max_attempts = static_cast<int>(v);
+  }
+  try {
+    s.grains = generate_grains(g, s.domain);
+  } catch (const InputError& e) {
+    fail(&n, key, e.what());
+  }
+  s.grains_source = std::string("generated (") + m + (g.method == GenerateSpec::Method::lattice
+                                                          ? (g.lattice == GenerateSpec::Lattice::hcp ? ", hcp" : ", simple-cubic")
+                                                          : "") +
+                    ", seed " + std::to_string(g.seed) + ")";
+}
+
+void Reader::read_grains(const Section& sec, Scene& s) {
+  check_keys(sec, {"material", "generate", "file", "positions", "radii", "velocities", "angular_velocities", "materials"});
+  const std::string p = sec.path;
+  // Default material: the named one, or the only one.
+  int material = 0;
+  if (const toml::node* m = get(sec, "material")) {
+    material = material_index(s, *m, p + ".material");
+  } else if (s.materials.size() > 1) {
+    fail_missing(sec, "material", "required key missing: the scene defines several materials");
+  }
+  s.locations["grains"] = where(sec.tbl);
+  const toml::node* gen = get(sec, "generate");
+  const toml::node* file = get(sec, "file");
+  const toml::node* pos = get(sec, "positions");
+  const int sources = (gen != nullptr) + (file != nullptr) + (pos != nullptr);
+  if (sources == 0) fail_missing(sec, "generate", "give exactly one grain source: generate, file or positions (with radii)");
+  if (sources > 1) {
+    const toml::node* second = pos ? pos : file;
+    fail(second, p, "give exactly one grain source: generate, file or positions (with radii); this scene gives " +
+                        std::string(gen ? "generate" : "") + (gen && file ? " and file" : "") +
+                        (pos ? std::string(gen || file ? " and " : "") + "positions" : ""));
+  }
+  if (!pos)
+    for (const char* k : {"radii", "velocities", "angular_velocities", "materials"})
+      if (const toml::node* n = get(sec, k)) fail(n, p + "." + k, "only with explicit positions");
+
+  std::function<std::string(std::size_t)> where_grain;
+  std::vector<int> csv_lines;
+  std::string csv_path;
+  if (gen) {
+    read_generate(*gen, p + ".generate", s, material);
+    where_grain = [this, gen, p](std::size_t) { return where(gen) + ": " + p + ".generate"; };
+  } else if (file) {
+    const std::string given = string(*file, p + ".file");
+    csv_path = resolve(given);
+    const std::string ext = std::filesystem::path(given).extension().string();
+    if (ext == ".h5" || ext == ".hdf5")
+      fail(file, p + ".file", "HDF5 grain files are not supported yet by this kdem version; use a CSV file");
+    try {
+      s.grains = read_grain_csv(csv_path, s.materials, material, &csv_lines);
+    } catch (const InputError& e) {
+      throw InputError(std::string(e.what()) + " (" + p + ".file at " + where(file) + ")");
+    }
+    s.grains_source = "file " + csv_path;
+    where_grain = [&csv_lines, csv_path](std::size_t i) { return csv_path + ":" + std::to_string(csv_lines.at(i)); };
+  } else {
+    const toml::array& pa = array(*pos, p + ".positions", "an array of [x, y, z] positions");
+    const toml::node* rad = get(sec, "radii");
+    if (!rad) fail_missing(sec, "radii", "required with positions (one radius per grain)");
+    const toml::array& ra = array(*rad, p + ".radii", "an array of radii");
+    const std::size_t n = pa.size();
+    if (n == 0) fail(pos, p + ".positions", "no grains: the list is empty");
+    if (ra.size() != n)
+      fail(rad, p + ".radii", "has " + std::to_string(ra.size()) + " entries, positions has " + std::to_string(n));
+    GrainSet& g = s.grains;
+    g.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::string pk = p + ".positions[" + std::to_string(i) + "]";
+      const Vec3 x = vec3(*pa.get(i), pk);
+      g.x[i] = x.x; g.y[i] = x.y; g.z[i] = x.z;
+      const std::string rk = p + ".radii[" + std::to_string(i) + "]";
+      const double r = number(*ra.get(i), rk);
+      if (!(r > 0)) fail(ra.get(i), rk, "grain " + std::to_string(i) + ": radius must be positive, got " + describe(*ra.get(i)));
+      g.radius[i] = r;
+      g.tag[i] = static_cast<tag_t>(i);
+      g.material[i] = material;
+    }
+    auto optional_vectors = [&](const char* k, std::vector<real>& a, std::vector<real>& b, std::vector<real>& c) {
+      const toml::node* vn = get(sec, k);
+      if (!vn) return;
+      const toml::array& va = array(*vn, p + "." + k, "an array of [x, y, z] vectors");
+      if (va.size() != n)
+        fail(vn, p + "." + k, "has " + std::to_string(va.size()) + " entries, positions has " + std::to_string(n));
+      for (std::size_t i = 0; i < n; ++i) {
+        const Vec3 v = vec3(*va.get(i), p + "." + k + "[" + std::to_string(i) + "]");
+        a[i] = v.x; b[i] = v.y; c[i] = v.z;
+      }
+    };
+    optional_vectors("velocities", g.vx, g.vy, g.vz);
+    optional_vectors("angular_velocities", g.wx, g.wy, g.wz);
+    if (const toml::node* mn = get(sec, "materials")) {
+      const toml::array& ma = array(*mn, p + ".materials", "an array of material names (one per grain)");
+      if (ma.size() != n)
+        fail(mn, p + ".materials", "has " + std::to_string(ma.size()) + " entries, positions has " + std::to_string(n));
+      for (std::size_t i = 0; i < n; ++i)
+        g.material[i] = material_index(s, *ma.get(i), p + ".materials[" + std::to_string(i) + "]");
+    }
+    s.grains_source = "explicit lists";
+    where_grain = [this, &pa, p](std::size_t i) { return where(pa.get(i)) + ": " + p + ".positions[" + std::to_string(i) + "]"; };
+  }
+  validate_grains(s.grains, s.domain, static_cast<int>(s.materials.size()), max_initial_overlap_ratio, where_grain);
+}
+
+void Reader::read_groups(const toml::node& n, Scene& s) {
+  const toml::array* arr = n.as_array();
+  if (!arr || !arr->is_array_of_tables()) fail(&n, "group", "expected an array of tables: write each group as [[group]]");
+  if (arr->size() > 32) fail(&n, "group", "at most 32 groups, got " + std::to_string(arr->size()));
+  std::set<tag_t> tags(s.grains.tag.begin(), s.grains.tag.end());
+  for (std::size_t i = 0; i < arr->size(); ++i) {
+    const Section sec{arr->get(i)->as_table(), "group[" + std::to_string(i) + "]"};
+    const std::string p = sec.path;
+    check_keys(sec, {"name", "ids", "velocity", "angular_velocity"});
+    GroupSpec g;
+    const toml::node* name = get(sec, "name");
+    if (!name) fail_missing(sec, "name", "required key missing");
+    g.name = string(*name, p + ".name");
+    if (g.name.empty()) fail(name, p + ".name", "must not be empty");
+    for (const auto& o : s.groups)
+      if (o.name == g.name) fail(name, p + ".name", "group \"" + g.name + "\" is defined twice");
+    const toml::node* ids = get(sec, "ids");
+    if (!ids) fail_missing(sec, "ids", "required key missing (grain tags)");
+    const toml::array& ia = array(*ids, p + ".ids", "an array of grain tags");
+    if (ia.empty()) fail(ids, p + ".ids", "the group has no grains");
+    for (std::size_t k = 0; k < ia.size(); ++k) {
+      const std::string key = p + ".ids[" + std::to_string(k) + "]";
+      const long long t = integer(*ia.get(k), key);
+      if (!tags.count(static_cast<tag_t>(t))) fail(ia.get(k), key, "no grain has tag " + std::to_string(t));
+      g.ids.push_back(static_cast<tag_t>(t));
+    }
+    if (const toml::node* v = get(sec, "velocity")) {
+      if (v->is_string()) {
+        if (string(*v, p + ".velocity") != "fixed")
+          fail(v, p + ".velocity", "expected [vx, vy, vz] or \"fixed\", got " + describe(*v));
+        g.fixed = true;
+      } else {
+        g.velocity = vec3(*v, p + ".velocity");
+      }
+    }
+    if (const toml::node* w = get(sec, "angular_velocity")) {
+      if (g.fixed) fail(w, p + ".angular_velocity", "a \"fixed\" group has zero spin already");
+      g.angular_velocity = vec3(*w, p + ".angular_velocity");
+    }
+    s.groups.push_back(g);
+  }
+}
+
+void Reader::read_output(const Section& sec, Scene& s) {
+  check_keys(sec, {"dir"}, {"vtk_every", "series_every", "checkpoint_every"});
+  if (const toml::node* d = get(sec, "dir")) {
+    const std::string dir = string(*d, "output.dir");
+    if (dir.empty()) fail(d, "output.dir", "must not be empty");
+    s.output.dir = resolve(dir);
+  }
+}
+
+}  // namespace
+
+Scene read_scene_text(const std::string& text, const std::string& path, const std::vector<std::string>& overrides) {
+  toml::table root;
+  try {
+    root = toml::parse(std::string_view(text), std::string_view(path));
+  } catch (const toml::parse_error& e) {
+    const auto& src = e.source();
+    throw InputError(path + ":" + std::to_string(src.begin.line) + ":" + std::to_string(src.begin.column) +
+                     ": TOML syntax error: " + std::string(e.description()));
+  }
+  Reader reader(path);
+  for (const auto& o : overrides) reader.apply_override(root, o);
+  Scene s;
+  s.source_path = path;
+  s.source_text = text;
+  reader.read(root, s);
+  return s;
+}
+
+Scene read_scene(const std::string& path, const std::vector<std::string>& overrides) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open scene file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return read_scene_text(ss.str(), path, overrides);
+}
+
+}  // namespace kdem

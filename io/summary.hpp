@@ -1,0 +1,44 @@
+#pragma once
+// DIR/summary.json: what ran, on what, how fast, and the final thermo figures.
+// Written to summary.json.tmp and renamed (see io/output_file.hpp).
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/stage.hpp"
+
+namespace kdem {
+
+struct RunSummary {
+  std::string status = "completed";  // "completed" | "numerical_error"
+  std::string error;                 // the NumericalError message when status says so
+  std::string scene;                 // scene file path
+  std::string kdem_version;
+  std::string git_hash;
+  std::string backend;  // Kokkos::DefaultExecutionSpace::name()
+  int threads = 1;      // ExecSpace().concurrency()
+  int ranks = 1;
+  std::int64_t grains = 0;
+  long steps = 0;                     // steps actually taken
+  long steps_requested = 0;
+  double dt = 0;
+  double critical_dt = 0;
+  std::string critical_dt_basis;
+  double setup_seconds = 0;           // build + Simulation::setup()
+  double wall_seconds = 0;            // the stepping loop (thermo output included)
+  double particle_steps_per_second = 0;
+  std::int64_t peak_memory_bytes = 0;        // getrusage ru_maxrss (whole process, host)
+  std::int64_t simulation_memory_bytes = 0;  // Simulation::memory_bytes() at the end
+  long rebuilds = 0;
+  std::vector<std::string> stages;
+  ThermoValues final_thermo;  // the last thermo row
+};
+
+// Peak resident set size of this process in bytes (getrusage), 0 if unknown.
+std::int64_t peak_rss_bytes();
+
+std::string summary_json(const RunSummary& s);
+void write_summary(const std::string& path, const RunSummary& s);
+
+}  // namespace kdem
