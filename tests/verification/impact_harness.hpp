@@ -132,15 +132,19 @@ inline ImpactResult run_impact(const ImpactCase& c) {
 
 inline real sphere_mass(real rho, real R) { return rho * 4.0 / 3.0 * M_PI * R * R * R; }
 
-// Hertz closed forms for an undamped head-on impact at relative speed v0.
+// Hertz closed forms for an undamped head-on impact at relative speed v0. duration uses
+// PHYSICS.md's 2.868 (m*^2/(R* E*^2 v0))^(1/5); duration_exact the exact integral
+// t_c = 2 (delta_max / v0) int_0^1 dx / sqrt(1 - x^(5/2)) = 2.9432751843 delta_max / v0
+// (= 2.8682657 (...)^(1/5): the rounded 2.868 is 9.2e-5 low).
 struct HertzClosedForm {
-  double peak_overlap, peak_force, duration;
+  double peak_overlap, peak_force, duration, duration_exact;
 };
 inline HertzClosedForm hertz_closed_form(double E_star, double R_star, double m_star, double v0) {
   HertzClosedForm h;
   h.peak_overlap = std::pow(15 * m_star * v0 * v0 / (16 * E_star * std::sqrt(R_star)), 0.4);
   h.peak_force = 4.0 / 3.0 * E_star * std::sqrt(R_star) * std::pow(h.peak_overlap, 1.5);
   h.duration = 2.868 * std::pow(m_star * m_star / (R_star * E_star * E_star * v0), 0.2);
+  h.duration_exact = 2.9432751843247047 * h.peak_overlap / v0;
   return h;
 }
 
