@@ -1,4 +1,26 @@
-# Benchmarks (owned by the performance work). Empty for now.
+# Benchmarks (docs/performance.md). Each one doubles as a smoke test: tiny by default (ctest
+# label "perf"), full size with options (--n, --large); results are JSON on stdout.
+add_executable(kdem_bench_dense
+  bench_dense.cpp
+  lammps_data.cpp
+)
+target_link_libraries(kdem_bench_dense PRIVATE kdem::core kdem::contact)
+
+if(BUILD_TESTING)
+  # Built-in 16^3 lattice, 10 + 50 steps, one thread (ctest may run tests side by side).
+  add_test(NAME perf.bench_dense_smoke COMMAND kdem_bench_dense --law all)
+  set_tests_properties(perf.bench_dense_smoke PROPERTIES
+    LABELS perf TIMEOUT 60
+    PASS_REGULAR_EXPRESSION "\"law\":\"hertz-mindlin\",\"N\":4096,.*\"particle_steps_per_second\":[1-9]"
+    ENVIRONMENT "OMP_NUM_THREADS=1;OMP_PROC_BIND=false")
+  # The data reader on a tiny LAMMPS data file (Atoms # sphere + Velocities), as make_data.sh writes.
+  add_test(NAME perf.bench_dense_lammps_data
+    COMMAND kdem_bench_dense --data ${CMAKE_CURRENT_SOURCE_DIR}/tiny_dense.data --law all --warm 2 --steps 5)
+  set_tests_properties(perf.bench_dense_lammps_data PROPERTIES
+    LABELS perf TIMEOUT 60
+    PASS_REGULAR_EXPRESSION "\"law\":\"hertz-mindlin\",\"N\":125,.*\"particle_steps_per_second\":[1-9]"
+    ENVIRONMENT "OMP_NUM_THREADS=1;OMP_PROC_BIND=false")
+endif()
 
 # Error against run time of Hertzian impacts (contact laws; issue 3). Plot with
 # perf/plot_error_vs_runtime.py; results in docs/verification.md.

@@ -1,0 +1,149 @@
+#!/bin/bash
+# kdem against LAMMPS (and LIGGGHTS) on the "dense" scene of ../shared/peers, same grains, same
+# cores, in ONE run: kdem at 1 and 2 OpenMP threads, the peers at 1 and 2 MPI ranks (through
+# ../shared/peers/run.sh), cases interleaved and repeated; prints JSON (all samples and medians)
+# and a markdown table of the ratios kdem / LAMMPS (against LAMMPS' faster newton setting).
+#
+# usage: perf/compare_lammps.sh [--build DIR] [--sizes "32768 262144"] [--laws "hooke hertz-mindlin"]
+#                               [--repeat R] [--warm W] [--steps S] [--no-liggghts] [--newton on|off|both]
+#                               [--threads "1 2"] [--out FILE.json]
+#   --build   build directory holding perf/kdem_bench_dense (default: build)
+#   --warm/--steps default 200/1000 (as run.sh); use e.g. --warm 50 --steps 200 for 262144
+#   --newton  LAMMPS newton setting(s) to run (default both; the faster one is compared)
+# Environment: KDEM_PEERS (default <repo>/../shared/peers), KDEM_PEER_DATA (default
+# ~/.cache/kdem/peers; the data files are made there with make_data.sh when missing).
+# Needs the Debian packages lammps and liggghts (NOT installed by this script or CI):
+#   apt-get install -y -o DPkg::Lock::Timeout=600 lammps liggghts
+# The machine should be otherwise idle: every sample records the load average before it.
+set -euo pipefail
+repo=$(cd "$(dirname "$0")/.." && pwd)
+build=$repo/build sizes="32768" laws="hooke hertz-mindlin" repeat=3 warm=200 steps=1000
+liggghts=1 newton=both threads="1 2" out=""
+while [ $# -gt 0 ]; do
+  case $1 in
+    --build) build=$2; shift ;;
+    --sizes) sizes=$2; shift ;;
+    --laws) laws=$2; shift ;;
+    --repeat) repeat=$2; shift ;;
+    --warm) warm=$2; shift ;;
+    --steps) steps=$2; shift ;;
+    --no-liggghts) liggghts=0 ;;
+    --newton) newton=$2; shift ;;
+    --threads) threads=$2; shift ;;
+    --out) out=$2; shift ;;
+    -h|--help) sed -n '2,20p' "$0"; exit 0 ;;
+    *) echo "compare_lammps.sh: unknown option $1" >&2; exit 2 ;;
+  esac
+  shift
+done
+peers=${KDEM_PEERS:-$repo/../shared/peers}
+data_dir=${KDEM_PEER_DATA:-$HOME/.cache/kdem/peers}
+bench=$build/perf/kdem_bench_dense
+[ -x "$bench" ] || { echo "compare_lammps.sh: $bench not built (ninja -C $build kdem_bench_dense)" >&2; exit 2; }
+[ -x "$peers/run.sh" ] || { echo "compare_lammps.sh: no $peers/run.sh (set KDEM_PEERS)" >&2; exit 2; }
+command -v lmp >/dev/null || { echo "compare_lammps.sh: lmp not found: apt-get install -y -o DPkg::Lock::Timeout=600 lammps liggghts" >&2; exit 2; }
+if [ $liggghts = 1 ] && ! command -v liggghts >/dev/null; then
+  echo "compare_lammps.sh: liggghts not found, skipping it (apt-get install -y liggghts)" >&2; liggghts=0
+fi
+case $newton in both) newtons="off on" ;; on|off) newtons=$newton ;; *) echo "--newton on|off|both" >&2; exit 2 ;; esac
+for n in $sizes; do
+  if [ ! -f "$data_dir/dense_$n.data" ]; then
+    echo "compare_lammps.sh: making the peer data in $data_dir ($peers/make_data.sh)" >&2
+    "$peers/make_data.sh" "$data_dir" >&2
+  fi
+  [ -f "$data_dir/dense_$n.data" ] || { echo "compare_lammps.sh: no dense_$n.data in $data_dir" >&2; exit 2; }
+done
+
+samples=$(mktemp)
+trap 'rm -f "$samples"' EXIT
+load() { cut -d' ' -f1 /proc/loadavg; }
+# One sample = one JSON line: {"code","law","N","cores","newton","psps","load","rep",...}
+for rep in $(seq 1 "$repeat"); do
+  for n in $sizes; do
+    data=$data_dir/dense_$n.data
+    for law in $laws; do
+      for t in $threads; do
+        l=$(load)
+        line=$(OMP_NUM_THREADS=$t OMP_PROC_BIND=spread OMP_PLACES=threads \
+               "$bench" --data "$data" --law "$law" --warm "$warm" --steps "$steps" 2>/dev/null)
+        echo "$line" | python3 -c "import json,sys; d=json.loads(sys.stdin.read()); print(json.dumps({'code':'kdem','law':d['law'],'N':d['N'],'cores':$t,'newton':None,'psps':d['particle_steps_per_second'],'load':$l,'rep':$rep,'rebuilds':d['rebuilds'],'memory_bytes_per_grain':d['memory_bytes_per_grain'],'rss_growth_bytes_per_grain':d['rss_growth_bytes_per_grain'],'cpu_utilisation':d['cpu_utilisation'],'breakdown_seconds':d.get('breakdown_seconds'),'git_hash':d['git_hash']}))" >> "$samples"
+        echo "rep $rep: kdem $law N=$n threads=$t: $(tail -1 "$samples" | python3 -c 'import json,sys; print("%.4g psps" % json.load(sys.stdin)["psps"])') (load $l)" >&2
+      done
+    done
+    for np in $threads; do
+      for nt in $newtons; do
+        l=$(load)
+        r=$("$peers/run.sh" lammps dense "$data" "$np" "$warm" "$steps" -var newt "$nt")
+        psps=$(echo "$r" | awk '{print $7}')
+        echo "{\"code\":\"lammps\",\"law\":\"hertz-mindlin\",\"N\":$n,\"cores\":$np,\"newton\":\"$nt\",\"psps\":$psps,\"load\":$l,\"rep\":$rep}" >> "$samples"
+        echo "rep $rep: lammps newton $nt N=$n ranks=$np: $psps psps (load $l)" >&2
+      done
+      if [ $liggghts = 1 ]; then
+        l=$(load)
+        r=$("$peers/run.sh" liggghts dense "$data" "$np" "$warm" "$steps")
+        psps=$(echo "$r" | awk '{print $7}')
+        echo "{\"code\":\"liggghts\",\"law\":\"hertz\",\"N\":$n,\"cores\":$np,\"newton\":\"off\",\"psps\":$psps,\"load\":$l,\"rep\":$rep}" >> "$samples"
+        echo "rep $rep: liggghts N=$n ranks=$np: $psps psps (load $l)" >&2
+      fi
+    done
+  done
+done
+
+python3 - "$samples" "$warm" "$steps" "${out}" <<'EOF'
+import json, statistics, sys, platform, subprocess
+samples = [json.loads(l) for l in open(sys.argv[1]) if l.strip()]
+warm, steps, out = int(sys.argv[2]), int(sys.argv[3]), sys.argv[4]
+def med(code, n, cores, law=None, newton=None):
+    v = [s["psps"] for s in samples if s["code"] == code and s["N"] == n and s["cores"] == cores
+         and (law is None or s["law"] == law) and (newton is None or s["newton"] == newton)]
+    return (statistics.median(v), len(v)) if v else (None, 0)
+sizes = sorted({s["N"] for s in samples})
+cores = sorted({s["cores"] for s in samples})
+laws = [l for l in ("hooke", "hertz-mindlin", "hertz") if any(s["code"] == "kdem" and s["law"] == l for s in samples)]
+rows = []
+for n in sizes:
+    for law in laws:
+        row = {"N": n, "law": law}
+        for c in cores:
+            k, kn = med("kdem", n, c, law)
+            lon, _ = med("lammps", n, c, newton="on")
+            loff, _ = med("lammps", n, c, newton="off")
+            best = max([x for x in (lon, loff) if x is not None], default=None)
+            lig, _ = med("liggghts", n, c)
+            mem = [s["memory_bytes_per_grain"] for s in samples if s["code"] == "kdem" and s["N"] == n and s["law"] == law]
+            row.update({f"kdem_{c}": k, f"samples_{c}": kn, f"lammps_on_{c}": lon, f"lammps_off_{c}": loff,
+                        f"lammps_best_{c}": best, f"liggghts_{c}": lig,
+                        f"ratio_lammps_{c}": (k / best) if k and best else None,
+                        f"ratio_liggghts_{c}": (k / lig) if k and lig else None,
+                        "memory_bytes_per_grain": mem[0] if mem else None})
+        rows.append(row)
+result = {"benchmark": "perf/compare_lammps.sh", "scene": "dense", "warm_steps": warm, "steps": steps,
+          "host": platform.node(), "cpu": platform.processor() or platform.machine(),
+          "git_hash": next((s["git_hash"] for s in samples if s.get("git_hash")), None),
+          "summary": rows, "samples": samples}
+js = json.dumps(result, indent=1)
+print(js)
+if out:
+    open(out, "w").write(js + "\n")
+f = lambda x: "-" if x is None else ("%.2f M" % (x / 1e6))
+r = lambda x: "-" if x is None else "%.2f" % x
+print()
+hdr = "| N | law |"
+sep = "|---|---|"
+for c in cores:
+    hdr += f" kdem {c}t | LAMMPS {c}r (on / off) | LIGGGHTS {c}r | kdem/LAMMPS {c} | kdem/LIGGGHTS {c} |"
+    sep += "---|---|---|---|---|"
+print(hdr + " kdem B/grain |")
+print(sep + "---|")
+for row in rows:
+    line = f"| {row['N']:,} | {row['law']} |"
+    for c in cores:
+        line += (f" {f(row[f'kdem_{c}'])} | {f(row[f'lammps_on_{c}'])} / {f(row[f'lammps_off_{c}'])} |"
+                 f" {f(row[f'liggghts_{c}'])} | {r(row[f'ratio_lammps_{c}'])} | {r(row[f'ratio_liggghts_{c}'])} |")
+    mb = row["memory_bytes_per_grain"]
+    print(line + (" %.0f |" % mb if mb else " - |"))
+print()
+print("psps = particle-steps/s (median of %s); LAMMPS: pair_style granular hertz/material + tsuji + mindlin;"
+      " the ratio uses the faster newton setting; LIGGGHTS: gran model hertz tangential history." %
+      ("/".join(sorted({str(row[f'samples_{c}']) for row in rows for c in cores}))))
+EOF
