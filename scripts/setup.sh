@@ -215,15 +215,24 @@ build_kokkos() {
   cmake -S "$src" -B "$build" -G Ninja "${KOKKOS_OPTIONS[@]}" \
     -DCMAKE_INSTALL_PREFIX="$prefix" > "$work/configure.log" 2>&1 ||
     { tail -40 "$work/configure.log"; die "Kokkos configure failed"; }
-  log "kokkos: building with $JOBS jobs (about 2 minutes on 2 cores)"
+  log "kokkos: building with $JOBS jobs"
   cmake --build "$build" -j "$JOBS" > "$work/build.log" 2>&1 ||
     { tail -40 "$work/build.log"; die "Kokkos build failed"; }
   # Install into a staging copy, then swap it in, so that a build that is using the old prefix
   # never sees a half-written one.
   DESTDIR="$stage" cmake --install "$build" > "$work/install.log" 2>&1 ||
     { tail -40 "$work/install.log"; die "Kokkos install failed"; }
-  kokkos_stamp > "$stage$prefix/.kdem-stamp"
   mkdir -p "$(dirname "$prefix")"
+  if [[ -d "$prefix" ]] && diff -rq --exclude=.kdem-stamp "$stage$prefix" "$prefix" >/dev/null 2>&1; then
+    # Byte-identical to what is there (e.g. an unstamped prefix built by hand the same way):
+    # keep those files, so that builds using them do not see new timestamps and recompile.
+    log "kokkos: $prefix already holds exactly this build; stamping it"
+    kokkos_stamp > "$prefix/.kdem-stamp"
+    rm -rf "$work"
+    trap - EXIT
+    return 0
+  fi
+  kokkos_stamp > "$stage$prefix/.kdem-stamp"
   if [[ -e "$prefix" ]]; then
     mv "$prefix" "$work/old-prefix"
   fi

@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Builds kdem if needed and runs the test suite:  scripts/test.sh [ctest options]
+#   scripts/test.sh                 everything (unit, verification, mpi, install)
+#   scripts/test.sh -L unit         one label;  scripts/test.sh -R neighbor  by name
+#   scripts/test.sh -LE install     all but the ~1 minute install/find_package test
+#
+# Tests run side by side (ctest -j, default: the number of cores) with one OpenMP thread per
+# test process unless a test asks for more (kdem_add_test ... THREADS n); OMP_PROC_BIND stays
+# off so that parallel tests are not pinned to the same core. A missing build/ (fresh clone)
+# is set up with scripts/setup.sh first; an existing one is brought up to date.
+set -euo pipefail
+ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+BUILD="$ROOT/build"
+JOBS=${KDEM_TEST_JOBS:-${KDEM_JOBS:-$(nproc 2>/dev/null || echo 2)}}
+
+log() { echo "[test] $*"; }
+
+if [[ ! -f "$BUILD/CMakeCache.txt" || ! -f "$BUILD/build.ninja" ]]; then
+  log "no configured build in build/: running scripts/setup.sh"
+  "$ROOT/scripts/setup.sh"
+else
+  log "+ cmake --build build -j $JOBS"
+  cmake --build "$BUILD" -j "$JOBS"
+fi
+
+# Defaults for tests that do not set their own (kdem_add_test sets OMP_NUM_THREADS per test).
+export OMP_NUM_THREADS=${OMP_NUM_THREADS:-1}
+export OMP_PROC_BIND=${OMP_PROC_BIND:-false}
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+
+log "+ ctest --test-dir build --output-on-failure -j $JOBS $*"
+ctest --test-dir "$BUILD" --output-on-failure -j "$JOBS" "$@"
