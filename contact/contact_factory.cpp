@@ -28,7 +28,11 @@ std::unique_ptr<Stage> make_pair_stage(const ContactSettings& contact, const Mat
     case ContactLawKind::hooke: return make_for<HookeLaw>(contact, materials);
     case ContactLawKind::hooke_no_history: return make_for<HookeNoHistoryLaw>(contact, materials);
     case ContactLawKind::hertz: return make_for<HertzLaw>(contact, materials);
-    case ContactLawKind::hertz_mindlin: return make_for<HertzMindlinLaw>(contact, materials);
+    case ContactLawKind::hertz_mindlin:
+      // Restitution on every material = the restitution dashpots are wanted.
+      validate_contact(contact, materials);
+      if (restitution_given(materials)) return make_for<HertzMindlinDampedLaw>(contact, materials);
+      return make_for<HertzMindlinLaw>(contact, materials);
   }
   throw InputError("[contact] law: unknown law");
 }

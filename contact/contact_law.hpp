@@ -120,6 +120,26 @@ struct MassVelocityDamping {
   }
 };
 
+// Restitution-based viscoelastic damping in the form of LIGGGHTS' hertz model and LAMMPS
+// pair granular "damping tsuji"-like laws: F_d = -gamma_n (v_rel . n) with
+//   gamma_n = 2 sqrt(5/6) beta sqrt(S_n m*),  S_n = dF_n/d delta (2 E* sqrt(R* delta) for Hertz),
+//   beta = -ln e / sqrt(ln^2 e + pi^2)   (e = the pair's restitution coefficient; beta >= 0).
+// The normal force is not clipped at zero (as LAMMPS and LIGGGHTS' default).
+constexpr real sqrt_five_sixths = 0.91287092917527685576;
+
+struct RestitutionDamping {
+  static constexpr int history_size = 0;
+  struct Params {
+    real beta = 0;  // -ln e / sqrt(ln^2 e + pi^2)
+  };
+  KOKKOS_INLINE_FUNCTION static real normal(const Params& p, const ContactGeometry& g,
+                                            const NormalState& s) {
+    const real gamma_n = real(2) * sqrt_five_sixths * p.beta * math::sqrt(s.stiffness * g.m_star);
+    return -gamma_n * g.v_n;
+  }
+  static void mix(Params& out, const ContactSettings&, const Material& a, const Material& b);
+};
+
 // ---------------------------------------------------------------------------------------------
 // Tangential parts. Each receives the total normal force magnitude fn (damping included, as
 // LAMMPS does) for the Coulomb limit |F_t| <= mu |fn|, and returns F_t acting on i.
@@ -212,6 +232,42 @@ struct MindlinTangential {
     hist[1] = fs.y;
     hist[2] = fs.z;
     return fs;
+  }
+  static void mix(Params& out, const ContactSettings&, const Material& a, const Material& b);
+};
+
+// MindlinTangential plus a tangential dashpot of the same restitution form (LIGGGHTS hertz,
+// LAMMPS granular mindlin with damping): the history is the elastic shear force F_s,
+//   F_s <- rotate(F_s) - k_s v_t dt,  F_t = F_s - gamma_t v_t,
+//   gamma_t = 2 sqrt(5/6) beta sqrt(k_s m*),
+// and when |F_t| > mu |F_n| the total is scaled to the limit and F_s = F_t + gamma_t v_t is
+// stored, so the spring carries exactly the limited force less the dashpot (as LAMMPS).
+struct MindlinDampedTangential {
+  static constexpr int history_size = 3;
+  struct Params {
+    real G_star = 0;  // Pa
+    real beta_t = 0;  // as RestitutionDamping::beta (same pair restitution)
+  };
+  KOKKOS_INLINE_FUNCTION static Vec3 evaluate(const Params& p, const ContactGeometry& g,
+                                              const NormalState&, real fn, real mu, real dt,
+                                              real* hist) {
+    const real a = math::sqrt(math::max(g.delta, real(0)) * g.R_star);
+    const real ks = real(8) * p.G_star * a;
+    Vec3 fs = rotate_onto_plane(Vec3{hist[0], hist[1], hist[2]}, g.n);
+    fs -= (ks * dt) * g.v_t;
+    const real gamma_t = real(2) * sqrt_five_sixths * p.beta_t * math::sqrt(ks * g.m_star);
+    const Vec3 damp = gamma_t * g.v_t;
+    Vec3 ft = fs - damp;
+    const real ft_mag = norm(ft);
+    const real limit = mu * math::abs(fn);
+    if (ft_mag > limit) {
+      ft = (limit / ft_mag) * ft;
+      fs = ft + damp;
+    }
+    hist[0] = fs.x;
+    hist[1] = fs.y;
+    hist[2] = fs.z;
+    return ft;
   }
   static void mix(Params& out, const ContactSettings&, const Material& a, const Material& b);
 };

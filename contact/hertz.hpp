@@ -5,6 +5,9 @@
 //  - HertzMindlinLaw: the seed's gran/shm/history: F_n = (4/3) E* sqrt(R*) delta^(3/2),
 //    incremental Mindlin shear force with k_s = 8 G* sqrt(R* delta), Coulomb limit, no dashpot
 //    (energy is taken out by a damping stage).
+//  - HertzMindlinDampedLaw: HertzMindlinLaw plus restitution-based normal and tangential
+//    dashpots (LIGGGHTS hertz / LAMMPS granular form), chosen by the factory for
+//    law = "hertz-mindlin" when every material gives a restitution coefficient.
 #include "contact/contact_law.hpp"
 
 namespace kdem {
@@ -17,6 +20,12 @@ struct HertzLaw : ContactLaw<HertzNormal, MassVelocityDamping, LinearHistoryTang
 // PairParams fields: E_star, G_star, mu (mixed on the host, contact/material_table.hpp).
 struct HertzMindlinLaw : ContactLaw<HertzMaterialNormal, NoDamping, MindlinTangential> {
   static constexpr const char* name = "hertz-mindlin";
+};
+
+// PairParams fields: E_star, beta, G_star, beta_t, mu.
+struct HertzMindlinDampedLaw
+    : ContactLaw<HertzMaterialNormal, RestitutionDamping, MindlinDampedTangential> {
+  static constexpr const char* name = "hertz-mindlin-damped";
 };
 
 }  // namespace kdem

@@ -48,6 +48,28 @@ real mixed_friction(const Material& a, const Material& b) {
   return std::sqrt(a.friction * b.friction);
 }
 
+real mixed_restitution(const Material& a, const Material& b) {
+  return std::sqrt(a.restitution * b.restitution);
+}
+
+real restitution_beta(real e) {
+  if (!(e < 1)) return 0;
+  const real l = std::log(e);
+  return -l / std::sqrt(l * l + M_PI * M_PI);
+}
+
+bool restitution_given(const MaterialList& materials) {
+  int given = 0;
+  for (const Material& m : materials) given += m.restitution >= 0 ? 1 : 0;
+  if (given != 0 && given != static_cast<int>(materials.size())) {
+    for (std::size_t k = 0; k < materials.size(); ++k)
+      if (materials[k].restitution < 0)
+        throw InputError(material_key(materials, static_cast<int>(k)) +
+                         " restitution: missing (give it for every material or for none)");
+  }
+  return given > 0;
+}
+
 real pair_friction(const ContactSettings& c, const MaterialList& materials, int a, int b) {
   // The last override naming the pair wins (a scene may refine an earlier line).
   const FrictionOverride* found = nullptr;
@@ -94,9 +116,12 @@ void validate_contact(const ContactSettings& c, const MaterialList& materials) {
       if (!(c.gamma_t >= 0)) fail("[contact] gamma_t", "must be >= 0", c.gamma_t);
       break;
     case ContactLawKind::hertz_mindlin:
+      restitution_given(materials);  // all or none
       for (int k = 0; k < n; ++k) {
         const Material& m = materials[k];
         const std::string key = material_key(materials, k);
+        if (m.restitution >= 0 && !(m.restitution > 0 && m.restitution <= 1))
+          fail(key + " restitution", "must be in (0, 1]", m.restitution);
         if (!(m.poisson_ratio > -1 && m.poisson_ratio < 0.5))
           fail(key + " poisson_ratio", "must be in (-1, 0.5) for law = \"hertz-mindlin\"",
                m.poisson_ratio);
@@ -123,6 +148,17 @@ void validate_contact(const ContactSettings& c, const MaterialList& materials) {
 void HertzMaterialNormal::mix(Params& out, const ContactSettings&, const Material& a,
                               const Material& b) {
   out.E_star = effective_youngs_modulus(a, b);
+}
+
+void RestitutionDamping::mix(Params& out, const ContactSettings&, const Material& a,
+                             const Material& b) {
+  out.beta = restitution_beta(mixed_restitution(a, b));
+}
+
+void MindlinDampedTangential::mix(Params& out, const ContactSettings&, const Material& a,
+                                  const Material& b) {
+  out.G_star = effective_shear_modulus(a, b);
+  out.beta_t = restitution_beta(mixed_restitution(a, b));
 }
 
 void MindlinTangential::mix(Params& out, const ContactSettings&, const Material& a,

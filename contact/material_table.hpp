@@ -10,7 +10,9 @@
 //   friction: geometric mean sqrt(mu_a mu_b) (LAMMPS pair_style granular's mixing rule; equal
 //     materials keep their value, a frictionless partner makes the pair frictionless), unless
 //     ContactSettings::friction_overrides names the pair (either order).
-//   hooke / hertz: k_n, k_t, gamma_n, gamma_t are the scene's global values (LAMMPS semantics).
+//   restitution (hertz-mindlin with restitution on every material): geometric mean.
+//   hooke / hertz: k_n, k_t, gamma_n, gamma_t are the scene's global values (LAMMPS semantics);
+//     a material's restitution is not used by them.
 #include <string>
 
 #include "contact/contact_law.hpp"
@@ -33,6 +35,15 @@ real mixed_friction(const Material& a, const Material& b);
 // The override for (a, b) if one is given, otherwise mixed_friction.
 real pair_friction(const ContactSettings& c, const MaterialList& materials, int a, int b);
 
+// Restitution: geometric mean sqrt(e_a e_b), and the damping ratio
+// beta = -ln e / sqrt(ln^2 e + pi^2) (0 for e = 1).
+real mixed_restitution(const Material& a, const Material& b);
+real restitution_beta(real e);
+// True when every material gives a restitution coefficient (law = "hertz-mindlin" then adds
+// the restitution dashpots: HertzMindlinDampedLaw); false when none does; InputError naming
+// the first material without one when only some do.
+bool restitution_given(const MaterialList& materials);
+
 // Name of a law as scenes spell it ("hooke", "hertz", "hertz-mindlin", "hooke-no-history").
 const char* law_name(ContactLawKind kind);
 
@@ -40,7 +51,8 @@ const char* law_name(ContactLawKind kind);
 // every law: at least one material, friction >= 0, overrides name existing materials with
 // friction >= 0; hooke/hertz: kn > 0, kt >= 0, gamma_n >= 0, gamma_t >= 0;
 // hertz-mindlin: every material has youngs_modulus > 0 or shear_modulus > 0 (consistent with
-// each other if both are given) and poisson_ratio in (-1, 0.5).
+// each other if both are given), poisson_ratio in (-1, 0.5), and restitution in (0, 1] on
+// every material or on none.
 void validate_contact(const ContactSettings& c, const MaterialList& materials);
 
 template <class Law>

@@ -414,3 +414,39 @@ TEST_CASE("critical time step: spring and Rayleigh figures", "[contact][unit][ti
   const real k = 1.5 * 1e5 * std::sqrt(0.05 * 0.01 * 0.005);
   CHECK(e3.critical_dt == Approx(2 * std::sqrt(1e-3 / k)));
 }
+
+TEST_CASE("hertz-mindlin-damped: restitution dashpots (LIGGGHTS hertz form)",
+          "[contact][unit][mindlin]") {
+  static_assert(HertzMindlinDampedLaw::history_size == 3, "elastic shear force history");
+  MaterialList mats{material("a", 48e9, 0.20, 2800, 0.3), material("b", 48e9, 0.20, 2800, 0.3)};
+  mats[0].restitution = 0.5;
+  mats[1].restitution = 0.8;
+  ContactSettings c;
+  c.law = ContactLawKind::hertz_mindlin;
+  REQUIRE(restitution_given(mats));
+  const auto p = pair_params<HertzMindlinDampedLaw>(c, mats, 0, 1);
+  const real e = std::sqrt(0.5 * 0.8);
+  const real beta = -std::log(e) / std::sqrt(std::log(e) * std::log(e) + M_PI * M_PI);
+  CHECK(p.beta == Approx(beta));
+  CHECK(p.beta_t == Approx(beta));
+  CHECK(p.E_star == Approx(2.5e10));
+  CHECK(restitution_beta(1.0) == 0.0);
+
+  const real R = 0.01, m = 0.0117, delta = 1e-5, dt = 1e-7;
+  real h[3] = {0, 0, 0};
+  const auto g = geometry(2 * R - delta, Vec3{-1.0, 0.05, 0}, {1, 0, 0}, R, m);
+  const auto f = HertzMindlinDampedLaw::compute(p, g, dt, h);
+  const real ms = m / 2, a = std::sqrt(0.005 * delta);
+  const real Sn = 2 * 2.5e10 * a, St = 8 * p.G_star * a;
+  const real gn = 2 * std::sqrt(5.0 / 6.0) * beta * std::sqrt(Sn * ms);
+  const real gt = 2 * std::sqrt(5.0 / 6.0) * beta * std::sqrt(St * ms);
+  CHECK(f.force.x == Approx(4.0 / 3.0 * 2.5e10 * a * delta + gn * 1.0));
+  CHECK(f.tangential.y == Approx(-St * 0.05 * dt - gt * 0.05));
+  CHECK(h[1] == Approx(-St * 0.05 * dt));  // the history keeps the elastic part only
+
+  // Some materials with, some without restitution: an InputError naming the key.
+  mats[1].restitution = -1;
+  CHECK(throws_naming([&] { validate_contact(c, mats); }, "restitution"));
+  mats[1].restitution = 1.5;
+  CHECK(throws_naming([&] { validate_contact(c, mats); }, "restitution"));
+}

@@ -105,3 +105,32 @@ TEST_CASE("Chung & Ooi (2011) Test 1: glass and limestone spheres at +-10 m/s (1
     CHECK(r.duration == Approx(row.duration).epsilon(0.01));
   }
 }
+
+TEST_CASE("hertz-mindlin with restitution: e as given, independent of impact speed",
+          "[verification][hertz][impact][restitution]") {
+  // gamma_n = 2 sqrt(5/6) beta sqrt(S_n m*) with the normal force not clipped (LAMMPS/LIGGGHTS
+  // default) returns the requested e to < 1e-4 at every speed (the Hertz viscoelastic impact is
+  // self-similar). Clipping the tensile end would give e = 0.550 here instead of 0.5.
+  // (../shared/peers quotes LIGGGHTS' measured e = 0.5016 for 0.5 in its dense scene's setup.)
+  double e_first = -1;
+  for (const real v0 : {0.1, 1.0, 5.0}) {
+    ImpactCase c;
+    Material m = material("glass", 48e9, 0.20, 2800, 0.3);
+    m.restitution = 0.5;
+    c.materials = {m};
+    c.contact.law = ContactLawKind::hertz_mindlin;
+    c.R1 = c.R2 = 0.005;
+    c.v1 = Vec3{0.5 * v0, 0, 0};
+    c.v2 = Vec3{-0.5 * v0, 0, 0};
+    const real m_star = 0.5 * sphere_mass(2800, 0.005);
+    const auto cf = hertz_closed_form(48e9 / (2 * 0.96), 0.0025, m_star, v0);
+    c.dt = cf.duration / 4000;
+    const auto r = run_impact(c);
+    REQUIRE(r.separated);
+    const real e = (r.v2_after.x - r.v1_after.x) / v0;
+    INFO("v0 = " << v0 << ": e = " << e << ", t_c / t_c(undamped) = " << r.duration / cf.duration);
+    CHECK(e == Approx(0.5).epsilon(0.005));
+    if (e_first < 0) e_first = e;
+    CHECK(e == Approx(e_first).epsilon(1e-4));
+  }
+}
