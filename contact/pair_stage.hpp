@@ -53,12 +53,17 @@ class PairStage final : public Stage {
     return history_.memory_bytes() + (buffer_force_.span() + buffer_torque_.span()) * sizeof(real);
   }
 
+  std::vector<PairState*> pair_states() override {
+    if constexpr (H > 0) return {&history_};
+    return {};
+  }
+
   std::vector<std::string> thermo_columns() const override {
     return {"contacts", "coordination_number", "max_overlap", "max_overlap_ratio"};
   }
   void thermo_values(Simulation& sim, ThermoValues& row) override {
     const ContactStats s = stats(sim);
-    const int n = sim.particles().n_local;
+    const double n = static_cast<double>(sim.grain_count());
     row.emplace_back("contacts", s.contacts);
     row.emplace_back("coordination_number", n > 0 ? 2.0 * s.contacts / n : 0.0);
     row.emplace_back("max_overlap", s.max_overlap);
@@ -227,7 +232,10 @@ ContactStats PairStage<Law>::stats(const Simulation& sim) const {
       },
       Kokkos::Max<real>(max_ratio));
   // With no contact the Max reductions return their identity (lowest real): report 0.
-  return ContactStats{contacts, math::max(max_ov, real(0)), math::max(max_ratio, real(0))};
+  // Totals over ranks: a straddling pair counted 1/2 by each of its two owners.
+  const Comm& comm = sim.comm();
+  return ContactStats{comm.sum(contacts), comm.max(math::max(max_ov, real(0))),
+                      comm.max(math::max(max_ratio, real(0)))};
 }
 
 }  // namespace kdem

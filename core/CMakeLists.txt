@@ -1,4 +1,7 @@
 add_library(kdem_core
+  comm.cpp
+  decomposition.cpp
+  grain_buffer.cpp
   particles.cpp
   domain.cpp
   neighbor_list.cpp
@@ -11,3 +14,6 @@ target_include_directories(kdem_core PUBLIC
   $<INSTALL_INTERFACE:include/kdem>)
 target_compile_features(kdem_core PUBLIC cxx_std_17)
 target_link_libraries(kdem_core PUBLIC Kokkos::kokkos)
+if(KDEM_ENABLE_MPI)
+  target_link_libraries(kdem_core PUBLIC MPI::MPI_CXX)
+endif()

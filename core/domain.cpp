@@ -1,9 +1,13 @@
 #include "core/domain.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "core/error.hpp"
+#include "core/grain_buffer.hpp"
+#include "core/pair_state.hpp"
 
 namespace kdem {
 
@@ -11,13 +15,13 @@ namespace {
 
 const char* axis_name(int d) { return d == 0 ? "x" : (d == 1 ? "y" : "z"); }
 
-// First offending grain of a check, reduced as the smallest index (deterministic message).
-struct FirstBad {
-  int index;
-  int code;  // 0 = finite position outside a closed axis, 1 = non-finite position
-};
+// Message tags: one range per axis and side, so swaps can never be confused.
+int message_tag(int kind, int axis, int side) { return 1000 * kind + 100 * axis + 10 * side; }
 
 }  // namespace
+
+Domain::Domain(const DomainSettings& s, Comm comm)
+    : settings_(s), comm_(comm), dec_(decompose(comm, s.lo, s.hi, s.periodic, s.grid)) {}
 
 void Domain::check_width(real width) const {
   for (int d = 0; d < 3; ++d) {
@@ -28,153 +32,263 @@ void Domain::check_width(real width) const {
           << " (2 R_max + skin); enlarge the box or make the axis non-periodic";
       throw InputError(msg.str());
     }
+    const real sub = dec_.sub_hi[d] - dec_.sub_lo[d];
+    if (dec_.dims[d] > 1 && sub < width) {
+      std::ostringstream msg;
+      msg << "[domain] grid: " << dec_.dims[d] << " ranks along " << axis_name(d) << " make sub-domains "
+          << sub << " long, shorter than the interaction width " << width << " (2 R_max + skin); use fewer ranks along "
+          << axis_name(d) << " ([domain] grid)";
+      throw InputError(msg.str());
+    }
   }
 }
 
-void Domain::wrap_and_check(Particles& p, long step) const {
+void Domain::keep_owned(Particles& p) const {
+  if (!comm_.parallel()) return;
+  const auto x = p.x;
+  const DomainSettings s = settings_;
+  // Grains given outside a periodic box are first brought into it, so that one rank owns each.
+  Kokkos::parallel_for(
+      "kdem::core::wrap_initial", Kokkos::RangePolicy<ExecSpace>(0, p.n_local), KOKKOS_LAMBDA(const int i) {
+        for (int d = 0; d < 3; ++d) {
+          if (!s.periodic[d] || !math::isfinite(x(i, d))) continue;
+          const real L = s.hi[d] - s.lo[d];
+          real xd = x(i, d);
+          xd -= L * math::floor((xd - s.lo[d]) / L);
+          if (xd >= s.hi[d]) xd = s.lo[d];
+          x(i, d) = xd;
+        }
+      });
+  IntView keep("kdem::domain::keep", p.n_local);
+  const Decomposition dec = dec_;
+  Kokkos::parallel_for(
+      "kdem::core::keep_owned", Kokkos::RangePolicy<ExecSpace>(0, p.n_local), KOKKOS_LAMBDA(const int i) {
+        bool mine = true;
+        for (int d = 0; d < 3; ++d) {
+          const real xd = x(i, d);
+          // The last sub-domain along an axis also owns grains exactly on the box's hi face.
+          const bool below_hi = xd < dec.sub_hi[d] || (dec.coords[d] == dec.dims[d] - 1 && xd <= dec.sub_hi[d]);
+          mine = mine && xd >= dec.sub_lo[d] && below_hi;
+        }
+        keep(i) = mine ? 1 : 0;
+      });
+  compact_owned(p, keep);
+}
+
+void Domain::migrate(Particles& p, const std::vector<PairState*>& pair_states, long step) const {
+  p.n_ghost = 0;
   const auto x = p.x;
   const int n = p.n_local;
-  const real lo0 = settings_.lo[0], lo1 = settings_.lo[1], lo2 = settings_.lo[2];
-  const real hi0 = settings_.hi[0], hi1 = settings_.hi[1], hi2 = settings_.hi[2];
-  const bool per0 = settings_.periodic[0], per1 = settings_.periodic[1], per2 = settings_.periodic[2];
+  const DomainSettings s = settings_;
+
+  // 1. Wrap periodic axes held by one rank (several ranks: the move across the seam wraps);
+  //    find a grain outside a closed axis.
+  const std::array<bool, 3> wrap_here{s.periodic[0] && dec_.dims[0] == 1, s.periodic[1] && dec_.dims[1] == 1,
+                                      s.periodic[2] && dec_.dims[2] == 1};
   int first_bad = n;
   Kokkos::parallel_reduce(
       "kdem::core::wrap_and_check", Kokkos::RangePolicy<ExecSpace>(0, n),
       KOKKOS_LAMBDA(const int i, int& bad) {
-        const real lo[3] = {lo0, lo1, lo2};
-        const real hi[3] = {hi0, hi1, hi2};
-        const bool per[3] = {per0, per1, per2};
         for (int d = 0; d < 3; ++d) {
           real xd = x(i, d);
           if (!math::isfinite(xd)) {
             if (i < bad) bad = i;
             return;
           }
-          if (per[d]) {
-            const real L = hi[d] - lo[d];
-            // A grain moves less than the skin between rebuilds, so one shift suffices; the
-            // loop only guards against a grain given far outside the box at start.
-            while (xd < lo[d]) xd += L;
-            while (xd >= hi[d]) xd -= L;
+          if (wrap_here[d]) {
+            const real L = s.hi[d] - s.lo[d];
+            // Between rebuilds a grain moves less than the skin: one shift suffices; the loop
+            // guards against a grain given far outside the box at the start.
+            while (xd < s.lo[d]) xd += L;
+            while (xd >= s.hi[d]) xd -= L;
             x(i, d) = xd;
-          } else if (xd < lo[d] || xd > hi[d]) {
+          } else if (!s.periodic[d] && (xd < s.lo[d] || xd > s.hi[d])) {
             if (i < bad) bad = i;
           }
         }
       },
       Kokkos::Min<int>(first_bad));
-  if (first_bad >= n) return;
-  auto hx = Kokkos::create_mirror_view_and_copy(HostSpace(), x);
-  auto htag = Kokkos::create_mirror_view_and_copy(HostSpace(), p.tag);
-  std::ostringstream msg;
-  msg.precision(17);
-  msg << "step " << step << ": grain tag " << htag(first_bad);
-  bool finite = true;
-  for (int d = 0; d < 3; ++d) finite = finite && std::isfinite(hx(first_bad, d));
-  if (!finite) {
-    msg << " has a non-finite position (" << hx(first_bad, 0) << ", " << hx(first_bad, 1) << ", "
-        << hx(first_bad, 2) << "): the simulation became unstable (time step too large?)";
-  } else {
-    for (int d = 0; d < 3; ++d) {
-      if (settings_.periodic[d]) continue;
-      if (hx(first_bad, d) < settings_.lo[d])
-        msg << " left the domain through " << axis_name(d) << "-lo (" << axis_name(d) << " = " << hx(first_bad, d)
-            << " < " << settings_.lo[d] << ")";
-      else if (hx(first_bad, d) > settings_.hi[d])
-        msg << " left the domain through " << axis_name(d) << "-hi (" << axis_name(d) << " = " << hx(first_bad, d)
-            << " > " << settings_.hi[d] << ")";
+  {
+    // Every rank must stop together: the smallest offending tag over all ranks, its position
+    // summed from the rank that has it.
+    std::int64_t bad_tag = std::numeric_limits<std::int64_t>::max();
+    std::vector<double> where(3, 0.0);
+    if (first_bad < n) {
+      auto hx = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(x, first_bad, Kokkos::ALL));
+      auto ht = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.tag, first_bad));
+      bad_tag = ht();
+      for (int d = 0; d < 3; ++d) where[d] = hx(d);
+    }
+    const std::int64_t global_bad = comm_.min(bad_tag);
+    if (global_bad != std::numeric_limits<std::int64_t>::max()) {
+      if (bad_tag != global_bad) where.assign(3, 0.0);
+      comm_.sum_in_place(where);
+      std::ostringstream msg;
+      msg.precision(17);
+      msg << "step " << step << ": grain tag " << global_bad;
+      const bool finite = std::isfinite(where[0]) && std::isfinite(where[1]) && std::isfinite(where[2]);
+      if (!finite) {
+        msg << " has a non-finite position (" << where[0] << ", " << where[1] << ", " << where[2]
+            << "): the simulation became unstable (time step too large, or a force was NaN)";
+      } else {
+        for (int d = 0; d < 3; ++d) {
+          if (s.periodic[d]) continue;
+          if (where[d] < s.lo[d])
+            msg << " left the domain through " << axis_name(d) << "-lo (" << axis_name(d) << " = " << where[d]
+                << " < " << s.lo[d] << ")";
+          else if (where[d] > s.hi[d])
+            msg << " left the domain through " << axis_name(d) << "-hi (" << axis_name(d) << " = " << where[d]
+                << " > " << s.hi[d] << ")";
+        }
+      }
+      throw NumericalError(msg.str());
     }
   }
-  throw NumericalError(msg.str());
-}
+  if (!comm_.parallel()) return;
 
-void Domain::build_ghosts(Particles& p, real width) const {
-  p.n_ghost = 0;
+  // 2. Per axis, move grains outside the sub-domain to the face neighbour.
   for (int d = 0; d < 3; ++d) {
-    if (!settings_.periodic[d]) continue;
-    const real lo = settings_.lo[d], hi = settings_.hi[d], L = hi - lo;
-    // Images of every grain present before this axis (owned and earlier axes' ghosts), so
-    // edges and corners are covered by the per-axis sequence; this axis' own new images are
-    // not imaged again (that would copy a grain onto itself).
-    const int n_src = p.n_total();
+    if (dec_.dims[d] == 1) continue;
+    const int n_now = p.n_local;
+    const auto xs = p.x;
+    const real sub_lo = dec_.sub_lo[d], sub_hi = dec_.sub_hi[d];
+    // The last sub-domain of a closed axis keeps grains exactly on the box's hi face.
+    const bool keep_hi_face = dec_.at_global_hi(d) && !s.periodic[d];
+    IntView side_of("kdem::domain::side_of", n_now);  // 0 stay, 1 to lo, 2 to hi
+    Kokkos::parallel_for(
+        "kdem::core::migrate_flag", Kokkos::RangePolicy<ExecSpace>(0, n_now), KOKKOS_LAMBDA(const int i) {
+          const real xd = xs(i, d);
+          side_of(i) = xd < sub_lo ? 1 : ((xd >= sub_hi && !keep_hi_face) ? 2 : 0);
+        });
+    GrainBuffer out[2];
+    std::vector<std::vector<tag_t>> tags_out(2);
     for (int side = 0; side < 2; ++side) {
-      const auto x = p.x;
-      // side 0: near lo, image shifted by +L; side 1: near hi, shifted by -L.
-      const real bound = side == 0 ? lo + width : hi - width;
-      const real shift = side == 0 ? L : -L;
-      const bool near_lo = side == 0;
+      IntView index("kdem::domain::migrate_index", n_now);
       int count = 0;
-      Kokkos::parallel_reduce(
-          "kdem::core::ghost_count", Kokkos::RangePolicy<ExecSpace>(0, n_src),
-          KOKKOS_LAMBDA(const int i, int& c) {
-            const real xd = x(i, d);
-            if (near_lo ? (xd < bound) : (xd >= bound)) ++c;
+      const int want = side + 1;
+      Kokkos::parallel_scan(
+          "kdem::core::migrate_select", Kokkos::RangePolicy<ExecSpace>(0, n_now),
+          KOKKOS_LAMBDA(const int i, int& k, const bool final) {
+            if (side_of(i) != want) return;
+            if (final) index(k) = i;
+            ++k;
           },
           count);
-      if (count == 0) continue;
-      const int first = p.n_total();
-      p.reserve(first + count);
-      p.reserve_ghosts(p.n_ghost + count);
-      const int n_local = p.n_local;
-      const auto px = p.x, pv = p.v, pw = p.w, shifts = p.ghost_shift;
-      const auto rad = p.radius, mass = p.mass, inertia = p.inertia;
-      const auto mat = p.material;
-      const auto tag = p.tag;
-      const auto mask = p.group_mask;
-      const auto src = p.ghost_source;
-      const auto aux = p.aux;
-      const int n_aux = p.aux_columns();
-      Kokkos::parallel_scan(
-          "kdem::core::ghost_fill", Kokkos::RangePolicy<ExecSpace>(0, n_src),
-          KOKKOS_LAMBDA(const int i, int& offset, const bool final) {
-            const real xd = px(i, d);
-            if (!(near_lo ? (xd < bound) : (xd >= bound))) return;
-            if (final) {
-              const int g = first + offset;
-              const int gi = g - n_local;
-              // Ghost of a ghost keeps the owned source; shifts accumulate.
-              const int owner = i < n_local ? i : src(i - n_local);
-              src(gi) = owner;
-              for (int e = 0; e < 3; ++e) {
-                const real prev = i < n_local ? real(0) : shifts(i - n_local, e);
-                shifts(gi, e) = prev + (e == d ? shift : real(0));
-              }
-              for (int e = 0; e < 3; ++e) {
-                px(g, e) = px(owner, e) + shifts(gi, e);
-                pv(g, e) = pv(owner, e);
-                pw(g, e) = pw(owner, e);
-              }
-              rad(g) = rad(owner);
-              mass(g) = mass(owner);
-              inertia(g) = inertia(owner);
-              mat(g) = mat(owner);
-              tag(g) = tag(owner);
-              mask(g) = mask(owner);
-              for (int c = 0; c < n_aux; ++c) aux(g, c) = aux(owner, c);
-            }
-            ++offset;
-          });
-      p.n_ghost += count;
+      // Crossing the periodic seam: positions move into the neighbour's frame.
+      real shift = 0;
+      if (side == 0 && dec_.at_global_lo(d)) shift = length(d);
+      if (side == 1 && dec_.at_global_hi(d)) shift = -length(d);
+      out[side] = pack_grains(p, index, count, d, shift);
+      auto htags = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(out[side].ints, Kokkos::ALL, 0));
+      for (int k = 0; k < count; ++k) tags_out[side].push_back(htags(k));
+      std::sort(tags_out[side].begin(), tags_out[side].end());
+    }
+    IntView keep("kdem::domain::keep", n_now);
+    Kokkos::parallel_for(
+        "kdem::core::migrate_keep", Kokkos::RangePolicy<ExecSpace>(0, n_now),
+        KOKKOS_LAMBDA(const int i) { keep(i) = side_of(i) == 0 ? 1 : 0; });
+    compact_owned(p, keep);
+
+    const int n_reals = GrainBuffer::base_reals + p.aux_columns();
+    for (int side = 0; side < 2; ++side) {
+      // Side 0 goes to the lo neighbour while the hi neighbour's side-0 grains arrive.
+      const int to = dec_.neighbor[d][side], from = dec_.neighbor[d][1 - side];
+      const GrainBuffer in = exchange(comm_, out[side], to, from, n_reals, message_tag(1, d, side));
+      const int first = p.n_local;
+      p.reserve(first + in.count);
+      unpack_grains(p, in, first);
+      p.n_local += in.count;
+      for (PairState* ps : pair_states) ps->move_rows(comm_, tags_out[side], to, from, message_tag(2, d, side));
+    }
+  }
+}
+
+void Domain::build_ghosts(Particles& p, real width) {
+  p.n_ghost = 0;
+  swaps_.clear();
+  for (int d = 0; d < 3; ++d) {
+    if (dec_.neighbor[d][0] < 0 && dec_.neighbor[d][1] < 0) continue;
+    // Both swaps of an axis send from the grains present before the axis (owned and earlier
+    // axes' ghosts): this axis' own new ghosts are not sent again (that would, with one rank,
+    // copy a grain onto itself).
+    const int n_src = p.n_total();
+    for (int side = 0; side < 2; ++side) {
+      Swap sw;
+      sw.axis = d;
+      sw.side = side;
+      sw.send_to = dec_.neighbor[d][side];
+      sw.recv_from = dec_.neighbor[d][1 - side];
+      if (side == 0 && dec_.at_global_lo(d)) sw.shift = length(d);
+      if (side == 1 && dec_.at_global_hi(d)) sw.shift = -length(d);
+      int count = 0;
+      if (sw.send_to >= 0) {
+        const auto x = p.x;
+        const real bound = side == 0 ? dec_.sub_lo[d] + width : dec_.sub_hi[d] - width;
+        const bool near_lo = side == 0;
+        sw.send_index = IntView(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::domain::send_index"), n_src);
+        const auto index = sw.send_index;
+        Kokkos::parallel_scan(
+            "kdem::core::ghost_select", Kokkos::RangePolicy<ExecSpace>(0, n_src),
+            KOKKOS_LAMBDA(const int i, int& k, const bool final) {
+              const real xd = x(i, d);
+              if (!(near_lo ? (xd < bound) : (xd >= bound))) return;
+              if (final) index(k) = i;
+              ++k;
+            },
+            count);
+      }
+      sw.send_count = count;
+      const GrainBuffer out = pack_grains(p, sw.send_index, count, d, sw.shift);
+      const int n_reals = GrainBuffer::base_reals + p.aux_columns();
+      const GrainBuffer in = sw.send_to >= 0 || sw.recv_from >= 0
+                                 ? exchange(comm_, out, sw.send_to, sw.recv_from, n_reals, message_tag(3, d, side))
+                                 : GrainBuffer{};
+      sw.recv_first = p.n_total();
+      sw.recv_count = in.count;
+      p.reserve(sw.recv_first + in.count);
+      unpack_grains(p, in, sw.recv_first);
+      p.n_ghost += in.count;
+      swaps_.push_back(sw);
     }
   }
 }
 
 void Domain::update_ghosts(Particles& p) const {
-  if (p.n_ghost == 0) return;
-  const int n_local = p.n_local;
-  const auto x = p.x, v = p.v, w = p.w, shifts = p.ghost_shift;
-  const auto src = p.ghost_source;
-  Kokkos::parallel_for(
-      "kdem::core::ghost_update", Kokkos::RangePolicy<ExecSpace>(0, p.n_ghost),
-      KOKKOS_LAMBDA(const int gi) {
-        const int g = n_local + gi;
-        const int owner = src(gi);
-        for (int e = 0; e < 3; ++e) {
-          x(g, e) = x(owner, e) + shifts(gi, e);
-          v(g, e) = v(owner, e);
-          w(g, e) = w(owner, e);
-        }
-      });
+  using Rows = Kokkos::View<real**, Kokkos::LayoutRight, MemSpace>;
+  const auto x = p.x, v = p.v, w = p.w;
+  for (const Swap& sw : swaps_) {
+    const int count = sw.send_count;
+    Rows out(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::domain::update_out"), count, 9);
+    const auto index = sw.send_index;
+    const int axis = sw.axis;
+    const real shift = sw.shift;
+    Kokkos::parallel_for(
+        "kdem::core::ghost_pack", Kokkos::RangePolicy<ExecSpace>(0, count), KOKKOS_LAMBDA(const int k) {
+          const int i = index(k);
+          for (int d = 0; d < 3; ++d) {
+            out(k, d) = x(i, d) + (d == axis ? shift : real(0));
+            out(k, 3 + d) = v(i, d);
+            out(k, 6 + d) = w(i, d);
+          }
+        });
+    const Rows in = exchange_reals(comm_, out, sw.send_to, sw.recv_from, sw.recv_count, message_tag(4, sw.axis, sw.side));
+    const int first = sw.recv_first;
+    Kokkos::parallel_for(
+        "kdem::core::ghost_unpack", Kokkos::RangePolicy<ExecSpace>(0, sw.recv_count), KOKKOS_LAMBDA(const int k) {
+          for (int d = 0; d < 3; ++d) {
+            x(first + k, d) = in(k, d);
+            v(first + k, d) = in(k, 3 + d);
+            w(first + k, d) = in(k, 6 + d);
+          }
+        });
+  }
+}
+
+std::size_t Domain::ghost_update_bytes() const {
+  std::size_t b = 0;
+  for (const Swap& sw : swaps_)
+    if (sw.send_to >= 0 && sw.send_to != comm_.rank()) b += static_cast<std::size_t>(sw.send_count) * 9 * sizeof(real);
+  return b;
 }
 
 }  // namespace kdem

@@ -1,42 +1,74 @@
 #pragma once
-// The simulation box, periodicity, and the ghost layer. On one rank the ghosts are periodic
-// images; the MPI decomposition reuses the same entry points (build_ghosts at rebuilds,
-// update_ghosts every other step), so the rest of the code never asks how ghosts came to be.
+// The simulation box, its decomposition over ranks, and the ghost layer.
+// One code path serves one rank and many: periodic images are ghosts "received from oneself",
+// so a single-rank periodic run exercises the same exchange plan as an MPI run.
+//  - migrate():       at rebuilds, owned grains that left the sub-domain move to the face
+//                     neighbour (per axis, x then y then z), with their aux columns and the
+//                     pair-state entries of their rows; periodic positions are wrapped.
+//  - build_ghosts():  at rebuilds, per axis and side, grains within `width` of a sub-domain
+//                     face are sent to that neighbour (earlier axes' ghosts included, so edges
+//                     and corners are covered); the swaps are recorded as a plan.
+//  - update_ghosts(): every other step, the plan is replayed for positions and velocities.
+// Buffers are packed and unpacked on the device (Kokkos views); MPI sees host copies today,
+// device pointers once a CUDA-aware MPI is used.
 #include <array>
+#include <vector>
 
+#include "core/comm.hpp"
+#include "core/decomposition.hpp"
 #include "core/particles.hpp"
 #include "core/vec3.hpp"
 
 namespace kdem {
+
+class PairState;
 
 struct DomainSettings {
   std::array<real, 3> lo{0, 0, 0};
   std::array<real, 3> hi{1, 1, 1};
   std::array<bool, 3> periodic{false, false, false};
   Vec3 gravity{0, 0, 0};
+  std::array<int, 3> grid{0, 0, 0};  // ranks per axis; 0 = chosen automatically
 };
 
 class Domain {
  public:
-  explicit Domain(const DomainSettings& s) : settings_(s) {}
+  explicit Domain(const DomainSettings& s, Comm comm = Comm::world());
 
   const DomainSettings& settings() const { return settings_; }
+  DomainSettings& settings() { return settings_; }
+  const Decomposition& decomposition() const { return dec_; }
+  const Comm& comm() const { return comm_; }
   real length(int d) const { return settings_.hi[d] - settings_.lo[d]; }
 
-  // Wrap owned grains into the box along periodic axes; a grain outside a non-periodic axis is
-  // a NumericalError naming its tag, the face and the step.
-  void wrap_and_check(Particles& p, long step) const;
-  // Rebuild the ghost layer: every owned grain within `width` of a periodic face gets an image
-  // (edges and corners through the per-axis sequence, as in LAMMPS' exchange).
-  void build_ghosts(Particles& p, real width) const;
-  // Refresh ghost positions and velocities from their owned source grains.
+  // Keep only the owned grains of this rank's sub-domain (each rank loaded the full set).
+  void keep_owned(Particles& p) const;
+  // Wrap periodic positions and move grains that left the sub-domain to their new ranks, with
+  // the given pair states' entries of their rows. A grain outside a non-periodic axis or with
+  // a non-finite position is a NumericalError naming its tag and the step, on every rank.
+  void migrate(Particles& p, const std::vector<PairState*>& pair_states, long step) const;
+  void build_ghosts(Particles& p, real width);
   void update_ghosts(Particles& p) const;
-  // Throws InputError when a periodic axis is shorter than 2 x width (a grain would meet two
-  // images of the same partner).
+  // InputError when the box or a sub-domain is too small for the interaction width.
   void check_width(real width) const;
 
+  // Total bytes sent per step by update_ghosts (communication volume, performance model).
+  std::size_t ghost_update_bytes() const;
+
  private:
+  struct Swap {
+    int axis = 0, side = 0;       // side 0: sent to the lo neighbour, received from the hi one
+    int send_to = -1, recv_from = -1;
+    real shift = 0;               // added to the sent positions along `axis`
+    IntView send_index{"kdem::domain::send_index", 0};
+    int send_count = 0;
+    int recv_first = 0, recv_count = 0;  // received ghosts: [recv_first, recv_first + count)
+  };
+
   DomainSettings settings_;
+  Comm comm_;
+  Decomposition dec_;
+  std::vector<Swap> swaps_;
 };
 
 }  // namespace kdem

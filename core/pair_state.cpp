@@ -1,5 +1,7 @@
 #include "core/pair_state.hpp"
 
+#include "core/grain_buffer.hpp"
+
 namespace kdem {
 
 void PairState::remap(const NeighborList& list, const Particles& p) {
@@ -58,6 +60,69 @@ void PairState::remap(const NeighborList& list, const Particles& p) {
   keys = new_keys;
   n_entries_ = n_new;
   carried_ = carried;
+}
+
+void PairState::move_rows(const Comm& comm, const std::vector<tag_t>& row_tags, int to, int from, int message_tag) {
+  if (to < 0 && from < 0) return;
+  const int w = width_;
+  const int n = n_entries_;
+  // Device copy of the departing rows' tags, searched by bisection.
+  Kokkos::View<tag_t*, MemSpace> tags("kdem::pair_state::departing", row_tags.size());
+  {
+    auto h = Kokkos::create_mirror_view(tags);
+    for (std::size_t k = 0; k < row_tags.size(); ++k) h(k) = row_tags[k];
+    Kokkos::deep_copy(tags, h);
+  }
+  const int n_tags = static_cast<int>(row_tags.size());
+  const auto vals = values;
+  const auto ks = keys;
+  IntView leaving("kdem::pair_state::leaving", n);
+  Kokkos::parallel_for(
+      "kdem::core::pair_state_flag", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(const int k) {
+        const tag_t row = static_cast<tag_t>(ks(k) >> 32);
+        int lo = 0, hi = n_tags;
+        while (lo < hi) {
+          const int mid = (lo + hi) / 2;
+          if (tags(mid) < row)
+            lo = mid + 1;
+          else
+            hi = mid;
+        }
+        bool active = false;
+        for (int e = 0; e < w; ++e) active = active || vals(k, e) != real(0);
+        leaving(k) = (lo < n_tags && tags(lo) == row) ? (active ? 2 : 1) : 0;  // 1: dropped
+      });
+  // Host-side split (migration is rare and small): staying entries, and the ones to send.
+  auto hk = Kokkos::create_mirror_view_and_copy(HostSpace(), ks);
+  auto hv = Kokkos::create_mirror_view_and_copy(HostSpace(), vals);
+  auto hl = Kokkos::create_mirror_view_and_copy(HostSpace(), leaving);
+  std::vector<std::int64_t> keep_keys, send_keys;
+  std::vector<double> keep_vals, send_vals;
+  for (int k = 0; k < n; ++k) {
+    auto& kk = hl(k) == 0 ? keep_keys : send_keys;
+    auto& vv = hl(k) == 0 ? keep_vals : send_vals;
+    if (hl(k) == 1) continue;
+    kk.push_back(static_cast<std::int64_t>(hk(k)));
+    for (int e = 0; e < w; ++e) vv.push_back(hv(k, e));
+  }
+  const auto in_keys = sendrecv_values(comm, to >= 0 ? send_keys : std::vector<std::int64_t>{}, to, from, message_tag);
+  const auto in_vals = sendrecv_values(comm, to >= 0 ? send_vals : std::vector<double>{}, to, from, message_tag + 4);
+  keep_keys.insert(keep_keys.end(), in_keys.begin(), in_keys.end());
+  keep_vals.insert(keep_vals.end(), in_vals.begin(), in_vals.end());
+  const int n_new = static_cast<int>(keep_keys.size());
+  decltype(values) new_values(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::pair_state::values"), n_new, w);
+  decltype(keys) new_keys(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::pair_state::keys"), n_new);
+  auto nv = Kokkos::create_mirror_view(new_values);
+  auto nk = Kokkos::create_mirror_view(new_keys);
+  for (int k = 0; k < n_new; ++k) {
+    nk(k) = static_cast<pair_key_t>(keep_keys[k]);
+    for (int e = 0; e < w; ++e) nv(k, e) = keep_vals[static_cast<std::size_t>(k) * w + e];
+  }
+  Kokkos::deep_copy(new_values, nv);
+  Kokkos::deep_copy(new_keys, nk);
+  values = new_values;
+  keys = new_keys;
+  n_entries_ = n_new;
 }
 
 }  // namespace kdem

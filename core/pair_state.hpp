@@ -10,6 +10,9 @@
 #include <cstddef>
 #include <cstdint>
 
+#include <vector>
+
+#include "core/comm.hpp"
 #include "core/neighbor_list.hpp"
 #include "core/particles.hpp"
 
@@ -34,6 +37,11 @@ class PairState {
 
   // Re-key to the new list, carrying values of pairs present before and after.
   void remap(const NeighborList& list, const Particles& p);
+  // Migration: send the non-zero entries whose row is one of `row_tags` (sorted) to rank `to`,
+  // and append the entries rank `from` sends (-1 = nobody). Between this and the next remap
+  // the state is a bag of (key, values) not tied to list positions.
+  void move_rows(const Comm& comm, const std::vector<tag_t>& row_tags, int to, int from, int message_tag);
+  int entries() const { return n_entries_; }
 
   // Number of entries carried over by the last remap (statistics and tests).
   int carried() const { return carried_; }

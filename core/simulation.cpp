@@ -8,8 +8,8 @@
 
 namespace kdem {
 
-Simulation::Simulation(const DomainSettings& domain, const RunSettings& run)
-    : domain_(domain), run_(run) {}
+Simulation::Simulation(const DomainSettings& domain, const RunSettings& run, Comm comm)
+    : domain_(domain, comm), run_(run) {}
 
 Simulation::~Simulation() = default;
 
@@ -35,8 +35,11 @@ void Simulation::add_group(GroupMotion g, const std::vector<tag_t>& tags) {
       found[static_cast<std::size_t>(it - sorted.begin())] = true;
     }
   }
+  // Grains may live on other ranks: an id is missing only if no rank has it.
+  std::vector<double> found_anywhere(found.begin(), found.end());
+  comm().sum_in_place(found_anywhere);
   for (std::size_t k = 0; k < sorted.size(); ++k)
-    if (!found[k]) {
+    if (found_anywhere[k] == 0) {
       std::ostringstream msg;
       msg << "[[group]] '" << g.name << "' ids: no grain has id " << sorted[k];
       throw InputError(msg.str());
@@ -52,6 +55,8 @@ real Simulation::interaction_width() const {
 }
 
 void Simulation::setup() {
+  // Every rank was given all grains; from here on each keeps those of its sub-domain.
+  domain_.keep_owned(particles_);
   const auto radius = particles_.radius;
   const int n = particles_.n_local;
   real rmax = 0, rsum = 0;
@@ -64,9 +69,12 @@ void Simulation::setup() {
   Kokkos::parallel_reduce(
       "kdem::core::sum_radius", Kokkos::RangePolicy<ExecSpace>(0, n),
       KOKKOS_LAMBDA(const int i, real& s) { s += radius(i); }, rsum);
-  max_radius_ = rmax;
+  // Ghost width and skin must be the same on every rank.
+  max_radius_ = comm().max(rmax);
+  rsum = comm().sum(rsum);
+  const std::int64_t n_all = grain_count();
   // Default skin: 10 % of the mean diameter (LAMMPS granular inputs typically use 0.1-0.5 d).
-  skin_ = run_.skin > 0 ? run_.skin : (n > 0 ? 0.2 * rsum / n : 0.0);
+  skin_ = run_.skin > 0 ? run_.skin : (n_all > 0 ? 0.2 * rsum / static_cast<double>(n_all) : 0.0);
   domain_.check_width(interaction_width());
   rebuild();
   compute_forces();
@@ -74,7 +82,10 @@ void Simulation::setup() {
 }
 
 void Simulation::rebuild() {
-  domain_.wrap_and_check(particles_, step_);
+  std::vector<PairState*> states;
+  for (auto& s : stages_)
+    for (PairState* ps : s->pair_states()) states.push_back(ps);
+  domain_.migrate(particles_, states, step_);
   const real width = interaction_width();
   domain_.build_ghosts(particles_, width);
   real extra = 0;
@@ -159,7 +170,8 @@ void Simulation::drift() {
         if (d2 > m) m = d2;
       },
       Kokkos::Max<real>(max_d2));
-  max_displacement2_ = max_d2;
+  // Every rank must agree on whether to rebuild (the rebuild is collective).
+  max_displacement2_ = comm().max(max_d2);
 }
 
 bool Simulation::needs_rebuild() const {
@@ -206,7 +218,11 @@ double Simulation::kinetic_energy() const {
         e += 0.5 * (mass(i) * v2 + inertia(i) * w2);
       },
       ke);
-  return ke;
+  return comm().sum(ke);  // thermo figures are totals over ranks
+}
+
+std::int64_t Simulation::grain_count() const {
+  return comm().sum(static_cast<std::int64_t>(particles_.n_local));
 }
 
 std::vector<std::string> Simulation::thermo_columns() const {

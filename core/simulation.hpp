@@ -34,7 +34,7 @@ struct GroupMotion {
 
 class Simulation {
  public:
-  Simulation(const DomainSettings& domain, const RunSettings& run);
+  Simulation(const DomainSettings& domain, const RunSettings& run, Comm comm = Comm::world());
   ~Simulation();
   Simulation(const Simulation&) = delete;
   Simulation& operator=(const Simulation&) = delete;
@@ -45,6 +45,7 @@ class Simulation {
   NeighborList& neighbors() { return neighbors_; }
   const NeighborList& neighbors() const { return neighbors_; }
   const Domain& domain() const { return domain_; }
+  const Comm& comm() const { return domain_.comm(); }
   const RunSettings& run_settings() const { return run_; }
   RunSettings& run_settings() { return run_; }
 
@@ -83,7 +84,8 @@ class Simulation {
   // Thermo row (all columns, in order): step, time, kinetic_energy, then each stage's.
   std::vector<std::string> thermo_columns() const;
   ThermoValues thermo_values();
-  double kinetic_energy() const;  // translational + rotational, owned grains
+  double kinetic_energy() const;  // translational + rotational, all grains (all ranks)
+  std::int64_t grain_count() const;  // over all ranks
 
   std::size_t memory_bytes() const;
 

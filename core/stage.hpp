@@ -10,6 +10,7 @@
 namespace kdem {
 
 class Simulation;
+class PairState;
 
 // Named values for one thermo row (column name, value); order is the column order.
 using ThermoValues = std::vector<std::pair<std::string, double>>;
@@ -30,6 +31,8 @@ class Stage {
   // Called at the end of every step, after the second half kick and the step/time increment:
   // controllers update here (the wall servo sets the velocity for the next drift).
   virtual void end_step(Simulation&) {}
+  // Per-pair state this stage keeps (migrated with grains between ranks at rebuilds).
+  virtual std::vector<PairState*> pair_states() { return {}; }
   // Device bytes this stage holds (contact history, buffers).
   virtual std::size_t memory_bytes() const { return 0; }
   // Thermo columns: names are fixed over a run; values computed only when a row is due.

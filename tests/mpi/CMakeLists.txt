@@ -1,3 +1,4 @@
 # MPI tests (label "mpi"): one program run under mpiexec at several rank counts, e.g.
 #   kdem_add_test(test_ranks_agree SOURCES test_ranks_agree.cpp MPI_RANKS 1 2 4)
 # See tests/CMakeLists.txt for all options.
+kdem_add_test(test_ranks_agree SOURCES test_ranks_agree.cpp MPI_RANKS 1 2 4 TIMEOUT 600)

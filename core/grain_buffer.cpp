@@ -1,0 +1,183 @@
+#include "core/grain_buffer.hpp"
+
+#include <vector>
+
+namespace kdem {
+
+GrainBuffer pack_grains(const Particles& p, const IntView& index, int n, int axis, real shift) {
+  GrainBuffer buf;
+  const int n_aux = p.aux_columns();
+  const int nr = GrainBuffer::base_reals + n_aux;
+  buf.reals = decltype(buf.reals)(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::buffer::reals"), n, nr);
+  buf.ints = decltype(buf.ints)(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::buffer::ints"), n, GrainBuffer::n_ints);
+  buf.count = n;
+  const auto x = p.x, v = p.v, w = p.w;
+  const auto aux = p.aux;
+  const auto radius = p.radius, mass = p.mass, inertia = p.inertia;
+  const auto tag = p.tag;
+  const auto material = p.material;
+  const auto mask = p.group_mask;
+  const auto reals = buf.reals;
+  const auto ints = buf.ints;
+  Kokkos::parallel_for(
+      "kdem::core::pack_grains", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(const int k) {
+        const int i = index(k);
+        for (int d = 0; d < 3; ++d) {
+          reals(k, d) = x(i, d) + (d == axis ? shift : real(0));
+          reals(k, 3 + d) = v(i, d);
+          reals(k, 6 + d) = w(i, d);
+        }
+        reals(k, 9) = radius(i);
+        reals(k, 10) = mass(i);
+        reals(k, 11) = inertia(i);
+        for (int c = 0; c < n_aux; ++c) reals(k, 12 + c) = aux(i, c);
+        ints(k, 0) = tag(i);
+        ints(k, 1) = material(i);
+        ints(k, 2) = mask(i);
+      });
+  return buf;
+}
+
+void unpack_grains(Particles& p, const GrainBuffer& buf, int first) {
+  const int n_aux = p.aux_columns();
+  const auto x = p.x, v = p.v, w = p.w;
+  const auto aux = p.aux;
+  const auto radius = p.radius, mass = p.mass, inertia = p.inertia;
+  const auto tag = p.tag;
+  const auto material = p.material;
+  const auto mask = p.group_mask;
+  const auto f = p.f, t = p.torque;
+  const auto reals = buf.reals;
+  const auto ints = buf.ints;
+  Kokkos::parallel_for(
+      "kdem::core::unpack_grains", Kokkos::RangePolicy<ExecSpace>(0, buf.count), KOKKOS_LAMBDA(const int k) {
+        const int i = first + k;
+        for (int d = 0; d < 3; ++d) {
+          x(i, d) = reals(k, d);
+          v(i, d) = reals(k, 3 + d);
+          w(i, d) = reals(k, 6 + d);
+          f(i, d) = 0;
+          t(i, d) = 0;
+        }
+        radius(i) = reals(k, 9);
+        mass(i) = reals(k, 10);
+        inertia(i) = reals(k, 11);
+        for (int c = 0; c < n_aux; ++c) aux(i, c) = reals(k, 12 + c);
+        tag(i) = ints(k, 0);
+        material(i) = static_cast<int>(ints(k, 1));
+        mask(i) = static_cast<std::uint32_t>(ints(k, 2));
+      });
+}
+
+namespace {
+
+#if KDEM_HAVE_MPI
+int mpi_rank_or_null(int r) { return r < 0 ? MPI_PROC_NULL : r; }
+
+// Exchange one flat host array of T with counts first.
+template <class T>
+std::vector<T> sendrecv(const Comm& comm, const std::vector<T>& out, int to, int from, int tag) {
+  MPI_Datatype type = sizeof(T) == sizeof(double) ? MPI_DOUBLE : MPI_INT64_T;
+  long long n_out = static_cast<long long>(out.size()), n_in = 0;
+  MPI_Sendrecv(&n_out, 1, MPI_LONG_LONG, mpi_rank_or_null(to), tag, &n_in, 1, MPI_LONG_LONG,
+               mpi_rank_or_null(from), tag, comm.handle(), MPI_STATUS_IGNORE);
+  if (from < 0) n_in = 0;
+  std::vector<T> in(static_cast<std::size_t>(n_in));
+  MPI_Sendrecv(out.data(), static_cast<int>(n_out), type, mpi_rank_or_null(to), tag + 1, in.data(),
+               static_cast<int>(n_in), type, mpi_rank_or_null(from), tag + 1, comm.handle(), MPI_STATUS_IGNORE);
+  return in;
+}
+#endif
+
+template <class V>
+std::vector<typename V::value_type> to_host_vector(const V& v) {
+  std::vector<typename V::value_type> out(v.span());
+  Kokkos::View<typename V::value_type*, HostSpace, Kokkos::MemoryUnmanaged> host(out.data(), out.size());
+  Kokkos::View<typename V::value_type*, MemSpace, Kokkos::MemoryUnmanaged> flat(v.data(), v.span());
+  Kokkos::deep_copy(host, flat);
+  return out;
+}
+
+template <class V>
+V from_host_vector(const std::vector<typename V::value_type>& data, int rows, int cols, const std::string& label) {
+  V v(Kokkos::view_alloc(Kokkos::WithoutInitializing, label), rows, cols);
+  Kokkos::View<const typename V::value_type*, HostSpace, Kokkos::MemoryUnmanaged> host(data.data(), data.size());
+  Kokkos::View<typename V::value_type*, MemSpace, Kokkos::MemoryUnmanaged> flat(v.data(), v.span());
+  Kokkos::deep_copy(flat, host);
+  return v;
+}
+
+}  // namespace
+
+std::vector<double> sendrecv_values(const Comm& comm, const std::vector<double>& out, int to, int from, int tag) {
+  if (to == comm.rank() && from == comm.rank()) return out;
+#if KDEM_HAVE_MPI
+  return sendrecv(comm, out, to, from, tag);
+#else
+  (void)tag;
+  return {};
+#endif
+}
+
+std::vector<std::int64_t> sendrecv_values(const Comm& comm, const std::vector<std::int64_t>& out, int to, int from,
+                                          int tag) {
+  if (to == comm.rank() && from == comm.rank()) return out;
+#if KDEM_HAVE_MPI
+  return sendrecv(comm, out, to, from, tag);
+#else
+  (void)tag;
+  return {};
+#endif
+}
+
+GrainBuffer exchange(const Comm& comm, const GrainBuffer& out, int to, int from, int n_reals, int tag) {
+  if (to == comm.rank() && from == comm.rank()) return out;  // periodic image of oneself
+  GrainBuffer in;
+#if KDEM_HAVE_MPI
+  const auto reals = sendrecv(comm, to < 0 ? std::vector<real>{} : to_host_vector(out.reals), to, from, tag);
+  const auto ints = sendrecv(comm, to < 0 ? std::vector<std::int64_t>{} : to_host_vector(out.ints), to, from, tag + 2);
+  const int n = static_cast<int>(ints.size() / GrainBuffer::n_ints);
+  in.reals = from_host_vector<decltype(in.reals)>(reals, n, n_reals, "kdem::buffer::reals");
+  in.ints = from_host_vector<decltype(in.ints)>(ints, n, GrainBuffer::n_ints, "kdem::buffer::ints");
+  in.count = n;
+#else
+  (void)comm; (void)to; (void)from; (void)n_reals; (void)tag;
+#endif
+  return in;
+}
+
+Kokkos::View<real**, Kokkos::LayoutRight, MemSpace> exchange_reals(
+    const Comm& comm, const Kokkos::View<real**, Kokkos::LayoutRight, MemSpace>& out, int to, int from,
+    int expected_rows, int tag) {
+  using V = Kokkos::View<real**, Kokkos::LayoutRight, MemSpace>;
+  if (to == comm.rank() && from == comm.rank()) return out;
+#if KDEM_HAVE_MPI
+  const auto data = sendrecv(comm, to < 0 ? std::vector<real>{} : to_host_vector(out), to, from, tag);
+  return from_host_vector<V>(data, expected_rows, static_cast<int>(out.extent(1)), "kdem::buffer::update");
+#else
+  (void)comm; (void)to; (void)from; (void)tag;
+  return V("kdem::buffer::update", expected_rows, out.extent(1));
+#endif
+}
+
+void compact_owned(Particles& p, const IntView& keep) {
+  const int n = p.n_local;
+  IntView index(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::compact::index"), n);
+  int kept = 0;
+  Kokkos::parallel_scan(
+      "kdem::core::compact_scan", Kokkos::RangePolicy<ExecSpace>(0, n),
+      KOKKOS_LAMBDA(const int i, int& k, const bool final) {
+        if (!keep(i)) return;
+        if (final) index(k) = i;
+        ++k;
+      },
+      kept);
+  p.n_ghost = 0;
+  if (kept == n) return;
+  // Gather through a buffer: the same packing as migration, so no field can be forgotten.
+  const GrainBuffer buf = pack_grains(p, index, kept, 0, 0);
+  unpack_grains(p, buf, 0);
+  p.n_local = kept;
+}
+
+}  // namespace kdem

@@ -1,0 +1,43 @@
+#pragma once
+// Packing grains into flat device buffers (for migration, ghosts and periodic images) and
+// exchanging them with a neighbour rank.
+#include <cstdint>
+#include <vector>
+
+#include "core/comm.hpp"
+#include "core/particles.hpp"
+
+namespace kdem {
+
+struct GrainBuffer {
+  // Per grain: x(3) v(3) w(3) radius mass inertia aux(...)  |  tag material group_mask
+  Kokkos::View<real**, Kokkos::LayoutRight, MemSpace> reals{"kdem::buffer::reals", 0, 0};
+  Kokkos::View<std::int64_t**, Kokkos::LayoutRight, MemSpace> ints{"kdem::buffer::ints", 0, 0};
+  int count = 0;
+  static constexpr int base_reals = 12;
+  static constexpr int n_ints = 3;
+};
+
+// Pack grains `index[0..n)` of p, adding `shift` to coordinate `axis` of their positions.
+GrainBuffer pack_grains(const Particles& p, const IntView& index, int n, int axis, real shift);
+// Write the buffer's grains into p at [first, first + count) (p must have the capacity).
+void unpack_grains(Particles& p, const GrainBuffer& buf, int first);
+// Send `out` to rank `to` and receive from rank `from` (-1 = nobody); to == from == self is
+// a local copy. Returns what was received.
+GrainBuffer exchange(const Comm& comm, const GrainBuffer& out, int to, int from, int n_reals, int tag);
+
+// Send/receive a flat real array (ghost position updates): to/from as above.
+Kokkos::View<real**, Kokkos::LayoutRight, MemSpace> exchange_reals(
+    const Comm& comm, const Kokkos::View<real**, Kokkos::LayoutRight, MemSpace>& out, int to, int from,
+    int expected_rows, int tag);
+
+// Send a flat host array to `to` while receiving one from `from` (-1 = nobody; counts are
+// exchanged first). Without MPI, or to == from == self, the array comes back unchanged.
+std::vector<double> sendrecv_values(const Comm& comm, const std::vector<double>& out, int to, int from, int tag);
+std::vector<std::int64_t> sendrecv_values(const Comm& comm, const std::vector<std::int64_t>& out, int to, int from,
+                                          int tag);
+
+// Remove the owned grains with keep(i) == 0, keeping the others in order. Ghosts are dropped.
+void compact_owned(Particles& p, const IntView& keep);
+
+}  // namespace kdem
