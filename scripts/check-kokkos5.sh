@@ -62,7 +62,7 @@ SIGNED=$(cut -f2 <<<"$line")
   echo "URIs: $URI"
   echo "Suites: sid"
   echo "Components: main"
-  [[ -n "$SIGNED" ]] && echo "Signed-By: $SIGNED"
+  if [[ -n "$SIGNED" ]]; then echo "Signed-By: $SIGNED"; fi
 } > "$APT_DIR/sid.sources.new"
 if ! cmp -s "$APT_DIR/sid.sources.new" "$APT_DIR/sid.sources" 2>/dev/null; then
   mv "$APT_DIR/sid.sources.new" "$APT_DIR/sid.sources"
@@ -118,7 +118,7 @@ if [[ -n "$VERSION" ]]; then
   fi
 else
   DEB=$(ls -t "$CACHE/debs/${PACKAGE}_5."*.deb 2>/dev/null | head -1 || true)
-  [[ -n "$DEB" ]] && log "warning: no $PACKAGE in the sid index; using cached $(basename "$DEB")"
+  if [[ -n "$DEB" ]]; then log "warning: no $PACKAGE in the sid index; using cached $(basename "$DEB")"; fi
 fi
 [[ -n "$DEB" && -f "$DEB" ]] || die "could not fetch $PACKAGE from sid"
 

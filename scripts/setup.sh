@@ -120,7 +120,7 @@ ensure_backports() {
     echo "URIs: $uri"
     echo "Suites: $suite"
     echo "Components: main"
-    [[ -n "$signed" ]] && echo "Signed-By: $signed"
+    if [[ -n "$signed" ]]; then echo "Signed-By: $signed"; fi
   } | "${SUDO[@]}" tee "$file" >/dev/null
 }
 
@@ -139,9 +139,11 @@ step_apt() {
   if [[ ${#SUDO[@]} -eq 0 && $(id -u) -ne 0 ]]; then
     die "need root (or sudo) to install: ${missing[*]} ${BACKPORTS_PACKAGES[*]}"
   fi
-  [[ ${#missing[@]} -gt 0 ]] && log "apt: missing: ${missing[*]}"
-  [[ $need_catch2 -eq 1 ]] && log "apt: Catch2 v3 missing (from backports)"
-  [[ $need_catch2 -eq 1 ]] && ensure_backports
+  if [[ ${#missing[@]} -gt 0 ]]; then log "apt: missing: ${missing[*]}"; fi
+  if [[ $need_catch2 -eq 1 ]]; then
+    log "apt: Catch2 v3 missing (from backports)"
+    ensure_backports
+  fi
   apt_get update
   if [[ ${#missing[@]} -gt 0 ]]; then
     apt_get install -y --no-install-recommends "${missing[@]}"
