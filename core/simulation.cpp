@@ -54,7 +54,7 @@ real Simulation::interaction_width() const {
   return 2 * max_radius_ + skin_ + extra;
 }
 
-void Simulation::setup() {
+void Simulation::setup(bool compute_initial_forces) {
   // Every rank was given all grains; from here on each keeps those of its sub-domain.
   domain_.keep_owned(particles_);
   const auto radius = particles_.radius;
@@ -77,8 +77,16 @@ void Simulation::setup() {
   skin_ = run_.skin > 0 ? run_.skin : (n_all > 0 ? 0.2 * rsum / static_cast<double>(n_all) : 0.0);
   domain_.check_width(interaction_width());
   rebuild();
-  compute_forces();
+  if (compute_initial_forces) compute_forces();
   set_up_ = true;
+}
+
+void Simulation::rebuild_now() {
+  if (!set_up_) {
+    setup();
+    return;
+  }
+  rebuild();
 }
 
 void Simulation::rebuild() {

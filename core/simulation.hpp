@@ -62,9 +62,15 @@ class Simulation {
   void add_group(GroupMotion g, const std::vector<tag_t>& tags);
   const std::vector<GroupMotion>& groups() const { return groups_; }
 
-  // Prepare for stepping: builds ghosts, the neighbour list, calls on_rebuild, computes the
-  // initial forces. Called by the first step() if not called before.
-  void setup();
+  // Prepare for stepping: builds ghosts, the neighbour list, calls on_rebuild, and computes the
+  // initial forces unless the state (forces, histories) was restored from a checkpoint.
+  // Called by the first step() if not called before.
+  void setup(bool compute_initial_forces = true);
+  // Rebuild now (migration, ghosts, list, history remap) without recomputing forces: a
+  // checkpoint step calls it so that a restarted run, which rebuilds at the same step, follows
+  // the same sequence of operations (bit-for-bit restart, periodic wraps included).
+  void rebuild_now();
+  bool is_set_up() const { return set_up_; }
   void step();
   void run(long n);
   // Force a neighbour rebuild at the next step (tests, phase changes).
