@@ -1,6 +1,36 @@
-# Walls, servo controllers, membrane (owned by the boundary engineer). Minimal placeholder from
-# the build helper until the first boundary/*.cpp lands: turn it into
-#   add_library(kdem_boundary walls.cpp ...)  with the same alias, include dirs and links.
-add_library(kdem_boundary INTERFACE)
+# Walls (fixed, translating, servo-controlled), their expressions (muparser), multi-phase runs
+# and grain removal. Owned by the boundary engineer.
+#
+# muparser (Debian libmuparser-dev) is used only inside expression.cpp; kdem_boundary links it
+# PRIVATE (a static kdem_boundary exports it as a link-only dependency).
+find_package(PkgConfig QUIET)
+if(PkgConfig_FOUND)
+  pkg_check_modules(KDEM_MUPARSER QUIET muparser)
+endif()
+find_path(KDEM_MUPARSER_INCLUDE_DIR muParser.h HINTS ${KDEM_MUPARSER_INCLUDE_DIRS}
+  PATH_SUFFIXES muparser DOC "Directory that holds muParser.h")
+find_library(KDEM_MUPARSER_LIBRARY NAMES muparser HINTS ${KDEM_MUPARSER_LIBRARY_DIRS}
+  DOC "The muparser library")
+if(NOT KDEM_MUPARSER_INCLUDE_DIR OR NOT KDEM_MUPARSER_LIBRARY)
+  message(FATAL_ERROR "muparser not found (muParser.h, libmuparser): install libmuparser-dev "
+                      "or set KDEM_MUPARSER_INCLUDE_DIR and KDEM_MUPARSER_LIBRARY")
+endif()
+message(STATUS "muparser: ${KDEM_MUPARSER_LIBRARY}")
+
+add_library(kdem_boundary
+  expression.cpp
+  wall_stage.cpp
+  wall_factory.cpp
+  grain_removal.cpp
+  phase.cpp
+)
 add_library(kdem::boundary ALIAS kdem_boundary)
-target_link_libraries(kdem_boundary INTERFACE kdem::contact)
+target_include_directories(kdem_boundary PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:include/kdem>)
+# (A default system directory such as /usr/include must not be added: it breaks #include_next.)
+if(NOT KDEM_MUPARSER_INCLUDE_DIR IN_LIST CMAKE_CXX_IMPLICIT_INCLUDE_DIRECTORIES)
+  target_include_directories(kdem_boundary SYSTEM PRIVATE "${KDEM_MUPARSER_INCLUDE_DIR}")
+endif()
+target_compile_features(kdem_boundary PUBLIC cxx_std_17)
+target_link_libraries(kdem_boundary PUBLIC kdem::contact PRIVATE ${KDEM_MUPARSER_LIBRARY})

@@ -1,0 +1,82 @@
+#pragma once
+// Multi-phase runs ([[phase]] in a scene): each phase may change wall motions, gravity, damping
+// and dt, delete the grains in a box, and ends after `steps` steps or, earlier, when its `until`
+// expression holds. The driver calls before_step() / after_step() around Simulation::step().
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "boundary/expression.hpp"
+#include "boundary/wall.hpp"
+#include "contact/contact_settings.hpp"
+#include "core/vec3.hpp"
+
+namespace kdem {
+
+class Simulation;
+class WallStageBase;
+
+struct WallChange {
+  std::string wall;  // a wall name
+  WallMotion motion;
+  std::string where;  // "file:line:col: phase[k].wall[j]" for messages
+};
+
+struct PhaseSpec {
+  std::string name;
+  long steps = 0;              // the phase ends after this many steps (> 0)
+  std::string until;           // optional: ends earlier when this expression is true (non-zero)
+  long check_every = 0;        // steps between evaluations of `until` (0: the run's thermo_every)
+  std::vector<WallChange> walls;
+  std::optional<Vec3> gravity;
+  std::optional<real> dt;
+  std::optional<DampingSettings> damping;
+  bool remove_grains = false;  // remove the grains whose centre lies in [remove_lo, remove_hi]
+  std::array<real, 3> remove_lo{0, 0, 0}, remove_hi{0, 0, 0};
+  std::string where;           // "file:line:col: phase[k]" for messages
+};
+
+// What happened in one phase (logs, summary, tests).
+struct PhaseRecord {
+  std::string name;
+  long start_step = 0, end_step = 0;
+  double start_time = 0, end_time = 0;
+  int grains_removed = 0;
+  std::string reason;  // "steps" or "until"
+};
+
+class PhaseRunner {
+ public:
+  // walls may be null when the scene has no walls (a phase that names a wall is then an error).
+  // Validates every phase now (wall names, until expressions against the thermo columns).
+  PhaseRunner(Simulation& sim, WallStageBase* walls, std::vector<PhaseSpec> phases);
+  ~PhaseRunner();
+
+  bool empty() const { return phases_.empty(); }
+  // Start the next phase if none is running; false when every phase has ended.
+  bool before_step();
+  // After Simulation::step(): true when the current phase ended with this step.
+  bool after_step();
+  bool finished() const { return next_ >= phases_.size() && !running_; }
+  const std::vector<PhaseRecord>& records() const { return records_; }
+  // Name of the running phase ("" when none).
+  std::string current_name() const;
+
+ private:
+  void begin(std::size_t k);
+  bool condition_holds();
+
+  Simulation& sim_;
+  WallStageBase* walls_;
+  std::vector<PhaseSpec> phases_;
+  std::vector<Expression> until_;
+  ExpressionVariables vars_;
+  std::size_t next_ = 0;
+  bool running_ = false;
+  std::size_t current_ = 0;
+  long phase_start_step_ = 0;
+  std::vector<PhaseRecord> records_;
+};
+
+}  // namespace kdem

@@ -1,0 +1,354 @@
+#include "boundary/wall_stage.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <iostream>
+#include <sstream>
+
+#include "core/error.hpp"
+
+namespace kdem {
+
+void reduce_wall_sums_over_ranks(std::vector<double>& sums) {
+  // One rank: the local sums are the global sums. With MPI (core/comm): MPI_Allreduce(MPI_IN_PLACE,
+  // sums.data(), n, MPI_DOUBLE, MPI_SUM, comm) -- needed because every rank must see the same
+  // wall force to move its copy of the wall identically (the servo runs on every rank).
+  (void)sums;
+}
+
+
+namespace {
+
+std::string fmt(double v) {
+  std::ostringstream o;
+  o.precision(6);
+  o << v;
+  return o.str();
+}
+
+real inward_sign(const WallSpec& s) { return s.side == WallSide::lo ? real(1) : real(-1); }
+
+bool valid_name(const std::string& n) {
+  if (n.empty() || !(std::isalpha(static_cast<unsigned char>(n[0])) || n[0] == '_')) return false;
+  for (char c : n)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_')) return false;
+  return true;
+}
+
+const char* const per_wall_fields[] = {"position", "pos",     "velocity", "vel",   "force",     "force_x",
+                                       "force_y",  "force_z", "stress",   "area",  "stiffness", "contacts"};
+
+}  // namespace
+
+WallStageBase::WallStageBase(std::vector<WallSpec> walls) {
+  if (walls.size() > static_cast<std::size_t>(max_walls))
+    throw InputError((walls.empty() ? std::string("wall") : walls.back().where) + ": at most " +
+                     std::to_string(max_walls) + " walls are supported, got " + std::to_string(walls.size()));
+  // Every variable exists before any expression is compiled, so targets may read any wall.
+  for (const char* g : {"time", "step", "dt", "phase_time", "phase_step", "mean_wall_stress", "volumetric_strain"})
+    vars_.define(g);
+  walls_.resize(walls.size());
+  for (std::size_t k = 0; k < walls.size(); ++k) {
+    const WallSpec& s = walls[k];
+    if (!valid_name(s.name))
+      throw InputError(s.where + ".name: \"" + s.name +
+                       "\" is not a valid wall name (letters, digits and '_', not starting with a digit)");
+    for (std::size_t j = 0; j < k; ++j)
+      if (walls[j].name == s.name) throw InputError(s.where + ".name: wall \"" + s.name + "\" is defined twice");
+    if (s.axis < 0 || s.axis > 2) throw InputError(s.where + ".axis: must be x, y or z");
+    walls_[k].spec = s;
+    walls_[k].position = s.position;
+    for (const char* f : per_wall_fields) vars_.define(s.name + "_" + f);
+  }
+  for (auto& w : walls_) compile_motion(w, w.spec.where);
+}
+
+WallStageBase::~WallStageBase() = default;
+
+int WallStageBase::find(const std::string& name) const {
+  for (int k = 0; k < wall_count(); ++k)
+    if (walls_[k].spec.name == name) return k;
+  return -1;
+}
+
+void WallStageBase::compile_motion(State& w, const std::string& where) {
+  const WallMotion& m = w.spec.motion;
+  w.force_expr = Expression();
+  w.stress_expr = Expression();
+  w.area_expr = Expression();
+  w.has_target_prev = false;
+  w.warned_overshoot = w.warned_unstable = false;
+  if (m.mode != WallMode::servo) return;
+  const ServoSpec& s = m.servo;
+  const std::string key = where + ".servo";
+  const bool has_force = !s.force.empty(), has_stress = !s.stress.empty();
+  if (has_force == has_stress) throw InputError(key + ": give exactly one of force and stress");
+  if (!s.area.empty() && !has_stress) throw InputError(key + ".area: only with stress");
+  if (s.gain_auto) {
+    if (!(s.alpha > 0 && s.alpha < 2))
+      throw InputError(key + ".alpha: must be in (0, 2) (stability: K G dt = alpha), got " + fmt(s.alpha));
+    if (!(s.max_speed > 0))
+      throw InputError(key + ".max_speed: required with gain = \"auto\" (the speed of a wall that touches no grain)");
+  } else if (!(s.gain > 0)) {
+    throw InputError(key + ".gain: must be a positive number or \"auto\", got " + fmt(s.gain));
+  }
+  if (!(s.max_speed >= 0)) throw InputError(key + ".max_speed: must be >= 0, got " + fmt(s.max_speed));
+  if (has_force) w.force_expr = Expression(s.force, key + ".force", vars_);
+  if (has_stress) w.stress_expr = Expression(s.stress, key + ".stress", vars_);
+  if (!s.area.empty()) w.area_expr = Expression(s.area, key + ".area", vars_);
+}
+
+void WallStageBase::set_motion(int k, const WallMotion& m, const std::string& where) {
+  State& w = walls_.at(static_cast<std::size_t>(k));
+  const WallMotion old = w.spec.motion;
+  w.spec.motion = m;
+  try {
+    compile_motion(w, where);
+  } catch (...) {
+    w.spec.motion = old;
+    compile_motion(w, w.spec.where);
+    throw;
+  }
+  if (m.mode == WallMode::fixed) w.velocity = Vec3{0, 0, 0};
+  if (m.mode == WallMode::translate) w.velocity = m.velocity;
+  if (m.mode != WallMode::servo) w.target = 0;
+  motion_ready_ = false;
+}
+
+void WallStageBase::start_phase(const Simulation& sim) {
+  phase_time0_ = sim.time();
+  phase_step0_ = sim.current_step();
+  for (auto& w : walls_) w.has_target_prev = false;
+}
+
+void WallStageBase::attach(Simulation& sim) {
+  if (attached_) return;
+  const auto& ds = sim.domain().settings();
+  box_lo_ = ds.lo;
+  box_hi_ = ds.hi;
+  const int H = history_size();
+  for (auto& w : walls_) {
+    w.hist_col = H > 0 ? sim.particles().add_aux("wall:" + w.spec.name, H) : 0;
+    const int a = w.spec.axis;
+    // A wall outside the box would never meet a grain (and grains leaving the box are an error).
+    if (w.position < box_lo_[a] || w.position > box_hi_[a])
+      throw InputError(w.spec.where + ".position: " + fmt(w.position) + " lies outside domain.box along " +
+                       axis_name(a) + " [" + fmt(box_lo_[a]) + ", " + fmt(box_hi_[a]) + "]");
+  }
+  volume0_ = volume();
+  phase_time0_ = sim.time();
+  phase_step0_ = sim.current_step();
+  attached_ = true;
+}
+
+void WallStageBase::on_rebuild(Simulation& sim) { attach(sim); }
+
+void WallStageBase::apply(Simulation& sim) {
+  attach(sim);
+  WallGeom geoms[max_walls];
+  for (int k = 0; k < wall_count(); ++k) {
+    const State& w = walls_[k];
+    geoms[k].axis = w.spec.axis;
+    geoms[k].sign = inward_sign(w.spec);
+    geoms[k].position = w.position;
+    geoms[k].velocity = w.velocity;
+    geoms[k].hist_col = w.hist_col;
+  }
+  std::vector<double> sums;
+  compute_contacts(sim, geoms, sums);
+  reduce_wall_sums_over_ranks(sums);
+  for (int k = 0; k < wall_count(); ++k) {
+    State& w = walls_[k];
+    const double* s = sums.data() + k * wall_sum_count;
+    w.force = Vec3{s[wall_fx], s[wall_fy], s[wall_fz]};
+    w.stiffness = s[wall_k];
+    w.contacts = static_cast<int>(std::lround(s[wall_contacts]));
+  }
+}
+
+void WallStageBase::post_drift(Simulation& sim) {
+  if (!motion_ready_) update_servo(sim);
+  const real dt = sim.dt();
+  for (auto& w : walls_) w.position += dt * w.velocity[w.spec.axis];
+}
+
+void WallStageBase::end_step(Simulation& sim) { update_servo(sim); }
+
+real WallStageBase::normal_force(int k) const {
+  const State& w = walls_[k];
+  return inward_sign(w.spec) * w.force[w.spec.axis];
+}
+
+real WallStageBase::extent(int axis) const {
+  int lo = -1, hi = -1;
+  for (int k = 0; k < wall_count(); ++k) {
+    if (walls_[k].spec.axis != axis) continue;
+    if (walls_[k].spec.side == WallSide::lo && lo < 0) lo = k;
+    if (walls_[k].spec.side == WallSide::hi && hi < 0) hi = k;
+  }
+  if (lo >= 0 && hi >= 0) return walls_[hi].position - walls_[lo].position;
+  const real l = box_hi_[axis] - box_lo_[axis];
+  return l;
+}
+
+real WallStageBase::face_area(int k) const {
+  const int a = walls_[k].spec.axis;
+  return extent((a + 1) % 3) * extent((a + 2) % 3);
+}
+
+real WallStageBase::volume() const { return extent(0) * extent(1) * extent(2); }
+
+real WallStageBase::volumetric_strain() const {
+  return volume0_ > 0 ? (volume0_ - volume()) / volume0_ : 0.0;
+}
+
+real WallStageBase::mean_stress() const {
+  real sum = 0;
+  int axes = 0;
+  for (int a = 0; a < 3; ++a) {
+    real s = 0;
+    int n = 0;
+    for (int k = 0; k < wall_count(); ++k)
+      if (walls_[k].spec.axis == a) {
+        s += stress(k);
+        ++n;
+      }
+    if (n > 0) {
+      sum += s / n;
+      ++axes;
+    }
+  }
+  return axes > 0 ? sum / axes : 0.0;
+}
+
+void WallStageBase::update_variables(const Simulation& sim) {
+  vars_.set("time", sim.time());
+  vars_.set("step", static_cast<double>(sim.current_step()));
+  vars_.set("dt", sim.dt());
+  vars_.set("phase_time", sim.time() - phase_time0_);
+  vars_.set("phase_step", static_cast<double>(sim.current_step() - phase_step0_));
+  vars_.set("mean_wall_stress", mean_stress());
+  vars_.set("volumetric_strain", volumetric_strain());
+  for (int k = 0; k < wall_count(); ++k) {
+    const State& w = walls_[k];
+    const std::string& n = w.spec.name;
+    const real vel = w.velocity[w.spec.axis];
+    vars_.set(n + "_position", w.position);
+    vars_.set(n + "_pos", w.position);
+    vars_.set(n + "_velocity", vel);
+    vars_.set(n + "_vel", vel);
+    vars_.set(n + "_force", normal_force(k));
+    vars_.set(n + "_force_x", w.force.x);
+    vars_.set(n + "_force_y", w.force.y);
+    vars_.set(n + "_force_z", w.force.z);
+    vars_.set(n + "_stress", stress(k));
+    vars_.set(n + "_area", face_area(k));
+    vars_.set(n + "_stiffness", w.stiffness);
+    vars_.set(n + "_contacts", w.contacts);
+  }
+}
+
+void WallStageBase::warn(const std::string& msg) {
+  warnings_.push_back(msg);
+  std::cerr << "kdem: warning: " << msg << "\n";
+}
+
+void WallStageBase::update_servo(const Simulation& sim) {
+  motion_ready_ = true;
+  bool any = false;
+  for (const auto& w : walls_) any = any || w.spec.motion.mode == WallMode::servo;
+  if (!any) return;
+  update_variables(sim);
+  const real dt = sim.dt();
+  for (int k = 0; k < wall_count(); ++k) {
+    State& w = walls_[k];
+    if (w.spec.motion.mode != WallMode::servo) continue;
+    const ServoSpec& s = w.spec.motion.servo;
+    real ft;
+    if (!w.force_expr.empty()) {
+      ft = w.force_expr.eval();
+    } else {
+      const real area = w.area_expr.empty() ? face_area(k) : w.area_expr.eval();
+      ft = w.stress_expr.eval() * area;
+    }
+    if (!std::isfinite(ft)) {
+      std::ostringstream o;
+      o << "step " << sim.current_step() << ": wall " << w.spec.name << ": servo target force is " << ft
+        << " (" << (w.force_expr.empty() ? w.stress_expr.text() : w.force_expr.text()) << ")";
+      throw NumericalError(o.str());
+    }
+    const real err = ft - normal_force(k);
+    const real K = w.stiffness;
+    real u;  // along the inward normal: > 0 moves the wall into the sample
+    if (s.gain_auto) {
+      if (K > 0)
+        u = s.alpha / (K * dt) * err;
+      else
+        u = err > 0 ? s.max_speed : (err < 0 ? -s.max_speed : real(0));
+    } else {
+      u = s.gain * err;
+      const real kgdt = K * s.gain * dt;
+      if (kgdt >= 2 && !w.warned_unstable) {
+        w.warned_unstable = w.warned_overshoot = true;
+        warn("wall " + w.spec.name + ": servo gain " + fmt(s.gain) + " gives K G dt = " + fmt(kgdt) +
+             " >= 2 (K = " + fmt(K) + " N/m): the force control is UNSTABLE (need K G dt < 2, < 1 to avoid "
+             "overshoot); use gain = \"auto\" or a gain below " + fmt(1.0 / (K * dt)));
+      } else if (kgdt >= 1 && !w.warned_overshoot) {
+        w.warned_overshoot = true;
+        warn("wall " + w.spec.name + ": servo gain " + fmt(s.gain) + " gives K G dt = " + fmt(kgdt) +
+             " >= 1 (K = " + fmt(K) + " N/m): the wall force will overshoot and oscillate (K G dt < 1 avoids it)");
+      }
+    }
+    if (s.feed_forward && w.has_target_prev && K > 0) u += (ft - w.target_prev) / (dt * K);
+    w.target_prev = ft;
+    w.has_target_prev = true;
+    if (s.max_speed > 0) u = std::clamp(u, -s.max_speed, s.max_speed);
+    w.target = ft;
+    Vec3 vel{0, 0, 0};
+    const real sign = inward_sign(w.spec);
+    if (w.spec.axis == 0) vel.x = sign * u;
+    if (w.spec.axis == 1) vel.y = sign * u;
+    if (w.spec.axis == 2) vel.z = sign * u;
+    w.velocity = vel;
+  }
+}
+
+std::vector<std::string> WallStageBase::thermo_columns() const {
+  std::vector<std::string> cols;
+  for (const auto& w : walls_) {
+    const std::string& n = w.spec.name;
+    for (const char* f : {"position", "velocity", "force", "force_x", "force_y", "force_z", "stress", "target",
+                          "stiffness", "contacts"})
+      cols.push_back(n + "_" + f);
+  }
+  if (!walls_.empty()) {
+    cols.push_back("mean_wall_stress");
+    cols.push_back("volumetric_strain");
+  }
+  return cols;
+}
+
+void WallStageBase::thermo_values(Simulation& sim, ThermoValues& row) {
+  attach(sim);
+  for (int k = 0; k < wall_count(); ++k) {
+    const State& w = walls_[k];
+    const std::string& n = w.spec.name;
+    row.emplace_back(n + "_position", w.position);
+    row.emplace_back(n + "_velocity", w.velocity[w.spec.axis]);
+    row.emplace_back(n + "_force", normal_force(k));
+    row.emplace_back(n + "_force_x", w.force.x);
+    row.emplace_back(n + "_force_y", w.force.y);
+    row.emplace_back(n + "_force_z", w.force.z);
+    row.emplace_back(n + "_stress", stress(k));
+    row.emplace_back(n + "_target", w.spec.motion.mode == WallMode::servo ? w.target : 0.0);
+    row.emplace_back(n + "_stiffness", w.stiffness);
+    row.emplace_back(n + "_contacts", static_cast<double>(w.contacts));
+  }
+  if (!walls_.empty()) {
+    row.emplace_back("mean_wall_stress", mean_stress());
+    row.emplace_back("volumetric_strain", volumetric_strain());
+  }
+}
+
+}  // namespace kdem

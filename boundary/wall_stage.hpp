@@ -1,0 +1,243 @@
+#pragma once
+// The wall stage: planar walls as contact partners of infinite radius and mass (PHYSICS.md), their
+// motion (fixed, translate, servo) and their thermo columns.
+//
+//  - WallStageBase (wall_stage.cpp): host side. Wall state, motion in the drift (p += u dt, hook
+//    Stage::post_drift), the servo update at the end of each step (Stage::end_step), target
+//    expressions, per-wall reductions, face areas, stresses and strains, thermo columns.
+//  - WallStage<Law>: the labelled kernel "kdem::boundary::walls_<law>" over owned grains x walls,
+//    one compiled instantiation per law (the same laws as the pair stage, chosen once in
+//    make_wall_stage, boundary/wall_factory.hpp).
+//
+// Contact geometry of grain i and wall w (ContactGeometry with j = the wall):
+//   n = the wall's inward normal (from the wall to the grain), r = distance of the centre from the
+//   plane on the inner side, delta = R_i - r, R* = R_i, m* = m_i,
+//   v_rel = v_i - u_wall - R_i w_i x n   (full radius to the contact point, as the pair kernel).
+// The law's force acts on the grain; torque tau_i = -R_i n x F_t.
+// History: Law::history_size values per grain per wall in Particles::aux columns named
+// "wall:<name>" (so it travels with the grain through rebuilds, ghosts, migration, checkpoints),
+// zeroed when the grain is out of contact.
+//
+// Per wall the kernel reduces (deterministically: a parallel_reduce over a static range):
+//   force on the grains (3 components), the sum K of the normal contact stiffnesses, contacts.
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "boundary/expression.hpp"
+#include "boundary/wall.hpp"
+#include "contact/contact_geometry.hpp"
+#include "core/simulation.hpp"
+#include "core/stage.hpp"
+
+namespace kdem {
+
+// Values reduced per wall per step (the layout of the kernel's reduction array).
+enum WallSum : int { wall_fx = 0, wall_fy, wall_fz, wall_k, wall_contacts, wall_sum_count };
+
+// Sum the per-wall partial sums over all ranks. Single rank: nothing to do. Once MPI lands this
+// is the ONE collective of the wall stage: MPI_Allreduce(MPI_IN_PLACE, sums, n, MPI_DOUBLE,
+// MPI_SUM, comm) -- every rank then holds the same wall forces and moves its walls identically.
+void reduce_wall_sums_over_ranks(std::vector<double>& sums);
+
+class WallStageBase : public Stage {
+ public:
+  // Validates the walls (unique names of letters/digits/_, at most max_walls, motions) and
+  // compiles their expressions; InputError naming the wall and key otherwise.
+  explicit WallStageBase(std::vector<WallSpec> walls);
+  ~WallStageBase() override;
+
+  int wall_count() const { return static_cast<int>(walls_.size()); }
+  int find(const std::string& name) const;  // -1 when absent
+  const WallSpec& spec(int k) const { return walls_[k].spec; }
+
+  real position(int k) const { return walls_[k].position; }
+  Vec3 velocity(int k) const { return walls_[k].velocity; }
+  // The force the wall exerts on the grains, and its normal component (compression positive).
+  Vec3 force(int k) const { return walls_[k].force; }
+  real normal_force(int k) const;
+  real stiffness(int k) const { return walls_[k].stiffness; }  // sum of normal contact stiffnesses
+  int contacts(int k) const { return walls_[k].contacts; }
+  real target(int k) const { return walls_[k].target; }        // servo target force (0 otherwise)
+  // Current face area: the lengths along the two other axes between the walls there, else the box.
+  real face_area(int k) const;
+  real stress(int k) const { return normal_force(k) / face_area(k); }
+  bool any_axis_walls() const { return !walls_.empty(); }
+  // Mean over the axes that have walls of that axis' mean wall stress: (s_x + s_y + s_z)/3 for six.
+  real mean_stress() const;
+  // Volume enclosed (extent per axis: hi wall - lo wall where both exist, else the box length).
+  real volume() const;
+  // (V0 - V) / V0, compression positive; V0 = the volume at the first setup.
+  real volumetric_strain() const;
+
+  // Change a wall's motion (phases); `where` names the key in error messages. The new motion acts
+  // from the next drift on (a servo computes its velocity from the current forces first).
+  void set_motion(int k, const WallMotion& m, const std::string& where);
+  // Start of a phase: phase_time / phase_step count from here; feed-forward restarts.
+  void start_phase(const Simulation& sim);
+
+  // Stage interface.
+  void on_rebuild(Simulation& sim) override;
+  void apply(Simulation& sim) override;
+  void post_drift(Simulation& sim) override;
+  void end_step(Simulation& sim) override;
+  std::vector<std::string> thermo_columns() const override;
+  void thermo_values(Simulation& sim, ThermoValues& row) override;
+
+  // The variables servo expressions see (docs/scenes.md): time, step, dt, phase_time,
+  // phase_step, mean_wall_stress, volumetric_strain and per wall W: W_position (W_pos),
+  // W_velocity (W_vel), W_force, W_force_x/_y/_z, W_stress, W_area, W_stiffness, W_contacts.
+  const ExpressionVariables& variables() const { return vars_; }
+  // Warnings printed so far (tests).
+  const std::vector<std::string>& warnings() const { return warnings_; }
+
+ protected:
+  // Run the law's kernel: add forces/torques to the grains, fill sums (wall_sum_count per wall).
+  virtual void compute_contacts(Simulation& sim, const WallGeom* geoms, std::vector<double>& sums) = 0;
+  // Aux column of wall k's history (valid after the first on_rebuild).
+  int history_column(int k) const { return walls_[k].hist_col; }
+  virtual int history_size() const = 0;
+
+ private:
+  struct State {
+    WallSpec spec;
+    real position = 0;
+    Vec3 velocity{0, 0, 0};
+    Vec3 force{0, 0, 0};
+    real stiffness = 0;
+    int contacts = 0;
+    real target = 0;
+    real target_prev = 0;
+    bool has_target_prev = false;
+    bool warned_overshoot = false, warned_unstable = false;
+    Expression force_expr, stress_expr, area_expr;
+    int hist_col = 0;
+  };
+  void attach(Simulation& sim);
+  void compile_motion(State& w, const std::string& where);
+  void update_variables(const Simulation& sim);
+  void update_servo(const Simulation& sim);
+  real extent(int axis) const;
+  void warn(const std::string& msg);
+
+  std::vector<State> walls_;
+  ExpressionVariables vars_;
+  std::array<real, 3> box_lo_{0, 0, 0}, box_hi_{0, 0, 0};
+  real volume0_ = 0;
+  bool attached_ = false;
+  bool motion_ready_ = false;
+  double phase_time0_ = 0;
+  long phase_step0_ = 0;
+  std::vector<std::string> warnings_;
+};
+
+// -----------------------------------------------------------------------------------------------
+
+template <class Law>
+struct WallKernel {
+  using Params = typename Law::PairParams;
+  static constexpr int H = Law::history_size;
+  // Array reduction: wall_sum_count values per wall (Kokkos zero-initialises and sums them).
+  using value_type = double[];
+  unsigned value_count;
+
+  VecView x, v, w, f, torque;
+  RealView radius, mass;
+  IntView material;
+  Kokkos::View<real**, Kokkos::LayoutRight, MemSpace> aux;
+  Kokkos::View<Params**, MemSpace> params;  // (wall, grain material)
+  WallGeom walls[max_walls];
+  int n_walls;
+  real dt;
+
+  KOKKOS_INLINE_FUNCTION void operator()(const int i, value_type sums) const {
+    const Vec3 xi = load(x, i), vi = load(v, i), wi = load(w, i);
+    const real ri = radius(i), mi = mass(i);
+    const int mat = material(i);
+    Vec3 fi, ti;
+    for (int k = 0; k < n_walls; ++k) {
+      const WallGeom& wg = walls[k];
+      const real r = wg.sign * (xi[wg.axis] - wg.position);
+      const real delta = ri - r;
+      if (!(delta > real(0))) {
+        if constexpr (H > 0)
+          for (int e = 0; e < H; ++e)
+            if (aux(i, wg.hist_col + e) != real(0)) aux(i, wg.hist_col + e) = real(0);
+        continue;
+      }
+      ContactGeometry g;
+      g.n = Vec3{wg.axis == 0 ? wg.sign : real(0), wg.axis == 1 ? wg.sign : real(0),
+                 wg.axis == 2 ? wg.sign : real(0)};
+      g.r = r;
+      g.delta = delta;
+      g.R_star = ri;
+      g.m_star = mi;
+      g.v_rel = (vi - wg.velocity) - cross(ri * wi, g.n);
+      g.v_n = dot(g.v_rel, g.n);
+      g.v_t = g.v_rel - g.v_n * g.n;
+      History<H> h;
+      if constexpr (H > 0)
+        for (int e = 0; e < H; ++e) h[e] = aux(i, wg.hist_col + e);
+      const ContactForce cf = Law::compute(params(k, mat), g, dt, h.v);
+      if constexpr (H > 0)
+        for (int e = 0; e < H; ++e) aux(i, wg.hist_col + e) = h[e];
+      fi += cf.force;
+      ti += -ri * cross(g.n, cf.tangential);
+      double* s = sums + k * wall_sum_count;
+      s[wall_fx] += cf.force.x;
+      s[wall_fy] += cf.force.y;
+      s[wall_fz] += cf.force.z;
+      s[wall_k] += cf.normal_stiffness;
+      s[wall_contacts] += 1.0;
+    }
+    add_to(f, i, fi);
+    add_to(torque, i, ti);
+  }
+};
+
+template <class Law>
+class WallStage final : public WallStageBase {
+ public:
+  using Params = typename Law::PairParams;
+  using ParamTable = Kokkos::View<Params**, MemSpace>;
+
+  // params(k, m): the law's parameters for wall k against grain material m.
+  WallStage(std::vector<WallSpec> walls, ParamTable params)
+      : WallStageBase(std::move(walls)), params_(params) {}
+
+  std::string name() const override { return std::string("walls:") + Law::name; }
+  std::size_t memory_bytes() const override { return params_.span() * sizeof(Params); }
+
+ protected:
+  int history_size() const override { return Law::history_size; }
+
+  void compute_contacts(Simulation& sim, const WallGeom* geoms, std::vector<double>& sums) override {
+    auto& p = sim.particles();
+    WallKernel<Law> kernel;
+    kernel.value_count = static_cast<unsigned>(wall_count() * wall_sum_count);
+    kernel.x = p.x;
+    kernel.v = p.v;
+    kernel.w = p.w;
+    kernel.f = p.f;
+    kernel.torque = p.torque;
+    kernel.radius = p.radius;
+    kernel.mass = p.mass;
+    kernel.material = p.material;
+    kernel.aux = p.aux;
+    kernel.params = params_;
+    for (int k = 0; k < wall_count(); ++k) kernel.walls[k] = geoms[k];
+    kernel.n_walls = wall_count();
+    kernel.dt = sim.dt();
+    Kokkos::View<double*, HostSpace> result("kdem::boundary::wall_sums", kernel.value_count);
+    const std::string label = std::string("kdem::boundary::walls_") + Law::name;
+    Kokkos::parallel_reduce(label, Kokkos::RangePolicy<ExecSpace>(0, p.n_local), kernel, result);
+    Kokkos::fence();
+    sums.assign(result.data(), result.data() + kernel.value_count);
+  }
+
+ private:
+  ParamTable params_;
+};
+
+}  // namespace kdem
