@@ -15,6 +15,8 @@
 //
 // Each part declares
 //   static constexpr int history_size;          // values it keeps in the per-pair history
+//   (normal parts) static constexpr bool scale_is_contact_radius;
+//   (tangential parts) static constexpr bool needs_contact_radius;  // checked by static_assert
 //   struct Params { ... };                      // its per-pair parameters (may be empty)
 //   static void mix(Params&, const ContactSettings&, const Material& a, const Material& b);
 // Normal parts return a NormalState; the damping and tangential parts of the LAMMPS
@@ -34,7 +36,8 @@ namespace kdem {
 struct NormalState {
   real elastic = 0;    // elastic normal force magnitude (> 0 repulsive)
   real stiffness = 0;  // d(elastic)/d(delta), for time-step and servo estimates
-  real scale = 1;      // coefficient scale of the LAMMPS gran/* family (1 or sqrt(delta R*))
+  real scale = 1;      // coefficient scale of the LAMMPS gran/* family: 1, or for Hertzian
+                       // normals the contact radius a = sqrt(delta R*) (computed once per pair)
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -43,6 +46,7 @@ struct NormalState {
 // Linear spring: F_n = k_n delta (LAMMPS gran/hooke*).
 struct HookeNormal {
   static constexpr int history_size = 0;
+  static constexpr bool scale_is_contact_radius = false;
   struct Params {
     real kn = 0;  // N/m
   };
@@ -62,6 +66,7 @@ struct HookeNormal {
 // coefficient of the pair (gamma_n, k_t, gamma_t) is multiplied by the same sqrt(delta R*).
 struct HertzNormal {
   static constexpr int history_size = 0;
+  static constexpr bool scale_is_contact_radius = true;  // scale = sqrt(delta R*)
   struct Params {
     real kn = 0;  // N/m^2 (LAMMPS' Kn for hertz: F = Kn delta sqrt(delta R*))
   };
@@ -82,6 +87,7 @@ struct HertzNormal {
 // E* from the mixing rule 1/E* = (1-nu_i^2)/E_i + (1-nu_j^2)/E_j (contact/material_table.hpp).
 struct HertzMaterialNormal {
   static constexpr int history_size = 0;
+  static constexpr bool scale_is_contact_radius = true;  // scale = sqrt(delta R*)
   struct Params {
     real E_star = 0;  // Pa
   };
@@ -145,6 +151,7 @@ struct RestitutionDamping {
 // LAMMPS does) for the Coulomb limit |F_t| <= mu |fn|, and returns F_t acting on i.
 
 struct NoTangential {
+  static constexpr bool needs_contact_radius = false;
   static constexpr int history_size = 0;
   struct Params {};
   static void mix(Params&, const ContactSettings&, const Material&, const Material&) {}
@@ -152,6 +159,7 @@ struct NoTangential {
 
 // LAMMPS gran/hooke (no history): F_t = -scale m* gamma_t v_t, limited to mu |F_n|.
 struct ViscousTangential {
+  static constexpr bool needs_contact_radius = false;
   static constexpr int history_size = 0;
   struct Params {
     real gamma_t = 0;  // 1/s
@@ -176,6 +184,7 @@ struct ViscousTangential {
 // |F_t| > mu |F_n| the force is scaled to the limit and s is reset so that the spring-dashpot
 // gives exactly the limited force (LAMMPS' rescaling).
 struct LinearHistoryTangential {
+  static constexpr bool needs_contact_radius = false;
   static constexpr int history_size = 3;
   struct Params {
     real kt = 0;       // N/m (hertz: times sqrt(delta R*))
@@ -214,15 +223,15 @@ struct LinearHistoryTangential {
 // k_s = 8 G* sqrt(R* delta), then |F_s| <= mu |F_n| (the stored force is the limited one).
 // 1/G* = (2-nu_i)/G_i + (2-nu_j)/G_j.
 struct MindlinTangential {
+  static constexpr bool needs_contact_radius = true;  // uses NormalState::scale as a
   static constexpr int history_size = 3;
   struct Params {
     real G_star = 0;  // Pa
   };
   KOKKOS_INLINE_FUNCTION static Vec3 evaluate(const Params& p, const ContactGeometry& g,
-                                              const NormalState&, real fn, real mu, real dt,
+                                              const NormalState& st, real fn, real mu, real dt,
                                               real* hist) {
-    const real a = math::sqrt(math::max(g.delta, real(0)) * g.R_star);
-    const real ks = real(8) * p.G_star * a;
+    const real ks = real(8) * p.G_star * st.scale;  // st.scale = a = sqrt(R* delta)
     Vec3 fs = rotate_onto_plane(Vec3{hist[0], hist[1], hist[2]}, g.n);
     fs -= (ks * dt) * g.v_t;
     const real fs_mag = norm(fs);
@@ -243,16 +252,16 @@ struct MindlinTangential {
 // and when |F_t| > mu |F_n| the total is scaled to the limit and F_s = F_t + gamma_t v_t is
 // stored, so the spring carries exactly the limited force less the dashpot (as LAMMPS).
 struct MindlinDampedTangential {
+  static constexpr bool needs_contact_radius = true;  // uses NormalState::scale as a
   static constexpr int history_size = 3;
   struct Params {
     real G_star = 0;  // Pa
     real beta_t = 0;  // as RestitutionDamping::beta (same pair restitution)
   };
   KOKKOS_INLINE_FUNCTION static Vec3 evaluate(const Params& p, const ContactGeometry& g,
-                                              const NormalState&, real fn, real mu, real dt,
+                                              const NormalState& st, real fn, real mu, real dt,
                                               real* hist) {
-    const real a = math::sqrt(math::max(g.delta, real(0)) * g.R_star);
-    const real ks = real(8) * p.G_star * a;
+    const real ks = real(8) * p.G_star * st.scale;  // st.scale = a = sqrt(R* delta)
     Vec3 fs = rotate_onto_plane(Vec3{hist[0], hist[1], hist[2]}, g.n);
     fs -= (ks * dt) * g.v_t;
     const real gamma_t = real(2) * sqrt_five_sixths * p.beta_t * math::sqrt(ks * g.m_star);
@@ -285,6 +294,9 @@ struct ContactLaw {
       Normal::history_size + Damping::history_size + Tangential::history_size;
   static constexpr bool has_damping = !std::is_same<Damping, NoDamping>::value;
   static constexpr bool has_tangential = !std::is_same<Tangential, NoTangential>::value;
+  static_assert(!Tangential::needs_contact_radius || Normal::scale_is_contact_radius,
+                "this tangential part (Mindlin) needs a Hertzian normal part: its k_s uses the "
+                "contact radius sqrt(delta R*) that Hertzian normals pass as NormalState::scale");
 
   // Flat parameter record: the parts' fields (empty parts take no space) and the friction.
   struct PairParams : Normal::Params, Damping::Params, Tangential::Params {
