@@ -197,10 +197,10 @@ struct LinearHistoryTangential {
     s += dt * g.v_t;
     const Vec3 damp = (g.m_star * p.gamma_t) * g.v_t;
     Vec3 ft = (-st.scale) * (p.kt * s + damp);
-    const real ft_mag = norm(ft);
     const real limit = mu * math::abs(fn);
-    if (ft_mag > limit) {  // implies ft_mag > 0
-      ft = (limit / ft_mag) * ft;
+    const real ft2 = norm2(ft);
+    if (ft2 > limit * limit) {  // sliding (ft2 > 0); the sqrt only when it is needed
+      ft = (limit / math::sqrt(ft2)) * ft;
       // kt s = -(ft / scale) - m* gamma_t v_t  (scale > 0 whenever ft != 0)
       if (p.kt > real(0) && st.scale > real(0))
         s = (real(-1) / p.kt) * ((real(1) / st.scale) * ft + damp);
@@ -234,9 +234,9 @@ struct MindlinTangential {
     const real ks = real(8) * p.G_star * st.scale;  // st.scale = a = sqrt(R* delta)
     Vec3 fs = rotate_onto_plane(Vec3{hist[0], hist[1], hist[2]}, g.n);
     fs -= (ks * dt) * g.v_t;
-    const real fs_mag = norm(fs);
     const real limit = mu * math::abs(fn);
-    if (fs_mag > limit) fs = (limit / fs_mag) * fs;
+    const real fs2 = norm2(fs);
+    if (fs2 > limit * limit) fs = (limit / math::sqrt(fs2)) * fs;
     hist[0] = fs.x;
     hist[1] = fs.y;
     hist[2] = fs.z;
@@ -267,10 +267,10 @@ struct MindlinDampedTangential {
     const real gamma_t = real(2) * sqrt_five_sixths * p.beta_t * math::sqrt(ks * g.m_star);
     const Vec3 damp = gamma_t * g.v_t;
     Vec3 ft = fs - damp;
-    const real ft_mag = norm(ft);
     const real limit = mu * math::abs(fn);
-    if (ft_mag > limit) {
-      ft = (limit / ft_mag) * ft;
+    const real ft2 = norm2(ft);
+    if (ft2 > limit * limit) {
+      ft = (limit / math::sqrt(ft2)) * ft;
       fs = ft + damp;
     }
     hist[0] = fs.x;
