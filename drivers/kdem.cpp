@@ -3,6 +3,7 @@
 // (NumericalError), 1 anything else (an internal error: please report it).
 #include <Kokkos_Core.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -12,6 +13,7 @@
 #include <iostream>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "core/error.hpp"
@@ -49,7 +51,8 @@ const char* help_text =
     "                     --set contact.kn=1e6, --set material[0].density=2600;\n"
     "                     VALUE is a TOML value (a bare word is a string); repeatable\n"
     "  --quiet, -q        no progress line on stderr\n"
-    "  --threads N        host threads (default: OMP_NUM_THREADS, else all cores)\n"
+    "  --threads N        host threads (default: OMP_NUM_THREADS, else all cores but at\n"
+    "                     most one per 1000 grains)\n"
     "  --restart FILE     continue from a checkpoint (not supported yet)\n"
     "  --kokkos-...       passed to Kokkos (e.g. --kokkos-device-id=1)\n"
     "  --help, -h         this text\n"
@@ -204,8 +207,7 @@ double seconds_since(clock_type::time_point t0) {
   return std::chrono::duration<double>(clock_type::now() - t0).count();
 }
 
-int cmd_check(const Options& o) {
-  Scene scene = read_scene(o.scene, o.sets);
+int cmd_check(const Options& o, Scene& scene) {
   if (!o.out.empty()) scene.output.dir = o.out;
   BuildReport rep;
   auto sim = build_simulation(scene, &rep);
@@ -228,11 +230,7 @@ int cmd_check(const Options& o) {
   return 0;
 }
 
-int cmd_run(const Options& o) {
-  if (!o.restart.empty())
-    throw InputError("--restart " + o.restart + ": restarting from a checkpoint is not supported yet by this kdem version");
-  const auto t_start = clock_type::now();
-  Scene scene = read_scene(o.scene, o.sets);
+int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
   if (!o.out.empty()) scene.output.dir = o.out;
   BuildReport rep;
   auto sim = build_simulation(scene, &rep);
@@ -335,13 +333,38 @@ int main(int argc, char** argv) {
     return 0;
   }
 
+  // The scene is read before Kokkos starts (reading needs no device), so that bad input fails
+  // fast and the thread count can follow the scene's size.
+  const auto t_start = clock_type::now();
+  Scene scene;
+  try {
+    if (opts.command == "run" && !opts.restart.empty())
+      throw InputError("--restart " + opts.restart +
+                       ": restarting from a checkpoint is not supported yet by this kdem version");
+    scene = read_scene(opts.scene, opts.sets);
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "kdem: error: %s\n", e.what());
+    return InputError::exit_code;
+  }
+
   // Kokkos gets only its own arguments (it would also answer --help). Threads: --threads, else
-  // OMP_NUM_THREADS (read by the OpenMP runtime), else all cores. OMP_PROC_BIND unset means no
-  // binding for libgomp (it reads the environment at load time); say so to Kokkos too, which
-  // otherwise prints a warning on every run.
+  // --kokkos-(num-)threads, else OMP_NUM_THREADS (read by the OpenMP runtime), else all cores
+  // but at most one per 1000 grains (a thread per core costs more than it gives on tiny
+  // scenes, and much more on a loaded machine). OMP_PROC_BIND unset means no binding for
+  // libgomp (it reads the environment at load time); say so to Kokkos too, which otherwise
+  // prints a warning on every run.
   if (!std::getenv("OMP_PROC_BIND")) setenv("OMP_PROC_BIND", "false", 0);
   std::vector<std::string> kargs_s = {argv[0]};
-  for (const auto& a : opts.kokkos_args) kargs_s.push_back(a);
+  bool threads_given = opts.threads > 0 || std::getenv("OMP_NUM_THREADS") != nullptr;
+  for (const auto& a : opts.kokkos_args) {
+    kargs_s.push_back(a);
+    threads_given = threads_given || a.find("threads") != std::string::npos;
+  }
+  if (!threads_given) {
+    const long hw = static_cast<long>(std::thread::hardware_concurrency());
+    const long by_size = std::max(1L, static_cast<long>(scene.grains.size()) / 1000);
+    if (hw > 0 && by_size < hw) opts.threads = static_cast<int>(by_size);
+  }
   if (opts.threads > 0) {
 #if KOKKOS_VERSION >= 40000
     kargs_s.push_back("--kokkos-num-threads=" + std::to_string(opts.threads));
@@ -355,9 +378,10 @@ int main(int argc, char** argv) {
   int kargc = static_cast<int>(kargs_s.size());
 
   int rc = 0;
+  // One Kokkos lifetime for the whole process; every View is gone before finalize.
   Kokkos::initialize(kargc, kargv.data());
   try {
-    rc = opts.command == "run" ? cmd_run(opts) : cmd_check(opts);
+    rc = opts.command == "run" ? cmd_run(opts, scene, t_start) : cmd_check(opts, scene);
   } catch (const InputError& e) {
     std::fflush(stdout);
     std::fprintf(stderr, "kdem: error: %s\n", e.what());

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -39,6 +40,11 @@ class Rng {
 };
 
 std::string num(double v) { return format_double(v); }
+std::string short_num(double v) {  // 3 significant digits, for ratios in messages
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
 
 }  // namespace
 
@@ -153,12 +159,13 @@ GrainSet generate_grains(const GenerateSpec& spec, const DomainSettings& domain)
 
   const real rmax = rs.max;
   HostCellGrid grid(spec.lo, spec.hi, wrap, 2 * rmax, n);
-  auto fits = [&](real x, real y, real z, real r, std::size_t self_limit) {
-    (void)self_limit;
+  // Lattice sites at exactly one diameter touch: accept a round-off overlap (1e-9 relative).
+  const real touch = spec.method == GenerateSpec::Method::lattice ? 1 - 1e-9 : 1;
+  auto fits = [&](real x, real y, real z, real r) {
     bool ok = true;
     grid.for_near(x, y, z, [&](int j) {
       const real dx = grid.delta(0, x, g.x[j]), dy = grid.delta(1, y, g.y[j]), dz = grid.delta(2, z, g.z[j]);
-      const real s = r + g.radius[j];
+      const real s = (r + g.radius[j]) * touch;
       if (dx * dx + dy * dy + dz * dz < s * s) {
         ok = false;
         return false;
@@ -167,8 +174,11 @@ GrainSet generate_grains(const GenerateSpec& spec, const DomainSettings& domain)
     });
     return ok;
   };
+  // Bounded axes: the whole grain inside the region (lattice sites: up to round-off).
+  const real slack = spec.method == GenerateSpec::Method::lattice ? 1e-9 * 2 * rmax : 0;
   auto inside = [&](int d, real v, real r) {
-    return wrap[d] ? (v >= spec.lo[d] && v < spec.hi[d]) : (v >= spec.lo[d] + r && v <= spec.hi[d] - r);
+    return wrap[d] ? (v >= spec.lo[d] && v < spec.hi[d])
+                   : (v >= spec.lo[d] + r - slack && v <= spec.hi[d] - r + slack);
   };
   const double region_volume = (spec.hi[0] - spec.lo[0]) * (spec.hi[1] - spec.lo[1]) * (spec.hi[2] - spec.lo[2]);
   auto solid_fraction = [&](std::size_t upto_sorted, const std::vector<std::size_t>& order) {
@@ -191,7 +201,7 @@ GrainSet generate_grains(const GenerateSpec& spec, const DomainSettings& domain)
         real p[3];
         for (int d = 0; d < 3; ++d)
           p[d] = wrap[d] ? rng.uniform(spec.lo[d], spec.hi[d]) : rng.uniform(spec.lo[d] + r, spec.hi[d] - r);
-        if (fits(p[0], p[1], p[2], r, k)) {
+        if (fits(p[0], p[1], p[2], r)) {
           g.x[i] = p[0]; g.y[i] = p[1]; g.z[i] = p[2];
           grid.insert(static_cast<int>(i), p[0], p[1], p[2]);
           placed = true;
@@ -247,7 +257,7 @@ GrainSet generate_grains(const GenerateSpec& spec, const DomainSettings& domain)
             ok = ok && inside(d, p[d], r);
           }
           // Offsets of hcp rows can bring images too close: check against placed grains.
-          if (!ok || !fits(p[0], p[1], p[2], r, i)) continue;
+          if (!ok || !fits(p[0], p[1], p[2], r)) continue;
           g.x[i] = p[0]; g.y[i] = p[1]; g.z[i] = p[2];
           grid.insert(static_cast<int>(i), p[0], p[1], p[2]);
           ++placed;
@@ -495,7 +505,7 @@ void validate_grains(GrainSet& g, const DomainSettings& domain, int n_materials,
   if (ov.any && ov.ratio > max_overlap_ratio)
     throw InputError(where(ov.j) + ": grains " + std::to_string(ov.i) + " (tag " + std::to_string(g.tag[ov.i]) +
                      ") and " + std::to_string(ov.j) + " (tag " + std::to_string(g.tag[ov.j]) + ") overlap by " +
-                     num(ov.overlap) + " = " + num(ov.ratio) + " x the smaller radius (limit " + num(max_overlap_ratio) +
+                     num(ov.overlap) + " = " + short_num(ov.ratio) + " x the smaller radius (limit " + num(max_overlap_ratio) +
                      "): check units and duplicate rows");
 }
 

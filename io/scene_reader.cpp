@@ -41,17 +41,25 @@ std::string trim(const std::string& s) {
   return s.substr(a, b - a);
 }
 
-// A short TOML rendering of a value for "got ..." in messages.
-std::string describe(const toml::node& n) {
+// A short rendering of a value for "got ..." in messages: numbers in their shortest exact
+// form, strings in double quotes (Reader::describe prefers the text as the user wrote it).
+std::string render(const toml::node& n) {
   if (n.is_table()) return "a table";
+  if (auto* i = n.as_integer()) return std::to_string(i->get());
+  if (auto* f = n.as_floating_point()) return format_double(f->get());
+  if (auto* b = n.as_boolean()) return b->get() ? "true" : "false";
+  if (auto* s = n.as_string()) return "\"" + s->get() + "\"";
+  if (auto* a = n.as_array()) {
+    std::string r = "[";
+    for (std::size_t k = 0; k < a->size(); ++k) {
+      r += (k ? ", " : "") + render(*a->get(k));
+      if (r.size() > 60) return r.substr(0, 57) + "...";
+    }
+    return r + "]";
+  }
   std::ostringstream os;
   n.visit([&](auto&& v) { os << v; });
-  std::string s = os.str();
-  for (char& c : s)
-    if (c == '\n') c = ' ';
-  if (s.size() > 60) s = s.substr(0, 57) + "...";
-  if (n.is_array()) return "the array " + s;
-  return s;
+  return os.str();
 }
 
 struct Section {
@@ -61,8 +69,27 @@ struct Section {
 
 class Reader {
  public:
-  Reader(std::string file) : file_(std::move(file)) {
+  Reader(std::string file, const std::string& text) : file_(std::move(file)) {
     dir_ = std::filesystem::path(file_).parent_path();
+    std::istringstream in(text);
+    for (std::string l; std::getline(in, l);) lines_.push_back(l);
+  }
+
+  // The value as written in the scene file when it sits on one line there, else rendered.
+  std::string describe(const toml::node& n) const {
+    if (n.is_table()) return "a table";
+    const auto& src = n.source();
+    if (!origin_.count(&n) && src.path && *src.path == file_ && src.begin.line > 0 && src.begin.line == src.end.line &&
+        src.begin.line <= lines_.size()) {
+      const std::string& l = lines_[src.begin.line - 1];
+      const std::size_t a = src.begin.column - 1, b = src.end.column - 1;
+      if (a < b && b <= l.size()) {
+        std::string t = l.substr(a, b - a);
+        if (t.size() > 60) t = t.substr(0, 57) + "...";
+        return t;
+      }
+    }
+    return render(n);
   }
 
   // ---- locations and errors -----------------------------------------------------------
@@ -298,6 +325,7 @@ class Reader {
   std::string file_;
   std::filesystem::path dir_;
   std::map<const toml::node*, std::string> origin_;
+  std::vector<std::string> lines_;
   toml::source_region no_source_{};
   bool thermo_every_given_ = false;
 };
@@ -786,7 +814,7 @@ Scene read_scene_text(const std::string& text, const std::string& path, const st
     throw InputError(path + ":" + std::to_string(src.begin.line) + ":" + std::to_string(src.begin.column) +
                      ": TOML syntax error: " + std::string(e.description()));
   }
-  Reader reader(path);
+  Reader reader(path, text);
   for (const auto& o : overrides) reader.apply_override(root, o);
   Scene s;
   s.source_path = path;

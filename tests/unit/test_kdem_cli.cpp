@@ -1,0 +1,208 @@
+// End to end: run the built `kdem` binary (KDEM_EXE) on tiny scenes and check the command-line
+// contract of docs/scenes.md: exit codes 0/2/3, thermo.csv header and rows, summary.json keys,
+// --set, --out, check, --help, --version.
+#include <catch2/catch_approx.hpp>
+#include <catch2/catch_test_macros.hpp>
+#include <catch2/matchers/catch_matchers_string.hpp>
+
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#ifndef KDEM_EXE
+#error "KDEM_EXE must name the kdem executable"
+#endif
+
+using Catch::Matchers::ContainsSubstring;
+using Catch::Matchers::StartsWith;
+namespace fs = std::filesystem;
+
+namespace {
+
+// Each test case has its own directory: ctest runs the cases as separate processes, maybe
+// side by side.
+fs::path work;
+void use_dir(const std::string& name) {
+  work = fs::temp_directory_path() / ("kdem_test_cli_" + name);
+  fs::remove_all(work);
+  fs::create_directories(work);
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+struct Result {
+  int status;
+  std::string out, err;
+};
+
+// Runs kdem with `args` in `work`, capturing stdout and stderr.
+Result kdem(const std::string& args) {
+  const std::string cmd = "cd '" + work.string() + "' && OMP_NUM_THREADS=1 '" + std::string(KDEM_EXE) + "' " + args +
+                          " > stdout.txt 2> stderr.txt";
+  const int raw = std::system(cmd.c_str());
+  Result r;
+  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  r.out = slurp(work / "stdout.txt");
+  r.err = slurp(work / "stderr.txt");
+  return r;
+}
+
+std::vector<std::string> lines(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  for (std::string l; std::getline(ss, l);) out.push_back(l);
+  return out;
+}
+
+const char* scene_text = R"([run]
+dt = "auto"
+dt_safety = 0.05
+steps = 300
+thermo_every = 40
+seed = 3
+
+[domain]
+box = [[-0.05, 0.05], [-0.05, 0.05], [-0.05, 0.05]]
+
+[[material]]
+name = "glass"
+density = 2500.0
+friction = 0.5
+
+[contact]
+law = "hooke"
+kn = 1.0e6
+kt = 2.0e5
+
+[grains]
+positions = [[-0.0102, 0.0, 0.0], [0.0102, 0.0, 0.0]]
+radii = [0.01, 0.01]
+velocities = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]]
+
+[output]
+dir = "results"
+)";
+
+void write_scene(const std::string& name, const std::string& text) {
+  fs::create_directories(work / "scenes");
+  std::ofstream(work / "scenes" / name) << text;
+}
+
+}  // namespace
+
+TEST_CASE("kdem run: exit 0, thermo.csv and summary.json", "[io][cli]") {
+  use_dir("run");
+  write_scene("two.toml", scene_text);
+  const Result r = kdem("run scenes/two.toml --quiet");
+  INFO(r.err);
+  REQUIRE(r.status == 0);
+  // [output] dir is relative to the scene file.
+  const fs::path out = work / "scenes" / "results";
+  REQUIRE(fs::exists(out / "thermo.csv"));
+  CHECK_FALSE(fs::exists(out / "thermo.csv.tmp"));
+  const auto rows = lines(slurp(out / "thermo.csv"));
+  REQUIRE(rows.size() == 1 + 9);  // header, step 0, every 40 steps to 280, and the final step 300
+  CHECK_THAT(rows[0], StartsWith("step,time,kinetic_energy,contacts"));
+  CHECK_THAT(rows[0], ContainsSubstring("max_overlap"));
+  CHECK_THAT(rows[1], StartsWith("0,0,"));
+  CHECK_THAT(rows[2], StartsWith("40,"));
+  CHECK_THAT(rows[9], StartsWith("300,"));
+  // Kinetic energy at step 0: 2 x 1/2 m v^2 with m = 2500 x 4/3 pi 0.01^3.
+  const double ke0 = std::stod(rows[1].substr(rows[1].find(',', 2) + 1));
+  CHECK(ke0 == Catch::Approx(2500.0 * 4.0 / 3.0 * M_PI * 1e-6).epsilon(1e-12));
+  const std::string j = slurp(out / "summary.json");
+  for (const char* key : {"\"kdem_version\"", "\"backend\"", "\"threads\": 1", "\"ranks\": 1", "\"grains\": 2",
+                          "\"steps\": 300", "\"wall_seconds\"", "\"particle_steps_per_second\"", "\"peak_memory_bytes\"",
+                          "\"stages\"", "\"critical_dt\"", "\"dt\"", "\"final\"", "\"rebuilds\"", "\"status\": \"completed\""})
+    CHECK_THAT(j, ContainsSubstring(key));
+  CHECK(r.err.empty());  // --quiet: no progress line
+}
+
+TEST_CASE("kdem run: --out (relative to the cwd) and --set", "[io][cli]") {
+  use_dir("out_set");
+  write_scene("two.toml", scene_text);
+  const Result r = kdem("run scenes/two.toml -q --out here --set run.steps=80 --set=run.thermo_every=20");
+  INFO(r.err);
+  REQUIRE(r.status == 0);
+  const auto rows = lines(slurp(work / "here" / "thermo.csv"));
+  CHECK(rows.size() == 1 + 5);  // 0, 20, 40, 60, 80
+  CHECK(fs::exists(work / "here" / "summary.json"));
+  CHECK_FALSE(fs::exists(work / "scenes" / "results"));
+}
+
+TEST_CASE("kdem: exit 2 for bad input and usage, with kdem: error: on stderr", "[io][cli]") {
+  use_dir("exit2");
+  write_scene("two.toml", scene_text);
+  std::string bad = scene_text;
+  bad.replace(bad.find("kn = 1.0e6"), 10, "kn = -3");
+  write_scene("bad.toml", bad);
+  Result r = kdem("run scenes/bad.toml");
+  CHECK(r.status == 2);
+  CHECK_THAT(r.err, StartsWith("kdem: error: scenes/bad.toml:18:6: contact.kn: expected a positive number, got -3"));
+  CHECK_FALSE(fs::exists(work / "scenes" / "results"));
+  r = kdem("check scenes/bad.toml");
+  CHECK(r.status == 2);
+  r = kdem("run scenes/two.toml --set run.dt=1.0");  // above the critical step
+  CHECK(r.status == 2);
+  CHECK_THAT(r.err, ContainsSubstring("run.dt: 1 s is above the critical time step"));
+  CHECK_THAT(r.err, ContainsSubstring("run.force_dt = true"));
+  r = kdem("run scenes/missing.toml");
+  CHECK(r.status == 2);
+  CHECK_THAT(r.err, StartsWith("kdem: error: scenes/missing.toml: cannot open scene file"));
+  r = kdem("run scenes/two.toml --restart x.h5");
+  CHECK(r.status == 2);
+  CHECK_THAT(r.err, ContainsSubstring("not supported yet"));
+  for (const char* usage : {"", "frobnicate x.toml", "run", "run a.toml b.toml", "run scenes/two.toml --bogus",
+                            "run scenes/two.toml --out", "run scenes/two.toml --threads zero"}) {
+    INFO("kdem " << usage);
+    r = kdem(usage);
+    CHECK(r.status == 2);
+    CHECK_THAT(r.err, StartsWith("kdem: error: "));
+  }
+}
+
+TEST_CASE("kdem run: exit 3 on a numerical failure keeps the rows before it", "[io][cli]") {
+  use_dir("exit3");
+  std::string text = scene_text;
+  // The grains fly apart and leave the (non-periodic) box.
+  text.replace(text.find("velocities = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]]"), 48,
+               "velocities = [[-50.0, 0.0, 0.0], [50.0, 0.0, 0.0]]");
+  write_scene("lost.toml", text);
+  const Result r = kdem("run scenes/lost.toml -q --set run.steps=100000");
+  CHECK(r.status == 3);
+  CHECK_THAT(r.err, StartsWith("kdem: error: "));
+  const fs::path out = work / "scenes" / "results";
+  REQUIRE(fs::exists(out / "thermo.csv"));
+  CHECK(lines(slurp(out / "thermo.csv")).size() >= 2);
+  CHECK_THAT(slurp(out / "summary.json"), ContainsSubstring("\"status\": \"numerical_error\""));
+}
+
+TEST_CASE("kdem check, --help, --version", "[io][cli]") {
+  use_dir("check");
+  write_scene("two.toml", scene_text);
+  Result r = kdem("check scenes/two.toml --set run.steps=10");
+  INFO(r.err);
+  CHECK(r.status == 0);
+  for (const char* what : {"grains:              2", "critical time step:", "dt:", "estimated memory:", "stages:", "scene OK"})
+    CHECK_THAT(r.out, ContainsSubstring(what));
+  CHECK_FALSE(fs::exists(work / "scenes" / "results"));  // check writes nothing
+  r = kdem("--help");
+  CHECK(r.status == 0);
+  CHECK_THAT(r.out, ContainsSubstring("kdem run SCENE.toml"));
+  CHECK_THAT(r.out, ContainsSubstring("exit status"));
+  r = kdem("--version");
+  CHECK(r.status == 0);
+  CHECK_THAT(r.out, StartsWith("kdem "));
+  fs::remove_all(work);
+}
