@@ -5,18 +5,21 @@
 # machine's apt state is neither read for sources nor changed), unpacked with `dpkg -x` into a
 # temporary folder, and each TU is run through `g++ -std=c++20 -fopenmp -fsyntax-only`.
 #
-#   scripts/check-kokkos5.sh [--build-dir DIR] [--jobs N] [--werror-deprecated] [--refresh]
+#   scripts/check-kokkos5.sh [--build-dir DIR] [--jobs N] [--headers] [--werror-deprecated]
+#                            [--refresh]
 #
 # TUs and their flags (include dirs, defines, the generated core/kdem_config.hpp) come from
 # DIR/compile_commands.json (default build/, written by the CMake presets), with the Kokkos 3
 # include dirs swapped for Kokkos 5's. Without a build, core|contact|boundary|io/*.cpp are
 # checked with -I<repo root> and a generated kdem_config.hpp (all optional features on).
+# --headers also compiles every public header (core|contact|boundary|io/*.hpp) on its own.
 # Exit status: 0 when every TU compiles, 1 otherwise. Deprecation warnings are listed and
 # counted; --werror-deprecated makes them failures.
 #
 # Environment: KDEM_CACHE (default ~/.cache/kdem), KDEM_DEBIAN_URI (archive URI override),
 # KDEM_KOKKOS5_PACKAGE (default libkokkos-dev), CXX (default g++).
 set -euo pipefail
+shopt -s inherit_errexit  # a failing command inside $(...) fails the script too
 
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 # shellcheck source=lib/debian-apt.sh
@@ -26,6 +29,7 @@ BUILD_DIR="$ROOT/build"
 JOBS=${KDEM_JOBS:-$(nproc 2>/dev/null || echo 2)}
 WERROR_DEPRECATED=0
 REFRESH=0
+HEADERS=0
 PACKAGE=${KDEM_KOKKOS5_PACKAGE:-libkokkos-dev}
 CXX_BIN=${CXX:-g++}
 CACHE=${KDEM_CACHE:-$HOME/.cache/kdem}/kokkos5
@@ -40,7 +44,8 @@ while [[ $# -gt 0 ]]; do
     --jobs|-j) JOBS=$2; shift 2 ;;
     --werror-deprecated) WERROR_DEPRECATED=1; shift ;;
     --refresh) REFRESH=1; shift ;;
-    -h|--help) sed -n '2,20p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --headers) HEADERS=1; shift ;;
+    -h|--help) awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "${BASH_SOURCE[0]}"; exit 0 ;;
     *) die "unknown option $1 (see --help)" ;;
   esac
 done
@@ -101,7 +106,7 @@ else
   log "sid package index is less than a day old, not refreshing (--refresh forces it)"
 fi
 
-VERSION=$(apt-cache "${APT_OPTS[@]}" policy "$PACKAGE" 2>/dev/null | sed -n 's/^ *Candidate: *//p')
+VERSION=$(apt-cache "${APT_OPTS[@]}" policy "$PACKAGE" 2>/dev/null | sed -n "s/^ *Candidate: *//p" || true)
 if [[ -z "$VERSION" || "$VERSION" == "(none)" ]]; then
   VERSION=""
 fi
@@ -218,8 +223,36 @@ else
     done
   done
 fi
+[[ -s "$TMP/tus" ]] || die "no library translation units found"
+N_TUS=$(wc -l < "$TMP/tus")
+
+if [[ $HEADERS -eq 1 ]]; then
+  # Every public header on its own (and twice, for the include guard), with the union of the
+  # library TUs' flags: a header that only compiles after some other include fails here.
+  python3 - "$TMP/tus" "$TMP/headers" "$ROOT" "${LIBRARY_FOLDERS[@]}" >> "$TMP/tus" <<'PY'
+import os, sys
+tus, out, root, folders = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4:]
+flags, seen = [], set()
+for line in open(tus, "rb"):
+    f = line.rstrip(b"\n").split(b"\0")[1:]
+    for opt, val in zip(f[0::2], f[1::2]):
+        if (opt, val) not in seen:
+            seen.add((opt, val)); flags += [opt, val]
+os.makedirs(out, exist_ok=True)
+for folder in folders:
+    d = os.path.join(root, folder)
+    for h in sorted(os.listdir(d)) if os.path.isdir(d) else []:
+        if not h.endswith(".hpp"):
+            continue
+        inc = f"{folder}/{h}"
+        src = os.path.join(out, inc.replace("/", "__") + ".cpp")
+        with open(src, "w") as w:
+            w.write(f'// header check: {inc}\n#include "{inc}"\n#include "{inc}"\n')
+        sys.stdout.buffer.write(b"\0".join([src.encode()] + flags) + b"\n")
+PY
+  log "also checking $(($(wc -l < "$TMP/tus") - N_TUS)) public headers on their own (--headers)"
+fi
 N=$(wc -l < "$TMP/tus")
-[[ $N -gt 0 ]] || die "no library translation units found"
 
 # ---- 4. compile ------------------------------------------------------------------------------
 log "g++ -std=c++20 -fopenmp -fsyntax-only on $N TUs ($JOBS at a time)"
@@ -247,6 +280,7 @@ fail=0 deprecated=0
 for idx in $(seq 1 "$N"); do
   read -r status src < "$TMP/out/$idx.status"
   rel=${src#"$ROOT"/}
+  if [[ "$src" == "$TMP/headers/"* ]]; then rel="header $(sed -n 's|^// header check: ||p' "$src")"; fi
   d=$(grep -c 'Wdeprecated-declarations\|is deprecated' "$TMP/out/$idx.log" || true)
   w=$(grep -c 'warning:' "$TMP/out/$idx.log" || true)
   if [[ "$status" == ok ]]; then
@@ -267,7 +301,7 @@ if [[ $WERROR_DEPRECATED -eq 1 && $deprecated -gt 0 ]]; then
   log "$deprecated deprecation warnings (--werror-deprecated)"
   fail=$((fail + 1))
 fi
-log "$((N - fail)) of $N TUs compile against Kokkos $K5_VERSION (C++20); $deprecated deprecation warnings; ${SECONDS} s"
+log "$((N - fail)) of $N files compile against Kokkos $K5_VERSION (C++20); $deprecated deprecation warnings; ${SECONDS} s"
 if [[ $fail -gt 0 ]]; then
   log "FAILED: $fail TU(s) do not compile against Kokkos 5"
   exit 1

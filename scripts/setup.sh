@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Sets up everything kdem needs on Debian 12 and builds it (Release, build/drivers/kdem).
 #
-#   scripts/setup.sh [--kokkos PATH] [--no-apt] [--no-build] [--jobs N] [--preset NAME]
+#   scripts/setup.sh [--kokkos PATH] [--no-apt] [--no-build] [--jobs N] [--preset release|debug]
 #
 # Steps (each one is skipped when already done, so reruns take seconds):
 #   1. apt: the Debian packages below, plus Catch2 v3 from bookworm-backports. The backports
@@ -10,11 +10,14 @@
 #      sdist on PyPI (fetched with pip, sha256-checked) into a cached prefix outside the tree:
 #      ${KDEM_KOKKOS_PREFIX:-$HOME/.cache/kdem/kokkos-3.4.01-openmp}, reused while its stamp
 #      matches. A Kokkos of your own wins: --kokkos PATH or Kokkos_ROOT=PATH in the environment.
-#   3. kdem: `cmake --preset release` + `cmake --build --preset release`.
+#   3. kdem: `cmake --preset release` + `cmake --build --preset release` (build/).
+#      --preset debug: a Debug build in build-debug/ against a second Kokkos built with bounds
+#      checking (kokkos-3.4.01-openmp-debug in the same cache).
 #
 # Environment: KDEM_CACHE (default ~/.cache/kdem), KDEM_KOKKOS_PREFIX, Kokkos_ROOT,
 # KDEM_JOBS, KDEM_DEBIAN_URI (archive URI when the machine's apt sources cannot tell it).
 set -euo pipefail
+shopt -s inherit_errexit  # a failing command inside $(...) fails the script too
 
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 # shellcheck source=lib/debian-apt.sh
@@ -38,6 +41,7 @@ KOKKOS_OPTIONS=(
   -DBUILD_SHARED_LIBS=OFF
   -DCMAKE_POSITION_INDEPENDENT_CODE=ON
 )
+KOKKOS_FLAVOR=openmp
 
 APT_PACKAGES=(
   build-essential cmake ninja-build pkg-config
@@ -53,7 +57,7 @@ log() { echo "[setup] $*"; }
 die() { echo "[setup] error: $*" >&2; exit 1; }
 
 usage() {
-  sed -n '2,17p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
+  awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "${BASH_SOURCE[0]}"
   exit "${1:-0}"
 }
 
@@ -72,6 +76,14 @@ while [[ $# -gt 0 ]]; do
     *) echo "unknown option: $1" >&2; usage 2 ;;
   esac
 done
+
+# The debug preset gets a Kokkos of its own with bounds checking (an out-of-range View access
+# aborts, naming the View) in a separate prefix.
+if [[ "$PRESET" == debug ]]; then
+  KOKKOS_FLAVOR=openmp-debug
+  KOKKOS_OPTIONS=("${KOKKOS_OPTIONS[@]/-DCMAKE_BUILD_TYPE=Release/-DCMAKE_BUILD_TYPE=RelWithDebInfo}"
+                  -DKokkos_ENABLE_DEBUG=ON -DKokkos_ENABLE_DEBUG_BOUNDS_CHECK=ON)
+fi
 
 SECONDS=0
 
@@ -255,7 +267,7 @@ step_kokkos() {
     log "kokkos: using your Kokkos at $KOKKOS_PREFIX (not building one)"
     return 0
   fi
-  KOKKOS_PREFIX=${KDEM_KOKKOS_PREFIX:-$CACHE/kokkos-$KOKKOS_VERSION-openmp}
+  KOKKOS_PREFIX=${KDEM_KOKKOS_PREFIX:-$CACHE/kokkos-$KOKKOS_VERSION-$KOKKOS_FLAVOR}
   if [[ -f "$KOKKOS_PREFIX/.kdem-stamp" ]] && [[ "$(cat "$KOKKOS_PREFIX/.kdem-stamp")" == "$(kokkos_stamp)" ]]; then
     log "kokkos: $KOKKOS_PREFIX is up to date (stamp matches), reusing it"
     return 0

@@ -9,6 +9,7 @@
 # off so that parallel tests are not pinned to the same core. A missing build/ (fresh clone)
 # is set up with scripts/setup.sh first; an existing one is brought up to date.
 set -euo pipefail
+shopt -s inherit_errexit  # a failing command inside $(...) fails the script too
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 BUILD="$ROOT/build"
 JOBS=${KDEM_TEST_JOBS:-${KDEM_JOBS:-$(nproc 2>/dev/null || echo 2)}}
