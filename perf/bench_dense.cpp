@@ -4,9 +4,12 @@
 // ../shared/peers/make_data.sh: 1 mm spheres, 2500 kg/m^3, jammed periodic packing, phi 0.62),
 // fully periodic box, no gravity, dt = 1e-5 s, skin = 1e-4 m, neighbour check every step.
 // Laws:
-//   hertz-mindlin  kdem's shm law (E = 5e6 Pa, nu = 0.3, mu = 0.5): Hertz normal force from
-//                  E*, incremental Mindlin shear force k_s = 8 G* a, Coulomb limit, no dashpot
-//                  (LAMMPS: pair_style granular hertz/material + damping tsuji + mindlin);
+//   hertz-mindlin  kdem's Hertz-Mindlin (E = 5e6 Pa, nu = 0.3, mu = 0.5, restitution 0.5):
+//                  Hertz normal force from E*, incremental Mindlin shear force k_s = 8 G* a,
+//                  Coulomb limit, restitution dashpots (the factory's hertz-mindlin-damped law,
+//                  LIGGGHTS' hertz form; LAMMPS: pair_style granular hertz/material + damping
+//                  tsuji + mindlin, tangential damping 0.9075 x normal = sqrt(4 G*/E*));
+//   hertz-mindlin-undamped  the same without restitution (no dashpot: kdem's shm law);
 //   hooke          LAMMPS gran/hooke/history semantics, with k_n, k_t chosen to match the
 //                  Hertz-Mindlin stiffness at the reference overlap and gamma_n giving e = 0.5
 //                  (values printed in the JSON and derived in docs/performance.md);
@@ -161,13 +164,16 @@ struct Options {
   real kn = 0, kt = -1;       // hooke overrides
   real damping_viscous = 0, damping_local = 0;
   int repeat = 1;
+  long shuffle = 0;           // > 0: permute the grain order with this seed (locality study)
 };
 
 [[noreturn]] void usage(int code) {
   std::fprintf(code == 0 ? stdout : stderr,
-               "usage: kdem_bench_dense [--n N | --data FILE] [--data-dir DIR] [--law hooke|hertz-mindlin|hertz|all]\n"
+               "usage: kdem_bench_dense [--n N | --data FILE] [--data-dir DIR]\n"
+               "                        [--law hooke|hertz-mindlin|hertz-mindlin-undamped|hertz|all]\n"
                "                        [--steps S] [--warm W] [--repeat R] [--large] [--lattice n]\n"
                "                        [--no-breakdown] [--kn K] [--kt K] [--damping-viscous C] [--damping-local A]\n"
+               "                        [--shuffle SEED]\n"
                "                        [Kokkos options, e.g. --kokkos-threads=2]\n"
                "  --n N        read DIR/dense_N.data (make it with ../shared/peers/make_data.sh DIR)\n"
                "  --data-dir   default $KDEM_PEER_DATA, else ~/.cache/kdem/peers\n"
@@ -207,7 +213,7 @@ Options parse(int argc, char** argv) {
     else if (k == "--law") {
       const std::string l = val();
       if (l == "all") o.laws = {"hooke", "hertz-mindlin"};
-      else if (l == "hooke" || l == "hertz-mindlin" || l == "hertz") o.laws = {l};
+      else if (l == "hooke" || l == "hertz-mindlin" || l == "hertz-mindlin-undamped" || l == "hertz") o.laws = {l};
       else {
         std::fprintf(stderr, "kdem_bench_dense: --law: unknown law '%s'\n", l.c_str());
         usage(2);
@@ -218,6 +224,7 @@ Options parse(int argc, char** argv) {
     else if (k == "--lattice") o.lattice = static_cast<int>(num(val()));
     else if (k == "--large") o.large = true;
     else if (k == "--no-breakdown") o.breakdown = false;
+    else if (k == "--shuffle") o.shuffle = static_cast<long>(num(val()));
     else if (k == "--kn") o.kn = num(val());
     else if (k == "--kt") o.kt = num(val());
     else if (k == "--damping-viscous") o.damping_viscous = num(val());
@@ -284,6 +291,24 @@ Grains lattice(int n) {
   return g;
 }
 
+// Random permutation of the grain order (tags kept): what an unsorted input costs.
+void shuffle_grains(kdem::GrainSet& g, std::uint64_t seed) {
+  std::vector<std::size_t> perm(g.size());
+  for (std::size_t i = 0; i < perm.size(); ++i) perm[i] = i;
+  std::mt19937_64 rng(seed);
+  std::shuffle(perm.begin(), perm.end(), rng);
+  kdem::GrainSet out;
+  out.resize(g.size());
+  for (std::size_t i = 0; i < perm.size(); ++i) {
+    const std::size_t k = perm[i];
+    out.x[i] = g.x[k]; out.y[i] = g.y[k]; out.z[i] = g.z[k]; out.radius[i] = g.radius[k];
+    out.vx[i] = g.vx[k]; out.vy[i] = g.vy[k]; out.vz[i] = g.vz[k];
+    out.wx[i] = g.wx[k]; out.wy[i] = g.wy[k]; out.wz[i] = g.wz[k];
+    out.material[i] = g.material[k]; out.tag[i] = g.tag[k];
+  }
+  g = std::move(out);
+}
+
 // ---- Law set-up ------------------------------------------------------------------------------------
 struct LawSetup {
   kdem::ContactSettings contact;
@@ -313,8 +338,10 @@ LawSetup make_law(const std::string& law, const Options& o, real radius, real de
   s.params["friction"] = kFriction;
   s.params["dt"] = kDt;
   s.params["skin"] = kSkin;
-  if (law == "hertz-mindlin") {
+  if (law == "hertz-mindlin" || law == "hertz-mindlin-undamped") {
     s.contact.law = kdem::ContactLawKind::hertz_mindlin;
+    if (law == "hertz-mindlin-undamped") s.materials[0].restitution = -1;  // no dashpots
+    else s.params["restitution"] = kRestitution;
     s.params["E_star"] = E_star;
     s.params["G_star"] = G_star;
   } else if (law == "hooke") {
@@ -442,6 +469,8 @@ std::string run_case(const Grains& g, const std::string& law, const Options& o, 
   damp.local = o.damping_local;
   if (auto ds = make_damping_stage(damp)) sim->add_stage(std::move(ds));
   const int n = sim->particles().n_local;
+  std::string stages;
+  for (auto& st : sim->stages()) stages += (stages.empty() ? "" : ",") + jstr(st->name());
 
   Kokkos::Timer setup_timer;
   sim->setup();
@@ -489,7 +518,8 @@ std::string run_case(const Grains& g, const std::string& law, const Options& o, 
   const double psps = wall > 0 ? static_cast<double>(n) * steps / wall : 0;
   std::ostringstream js;
   js << "{\"benchmark\":\"kdem_bench_dense\",\"scene\":" << jstr(g.scene) << ",\"source\":" << jstr(g.source)
-     << ",\"law\":" << jstr(law) << ",\"N\":" << n << ",\"warm_steps\":" << warm << ",\"steps\":" << steps
+     << ",\"law\":" << jstr(law) << ",\"N\":" << n << ",\"stages\":[" << stages << "]"
+     << ",\"shuffled\":" << (o.shuffle > 0 ? "true" : "false") << ",\"warm_steps\":" << warm << ",\"steps\":" << steps
      << ",\"repeat\":" << repeat_index << ",\"threads\":" << ExecSpace().concurrency()
      << ",\"backend\":" << jstr(ExecSpace::name()) << ",\"kokkos_version\":" << KOKKOS_VERSION
      << ",\"git_hash\":" << jstr(KDEM_GIT_HASH)
@@ -583,6 +613,7 @@ int run_all(const Options& o) {
                                "../shared/peers/make_data.sh " + o.data_dir + " (needs LAMMPS: apt-get install lammps)");
     }
     Grains g = path.empty() ? lattice(static_cast<int>(n_lattice)) : from_lammps(path);
+    if (o.shuffle > 0) shuffle_grains(g.grains, static_cast<std::uint64_t>(o.shuffle));
     const bool peer = !path.empty();
     const long warm = o.warm >= 0 ? o.warm : (peer ? 200 : 10);
     const long steps = o.steps >= 0 ? o.steps : (peer ? 1000 : 50);
