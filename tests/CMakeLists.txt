@@ -10,7 +10,7 @@
 #               [THREADS n]           OpenMP threads per test process (default 1, since ctest -j
 #                                     runs tests side by side; use 2 for a race/concurrency test)
 #               [MPI_RANKS n ...]     build with MPI and run the whole program under mpiexec once
-#                                     per rank count, e.g. MPI_RANKS 1 2 4
+#                                     per rank count (ctest names <name>_np<n>), e.g. MPI_RANKS 1 2 4
 #               [TIMEOUT s])          per-test timeout in seconds (default 300)
 #
 # Each Catch2 TEST_CASE becomes its own ctest test, named "<name>: <test case name>", found by
@@ -61,12 +61,12 @@ function(kdem_add_test name)
     endif()
     target_link_libraries(${name} PRIVATE kdem_test_main_mpi)
     foreach(_np IN LISTS arg_MPI_RANKS)
-      add_test(NAME "${name}: np${_np}"
+      add_test(NAME "${name}_np${_np}"
         COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${_np} ${MPIEXEC_PREFLAGS}
                 $<TARGET_FILE:${name}> ${MPIEXEC_POSTFLAGS})
       math(EXPR _procs "${_np} * ${arg_THREADS}")
       # OpenMPI refuses root (CI runs as root) and more ranks than cores unless told.
-      set_tests_properties("${name}: np${_np}" PROPERTIES
+      set_tests_properties("${name}_np${_np}" PROPERTIES
         LABELS "${_labels}" PROCESSORS ${_procs} TIMEOUT ${arg_TIMEOUT}
         ENVIRONMENT "OMP_NUM_THREADS=${arg_THREADS};OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
     endforeach()
