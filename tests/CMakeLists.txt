@@ -13,7 +13,7 @@
 #                                     per rank count (ctest names <name>_np<n>), e.g. MPI_RANKS 1 2 4
 #               [TIMEOUT s])          per-test timeout in seconds (default 300)
 #
-# Each Catch2 TEST_CASE becomes its own ctest test, named "<name>: <test case name>", found by
+# Each Catch2 TEST_CASE becomes its own ctest test, named "<name>:<test case name>", found by
 # running the program with --list-tests at build time (catch_discover_tests); Kokkos is
 # initialised by the listener in tests/kokkos_listener.cpp, which also provides main().
 # A test program can also be run by hand: build/tests/unit/<name> [catch2 options] [--kokkos-...].
@@ -77,7 +77,7 @@ function(kdem_add_test name)
   # catch_discover_tests flattens PROPERTIES into one list, so list values (several labels)
   # are set afterwards by a script that ctest runs once the discovered tests exist.
   catch_discover_tests(${name}
-    TEST_PREFIX "${name}: "
+    TEST_PREFIX "${name}:"
     PROPERTIES TIMEOUT ${arg_TIMEOUT} PROCESSORS ${arg_THREADS}
                ENVIRONMENT "OMP_NUM_THREADS=${arg_THREADS}"
     DISCOVERY_TIMEOUT 60)
