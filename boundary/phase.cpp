@@ -50,9 +50,17 @@ void PhaseRunner::begin(std::size_t k) {
       sim_.add_stage(std::move(s));
     }
   }
-  for (const auto& wc : p.walls) walls_->set_motion(walls_->find(wc.wall), wc.motion, wc.where);
-  if (walls_) walls_->start_phase(sim_);
+  // Grains first, then walls: a lid lowered onto a flattened sample must not meet removed grains.
   if (p.remove_grains) rec.grains_removed = remove_grains_in_box(sim_, p.remove_lo, p.remove_hi);
+  for (const auto& wc : p.walls) {
+    const int k = walls_->find(wc.wall);
+    if (wc.position) walls_->set_position(k, *wc.position);
+    if (wc.set_motion) walls_->set_motion(k, wc.motion, wc.where);
+  }
+  if (walls_) {
+    if (p.reset_strain) walls_->reset_strain_reference();
+    walls_->start_phase(sim_);
+  }
   records_.push_back(rec);
   current_ = k;
   running_ = true;

@@ -19,7 +19,9 @@ class WallStageBase;
 
 struct WallChange {
   std::string wall;  // a wall name
+  bool set_motion = true;        // false: only the position changes
   WallMotion motion;
+  std::optional<real> position;  // move the wall here at the start of the phase
   std::string where;  // "file:line:col: phase[k].wall[j]" for messages
 };
 
@@ -34,6 +36,7 @@ struct PhaseSpec {
   std::optional<DampingSettings> damping;
   bool remove_grains = false;  // remove the grains whose centre lies in [remove_lo, remove_hi]
   std::array<real, 3> remove_lo{0, 0, 0}, remove_hi{0, 0, 0};
+  bool reset_strain = false;   // volumetric_strain counts from the volume at the phase start
   std::string where;           // "file:line:col: phase[k]" for messages
 };
 

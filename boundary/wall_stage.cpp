@@ -59,6 +59,7 @@ WallStageBase::WallStageBase(std::vector<WallSpec> walls) {
     if (s.axis < 0 || s.axis > 2) throw InputError(s.where + ".axis: must be x, y or z");
     walls_[k].spec = s;
     walls_[k].position = s.position;
+    if (s.motion.mode == WallMode::translate) walls_[k].velocity = s.motion.velocity;
     for (const char* f : per_wall_fields) vars_.define(s.name + "_" + f);
   }
   for (auto& w : walls_) compile_motion(w, w.spec.where);
@@ -113,6 +114,16 @@ void WallStageBase::set_motion(int k, const WallMotion& m, const std::string& wh
   if (m.mode == WallMode::fixed) w.velocity = Vec3{0, 0, 0};
   if (m.mode == WallMode::translate) w.velocity = m.velocity;
   if (m.mode != WallMode::servo) w.target = 0;
+  motion_ready_ = false;
+}
+
+void WallStageBase::set_position(int k, real position) {
+  State& w = walls_.at(static_cast<std::size_t>(k));
+  const int a = w.spec.axis;
+  if (attached_ && (position < box_lo_[a] || position > box_hi_[a]))
+    throw InputError(w.spec.where + ": new position " + fmt(position) + " lies outside domain.box along " +
+                     axis_name(a));
+  w.position = position;
   motion_ready_ = false;
 }
 

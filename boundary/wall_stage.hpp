@@ -74,6 +74,10 @@ class WallStageBase : public Stage {
   // Change a wall's motion (phases); `where` names the key in error messages. The new motion acts
   // from the next drift on (a servo computes its velocity from the current forces first).
   void set_motion(int k, const WallMotion& m, const std::string& where);
+  // Move wall k to a new position now (phases: e.g. lower the lid onto a flattened sample).
+  void set_position(int k, real position);
+  // The reference volume of volumetric_strain becomes the current volume.
+  void reset_strain_reference() { volume0_ = volume(); }
   // Start of a phase: phase_time / phase_step count from here; feed-forward restarts.
   void start_phase(const Simulation& sim);
 

@@ -7,3 +7,4 @@ kdem_add_test(test_mindlin_tangential SOURCES test_mindlin_tangential.cpp LABELS
 kdem_add_test(test_damping SOURCES test_damping.cpp LABELS contact)
 kdem_add_test(test_leave_it_out SOURCES test_leave_it_out.cpp LABELS contact)
 kdem_add_test(test_wall_contact SOURCES test_wall_contact.cpp LABELS walls)
+kdem_add_test(test_wall_servo SOURCES test_wall_servo.cpp LABELS walls)
