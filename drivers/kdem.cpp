@@ -18,6 +18,8 @@
 
 #include "core/error.hpp"
 #include "core/kdem_config.hpp"
+#include "boundary/phase.hpp"
+#include "boundary/wall_stage.hpp"
 #include "io/build_simulation.hpp"
 #include "io/number_format.hpp"
 #include "io/output_file.hpp"
@@ -282,12 +284,21 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
     sum.setup_seconds = seconds_since(t_start);
     Progress progress(first_step, steps, rep.grains, !o.quiet);
     t_loop = clock_type::now();
-    while (sim->current_step() < steps) {
+    // [[phase]]s (boundary/phase.hpp): each starts before its first step and ends after its steps
+    // or when its `until` holds (a thermo row is written then); run.steps caps the whole run.
+    PhaseRunner phases(*sim, sim->find_stage<WallStageBase>(), scene.phases);
+    while (sim->current_step() < steps && (phases.empty() || phases.before_step())) {
       sim->step();
+      const bool phase_ended = !phases.empty() && phases.after_step();
       const long s = sim->current_step();
-      if (s % every == 0 || s == steps) log.write(sim->thermo_values());
+      if (s % every == 0 || s == steps || phase_ended) log.write(sim->thermo_values());
       progress.update(s);
     }
+    if (!o.quiet)
+      for (const PhaseRecord& r : phases.records())
+        std::cerr << "kdem: phase " << r.name << ": steps " << r.start_step << " to " << r.end_step << " ("
+                  << (r.reason.empty() ? "run.steps reached" : "ended by " + r.reason)
+                  << (r.grains_removed ? ", " + std::to_string(r.grains_removed) + " grains removed" : "") << ")\n";
     Kokkos::fence();
     progress.finish(sim->current_step());
   } catch (const NumericalError& e) {

@@ -21,6 +21,7 @@ add_library(kdem_io
   thermo_log.cpp
   summary.cpp
   progress.cpp
+  scene_walls.cpp
 )
 add_library(kdem::io ALIAS kdem_io)
 target_include_directories(kdem_io PUBLIC
@@ -28,9 +29,9 @@ target_include_directories(kdem_io PUBLIC
   $<INSTALL_INTERFACE:include/kdem>)
 # toml++ is private to scene_reader.cpp. Its directory is added only when it is not one the
 # compiler searches anyway (-isystem /usr/include breaks the C++ headers' #include_next).
-set_source_files_properties(scene_reader.cpp PROPERTIES COMPILE_DEFINITIONS "TOML_HEADER_ONLY=1")
+set_source_files_properties(scene_reader.cpp scene_walls.cpp PROPERTIES COMPILE_DEFINITIONS "TOML_HEADER_ONLY=1")
 if(NOT KDEM_TOMLPLUSPLUS_INCLUDE_DIR IN_LIST CMAKE_CXX_IMPLICIT_INCLUDE_DIRECTORIES)
-  set_source_files_properties(scene_reader.cpp PROPERTIES INCLUDE_DIRECTORIES "${KDEM_TOMLPLUSPLUS_INCLUDE_DIR}")
+  set_source_files_properties(scene_reader.cpp scene_walls.cpp PROPERTIES INCLUDE_DIRECTORIES "${KDEM_TOMLPLUSPLUS_INCLUDE_DIR}")
 endif()
 target_compile_features(kdem_io PUBLIC cxx_std_17)
 if(TARGET kdem_boundary)

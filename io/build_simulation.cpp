@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "boundary/wall_factory.hpp"
 #include "core/error.hpp"
 #include "core/math.hpp"
 #include "io/number_format.hpp"
@@ -106,6 +107,14 @@ std::unique_ptr<Simulation> build_simulation(const Scene& scene, BuildReport* re
     sim->add_stage(make_pair_stage(scene.contact, scene.materials));
   } catch (const InputError& e) {
     rethrow_with_file(scene, e);
+  }
+  if (!scene.walls.empty()) {
+    // Walls after the pair stage and before damping (local damping reads the force sum).
+    try {
+      sim->add_stage(make_wall_stage(scene.contact, scene.materials, scene.walls));
+    } catch (const InputError& e) {
+      rethrow_with_file(scene, e, "wall");
+    }
   }
   if (scene.damping) {
     try {

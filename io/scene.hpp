@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "boundary/phase.hpp"
+#include "boundary/wall.hpp"
 #include "contact/contact_settings.hpp"
 #include "core/domain.hpp"
 #include "core/particles.hpp"
@@ -39,6 +41,8 @@ struct Scene {
   GrainSet grains;           // tags 0..n-1 unless the source gave them
   std::string grains_source;  // how the grains were made, for `kdem check` and logs
   std::vector<GroupSpec> groups;
+  std::vector<WallSpec> walls;    // [[wall]] (io/scene_walls.cpp)
+  std::vector<PhaseSpec> phases;  // [[phase]] (io/scene_walls.cpp); empty = one run of run.steps
   OutputSettings output;
   // Where keys were given (dotted key -> "file:line:col" or "--set key=value"), for errors
   // found after reading (build_simulation's dt check). Filled by the reader; may be empty.

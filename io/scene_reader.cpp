@@ -18,6 +18,7 @@
 
 #include "core/error.hpp"
 #include "io/grain_sources.hpp"
+#include "io/scene_walls.hpp"
 #include "io/number_format.hpp"
 
 namespace kdem {
@@ -334,8 +335,9 @@ class Reader {
 
 void Reader::read(const toml::table& root, Scene& s) {
   const Section top{&root, ""};
-  check_keys(top, {"run", "domain", "material", "contact", "damping", "grains", "group", "output"},
-             {"bond", "wall", "membrane", "phase"});
+  check_keys(top, {"run", "domain", "material", "contact", "damping", "grains", "group", "output",
+              "wall", "phase"},
+             {"bond", "membrane"});
   read_run(table(top, "run", true), s);
   read_domain(table(top, "domain", true), s);
   const toml::node* mats = root.get("material");
@@ -345,6 +347,7 @@ void Reader::read(const toml::table& root, Scene& s) {
   if (const Section d = table(top, "damping", false); d.tbl) read_damping(d, s);
   read_grains(table(top, "grains", true), s);
   if (const toml::node* g = root.get("group")) read_groups(*g, s);
+  read_walls_and_phases(root, s, file_);  // [[wall]], [[phase]]
   s.output.dir = resolve("out");
   if (const Section o = table(top, "output", false); o.tbl) read_output(o, s);
 }
