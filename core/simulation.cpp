@@ -1,6 +1,7 @@
 #include "core/simulation.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <sstream>
 
 #include "core/error.hpp"
@@ -106,7 +107,26 @@ void Simulation::rebuild() {
   rebuild_requested_ = false;
 }
 
-void Simulation::compute_forces() {
+void Simulation::check_finite(const VecView& field, const char* what, const std::string& where) const {
+  const auto tag = particles_.tag;
+  std::int64_t first = std::numeric_limits<std::int64_t>::max();
+  Kokkos::parallel_reduce(
+      "kdem::core::check_finite", Kokkos::RangePolicy<ExecSpace>(0, particles_.n_local),
+      KOKKOS_LAMBDA(const int i, std::int64_t& bad) {
+        const bool ok = math::isfinite(field(i, 0)) && math::isfinite(field(i, 1)) && math::isfinite(field(i, 2));
+        if (!ok && tag(i) < bad) bad = tag(i);
+      },
+      Kokkos::Min<std::int64_t>(first));
+  // Every rank must stop together, with the same message.
+  first = comm().min(first);
+  if (first == std::numeric_limits<std::int64_t>::max()) return;
+  std::ostringstream msg;
+  msg << "step " << step_ << ": non-finite " << what << " on grain tag " << first << " after " << where
+      << " (a time step above the stable limit, an extreme overlap or a zero-mass grain can cause this)";
+  throw NumericalError(msg.str());
+}
+
+void Simulation::compute_forces(bool checked) {
   const auto f = particles_.f, t = particles_.torque;
   const auto mass = particles_.mass;
   const real gx = domain_.settings().gravity.x, gy = domain_.settings().gravity.y,
@@ -120,22 +140,49 @@ void Simulation::compute_forces() {
         f(i, 2) = m * gz;
         t(i, 0) = t(i, 1) = t(i, 2) = 0;
       });
-  for (auto& s : stages_) s->apply(*this);
+  for (auto& s : stages_) {
+    s->apply(*this);
+    if (checked) {
+      check_finite(particles_.f, "force", "stage '" + s->name() + "'");
+      check_finite(particles_.torque, "torque", "stage '" + s->name() + "'");
+    }
+  }
 }
 
-void Simulation::half_kick() {
+int Simulation::half_kick(bool check) {
   const auto v = particles_.v, w = particles_.w, f = particles_.f, t = particles_.torque;
   const auto mass = particles_.mass, inertia = particles_.inertia;
   const real half_dt = 0.5 * run_.dt;
-  Kokkos::parallel_for(
-      "kdem::core::half_kick", Kokkos::RangePolicy<ExecSpace>(0, particles_.n_local),
-      KOKKOS_LAMBDA(const int i) {
+  const auto policy = Kokkos::RangePolicy<ExecSpace>(0, particles_.n_local);
+  if (!check) {
+    Kokkos::parallel_for(
+        "kdem::core::half_kick", policy, KOKKOS_LAMBDA(const int i) {
+          const real a = half_dt / mass(i), b = half_dt / inertia(i);
+          for (int d = 0; d < 3; ++d) {
+            v(i, d) += a * f(i, d);
+            w(i, d) += b * t(i, d);
+          }
+        });
+    return 0;
+  }
+  // The NaN/Inf guard rides on the kick: the same pass counts non-finite velocities (which a
+  // non-finite force, torque, mass or inertia makes), so a checked step costs no extra pass.
+  int bad = 0;
+  Kokkos::parallel_reduce(
+      "kdem::core::half_kick_checked", policy,
+      KOKKOS_LAMBDA(const int i, int& count) {
         const real a = half_dt / mass(i), b = half_dt / inertia(i);
+        bool ok = true;
         for (int d = 0; d < 3; ++d) {
           v(i, d) += a * f(i, d);
           w(i, d) += b * t(i, d);
+          ok = ok && math::isfinite(v(i, d)) && math::isfinite(w(i, d));
         }
-      });
+        if (!ok) ++count;
+      },
+      bad);
+  // Every rank must take the same branch (the diagnosis below is collective).
+  return comm().sum(bad);
 }
 
 void Simulation::apply_group_motion() {
@@ -200,7 +247,15 @@ void Simulation::step() {
   else
     domain_.update_ghosts(particles_);
   compute_forces();
-  half_kick();
+  const bool checked = run_.check_every > 0 && (step_ + 1) % run_.check_every == 0;
+  if (half_kick(checked) > 0) {
+    // Something became non-finite in this step's forces or kick: find out where. Forces are
+    // recomputed stage by stage with a check after each (the run stops, so re-applying a
+    // stage's history update does no harm); if they are all finite, the kick itself was.
+    compute_forces(true);
+    check_finite(particles_.v, "velocity", "the half kick (integrator: check masses and inertias)");
+    check_finite(particles_.w, "angular velocity", "the half kick (integrator: check masses and inertias)");
+  }
   apply_group_motion();
   ++step_;
   time_ += run_.dt;

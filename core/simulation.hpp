@@ -19,6 +19,10 @@ struct RunSettings {
   long steps = 0;
   real skin = 0;          // neighbour skin (absolute length); 0 = 0.1 x mean diameter
   int thermo_every = 1000;
+  // NaN/Inf guard: every check_every steps the second half kick counts non-finite velocities
+  // (fused into the kick, so it costs no extra pass); when one is found the forces are
+  // recomputed stage by stage to name the stage that produced it. 0 = never.
+  int check_every = 1;
   std::uint64_t seed = 42;
 };
 
@@ -97,10 +101,13 @@ class Simulation {
 
  private:
   void rebuild();
-  void compute_forces();
+  void compute_forces(bool checked = false);
+  // Throws NumericalError naming the step, the first grain tag with a non-finite value of
+  // `what` and `where` the value came from; collective.
+  void check_finite(const VecView& field, const char* what, const std::string& where) const;
   bool needs_rebuild() const;
   void apply_group_motion();
-  void half_kick();
+  int half_kick(bool check = false);  // returns the non-finite count when checking
   void drift();
 
   Particles particles_;
