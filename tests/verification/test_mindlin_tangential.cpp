@@ -3,12 +3,14 @@
 //    force grows as k_s u t, then slides at exactly mu F_n; torques are -R (n x F_t);
 //  - oblique impact on a fixed sphere (Chung & Ooi 2011 Test 4 style, alumina): for
 //    tan(theta) >= 3.5 mu (1 + e) the sphere slides throughout, so
-//    v_t' = v_t - mu (1 + e) v_n and w' = -(5/2) mu (1 + e) v_n / R; below it, |J_t| < mu J_n.
+//    v_t' = v_t - mu (1 + e) v_n and w' = -(5/2) mu (1 + e) v_n / R; below it, |J_t| < mu J_n;
+//  - the same on a fixed planar wall (boundary/), the closed form's own geometry.
 #include <catch2/catch_approx.hpp>
 #include <catch2/catch_test_macros.hpp>
 
 #include "contact/material_table.hpp"
 #include "impact_harness.hpp"
+#include "wall_harness.hpp"
 
 using namespace kdem;
 using namespace kdem::verification;
@@ -143,5 +145,47 @@ TEST_CASE("mindlin: oblique impact on a fixed sphere, gross sliding v_t' = v_t -
       // Same tangential impulse on centre and spin: w' = -(5/2) dv_t / R (up to the normal's turn).
       CHECK(dw == Approx(-2.5 * dvt / R0).epsilon(1e-3));
     }
+  }
+}
+
+TEST_CASE("mindlin: oblique impact on a fixed wall (exact plane), gross sliding closed form",
+          "[verification][mindlin][oblique][walls]") {
+  const real R = 0.0025, mu = 0.092, speed = 3.9, rho = 4000;
+  MaterialList mats{material("alumina", 380e9, 0.23, rho, mu)};
+  ContactSettings contact;
+  contact.law = ContactLawKind::hertz_mindlin;
+  const real E_star = 380e9 / (2 * (1 - 0.23 * 0.23));  // grain and wall of the same material
+  for (const real tan_theta : {1.0, 2.0, 4.0}) {
+    const real theta = std::atan(tan_theta);
+    const real vn = speed * std::cos(theta), vt = speed * std::sin(theta);
+    const auto cf = hertz_closed_form(E_star, R, sphere_mass(rho, R), vn);
+    DomainSettings dom;
+    dom.lo = {-0.1, -0.1, -0.1};
+    dom.hi = {0.1, 0.1, 0.1};
+    // Grain touching the wall z = 0 (side lo: grains above it), moving along +x and down.
+    auto ws = walltest::make_wall_sim(dom, cf.duration / 2000,
+                                      walltest::single_grain(Vec3{0, 0, R}, R, Vec3{vt, 0, -vn}),
+                                      contact, mats, {walltest::wall("floor", 2, WallSide::lo, 0.0)});
+    bool touched = false, separated = false;
+    for (long s = 0; s < 10000 && !separated; ++s) {
+      ws.sim->step();
+      const walltest::Host h(ws.sim->particles());
+      const bool in_contact = h.x(0, 2) < R;
+      touched = touched || in_contact;
+      separated = touched && !in_contact;
+    }
+    REQUIRE(separated);
+    ws.sim->run(2);
+    const walltest::Host h(ws.sim->particles());
+    const real e = h.v(0, 2) / vn;
+    const real slide = mu * (1 + e) * vn;
+    INFO("tan(theta) = " << tan_theta << ": e = " << e << ", dv_t = " << vt - h.v(0, 0) << " vs "
+                         << slide << ", w_y = " << h.w(0, 1) << " vs " << 2.5 * slide / R);
+    CHECK(e == Approx(1.0).epsilon(0.005));
+    // Sliding throughout: every step's |F_t| = mu F_n, so the impulse ratio is exactly mu
+    // (measured to ~1e-14; the tolerance leaves room for other backends' rounding).
+    CHECK(vt - h.v(0, 0) == Approx(slide).epsilon(1e-6));
+    CHECK(h.w(0, 1) == Approx(2.5 * slide / R).epsilon(1e-6));  // friction at the bottom: +y spin
+    CHECK(std::abs(h.v(0, 1)) < 1e-12);
   }
 }
