@@ -23,6 +23,8 @@ add_library(kdem_boundary
   wall_factory.cpp
   grain_removal.cpp
   phase.cpp
+  laguerre_tessellation.cpp  # membrane engineer: Laguerre cells, membrane
+  membrane_stage.cpp
 )
 add_library(kdem::boundary ALIAS kdem_boundary)
 target_include_directories(kdem_boundary PUBLIC

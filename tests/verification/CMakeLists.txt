@@ -8,3 +8,13 @@ kdem_add_test(test_damping SOURCES test_damping.cpp LABELS contact)
 kdem_add_test(test_leave_it_out SOURCES test_leave_it_out.cpp LABELS contact)
 kdem_add_test(test_wall_contact SOURCES test_wall_contact.cpp LABELS walls)
 kdem_add_test(test_wall_servo SOURCES test_wall_servo.cpp LABELS walls)
+# Laguerre cells and the membrane (membrane engineer). Voro++ (Debian voro++-dev) is a test-only
+# oracle: found here, linked only into this test, never into the library.
+find_library(KDEM_VORO_LIBRARY NAMES voro++ DOC "Voro++ library (test oracle only)")
+find_path(KDEM_VORO_INCLUDE_DIR voro++/voro++.hh DOC "Directory holding voro++/voro++.hh")
+if(KDEM_VORO_LIBRARY AND KDEM_VORO_INCLUDE_DIR)
+  kdem_add_test(test_laguerre_voro SOURCES test_laguerre_voro.cpp LIBS ${KDEM_VORO_LIBRARY} LABELS membrane)
+else()
+  message(STATUS "Voro++ not found: test_laguerre_voro (Laguerre cells vs Voro++) is not built")
+endif()
+kdem_add_test(test_membrane_pressure SOURCES test_membrane_pressure.cpp LABELS membrane)

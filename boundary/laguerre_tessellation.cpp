@@ -1,0 +1,455 @@
+#include "boundary/laguerre_tessellation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "boundary/laguerre_cell.hpp"
+#include "core/error.hpp"
+#include "core/math.hpp"
+
+namespace kdem {
+
+namespace {
+
+template <class V>
+void ensure(V& view, std::size_t n) {
+  if (view.extent(0) < n) view = V(Kokkos::view_alloc(Kokkos::WithoutInitializing, view.label()), n + n / 8 + 16);
+}
+
+struct Grid {
+  real lo[3];
+  real cell[3];
+  real inv[3];
+  int nb[3];
+  real hmin;
+};
+
+// One cell per work item. Cap: buffer capacities (laguerre::Capacity).
+template <class Cap>
+struct CellKernel {
+  static constexpr int max_candidates = 64;
+
+  VecView x;
+  RealView radius;
+  IntView cells;
+  bool use_cells;
+  IntView todo;   // work item w computes cell todo(w) (retries); empty: cell w
+  bool use_todo;
+  IntView bin_offsets, bin_items;
+  Grid g;
+  real lo[3], hi[3], known_lo[3], known_hi[3];
+  real r_max_all;
+  // Outputs per cell.
+  RealView volume, area;
+  IntView n_faces, sides, status;
+  // Overflowing cells are appended here for the next capacity.
+  IntView overflow_list;
+  Kokkos::View<int, MemSpace> overflow_count;
+  // Faces.
+  int face_mode;  // 0 none, 1 all, 2 neighbours from face_min
+  int face_min;
+  Kokkos::View<int, MemSpace> face_counter;
+  int face_capacity;
+  IntView face_offset, face_count, face_neighbor;
+  RealView face_area;
+  VecView face_normal;
+
+  KOKKOS_INLINE_FUNCTION int bin_coord(int d, real v) const {
+    const int b = static_cast<int>(math::floor((v - g.lo[d]) * g.inv[d]));
+    return math::imin(g.nb[d] - 1, math::imax(0, b));
+  }
+
+  KOKKOS_INLINE_FUNCTION void operator()(const int w) const {
+    const int k = use_todo ? todo(w) : w;
+    const int i = use_cells ? cells(k) : k;
+    const Vec3 xi = load(x, i);
+    const real ri = radius(i);
+    laguerre::Cell<Cap> cell;
+    cell.init_box(Vec3{lo[0] - xi.x, lo[1] - xi.y, lo[2] - xi.z}, Vec3{hi[0] - xi.x, hi[1] - xi.y, hi[2] - xi.z});
+
+    const int b[3] = {bin_coord(0, xi.x), bin_coord(1, xi.y), bin_coord(2, xi.z)};
+    real m = g.hmin;
+    for (int d = 0; d < 3; ++d) {
+      const real blo = g.lo[d] + b[d] * g.cell[d];
+      m = math::min(m, math::max(real(0), math::min(xi[d] - blo, blo + g.cell[d] - xi[d])));
+    }
+    real cand_t[max_candidates];
+    int cand_j[max_candidates];
+    int nc = 0;
+    auto flush = [&]() {
+      for (int a = 1; a < nc; ++a) {  // sort by plane distance, ties by index (deterministic)
+        const real t = cand_t[a];
+        const int j = cand_j[a];
+        int c = a - 1;
+        while (c >= 0 && (cand_t[c] > t || (cand_t[c] == t && cand_j[c] > j))) {
+          cand_t[c + 1] = cand_t[c];
+          cand_j[c + 1] = cand_j[c];
+          --c;
+        }
+        cand_t[c + 1] = t;
+        cand_j[c + 1] = j;
+      }
+      for (int a = 0; a < nc && !cell.empty && !cell.overflow; ++a) {
+        const int j = cand_j[a];
+        const Vec3 r = load(x, j) - xi;
+        const real dd = norm(r);
+        cell.clip(r * (real(1) / dd), cand_t[a], j);
+      }
+      nc = 0;
+    };
+    for (int ring = 0;; ++ring) {
+      if (cell.empty || cell.overflow) break;
+      if (ring >= 1) {
+        const real D = m + (ring - 1) * g.hmin;
+        if (D >= laguerre::search_bound(cell.rho, ri, r_max_all)) break;
+        if (b[0] - ring < 0 && b[1] - ring < 0 && b[2] - ring < 0 && b[0] + ring >= g.nb[0] &&
+            b[1] + ring >= g.nb[1] && b[2] + ring >= g.nb[2])
+          break;  // every bin visited
+      }
+      for (int dz = -ring; dz <= ring; ++dz) {
+        const int cz = b[2] + dz;
+        if (cz < 0 || cz >= g.nb[2]) continue;
+        const bool zface = dz == -ring || dz == ring;
+        for (int dy = -ring; dy <= ring; ++dy) {
+          const int cy = b[1] + dy;
+          if (cy < 0 || cy >= g.nb[1]) continue;
+          const bool full = zface || dy == -ring || dy == ring || ring == 0;
+          const int step = full ? 1 : 2 * ring;
+          for (int dx = -ring; dx <= ring; dx += step) {
+            const int cx = b[0] + dx;
+            if (cx < 0 || cx >= g.nb[0]) continue;
+            const int bin = (cz * g.nb[1] + cy) * g.nb[0] + cx;
+            for (int s = bin_offsets(bin); s < bin_offsets(bin + 1); ++s) {
+              const int j = bin_items(s);
+              if (j == i) continue;
+              const real rx = x(j, 0) - xi.x, ry = x(j, 1) - xi.y, rz = x(j, 2) - xi.z;
+              const real d2 = rx * rx + ry * ry + rz * rz;
+              if (!(d2 > 0)) continue;  // coincident centres: no plane (both grains share the cell)
+              const real rj = radius(j);
+              const real dd = math::sqrt(d2);
+              const real t = (d2 + ri * ri - rj * rj) / (2 * dd);
+              if (!(t < cell.rho + cell.eps)) continue;  // cannot cut the current cell
+              if (nc == max_candidates) flush();
+              cand_t[nc] = t;
+              cand_j[nc] = j;
+              ++nc;
+            }
+          }
+        }
+      }
+      flush();
+    }
+    if (cell.overflow) {
+      const int slot = Kokkos::atomic_fetch_add(&overflow_count(), 1);
+      overflow_list(slot) = k;
+      return;
+    }
+    int st = cell_ok;
+    real vol = 0, ar = 0;
+    int mask = 0, nout = 0;
+    if (cell.empty) {
+      st |= cell_empty;
+    } else {
+      vol = cell.volume();
+      for (int f = 0; f < cell.nf; ++f) {
+        ar += cell.face_area(f);
+        if (cell.ftag[f] < 0) mask |= 1 << laguerre::side_index(cell.ftag[f]);
+        if (face_mode == 1 || (face_mode == 2 && cell.ftag[f] >= face_min)) ++nout;
+      }
+      const real bound = laguerre::search_bound(cell.rho, ri, r_max_all);
+      for (int d = 0; d < 3; ++d)
+        if (xi[d] - bound < known_lo[d] || xi[d] + bound > known_hi[d]) st |= cell_uncertified;
+    }
+    volume(k) = vol;
+    area(k) = ar;
+    n_faces(k) = cell.nf;
+    sides(k) = mask;
+    status(k) = st;
+    if (face_mode != 0) {
+      const int pos = nout > 0 ? Kokkos::atomic_fetch_add(&face_counter(), nout) : 0;
+      face_offset(k) = pos;
+      face_count(k) = nout;
+      if (nout > 0 && pos + nout <= face_capacity) {
+        int q = pos;
+        for (int f = 0; f < cell.nf; ++f) {
+          if (!(face_mode == 1 || (face_mode == 2 && cell.ftag[f] >= face_min))) continue;
+          face_neighbor(q) = cell.ftag[f];
+          face_area(q) = cell.face_area(f);
+          face_normal(q, 0) = cell.fnx[f];
+          face_normal(q, 1) = cell.fny[f];
+          face_normal(q, 2) = cell.fnz[f];
+          ++q;
+        }
+      }
+    }
+  }
+};
+
+template <class Cap>
+int run_level(const char* label, CellKernel<Cap> kernel, int n_work) {
+  Kokkos::deep_copy(kernel.overflow_count, 0);
+  if (n_work > 0) Kokkos::parallel_for(label, Kokkos::RangePolicy<ExecSpace>(0, n_work), kernel);
+  int over = 0;
+  Kokkos::deep_copy(over, kernel.overflow_count);
+  return over;
+}
+
+}  // namespace
+
+std::size_t Tessellation::memory_bytes() const {
+  return (volume.span() + area.span() + face_area.span() + face_normal.span()) * sizeof(real) +
+         (n_faces.span() + sides.span() + status.span() + face_offset.span() + face_count.span() +
+          face_neighbor.span()) *
+             sizeof(int);
+}
+
+std::size_t LaguerreTessellator::memory_bytes() const {
+  return (bin_offsets_.span() + bin_items_.span() + bin_counts_.span() + bin_of_.span() + retry_.span() +
+          retry_next_.span()) *
+         sizeof(int);
+}
+
+void LaguerreTessellator::compute(const TessellationInput& in, const TessellationOptions& opt, Tessellation& out) {
+  const int np = in.n_points;
+  const int ncell = in.n_cells;
+  const auto x = in.x;
+  const auto radius = in.radius;
+  for (int d = 0; d < 3; ++d)
+    if (!(in.hi[d] > in.lo[d]))
+      throw InputError("membrane/voronoi: the container box is empty along axis " + std::to_string(d));
+
+  // Grid over the container and the points' bounding box.
+  Grid g;
+  real r_max_all = 0;
+  {
+    Kokkos::MinMaxScalar<real> mm[3];
+    for (int d = 0; d < 3; ++d) {
+      mm[d].min_val = in.lo[d];
+      mm[d].max_val = in.hi[d];
+      if (np > 0) {
+        Kokkos::MinMaxScalar<real> r;
+        Kokkos::parallel_reduce(
+            "kdem::boundary::laguerre_bounds", Kokkos::RangePolicy<ExecSpace>(0, np),
+            KOKKOS_LAMBDA(const int i, Kokkos::MinMaxScalar<real>& acc) {
+              if (x(i, d) < acc.min_val) acc.min_val = x(i, d);
+              if (x(i, d) > acc.max_val) acc.max_val = x(i, d);
+            },
+            Kokkos::MinMax<real>(r));
+        mm[d].min_val = std::min(mm[d].min_val, r.min_val);
+        mm[d].max_val = std::max(mm[d].max_val, r.max_val);
+      }
+    }
+    if (np > 0)
+      Kokkos::parallel_reduce(
+          "kdem::boundary::laguerre_max_radius", Kokkos::RangePolicy<ExecSpace>(0, np),
+          KOKKOS_LAMBDA(const int i, real& mx) {
+            if (radius(i) > mx) mx = radius(i);
+          },
+          Kokkos::Max<real>(r_max_all));
+    double vol = 1;
+    for (int d = 0; d < 3; ++d) vol *= mm[d].max_val - mm[d].min_val;
+    real h = opt.bin_size > 0 ? opt.bin_size : std::cbrt(vol / std::max(np, 1));
+    for (int attempt = 0; attempt < 200; ++attempt) {
+      double total = 1;
+      for (int d = 0; d < 3; ++d) {
+        const real ext = mm[d].max_val - mm[d].min_val;
+        g.nb[d] = std::max(1, static_cast<int>(std::floor(ext / h)));
+        total *= g.nb[d];
+      }
+      if (total <= std::max(2.0 * np, 27.0)) break;  // cap the bins near the point count
+      h *= 1.1;
+    }
+    g.hmin = std::numeric_limits<real>::infinity();
+    for (int d = 0; d < 3; ++d) {
+      g.lo[d] = mm[d].min_val;
+      g.cell[d] = (mm[d].max_val - mm[d].min_val) / g.nb[d];
+      g.inv[d] = 1 / g.cell[d];
+      g.hmin = std::min(g.hmin, g.cell[d]);
+    }
+  }
+  const int n_bins = g.nb[0] * g.nb[1] * g.nb[2];
+
+  // Bin the points (counting sort, then each bin sorted by index).
+  ensure(bin_counts_, n_bins);
+  ensure(bin_offsets_, static_cast<std::size_t>(n_bins) + 1);
+  ensure(bin_of_, np);
+  ensure(bin_items_, np);
+  const auto counts = bin_counts_, offsets = bin_offsets_, bin_of = bin_of_, items = bin_items_;
+  Kokkos::deep_copy(Kokkos::subview(counts, std::make_pair(0, n_bins)), 0);
+  Kokkos::parallel_for(
+      "kdem::boundary::laguerre_bin", Kokkos::RangePolicy<ExecSpace>(0, np), KOKKOS_LAMBDA(const int i) {
+        int c[3];
+        for (int d = 0; d < 3; ++d) {
+          const int q = static_cast<int>(math::floor((x(i, d) - g.lo[d]) * g.inv[d]));
+          c[d] = math::imin(g.nb[d] - 1, math::imax(0, q));
+        }
+        const int bin = (c[2] * g.nb[1] + c[1]) * g.nb[0] + c[0];
+        bin_of(i) = bin;
+        Kokkos::atomic_add(&counts(bin), 1);
+      });
+  Kokkos::parallel_scan(
+      "kdem::boundary::laguerre_bin_scan", Kokkos::RangePolicy<ExecSpace>(0, n_bins),
+      KOKKOS_LAMBDA(const int b, int& sum, const bool final) {
+        const int c = counts(b);
+        if (final) offsets(b) = sum;
+        sum += c;
+        if (final && b == n_bins - 1) offsets(n_bins) = sum;
+      });
+  Kokkos::deep_copy(Kokkos::subview(counts, std::make_pair(0, n_bins)), 0);
+  Kokkos::parallel_for(
+      "kdem::boundary::laguerre_bin_fill", Kokkos::RangePolicy<ExecSpace>(0, np), KOKKOS_LAMBDA(const int i) {
+        const int bin = bin_of(i);
+        const int slot = Kokkos::atomic_fetch_add(&counts(bin), 1);
+        items(offsets(bin) + slot) = i;
+      });
+  Kokkos::parallel_for(
+      "kdem::boundary::laguerre_bin_sort", Kokkos::RangePolicy<ExecSpace>(0, n_bins), KOKKOS_LAMBDA(const int b) {
+        const int begin = offsets(b), end = offsets(b + 1);
+        for (int a = begin + 1; a < end; ++a) {
+          const int item = items(a);
+          int c = a - 1;
+          while (c >= begin && items(c) > item) {
+            items(c + 1) = items(c);
+            --c;
+          }
+          items(c + 1) = item;
+        }
+      });
+
+  // Outputs.
+  ensure(out.volume, ncell);
+  ensure(out.area, ncell);
+  ensure(out.n_faces, ncell);
+  ensure(out.sides, ncell);
+  ensure(out.status, ncell);
+  const int face_mode = opt.faces == TessellationOptions::Faces::none ? 0
+                        : opt.faces == TessellationOptions::Faces::all ? 1
+                                                                       : 2;
+  if (face_mode != 0) {
+    ensure(out.face_offset, ncell);
+    ensure(out.face_count, ncell);
+    if (out.face_neighbor.extent(0) == 0) {
+      const std::size_t guess = static_cast<std::size_t>(face_mode == 1 ? 16 : 2) * ncell + 64;
+      ensure(out.face_neighbor, guess);
+      ensure(out.face_area, guess);
+      ensure(out.face_normal, guess);
+    }
+  }
+  ensure(retry_, ncell);
+  ensure(retry_next_, ncell);
+
+  Kokkos::View<int, MemSpace> overflow_count("kdem::laguerre::overflow_count");
+  Kokkos::View<int, MemSpace> face_counter("kdem::laguerre::face_counter");
+
+  auto fill = [&](auto& kernel) {
+    kernel.x = x;
+    kernel.radius = radius;
+    kernel.cells = in.cells;
+    kernel.use_cells = in.cells.extent(0) > 0;
+    kernel.bin_offsets = offsets;
+    kernel.bin_items = items;
+    kernel.g = g;
+    for (int d = 0; d < 3; ++d) {
+      kernel.lo[d] = in.lo[d];
+      kernel.hi[d] = in.hi[d];
+      kernel.known_lo[d] = in.known_lo[d];
+      kernel.known_hi[d] = in.known_hi[d];
+    }
+    kernel.r_max_all = r_max_all;
+    kernel.volume = out.volume;
+    kernel.area = out.area;
+    kernel.n_faces = out.n_faces;
+    kernel.sides = out.sides;
+    kernel.status = out.status;
+    kernel.overflow_count = overflow_count;
+    kernel.face_mode = face_mode;
+    kernel.face_min = opt.face_min_neighbour;
+    kernel.face_counter = face_counter;
+    kernel.face_capacity = static_cast<int>(out.face_neighbor.extent(0));
+    kernel.face_offset = out.face_offset;
+    kernel.face_count = out.face_count;
+    kernel.face_neighbor = out.face_neighbor;
+    kernel.face_area = out.face_area;
+    kernel.face_normal = out.face_normal;
+  };
+
+  out.face_passes = 0;
+  for (int pass = 0; pass < 2; ++pass) {
+    ++out.face_passes;
+    Kokkos::deep_copy(face_counter, 0);
+    CellKernel<laguerre::CapacitySmall> k0;
+    fill(k0);
+    k0.use_todo = false;
+    k0.overflow_list = retry_;
+    int n1 = run_level("kdem::boundary::laguerre_cells", k0, ncell);
+    out.cells_large = n1;
+    out.cells_huge = 0;
+    if (n1 > 0) {
+      // Sort the retry list so that the face order does not depend on the first pass' timing.
+      auto r = retry_;
+      auto h = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(r, std::make_pair(0, n1)));
+      std::sort(h.data(), h.data() + n1);
+      Kokkos::deep_copy(Kokkos::subview(r, std::make_pair(0, n1)), h);
+      CellKernel<laguerre::CapacityLarge> k1;
+      fill(k1);
+      k1.use_todo = true;
+      k1.todo = retry_;
+      k1.overflow_list = retry_next_;
+      const int n2 = run_level("kdem::boundary::laguerre_cells_large", k1, n1);
+      out.cells_huge = n2;
+      if (n2 > 0) {
+        CellKernel<laguerre::CapacityHuge> k2;
+        fill(k2);
+        k2.use_todo = true;
+        k2.todo = retry_next_;
+        k2.overflow_list = retry_;
+        const int n3 = run_level("kdem::boundary::laguerre_cells_huge", k2, n2);
+        if (n3 > 0) {
+          auto hr = Kokkos::create_mirror_view_and_copy(HostSpace(), retry_);
+          const int k = hr(0);
+          int point = k;
+          if (in.cells.extent(0) > 0) {
+            auto hc = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(in.cells, std::make_pair(k, k + 1)));
+            point = hc(0);
+          }
+          std::ostringstream msg;
+          msg << "Laguerre cell of point " << point << " needs more than " << laguerre::CapacityHuge::max_vertices
+              << " vertices / " << laguerre::CapacityHuge::max_faces << " faces (" << n3
+              << " such cells): the packing is far more polydisperse than the cell buffers allow";
+          throw NumericalError(msg.str());
+        }
+      }
+    }
+    if (face_mode == 0) break;
+    int used = 0;
+    Kokkos::deep_copy(used, face_counter);
+    out.total_faces = used;
+    if (used <= static_cast<int>(out.face_neighbor.extent(0))) break;
+    // Too small: grow to the exact need (plus head room) and repeat the pass.
+    out.face_neighbor = IntView(Kokkos::view_alloc(Kokkos::WithoutInitializing, out.face_neighbor.label()), used + used / 8);
+    out.face_area = RealView(Kokkos::view_alloc(Kokkos::WithoutInitializing, out.face_area.label()), used + used / 8);
+    out.face_normal = VecView(Kokkos::view_alloc(Kokkos::WithoutInitializing, out.face_normal.label()), used + used / 8);
+  }
+  if (face_mode == 0) out.total_faces = 0;
+
+  // Statistics.
+  const auto status = out.status;
+  int unc = 0, emp = 0;
+  Kokkos::parallel_reduce(
+      "kdem::boundary::laguerre_status", Kokkos::RangePolicy<ExecSpace>(0, ncell),
+      KOKKOS_LAMBDA(const int k, int& u) {
+        if (status(k) & cell_uncertified) ++u;
+      },
+      unc);
+  Kokkos::parallel_reduce(
+      "kdem::boundary::laguerre_empty", Kokkos::RangePolicy<ExecSpace>(0, ncell),
+      KOKKOS_LAMBDA(const int k, int& e) {
+        if (status(k) & cell_empty) ++e;
+      },
+      emp);
+  out.uncertified = unc;
+  out.empty = emp;
+}
+
+}  // namespace kdem

@@ -1,0 +1,96 @@
+#pragma once
+// Radical (Laguerre) tessellation of a set of grains inside a container box: one Kokkos work
+// item per cell ("kdem::boundary::laguerre_cells"), each clipping the container by its
+// neighbours' radical planes (boundary/laguerre_cell.hpp) from its own binned search.
+//
+// Neighbour search: the points (all of them: owned, ghosts, imaginary grains) are binned on a
+// grid of about one point per bin over the container box and the points' bounding box (bins
+// sorted by point index, so the result does not depend on thread timing). Cell i visits rings of
+// bins around its own (Chebyshev distance k = 0, 1, 2, ...); the candidates of a ring are sorted
+// by the distance t of their radical plane from x_i (nearest cuts first, so the cell shrinks
+// fast) and clipped. Before ring k >= 1 the search stops when the ring's nearest possible point,
+// D_k = m + (k - 1) h_min (m = distance of x_i to its own bin's faces), is beyond
+// laguerre::search_bound(rho, R_i, R_max): the cell is then certified closed. The search radius
+// thus grows per cell until the cell is certified, or the grid is exhausted (all points seen).
+//
+// Capacity: every cell is first computed with laguerre::CapacitySmall; cells that overflow are
+// listed (atomically) and recomputed with CapacityLarge, then CapacityHuge; a cell that
+// overflows even that is a NumericalError naming the point. Face lists (optional) go to one
+// buffer: each cell reserves its block with one atomic add, and if the buffer was too small the
+// whole pass is repeated with the exact size (never truncated). Within a cell the faces are in
+// a deterministic order.
+//
+// Over MPI (or for any partial point set) `known_lo/known_hi` describe the region in which all
+// points are present (sub-domain + ghost width); a cell whose certificate ball leaves it is
+// flagged uncertified (status bit 2). Default: everything known.
+#include <array>
+#include <cstddef>
+#include <limits>
+#include <string>
+
+#include "core/types.hpp"
+
+namespace kdem {
+
+struct TessellationInput {
+  VecView x;            // point positions
+  RealView radius;      // point radii
+  int n_points = 0;     // points [0, n_points) take part as neighbours
+  IntView cells;        // point index of each cell to compute; empty: cells are points [0, n_cells)
+  int n_cells = 0;
+  std::array<real, 3> lo{0, 0, 0}, hi{0, 0, 0};  // container box
+  std::array<real, 3> known_lo{-std::numeric_limits<real>::infinity(), -std::numeric_limits<real>::infinity(),
+                               -std::numeric_limits<real>::infinity()};
+  std::array<real, 3> known_hi{std::numeric_limits<real>::infinity(), std::numeric_limits<real>::infinity(),
+                               std::numeric_limits<real>::infinity()};
+};
+
+struct TessellationOptions {
+  enum class Faces { none, all, neighbours_from };
+  Faces faces = Faces::none;
+  int face_min_neighbour = 0;  // Faces::neighbours_from: only faces with neighbour index >= this
+  real bin_size = 0;           // 0: automatic (about one point per bin)
+};
+
+// Per-cell status bits.
+enum CellStatus : int { cell_ok = 0, cell_empty = 1, cell_uncertified = 2 };
+
+struct Tessellation {
+  // Per cell k (in the order of TessellationInput::cells):
+  RealView volume{"kdem::laguerre::volume", 0};
+  RealView area{"kdem::laguerre::area", 0};        // total face area
+  IntView n_faces{"kdem::laguerre::n_faces", 0};
+  IntView sides{"kdem::laguerre::sides", 0};       // bit s set: touches container side s (0..5)
+  IntView status{"kdem::laguerre::status", 0};     // CellStatus bits
+  // Faces (when asked for): cell k's are [face_offset(k), face_offset(k) + face_count(k)).
+  IntView face_offset{"kdem::laguerre::face_offset", 0};
+  IntView face_count{"kdem::laguerre::face_count", 0};
+  IntView face_neighbor{"kdem::laguerre::face_neighbor", 0};  // point index, or side tag -1..-6
+  RealView face_area{"kdem::laguerre::face_area", 0};
+  VecView face_normal{"kdem::laguerre::face_normal", 0};      // unit, from the cell outwards
+  int total_faces = 0;
+
+  // Statistics of the last compute().
+  int cells_large = 0, cells_huge = 0;  // cells retried with larger buffers
+  int uncertified = 0, empty = 0;
+  int face_passes = 0;                  // 2 when the face buffer had to grow
+
+  std::size_t memory_bytes() const;
+};
+
+class LaguerreTessellator {
+ public:
+  // Computes all cells of `in`; `out` views are grown as needed and reused between calls.
+  void compute(const TessellationInput& in, const TessellationOptions& opt, Tessellation& out);
+  std::size_t memory_bytes() const;
+
+ private:
+  IntView bin_offsets_{"kdem::laguerre::bin_offsets", 0};
+  IntView bin_items_{"kdem::laguerre::bin_items", 0};
+  IntView bin_counts_{"kdem::laguerre::bin_counts", 0};
+  IntView bin_of_{"kdem::laguerre::bin_of", 0};
+  IntView retry_{"kdem::laguerre::retry", 0};
+  IntView retry_next_{"kdem::laguerre::retry_next", 0};
+};
+
+}  // namespace kdem

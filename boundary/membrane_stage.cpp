@@ -1,0 +1,417 @@
+#include "boundary/membrane_stage.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "core/error.hpp"
+#include "core/math.hpp"
+
+namespace kdem {
+
+namespace {
+
+template <class V>
+void ensure(V& view, std::size_t n) {
+  if (view.extent(0) < n) view = V(Kokkos::view_alloc(Kokkos::WithoutInitializing, view.label()), n + n / 8 + 16);
+}
+
+const char* side_names[6] = {"xlo", "xhi", "ylo", "yhi", "zlo", "zhi"};
+const char* axis_names[3] = {"x", "y", "z"};
+
+// Face sums of the second tessellation: per side, sum of a n_f (3 components), then faces.
+enum : int { sums_faces = 18, sums_count = 19 };
+
+struct FaceForceKernel {
+  using value_type = double[];
+  unsigned value_count;
+  IntView cells, face_offset, face_count, face_neighbor, imag_side;
+  RealView face_area;
+  VecView face_normal;
+  Kokkos::View<real**, Kokkos::LayoutRight, MemSpace> aux;
+  int col, n_real;
+
+  KOKKOS_INLINE_FUNCTION void operator()(const int k, value_type sums) const {
+    const int i = cells(k);
+    real s[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+    const int b = face_offset(k), e = b + face_count(k);
+    for (int q = b; q < e; ++q) {
+      const int side = imag_side(face_neighbor(q) - n_real);
+      const int d = side / 2;
+      const real a = face_area(q);
+      for (int c = 0; c < 3; ++c) {
+        const real v = a * face_normal(q, c);
+        s[3 * d + c] += v;
+        sums[3 * side + c] += v;
+      }
+      sums[sums_faces] += 1.0;
+    }
+    for (int c = 0; c < 9; ++c) aux(i, col + c) = s[c];
+  }
+};
+
+}  // namespace
+
+MembraneStage::MembraneStage(MembraneSettings s) : settings_(std::move(s)) {
+  const std::string at = settings_.where.empty() ? std::string("membrane") : settings_.where;
+  if (settings_.update_every < 1)
+    throw InputError(at + ".update_every: expected an integer >= 1, got " + std::to_string(settings_.update_every));
+  for (int d = 0; d < 3; ++d) {
+    if (!settings_.container_auto && !(settings_.hi[d] > settings_.lo[d]))
+      throw InputError(at + ".container[" + std::to_string(d) + "]: expected [lo, hi] with lo < hi");
+    if (!(settings_.reach[d] > 0))
+      throw InputError(at + ".reach[" + std::to_string(d) + "]: expected a positive distance");
+  }
+  for (const char* v : {"time", "step", "dt", "phase_time", "phase_step"}) vars_.define(v, 0.0);
+  for (int d = 0; d < 3; ++d) set_pressure(d, settings_.pressure[d], at + ".pressure[" + std::to_string(d) + "]");
+}
+
+MembraneStage::~MembraneStage() = default;
+
+void MembraneStage::set_pressure(int axis, const MembranePressure& p, const std::string& where) {
+  if (axis < 0 || axis > 2) throw InputError(where + ": axis must be 0, 1 or 2");
+  if (p.kind == MembranePressure::Kind::value && !std::isfinite(p.value))
+    throw InputError(where + ": the pressure is not a finite number");
+  if (p.kind == MembranePressure::Kind::expression)
+    expr_[axis] = Expression(p.expression, where, vars_);
+  else
+    expr_[axis] = Expression();
+  if ((settings_.pressure[axis].kind == MembranePressure::Kind::none) != (p.kind == MembranePressure::Kind::none))
+    dirty_ = true;
+  settings_.pressure[axis] = p;
+}
+
+void MembraneStage::start_phase(const Simulation& sim) {
+  phase_time0_ = sim.time();
+  phase_step0_ = sim.current_step();
+}
+
+void MembraneStage::evaluate_pressures(const Simulation& sim) {
+  vars_.set("time", sim.time());
+  vars_.set("step", static_cast<double>(sim.current_step()));
+  vars_.set("dt", sim.dt());
+  vars_.set("phase_time", sim.time() - phase_time0_);
+  vars_.set("phase_step", static_cast<double>(sim.current_step() - phase_step0_));
+  for (int d = 0; d < 3; ++d) {
+    const MembranePressure& p = settings_.pressure[d];
+    if (!settings_.enabled || p.kind == MembranePressure::Kind::none)
+      pressure_now_[d] = 0;
+    else if (p.kind == MembranePressure::Kind::value)
+      pressure_now_[d] = p.value;
+    else
+      pressure_now_[d] = expr_[d].eval();
+  }
+}
+
+void MembraneStage::on_rebuild(Simulation& sim) {
+  if (aux_col_ < 0) aux_col_ = sim.particles().add_aux("membrane:area", 9);
+}
+
+std::size_t MembraneStage::memory_bytes() const {
+  return tess_.memory_bytes() + first_.memory_bytes() + second_.memory_bytes() +
+         (participants_.span() + imag_offset_.span() + boundary_cells_.span() + imag_side_.span()) * sizeof(int) +
+         (points_x_.span() + points_r_.span()) * sizeof(real);
+}
+
+std::vector<std::string> MembraneStage::thermo_columns() const {
+  std::vector<std::string> c;
+  for (const char* s : side_names) c.push_back(std::string("membrane_") + s + "_force");
+  c.push_back("membrane_faces");
+  c.push_back("membrane_grains");
+  return c;
+}
+
+real MembraneStage::side_force(int side) const {
+  const int d = side / 2;
+  const real sign = (side % 2) ? real(1) : real(-1);
+  return pressure_now_[d] * sign * side_vec_[d][side];
+}
+
+Vec3 MembraneStage::net_force() const {
+  Vec3 f;
+  for (int side = 0; side < 6; ++side) {
+    const real p = pressure_now_[side / 2];
+    f.x -= p * side_vec_[0][side];
+    f.y -= p * side_vec_[1][side];
+    f.z -= p * side_vec_[2][side];
+  }
+  return f;
+}
+
+void MembraneStage::thermo_values(Simulation&, ThermoValues& row) {
+  for (int s = 0; s < 6; ++s) row.emplace_back(std::string("membrane_") + side_names[s] + "_force", side_force(s));
+  row.emplace_back("membrane_faces", static_cast<double>(faces_));
+  row.emplace_back("membrane_grains", static_cast<double>(boundary_grains_));
+}
+
+void MembraneStage::apply(Simulation& sim) {
+  on_rebuild(sim);
+  evaluate_pressures(sim);
+  std::array<bool, 3> active;
+  for (int d = 0; d < 3; ++d)
+    active[d] = settings_.enabled && settings_.pressure[d].kind != MembranePressure::Kind::none;
+  if (active != active_at_update_) dirty_ = true;
+  if (dirty_ || sim.current_step() - last_update_step_ >= settings_.update_every) update(sim);
+  if (!settings_.enabled) return;
+  auto& p = sim.particles();
+  const auto f = p.f;
+  const auto aux = p.aux;
+  const int col = aux_col_;
+  const real px = pressure_now_[0], py = pressure_now_[1], pz = pressure_now_[2];
+  Kokkos::parallel_for(
+      "kdem::boundary::membrane_forces", Kokkos::RangePolicy<ExecSpace>(0, p.n_local), KOKKOS_LAMBDA(const int i) {
+        for (int c = 0; c < 3; ++c)
+          f(i, c) -= px * aux(i, col + c) + py * aux(i, col + 3 + c) + pz * aux(i, col + 6 + c);
+      });
+}
+
+void MembraneStage::update(Simulation& sim) {
+  dirty_ = false;
+  last_update_step_ = sim.current_step();
+  ++updates_;
+  auto& p = sim.particles();
+  const int nl = p.n_local, nt = p.n_total();
+  const auto x = p.x;
+  const auto radius = p.radius;
+  const auto aux = p.aux;
+  const int col = aux_col_;
+  std::array<bool, 3> active;
+  bool any = false;
+  for (int d = 0; d < 3; ++d) {
+    active[d] = settings_.enabled && settings_.pressure[d].kind != MembranePressure::Kind::none;
+    any = any || active[d];
+  }
+  active_at_update_ = active;
+  // Zero the stored areas of every owned grain (grains that left the boundary keep none).
+  Kokkos::parallel_for(
+      "kdem::boundary::membrane_zero", Kokkos::RangePolicy<ExecSpace>(0, nl), KOKKOS_LAMBDA(const int i) {
+        for (int c = 0; c < 9; ++c) aux(i, col + c) = 0;
+      });
+  side_area_.fill(0);
+  for (auto& v : side_vec_) v.fill(0);
+  faces_ = boundary_grains_ = uncertified_ = 0;
+  if (!any) return;
+
+  // 0. Effective container: the scene's box grown to enclose every grain sphere (all ranks).
+  std::array<real, 3> lo, hi;
+  for (int d = 0; d < 3; ++d) {
+    Kokkos::MinMaxScalar<real> mm;
+    mm.min_val = std::numeric_limits<real>::infinity();
+    mm.max_val = -std::numeric_limits<real>::infinity();
+    if (nl > 0)
+      Kokkos::parallel_reduce(
+          "kdem::boundary::membrane_bounds", Kokkos::RangePolicy<ExecSpace>(0, nl),
+          KOKKOS_LAMBDA(const int i, Kokkos::MinMaxScalar<real>& acc) {
+            const real a = x(i, d) - radius(i), b = x(i, d) + radius(i);
+            if (a < acc.min_val) acc.min_val = a;
+            if (b > acc.max_val) acc.max_val = b;
+          },
+          Kokkos::MinMax<real>(mm));
+    // Every rank must use the same container (the membrane is one surface).
+    real a = sim.comm().min(static_cast<double>(mm.min_val));
+    real b = sim.comm().max(static_cast<double>(mm.max_val));
+    if (!settings_.container_auto) {
+      a = std::min(a, settings_.lo[d]);
+      b = std::max(b, settings_.hi[d]);
+    }
+    if (!(b > a)) return;  // no grains anywhere
+    lo[d] = a;
+    hi[d] = b;
+  }
+
+  real max_r = 0;
+  if (nt > 0)
+    Kokkos::parallel_reduce(
+        "kdem::boundary::membrane_max_radius", Kokkos::RangePolicy<ExecSpace>(0, nt),
+        KOKKOS_LAMBDA(const int i, real& m) {
+          if (radius(i) > m) m = radius(i);
+        },
+        Kokkos::Max<real>(max_r));
+
+  // Participants: grains within reach of a side of a membrane axis.
+  real reach[3], clo[3], chi[3];
+  int act[3];
+  for (int d = 0; d < 3; ++d) {
+    reach[d] = settings_.reach[d];
+    clo[d] = lo[d];
+    chi[d] = hi[d];
+    act[d] = active[d] ? 1 : 0;
+  }
+  // Sides a grain may be a boundary grain of: active axis and within reach of that side.
+  auto allowed_sides = [=] KOKKOS_FUNCTION(const int i) {
+    int mask = 0;
+    for (int d = 0; d < 3; ++d) {
+      if (!act[d]) continue;
+      if (x(i, d) - clo[d] <= reach[d]) mask |= 1 << (2 * d);
+      if (chi[d] - x(i, d) <= reach[d]) mask |= 1 << (2 * d + 1);
+    }
+    return mask;
+  };
+  ensure(participants_, nt);
+  const auto part = participants_;
+  int npart = 0;
+  Kokkos::parallel_scan(
+      "kdem::boundary::membrane_participants", Kokkos::RangePolicy<ExecSpace>(0, nt),
+      KOKKOS_LAMBDA(const int i, int& sum, const bool final) {
+        if (allowed_sides(i) != 0) {
+          if (final) part(sum) = i;
+          ++sum;
+        }
+      },
+      npart);
+  if (npart == 0) return;
+
+  // A. First tessellation (participants' cells, every grain a neighbour).
+  TessellationInput in;
+  in.x = x;
+  in.radius = radius;
+  in.n_points = nt;
+  in.cells = part;
+  in.n_cells = npart;
+  in.lo = lo;
+  in.hi = hi;
+  const auto& dec = sim.domain().decomposition();
+  const real width = sim.interaction_width();
+  for (int d = 0; d < 3; ++d) {
+    // Beyond the ghost layer of an inner sub-domain face the point set is incomplete.
+    if (!dec.at_global_lo(d) || sim.domain().settings().periodic[d]) in.known_lo[d] = dec.sub_lo[d] - width;
+    if (!dec.at_global_hi(d) || sim.domain().settings().periodic[d]) in.known_hi[d] = dec.sub_hi[d] + width;
+  }
+  TessellationOptions opt;
+  Kokkos::Timer timer;
+  tess_.compute(in, opt, first_);
+  Kokkos::fence();
+  t_first_ += timer.seconds();
+  cells_first_ += npart;
+
+  // B. Imaginary grains: one per (boundary grain, touched allowed side).
+  ensure(imag_offset_, static_cast<std::size_t>(npart) + 1);
+  const auto ioff = imag_offset_;
+  const auto sides = first_.sides;
+  const auto status1 = first_.status;
+  int nim = 0;
+  Kokkos::parallel_scan(
+      "kdem::boundary::membrane_imaginary_count", Kokkos::RangePolicy<ExecSpace>(0, npart),
+      KOKKOS_LAMBDA(const int k, int& sum, const bool final) {
+        const int mask = sides(k) & allowed_sides(part(k));
+        int c = 0;
+        for (int s = 0; s < 6; ++s) c += (mask >> s) & 1;
+        if (final) ioff(k) = sum;
+        sum += c;
+        if (final && k == npart - 1) ioff(npart) = sum;
+      },
+      nim);
+  ensure(points_x_, static_cast<std::size_t>(nt) + nim);
+  ensure(points_r_, static_cast<std::size_t>(nt) + nim);
+  ensure(imag_side_, static_cast<std::size_t>(nim) + 1);
+  const auto px = points_x_;
+  const auto pr = points_r_;
+  const auto iside = imag_side_;
+  Kokkos::parallel_for(
+      "kdem::boundary::membrane_copy_points", Kokkos::RangePolicy<ExecSpace>(0, nt), KOKKOS_LAMBDA(const int i) {
+        for (int c = 0; c < 3; ++c) px(i, c) = x(i, c);
+        pr(i) = radius(i);
+      });
+  Kokkos::parallel_for(
+      "kdem::boundary::membrane_imaginary", Kokkos::RangePolicy<ExecSpace>(0, npart), KOKKOS_LAMBDA(const int k) {
+        const int i = part(k);
+        const int mask = sides(k) & allowed_sides(i);
+        int q = nt + ioff(k);
+        for (int s = 0; s < 6; ++s) {
+          if (!((mask >> s) & 1)) continue;
+          const int d = s / 2;
+          const real sign = (s % 2) ? real(1) : real(-1);
+          for (int c = 0; c < 3; ++c) px(q, c) = x(i, c) + (c == d ? 2 * sign * radius(i) : real(0));
+          pr(q) = radius(i);
+          iside(q - nt) = s;
+          ++q;
+        }
+      });
+  // Owned boundary grains (their second cells carry the membrane faces).
+  ensure(boundary_cells_, static_cast<std::size_t>(npart));
+  const auto bcells = boundary_cells_;
+  int nb = 0;
+  Kokkos::parallel_scan(
+      "kdem::boundary::membrane_boundary_cells", Kokkos::RangePolicy<ExecSpace>(0, npart),
+      KOKKOS_LAMBDA(const int k, int& sum, const bool final) {
+        const int i = part(k);
+        if (i < nl && ioff(k + 1) > ioff(k)) {
+          if (final) bcells(sum) = i;
+          ++sum;
+        }
+      },
+      nb);
+  {
+    int unc = 0;
+    Kokkos::parallel_reduce(
+        "kdem::boundary::membrane_uncertified", Kokkos::RangePolicy<ExecSpace>(0, npart),
+        KOKKOS_LAMBDA(const int k, int& u) {
+          if (part(k) < nl && (status1(k) & cell_uncertified)) ++u;
+        },
+        unc);
+    uncertified_ = unc;
+  }
+
+  // Second tessellation: owned boundary grains with the imaginary grains added.
+  std::vector<double> sums(sums_count, 0.0);
+  if (nb > 0) {
+    TessellationInput in2 = in;
+    // The container of the second tessellation is grown on membrane axes: the outermost grains'
+    // faces with their imaginary grains lie on the first container's sides (x_i + R_i = hi), and
+    // must cut the cell rather than coincide with a container face.
+    for (int d = 0; d < 3; ++d)
+      if (active[d]) {
+        in2.lo[d] -= 4 * max_r;
+        in2.hi[d] += 4 * max_r;
+      }
+    in2.x = px;
+    in2.radius = pr;
+    in2.n_points = nt + nim;
+    in2.cells = bcells;
+    in2.n_cells = nb;
+    TessellationOptions opt2;
+    opt2.faces = TessellationOptions::Faces::neighbours_from;
+    opt2.face_min_neighbour = nt;
+    timer.reset();
+    tess_.compute(in2, opt2, second_);
+    Kokkos::fence();
+    t_second_ += timer.seconds();
+    cells_second_ += nb;
+
+    // C. Per-grain area vectors and per-side sums.
+    FaceForceKernel k;
+    k.value_count = sums_count;
+    k.cells = bcells;
+    k.face_offset = second_.face_offset;
+    k.face_count = second_.face_count;
+    k.face_neighbor = second_.face_neighbor;
+    k.imag_side = iside;
+    k.face_area = second_.face_area;
+    k.face_normal = second_.face_normal;
+    k.aux = aux;
+    k.col = col;
+    k.n_real = nt;
+    Kokkos::View<double*, HostSpace> result("kdem::membrane::sums", sums_count);
+    Kokkos::parallel_reduce("kdem::boundary::membrane_face_areas", Kokkos::RangePolicy<ExecSpace>(0, nb), k, result);
+    Kokkos::fence();
+    for (int c = 0; c < sums_count; ++c) sums[c] = result(c);
+  }
+  // Totals over ranks (thermo, tests): one collective per update.
+  sums.push_back(static_cast<double>(nb));
+  sums.push_back(static_cast<double>(uncertified_));
+  sim.comm().sum_in_place(sums);
+  for (int s = 0; s < 6; ++s) {
+    for (int c = 0; c < 3; ++c) side_vec_[c][s] = sums[3 * s + c];
+    side_area_[s] = ((s % 2) ? 1.0 : -1.0) * sums[3 * s + s / 2];
+  }
+  faces_ = static_cast<long>(sums[sums_faces]);
+  boundary_grains_ = static_cast<long>(sums[sums_count]);
+  uncertified_ = static_cast<long>(sums[sums_count + 1]);
+  (void)axis_names;
+}
+
+std::unique_ptr<MembraneStage> make_membrane_stage(const MembraneSettings& s) {
+  return std::make_unique<MembraneStage>(s);
+}
+
+}  // namespace kdem

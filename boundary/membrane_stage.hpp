@@ -1,0 +1,117 @@
+#pragma once
+// The membrane stage (PHYSICS.md "Membrane boundary", after the seed's FixMembraneGran): a
+// flexible confining membrane at pressure p_axis that follows the sample.
+//
+// An update (every `update_every` steps, and whenever the set of membrane axes changes):
+//  0. effective container = the scene's box grown to enclose every grain sphere (all ranks);
+//     participants = owned and ghost grains whose centre lies within reach[d] of a side of a
+//     membrane axis d (the seed's distx/y/z; grains deep inside, and so MPI sub-domain faces
+//     inside the sample, make no membrane forces).
+//  A. first tessellation (boundary/laguerre_tessellation.hpp) of the participants, every owned
+//     and ghost grain acting as a neighbour: a grain whose cell touches container side s of a
+//     membrane axis (and that lies within reach of s) is a boundary grain of s;
+//  B. one imaginary grain of the same radius at x_i + 2 R_i e_s per (boundary grain, side), and a
+//     second tessellation of the owned boundary grains with the imaginary grains added (faces
+//     with imaginary neighbours only are returned);
+//  C. for every real-imaginary face (area a, unit normal n_f from real to imaginary) of side s on
+//     axis d: S_d(i) += a n_f, kept per grain in 9 aux columns "membrane:area" (so they follow
+//     the grain through rebuilds and migration).
+// Every step: F_i += -sum_d p_d S_d(i) with the current pressures (p > 0 compresses), so between
+// updates the last face areas are reused with the pressures of the step (expressions, phases).
+//
+// Thermo: membrane_<side>_force = p_d sum_faces a (n_f . e_s) over the faces of side s (e_s the
+// outward axis direction; compression positive: the force the membrane exerts inwards),
+// membrane_faces, membrane_grains (boundary grains, first tessellation), all summed over ranks.
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "boundary/expression.hpp"
+#include "boundary/laguerre_tessellation.hpp"
+#include "boundary/membrane_settings.hpp"
+#include "core/simulation.hpp"
+#include "core/stage.hpp"
+
+namespace kdem {
+
+class MembraneStage final : public Stage {
+ public:
+  // Validates the settings (InputError naming settings.where and the key).
+  explicit MembraneStage(MembraneSettings s);
+  ~MembraneStage() override;
+
+  std::string name() const override { return "membrane"; }
+  void on_rebuild(Simulation& sim) override;
+  void apply(Simulation& sim) override;
+  std::size_t memory_bytes() const override;
+  std::vector<std::string> thermo_columns() const override;
+  void thermo_values(Simulation& sim, ThermoValues& row) override;
+
+  // Phases / API: change an axis' pressure (kind none removes the membrane from that axis), turn
+  // the whole membrane on or off, or start a phase (phase_time / phase_step restart).
+  void set_pressure(int axis, const MembranePressure& p, const std::string& where);
+  void set_enabled(bool on) {
+    if (on != settings_.enabled) dirty_ = true;
+    settings_.enabled = on;
+  }
+  bool enabled() const { return settings_.enabled; }
+  void start_phase(const Simulation& sim);
+  const MembraneSettings& settings() const { return settings_; }
+
+  // Current pressure of an axis (0 for none), as used in the last apply().
+  real pressure(int axis) const { return pressure_now_[axis]; }
+  // Figures of the last update (all ranks): sum of a (n_f . e_s) over side s's faces (the
+  // projected membrane area), the force per side (compression positive, with the current
+  // pressure), the total membrane force vector, counts.
+  real projected_area(int side) const { return side_area_[side]; }
+  real side_force(int side) const;
+  Vec3 net_force() const;
+  long faces() const { return faces_; }
+  long boundary_grains() const { return boundary_grains_; }
+  long uncertified_cells() const { return uncertified_; }
+  long updates() const { return updates_; }
+  // Seconds spent in the two tessellations (this rank, cumulative), for benchmarks.
+  double seconds_first() const { return t_first_; }
+  double seconds_second() const { return t_second_; }
+  long cells_first() const { return cells_first_; }
+  long cells_second() const { return cells_second_; }
+  // Force the next apply() to retessellate.
+  void request_update() { dirty_ = true; }
+
+ private:
+  void update(Simulation& sim);
+  void evaluate_pressures(const Simulation& sim);
+
+  MembraneSettings settings_;
+  ExpressionVariables vars_;
+  std::array<Expression, 3> expr_;
+  std::array<real, 3> pressure_now_{0, 0, 0};
+  int aux_col_ = -1;
+  bool dirty_ = true;
+  long last_update_step_ = 0;
+  std::array<bool, 3> active_at_update_{false, false, false};
+  double phase_time0_ = 0;
+  long phase_step0_ = 0;
+
+  LaguerreTessellator tess_;
+  Tessellation first_, second_;
+  // Work arrays (grown, reused).
+  IntView participants_{"kdem::membrane::participants", 0};
+  IntView imag_offset_{"kdem::membrane::imag_offset", 0};
+  IntView boundary_cells_{"kdem::membrane::boundary_cells", 0};
+  VecView points_x_{"kdem::membrane::points_x", 0};
+  RealView points_r_{"kdem::membrane::points_r", 0};
+  IntView imag_side_{"kdem::membrane::imag_side", 0};
+
+  std::array<real, 6> side_area_{0, 0, 0, 0, 0, 0};
+  std::array<real, 6> side_vec_[3]{};  // sum a n_f per side, component c: side_vec_[c][side]
+  long faces_ = 0, boundary_grains_ = 0, uncertified_ = 0, updates_ = 0;
+  double t_first_ = 0, t_second_ = 0;
+  long cells_first_ = 0, cells_second_ = 0;
+};
+
+// Builds the stage from scene settings (io/build_simulation).
+std::unique_ptr<MembraneStage> make_membrane_stage(const MembraneSettings& s);
+
+}  // namespace kdem

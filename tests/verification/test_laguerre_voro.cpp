@@ -1,0 +1,163 @@
+// Laguerre (radical Voronoi) cells against Voro++'s container_poly (an independent, widely used
+// implementation; test-only dependency, Debian voro++-dev): for random polydisperse point sets in
+// a container box, every cell's volume and total face area agree to 1e-9 relative, the
+// neighbour sets (container sides included) match, and the volumes sum to the container volume.
+// Faces whose area is below 1e-9 of their cell's surface are ignored in the neighbour comparison:
+// whether such a sliver exists is decided by rounding in either code (a degenerate contact of
+// four or more planes), and it changes no volume or area at the 1e-9 level.
+#include <catch2/catch_test_macros.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <set>
+
+#include <voro++/voro++.hh>
+
+#include "boundary/laguerre_cell.hpp"
+#include "laguerre_harness.hpp"
+
+using namespace kdem;
+using namespace kdem::lagtest;
+
+namespace {
+
+struct VoroCells {
+  std::vector<double> volume, area;
+  std::vector<std::vector<int>> nbr;
+  std::vector<std::vector<double>> farea;
+  std::vector<bool> has;
+};
+
+VoroCells voro(const Points& p, const std::array<real, 3>& lo, const std::array<real, 3>& hi) {
+  const int n = static_cast<int>(p.size());
+  const int nb = std::max(1, static_cast<int>(std::cbrt(n / 5.0)));
+  voro::container_poly con(lo[0], hi[0], lo[1], hi[1], lo[2], hi[2], nb, nb, nb, false, false, false, 8);
+  for (int i = 0; i < n; ++i) con.put(i, p.x[i], p.y[i], p.z[i], p.r[i]);
+  VoroCells v;
+  v.volume.assign(n, 0);
+  v.area.assign(n, 0);
+  v.nbr.resize(n);
+  v.farea.resize(n);
+  v.has.assign(n, false);
+  voro::c_loop_all cl(con);
+  voro::voronoicell_neighbor c;
+  if (cl.start()) do {
+      if (con.compute_cell(c, cl)) {
+        const int id = cl.pid();
+        v.has[id] = true;
+        v.volume[id] = c.volume();
+        v.area[id] = c.surface_area();
+        c.neighbors(v.nbr[id]);
+        c.face_areas(v.farea[id]);
+      }
+    } while (cl.inc());
+  return v;
+}
+
+struct Compare {
+  double max_vol_err = 0, max_area_err = 0, volume_sum = 0;
+  int neighbour_mismatch = 0, missing = 0, cells = 0;
+};
+
+Compare compare(const Points& p, const std::array<real, 3>& lo, const std::array<real, 3>& hi) {
+  const HostCells k = tessellate(p, lo, hi, true);
+  const VoroCells v = voro(p, lo, hi);
+  Compare c;
+  const int n = static_cast<int>(p.size());
+  for (int i = 0; i < n; ++i) {
+    const bool kdem_has = !(k.status[i] & cell_empty);
+    if (kdem_has != v.has[i]) {
+      // An empty cell in one code must be (numerically) empty in the other.
+      const double vol = kdem_has ? k.volume[i] : v.volume[i];
+      if (vol > 1e-12 * (hi[0] - lo[0]) * (hi[1] - lo[1]) * (hi[2] - lo[2]) / n) ++c.missing;
+      continue;
+    }
+    if (!kdem_has) continue;
+    ++c.cells;
+    c.volume_sum += k.volume[i];
+    c.max_vol_err = std::max(c.max_vol_err, std::abs(k.volume[i] - v.volume[i]) / v.volume[i]);
+    c.max_area_err = std::max(c.max_area_err, std::abs(k.area[i] - v.area[i]) / v.area[i]);
+    const double small = 1e-9 * v.area[i];
+    std::set<int> a, b;
+    for (std::size_t f = 0; f < k.nbr[i].size(); ++f)
+      if (k.farea[i][f] > small) a.insert(k.nbr[i][f]);
+    for (std::size_t f = 0; f < v.nbr[i].size(); ++f)
+      if (v.farea[i][f] > small) b.insert(v.nbr[i][f]);
+    if (a != b) ++c.neighbour_mismatch;
+  }
+  return c;
+}
+
+void check(const Compare& c, double box_volume, const char* what) {
+  std::printf("%s: cells %d, max rel volume err %.3e, max rel area err %.3e, volume sum rel err %.3e, "
+              "neighbour mismatches %d, empty-cell mismatches %d\n",
+              what, c.cells, c.max_vol_err, c.max_area_err, std::abs(c.volume_sum - box_volume) / box_volume,
+              c.neighbour_mismatch, c.missing);
+  CHECK(c.max_vol_err < 1e-9);
+  CHECK(c.max_area_err < 1e-9);
+  CHECK(std::abs(c.volume_sum - box_volume) / box_volume < 1e-11);
+  CHECK(c.neighbour_mismatch == 0);
+  CHECK(c.missing == 0);
+}
+
+}  // namespace
+
+TEST_CASE("single cell: a box and one cutting plane") {
+  laguerre::Cell<laguerre::CapacitySmall> cell;
+  cell.init_box(Vec3{-1, -1, -1}, Vec3{1, 1, 1});
+  CHECK(std::abs(cell.volume() - 8.0) < 1e-14);
+  // Plane x = 0.5 (neighbour on +x).
+  cell.clip(Vec3{1, 0, 0}, 0.5, 7);
+  CHECK(std::abs(cell.volume() - 6.0) < 1e-14);
+  CHECK(cell.nf == 6);
+  // A diagonal cut through the corner region, then a plane through existing vertices.
+  const real s = 1 / std::sqrt(3.0);
+  cell.clip(Vec3{s, s, s}, 0.0, 8);
+  REQUIRE(!cell.empty);
+  real area = 0;
+  for (int f = 0; f < cell.nf; ++f) area += cell.face_area(f);
+  CHECK(area > 0);
+  cell.clip(Vec3{0, 0, 1}, 1.0, 9);  // coincides with the zhi face: no cut
+  bool has9 = false;
+  for (int f = 0; f < cell.nf; ++f) has9 = has9 || cell.ftag[f] == 9;
+  CHECK(!has9);
+  // Everything cut away.
+  cell.clip(Vec3{1, 0, 0}, -5.0, 10);
+  CHECK(cell.empty);
+}
+
+TEST_CASE("lattice (degenerate vertices of degree 6) matches Voro++") {
+  Points p;
+  const int m = 8;
+  for (int a = 0; a < m; ++a)
+    for (int b = 0; b < m; ++b)
+      for (int c = 0; c < m; ++c) p.push(a + 0.5, b + 0.5, c + 0.5, 0.3 + 0.1 * ((a + b + c) % 2));
+  const std::array<real, 3> lo{0, 0, 0}, hi{real(m), real(m), real(m)};
+  const Compare c = compare(p, lo, hi);
+  check(c, m * m * m, "simple cubic with alternating radii");
+}
+
+TEST_CASE("random polydisperse packings (size ratio 1:10) match Voro++") {
+  SECTION("2000 grains, non-overlapping, radii 0.1..1") {
+    const real L = 18;
+    const Points p = random_packing(2000, L, 0.1, 1.0, 11);
+    REQUIRE(p.size() == 2000);
+    check(compare(p, {0, 0, 0}, {L, L, L}), L * L * L, "RSA 2000, 1:10");
+  }
+  SECTION("5000 grains, non-overlapping, radii 0.3..1") {
+    const real L = 27;
+    const Points p = random_packing(5000, L, 0.3, 1.0, 12);
+    REQUIRE(p.size() == 5000);
+    check(compare(p, {0, 0, 0}, {L, L, L}), L * L * L, "RSA 5000, 1:3.3");
+  }
+  SECTION("3000 overlapping grains (centres outside their cells, empty cells)") {
+    const real L = 10;
+    const Points p = random_packing(3000, L, 0.1, 1.0, 13, true);
+    check(compare(p, {0, 0, 0}, {L, L, L}), L * L * L, "random overlapping 3000, 1:10");
+  }
+  SECTION("container larger than the sample, elongated") {
+    const real L = 12;
+    Points p = random_packing(1500, L, 0.2, 0.8, 14);
+    check(compare(p, {-2, -1, -3}, {L + 2, L + 1, 2 * L}), (L + 4) * (L + 2) * (2 * L + 3), "sample in a larger box");
+  }
+}
