@@ -10,6 +10,7 @@
 #include "contact/contact_factory.hpp"
 #include "contact/hertz.hpp"
 #include "contact/hooke.hpp"
+#include "contact/law_dispatch.hpp"
 #include "contact/material_table.hpp"
 #include "core/error.hpp"
 
@@ -449,4 +450,25 @@ TEST_CASE("hertz-mindlin-damped: restitution dashpots (LIGGGHTS hertz form)",
   CHECK(throws_naming([&] { validate_contact(c, mats); }, "restitution"));
   mats[1].restitution = 1.5;
   CHECK(throws_naming([&] { validate_contact(c, mats); }, "restitution"));
+}
+
+TEST_CASE("law dispatch: one closed list of laws for every factory", "[contact][unit][dispatch]") {
+  MaterialList mats{material("glass", 48e9, 0.20, 2800, 0.3)};
+  ContactSettings c;
+  c.kn = 1e5;
+  const auto picked = [&] {
+    return dispatch_law(c, mats, [](auto tag) { return std::string(decltype(tag)::type::name); });
+  };
+  c.law = ContactLawKind::hooke;
+  CHECK(picked() == "hooke");
+  c.law = ContactLawKind::hooke_no_history;
+  CHECK(picked() == "hooke-no-history");
+  c.law = ContactLawKind::hertz;
+  CHECK(picked() == "hertz");
+  c.law = ContactLawKind::hertz_mindlin;
+  CHECK(picked() == "hertz-mindlin");
+  mats[0].restitution = 0.5;
+  CHECK(picked() == "hertz-mindlin-damped");
+  mats.push_back(material("steel", 210e9, 0.3, 7800, 0.4));  // no restitution: some but not all
+  CHECK(throws_naming([&] { picked(); }, "restitution"));
 }
