@@ -445,6 +445,14 @@ TEST_CASE("hertz-mindlin-damped: restitution dashpots (LIGGGHTS hertz form)",
   CHECK(f.tangential.y == Approx(-St * 0.05 * dt - gt * 0.05));
   CHECK(h[1] == Approx(-St * 0.05 * dt));  // the history keeps the elastic part only
 
+  // Sliding: the total force sits at mu |F_n| and the history keeps F_t + gamma_t v_t.
+  auto ps = p;
+  ps.mu = 1e-3;
+  real hs[3] = {0, 0, 0};
+  const auto fsl = HertzMindlinDampedLaw::compute(ps, g, dt, hs);
+  CHECK(norm(fsl.tangential) == Approx(1e-3 * f.force.x));
+  CHECK(hs[1] == Approx(fsl.tangential.y + gt * 0.05));
+
   // Some materials with, some without restitution: an InputError naming the key.
   mats[1].restitution = -1;
   CHECK(throws_naming([&] { validate_contact(c, mats); }, "restitution"));

@@ -1,7 +1,7 @@
 #pragma once
 // Two-grain impact harness shared by the verification tests and perf/error_vs_runtime:
-// builds a Simulation in code (no scene file), lets grain 0 (tag 0, on the -x side) and grain 1
-// (tag 1, on the +x side) start exactly touching (overlap 0 at t = 0), steps until they
+// builds a Simulation in code (no scene file), lets grain 0 (on the -x side; tag 0 unless
+// swap_tags) and grain 1 (on the +x side) start exactly touching (overlap 0 at t = 0), steps until they
 // separate, and records peak normal force, peak overlap, contact duration (end of contact
 // interpolated linearly between the two steps around overlap = 0), the velocities after
 // separation and the worst relative momentum error of the pair.
@@ -24,6 +24,8 @@ struct ImpactCase {
   Vec3 v1{0, 0, 0}, v2{0, 0, 0};  // initial velocities (v1.x > v2.x to approach)
   Vec3 w1{0, 0, 0}, w2{0, 0, 0};
   bool fix_second = false;  // grain 1 held fixed (group with zero velocity and spin)
+  bool swap_tags = false;   // grain 0 gets tag 1 and grain 1 tag 0 (the law then sees the pair
+                            // the other way round: canonical i = smaller tag)
   std::optional<DampingSettings> damping;
   real dt = 1e-8;
   long max_steps = 2000000;
@@ -62,8 +64,8 @@ inline ImpactResult run_impact(const ImpactCase& c) {
   g.wx[1] = c.w2.x; g.wy[1] = c.w2.y; g.wz[1] = c.w2.z;
   g.material[0] = c.mat1;
   g.material[1] = c.mat2;
-  g.tag[0] = 0;
-  g.tag[1] = 1;
+  g.tag[0] = c.swap_tags ? 1 : 0;
+  g.tag[1] = c.swap_tags ? 0 : 1;
   std::vector<real> densities;
   for (const auto& m : c.materials) densities.push_back(m.density);
   load_grains(sim.particles(), g, densities);
@@ -72,7 +74,7 @@ inline ImpactResult run_impact(const ImpactCase& c) {
     fixed.name = "fixed";
     fixed.set_velocity = true;
     fixed.set_angular_velocity = true;
-    sim.add_group(fixed, {1});
+    sim.add_group(fixed, {g.tag[1]});
   }
   sim.add_stage(make_pair_stage(c.contact, c.materials));
   if (c.damping)

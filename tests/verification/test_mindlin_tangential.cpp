@@ -129,6 +129,13 @@ TEST_CASE("mindlin: oblique impact on a fixed sphere, gross sliding v_t' = v_t -
     c.dt = cf.duration / 2000;
     const auto r = run_impact(c);
     REQUIRE(r.separated);
+    // The same impact with the tags swapped: the law sees the pair from the other grain
+    // (canonical orientation, history in the smaller tag's frame): the result must not change.
+    c.swap_tags = true;
+    const auto rs = run_impact(c);
+    CHECK(rs.v1_after.x == Approx(r.v1_after.x).epsilon(1e-12));
+    CHECK(rs.v1_after.y == Approx(r.v1_after.y).epsilon(1e-12));
+    CHECK(rs.w1_after.z == Approx(r.w1_after.z).epsilon(1e-12));
     const real e = -r.v1_after.x / vn;
     const real dvt = vt - r.v1_after.y;         // tangential velocity lost by the centre
     const real dw = r.w1_after.z;               // spin gained (about z)
