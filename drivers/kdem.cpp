@@ -16,6 +16,7 @@
 #include <thread>
 #include <vector>
 
+#include "drivers/voronoi_tool.hpp"
 #include "core/error.hpp"
 #include "core/kdem_config.hpp"
 #include "boundary/phase.hpp"
@@ -36,6 +37,7 @@ const char* usage_text =
     "usage:\n"
     "  kdem run SCENE.toml [--out DIR] [--set KEY=VALUE]... [--quiet] [--threads N]\n"
     "  kdem check SCENE.toml [--set KEY=VALUE]... [--out DIR]\n"
+    "  kdem voronoi GRAINS.csv [--container x0,x1,y0,y1,z0,z1] [--out cells.csv] [--threads N]\n"
     "  kdem --help | --version\n";
 
 const char* help_text =
@@ -326,6 +328,8 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // `kdem voronoi ...` has its own options and Kokkos lifetime (drivers/voronoi_tool.cpp).
+  if (argc >= 2 && std::string(argv[1]) == "voronoi") return kdem::voronoi_main(argc - 1, argv + 1);
   Options opts;
   try {
     opts = parse_args(argc, argv);
