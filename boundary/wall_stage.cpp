@@ -10,11 +10,8 @@
 
 namespace kdem {
 
-void reduce_wall_sums_over_ranks(std::vector<double>& sums) {
-  // One rank: the local sums are the global sums. With MPI (core/comm): MPI_Allreduce(MPI_IN_PLACE,
-  // sums.data(), n, MPI_DOUBLE, MPI_SUM, comm) -- needed because every rank must see the same
-  // wall force to move its copy of the wall identically (the servo runs on every rank).
-  (void)sums;
+void reduce_wall_sums_over_ranks(const Simulation& sim, std::vector<double>& sums) {
+  sim.comm().sum_in_place(sums);
 }
 
 
@@ -168,7 +165,7 @@ void WallStageBase::apply(Simulation& sim) {
   }
   std::vector<double> sums;
   compute_contacts(sim, geoms, sums);
-  reduce_wall_sums_over_ranks(sums);
+  reduce_wall_sums_over_ranks(sim, sums);
   for (int k = 0; k < wall_count(); ++k) {
     State& w = walls_[k];
     const double* s = sums.data() + k * wall_sum_count;

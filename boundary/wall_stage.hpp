@@ -36,10 +36,11 @@ namespace kdem {
 // Values reduced per wall per step (the layout of the kernel's reduction array).
 enum WallSum : int { wall_fx = 0, wall_fy, wall_fz, wall_k, wall_contacts, wall_sum_count };
 
-// Sum the per-wall partial sums over all ranks. Single rank: nothing to do. Once MPI lands this
-// is the ONE collective of the wall stage: MPI_Allreduce(MPI_IN_PLACE, sums, n, MPI_DOUBLE,
-// MPI_SUM, comm) -- every rank then holds the same wall forces and moves its walls identically.
-void reduce_wall_sums_over_ranks(std::vector<double>& sums);
+// Sum the per-wall partial sums over all ranks: the ONE collective of the wall stage
+// (Comm::sum_in_place = MPI_Allreduce(MPI_IN_PLACE, ..., MPI_SUM) under MPI, nothing on one rank).
+// Every rank then holds the same wall forces and stiffnesses, so every rank's servo computes the
+// same wall velocity and all copies of a wall move identically.
+void reduce_wall_sums_over_ranks(const Simulation& sim, std::vector<double>& sums);
 
 class WallStageBase : public Stage {
  public:

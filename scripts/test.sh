@@ -3,6 +3,7 @@
 #   scripts/test.sh                 everything (unit, verification, mpi, install)
 #   scripts/test.sh -L unit         one label;  scripts/test.sh -R neighbor  by name
 #   scripts/test.sh -LE install     all but the ~1 minute install/find_package test
+#   scripts/test.sh --preset debug  the Debug build in build-debug/ (bounds-checking Kokkos)
 #
 # Tests run side by side (ctest -j, default: the number of cores) with one OpenMP thread per
 # test process unless a test asks for more (kdem_add_test ... THREADS n); OMP_PROC_BIND stays
@@ -11,16 +12,22 @@
 set -euo pipefail
 shopt -s inherit_errexit  # a failing command inside $(...) fails the script too
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+PRESET=release
+if [[ "${1:-}" == --preset ]]; then
+  PRESET=${2:?--preset needs a name}
+  shift 2
+fi
 BUILD="$ROOT/build"
+[[ "$PRESET" == release ]] || BUILD="$ROOT/build-$PRESET"
 JOBS=${KDEM_TEST_JOBS:-${KDEM_JOBS:-$(nproc 2>/dev/null || echo 2)}}
 
 log() { echo "[test] $*"; }
 
 if [[ ! -f "$BUILD/CMakeCache.txt" || ! -f "$BUILD/build.ninja" ]]; then
-  log "no configured build in build/: running scripts/setup.sh"
-  "$ROOT/scripts/setup.sh"
+  log "no configured build in ${BUILD#"$ROOT"/}/: running scripts/setup.sh --preset $PRESET"
+  "$ROOT/scripts/setup.sh" --preset "$PRESET"
 else
-  log "+ cmake --build build -j $JOBS"
+  log "+ cmake --build ${BUILD#"$ROOT"/} -j $JOBS"
   cmake --build "$BUILD" -j "$JOBS"
 fi
 
@@ -29,5 +36,5 @@ export OMP_NUM_THREADS=${OMP_NUM_THREADS:-1}
 export OMP_PROC_BIND=${OMP_PROC_BIND:-false}
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 
-log "+ ctest --test-dir build --output-on-failure -j $JOBS $*"
+log "+ ctest --test-dir ${BUILD#"$ROOT"/} --output-on-failure -j $JOBS $*"
 ctest --test-dir "$BUILD" --output-on-failure -j "$JOBS" "$@"

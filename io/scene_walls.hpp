@@ -1,0 +1,21 @@
+#pragma once
+// [[wall]] and [[phase]] sections of a scene (docs/scenes.md "Walls and the stress servo",
+// "Multi-phase runs"). Owned by the boundary engineer; called by the main reader
+// (io/scene_reader.cpp) after [[material]] and [grains] are read. toml++ is header-only and
+// private to the io sources that include this header.
+#include <string>
+
+#ifndef TOML_HEADER_ONLY
+#define TOML_HEADER_ONLY 1
+#endif
+#include <toml++/toml.h>
+
+#include "io/scene.hpp"
+
+namespace kdem {
+
+// Fill scene.walls and scene.phases from the root table (absent sections: nothing). Every error
+// is an InputError "FILE:LINE:COL: wall[k].key: ..." (FILE = `file`).
+void read_walls_and_phases(const toml::table& root, Scene& scene, const std::string& file);
+
+}  // namespace kdem
