@@ -25,6 +25,7 @@
 #include "io/number_format.hpp"
 #include "io/output_file.hpp"
 #include "io/progress.hpp"
+#include "io/run_outputs.hpp"
 #include "io/scene_reader.hpp"
 #include "io/summary.hpp"
 #include "io/thermo_log.hpp"
@@ -57,7 +58,8 @@ const char* help_text =
     "  --quiet, -q        no progress line on stderr\n"
     "  --threads N        host threads (default: OMP_NUM_THREADS, else all cores but at\n"
     "                     most one per 1000 grains)\n"
-    "  --restart FILE     continue from a checkpoint (not supported yet)\n"
+    "  --restart FILE     continue from a checkpoint (FILE, or a directory: its newest\n"
+    "                     checkpoint-<step>.h5) to the end the scene sets\n"
     "  --kokkos-...       passed to Kokkos (e.g. --kokkos-device-id=1)\n"
     "  --help, -h         this text\n"
     "  --version          version and build information\n"
@@ -280,7 +282,19 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
     sum.final_thermo = log.last_row();
   };
   try {
-    sim->setup();
+    // Restart (io/run_outputs.hpp): the checkpoint replaces grains and states, no forces are
+    // recomputed; else the usual setup. Checkpoints, series and VTK frames: RunOutputs.
+    long restart_step = -1;
+    if (!o.restart.empty()) {
+      const CheckpointInfo info = restart_simulation(o.restart, scene, *sim);
+      for (const auto& n : info.notes) std::cerr << "kdem: warning: " << n << "\n";
+      restart_step = info.step;
+      if (!o.quiet) std::cerr << "kdem: restarting from " << info.path << " at step " << info.step << "\n";
+    } else {
+      sim->setup();
+    }
+    RunOutputs outputs(scene, *sim, restart_step);
+    outputs.start(*sim);
     first_step = sim->current_step();
     log.write(sim->thermo_values());
     sum.setup_seconds = seconds_since(t_start);
@@ -292,6 +306,7 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
     while (sim->current_step() < steps && (phases.empty() || phases.before_step())) {
       sim->step();
       const bool phase_ended = !phases.empty() && phases.after_step();
+      outputs.after_step(*sim);  // before the thermo row: a checkpoint step rebuilds first
       const long s = sim->current_step();
       if (s % every == 0 || s == steps || phase_ended) log.write(sim->thermo_values());
       progress.update(s);
@@ -301,6 +316,7 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
         std::cerr << "kdem: phase " << r.name << ": steps " << r.start_step << " to " << r.end_step << " ("
                   << (r.reason.empty() ? "run.steps reached" : "ended by " + r.reason)
                   << (r.grains_removed ? ", " + std::to_string(r.grains_removed) + " grains removed" : "") << ")\n";
+    outputs.finish(*sim);
     Kokkos::fence();
     progress.finish(sim->current_step());
   } catch (const NumericalError& e) {
@@ -353,9 +369,6 @@ int main(int argc, char** argv) {
   const auto t_start = clock_type::now();
   Scene scene;
   try {
-    if (opts.command == "run" && !opts.restart.empty())
-      throw InputError("--restart " + opts.restart +
-                       ": restarting from a checkpoint is not supported yet by this kdem version");
     scene = read_scene(opts.scene, opts.sets);
   } catch (const InputError& e) {
     std::fprintf(stderr, "kdem: error: %s\n", e.what());

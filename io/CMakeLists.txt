@@ -22,6 +22,11 @@ add_library(kdem_io
   summary.cpp
   progress.cpp
   scene_walls.cpp
+  hdf5_io.cpp
+  checkpoint.cpp
+  series.cpp
+  vtk_output.cpp
+  run_outputs.cpp
 )
 add_library(kdem::io ALIAS kdem_io)
 target_include_directories(kdem_io PUBLIC
@@ -38,3 +43,23 @@ if(TARGET kdem_boundary)
   target_link_libraries(kdem_io PUBLIC kdem::boundary)
 endif()
 target_link_libraries(kdem_io PUBLIC kdem::contact)
+
+# HDF5 (checkpoints, time series) and VTK (XML output): data-I/O engineer. Both are optional
+# (KDEM_HAVE_HDF5 / KDEM_HAVE_VTK in core/kdem_config.hpp); without them the sources compile
+# to stubs that report the missing feature as an InputError. PRIVATE: no kdem header
+# includes hdf5.h or VTK headers (kdemConfig.cmake finds both for the link-only dependency).
+if(KDEM_ENABLE_HDF5)
+  if(TARGET hdf5::hdf5)
+    target_link_libraries(kdem_io PRIVATE hdf5::hdf5)
+  else()
+    target_include_directories(kdem_io PRIVATE ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
+    target_compile_definitions(kdem_io PRIVATE ${HDF5_C_DEFINITIONS} ${HDF5_DEFINITIONS})
+    target_link_libraries(kdem_io PRIVATE ${HDF5_C_LIBRARIES} ${HDF5_LIBRARIES})
+  endif()
+endif()
+if(KDEM_ENABLE_VTK)
+  target_link_libraries(kdem_io PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOXML VTK::IOParallelXML)
+  if(TARGET VTK::ParallelMPI)
+    target_link_libraries(kdem_io PRIVATE VTK::ParallelMPI)
+  endif()
+endif()

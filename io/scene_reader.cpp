@@ -1,6 +1,7 @@
 // The TOML scene reader. toml++ is used header-only here (this translation unit only), so the
 // kdem libraries carry no link or package dependency on it.
 #include "io/scene_reader.hpp"
+#include "io/series.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -798,11 +799,39 @@ void Reader::read_groups(const toml::node& n, Scene& s) {
 }
 
 void Reader::read_output(const Section& sec, Scene& s) {
-  check_keys(sec, {"dir"}, {"vtk_every", "series_every", "checkpoint_every"});
+  check_keys(sec, {"dir", "vtk_every", "series_every", "series_fields", "checkpoint_every", "checkpoint_keep"});
   if (const toml::node* d = get(sec, "dir")) {
     const std::string dir = string(*d, "output.dir");
     if (dir.empty()) fail(d, "output.dir", "must not be empty");
     s.output.dir = resolve(dir);
+  }
+  // Output intervals (data-I/O engineer: io/checkpoint, io/series, io/vtk_output).
+  auto every = [&](const char* key, long& out, long min) {
+    if (const toml::node* n = get(sec, key)) {
+      const long long v = integer(*n, std::string("output.") + key);
+      if (v < min) fail(n, std::string("output.") + key, "expected an integer >= " + std::to_string(min) + ", got " + describe(*n));
+      out = static_cast<long>(v);
+    }
+  };
+  every("checkpoint_every", s.output.checkpoint_every, 0);
+  every("series_every", s.output.series_every, 0);
+  every("vtk_every", s.output.vtk_every, 0);
+  long keep = s.output.checkpoint_keep;
+  every("checkpoint_keep", keep, 1);
+  s.output.checkpoint_keep = static_cast<int>(std::min<long>(keep, 1000000));
+  if (const toml::node* n = get(sec, "series_fields")) {
+    const toml::array& a = array(*n, "output.series_fields", "an array of field names");
+    const auto& known = series_field_names();
+    for (std::size_t k = 0; k < a.size(); ++k) {
+      const std::string key = "output.series_fields[" + std::to_string(k) + "]";
+      const std::string f = string(*a.get(k), key);
+      if (std::find(known.begin(), known.end(), f) == known.end()) {
+        std::string list;
+        for (const auto& kn : known) list += (list.empty() ? "" : ", ") + kn;
+        fail(a.get(k), key, "unknown field \"" + f + "\"; known: " + list);
+      }
+      s.output.series_fields.push_back(f);
+    }
   }
 }
 

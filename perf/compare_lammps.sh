@@ -55,8 +55,22 @@ for n in $sizes; do
 done
 
 samples=$(mktemp)
-trap 'rm -f "$samples"' EXIT
 load() { cut -d' ' -f1 /proc/loadavg; }
+# Runs a command, prints its stdout, and writes "wall_s cpu_s" of it and its children to $timing.
+timing=$(mktemp)
+trap 'rm -f "$samples" "$timing"' EXIT
+timed() {
+  python3 -c '
+import resource, subprocess, sys, time
+t = time.monotonic()
+r = subprocess.run(sys.argv[2:], stdout=subprocess.PIPE, check=True)
+w = time.monotonic() - t
+u = resource.getrusage(resource.RUSAGE_CHILDREN)
+open(sys.argv[1], "w").write("%.3f %.3f\n" % (w, u.ru_utime + u.ru_stime))
+sys.stdout.write(r.stdout.decode())' "$timing" "$@"
+}
+# CPU use of the last timed command: cpu / (wall x cores)
+util() { awk -v c="$1" '{printf "%.3f", $2 / ($1 * c)}' "$timing"; }
 # One sample = one JSON line: {"code","law","N","cores","newton","psps","load","rep",...}
 for rep in $(seq 1 "$repeat"); do
   for n in $sizes; do
@@ -67,23 +81,23 @@ for rep in $(seq 1 "$repeat"); do
         line=$(OMP_NUM_THREADS=$t OMP_PROC_BIND=spread OMP_PLACES=threads \
                "$bench" --data "$data" --law "$law" --warm "$warm" --steps "$steps" 2>/dev/null)
         echo "$line" | python3 -c "import json,sys; d=json.loads(sys.stdin.read()); print(json.dumps({'code':'kdem','law':d['law'],'N':d['N'],'cores':$t,'newton':None,'psps':d['particle_steps_per_second'],'load':$l,'rep':$rep,'rebuilds':d['rebuilds'],'memory_bytes_per_grain':d['memory_bytes_per_grain'],'rss_growth_bytes_per_grain':d['rss_growth_bytes_per_grain'],'cpu_utilisation':d['cpu_utilisation'],'breakdown_seconds':d.get('breakdown_seconds'),'git_hash':d['git_hash']}))" >> "$samples"
-        echo "rep $rep: kdem $law N=$n threads=$t: $(tail -1 "$samples" | python3 -c 'import json,sys; print("%.4g psps" % json.load(sys.stdin)["psps"])') (load $l)" >&2
+        echo "rep $rep: kdem $law N=$n threads=$t: $(tail -1 "$samples" | python3 -c 'import json,sys; d=json.load(sys.stdin); print("%.4g psps (cpu use %.2f)" % (d["psps"], d["cpu_utilisation"]))') (load $l)" >&2
       done
     done
     for np in $threads; do
       for nt in $newtons; do
         l=$(load)
-        r=$("$peers/run.sh" lammps dense "$data" "$np" "$warm" "$steps" -var newt "$nt")
-        psps=$(echo "$r" | awk '{print $7}')
-        echo "{\"code\":\"lammps\",\"law\":\"hertz-mindlin\",\"N\":$n,\"cores\":$np,\"newton\":\"$nt\",\"psps\":$psps,\"load\":$l,\"rep\":$rep}" >> "$samples"
-        echo "rep $rep: lammps newton $nt N=$n ranks=$np: $psps psps (load $l)" >&2
+        r=$(timed "$peers/run.sh" lammps dense "$data" "$np" "$warm" "$steps" -var newt "$nt")
+        psps=$(echo "$r" | awk '{print $7}') u=$(util "$np")
+        echo "{\"code\":\"lammps\",\"law\":\"hertz-mindlin\",\"N\":$n,\"cores\":$np,\"newton\":\"$nt\",\"psps\":$psps,\"load\":$l,\"rep\":$rep,\"cpu_utilisation\":$u}" >> "$samples"
+        echo "rep $rep: lammps newton $nt N=$n ranks=$np: $psps psps (load $l, cpu use $u)" >&2
       done
       if [ $liggghts = 1 ]; then
         l=$(load)
-        r=$("$peers/run.sh" liggghts dense "$data" "$np" "$warm" "$steps")
-        psps=$(echo "$r" | awk '{print $7}')
-        echo "{\"code\":\"liggghts\",\"law\":\"hertz\",\"N\":$n,\"cores\":$np,\"newton\":\"off\",\"psps\":$psps,\"load\":$l,\"rep\":$rep}" >> "$samples"
-        echo "rep $rep: liggghts N=$n ranks=$np: $psps psps (load $l)" >&2
+        r=$(timed "$peers/run.sh" liggghts dense "$data" "$np" "$warm" "$steps")
+        psps=$(echo "$r" | awk '{print $7}') u=$(util "$np")
+        echo "{\"code\":\"liggghts\",\"law\":\"hertz\",\"N\":$n,\"cores\":$np,\"newton\":\"off\",\"psps\":$psps,\"load\":$l,\"rep\":$rep,\"cpu_utilisation\":$u}" >> "$samples"
+        echo "rep $rep: liggghts N=$n ranks=$np: $psps psps (load $l, cpu use $u)" >&2
       fi
     done
   done
@@ -93,9 +107,12 @@ python3 - "$samples" "$warm" "$steps" "${out}" <<'EOF'
 import json, statistics, sys, platform, subprocess
 samples = [json.loads(l) for l in open(sys.argv[1]) if l.strip()]
 warm, steps, out = int(sys.argv[2]), int(sys.argv[3]), sys.argv[4]
-def med(code, n, cores, law=None, newton=None):
-    v = [s["psps"] for s in samples if s["code"] == code and s["N"] == n and s["cores"] == cores
-         and (law is None or s["law"] == law) and (newton is None or s["newton"] == newton)]
+def med(code, n, cores, law=None, newton=None, per_cpu=False):
+    # per_cpu: psps / cpu_utilisation, i.e. corrected for time the process did not get a core
+    v = [s["psps"] / (s["cpu_utilisation"] if per_cpu else 1.0) for s in samples
+         if s["code"] == code and s["N"] == n and s["cores"] == cores
+         and (law is None or s["law"] == law) and (newton is None or s["newton"] == newton)
+         and (not per_cpu or s.get("cpu_utilisation"))]
     return (statistics.median(v), len(v)) if v else (None, 0)
 sizes = sorted({s["N"] for s in samples})
 cores = sorted({s["cores"] for s in samples})
@@ -110,6 +127,14 @@ for n in sizes:
             loff, _ = med("lammps", n, c, newton="off")
             best = max([x for x in (lon, loff) if x is not None], default=None)
             lig, _ = med("liggghts", n, c)
+            kc, _ = med("kdem", n, c, law, per_cpu=True)
+            bc = max([x for x in (med("lammps", n, c, newton="on", per_cpu=True)[0],
+                                  med("lammps", n, c, newton="off", per_cpu=True)[0]) if x is not None], default=None)
+            ut = [s["cpu_utilisation"] for s in samples if s["N"] == n and s["cores"] == c and s.get("cpu_utilisation")
+                  and (s["code"] != "kdem" or s["law"] == law)]
+            row.update({f"kdem_per_cpu_{c}": kc, f"lammps_best_per_cpu_{c}": bc,
+                        f"ratio_lammps_per_cpu_{c}": (kc / bc) if kc and bc else None,
+                        f"cpu_utilisation_min_{c}": min(ut) if ut else None})
             mem = [s["memory_bytes_per_grain"] for s in samples if s["code"] == "kdem" and s["N"] == n and s["law"] == law]
             row.update({f"kdem_{c}": k, f"samples_{c}": kn, f"lammps_on_{c}": lon, f"lammps_off_{c}": loff,
                         f"lammps_best_{c}": best, f"liggghts_{c}": lig,
@@ -131,19 +156,23 @@ print()
 hdr = "| N | law |"
 sep = "|---|---|"
 for c in cores:
-    hdr += f" kdem {c}t | LAMMPS {c}r (on / off) | LIGGGHTS {c}r | kdem/LAMMPS {c} | kdem/LIGGGHTS {c} |"
-    sep += "---|---|---|---|---|"
+    hdr += f" kdem {c}t | LAMMPS {c}r (on / off) | LIGGGHTS {c}r | kdem/LAMMPS {c} | kdem/LIGGGHTS {c} | kdem/LAMMPS {c} per CPU s |"
+    sep += "---|---|---|---|---|---|"
 print(hdr + " kdem B/grain |")
 print(sep + "---|")
 for row in rows:
     line = f"| {row['N']:,} | {row['law']} |"
     for c in cores:
         line += (f" {f(row[f'kdem_{c}'])} | {f(row[f'lammps_on_{c}'])} / {f(row[f'lammps_off_{c}'])} |"
-                 f" {f(row[f'liggghts_{c}'])} | {r(row[f'ratio_lammps_{c}'])} | {r(row[f'ratio_liggghts_{c}'])} |")
+                 f" {f(row[f'liggghts_{c}'])} | {r(row[f'ratio_lammps_{c}'])} | {r(row[f'ratio_liggghts_{c}'])} |"
+                 f" {r(row[f'ratio_lammps_per_cpu_{c}'])} |")
     mb = row["memory_bytes_per_grain"]
     print(line + (" %.0f |" % mb if mb else " - |"))
 print()
 print("psps = particle-steps/s (median of %s); LAMMPS: pair_style granular hertz/material + tsuji + mindlin;"
       " the ratio uses the faster newton setting; LIGGGHTS: gran model hertz tangential history." %
       ("/".join(sorted({str(row[f'samples_{c}']) for row in rows for c in cores}))))
+print("per CPU s: each sample's psps divided by its CPU use (cpu time / (wall x cores); kdem: timed loop,"
+      " peers: whole run.sh); a correction for a busy machine, indicative only. Lowest CPU use seen: %s" %
+      ", ".join("%d cores %.2f" % (c, min(row[f"cpu_utilisation_min_{c}"] or 0 for row in rows)) for c in cores))
 EOF
