@@ -62,6 +62,26 @@ void PairState::remap(const NeighborList& list, const Particles& p) {
   carried_ = carried;
 }
 
+void PairState::assign(const std::vector<pair_key_t>& new_keys, const std::vector<real>& new_values) {
+  const int n = static_cast<int>(new_keys.size());
+  if (new_values.size() != new_keys.size() * static_cast<std::size_t>(width_))
+    Kokkos::abort("kdem::PairState::assign: values are not keys x width");
+  decltype(values) v(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::pair_state::values"), n, width_);
+  decltype(keys) k(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::pair_state::keys"), n);
+  auto hv = Kokkos::create_mirror_view(v);
+  auto hk = Kokkos::create_mirror_view(k);
+  for (int e = 0; e < n; ++e) {
+    hk(e) = new_keys[e];
+    for (int c = 0; c < width_; ++c) hv(e, c) = new_values[static_cast<std::size_t>(e) * width_ + c];
+  }
+  Kokkos::deep_copy(v, hv);
+  Kokkos::deep_copy(k, hk);
+  values = v;
+  keys = k;
+  n_entries_ = n;
+  carried_ = 0;
+}
+
 void PairState::move_rows(const Comm& comm, const std::vector<tag_t>& row_tags, int to, int from, int message_tag) {
   if (to < 0 && from < 0) return;
   const int w = width_;

@@ -42,6 +42,9 @@ class PairState {
   // the state is a bag of (key, values) not tied to list positions.
   void move_rows(const Comm& comm, const std::vector<tag_t>& row_tags, int to, int from, int message_tag);
   int entries() const { return n_entries_; }
+  // Restart: replace the state by a bag of entries (key k, values v[k * width() + c]) that the
+  // next remap carries over by key (keys in either orientation; all-zero entries are dropped).
+  void assign(const std::vector<pair_key_t>& keys, const std::vector<real>& values);
 
   // Number of entries carried over by the last remap (statistics and tests).
   int carried() const { return carried_; }

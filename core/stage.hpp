@@ -7,6 +7,8 @@
 #include <utility>
 #include <vector>
 
+#include "core/state_io.hpp"
+
 namespace kdem {
 
 class Simulation;
@@ -15,9 +17,12 @@ class PairState;
 // Named values for one thermo row (column name, value); order is the column order.
 using ThermoValues = std::vector<std::pair<std::string, double>>;
 
-class Stage {
+// Checkpointable: save_state / load_state (core/state_io.hpp) hold the stage's own replicated
+// state (walls: position, velocity, servo integrator); pair states and aux columns are saved
+// by the checkpoint code itself. The defaults save nothing.
+class Stage : public Checkpointable {
  public:
-  virtual ~Stage() = default;
+  ~Stage() override = default;
   virtual std::string name() const = 0;
   // Extra interaction distance this stage needs beyond R_i + R_j (for bin and ghost width).
   virtual double interaction_reach() const { return 0.0; }

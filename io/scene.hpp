@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "contact/bond_settings.hpp"
+#include "boundary/membrane_settings.hpp"
 #include "boundary/phase.hpp"
 #include "boundary/wall.hpp"
 #include "contact/contact_settings.hpp"
@@ -25,6 +27,13 @@ struct GroupSpec {
 
 struct OutputSettings {
   std::string dir = "out";
+  // 0 = never. Checkpoints, series and VTK files are written after the step they name
+  // (docs/output.md); checkpoint_keep = how many of the newest checkpoints are kept.
+  long checkpoint_every = 0;
+  int checkpoint_keep = 3;
+  long series_every = 0;
+  std::vector<std::string> series_fields;  // empty: io/series.hpp's default set
+  long vtk_every = 0;
 };
 
 struct Scene {
@@ -38,6 +47,8 @@ struct Scene {
   MaterialList materials;
   ContactSettings contact;
   std::optional<DampingSettings> damping;  // absent = no damping stage
+  std::optional<MembraneSettings> membrane;  // [membrane]; absent = no membrane stage
+  std::optional<BondSettings> bond;        // [bond]; absent = no bond state at all
   GrainSet grains;           // tags 0..n-1 unless the source gave them
   std::string grains_source;  // how the grains were made, for `kdem check` and logs
   std::vector<GroupSpec> groups;

@@ -1,0 +1,553 @@
+#include "io/checkpoint.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+#include <unordered_map>
+
+#include "core/error.hpp"
+#include "core/kdem_config.hpp"
+#include "core/pair_state.hpp"
+#include "io/hdf5_io.hpp"
+
+namespace kdem {
+
+std::string checkpoint_path(const std::string& dir, long step) {
+  return dir + "/checkpoint-" + std::to_string(step) + ".h5";
+}
+
+namespace {
+
+// step of "checkpoint-<step>.h5" (complete files only), -1 otherwise.
+long checkpoint_step(const std::string& name) {
+  const std::string pre = "checkpoint-", suf = ".h5";
+  if (name.size() <= pre.size() + suf.size() || name.compare(0, pre.size(), pre) != 0 ||
+      name.compare(name.size() - suf.size(), suf.size(), suf) != 0)
+    return -1;
+  const std::string digits = name.substr(pre.size(), name.size() - pre.size() - suf.size());
+  if (digits.empty() || digits.size() > 18 || digits.find_first_not_of("0123456789") != std::string::npos) return -1;
+  return std::stol(digits);
+}
+
+std::vector<std::pair<long, std::string>> list_checkpoints(const std::string& dir) {
+  std::vector<std::pair<long, std::string>> out;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+    const long s = checkpoint_step(e.path().filename().string());
+    if (s >= 0 && e.is_regular_file(ec)) out.emplace_back(s, e.path().string());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+}  // namespace
+
+std::string latest_checkpoint(const std::string& dir) {
+  const auto all = list_checkpoints(dir);
+  return all.empty() ? std::string() : all.back().second;
+}
+
+void prune_checkpoints(const std::string& dir, int keep, long up_to_step) {
+  auto all = list_checkpoints(dir);
+  all.erase(std::remove_if(all.begin(), all.end(), [&](const auto& c) { return c.first > up_to_step; }), all.end());
+  const std::size_t k = static_cast<std::size_t>(std::max(keep, 1));
+  for (std::size_t i = 0; i + k < all.size(); ++i) std::remove(all[i].second.c_str());
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+    const std::string n = e.path().filename().string();
+    if (n.size() > 4 && n.compare(n.size() - 4, 4, ".tmp") == 0 && checkpoint_step(n.substr(0, n.size() - 4)) >= 0)
+      std::remove(e.path().string().c_str());
+  }
+}
+
+#if !KDEM_HAVE_HDF5
+
+bool checkpoints_available() { return false; }
+namespace {
+[[noreturn]] void no_hdf5(const std::string& what) {
+  throw InputError(what + ": checkpoints need HDF5, and this kdem was built without it (KDEM_ENABLE_HDF5=OFF)");
+}
+}  // namespace
+void write_checkpoint(const std::string& path, const Simulation&, const Scene&, const StateHolders&) { no_hdf5(path); }
+CheckpointInfo read_checkpoint(const std::string& path, Simulation&, const Scene&, const StateHolders&) { no_hdf5(path); }
+CheckpointInfo inspect_checkpoint(const std::string& path) { no_hdf5(path); }
+std::string CheckpointSchedule::write(Simulation&, const Scene&, const StateHolders&) { no_hdf5("[output] checkpoint_every"); }
+
+#else
+
+bool checkpoints_available() { return true; }
+
+namespace {
+
+const char* const format_name = "kdem-checkpoint";
+
+// Stage state as named datasets and attributes of one HDF5 group (core/state_io.hpp).
+class H5StateWriter final : public StateWriter {
+ public:
+  H5StateWriter(const h5::File& f, hid_t g) : f_(f), g_(g) {}
+  void write(const std::string& name, const std::vector<double>& v) override { h5::write_replicated(f_, g_, name, v); }
+  void write(const std::string& name, const std::vector<std::int64_t>& v) override {
+    h5::write_replicated(f_, g_, name, v);
+  }
+  void attribute(const std::string& name, double v) override { h5::write_attribute(f_, g_, name, v); }
+  void attribute(const std::string& name, std::int64_t v) override { h5::write_attribute(f_, g_, name, v); }
+  void attribute(const std::string& name, const std::string& v) override { h5::write_attribute(f_, g_, name, v); }
+
+ private:
+  const h5::File& f_;
+  hid_t g_;
+};
+
+class H5StateReader final : public StateReader {
+ public:
+  H5StateReader(const h5::File& f, hid_t g, std::string where) : f_(f), g_(g), where_(std::move(where)) {}
+  bool has(const std::string& name) const override { return h5::exists(g_, name) || h5::has_attribute(g_, name); }
+  std::vector<double> read_doubles(const std::string& name) const override {
+    return h5::read_all<double>(f_, g_, name);
+  }
+  std::vector<std::int64_t> read_ints(const std::string& name) const override {
+    return h5::read_all<std::int64_t>(f_, g_, name);
+  }
+  double attribute_double(const std::string& name) const override {
+    return h5::read_attribute_double(f_, g_, name);
+  }
+  std::int64_t attribute_int(const std::string& name) const override { return h5::read_attribute_int(f_, g_, name); }
+  std::string attribute_string(const std::string& name) const override {
+    return h5::read_attribute_string(f_, g_, name);
+  }
+
+ private:
+  const h5::File& f_;
+  hid_t g_;
+  std::string where_;
+};
+
+// Aux fields as (name, first column, column count).
+struct AuxField {
+  std::string name;
+  int first = 0, count = 0;
+};
+std::vector<AuxField> aux_layout(const Particles& p) {
+  std::vector<AuxField> out;
+  const auto& f = p.aux_fields();
+  for (std::size_t k = 0; k < f.size(); ++k) {
+    const int next = k + 1 < f.size() ? f[k + 1].second : p.aux_columns();
+    out.push_back({f[k].first, f[k].second, next - f[k].second});
+  }
+  return out;
+}
+
+std::string stage_group(std::size_t i) { return "stages/" + std::to_string(i); }
+
+std::string join(const std::vector<std::string>& v) {
+  std::string s;
+  for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
+  return "[" + s + "]";
+}
+
+}  // namespace
+
+void write_checkpoint(const std::string& path, const Simulation& sim, const Scene& scene, const StateHolders& extras) {
+  const Particles& p = sim.particles();
+  const int n = p.n_local;
+  const Comm& comm = sim.comm();
+  const std::string tmp = path + ".tmp";
+  {
+    h5::File f = h5::File::create(tmp, comm);
+    const hid_t root = f.id();
+    h5::write_attribute(f, root, "format", std::string(format_name));
+    h5::write_attribute(f, root, "format_version", static_cast<std::int64_t>(checkpoint_format_version));
+    h5::write_attribute(f, root, "kdem_version", std::string(KDEM_VERSION));
+    h5::write_attribute(f, root, "git_hash", std::string(KDEM_GIT_HASH));
+    h5::write_attribute(f, root, "step", static_cast<std::int64_t>(sim.current_step()));
+    h5::write_attribute(f, root, "time", sim.time());
+    h5::write_attribute(f, root, "dt", static_cast<double>(sim.dt()));
+    h5::write_attribute(f, root, "ranks", static_cast<std::int64_t>(comm.size()));
+    h5::write_attribute(f, root, "rebuilds", static_cast<std::int64_t>(sim.rebuild_count()));
+    h5::write_attribute(f, root, "scene_path", scene.source_path);
+    const auto& ds = sim.domain().settings();
+    std::vector<double> box = {ds.lo[0], ds.lo[1], ds.lo[2], ds.hi[0], ds.hi[1], ds.hi[2]};
+    h5::write_replicated(f, root, "domain/box", box, 3);
+    h5::write_replicated(f, root, "domain/periodic",
+                         std::vector<std::int64_t>{ds.periodic[0], ds.periodic[1], ds.periodic[2]});
+    h5::write_replicated(f, root, "domain/gravity", std::vector<double>{ds.gravity.x, ds.gravity.y, ds.gravity.z});
+    const std::vector<std::uint8_t> text(scene.source_text.begin(), scene.source_text.end());
+    h5::write_replicated(f, root, "scene_text", text);
+
+    // Grains: this rank's owned grains in local order (restart on the same rank count keeps it).
+    const auto sub = std::make_pair(0, n);
+    auto x = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.x, sub, Kokkos::ALL));
+    auto v = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.v, sub, Kokkos::ALL));
+    auto w = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.w, sub, Kokkos::ALL));
+    auto fo = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.f, sub, Kokkos::ALL));
+    auto to = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.torque, sub, Kokkos::ALL));
+    auto r = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.radius, sub));
+    auto m = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.mass, sub));
+    auto in = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.inertia, sub));
+    auto mat = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.material, sub));
+    auto tag = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.tag, sub));
+    auto gm = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.group_mask, sub));
+    // Host copies are contiguous (LayoutRight rows of 3), so they are written as they are.
+    std::vector<double> buf3(static_cast<std::size_t>(n) * 3);
+    auto vec = [&](const std::string& name, const auto& h) {
+      for (int i = 0; i < n; ++i)
+        for (int d = 0; d < 3; ++d) buf3[static_cast<std::size_t>(i) * 3 + d] = h(i, d);
+      h5::write_rows<double>(f, root, "grains/" + name, buf3.data(), n, 3, h5::Filter::checksum);
+    };
+    vec("x", x);
+    vec("v", v);
+    vec("w", w);
+    vec("f", fo);
+    vec("torque", to);
+    std::vector<double> buf1(static_cast<std::size_t>(n));
+    auto scal = [&](const std::string& name, const auto& h) {
+      for (int i = 0; i < n; ++i) buf1[static_cast<std::size_t>(i)] = h(i);
+      h5::write_rows<double>(f, root, "grains/" + name, buf1.data(), n, 0, h5::Filter::checksum);
+    };
+    scal("radius", r);
+    scal("mass", m);
+    scal("inertia", in);
+    std::vector<std::int32_t> mats(mat.data(), mat.data() + n);
+    h5::write_rows<std::int32_t>(f, root, "grains/material", mats.data(), n, 0, h5::Filter::checksum);
+    std::vector<std::int64_t> tags(tag.data(), tag.data() + n);
+    const std::int64_t total = h5::write_rows<std::int64_t>(f, root, "grains/tag", tags.data(), n, 0, h5::Filter::checksum);
+    std::vector<std::uint32_t> masks(gm.data(), gm.data() + n);
+    h5::write_rows<std::uint32_t>(f, root, "grains/group_mask", masks.data(), n, 0, h5::Filter::checksum);
+    h5::Id grains = h5::open_group(f, root, "grains");
+    h5::write_attribute(f, grains, "count", total);
+    // Owned grains per rank, in rank order (information; restart does not need it).
+    std::int64_t nl = n;
+    h5::write_rows<std::int64_t>(f, root, "grains/rank_counts", &nl, 1, 0, h5::Filter::none);
+    // Aux columns, one dataset per registered field.
+    h5::Id auxg = h5::create_group(f, root, "grains/aux");
+    const auto layout = aux_layout(p);
+    if (!layout.empty()) {
+      auto aux = Kokkos::create_mirror_view_and_copy(HostSpace(), p.aux);
+      for (const auto& af : layout) {
+        std::vector<double> b(static_cast<std::size_t>(n) * af.count);
+        for (int i = 0; i < n; ++i)
+          for (int c = 0; c < af.count; ++c) b[static_cast<std::size_t>(i) * af.count + c] = aux(i, af.first + c);
+        h5::write_rows<double>(f, auxg, af.name, b.data(), n, af.count, h5::Filter::checksum);
+      }
+    }
+
+    // Stages: name, pair states (non-zero entries of this rank), own state.
+    const auto& stages = sim.stages();
+    h5::write_attribute(f, root, "stage_count", static_cast<std::int64_t>(stages.size()));
+    for (std::size_t s = 0; s < stages.size(); ++s) {
+      h5::Id g = h5::create_group(f, root, stage_group(s));
+      h5::write_attribute(f, g, "name", stages[s]->name());
+      const auto states = const_cast<Stage&>(*stages[s]).pair_states();
+      h5::write_attribute(f, g, "pair_states", static_cast<std::int64_t>(states.size()));
+      for (std::size_t k = 0; k < states.size(); ++k) {
+        const PairState& ps = *states[k];
+        const int width = ps.width(), ne = ps.entries();
+        auto hk = Kokkos::create_mirror_view_and_copy(HostSpace(), ps.keys);
+        auto hv = Kokkos::create_mirror_view_and_copy(HostSpace(), ps.values);
+        std::vector<std::uint64_t> keys;
+        std::vector<double> vals;
+        for (int e = 0; e < ne; ++e) {
+          bool active = false;
+          for (int c = 0; c < width; ++c) active = active || hv(e, c) != real(0);
+          if (!active) continue;  // an all-zero entry is not carried by remap either
+          keys.push_back(hk(e));
+          for (int c = 0; c < width; ++c) vals.push_back(hv(e, c));
+        }
+        const std::string ks = "pair_state_" + std::to_string(k);
+        const std::int64_t rows = static_cast<std::int64_t>(keys.size());
+        h5::write_rows<std::uint64_t>(f, g, ks + "/keys", keys.data(), rows, 0, h5::Filter::checksum);
+        h5::write_rows<double>(f, g, ks + "/values", vals.data(), rows, std::max(width, 1), h5::Filter::checksum);
+        h5::Id pg = h5::open_group(f, g, ks);
+        h5::write_attribute(f, pg, "width", static_cast<std::int64_t>(width));
+      }
+      h5::Id sg = h5::create_group(f, g, "state");
+      H5StateWriter sw(f, sg);
+      stages[s]->save_state(sw);
+    }
+    h5::Id xg = h5::create_group(f, root, "extras");
+    for (const auto& [name, holder] : extras) {
+      h5::Id g = h5::create_group(f, xg, name);
+      H5StateWriter sw(f, g);
+      holder->save_state(sw);
+    }
+    // Written last: a file that has it went through every write above.
+    h5::write_attribute(f, root, "complete", static_cast<std::int64_t>(1));
+    grains.reset();
+    auxg.reset();
+    xg.reset();
+    f.close();
+  }
+  // Every rank has closed the file (H5Fclose is collective); rank 0 renames it.
+  comm.barrier();
+  std::string err;
+  if (comm.is_root() && std::rename(tmp.c_str(), path.c_str()) != 0) err = "cannot rename " + tmp + " to " + path;
+  comm.barrier();
+  if (!err.empty()) throw InputError(err);
+}
+
+namespace {
+
+CheckpointInfo read_header(const h5::File& f) {
+  CheckpointInfo info;
+  info.path = f.path();
+  const hid_t root = f.id();
+  if (!h5::has_attribute(root, "format") || h5::read_attribute_string(f, root, "format") != format_name)
+    throw InputError(f.path() + ": not a kdem checkpoint (no format = \"" + format_name + "\" attribute)");
+  info.format_version = static_cast<int>(h5::read_attribute_int(f, root, "format_version"));
+  if (info.format_version != checkpoint_format_version)
+    throw InputError(f.path() + ": checkpoint format version " + std::to_string(info.format_version) +
+                     ", this kdem reads version " + std::to_string(checkpoint_format_version));
+  info.kdem_version = h5::read_attribute_string(f, root, "kdem_version");
+  if (info.kdem_version != KDEM_VERSION)
+    throw InputError(f.path() + ": written by kdem " + info.kdem_version + ", this is kdem " + KDEM_VERSION +
+                     " (restart with the version that wrote it)");
+  if (!h5::has_attribute(root, "complete") || h5::read_attribute_int(f, root, "complete") != 1)
+    throw InputError(f.path() + ": incomplete checkpoint (the run that wrote it did not finish writing it)");
+  info.step = static_cast<long>(h5::read_attribute_int(f, root, "step"));
+  info.time = h5::read_attribute_double(f, root, "time");
+  info.dt = h5::read_attribute_double(f, root, "dt");
+  info.ranks = static_cast<int>(h5::read_attribute_int(f, root, "ranks"));
+  h5::Id grains = h5::open_group(f, root, "grains");
+  info.grains = h5::read_attribute_int(f, grains, "count");
+  if (info.step < 0 || info.grains < 0 || !(info.dt > 0))
+    throw InputError(f.path() + ": inconsistent header (step " + std::to_string(info.step) + ", grains " +
+                     std::to_string(info.grains) + ")");
+  const auto text = h5::read_all<std::uint8_t>(f, root, "scene_text", nullptr, 1);
+  info.scene_text.assign(text.begin(), text.end());
+  const std::int64_t ns = h5::read_attribute_int(f, root, "stage_count");
+  for (std::int64_t s = 0; s < ns; ++s) {
+    h5::Id g = h5::open_group(f, root, stage_group(static_cast<std::size_t>(s)));
+    info.stages.push_back(h5::read_attribute_string(f, g, "name"));
+  }
+  return info;
+}
+
+template <class T>
+std::vector<T> read_grain_field(const h5::File& f, const std::string& name, std::int64_t n, int cols) {
+  std::vector<std::int64_t> dims;
+  auto v = h5::read_all<T>(f, f.id(), "grains/" + name, &dims, cols > 0 ? 2 : 1);
+  if (dims[0] != n || (cols > 0 && dims[1] != cols))
+    throw InputError(f.path() + ": dataset grains/" + name + " has " + std::to_string(dims[0]) +
+                     " rows, the checkpoint says " + std::to_string(n) + " grains");
+  return v;
+}
+
+}  // namespace
+
+CheckpointInfo inspect_checkpoint(const std::string& path) {
+  h5::File f = h5::File::open_read(path);
+  return read_header(f);
+}
+
+CheckpointInfo read_checkpoint(const std::string& path, Simulation& sim, const Scene& scene, const StateHolders& extras) {
+  if (sim.is_set_up()) throw std::logic_error("read_checkpoint: the simulation is already set up");
+  h5::File f = h5::File::open_read(path);
+  CheckpointInfo info = read_header(f);
+  const hid_t root = f.id();
+
+  // The scene must build the same kind of simulation.
+  std::vector<std::string> names;
+  for (const auto& s : sim.stages()) names.push_back(s->name());
+  if (names != info.stages)
+    throw InputError(path + ": the checkpoint's stages " + join(info.stages) + " differ from the scene's " + join(names) +
+                     " (restart with the scene that wrote it)");
+  const auto& ds = sim.domain().settings();
+  {
+    const auto box = h5::read_all<double>(f, root, "domain/box");
+    const auto per = h5::read_all<std::int64_t>(f, root, "domain/periodic");
+    if (box.size() != 6 || per.size() != 3) throw InputError(path + ": malformed domain/box or domain/periodic");
+    for (int d = 0; d < 3; ++d) {
+      if (box[d] != ds.lo[d] || box[3 + d] != ds.hi[d] || (per[d] != 0) != ds.periodic[d])
+        throw InputError(path + ": the checkpoint's box or periodicity differs from the scene's [domain]");
+    }
+  }
+  if (scene.source_text != info.scene_text)
+    info.notes.push_back(path + ": the scene text differs from the one the checkpoint was written with; "
+                                "restarting with the checkpoint's state and the current scene's settings");
+
+  // Grains: every rank reads all of them and keeps its sub-domain's (as from a scene).
+  const std::int64_t n = info.grains;
+  if (n > 2000000000LL) throw InputError(path + ": too many grains for one rank to read");
+  const auto x = read_grain_field<double>(f, "x", n, 3);
+  const auto v = read_grain_field<double>(f, "v", n, 3);
+  const auto w = read_grain_field<double>(f, "w", n, 3);
+  const auto fo = read_grain_field<double>(f, "f", n, 3);
+  const auto to = read_grain_field<double>(f, "torque", n, 3);
+  const auto r = read_grain_field<double>(f, "radius", n, 0);
+  const auto m = read_grain_field<double>(f, "mass", n, 0);
+  const auto in = read_grain_field<double>(f, "inertia", n, 0);
+  const auto mat = read_grain_field<std::int32_t>(f, "material", n, 0);
+  const auto tag = read_grain_field<std::int64_t>(f, "tag", n, 0);
+  const auto gm = read_grain_field<std::uint32_t>(f, "group_mask", n, 0);
+  const int n_mat = static_cast<int>(scene.materials.size());
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (mat[i] < 0 || (n_mat > 0 && mat[i] >= n_mat))
+      throw InputError(path + ": grain " + std::to_string(tag[i]) + " has material " + std::to_string(mat[i]) +
+                       ", the scene defines " + std::to_string(n_mat));
+    if (!(r[i] > 0) || !(m[i] > 0) || !(in[i] > 0))
+      throw InputError(path + ": grain " + std::to_string(tag[i]) + " has a non-positive radius, mass or inertia");
+  }
+  Particles& p = sim.particles();
+  const int ni = static_cast<int>(n);
+  p.n_local = 0;
+  p.n_ghost = 0;
+  p.reserve(ni);
+  {
+    auto hx = Kokkos::create_mirror_view(p.x);
+    auto hv = Kokkos::create_mirror_view(p.v);
+    auto hw = Kokkos::create_mirror_view(p.w);
+    auto hf = Kokkos::create_mirror_view(p.f);
+    auto ht = Kokkos::create_mirror_view(p.torque);
+    auto hr = Kokkos::create_mirror_view(p.radius);
+    auto hm = Kokkos::create_mirror_view(p.mass);
+    auto hI = Kokkos::create_mirror_view(p.inertia);
+    auto hmat = Kokkos::create_mirror_view(p.material);
+    auto htag = Kokkos::create_mirror_view(p.tag);
+    auto hgm = Kokkos::create_mirror_view(p.group_mask);
+    for (int i = 0; i < ni; ++i) {
+      for (int d = 0; d < 3; ++d) {
+        const std::size_t k = static_cast<std::size_t>(i) * 3 + d;
+        hx(i, d) = x[k];
+        hv(i, d) = v[k];
+        hw(i, d) = w[k];
+        hf(i, d) = fo[k];
+        ht(i, d) = to[k];
+      }
+      hr(i) = r[i];
+      hm(i) = m[i];
+      hI(i) = in[i];
+      hmat(i) = mat[i];
+      htag(i) = tag[i];
+      hgm(i) = gm[i];
+    }
+    Kokkos::deep_copy(p.x, hx);
+    Kokkos::deep_copy(p.v, hv);
+    Kokkos::deep_copy(p.w, hw);
+    Kokkos::deep_copy(p.f, hf);
+    Kokkos::deep_copy(p.torque, ht);
+    Kokkos::deep_copy(p.radius, hr);
+    Kokkos::deep_copy(p.mass, hm);
+    Kokkos::deep_copy(p.inertia, hI);
+    Kokkos::deep_copy(p.material, hmat);
+    Kokkos::deep_copy(p.tag, htag);
+    Kokkos::deep_copy(p.group_mask, hgm);
+  }
+  p.n_local = ni;
+  sim.set_step_and_time(info.step, info.time);
+  sim.run_settings().dt = info.dt;
+  {
+    const auto g = h5::read_all<double>(f, root, "domain/gravity");
+    if (g.size() != 3) throw InputError(path + ": malformed domain/gravity");
+    sim.domain().settings().gravity = Vec3{g[0], g[1], g[2]};
+  }
+  // Own the sub-domain's grains now (setup repeats it: a no-op then), to pick the pair entries.
+  sim.domain().keep_owned(p);
+  std::vector<tag_t> owned;
+  {
+    auto ht = Kokkos::create_mirror_view_and_copy(HostSpace(), p.tag);
+    owned.assign(ht.data(), ht.data() + p.n_local);
+    std::sort(owned.begin(), owned.end());
+  }
+  auto is_owned = [&](tag_t t) { return std::binary_search(owned.begin(), owned.end(), t); };
+
+  // Pair states: the entries with an owned grain at either end (the list of this rank's rows
+  // finds a pair under either key order; duplicates from two former owners are identical).
+  const auto& stages = sim.stages();
+  for (std::size_t s = 0; s < stages.size(); ++s) {
+    h5::Id g = h5::open_group(f, root, stage_group(s));
+    const auto states = stages[s]->pair_states();
+    const std::int64_t nps = h5::read_attribute_int(f, g, "pair_states");
+    if (nps != static_cast<std::int64_t>(states.size()))
+      throw InputError(path + ": stage " + names[s] + " has " + std::to_string(nps) + " pair states in the checkpoint, " +
+                       std::to_string(states.size()) + " in this build");
+    for (std::size_t k = 0; k < states.size(); ++k) {
+      const std::string ks = "pair_state_" + std::to_string(k);
+      h5::Id pg = h5::open_group(f, g, ks);
+      const int width = static_cast<int>(h5::read_attribute_int(f, pg, "width"));
+      if (width != states[k]->width())
+        throw InputError(path + ": stage " + names[s] + " pair state " + std::to_string(k) + " has " +
+                         std::to_string(width) + " values per pair, this build " + std::to_string(states[k]->width()));
+      std::vector<std::int64_t> kd, vd;
+      const auto keys = h5::read_all<std::uint64_t>(f, pg, "keys", &kd, 1);
+      const auto vals = h5::read_all<double>(f, pg, "values", &vd, 2);
+      if (vd[0] != kd[0] || vd[1] != std::max(width, 1))
+        throw InputError(path + ": stage " + names[s] + " " + ks + ": keys and values disagree in size");
+      std::vector<pair_key_t> mine_k;
+      std::vector<real> mine_v;
+      for (std::size_t e = 0; e < keys.size(); ++e) {
+        const tag_t row = static_cast<tag_t>(keys[e] >> 32), partner = static_cast<tag_t>(keys[e] & 0xffffffffu);
+        if (!is_owned(row) && !is_owned(partner)) continue;
+        mine_k.push_back(keys[e]);
+        for (int c = 0; c < width; ++c) mine_v.push_back(vals[e * static_cast<std::size_t>(width) + c]);
+      }
+      states[k]->assign(mine_k, mine_v);
+    }
+  }
+
+  // Ghosts, list, remap of the restored entries; no forces (the saved ones are used).
+  sim.setup(false);
+
+  // Aux columns (registered by the stages at setup): by name, grain by grain through the tags.
+  {
+    const auto layout = aux_layout(p);
+    h5::Id auxg = h5::open_group(f, root, "grains/aux");
+    const auto in_file = h5::list(f, auxg);
+    std::vector<std::string> want;
+    for (const auto& af : layout) want.push_back(af.name);
+    std::vector<std::string> have(in_file);
+    std::sort(have.begin(), have.end());
+    std::vector<std::string> want_sorted(want);
+    std::sort(want_sorted.begin(), want_sorted.end());
+    if (have != want_sorted)
+      throw InputError(path + ": the checkpoint's per-grain aux fields " + join(have) + " differ from the scene's " +
+                       join(want_sorted));
+    if (!layout.empty()) {
+      std::unordered_map<tag_t, int> local;
+      auto ht = Kokkos::create_mirror_view_and_copy(HostSpace(), p.tag);
+      for (int i = 0; i < p.n_local; ++i) local.emplace(ht(i), i);
+      auto aux = Kokkos::create_mirror_view_and_copy(HostSpace(), p.aux);
+      for (const auto& af : layout) {
+        std::vector<std::int64_t> dims;
+        const auto vals = h5::read_all<double>(f, auxg, af.name, &dims, 2);
+        if (dims[0] != n || dims[1] != af.count)
+          throw InputError(path + ": aux field " + af.name + " has shape " + std::to_string(dims[0]) + " x " +
+                           std::to_string(dims[1]) + ", expected " + std::to_string(n) + " x " + std::to_string(af.count));
+        for (std::int64_t i = 0; i < n; ++i) {
+          const auto it = local.find(tag[i]);
+          if (it == local.end()) continue;
+          for (int c = 0; c < af.count; ++c) aux(it->second, af.first + c) = vals[i * af.count + c];
+        }
+      }
+      Kokkos::deep_copy(p.aux, aux);
+      // Ghost copies of the aux columns were taken at setup, before the values were known.
+      sim.rebuild_now();
+    }
+  }
+
+  // Stage and extra state, after setup (so that it overrides what setup initialised).
+  for (std::size_t s = 0; s < stages.size(); ++s) {
+    h5::Id g = h5::open_group(f, root, stage_group(s) + "/state");
+    H5StateReader sr(f, g, names[s]);
+    stages[s]->load_state(sr);
+  }
+  for (const auto& [name, holder] : extras) {
+    h5::Id g = h5::open_group(f, root, "extras/" + name);
+    H5StateReader sr(f, g, name);
+    holder->load_state(sr);
+  }
+  return info;
+}
+
+std::string CheckpointSchedule::write(Simulation& sim, const Scene& scene, const StateHolders& extras) {
+  sim.rebuild_now();
+  const std::string path = checkpoint_path(dir_, sim.current_step());
+  write_checkpoint(path, sim, scene, extras);
+  if (sim.comm().is_root()) prune_checkpoints(dir_, keep_, sim.current_step());
+  sim.comm().barrier();  // no rank goes on while rank 0 may still delete files it could open
+  return path;
+}
+
+#endif
+
+}  // namespace kdem

@@ -1,0 +1,58 @@
+#include "io/run_outputs.hpp"
+
+#include <filesystem>
+
+#include "core/error.hpp"
+#include "io/output_file.hpp"
+#include "io/series.hpp"
+#include "io/vtk_output.hpp"
+
+namespace kdem {
+
+CheckpointInfo restart_simulation(const std::string& file, const Scene& scene, Simulation& sim,
+                                  const StateHolders& extras) {
+  std::string path = file;
+  std::error_code ec;
+  if (std::filesystem::is_directory(file, ec)) {
+    path = latest_checkpoint(file);
+    if (path.empty()) throw InputError("--restart " + file + ": no complete checkpoint-<step>.h5 in this directory");
+  } else if (!std::filesystem::exists(file, ec)) {
+    throw InputError("--restart " + file + ": no such file");
+  }
+  return read_checkpoint(path, sim, scene, extras);
+}
+
+RunOutputs::RunOutputs(const Scene& scene, Simulation& sim, long restart_step)
+    : scene_(scene),
+      out_(scene.output),
+      restart_step_(restart_step),
+      schedule_(scene.output.dir, scene.output.checkpoint_every, scene.output.checkpoint_keep) {
+  if (sim.comm().is_root()) make_output_dir(out_.dir);
+  sim.comm().barrier();  // the directory exists before any rank writes into it
+  if (out_.checkpoint_every > 0 && !checkpoints_available())
+    throw InputError("[output] checkpoint_every: checkpoints need HDF5, and this kdem was built without it");
+  if (out_.series_every > 0)
+    series_ = std::make_unique<SeriesWriter>(out_.dir, out_.series_fields, sim.comm(), restart_step);
+  if (out_.vtk_every > 0) vtk_ = std::make_unique<VtkWriter>(out_.dir, sim, restart_step);
+}
+
+RunOutputs::~RunOutputs() = default;
+
+void RunOutputs::start(Simulation& sim) {
+  if (restart_step_ >= 0) return;  // the run being continued wrote the frames of this step
+  if (series_) series_->write(sim);
+  if (vtk_) vtk_->write(sim);
+}
+
+void RunOutputs::after_step(Simulation& sim) {
+  const long s = sim.current_step();
+  if (schedule_.due(s)) checkpoints_.push_back(schedule_.write(sim, scene_, extras_));
+  if (series_ && s % out_.series_every == 0) series_->write(sim);
+  if (vtk_ && s % out_.vtk_every == 0) vtk_->write(sim);
+}
+
+void RunOutputs::finish(Simulation&) {
+  if (series_) series_->finish();
+}
+
+}  // namespace kdem

@@ -1,0 +1,57 @@
+#pragma once
+// The run loop's data outputs in one place ([output] checkpoint_every / checkpoint_keep,
+// series_every / series_fields, vtk_every), so the driver needs three calls:
+//
+//   sim.setup()  or  restart_simulation(FILE, scene, sim)       (kdem run --restart FILE)
+//   RunOutputs out(scene, sim, restart_step);  out.start(sim);
+//   loop: sim.step(); out.after_step(sim); thermo row when due;
+//   out.finish(sim);
+//
+// after_step() runs BEFORE the step's thermo row: a checkpoint step first rebuilds
+// (Simulation::rebuild_now), and the row must see the same state that a restarted run sees
+// right after restoring. Series and VTK frames are written at step 0 of a fresh run and every
+// N steps; a restarted run continues DIR/series.h5 and the .pvd collections from its step.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "io/checkpoint.hpp"
+#include "io/scene.hpp"
+
+namespace kdem {
+
+class SeriesWriter;
+class VtkWriter;
+
+// `file`: a checkpoint, or a directory (its newest complete checkpoint-<step>.h5).
+// Reads it into `sim` (built from `scene`, not set up); InputError when unusable.
+CheckpointInfo restart_simulation(const std::string& file, const Scene& scene, Simulation& sim,
+                                  const StateHolders& extras = {});
+
+class RunOutputs {
+ public:
+  RunOutputs(const Scene& scene, Simulation& sim, long restart_step = -1);
+  ~RunOutputs();
+  RunOutputs(const RunOutputs&) = delete;
+  RunOutputs& operator=(const RunOutputs&) = delete;
+
+  // State outside the stages that checkpoints must hold (the phase runner): /extras/<name>.
+  void add_state(const std::string& name, Checkpointable* holder) { extras_.emplace_back(name, holder); }
+  void start(Simulation& sim);       // frames of the first step (fresh runs only)
+  void after_step(Simulation& sim);  // checkpoint, series and VTK frames when due
+  void finish(Simulation& sim);      // close the series (rename to series.h5)
+
+  const std::vector<std::string>& checkpoints() const { return checkpoints_; }
+
+ private:
+  const Scene& scene_;
+  OutputSettings out_;
+  long restart_step_;
+  CheckpointSchedule schedule_;
+  StateHolders extras_;
+  std::unique_ptr<SeriesWriter> series_;
+  std::unique_ptr<VtkWriter> vtk_;
+  std::vector<std::string> checkpoints_;
+};
+
+}  // namespace kdem

@@ -1,0 +1,178 @@
+#include "io/series.hpp"
+
+#include <cstdio>
+#include <filesystem>
+
+#include "core/error.hpp"
+#include "core/kdem_config.hpp"
+#include "core/simulation.hpp"
+#include "io/hdf5_io.hpp"
+
+namespace kdem {
+
+const std::vector<std::string>& series_field_names() {
+  static const std::vector<std::string> names = {"position", "velocity", "angular_velocity", "force", "torque",
+                                                 "radius",   "mass",     "inertia",          "material", "tag",
+                                                 "group_mask", "aux"};
+  return names;
+}
+
+const std::vector<std::string>& default_series_fields() {
+  static const std::vector<std::string> names = {"tag", "position", "velocity", "radius"};
+  return names;
+}
+
+#if !KDEM_HAVE_HDF5
+
+struct SeriesWriter::Impl {};
+SeriesWriter::SeriesWriter(const std::string& dir, std::vector<std::string>, const Comm&, long) {
+  throw InputError(dir + "/series.h5: [output] series_every needs HDF5, and this kdem was built without it");
+}
+SeriesWriter::~SeriesWriter() = default;
+void SeriesWriter::write(const Simulation&) {}
+void SeriesWriter::finish() {}
+
+#else
+
+struct SeriesWriter::Impl {
+  h5::File file;
+  explicit Impl(h5::File f) : file(std::move(f)) {}
+};
+
+namespace {
+std::string frame_name(long step) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%012ld", step);
+  return buf;
+}
+}  // namespace
+
+SeriesWriter::SeriesWriter(const std::string& dir, std::vector<std::string> fields, const Comm& comm, long resume_step)
+    : path_(dir + "/series.h5"), fields_(std::move(fields)) {
+  if (fields_.empty()) fields_ = default_series_fields();
+  const std::string tmp = path_ + ".tmp";
+  bool resume = false;
+  if (resume_step >= 0) {
+    // Continue the series of the run being restarted (rank 0 moves the file; all agree).
+    std::int64_t moved = 0;
+    if (comm.is_root()) {
+      std::error_code ec;
+      if (std::filesystem::exists(path_, ec)) moved = std::rename(path_.c_str(), tmp.c_str()) == 0;
+      else if (std::filesystem::exists(tmp, ec)) moved = 1;  // a run that was killed
+    }
+    resume = comm.max(moved) > 0;
+  }
+  if (resume) {
+    try {
+      impl_ = std::make_unique<Impl>(h5::File::open_write(tmp, comm));
+    } catch (const InputError&) {
+      impl_.reset();  // unreadable (the previous run was killed while writing): start anew
+    }
+    if (impl_) {
+      h5::Id frames = h5::open_group(impl_->file, impl_->file.id(), "frames");
+      for (const auto& name : h5::list(impl_->file, frames))
+        if (std::stol(name) > resume_step) h5::remove(impl_->file, frames, name);
+      frames_ = static_cast<long>(h5::list(impl_->file, frames).size());
+      return;
+    }
+  }
+  impl_ = std::make_unique<Impl>(h5::File::create(tmp, comm));
+  h5::File& f = impl_->file;
+  h5::write_attribute(f, f.id(), "format", std::string("kdem-series"));
+  h5::write_attribute(f, f.id(), "format_version", static_cast<std::int64_t>(1));
+  h5::write_attribute(f, f.id(), "kdem_version", std::string(KDEM_VERSION));
+  std::string list;
+  for (const auto& s : fields_) list += (list.empty() ? "" : ",") + s;
+  h5::write_attribute(f, f.id(), "fields", list);
+  h5::create_group(f, f.id(), "frames");
+}
+
+SeriesWriter::~SeriesWriter() = default;  // an unfinished series stays DIR/series.h5.tmp
+
+void SeriesWriter::write(const Simulation& sim) {
+  if (!impl_) throw std::logic_error("SeriesWriter::write after finish");
+  h5::File& f = impl_->file;
+  const Particles& p = sim.particles();
+  const int n = p.n_local;
+  const std::string name = "frames/" + frame_name(sim.current_step());
+  if (h5::exists(f.id(), name)) h5::remove(f, f.id(), name);
+  h5::Id g = h5::create_group(f, f.id(), name);
+  const auto sub = std::make_pair(0, n);
+  std::vector<double> buf;
+  auto vec = [&](const char* field, const VecView& view) {
+    auto h = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(view, sub, Kokkos::ALL));
+    buf.resize(static_cast<std::size_t>(n) * 3);
+    for (int i = 0; i < n; ++i)
+      for (int d = 0; d < 3; ++d) buf[static_cast<std::size_t>(i) * 3 + d] = h(i, d);
+    h5::write_rows<double>(f, g, field, buf.data(), n, 3, h5::Filter::compress);
+  };
+  auto scal = [&](const char* field, const RealView& view) {
+    auto h = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(view, sub));
+    buf.assign(h.data(), h.data() + n);
+    h5::write_rows<double>(f, g, field, buf.data(), n, 0, h5::Filter::compress);
+  };
+  std::int64_t total = 0, offset = 0;
+  h5::scan_counts(sim.comm(), n, offset, total);
+  for (const auto& field : fields_) {
+    if (field == "position") vec("position", p.x);
+    else if (field == "velocity") vec("velocity", p.v);
+    else if (field == "angular_velocity") vec("angular_velocity", p.w);
+    else if (field == "force") vec("force", p.f);
+    else if (field == "torque") vec("torque", p.torque);
+    else if (field == "radius") scal("radius", p.radius);
+    else if (field == "mass") scal("mass", p.mass);
+    else if (field == "inertia") scal("inertia", p.inertia);
+    else if (field == "material") {
+      auto h = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.material, sub));
+      std::vector<std::int32_t> b(h.data(), h.data() + n);
+      h5::write_rows<std::int32_t>(f, g, "material", b.data(), n, 0, h5::Filter::compress);
+    } else if (field == "tag") {
+      auto h = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.tag, sub));
+      std::vector<std::int64_t> b(h.data(), h.data() + n);
+      h5::write_rows<std::int64_t>(f, g, "tag", b.data(), n, 0, h5::Filter::compress);
+    } else if (field == "group_mask") {
+      auto h = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.group_mask, sub));
+      std::vector<std::uint32_t> b(h.data(), h.data() + n);
+      h5::write_rows<std::uint32_t>(f, g, "group_mask", b.data(), n, 0, h5::Filter::compress);
+    } else if (field == "aux") {
+      h5::Id ag = h5::create_group(f, g, "aux");
+      if (p.aux_columns() > 0) {
+        auto h = Kokkos::create_mirror_view_and_copy(HostSpace(), p.aux);
+        const auto& af = p.aux_fields();
+        for (std::size_t k = 0; k < af.size(); ++k) {
+          const int first = af[k].second, count = (k + 1 < af.size() ? af[k + 1].second : p.aux_columns()) - first;
+          buf.resize(static_cast<std::size_t>(n) * count);
+          for (int i = 0; i < n; ++i)
+            for (int c = 0; c < count; ++c) buf[static_cast<std::size_t>(i) * count + c] = h(i, first + c);
+          h5::write_rows<double>(f, ag, af[k].first, buf.data(), n, count, h5::Filter::compress);
+        }
+      }
+    } else {
+      throw InputError("[output] series_fields: unknown field \"" + field + "\"");
+    }
+  }
+  h5::write_attribute(f, g, "step", static_cast<std::int64_t>(sim.current_step()));
+  h5::write_attribute(f, g, "time", sim.time());
+  h5::write_attribute(f, g, "grains", total);
+  g.reset();
+  // Each frame reaches the disk before the run goes on (a killed run keeps its frames).
+  if (H5Fflush(f.id(), H5F_SCOPE_GLOBAL) < 0) f.fail("cannot write frame (disk full?)");
+  ++frames_;
+}
+
+void SeriesWriter::finish() {
+  if (!impl_) return;
+  const Comm comm = impl_->file.comm();
+  impl_->file.close();
+  impl_.reset();
+  comm.barrier();  // every rank has closed the file before rank 0 renames it
+  std::string err;
+  if (comm.is_root() && std::rename((path_ + ".tmp").c_str(), path_.c_str()) != 0)
+    err = "cannot rename " + path_ + ".tmp to " + path_;
+  comm.barrier();
+  if (!err.empty()) throw InputError(err);
+}
+
+#endif
+
+}  // namespace kdem

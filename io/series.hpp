@@ -1,0 +1,54 @@
+#pragma once
+// HDF5 time series of per-grain fields: DIR/series.h5 ([output] series_every, series_fields).
+// Layout (docs/output.md, "Time series"):
+//   /                      attributes format = "kdem-series", format_version, kdem_version, fields
+//   /frames/<step>         one group per frame, named by the step zero-padded to 12 digits
+//                          (so name order is step order); attributes step, time, grains
+//   /frames/<step>/<field> one dataset per field: (grains, 3) vectors or (grains,) scalars,
+//                          chunked, shuffled, deflate-compressed, Fletcher32-checksummed;
+//                          aux fields as /frames/<step>/aux/<name> (grains, columns)
+// One group per frame (rather than extendible datasets) because the grain count may change
+// between frames (grain removal, later insertion), and a frame is self-describing.
+// Under MPI the rows are the ranks' owned grains, rank after rank: match grains by "tag".
+// While the run goes on the file is DIR/series.h5.tmp (flushed after every frame);
+// finish() renames it to DIR/series.h5.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/comm.hpp"
+
+namespace kdem {
+
+class Simulation;
+
+// Names accepted in [output] series_fields.
+const std::vector<std::string>& series_field_names();
+// The fields written when the scene names none.
+const std::vector<std::string>& default_series_fields();
+
+class SeriesWriter {
+ public:
+  // Creates DIR/series.h5.tmp. With resume_step >= 0 (a restart) an existing DIR/series.h5 is
+  // continued: its frames after resume_step are dropped. Collective.
+  SeriesWriter(const std::string& dir, std::vector<std::string> fields, const Comm& comm, long resume_step = -1);
+  ~SeriesWriter();
+  SeriesWriter(const SeriesWriter&) = delete;
+  SeriesWriter& operator=(const SeriesWriter&) = delete;
+
+  // Write the frame of the simulation's current step (replaces a frame of the same step).
+  void write(const Simulation& sim);
+  // Close and rename to DIR/series.h5. Collective.
+  void finish();
+  long frames() const { return frames_; }
+  const std::string& path() const { return path_; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  std::string path_;
+  std::vector<std::string> fields_;
+  long frames_ = 0;
+};
+
+}  // namespace kdem
