@@ -4,6 +4,8 @@ add_library(kdem_contact
   material_table.cpp
   damping_stage.cpp
   contact_factory.cpp
+  bond_settings.cpp
+  bond_book.cpp
 )
 add_library(kdem::contact ALIAS kdem_contact)
 target_include_directories(kdem_contact PUBLIC

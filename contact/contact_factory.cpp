@@ -16,23 +16,36 @@ namespace kdem {
 namespace {
 
 template <class Law>
-std::unique_ptr<Stage> make_for(const ContactSettings& contact, const MaterialList& materials) {
+std::unique_ptr<Stage> make_for(const ContactSettings& contact, const MaterialList& materials,
+                                const BondSettings* bond) {
+  if (bond) {
+    validate_bond(*bond);
+    BondParams bp;
+    bp.kn = bond->normal_stiffness;
+    bp.ks = bond->shear_stiffness;
+    bp.sigma_c = bond->tensile_strength;
+    bp.tau_c = bond->shear_strength;
+    bp.sigma_comp = bond->compressive_strength;
+    bp.lambda = bond->radius_multiplier;
+    return std::make_unique<PairStage<Law, true>>(make_pair_table<Law>(contact, materials), bp, bond_reach(*bond));
+  }
   return std::make_unique<PairStage<Law>>(make_pair_table<Law>(contact, materials));
 }
 
 }  // namespace
 
 // The closed list of compiled pair kernels: one per ContactLawKind.
-std::unique_ptr<Stage> make_pair_stage(const ContactSettings& contact, const MaterialList& materials) {
+std::unique_ptr<Stage> make_pair_stage(const ContactSettings& contact, const MaterialList& materials,
+                                       const BondSettings* bond) {
   switch (contact.law) {
-    case ContactLawKind::hooke: return make_for<HookeLaw>(contact, materials);
-    case ContactLawKind::hooke_no_history: return make_for<HookeNoHistoryLaw>(contact, materials);
-    case ContactLawKind::hertz: return make_for<HertzLaw>(contact, materials);
+    case ContactLawKind::hooke: return make_for<HookeLaw>(contact, materials, bond);
+    case ContactLawKind::hooke_no_history: return make_for<HookeNoHistoryLaw>(contact, materials, bond);
+    case ContactLawKind::hertz: return make_for<HertzLaw>(contact, materials, bond);
     case ContactLawKind::hertz_mindlin:
       // Restitution on every material = the restitution dashpots are wanted.
       validate_contact(contact, materials);
-      if (restitution_given(materials)) return make_for<HertzMindlinDampedLaw>(contact, materials);
-      return make_for<HertzMindlinLaw>(contact, materials);
+      if (restitution_given(materials)) return make_for<HertzMindlinDampedLaw>(contact, materials, bond);
+      return make_for<HertzMindlinLaw>(contact, materials, bond);
   }
   throw InputError("[contact] law: unknown law");
 }

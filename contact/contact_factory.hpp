@@ -4,13 +4,17 @@
 #include <memory>
 #include <string>
 
+#include "contact/bond_settings.hpp"
 #include "contact/contact_settings.hpp"
 #include "core/stage.hpp"
 
 namespace kdem {
 
 // The grain-grain pair stage for the scene's law (throws InputError on inconsistent settings).
-std::unique_ptr<Stage> make_pair_stage(const ContactSettings& contact, const MaterialList& materials);
+// With bond settings (a scene with [bond]) the stage is the law's bonded instantiation
+// (PairStage<Law, true>, a BondedStage); without, it has no bond state at all.
+std::unique_ptr<Stage> make_pair_stage(const ContactSettings& contact, const MaterialList& materials,
+                                       const BondSettings* bond = nullptr);
 
 // The damping stage, or nullptr when the settings ask for no damping.
 std::unique_ptr<Stage> make_damping_stage(const DampingSettings& damping);

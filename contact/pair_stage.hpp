@@ -9,9 +9,16 @@
 //     where j is the column, in row-tag order.
 // Pairs with a ghost partner only act on the owned grain (the ghost's owner holds the mirror
 // entry). Laws see canonical orientation: i = smaller tag, n from j to i.
+//
+// Bonds (PairStage<Law, true>, only when the scene has [bond]): a second per-pair state holds
+// the parallel bonds (contact/parallel_bond.hpp, contact/bond_book.hpp). A bonded pair is
+// evaluated even when the grains do not touch; the bond force and moments add to the contact
+// law's. With Bonded = false the bond branch is compiled out and no bond state exists.
 #include <memory>
 #include <string>
+#include <type_traits>
 
+#include "contact/bond_book.hpp"
 #include "contact/contact_geometry.hpp"
 #include "core/pair_state.hpp"
 #include "core/simulation.hpp"
@@ -26,20 +33,33 @@ struct ContactStats {
   real max_overlap_ratio = 0;  // overlap / smaller radius
 };
 
-template <class Law>
-class PairStage final : public Stage {
+template <class Law, bool Bonded = false>
+class PairStage final : public Stage, public std::conditional_t<Bonded, BondBook, NoBonds> {
  public:
   using Params = typename Law::PairParams;
   using ParamTable = Kokkos::View<Params**, MemSpace>;
   static constexpr int H = Law::history_size;
+  static constexpr bool bonded = Bonded;
 
-  explicit PairStage(ParamTable params) : params_(params), history_(H) {}
+  explicit PairStage(ParamTable params) : params_(params), history_(H) {
+    static_assert(!Bonded, "a bonded pair stage needs its BondParams and reach");
+  }
+  PairStage(ParamTable params, const BondParams& bond, real reach)
+      : std::conditional_t<Bonded, BondBook, NoBonds>(bond, reach), params_(params), history_(H) {
+    static_assert(Bonded, "BondParams given to a pair stage without bonds");
+  }
 
-  std::string name() const override { return std::string("pair:") + Law::name; }
+  std::string name() const override { return std::string("pair:") + Law::name + (Bonded ? "+parallel-bond" : ""); }
+
+  double interaction_reach() const override {
+    if constexpr (Bonded) return this->bond_list_reach();
+    return 0.0;
+  }
 
   void on_rebuild(Simulation& sim) override {
     const auto& list = sim.neighbors();
     if constexpr (H > 0) history_.remap(list, sim.particles());
+    if constexpr (Bonded) this->bonds_on_rebuild(sim);
     if (static_cast<int>(buffer_force_.extent(0)) < list.n_pairs) {
       const std::size_t n = list.n_pairs + list.n_pairs / 8 + 16;
       buffer_force_ = VecView(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::pair::buffer_force"), n);
@@ -49,17 +69,33 @@ class PairStage final : public Stage {
 
   void apply(Simulation& sim) override;
 
+  // Events are stamped with the step being taken (post_drift .. end_step) or, outside a step
+  // (setup's initial forces), the current step.
+  void post_drift(Simulation&) override {
+    if constexpr (Bonded) this->mark_in_step(true);
+  }
+  void end_step(Simulation&) override {
+    if constexpr (Bonded) this->mark_in_step(false);
+  }
+
   std::size_t memory_bytes() const override {
-    return history_.memory_bytes() + (buffer_force_.span() + buffer_torque_.span()) * sizeof(real);
+    std::size_t b = history_.memory_bytes() + (buffer_force_.span() + buffer_torque_.span()) * sizeof(real);
+    if constexpr (Bonded) b += this->bond_memory_bytes();
+    return b;
   }
 
   std::vector<PairState*> pair_states() override {
-    if constexpr (H > 0) return {&history_};
-    return {};
+    std::vector<PairState*> states;
+    if constexpr (H > 0) states.push_back(&history_);
+    if constexpr (Bonded) states.push_back(&this->bond_state());
+    return states;
   }
 
   std::vector<std::string> thermo_columns() const override {
-    return {"contacts", "coordination_number", "max_overlap", "max_overlap_ratio"};
+    std::vector<std::string> cols = {"contacts", "coordination_number", "max_overlap", "max_overlap_ratio"};
+    if constexpr (Bonded)
+      for (auto& c : BondBook::bond_thermo_columns()) cols.push_back(c);
+    return cols;
   }
   void thermo_values(Simulation& sim, ThermoValues& row) override {
     const ContactStats s = stats(sim);
@@ -68,6 +104,7 @@ class PairStage final : public Stage {
     row.emplace_back("coordination_number", n > 0 ? 2.0 * s.contacts / n : 0.0);
     row.emplace_back("max_overlap", s.max_overlap);
     row.emplace_back("max_overlap_ratio", s.max_overlap_ratio);
+    if constexpr (Bonded) this->bond_thermo_values(sim, row);
   }
 
   ContactStats stats(const Simulation& sim) const;
@@ -84,7 +121,7 @@ class PairStage final : public Stage {
 };
 
 // The kernel body for one row; a functor (not a lambda capturing `this`) holding views only.
-template <class Law>
+template <class Law, bool Bonded = false>
 struct PairKernel {
   using Params = typename Law::PairParams;
   static constexpr int H = Law::history_size;
@@ -98,6 +135,7 @@ struct PairKernel {
   Kokkos::View<int, MemSpace> coincident;
   int n_local;
   real dt;
+  std::conditional_t<Bonded, BondKernelData, NoBondKernelData> bond;
 
   KOKKOS_INLINE_FUNCTION void operator()(const int i) const {
     const Vec3 xi = load(x, i), vi = load(v, i), wi = load(w, i);
@@ -111,13 +149,18 @@ struct PairKernel {
       Vec3 d = xi - load(x, j);
       const real r2 = norm2(d);
       const real rsum = ri + rj;
-      if (r2 >= rsum * rsum) {
-        // Not touching: the pair keeps no history and exerts nothing.
+      const bool touching = r2 < rsum * rsum;
+      bool bonded = false;
+      if constexpr (Bonded) bonded = bond.state(k, ParallelBond::intact) != real(0);
+      if (!touching) {
+        // Not touching: the pair keeps no contact history; unbonded, it exerts nothing.
         if constexpr (H > 0)
           for (int e = 0; e < H; ++e) hist(k, e) = 0;
-        store(buf_f, k, Vec3{0, 0, 0});
-        store(buf_t, k, Vec3{0, 0, 0});
-        continue;
+        if (!bonded) {
+          store(buf_f, k, Vec3{0, 0, 0});
+          store(buf_t, k, Vec3{0, 0, 0});
+          continue;
+        }
       }
       // Canonical orientation: a = smaller tag.
       const bool row_is_a = ti < tag(j);
@@ -130,33 +173,69 @@ struct PairKernel {
         Kokkos::atomic_add(&coincident(), 1);
       }
       const real ra = row_is_a ? ri : rj, rb = row_is_a ? rj : ri;
+      const Vec3 vj = load(v, j), wj = load(w, j);
+      const Vec3 va = row_is_a ? vi : vj, vb = row_is_a ? vj : vi;
+      const Vec3 wa = row_is_a ? wi : wj, wb = row_is_a ? wj : wi;
       const ContactGeometry g = [&] {
         const real rr = r > real(0) ? r : real(1);
         ContactGeometry geo = make_pair_geometry(d, rr, ra, rb, row_is_a ? mi : mass(j), row_is_a ? mass(j) : mi,
-                                                 row_is_a ? vi : load(v, j), row_is_a ? load(v, j) : vi,
-                                                 row_is_a ? wi : load(w, j), row_is_a ? load(w, j) : wi);
+                                                 va, vb, wa, wb);
         geo.r = r;
         geo.delta = ra + rb - r;
         return geo;
       }();
-      History<H> h;
-      if constexpr (H > 0)
-        for (int e = 0; e < H; ++e) h[e] = hist(k, e);
-      const Params& pp = params(mat_i, material(j));
-      const ContactForce cf = Law::compute(pp, g, dt, h.v);
-      if constexpr (H > 0)
-        for (int e = 0; e < H; ++e) hist(k, e) = h[e];
-      const Vec3 nxft = cross(g.n, cf.tangential);
-      const Vec3 tau_a = -ra * nxft, tau_b = -rb * nxft;
+      Vec3 force_a, tau_a, tau_b;  // on a; b gets -force_a
+      if (touching) {
+        History<H> h;
+        if constexpr (H > 0)
+          for (int e = 0; e < H; ++e) h[e] = hist(k, e);
+        const Params& pp = params(mat_i, material(j));
+        const ContactForce cf = Law::compute(pp, g, dt, h.v);
+        if constexpr (H > 0)
+          for (int e = 0; e < H; ++e) hist(k, e) = h[e];
+        const Vec3 nxft = cross(g.n, cf.tangential);
+        force_a = cf.force;
+        tau_a = -ra * nxft;
+        tau_b = -rb * nxft;
+      }
+      if constexpr (Bonded) {
+        if (bonded) {
+          real st[ParallelBond::state_size];
+          for (int e = 0; e < ParallelBond::state_size; ++e) st[e] = bond.state(k, e);
+          const BondResult br = ParallelBond::compute(bond.params, g.n, r, ra, rb, va, vb, wa, wb, dt, st);
+          for (int e = 0; e < ParallelBond::state_size; ++e) bond.state(k, e) = st[e];
+          if (br.mode != bond_intact) {
+            // Broken: recorded by the entry whose row has the smaller tag (one per bond).
+            if (row_is_a) {
+              const int slot = Kokkos::atomic_fetch_add(&bond.n_events(), 1);
+              if (slot < static_cast<int>(bond.events.extent(0))) {
+                BondEvent ev;
+                ev.step = bond.step;
+                ev.time = bond.time;
+                ev.tag_i = ti;
+                ev.tag_j = tag(j);
+                ev.mode = br.mode;
+                ev.sigma_max = br.sigma_max;
+                ev.tau_max = br.tau_max;
+                bond.events(slot) = ev;
+              }
+            }
+          } else {
+            force_a += br.force;
+            tau_a += br.torque_a;
+            tau_b += br.torque_b;
+          }
+        }
+      }
       if (row_is_a) {
-        fi += cf.force;
+        fi += force_a;
         ti_acc += tau_a;
-        store(buf_f, k, -cf.force);
+        store(buf_f, k, -force_a);
         store(buf_t, k, tau_b);
       } else {
-        fi -= cf.force;
+        fi -= force_a;
         ti_acc += tau_b;
-        store(buf_f, k, cf.force);
+        store(buf_f, k, force_a);
         store(buf_t, k, tau_a);
       }
     }
@@ -165,14 +244,15 @@ struct PairKernel {
   }
 };
 
-template <class Law>
-void PairStage<Law>::apply(Simulation& sim) {
+template <class Law, bool Bonded>
+void PairStage<Law, Bonded>::apply(Simulation& sim) {
   auto& p = sim.particles();
   const auto& list = sim.neighbors();
-  PairKernel<Law> kernel{p.x, p.v, p.w, p.f, p.torque, buffer_force_, buffer_torque_, p.radius, p.mass,
-                         p.material, p.tag, list.offsets, list.neighbors, history_.values, params_, coincident_,
-                         p.n_local, sim.dt()};
-  const std::string label = std::string("kdem::contact::pair_") + Law::name;
+  PairKernel<Law, Bonded> kernel{p.x, p.v, p.w, p.f, p.torque, buffer_force_, buffer_torque_, p.radius, p.mass,
+                                 p.material, p.tag, list.offsets, list.neighbors, history_.values, params_,
+                                 coincident_, p.n_local, sim.dt(), {}};
+  if constexpr (Bonded) kernel.bond = this->kernel_data(sim);
+  const std::string label = std::string("kdem::contact::pair_") + Law::name + (Bonded ? "_bonded" : "");
   Kokkos::parallel_for(label, Kokkos::RangePolicy<ExecSpace>(0, p.n_local), kernel);
 
   const auto f = p.f, t = p.torque, bf = buffer_force_, bt = buffer_torque_;
@@ -190,8 +270,8 @@ void PairStage<Law>::apply(Simulation& sim) {
       });
 }
 
-template <class Law>
-ContactStats PairStage<Law>::stats(const Simulation& sim) const {
+template <class Law, bool Bonded>
+ContactStats PairStage<Law, Bonded>::stats(const Simulation& sim) const {
   const auto& p = sim.particles();
   const auto& list = sim.neighbors();
   const auto x = p.x;

@@ -22,6 +22,7 @@ add_library(kdem_io
   summary.cpp
   progress.cpp
   scene_walls.cpp
+  bond_events.cpp
   hdf5_io.cpp
   checkpoint.cpp
   series.cpp

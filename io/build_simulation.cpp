@@ -6,7 +6,9 @@
 
 #include "boundary/wall_factory.hpp"
 #include "core/error.hpp"
+#include "contact/bond_stage.hpp"
 #include "core/math.hpp"
+#include "io/bond_events.hpp"
 #include "io/number_format.hpp"
 
 namespace kdem {
@@ -50,6 +52,19 @@ BuildReport time_step_report(const Scene& scene) {
     rep.critical = critical_time_step(scene.contact, scene.materials, rep.radius_min, rep.mass_min);
   } catch (const InputError& e) {
     rethrow_with_file(scene, e);
+  }
+  if (scene.bond) {
+    // Bonds are usually far stiffer than contacts: the smaller of the two limits governs.
+    BondTimeStep bt;
+    try {
+      bt = bond_critical_time_step(*scene.bond, rep.radius_min, rep.mass_min);
+    } catch (const InputError& e) {
+      rethrow_with_file(scene, e, "bond");
+    }
+    if (bt.critical_dt < rep.critical.critical_dt) {
+      rep.critical.critical_dt = bt.critical_dt;
+      rep.critical.basis = bt.basis;
+    }
   }
   rep.dt_auto = scene.dt_auto;
   if (scene.dt_auto) {
@@ -104,9 +119,23 @@ std::unique_ptr<Simulation> build_simulation(const Scene& scene, BuildReport* re
   }
 
   try {
-    sim->add_stage(make_pair_stage(scene.contact, scene.materials));
+    sim->add_stage(make_pair_stage(scene.contact, scene.materials, scene.bond ? &*scene.bond : nullptr));
   } catch (const InputError& e) {
     rethrow_with_file(scene, e);
+  }
+  if (scene.bond) {
+    // [bond]: install at the first neighbour build (setup), or leave it to a [[phase]].
+    auto* bonds = sim->find_stage<BondedStage>();
+    std::uint32_t mask = 0;
+    if (!scene.bond->install_group.empty()) {
+      for (const GroupMotion& g : sim->groups())
+        if (g.name == scene.bond->install_group) mask = 1u << g.bit;
+      if (mask == 0)
+        throw InputError(location_of(scene, "bond.install_group") + ": bond.install_group: no [[group]] named \"" +
+                         scene.bond->install_group + "\"");
+    }
+    if (scene.bond->install == BondInstallAt::start) bonds->install_at_next_rebuild(scene.bond->install_gap, mask);
+    attach_bond_event_log(*sim, scene.output.dir);
   }
   if (!scene.walls.empty()) {
     // Walls after the pair stage and before damping (local damping reads the force sum).

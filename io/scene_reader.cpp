@@ -21,6 +21,7 @@
 #include "io/grain_sources.hpp"
 #include "io/scene_walls.hpp"
 #include "io/number_format.hpp"
+#include "io/scene_bonds.hpp"
 
 namespace kdem {
 
@@ -336,9 +337,9 @@ class Reader {
 
 void Reader::read(const toml::table& root, Scene& s) {
   const Section top{&root, ""};
-  check_keys(top, {"run", "domain", "material", "contact", "damping", "grains", "group", "output",
+  check_keys(top, {"run", "domain", "material", "contact", "damping", "bond", "grains", "group", "output",
               "wall", "phase"},
-             {"bond", "membrane"});
+             {"membrane"});
   read_run(table(top, "run", true), s);
   read_domain(table(top, "domain", true), s);
   const toml::node* mats = root.get("material");
@@ -346,6 +347,7 @@ void Reader::read(const toml::table& root, Scene& s) {
   read_materials(*mats, s);
   read_contact(table(top, "contact", true), s);
   if (const Section d = table(top, "damping", false); d.tbl) read_damping(d, s);
+  if (const Section b = table(top, "bond", false); b.tbl) read_bond_section(*this, b, s);
   read_grains(table(top, "grains", true), s);
   if (const toml::node* g = root.get("group")) read_groups(*g, s);
   read_walls_and_phases(root, s, file_);  // [[wall]], [[phase]]
