@@ -165,6 +165,12 @@ void MembraneStage::apply(Simulation& sim) {
       });
 }
 
+void MembraneStage::refresh(Simulation& sim) {
+  on_rebuild(sim);
+  evaluate_pressures(sim);
+  update(sim);
+}
+
 void MembraneStage::update(Simulation& sim) {
   dirty_ = false;
   last_update_step_ = sim.current_step();

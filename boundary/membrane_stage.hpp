@@ -78,6 +78,8 @@ class MembraneStage final : public Stage {
   long cells_second() const { return cells_second_; }
   // Force the next apply() to retessellate.
   void request_update() { dirty_ = true; }
+  // Retessellate now with the current pressures without adding forces (analysis, benchmarks).
+  void refresh(Simulation& sim);
 
  private:
   void update(Simulation& sim);

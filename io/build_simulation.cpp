@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "boundary/membrane_stage.hpp"
 #include "boundary/wall_factory.hpp"
 #include "core/error.hpp"
 #include "contact/bond_stage.hpp"
@@ -145,6 +146,8 @@ std::unique_ptr<Simulation> build_simulation(const Scene& scene, BuildReport* re
       rethrow_with_file(scene, e, "wall");
     }
   }
+  // [membrane]: after the walls, before damping (ARCHITECTURE.md step order).
+  if (scene.membrane) sim->add_stage(make_membrane_stage(*scene.membrane));
   if (scene.damping) {
     try {
       if (auto d = make_damping_stage(*scene.damping)) sim->add_stage(std::move(d));

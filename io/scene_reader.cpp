@@ -19,6 +19,7 @@
 
 #include "core/error.hpp"
 #include "io/grain_sources.hpp"
+#include "io/scene_membrane.hpp"
 #include "io/scene_walls.hpp"
 #include "io/number_format.hpp"
 #include "io/scene_bonds.hpp"
@@ -338,8 +339,7 @@ class Reader {
 void Reader::read(const toml::table& root, Scene& s) {
   const Section top{&root, ""};
   check_keys(top, {"run", "domain", "material", "contact", "damping", "bond", "grains", "group", "output",
-              "wall", "phase"},
-             {"membrane"});
+              "wall", "phase", "membrane"});
   read_run(table(top, "run", true), s);
   read_domain(table(top, "domain", true), s);
   const toml::node* mats = root.get("material");
@@ -351,6 +351,7 @@ void Reader::read(const toml::table& root, Scene& s) {
   read_grains(table(top, "grains", true), s);
   if (const toml::node* g = root.get("group")) read_groups(*g, s);
   read_walls_and_phases(root, s, file_);  // [[wall]], [[phase]]
+  read_membrane(root, s, file_);          // [membrane] (io/scene_membrane.hpp)
   s.output.dir = resolve("out");
   if (const Section o = table(top, "output", false); o.tbl) read_output(o, s);
 }

@@ -27,3 +27,15 @@ endif()
 add_executable(error_vs_runtime error_vs_runtime.cpp)
 target_link_libraries(error_vs_runtime PRIVATE kdem::kdem)
 target_include_directories(error_vs_runtime PRIVATE ${PROJECT_SOURCE_DIR}/tests/verification)
+
+# Membrane (issue 8; membrane engineer): cost per tessellated cell and share of a step, and the
+# update_every sweep (plot with perf/plot_membrane_sweep.py). Smoke test: a tiny block.
+add_executable(kdem_bench_membrane membrane_bench.cpp)
+target_link_libraries(kdem_bench_membrane PRIVATE kdem::kdem)
+if(BUILD_TESTING)
+  add_test(NAME perf.bench_membrane_smoke COMMAND kdem_bench_membrane cost --n 500 --calls 1)
+  set_tests_properties(perf.bench_membrane_smoke PROPERTIES
+    LABELS "perf;membrane" TIMEOUT 120
+    PASS_REGULAR_EXPRESSION "\"bench\":\"membrane_cost\",\"grains\":500,"
+    ENVIRONMENT "OMP_NUM_THREADS=1;OMP_PROC_BIND=false")
+endif()

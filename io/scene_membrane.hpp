@@ -1,0 +1,141 @@
+#pragma once
+// [membrane] section of a scene (docs/scenes.md; SCENES.md): owned by the membrane engineer,
+// called by the main reader (io/scene_reader.cpp) after [grains]. Header-only and included by
+// scene_reader.cpp alone (toml++ is header-only and private to the io sources that include it),
+// so it needs no build-file change.
+//
+//   [membrane]
+//   container = [[0.0, 0.01], [0.0, 0.01], [0.0, 0.02]]   # or "auto" (the grains' bounding box)
+//   pressure = [100e3, 100e3, "none"]   # Pa per axis: number, "none", or an expression of
+//                                       # time, step, dt, phase_time, phase_step
+//   reach = [1.0e-3, 1.0e-3, 1.0e-3]    # optional (default: every grain takes part)
+//   update_every = 1                    # optional
+//   enabled = true                      # optional (false: off until a phase turns it on)
+// Errors: InputError "FILE:LINE:COL: membrane.key: ...".
+#include <cmath>
+#include <string>
+
+#ifndef TOML_HEADER_ONLY
+#define TOML_HEADER_ONLY 1
+#endif
+#include <toml++/toml.h>
+
+#include "boundary/membrane_settings.hpp"
+#include "core/error.hpp"
+#include "io/scene.hpp"
+
+namespace kdem {
+
+namespace membrane_reader {
+
+inline std::string at(const std::string& file, const toml::node& n) {
+  const auto& r = n.source();
+  if (r.begin.line > 0) return file + ":" + std::to_string(r.begin.line) + ":" + std::to_string(r.begin.column);
+  return file;
+}
+
+[[noreturn]] inline void fail(const std::string& file, const toml::node& n, const std::string& key,
+                              const std::string& msg) {
+  throw InputError(at(file, n) + ": " + key + ": " + msg);
+}
+
+inline double number(const std::string& file, const toml::node& n, const std::string& key) {
+  if (auto* i = n.as_integer()) return static_cast<double>(i->get());
+  if (auto* f = n.as_floating_point())
+    if (std::isfinite(f->get())) return f->get();
+  fail(file, n, key, "expected a finite number");
+}
+
+inline const toml::array& triple(const std::string& file, const toml::node& n, const std::string& key) {
+  const auto* a = n.as_array();
+  if (!a || a->size() != 3) fail(file, n, key, "expected an array of 3 entries (x, y, z)");
+  return *a;
+}
+
+}  // namespace membrane_reader
+
+// Fills scene.membrane when the root table has [membrane] (absent: no membrane, no stage).
+inline void read_membrane(const toml::table& root, Scene& scene, const std::string& file) {
+  using namespace membrane_reader;
+  const toml::node* node = root.get("membrane");
+  if (!node) return;
+  const toml::table* t = node->as_table();
+  if (!t) fail(file, *node, "membrane", "expected a table [membrane]");
+  MembraneSettings s;
+  s.where = at(file, *node) + ": membrane";
+  for (auto&& kv : *t) {
+    const std::string k(kv.first.str());
+    if (k != "container" && k != "pressure" && k != "reach" && k != "update_every" && k != "enabled")
+      fail(file, kv.second, "membrane." + k,
+           "unknown key; allowed: container, pressure, reach, update_every, enabled");
+  }
+  const toml::node* c = t->get("container");
+  if (!c) throw InputError(at(file, *node) + ": membrane.container: required key missing ([[x0, x1], [y0, y1], "
+                                                 "[z0, z1]] or \"auto\")");
+  if (auto* str = c->as_string()) {
+    if (str->get() != "auto") fail(file, *c, "membrane.container", "expected [[x0, x1], [y0, y1], [z0, z1]] or \"auto\"");
+    s.container_auto = true;
+  } else {
+    const toml::array& a = triple(file, *c, "membrane.container");
+    for (int d = 0; d < 3; ++d) {
+      const std::string key = "membrane.container[" + std::to_string(d) + "]";
+      const auto* p = a.get(static_cast<std::size_t>(d))->as_array();
+      if (!p || p->size() != 2) fail(file, *a.get(static_cast<std::size_t>(d)), key, "expected [lo, hi]");
+      s.lo[d] = number(file, *p->get(0), key + "[0]");
+      s.hi[d] = number(file, *p->get(1), key + "[1]");
+      if (!(s.hi[d] > s.lo[d])) fail(file, *p, key, "expected lo < hi");
+    }
+  }
+  const toml::node* p = t->get("pressure");
+  if (!p) throw InputError(at(file, *node) + ": membrane.pressure: required key missing ([px, py, pz]; "
+                                                 "a number in Pa, \"none\", or an expression)");
+  {
+    const toml::array& a = triple(file, *p, "membrane.pressure");
+    bool any = false;
+    for (int d = 0; d < 3; ++d) {
+      const toml::node& e = *a.get(static_cast<std::size_t>(d));
+      const std::string key = "membrane.pressure[" + std::to_string(d) + "]";
+      MembranePressure& mp = s.pressure[d];
+      if (auto* str = e.as_string()) {
+        if (str->get() == "none") {
+          mp.kind = MembranePressure::Kind::none;
+        } else {
+          mp.kind = MembranePressure::Kind::expression;
+          mp.expression = str->get();
+        }
+      } else {
+        mp.kind = MembranePressure::Kind::value;
+        mp.value = number(file, e, key);
+      }
+      any = any || mp.kind != MembranePressure::Kind::none;
+    }
+    if (!any) fail(file, *p, "membrane.pressure", "every axis is \"none\": remove [membrane] instead");
+  }
+  if (const toml::node* r = t->get("reach")) {
+    if (r->as_array()) {
+      const toml::array& a = triple(file, *r, "membrane.reach");
+      for (int d = 0; d < 3; ++d) {
+        const std::string key = "membrane.reach[" + std::to_string(d) + "]";
+        s.reach[d] = number(file, *a.get(static_cast<std::size_t>(d)), key);
+        if (!(s.reach[d] > 0)) fail(file, *a.get(static_cast<std::size_t>(d)), key, "expected a positive distance");
+      }
+    } else {
+      const double v = number(file, *r, "membrane.reach");
+      if (!(v > 0)) fail(file, *r, "membrane.reach", "expected a positive distance");
+      s.reach = {v, v, v};
+    }
+  }
+  if (const toml::node* u = t->get("update_every")) {
+    const auto* i = u->as_integer();
+    if (!i || i->get() < 1) fail(file, *u, "membrane.update_every", "expected an integer >= 1");
+    s.update_every = static_cast<int>(i->get());
+  }
+  if (const toml::node* e = t->get("enabled")) {
+    const auto* b = e->as_boolean();
+    if (!b) fail(file, *e, "membrane.enabled", "expected true or false");
+    s.enabled = b->get();
+  }
+  scene.membrane = s;
+}
+
+}  // namespace kdem

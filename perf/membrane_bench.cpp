@@ -1,0 +1,234 @@
+// Membrane benchmark (issue 8, docs/performance.md "Membrane"):
+//
+//  kdem_bench_membrane cost [--n N] [--calls C]
+//     An FCC block of about N grains (Hooke contacts, membrane on all six sides, reach = 2.5 grain
+//     layers). After setup, times C calls of the pair stage and C forced membrane updates on the
+//     same state: seconds per call of each, microseconds per tessellated cell in the first and
+//     the second tessellation, the membrane's share of (pair + membrane). JSON on stdout.
+//
+//  kdem_bench_membrane sweep [--n N] [--steps S] [--every 1,2,5,10,50]
+//     A loose block (gaps between grains) compacting under 100 kPa membranes; for each
+//     update_every k: run time per step, and the error of the applied confining stress: at each
+//     step the membrane force summed over the six sides (stale faces, as update_every = k
+//     applies it) is compared with a fresh tessellation of the same state (a shadow stage that
+//     applies nothing); reports the rms and max relative error over the run and the final mean
+//     confining stress error relative to k = 1. CSV on stdout (plot: plot_membrane_sweep.py).
+#include <Kokkos_Core.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <memory>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "boundary/membrane_stage.hpp"
+#include "contact/contact_factory.hpp"
+#include "core/simulation.hpp"
+
+using namespace kdem;
+
+namespace {
+
+GrainSet fcc_block(int n_target, real a, real r_lo, real r_hi, std::uint64_t seed, real* extent) {
+  const int m = std::max(2, static_cast<int>(std::lround(std::cbrt(n_target / 4.0))));
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<real> u(0, 1);
+  const real base[4][3] = {{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}};
+  const real r0 = a / (2 * std::sqrt(2.0));
+  GrainSet g;
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j < m; ++j)
+      for (int k = 0; k < m; ++k)
+        for (auto& b : base) {
+          g.x.push_back((i + b[0] + 0.25) * a);
+          g.y.push_back((j + b[1] + 0.25) * a);
+          g.z.push_back((k + b[2] + 0.25) * a);
+          g.radius.push_back(r0 * (r_lo + (r_hi - r_lo) * u(rng)));
+        }
+  const std::size_t n = g.x.size();
+  for (auto* v : {&g.vx, &g.vy, &g.vz, &g.wx, &g.wy, &g.wz}) v->assign(n, 0);
+  g.material.assign(n, 0);
+  for (std::size_t i = 0; i < n; ++i) g.tag.push_back(static_cast<tag_t>(i));
+  *extent = m * a;
+  return g;
+}
+
+struct Built {
+  std::unique_ptr<Simulation> sim;
+  Stage* pair = nullptr;
+  MembraneStage* membrane = nullptr;
+  MembraneStage* shadow = nullptr;
+  std::unique_ptr<MembraneStage> shadow_owner;
+};
+
+Built build(const GrainSet& g, real L, real a, int update_every, bool damping, bool shadow) {
+  DomainSettings dom;
+  dom.lo = {-0.5 * L, -0.5 * L, -0.5 * L};
+  dom.hi = {1.5 * L, 1.5 * L, 1.5 * L};
+  MaterialList mats(1);
+  mats[0].name = "rock";
+  mats[0].density = 2500;
+  mats[0].youngs_modulus = 5e9;
+  mats[0].poisson_ratio = 0.25;
+  mats[0].friction = 0.5;
+  ContactSettings c;
+  c.law = ContactLawKind::hooke;
+  c.kn = 4e7 * a / 0.2;
+  c.kt = c.kn * 2 / 7;
+  c.gamma_n = 300;
+  const real r_min = 0.85 * a / (2 * std::sqrt(2.0));
+  const real m_min = 2500 * 4.0 / 3.0 * M_PI * r_min * r_min * r_min;
+  RunSettings run;
+  run.dt = 0.2 * 2 * std::sqrt(m_min / c.kn);
+  Built b;
+  b.sim = std::make_unique<Simulation>(dom, run);
+  load_grains(b.sim->particles(), g, {2500.0});
+  auto pair = make_pair_stage(c, mats);
+  b.pair = pair.get();
+  b.sim->add_stage(std::move(pair));
+  MembraneSettings s;
+  s.container_auto = true;
+  for (auto& p : s.pressure) {
+    p.kind = MembranePressure::Kind::value;
+    p.value = 100e3;
+  }
+  s.reach = {1.25 * a, 1.25 * a, 1.25 * a};
+  s.update_every = update_every;
+  auto mem = make_membrane_stage(s);
+  b.membrane = mem.get();
+  b.sim->add_stage(std::move(mem));
+  if (damping) {
+    DampingSettings d;
+    d.local = 0.2;
+    b.sim->add_stage(make_damping_stage(d));
+  }
+  if (shadow) {
+    s.update_every = 1;
+    b.shadow_owner = make_membrane_stage(s);
+    b.shadow = b.shadow_owner.get();
+  }
+  return b;
+}
+
+int arg_int(int argc, char** argv, const char* name, int def) {
+  for (int k = 2; k + 1 < argc; ++k)
+    if (!std::strcmp(argv[k], name)) return std::atoi(argv[k + 1]);
+  return def;
+}
+std::string arg_str(int argc, char** argv, const char* name, const char* def) {
+  for (int k = 2; k + 1 < argc; ++k)
+    if (!std::strcmp(argv[k], name)) return argv[k + 1];
+  return def;
+}
+
+double total_side_force(const MembraneStage& m) {
+  double f = 0;
+  for (int s = 0; s < 6; ++s) f += m.side_force(s);
+  return f;
+}
+
+void cost(int n, int calls) {
+  real L = 0;
+  const real a = 0.2;
+  const GrainSet g = fcc_block(n, a, 1.0, 1.03, 1, &L);  // touching, ~12 contacts each
+  Built b = build(g, L, a, 1, false, false);
+  b.sim->setup();
+  Simulation& sim = *b.sim;
+  // Wall time (Kokkos::Timer) and process CPU time (std::clock, all threads): on a shared,
+  // oversubscribed machine the CPU time per thread is the better figure.
+  Kokkos::Timer t;
+  std::clock_t cpu = std::clock();
+  for (int c = 0; c < calls; ++c) b.pair->apply(sim);
+  Kokkos::fence();
+  const double pair_s = t.seconds() / calls;
+  const double pair_cpu = double(std::clock() - cpu) / CLOCKS_PER_SEC / calls;
+  const double f0 = b.membrane->seconds_first(), s0 = b.membrane->seconds_second();
+  const long c0 = b.membrane->cells_first(), d0 = b.membrane->cells_second();
+  t.reset();
+  cpu = std::clock();
+  for (int c = 0; c < calls; ++c) {
+    b.membrane->request_update();
+    b.membrane->apply(sim);
+  }
+  Kokkos::fence();
+  const double mem_s = t.seconds() / calls;
+  const double mem_cpu = double(std::clock() - cpu) / CLOCKS_PER_SEC / calls;
+  const double first = b.membrane->seconds_first() - f0, second = b.membrane->seconds_second() - s0;
+  const long cf = b.membrane->cells_first() - c0, cs = b.membrane->cells_second() - d0;
+  std::printf("{\"bench\":\"membrane_cost\",\"grains\":%zu,\"threads\":%d,\"pair_seconds_per_call\":%.6g,"
+              "\"membrane_seconds_per_update\":%.6g,\"membrane_share\":%.4f,\"first_cells\":%ld,"
+              "\"first_us_per_cell\":%.4g,\"second_cells\":%ld,\"second_us_per_cell\":%.4g,\"faces\":%ld,"
+              "\"boundary_grains\":%ld,\"membrane_memory_bytes\":%zu,\"pair_cpu_seconds_per_call\":%.6g,"
+              "\"membrane_cpu_seconds_per_update\":%.6g,\"contacts_per_grain\":%.3f}\n",
+              g.size(), Kokkos::DefaultExecutionSpace().concurrency(), pair_s, mem_s, mem_s / (pair_s + mem_s), cf / calls,
+              1e6 * first / std::max(cf, 1L), cs / calls, 1e6 * second / std::max(cs, 1L), b.membrane->faces(),
+              b.membrane->boundary_grains(), b.membrane->memory_bytes(), pair_cpu, mem_cpu,
+              2.0 * sim.neighbors().n_pairs / static_cast<double>(g.size()));
+}
+
+void sweep(int n, int steps, const std::string& list) {
+  std::vector<int> ks;
+  std::stringstream ss(list);
+  for (std::string item; std::getline(ss, item, ',');) ks.push_back(std::atoi(item.c_str()));
+  std::printf("update_every,grains,steps,seconds_per_step,rms_rel_force_error,max_rel_force_error,"
+              "final_force,final_force_rel_to_k1\n");
+  double final_k1 = 0;
+  for (int k : ks) {
+    real L = 0;
+    const real a = 0.2;
+    const GrainSet g = fcc_block(n, a, 0.8, 0.95, 2, &L);  // gaps: the block compacts
+    // Timing run (no shadow).
+    double sec = 0;
+    {
+      Built b = build(g, L, a, k, true, false);
+      b.sim->setup();
+      Kokkos::fence();
+      Kokkos::Timer t;
+      b.sim->run(steps);
+      Kokkos::fence();
+      sec = t.seconds() / steps;
+    }
+    // Error run: a shadow stage retessellates every step without applying anything.
+    Built b = build(g, L, a, k, true, true);
+    b.sim->setup();
+    double se = 0, mx = 0, last = 0;
+    for (int s = 0; s < steps; ++s) {
+      b.sim->step();
+      // The forces the step applied (stale faces x the pressure) against a fresh tessellation.
+      b.shadow->refresh(*b.sim);  // tessellates, adds no force
+      const double stale = total_side_force(*b.membrane), fresh = total_side_force(*b.shadow);
+      const double e = (stale - fresh) / fresh;
+      se += e * e;
+      mx = std::max(mx, std::abs(e));
+      last = stale;
+    }
+    if (k == ks.front()) final_k1 = last;
+    std::printf("%d,%zu,%d,%.6g,%.4e,%.4e,%.8g,%.4e\n", k, g.size(), steps, sec, std::sqrt(se / steps), mx, last,
+                last / final_k1 - 1);
+    std::fflush(stdout);
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Kokkos::initialize(argc, argv);
+  {
+    const std::string mode = argc > 1 ? argv[1] : "cost";
+    if (mode == "cost") {
+      cost(arg_int(argc, argv, "--n", 4000), arg_int(argc, argv, "--calls", 3));
+    } else if (mode == "sweep") {
+      sweep(arg_int(argc, argv, "--n", 2000), arg_int(argc, argv, "--steps", 200),
+            arg_str(argc, argv, "--every", "1,2,5,10,50"));
+    } else {
+      std::fprintf(stderr, "usage: kdem_bench_membrane cost [--n N] [--calls C] | sweep [--n N] [--steps S] "
+                           "[--every 1,2,5,10,50]\n");
+    }
+  }
+  Kokkos::finalize();
+  return 0;
+}
