@@ -8,7 +8,6 @@
 
 #include "contact/bond_settings.hpp"
 #include "boundary/membrane_settings.hpp"
-#include "boundary/membrane_settings.hpp"
 #include "boundary/phase.hpp"
 #include "boundary/wall.hpp"
 #include "contact/contact_settings.hpp"
@@ -48,7 +47,6 @@ struct Scene {
   MaterialList materials;
   ContactSettings contact;
   std::optional<DampingSettings> damping;  // absent = no damping stage
-  std::optional<MembraneSettings> membrane;  // [membrane]; absent = no membrane stage
   std::optional<MembraneSettings> membrane;  // [membrane]; absent = no membrane stage
   std::optional<BondSettings> bond;        // [bond]; absent = no bond state at all
   GrainSet grains;           // tags 0..n-1 unless the source gave them
