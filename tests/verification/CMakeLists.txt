@@ -21,3 +21,4 @@ kdem_add_test(test_membrane_pressure SOURCES test_membrane_pressure.cpp LABELS m
 # Parallel bonds (bonded-materials engineer)
 kdem_add_test(test_parallel_bond SOURCES test_parallel_bond.cpp LABELS bond)
 kdem_add_test(test_peer_lammps SOURCES test_peer_lammps.cpp LABELS contact peer)
+kdem_add_test(test_bonded_sample SOURCES test_bonded_sample.cpp LABELS bond)
