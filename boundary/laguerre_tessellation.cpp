@@ -40,6 +40,7 @@ struct CellKernel {
   Grid g;
   real lo[3], hi[3], known_lo[3], known_hi[3];
   real r_max_all;
+  bool stop_interior;
   // Outputs per cell.
   RealView volume, area;
   IntView n_faces, sides, status;
@@ -77,6 +78,7 @@ struct CellKernel {
     real cand_t[max_candidates];
     int cand_j[max_candidates];
     int nc = 0;
+    bool interior = false;  // stop_interior: no container face is left
     auto flush = [&]() {
       for (int a = 1; a < nc; ++a) {  // sort by plane distance, ties by index (deterministic)
         const real t = cand_t[a];
@@ -90,16 +92,20 @@ struct CellKernel {
         cand_t[c + 1] = t;
         cand_j[c + 1] = j;
       }
-      for (int a = 0; a < nc && !cell.empty && !cell.overflow; ++a) {
+      for (int a = 0; a < nc && !cell.empty && !cell.overflow && !interior; ++a) {
         const int j = cand_j[a];
         const Vec3 r = load(x, j) - xi;
         const real dd = norm(r);
-        cell.clip(r * (real(1) / dd), cand_t[a], j);
+        if (cell.clip(r * (real(1) / dd), cand_t[a], j) && stop_interior) {
+          bool side = false;
+          for (int f = 0; f < cell.nf && !side; ++f) side = cell.ftag[f] < 0;
+          interior = !side && !cell.empty;
+        }
       }
       nc = 0;
     };
     for (int ring = 0;; ++ring) {
-      if (cell.empty || cell.overflow) break;
+      if (cell.empty || cell.overflow || interior) break;
       if (ring >= 1) {
         const real D = m + (ring - 1) * g.hmin;
         if (D >= laguerre::search_bound(cell.rho, ri, r_max_all)) break;
@@ -148,7 +154,9 @@ struct CellKernel {
     int st = cell_ok;
     real vol = 0, ar = 0;
     int mask = 0, nout = 0;
-    if (cell.empty) {
+    if (interior) {
+      st |= cell_interior;
+    } else if (cell.empty) {
       st |= cell_empty;
     } else {
       vol = cell.volume();
@@ -163,7 +171,7 @@ struct CellKernel {
     }
     volume(k) = vol;
     area(k) = ar;
-    n_faces(k) = cell.nf;
+    n_faces(k) = interior ? 0 : cell.nf;
     sides(k) = mask;
     status(k) = st;
     if (face_mode != 0) {
@@ -357,6 +365,7 @@ void LaguerreTessellator::compute(const TessellationInput& in, const Tessellatio
       kernel.known_hi[d] = in.known_hi[d];
     }
     kernel.r_max_all = r_max_all;
+    kernel.stop_interior = opt.stop_when_interior;
     kernel.volume = out.volume;
     kernel.area = out.area;
     kernel.n_faces = out.n_faces;

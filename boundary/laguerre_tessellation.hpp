@@ -50,10 +50,14 @@ struct TessellationOptions {
   Faces faces = Faces::none;
   int face_min_neighbour = 0;  // Faces::neighbours_from: only faces with neighbour index >= this
   real bin_size = 0;           // 0: automatic (about one point per bin)
+  // Boundary detection only: stop a cell as soon as it has no container face left (clipping can
+  // only remove faces, so it can never touch the container again). Such cells get status
+  // cell_interior and no volume/area/faces; cells that touch the container are complete.
+  bool stop_when_interior = false;
 };
 
 // Per-cell status bits.
-enum CellStatus : int { cell_ok = 0, cell_empty = 1, cell_uncertified = 2 };
+enum CellStatus : int { cell_ok = 0, cell_empty = 1, cell_uncertified = 2, cell_interior = 4 };
 
 struct Tessellation {
   // Per cell k (in the order of TessellationInput::cells):
@@ -72,7 +76,7 @@ struct Tessellation {
 
   // Statistics of the last compute().
   int cells_large = 0, cells_huge = 0;  // cells retried with larger buffers
-  int uncertified = 0, empty = 0;
+  int uncertified = 0, empty = 0;  // (empty also counts interior-stopped cells as not empty)
   int face_passes = 0;                  // 2 when the face buffer had to grow
 
   std::size_t memory_bytes() const;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "boundary/wall_stage.hpp"
 #include "core/error.hpp"
 #include "core/math.hpp"
 
@@ -72,7 +73,8 @@ void MembraneStage::set_pressure(int axis, const MembranePressure& p, const std:
   if (axis < 0 || axis > 2) throw InputError(where + ": axis must be 0, 1 or 2");
   if (p.kind == MembranePressure::Kind::value && !std::isfinite(p.value))
     throw InputError(where + ": the pressure is not a finite number");
-  if (p.kind == MembranePressure::Kind::expression)
+  expr_where_[axis] = where;
+  if (p.kind == MembranePressure::Kind::expression && compiled_)
     expr_[axis] = Expression(p.expression, where, vars_);
   else
     expr_[axis] = Expression();
@@ -86,12 +88,26 @@ void MembraneStage::start_phase(const Simulation& sim) {
   phase_step0_ = sim.current_step();
 }
 
+void MembraneStage::compile(const Simulation& sim) {
+  if (compiled_) return;
+  if (const auto* walls = sim.find_stage<WallStageBase>())
+    for (const auto& kv : walls->variables().values()) vars_.define(kv.first, kv.second);
+  compiled_ = true;
+  for (int d = 0; d < 3; ++d)
+    if (settings_.pressure[d].kind == MembranePressure::Kind::expression)
+      expr_[d] = Expression(settings_.pressure[d].expression, expr_where_[d], vars_);
+}
+
 void MembraneStage::evaluate_pressures(const Simulation& sim) {
+  compile(sim);
   vars_.set("time", sim.time());
   vars_.set("step", static_cast<double>(sim.current_step()));
   vars_.set("dt", sim.dt());
   vars_.set("phase_time", sim.time() - phase_time0_);
   vars_.set("phase_step", static_cast<double>(sim.current_step() - phase_step0_));
+  // The walls' variables (their phase_time/phase_step follow the phases).
+  if (const auto* walls = sim.find_stage<WallStageBase>())
+    for (const auto& kv : walls->variables().values()) vars_.set(kv.first, kv.second);
   for (int d = 0; d < 3; ++d) {
     const MembranePressure& p = settings_.pressure[d];
     if (!settings_.enabled || p.kind == MembranePressure::Kind::none)
@@ -151,7 +167,20 @@ void MembraneStage::apply(Simulation& sim) {
   for (int d = 0; d < 3; ++d)
     active[d] = settings_.enabled && settings_.pressure[d].kind != MembranePressure::Kind::none;
   if (active != active_at_update_) dirty_ = true;
-  if (dirty_ || sim.current_step() - last_update_step_ >= settings_.update_every) update(sim);
+  // All pressures zero (an expression that switches the membrane on later): no tessellation,
+  // and a fresh one as soon as a pressure becomes non-zero.
+  if (pressure_now_[0] == 0 && pressure_now_[1] == 0 && pressure_now_[2] == 0) {
+    if (!idle_) {
+      idle_ = true;
+      dirty_ = true;
+    }
+    return;
+  }
+  idle_ = false;
+  // Updates at steps that are multiples of update_every (a fixed schedule, the same after a
+  // restart), and whenever the membrane changed (axes, switched on).
+  const long step = sim.current_step();
+  if (dirty_ || (step % settings_.update_every == 0 && step != last_update_step_)) update(sim);
   if (!settings_.enabled) return;
   auto& p = sim.particles();
   const auto f = p.f;
@@ -284,6 +313,7 @@ void MembraneStage::update(Simulation& sim) {
     if (!dec.at_global_hi(d) || sim.domain().settings().periodic[d]) in.known_hi[d] = dec.sub_hi[d] + width;
   }
   TessellationOptions opt;
+  opt.stop_when_interior = true;  // only the touched sides matter here
   Kokkos::Timer timer;
   tess_.compute(in, opt, first_);
   Kokkos::fence();

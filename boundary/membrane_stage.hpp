@@ -19,6 +19,10 @@
 // Every step: F_i += -sum_d p_d S_d(i) with the current pressures (p > 0 compresses), so between
 // updates the last face areas are reused with the pressures of the step (expressions, phases).
 //
+// Pressure expressions (muparser) see time, step, dt, phase_time, phase_step and, when the scene
+// has walls, every wall variable (docs/scenes.md: W_position, W_force, mean_wall_stress, ...), so
+// a membrane can take over from walls that a phase moves away: "xhi_position > 1 ? 100e3 : 0".
+//
 // Thermo: membrane_<side>_force = p_d sum_faces a (n_f . e_s) over the faces of side s (e_s the
 // outward axis direction; compression positive: the force the membrane exerts inwards),
 // membrane_faces, membrane_grains (boundary grains, first tessellation), all summed over ranks.
@@ -84,13 +88,17 @@ class MembraneStage final : public Stage {
  private:
   void update(Simulation& sim);
   void evaluate_pressures(const Simulation& sim);
+  void compile(const Simulation& sim);
 
   MembraneSettings settings_;
   ExpressionVariables vars_;
   std::array<Expression, 3> expr_;
+  std::array<std::string, 3> expr_where_;
+  bool compiled_ = false;  // expressions are compiled at the first apply (the walls' names known)
   std::array<real, 3> pressure_now_{0, 0, 0};
   int aux_col_ = -1;
   bool dirty_ = true;
+  bool idle_ = false;  // every pressure is zero: nothing tessellated
   long last_update_step_ = 0;
   std::array<bool, 3> active_at_update_{false, false, false};
   double phase_time0_ = 0;

@@ -96,7 +96,7 @@ inline void to_device(const Points& p, VecView& x, RealView& r) {
 }
 
 inline HostCells tessellate(const Points& p, const std::array<real, 3>& lo, const std::array<real, 3>& hi,
-                            bool faces = true) {
+                            bool faces = true, bool stop_when_interior = false) {
   TessellationInput in;
   to_device(p, in.x, in.radius);
   in.n_points = in.n_cells = static_cast<int>(p.size());
@@ -104,6 +104,7 @@ inline HostCells tessellate(const Points& p, const std::array<real, 3>& lo, cons
   in.hi = hi;
   TessellationOptions opt;
   opt.faces = faces ? TessellationOptions::Faces::all : TessellationOptions::Faces::none;
+  opt.stop_when_interior = stop_when_interior;
   LaguerreTessellator tess;
   HostCells h;
   tess.compute(in, opt, h.raw);

@@ -161,3 +161,22 @@ TEST_CASE("random polydisperse packings (size ratio 1:10) match Voro++") {
     check(compare(p, {-2, -1, -3}, {L + 2, L + 1, 2 * L}), (L + 4) * (L + 2) * (2 * L + 3), "sample in a larger box");
   }
 }
+
+TEST_CASE("boundary detection that stops interior cells early finds the same boundary cells") {
+  const real L = 18;
+  const Points p = random_packing(2000, L, 0.1, 1.0, 21);
+  const std::array<real, 3> lo{-0.5, 0, 0}, hi{L, L + 0.5, L};
+  const HostCells full = tessellate(p, lo, hi, false, false);
+  const HostCells fast = tessellate(p, lo, hi, false, true);
+  int boundary = 0, differ = 0, interior = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (full.sides[i]) ++boundary;
+    if (fast.status[i] & cell_interior) ++interior;
+    if (full.sides[i] != fast.sides[i]) ++differ;
+    if (full.sides[i]) CHECK(std::abs(full.volume[i] - fast.volume[i]) <= 1e-12 * full.volume[i]);
+  }
+  std::printf("boundary cells %d, stopped early as interior %d, side masks differing %d\n", boundary, interior, differ);
+  CHECK(boundary > 0);
+  CHECK(interior + boundary == static_cast<int>(p.size()));
+  CHECK(differ == 0);
+}
