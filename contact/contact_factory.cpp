@@ -7,6 +7,7 @@
 #include "contact/damping_stage.hpp"
 #include "contact/hertz.hpp"
 #include "contact/hooke.hpp"
+#include "contact/law_dispatch.hpp"
 #include "contact/material_table.hpp"
 #include "contact/pair_stage.hpp"
 #include "core/error.hpp"
@@ -34,20 +35,14 @@ std::unique_ptr<Stage> make_for(const ContactSettings& contact, const MaterialLi
 
 }  // namespace
 
-// The closed list of compiled pair kernels: one per ContactLawKind.
+// The closed list of compiled pair kernels (contact/law_dispatch.hpp: the same selection as
+// every other per-law factory).
 std::unique_ptr<Stage> make_pair_stage(const ContactSettings& contact, const MaterialList& materials,
                                        const BondSettings* bond) {
-  switch (contact.law) {
-    case ContactLawKind::hooke: return make_for<HookeLaw>(contact, materials, bond);
-    case ContactLawKind::hooke_no_history: return make_for<HookeNoHistoryLaw>(contact, materials, bond);
-    case ContactLawKind::hertz: return make_for<HertzLaw>(contact, materials, bond);
-    case ContactLawKind::hertz_mindlin:
-      // Restitution on every material = the restitution dashpots are wanted.
-      validate_contact(contact, materials);
-      if (restitution_given(materials)) return make_for<HertzMindlinDampedLaw>(contact, materials, bond);
-      return make_for<HertzMindlinLaw>(contact, materials, bond);
-  }
-  throw InputError("[contact] law: unknown law");
+  return dispatch_law(contact, materials, [&](auto tag) {
+    using Law = typename decltype(tag)::type;
+    return make_for<Law>(contact, materials, bond);
+  });
 }
 
 std::unique_ptr<Stage> make_damping_stage(const DampingSettings& damping) {
