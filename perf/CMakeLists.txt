@@ -39,3 +39,13 @@ if(BUILD_TESTING)
     PASS_REGULAR_EXPRESSION "\"bench\":\"membrane_cost\",\"grains\":500,"
     ENVIRONMENT "OMP_NUM_THREADS=1;OMP_PROC_BIND=false")
 endif()
+
+if(BUILD_TESTING)
+  # error_vs_runtime --quick (9 two-grain impacts, < 1 s): the 1000-steps-per-contact rows must
+  # have relative errors of order 1e-7 (any 1e-6..9e-6 or larger fails the match).
+  add_test(NAME perf.error_vs_runtime_quick COMMAND error_vs_runtime --quick)
+  set_tests_properties(perf.error_vs_runtime_quick PROPERTIES
+    LABELS "perf;contact" TIMEOUT 60
+    PASS_REGULAR_EXPRESSION "co1-limestone,[^,]+,[^,]+,1000,[0-9.]+e-07,[0-9.]+e-07,[0-9.]+e-07,"
+    ENVIRONMENT "OMP_NUM_THREADS=1;OMP_PROC_BIND=false")
+endif()
