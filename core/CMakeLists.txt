@@ -6,6 +6,7 @@ add_library(kdem_core
   domain.cpp
   neighbor_list.cpp
   pair_state.cpp
+  integrator.cpp
   simulation.cpp
 )
 add_library(kdem::core ALIAS kdem_core)

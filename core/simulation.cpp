@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "core/integrator.hpp"
 #include "core/math.hpp"
 
 namespace kdem {
@@ -108,17 +109,8 @@ void Simulation::rebuild() {
 }
 
 void Simulation::check_finite(const VecView& field, const char* what, const std::string& where) const {
-  const auto tag = particles_.tag;
-  std::int64_t first = std::numeric_limits<std::int64_t>::max();
-  Kokkos::parallel_reduce(
-      "kdem::core::check_finite", Kokkos::RangePolicy<ExecSpace>(0, particles_.n_local),
-      KOKKOS_LAMBDA(const int i, std::int64_t& bad) {
-        const bool ok = math::isfinite(field(i, 0)) && math::isfinite(field(i, 1)) && math::isfinite(field(i, 2));
-        if (!ok && tag(i) < bad) bad = tag(i);
-      },
-      Kokkos::Min<std::int64_t>(first));
   // Every rank must stop together, with the same message.
-  first = comm().min(first);
+  const std::int64_t first = comm().min(static_cast<std::int64_t>(integrator::first_nonfinite(particles_, field)));
   if (first == std::numeric_limits<std::int64_t>::max()) return;
   std::ostringstream msg;
   msg << "step " << step_ << ": non-finite " << what << " on grain tag " << first << " after " << where
@@ -127,19 +119,7 @@ void Simulation::check_finite(const VecView& field, const char* what, const std:
 }
 
 void Simulation::compute_forces(bool checked) {
-  const auto f = particles_.f, t = particles_.torque;
-  const auto mass = particles_.mass;
-  const real gx = domain_.settings().gravity.x, gy = domain_.settings().gravity.y,
-             gz = domain_.settings().gravity.z;
-  Kokkos::parallel_for(
-      "kdem::core::zero_forces", Kokkos::RangePolicy<ExecSpace>(0, particles_.n_local),
-      KOKKOS_LAMBDA(const int i) {
-        const real m = mass(i);
-        f(i, 0) = m * gx;
-        f(i, 1) = m * gy;
-        f(i, 2) = m * gz;
-        t(i, 0) = t(i, 1) = t(i, 2) = 0;
-      });
+  integrator::zero_forces(particles_, domain_.settings().gravity);
   for (auto& s : stages_) {
     s->apply(*this);
     if (checked) {
@@ -150,83 +130,18 @@ void Simulation::compute_forces(bool checked) {
 }
 
 int Simulation::half_kick(bool check) {
-  const auto v = particles_.v, w = particles_.w, f = particles_.f, t = particles_.torque;
-  const auto mass = particles_.mass, inertia = particles_.inertia;
-  const real half_dt = 0.5 * run_.dt;
-  const auto policy = Kokkos::RangePolicy<ExecSpace>(0, particles_.n_local);
-  if (!check) {
-    Kokkos::parallel_for(
-        "kdem::core::half_kick", policy, KOKKOS_LAMBDA(const int i) {
-          const real a = half_dt / mass(i), b = half_dt / inertia(i);
-          for (int d = 0; d < 3; ++d) {
-            v(i, d) += a * f(i, d);
-            w(i, d) += b * t(i, d);
-          }
-        });
-    return 0;
-  }
-  // The NaN/Inf guard rides on the kick: the same pass counts non-finite velocities (which a
-  // non-finite force, torque, mass or inertia makes), so a checked step costs no extra pass.
-  int bad = 0;
-  Kokkos::parallel_reduce(
-      "kdem::core::half_kick_checked", policy,
-      KOKKOS_LAMBDA(const int i, int& count) {
-        const real a = half_dt / mass(i), b = half_dt / inertia(i);
-        bool ok = true;
-        for (int d = 0; d < 3; ++d) {
-          v(i, d) += a * f(i, d);
-          w(i, d) += b * t(i, d);
-          ok = ok && math::isfinite(v(i, d)) && math::isfinite(w(i, d));
-        }
-        if (!ok) ++count;
-      },
-      bad);
-  // Every rank must take the same branch (the diagnosis below is collective).
-  return comm().sum(bad);
+  const int bad = integrator::half_kick(particles_, run_.dt, check);
+  // Every rank must take the same branch (the diagnosis after a bad kick is collective).
+  return check ? comm().sum(bad) : 0;
 }
 
 void Simulation::apply_group_motion() {
-  if (groups_.empty()) return;
-  const auto v = particles_.v, w = particles_.w;
-  const auto mask = particles_.group_mask;
-  for (const auto& g : groups_) {
-    if (!g.set_velocity && !g.set_angular_velocity) continue;
-    const std::uint32_t bit = 1u << g.bit;
-    const bool sv = g.set_velocity, sw = g.set_angular_velocity;
-    const Vec3 gv = g.velocity, gw = g.angular_velocity;
-    Kokkos::parallel_for(
-        "kdem::core::group_motion", Kokkos::RangePolicy<ExecSpace>(0, particles_.n_local),
-        KOKKOS_LAMBDA(const int i) {
-          if (!(mask(i) & bit)) return;
-          if (sv) {
-            v(i, 0) = gv.x; v(i, 1) = gv.y; v(i, 2) = gv.z;
-          }
-          if (sw) {
-            w(i, 0) = gw.x; w(i, 1) = gw.y; w(i, 2) = gw.z;
-          }
-        });
-  }
+  for (const auto& g : groups_) integrator::apply_group_motion(particles_, g);
 }
 
 void Simulation::drift() {
-  const auto x = particles_.x, v = particles_.v, x0 = particles_.x_at_build;
-  const real dt = run_.dt;
-  real max_d2 = 0;
-  // The rebuild criterion is reduced in the same pass as the drift (one read of x).
-  Kokkos::parallel_reduce(
-      "kdem::core::drift", Kokkos::RangePolicy<ExecSpace>(0, particles_.n_local),
-      KOKKOS_LAMBDA(const int i, real& m) {
-        real d2 = 0;
-        for (int d = 0; d < 3; ++d) {
-          x(i, d) += dt * v(i, d);
-          const real dd = x(i, d) - x0(i, d);
-          d2 += dd * dd;
-        }
-        if (d2 > m) m = d2;
-      },
-      Kokkos::Max<real>(max_d2));
   // Every rank must agree on whether to rebuild (the rebuild is collective).
-  max_displacement2_ = comm().max(max_d2);
+  max_displacement2_ = comm().max(integrator::drift(particles_, run_.dt));
 }
 
 bool Simulation::needs_rebuild() const {

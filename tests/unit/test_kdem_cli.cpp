@@ -18,6 +18,9 @@
 #ifndef KDEM_EXE
 #error "KDEM_EXE must name the kdem executable"
 #endif
+#ifndef KDEM_SOURCE_DIR
+#error "KDEM_SOURCE_DIR must name the source tree (for the shipped scenes)"
+#endif
 
 using Catch::Matchers::ContainsSubstring;
 using Catch::Matchers::StartsWith;
@@ -160,9 +163,10 @@ TEST_CASE("kdem: exit 2 for bad input and usage, with kdem: error: on stderr", "
   r = kdem("run scenes/missing.toml");
   CHECK(r.status == 2);
   CHECK_THAT(r.err, StartsWith("kdem: error: scenes/missing.toml: cannot open scene file"));
-  r = kdem("run scenes/two.toml --restart x.h5");
+  r = kdem("run scenes/two.toml --restart x.h5");  // no such checkpoint
   CHECK(r.status == 2);
-  CHECK_THAT(r.err, ContainsSubstring("not supported yet"));
+  CHECK_THAT(r.err, StartsWith("kdem: error: "));
+  CHECK_THAT(r.err, ContainsSubstring("x.h5"));
   for (const char* usage : {"", "frobnicate x.toml", "run", "run a.toml b.toml", "run scenes/two.toml --bogus",
                             "run scenes/two.toml --out", "run scenes/two.toml --threads zero"}) {
     INFO("kdem " << usage);
@@ -205,4 +209,23 @@ TEST_CASE("kdem check, --help, --version", "[io][cli]") {
   CHECK(r.status == 0);
   CHECK_THAT(r.out, StartsWith("kdem "));
   fs::remove_all(work);
+}
+
+TEST_CASE("every shipped scene passes kdem check", "[io][cli][scenes]") {
+  // Catches scenes that drift from the schema (renamed keys, new required ones).
+  use_dir("scenes");
+  const fs::path root = fs::path(KDEM_SOURCE_DIR) / "scenes";
+  REQUIRE(fs::exists(root / "default.toml"));
+  int n = 0;
+  for (const auto& e : fs::recursive_directory_iterator(root)) {
+    if (e.path().extension() != ".toml") continue;
+    if (e.path().string().find("/out/") != std::string::npos) continue;
+    INFO(e.path().string());
+    const Result r = kdem("check '" + e.path().string() + "'");
+    INFO(r.err);
+    CHECK(r.status == 0);
+    CHECK_THAT(r.out, ContainsSubstring("scene OK"));
+    ++n;
+  }
+  CHECK(n >= 3);
 }
