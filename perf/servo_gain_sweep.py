@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Servo gain sweep (issue 4): run scenes/walls/gain_sweep.toml with gain = "auto" and with fixed
 gains G chosen as K G dt = x for several x (K = the walls' normal stiffness sum measured in the
 auto run), and show tracking error and oscillation against K G dt. Instability is predicted at

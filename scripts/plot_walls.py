@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Plot a wall run's thermo.csv (kdem): mean wall stress vs time and vs volumetric strain, and
 every wall's stress with its servo target.
 
@@ -42,7 +42,13 @@ def main():
     ax[0].set_ylabel("stress (kPa)")
     ax[0].set_title("mean wall stress vs time")
     ax[0].grid(alpha=0.3)
-    ax[1].plot([e * 100 for e in sel["volumetric_strain"]], [s / 1e3 for s in sel["mean_wall_stress"]], "b-")
+    # From the last reset of the strain reference on ([[phase]] reset_strain: the strain drops back).
+    ev = sel["volumetric_strain"]
+    start = 0
+    for i in range(1, len(ev)):
+        if ev[i] < ev[i - 1] - 1e-3:
+            start = i
+    ax[1].plot([e * 100 for e in ev[start:]], [s / 1e3 for s in sel["mean_wall_stress"][start:]], "b-")
     ax[1].set_xlabel("volumetric strain (%)")
     ax[1].set_ylabel("mean wall stress (kPa)")
     ax[1].set_title("mean wall stress vs volumetric strain")
