@@ -180,7 +180,9 @@ void MembraneStage::apply(Simulation& sim) {
   // Updates at steps that are multiples of update_every (a fixed schedule, the same after a
   // restart), and whenever the membrane changed (axes, switched on).
   const long step = sim.current_step();
-  if (dirty_ || (step % settings_.update_every == 0 && step != last_update_step_)) update(sim);
+  // (The forces of setup() are at the positions before the first drift: step 0 updates again.)
+  if (dirty_ || (step % settings_.update_every == 0 && (step != last_update_step_ || last_update_in_setup_)))
+    update(sim);
   if (!settings_.enabled) return;
   auto& p = sim.particles();
   const auto f = p.f;
@@ -203,6 +205,7 @@ void MembraneStage::refresh(Simulation& sim) {
 void MembraneStage::update(Simulation& sim) {
   dirty_ = false;
   last_update_step_ = sim.current_step();
+  last_update_in_setup_ = !sim.is_set_up();
   ++updates_;
   auto& p = sim.particles();
   const int nl = p.n_local, nt = p.n_total();

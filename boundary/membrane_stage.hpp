@@ -100,6 +100,7 @@ class MembraneStage final : public Stage {
   bool dirty_ = true;
   bool idle_ = false;  // every pressure is zero: nothing tessellated
   long last_update_step_ = 0;
+  bool last_update_in_setup_ = false;
   std::array<bool, 3> active_at_update_{false, false, false};
   double phase_time0_ = 0;
   long phase_step0_ = 0;

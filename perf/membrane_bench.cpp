@@ -175,22 +175,24 @@ void sweep(int n, int steps, const std::string& list) {
   std::stringstream ss(list);
   for (std::string item; std::getline(ss, item, ',');) ks.push_back(std::atoi(item.c_str()));
   std::printf("update_every,grains,steps,seconds_per_step,rms_rel_force_error,max_rel_force_error,"
-              "final_force,final_force_rel_to_k1\n");
+              "final_force,final_force_rel_to_k1,cpu_seconds_per_step\n");
   double final_k1 = 0;
   for (int k : ks) {
     real L = 0;
     const real a = 0.2;
     const GrainSet g = fcc_block(n, a, 0.8, 0.95, 2, &L);  // gaps: the block compacts
     // Timing run (no shadow).
-    double sec = 0;
+    double sec = 0, cpu_sec = 0;
     {
       Built b = build(g, L, a, k, true, false);
       b.sim->setup();
       Kokkos::fence();
       Kokkos::Timer t;
+      const std::clock_t c0 = std::clock();
       b.sim->run(steps);
       Kokkos::fence();
       sec = t.seconds() / steps;
+      cpu_sec = double(std::clock() - c0) / CLOCKS_PER_SEC / steps;
     }
     // Error run: a shadow stage retessellates every step without applying anything.
     Built b = build(g, L, a, k, true, true);
@@ -207,8 +209,8 @@ void sweep(int n, int steps, const std::string& list) {
       last = stale;
     }
     if (k == ks.front()) final_k1 = last;
-    std::printf("%d,%zu,%d,%.6g,%.4e,%.4e,%.8g,%.4e\n", k, g.size(), steps, sec, std::sqrt(se / steps), mx, last,
-                last / final_k1 - 1);
+    std::printf("%d,%zu,%d,%.6g,%.4e,%.4e,%.8g,%.4e,%.6g\n", k, g.size(), steps, sec, std::sqrt(se / steps), mx,
+                last, last / final_k1 - 1, cpu_sec);
     std::fflush(stdout);
   }
 }

@@ -21,7 +21,8 @@ def main():
     k = [int(r["update_every"]) for r in rows]
     rms = [float(r["rms_rel_force_error"]) for r in rows]
     mx = [float(r["max_rel_force_error"]) for r in rows]
-    t = [float(r["seconds_per_step"]) * 1e3 for r in rows]
+    key = "cpu_seconds_per_step" if rows and "cpu_seconds_per_step" in rows[0] else "seconds_per_step"
+    t = [float(r[key]) * 1e3 for r in rows]
     fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.6))
     a.loglog(k, [max(v, 1e-12) for v in rms], "o-", label="rms over the run")
     a.loglog(k, [max(v, 1e-12) for v in mx], "s--", label="max over the run")
@@ -31,7 +32,7 @@ def main():
     a.legend()
     b.semilogx(k, t, "o-")
     b.set_xlabel("update_every")
-    b.set_ylabel("ms per step")
+    b.set_ylabel("CPU ms per step (1 thread)" if key.startswith("cpu") else "ms per step")
     b.grid(True, which="both", alpha=0.3)
     n = rows[0]["grains"] if rows else "?"
     fig.suptitle(f"membrane update_every sweep ({n} grains, loose block compacting at 100 kPa)")

@@ -14,7 +14,10 @@
 #include <vector>
 
 #include "boundary/membrane_stage.hpp"
+#include "core/error.hpp"
 #include "core/simulation.hpp"
+#include "io/build_simulation.hpp"
+#include "io/scene_reader.hpp"
 
 using namespace kdem;
 
@@ -238,9 +241,10 @@ TEST_CASE("update_every reuses the face areas; reach limits the participants") {
   MembraneRun r = make_run(g, s);
   const long u0 = r.membrane->updates();
   r.sim->run(4);
-  CHECK(r.membrane->updates() == u0);  // steps 0..3 reuse the update of setup (step 0)
-  r.sim->run(2);
+  // Step 0 updates (setup's forces were before the first drift); steps 1..3 reuse it.
   CHECK(r.membrane->updates() == u0 + 1);
+  r.sim->run(2);  // steps 4 and 5: the next update at step 5
+  CHECK(r.membrane->updates() == u0 + 2);
 
   // A reach of about two grain layers gives the same boundary as every grain taking part.
   MembraneSettings s2 = uniform(10e3);
@@ -251,4 +255,77 @@ TEST_CASE("update_every reuses the face areas; reach limits the participants") {
   for (int side = 0; side < 6; ++side)
     CHECK(std::abs(r2.membrane->side_force(side) - r3.membrane->side_force(side)) <=
           1e-9 * std::abs(r3.membrane->side_force(side)));
+}
+
+TEST_CASE("[membrane] scene section: parsed, built as a stage, errors name file:line and key") {
+  const std::string base = R"(
+[run]
+dt = 1e-5
+steps = 2
+[domain]
+box = [[-1.0, 2.0], [-1.0, 2.0], [-1.0, 2.0]]
+[[material]]
+name = "m"
+density = 2500.0
+youngs_modulus = 1e9
+poisson_ratio = 0.25
+friction = 0.5
+[contact]
+law = "hooke"
+kn = 1e5
+kt = 2e4
+[grains]
+material = "m"
+[grains.generate]
+count = 27
+radius = 0.05
+region = [[0.0, 0.6], [0.0, 0.6], [0.0, 0.6]]
+method = "lattice"
+spacing = 0.2
+)";
+  const Scene s = read_scene_text(base + R"TOML(
+[membrane]
+container = [[0.0, 0.6], [0.0, 0.6], [0.0, 0.6]]
+pressure = [1e3, "2e3 * (1 + time)", "none"]
+reach = 0.25
+update_every = 3
+)TOML",
+                                  "mem.toml");
+  REQUIRE(s.membrane.has_value());
+  const MembraneSettings& m = *s.membrane;
+  CHECK(!m.container_auto);
+  CHECK(m.hi[2] == 0.6);
+  CHECK(m.pressure[0].kind == MembranePressure::Kind::value);
+  CHECK(m.pressure[0].value == 1e3);
+  CHECK(m.pressure[1].kind == MembranePressure::Kind::expression);
+  CHECK(m.pressure[2].kind == MembranePressure::Kind::none);
+  CHECK(m.reach[1] == 0.25);
+  CHECK(m.update_every == 3);
+  auto sim = build_simulation(s);
+  auto* stage = sim->find_stage<MembraneStage>();
+  REQUIRE(stage != nullptr);
+  sim->run(2);
+  CHECK(stage->pressure(1) > 2e3);  // the expression of time
+  CHECK(stage->side_force(1) > 0);
+  CHECK(stage->side_force(4) == 0);
+
+  // No [membrane]: no stage.
+  CHECK(build_simulation(read_scene_text(base, "plain.toml"))->find_stage<MembraneStage>() == nullptr);
+
+  // Errors name the file, line and key.
+  auto error_of = [&](const std::string& extra) {
+    try {
+      read_scene_text(base + extra, "bad.toml");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string e1 = error_of("[membrane]\ncontainer = \"auto\"\npressure = [1.0, 2.0]\n");
+  CHECK(e1.find("bad.toml:") == 0);
+  CHECK(e1.find("membrane.pressure") != std::string::npos);
+  const std::string e2 = error_of("[membrane]\ncontainer = \"auto\"\npressure = [1.0, 2.0, 3.0]\nupdate = 2\n");
+  CHECK(e2.find("membrane.update") != std::string::npos);
+  const std::string e3 = error_of("[membrane]\npressure = [1.0, 2.0, 3.0]\n");
+  CHECK(e3.find("membrane.container") != std::string::npos);
 }
