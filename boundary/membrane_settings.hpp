@@ -27,7 +27,9 @@ struct MembraneSettings {
   // seed's distx/y/z); infinity = every grain.
   std::array<real, 3> reach{std::numeric_limits<real>::infinity(), std::numeric_limits<real>::infinity(),
                             std::numeric_limits<real>::infinity()};
-  int update_every = 1;  // tessellate every k steps; the last face areas x current pressure in between
+  // Tessellate every k steps (the last face areas x the current pressure in between). Default 10:
+  // < 1 % force error in a fast-compacting sample (docs/performance.md, update_every sweep).
+  int update_every = 10;
   bool enabled = true;   // false: built but inactive until a phase enables it
   std::string where;     // "file:line:col: membrane" for messages
 };

@@ -9,7 +9,7 @@
 //   pressure = [100e3, 100e3, "none"]   # Pa per axis: number, "none", or an expression of
 //                                       # time, step, dt, phase_time, phase_step
 //   reach = [1.0e-3, 1.0e-3, 1.0e-3]    # optional (default: every grain takes part)
-//   update_every = 1                    # optional
+//   update_every = 10                   # optional (default 10; 1 = every step)
 //   enabled = true                      # optional (false: off until a phase turns it on)
 // Errors: InputError "FILE:LINE:COL: membrane.key: ...".
 #include <cmath>

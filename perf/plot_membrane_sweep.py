@@ -24,8 +24,12 @@ def main():
     key = "cpu_seconds_per_step" if rows and "cpu_seconds_per_step" in rows[0] else "seconds_per_step"
     t = [float(r[key]) * 1e3 for r in rows]
     fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.6))
-    a.loglog(k, [max(v, 1e-12) for v in rms], "o-", label="rms over the run")
-    a.loglog(k, [max(v, 1e-12) for v in mx], "s--", label="max over the run")
+    # update_every = 1 is exact (error 0): log axes show k > 1 only.
+    pos = [i for i in range(len(k)) if rms[i] > 0]
+    a.loglog([k[i] for i in pos], [rms[i] for i in pos], "o-", label="rms over the run")
+    a.loglog([k[i] for i in pos], [mx[i] for i in pos], "s--", label="max over the run")
+    if len(pos) < len(k):
+        a.set_title("update_every = 1: exact (0)", fontsize=9)
     a.set_xlabel("update_every")
     a.set_ylabel("relative error of the confining force")
     a.grid(True, which="both", alpha=0.3)
