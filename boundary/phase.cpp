@@ -29,12 +29,7 @@ PhaseRunner::~PhaseRunner() = default;
 
 std::string PhaseRunner::current_name() const { return running_ ? phases_[current_].name : std::string(); }
 
-void PhaseRunner::begin(std::size_t k) {
-  const PhaseSpec& p = phases_[k];
-  PhaseRecord rec;
-  rec.name = p.name;
-  rec.start_step = sim_.current_step();
-  rec.start_time = sim_.time();
+void PhaseRunner::apply_settings(const PhaseSpec& p) {
   if (p.gravity) sim_.domain().settings().gravity = *p.gravity;
   if (p.dt) {
     if (!(*p.dt > 0)) throw InputError(p.where + ".dt: must be positive");
@@ -50,13 +45,21 @@ void PhaseRunner::begin(std::size_t k) {
       sim_.add_stage(std::move(s));
     }
   }
+  for (const auto& wc : p.walls)
+    if (wc.set_motion) walls_->set_motion(walls_->find(wc.wall), wc.motion, wc.where);
+}
+
+void PhaseRunner::begin(std::size_t k) {
+  const PhaseSpec& p = phases_[k];
+  PhaseRecord rec;
+  rec.name = p.name;
+  rec.start_step = sim_.current_step();
+  rec.start_time = sim_.time();
   // Grains first, then walls: a lid lowered onto a flattened sample must not meet removed grains.
   if (p.remove_grains) rec.grains_removed = remove_grains_in_box(sim_, p.remove_lo, p.remove_hi);
-  for (const auto& wc : p.walls) {
-    const int k = walls_->find(wc.wall);
-    if (wc.position) walls_->set_position(k, *wc.position);
-    if (wc.set_motion) walls_->set_motion(k, wc.motion, wc.where);
-  }
+  for (const auto& wc : p.walls)
+    if (wc.position) walls_->set_position(walls_->find(wc.wall), *wc.position);
+  apply_settings(p);
   if (walls_) {
     if (p.reset_strain) walls_->reset_strain_reference();
     walls_->start_phase(sim_);
@@ -99,6 +102,46 @@ bool PhaseRunner::after_step() {
   rec.reason = reason;
   running_ = false;
   return true;
+}
+
+void PhaseRunner::save_state(StateWriter& w) const {
+  w.attribute("next", static_cast<std::int64_t>(next_));
+  w.attribute("running", static_cast<std::int64_t>(running_));
+  w.attribute("current", static_cast<std::int64_t>(current_));
+  w.attribute("phase_start_step", static_cast<std::int64_t>(phase_start_step_));
+  std::vector<std::int64_t> ints;
+  std::vector<double> reals;
+  for (const auto& r : records_) {
+    ints.insert(ints.end(), {r.start_step, r.end_step, r.grains_removed, r.reason == "until" ? 2 : (r.reason.empty() ? 0 : 1)});
+    reals.insert(reals.end(), {r.start_time, r.end_time});
+  }
+  w.write("records_int", ints);
+  w.write("records_real", reals);
+}
+
+void PhaseRunner::load_state(StateReader& r) {
+  next_ = static_cast<std::size_t>(r.attribute_int("next"));
+  running_ = r.attribute_int("running") != 0;
+  current_ = static_cast<std::size_t>(r.attribute_int("current"));
+  phase_start_step_ = static_cast<long>(r.attribute_int("phase_start_step"));
+  if (next_ > phases_.size() || (running_ && current_ >= phases_.size()))
+    throw InputError("checkpoint: it was written in phase " + std::to_string(current_) + ", the scene has " +
+                     std::to_string(phases_.size()) + " phases");
+  const auto ints = r.read_ints("records_int");
+  const auto reals = r.read_doubles("records_real");
+  records_.clear();
+  for (std::size_t k = 0; 4 * k + 3 < ints.size() && k < phases_.size(); ++k) {
+    PhaseRecord rec;
+    rec.name = phases_[k].name;
+    rec.start_step = ints[4 * k];
+    rec.end_step = ints[4 * k + 1];
+    rec.grains_removed = static_cast<int>(ints[4 * k + 2]);
+    rec.reason = ints[4 * k + 3] == 2 ? "until" : (ints[4 * k + 3] == 1 ? "steps" : "");
+    rec.start_time = reals.at(2 * k);
+    rec.end_time = reals.at(2 * k + 1);
+    records_.push_back(rec);
+  }
+  for (std::size_t k = 0; k < next_; ++k) apply_settings(phases_[k]);
 }
 
 }  // namespace kdem

@@ -10,6 +10,7 @@
 #include "boundary/expression.hpp"
 #include "boundary/wall.hpp"
 #include "contact/contact_settings.hpp"
+#include "core/state_io.hpp"
 #include "core/vec3.hpp"
 
 namespace kdem {
@@ -49,7 +50,7 @@ struct PhaseRecord {
   std::string reason;  // "steps" or "until"
 };
 
-class PhaseRunner {
+class PhaseRunner : public Checkpointable {
  public:
   // walls may be null when the scene has no walls (a phase that names a wall is then an error).
   // Validates every phase now (wall names, until expressions against the thermo columns).
@@ -66,8 +67,16 @@ class PhaseRunner {
   // Name of the running phase ("" when none).
   std::string current_name() const;
 
+  // Checkpoints: which phase runs since which step, and the records so far. load_state
+  // re-applies the wall motions, gravity, dt and damping of every phase begun so far (not the
+  // grain removals or wall positions: the checkpoint holds the grains and the walls); call it
+  // after Simulation::setup and before the wall stage's load_state.
+  void save_state(StateWriter& w) const override;
+  void load_state(StateReader& r) override;
+
  private:
   void begin(std::size_t k);
+  void apply_settings(const PhaseSpec& p);
   bool condition_holds();
 
   Simulation& sim_;

@@ -359,4 +359,56 @@ void WallStageBase::thermo_values(Simulation& sim, ThermoValues& row) {
   }
 }
 
+void WallStageBase::save_state(StateWriter& out) const {
+  std::vector<double> d;
+  std::vector<std::int64_t> n;
+  for (const auto& w : walls_) {
+    for (double v : {w.position, w.velocity.x, w.velocity.y, w.velocity.z, w.force.x, w.force.y, w.force.z,
+                     w.stiffness, w.target, w.target_prev})
+      d.push_back(v);
+    for (std::int64_t v : {std::int64_t(w.contacts), std::int64_t(w.has_target_prev), std::int64_t(w.warned_overshoot),
+                           std::int64_t(w.warned_unstable), std::int64_t(w.spec.motion.mode)})
+      n.push_back(v);
+  }
+  out.write("walls_real", d);
+  out.write("walls_int", n);
+  out.attribute("wall_count", static_cast<std::int64_t>(walls_.size()));
+  out.attribute("volume0", volume0_);
+  out.attribute("phase_time0", phase_time0_);
+  out.attribute("phase_step0", static_cast<std::int64_t>(phase_step0_));
+  out.attribute("motion_ready", static_cast<std::int64_t>(motion_ready_));
+}
+
+void WallStageBase::load_state(StateReader& in) {
+  if (in.attribute_int("wall_count") != static_cast<std::int64_t>(walls_.size()))
+    throw InputError("checkpoint: it holds " + std::to_string(in.attribute_int("wall_count")) +
+                     " walls, the scene defines " + std::to_string(walls_.size()));
+  const auto d = in.read_doubles("walls_real");
+  const auto n = in.read_ints("walls_int");
+  if (d.size() != 10 * walls_.size() || n.size() != 5 * walls_.size())
+    throw InputError("checkpoint: wall state has the wrong size (incompatible kdem version)");
+  for (std::size_t k = 0; k < walls_.size(); ++k) {
+    State& w = walls_[k];
+    const double* a = d.data() + 10 * k;
+    const std::int64_t* b = n.data() + 5 * k;
+    if (b[4] != static_cast<std::int64_t>(w.spec.motion.mode))
+      throw InputError("checkpoint: wall " + w.spec.name +
+                       " was in another motion mode when the checkpoint was written (restore the phases first)");
+    w.position = a[0];
+    w.velocity = Vec3{a[1], a[2], a[3]};
+    w.force = Vec3{a[4], a[5], a[6]};
+    w.stiffness = a[7];
+    w.target = a[8];
+    w.target_prev = a[9];
+    w.contacts = static_cast<int>(b[0]);
+    w.has_target_prev = b[1] != 0;
+    w.warned_overshoot = b[2] != 0;
+    w.warned_unstable = b[3] != 0;
+  }
+  volume0_ = in.attribute_double("volume0");
+  phase_time0_ = in.attribute_double("phase_time0");
+  phase_step0_ = static_cast<long>(in.attribute_int("phase_step0"));
+  motion_ready_ = in.attribute_int("motion_ready") != 0;
+}
+
 }  // namespace kdem

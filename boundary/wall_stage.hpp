@@ -30,6 +30,7 @@
 #include "contact/contact_geometry.hpp"
 #include "core/simulation.hpp"
 #include "core/stage.hpp"
+#include "core/state_io.hpp"
 
 namespace kdem {
 
@@ -89,6 +90,12 @@ class WallStageBase : public Stage {
   void end_step(Simulation& sim) override;
   std::vector<std::string> thermo_columns() const override;
   void thermo_values(Simulation& sim, ThermoValues& row) override;
+  // Checkpoints: positions, velocities, last reduced forces/stiffnesses, servo targets and the
+  // feed-forward memory, warning flags, V0 and the phase clock (replicated state). The walls'
+  // motions are the scene's, changed by phases: PhaseRunner::load_state re-applies them, and
+  // must run BEFORE this load_state (which then restores the exact velocities).
+  void save_state(StateWriter& w) const override;
+  void load_state(StateReader& r) override;
 
   // The variables servo expressions see (docs/scenes.md): time, step, dt, phase_time,
   // phase_step, mean_wall_stress, volumetric_strain and per wall W: W_position (W_pos),
@@ -233,7 +240,7 @@ class WallStage final : public WallStageBase {
     kernel.params = params_;
     for (int k = 0; k < wall_count(); ++k) kernel.walls[k] = geoms[k];
     kernel.n_walls = wall_count();
-    kernel.dt = sim.dt();
+    kernel.dt = sim.increment_dt();
     Kokkos::View<double*, HostSpace> result("kdem::boundary::wall_sums", kernel.value_count);
     const std::string label = std::string("kdem::boundary::walls_") + Law::name;
     Kokkos::parallel_reduce(label, Kokkos::RangePolicy<ExecSpace>(0, p.n_local), kernel, result);

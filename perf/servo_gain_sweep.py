@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Servo gain sweep (issue 4): run scenes/walls/gain_sweep.toml with gain = "auto" and with fixed
-gains G chosen as K G dt = x for several x (K = the walls' normal stiffness sum measured in the
+gains G (speed cap 1 m/s) chosen as K G dt = x for several x (K = the walls' normal stiffness sum measured in the
 auto run), and show tracking error and oscillation against K G dt. Instability is predicted at
 K G dt = 2 (PHYSICS.md: e <- (1 - K G dt) e), overshoot above 1, lag below.
 
@@ -27,7 +27,9 @@ SCENE = os.path.join(HERE, "..", "scenes", "walls", "gain_sweep.toml")
 def run(kdem, out, gain=None):
     cmd = [kdem, "run", SCENE, "--out", out, "--quiet"]
     if gain is not None:
-        cmd += ["--set", f"phase[1].wall[0].servo.gain={gain!r}"]
+        # A fixed gain gets a generous speed cap: with the scene's 0.05 m/s an unstable loop only
+        # reaches a bang-bang limit cycle of +-K max_speed dt (~2 % here), which hides the bound.
+        cmd += ["--set", f"phase[1].wall[0].servo.gain={gain!r}", "--set", "phase[1].wall[0].servo.max_speed=1.0"]
     r = subprocess.run(cmd, capture_output=True, text=True)
     if r.returncode not in (0, 3):
         sys.exit(f"{' '.join(cmd)} failed ({r.returncode}):\n{r.stderr}")
@@ -89,7 +91,7 @@ def main():
     rr = [r for r in auto_rows if r["time"] >= t_ramp]
     ax[0].plot([r["time"] - t_ramp for r in rr], [(2e3 + 200e3 * (r["time"] - t_ramp)) / 1e3 for r in rr], "k--",
                lw=0.8, label="target 2 kPa + 200 kPa/s")
-    ax[0].set_ylim(0, 30)
+    ax[0].set_ylim(0, 35)
     ax[0].set_xlabel("time in the ramp (s)")
     ax[0].set_ylabel("top wall stress (kPa)")
     ax[0].set_title("stress control: good and bad gains")

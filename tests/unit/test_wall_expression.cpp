@@ -9,6 +9,9 @@
 #include "boundary/grain_removal.hpp"
 #include "boundary/phase.hpp"
 #include "core/error.hpp"
+#include "core/state_io.hpp"
+
+#include <map>
 
 using namespace kdem;
 using namespace kdem::walltest;
@@ -168,4 +171,79 @@ TEST_CASE("phases run in order, end after their steps or when until holds, and c
   wrong[0].where = "scene.toml:3:1: phase[0]";
   wrong[0].until = "kinetic_enrgy < 1";
   CHECK_THROWS_WITH(PhaseRunner(*ws.sim, ws.walls, wrong), ContainsSubstring("phase[0].until"));
+}
+
+namespace {
+// In-memory checkpoint storage (the HDF5 one lives in io/checkpoint).
+struct MemoryState : StateWriter, StateReader {
+  std::map<std::string, std::vector<double>> d;
+  std::map<std::string, std::vector<std::int64_t>> n;
+  std::map<std::string, std::string> s;
+  void write(const std::string& k, const std::vector<double>& v) override { d[k] = v; }
+  void write(const std::string& k, const std::vector<std::int64_t>& v) override { n[k] = v; }
+  void attribute(const std::string& k, double v) override { d[k] = {v}; }
+  void attribute(const std::string& k, std::int64_t v) override { n[k] = {v}; }
+  void attribute(const std::string& k, const std::string& v) override { s[k] = v; }
+  bool has(const std::string& k) const override { return d.count(k) || n.count(k) || s.count(k); }
+  std::vector<double> read_doubles(const std::string& k) const override { return d.at(k); }
+  std::vector<std::int64_t> read_ints(const std::string& k) const override { return n.at(k); }
+  double attribute_double(const std::string& k) const override { return d.at(k).at(0); }
+  std::int64_t attribute_int(const std::string& k) const override { return n.at(k).at(0); }
+  std::string attribute_string(const std::string& k) const override { return s.at(k); }
+};
+}  // namespace
+
+TEST_CASE("wall stage and phase runner state round-trips through save_state / load_state", "[unit][walls]") {
+  MaterialList mats = {material("glass", 70e9, 0.25, 2500, 0.3)};
+  ContactSettings c;
+  c.law = ContactLawKind::hooke;
+  c.kn = 1e4;
+  DomainSettings dom;
+  dom.lo = {0, 0, 0};
+  dom.hi = {0.01, 0.01, 0.02};
+  auto make = [&] {
+    auto ws = make_wall_sim(dom, 1e-6, lattice(2, 2e-3, 9e-4, 0, 1, 1e-4), c, mats, box_walls(dom.lo, dom.hi));
+    return ws;
+  };
+  std::vector<PhaseSpec> phases(2);
+  phases[0].steps = 30;
+  phases[1].steps = 1000;
+  phases[1].reset_strain = true;
+  WallChange wc;
+  wc.wall = "zhi";
+  wc.motion.mode = WallMode::servo;
+  wc.motion.servo.force = "0.5 + 10 * phase_time";
+  wc.motion.servo.max_speed = 0.1;
+  wc.motion.servo.feed_forward = true;
+  phases[1].walls = {wc};
+  auto a = make();
+  PhaseRunner ra(*a.sim, a.walls, phases);
+  for (int s = 0; s < 80 && ra.before_step(); ++s) {
+    a.sim->step();
+    ra.after_step();
+  }
+  MemoryState walls_state, phase_state;
+  a.walls->save_state(walls_state);
+  ra.save_state(phase_state);
+
+  auto b = make();
+  b.sim->setup();
+  PhaseRunner rb(*b.sim, b.walls, phases);
+  rb.load_state(phase_state);  // re-applies the motions of the phases begun so far
+  b.walls->load_state(walls_state);
+  CHECK(rb.current_name() == ra.current_name());
+  REQUIRE(rb.records().size() == 2);
+  CHECK(rb.records()[0].end_step == 30);
+  for (int k = 0; k < 6; ++k) {
+    CHECK(b.walls->position(k) == a.walls->position(k));
+    CHECK(b.walls->velocity(k).z == a.walls->velocity(k).z);
+    CHECK(b.walls->normal_force(k) == a.walls->normal_force(k));
+    CHECK(b.walls->target(k) == a.walls->target(k));
+    CHECK(b.walls->spec(k).motion.mode == a.walls->spec(k).motion.mode);
+  }
+  CHECK(b.walls->volumetric_strain() == a.walls->volumetric_strain());
+  CHECK(a.walls->spec(5).motion.mode == WallMode::servo);
+  // A scene with another number of walls is refused.
+  auto other = make_wall_stage(c, mats, {wall("floor", 2, WallSide::lo, 0.0)});
+  CHECK_THROWS_AS(other->load_state(walls_state), InputError);
 }
