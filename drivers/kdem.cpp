@@ -218,7 +218,16 @@ int cmd_check(const Options& o, Scene& scene) {
   BuildReport rep;
   auto sim = build_simulation(scene, &rep);
   sim->setup();  // ghosts, neighbour list, first forces: what the run allocates
+  // [[phase]] until expressions are checked against the thermo columns here, as by kdem run.
+  const PhaseRunner phases(*sim, sim->find_stage<WallStageBase>(), scene.phases);
   print_scene_figures(std::cout, scene, rep);
+  if (!phases.empty()) {
+    std::cout << "phases:              ";
+    for (std::size_t k = 0; k < scene.phases.size(); ++k)
+      std::cout << (k ? ", " : "") << scene.phases[k].name << " (<= " << scene.phases[k].steps << " steps"
+                << (scene.phases[k].until.empty() ? "" : ", until " + scene.phases[k].until) << ")";
+    std::cout << "\n";
+  }
   std::cout << "stages:              " << stage_list(*sim) << "\n";
   std::cout << "neighbour skin:       " << format_double(sim->skin()) << " m, interaction width "
             << format_double(sim->interaction_width()) << " m\n";
