@@ -79,7 +79,11 @@ void Simulation::setup(bool compute_initial_forces) {
   skin_ = run_.skin > 0 ? run_.skin : (n_all > 0 ? 0.2 * rsum / static_cast<double>(n_all) : 0.0);
   domain_.check_width(interaction_width());
   rebuild();
-  if (compute_initial_forces) compute_forces();
+  if (compute_initial_forces) {
+    in_setup_forces_ = true;
+    compute_forces();
+    in_setup_forces_ = false;
+  }
   set_up_ = true;
 }
 

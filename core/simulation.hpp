@@ -85,6 +85,10 @@ class Simulation {
   void set_step_and_time(long s, double t) { step_ = s; time_ = t; }
   long rebuild_count() const { return rebuilds_; }
   real dt() const { return run_.dt; }
+  // Time increment for incremental pair state (shear displacement or force, bond increments)
+  // in the force computation under way: dt in a step, 0 for the set-up forces at t = 0, which
+  // see the state as given (LAMMPS' setup does the same).
+  real increment_dt() const { return in_setup_forces_ ? real(0) : run_.dt; }
 
   // Distances derived at setup: largest radius, skin, bin/ghost width.
   real max_radius() const { return max_radius_; }
@@ -120,6 +124,7 @@ class Simulation {
   double time_ = 0.0;
   long rebuilds_ = 0;
   bool set_up_ = false;
+  bool in_setup_forces_ = false;
   bool rebuild_requested_ = false;
   real max_radius_ = 0;
   real skin_ = 0;

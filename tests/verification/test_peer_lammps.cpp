@@ -9,10 +9,9 @@
 // tolerance.
 //
 // Grains that overlap when the run starts: LAMMPS computes the setup forces without advancing
-// the shear history (shearupdate = 0); kdem's Simulation::setup() currently calls the laws with
-// the full dt, so the history gets one extra v_t dt and the results differ by ~4e-4 (|dv|
-// 2e-4 m/s). That case is kept as [!mayfail] until setup freezes the history (e.g. calls the
-// laws with dt = 0, which is exactly shearupdate = 0 for every kdem law).
+// the shear history (shearupdate = 0); kdem's Simulation::setup() calls the laws with an
+// increment of 0 (Simulation::increment_dt), which is the same for every kdem law. (Before
+// that fix the history got one extra v_t dt and the results differed by ~4e-4.)
 #include <catch2/catch_approx.hpp>
 #include <catch2/catch_test_macros.hpp>
 
@@ -122,7 +121,7 @@ TEST_CASE("peer LAMMPS: gran/hertz/history two-grain oblique collision with spin
 }
 
 TEST_CASE("peer LAMMPS: gran/hooke/history, grains overlapped at the start (setup history)",
-          "[verification][peer][hooke][!mayfail]") {
+          "[verification][peer][hooke]") {
   ContactSettings c;
   c.law = ContactLawKind::hooke;
   c.kn = 1.0e5;
