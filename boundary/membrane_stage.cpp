@@ -105,9 +105,20 @@ void MembraneStage::evaluate_pressures(const Simulation& sim) {
   vars_.set("dt", sim.dt());
   vars_.set("phase_time", sim.time() - phase_time0_);
   vars_.set("phase_step", static_cast<double>(sim.current_step() - phase_step0_));
-  // The walls' variables (their phase_time/phase_step follow the phases).
-  if (const auto* walls = sim.find_stage<WallStageBase>())
+  // The walls' variables (their phase_time/phase_step follow the phases). The wall stage
+  // refreshes its variables only while a servo runs, so the current wall state is read here.
+  if (const auto* walls = sim.find_stage<WallStageBase>()) {
     for (const auto& kv : walls->variables().values()) vars_.set(kv.first, kv.second);
+    for (int k = 0; k < walls->wall_count(); ++k) {
+      const std::string& n = walls->spec(k).name;
+      vars_.set(n + "_position", walls->position(k));
+      vars_.set(n + "_pos", walls->position(k));
+      vars_.set(n + "_force", walls->normal_force(k));
+      vars_.set(n + "_stress", walls->stress(k));
+      vars_.set(n + "_contacts", walls->contacts(k));
+    }
+    vars_.set("mean_wall_stress", walls->mean_stress());
+  }
   for (int d = 0; d < 3; ++d) {
     const MembranePressure& p = settings_.pressure[d];
     if (!settings_.enabled || p.kind == MembranePressure::Kind::none)
