@@ -18,6 +18,13 @@ else()
   message(STATUS "Voro++ not found: test_laguerre_voro (Laguerre cells vs Voro++) is not built")
 endif()
 kdem_add_test(test_membrane_pressure SOURCES test_membrane_pressure.cpp LABELS membrane)
+# kdem voronoi on the example grain file: the cells fill the container (membrane engineer).
+add_test(NAME kdem_voronoi_cli
+  COMMAND kdem voronoi ${PROJECT_SOURCE_DIR}/scenes/examples/grains.csv
+          --out ${CMAKE_CURRENT_BINARY_DIR}/voronoi_cells.csv --threads 1)
+set_tests_properties(kdem_voronoi_cli PROPERTIES LABELS "verification;membrane;cli" TIMEOUT 60
+  PASS_REGULAR_EXPRESSION "cell volumes sum to (1 |0\\.99999999999|1\\.0000000000)[^,]*, 0 empty cells"
+  ENVIRONMENT "OMP_NUM_THREADS=1;OMP_PROC_BIND=false")
 # Parallel bonds (bonded-materials engineer)
 kdem_add_test(test_parallel_bond SOURCES test_parallel_bond.cpp LABELS bond)
 kdem_add_test(test_peer_lammps SOURCES test_peer_lammps.cpp LABELS contact peer)
