@@ -133,13 +133,35 @@ void BondBook::bonds_on_rebuild(Simulation& sim) {
   check_lost(sim, old_values, old_keys, n_old);
   if (pending_install_) {
     pending_install_ = false;
-    install_bonds(sim, pending_gap_, pending_mask_);
+    if (!pending_at_start_ || sim.current_step() == 0) install_bonds(sim, pending_gap_, pending_mask_);
   }
   ensure_event_capacity();
 }
 
+void BondBook::install_at_start(real gap, std::uint32_t group_mask) {
+  install_at_next_rebuild(gap, group_mask);
+  pending_at_start_ = true;
+}
+
+void BondBook::bond_save_state(StateWriter& w) const {
+  w.attribute("bonds_installed", counts_.installed);
+  w.attribute("bonds_removed", counts_.removed);
+  for (int m = 1; m < bond_mode_count; ++m) w.attribute(std::string("bonds_broken_") + bond_mode_name(m), counts_.broken[m]);
+}
+
+void BondBook::bond_load_state(StateReader& r) {
+  pending_install_ = false;
+  if (r.has("bonds_installed")) counts_.installed = r.attribute_int("bonds_installed");
+  if (r.has("bonds_removed")) counts_.removed = r.attribute_int("bonds_removed");
+  for (int m = 1; m < bond_mode_count; ++m) {
+    const std::string name = std::string("bonds_broken_") + bond_mode_name(m);
+    if (r.has(name)) counts_.broken[m] = r.attribute_int(name);
+  }
+}
+
 void BondBook::install_at_next_rebuild(real gap, std::uint32_t group_mask) {
   pending_install_ = true;
+  pending_at_start_ = false;
   pending_gap_ = gap;
   pending_mask_ = group_mask;
 }

@@ -35,6 +35,7 @@ class BondBook : public BondedStage {
   const BondParams& bond_params() const override { return params_; }
   std::int64_t install_bonds(Simulation& sim, real gap, std::uint32_t group_mask) override;
   void install_at_next_rebuild(real gap, std::uint32_t group_mask) override;
+  void install_at_start(real gap, std::uint32_t group_mask) override;
   void cancel_pending_install() override { pending_install_ = false; }
   BondCounts bond_counts(Simulation& sim) override;
   void publish_events(Simulation& sim) override;
@@ -49,6 +50,10 @@ class BondBook : public BondedStage {
   void bonds_on_rebuild(Simulation& sim);
   BondKernelData kernel_data(const Simulation& sim) const;
   void mark_in_step(bool in_step) { in_step_ = in_step; }
+  // Checkpoints: the counts (installed, broken by mode, removed); the bonds themselves are the
+  // PairState, saved by the checkpoint code.
+  void bond_save_state(StateWriter& w) const;
+  void bond_load_state(StateReader& r);
   std::size_t bond_memory_bytes() const;
   static std::vector<std::string> bond_thermo_columns();
   void bond_thermo_values(Simulation& sim, ThermoValues& row);
@@ -72,6 +77,7 @@ class BondBook : public BondedStage {
   EventSink sink_;
   BondCounts counts_;
   bool pending_install_ = false;
+  bool pending_at_start_ = false;
   real pending_gap_ = 0;
   std::uint32_t pending_mask_ = 0;
   bool in_step_ = false;

@@ -44,8 +44,12 @@ class BondedStage {
   // bonded keep their bond. Collective; returns the number of new bonds over all ranks.
   // gap must be >= -reach (the neighbour list holds pairs up to the reach only).
   virtual std::int64_t install_bonds(Simulation& sim, real gap, std::uint32_t group_mask) = 0;
-  // The same at the next neighbour rebuild (setup's first one, for install = "start").
+  // The same at the next neighbour rebuild (a [[phase]]: call Simulation::request_rebuild() too,
+  // so that the list is current, e.g. after grains were removed).
   virtual void install_at_next_rebuild(real gap, std::uint32_t group_mask) = 0;
+  // install = "start": at setup's first neighbour build, but only when the run starts at step 0
+  // (a restart from a checkpoint gets its bonds, broken ones included, from the checkpoint).
+  virtual void install_at_start(real gap, std::uint32_t group_mask) = 0;
   // Forget a pending installation (restart from a checkpoint that holds the bonds).
   virtual void cancel_pending_install() = 0;
   // Collective: counts over all ranks (intact counted now; broken from the published events).

@@ -78,6 +78,13 @@ class PairStage final : public Stage, public std::conditional_t<Bonded, BondBook
     if constexpr (Bonded) this->mark_in_step(false);
   }
 
+  void save_state(StateWriter& w) const override {
+    if constexpr (Bonded) this->bond_save_state(w);
+  }
+  void load_state(StateReader& r) override {
+    if constexpr (Bonded) this->bond_load_state(r);
+  }
+
   std::size_t memory_bytes() const override {
     std::size_t b = history_.memory_bytes() + (buffer_force_.span() + buffer_torque_.span()) * sizeof(real);
     if constexpr (Bonded) b += this->bond_memory_bytes();
@@ -250,7 +257,7 @@ void PairStage<Law, Bonded>::apply(Simulation& sim) {
   const auto& list = sim.neighbors();
   PairKernel<Law, Bonded> kernel{p.x, p.v, p.w, p.f, p.torque, buffer_force_, buffer_torque_, p.radius, p.mass,
                                  p.material, p.tag, list.offsets, list.neighbors, history_.values, params_,
-                                 coincident_, p.n_local, sim.dt(), {}};
+                                 coincident_, p.n_local, sim.increment_dt(), {}};
   if constexpr (Bonded) kernel.bond = this->kernel_data(sim);
   const std::string label = std::string("kdem::contact::pair_") + Law::name + (Bonded ? "_bonded" : "");
   Kokkos::parallel_for(label, Kokkos::RangePolicy<ExecSpace>(0, p.n_local), kernel);

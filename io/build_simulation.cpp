@@ -135,7 +135,7 @@ std::unique_ptr<Simulation> build_simulation(const Scene& scene, BuildReport* re
         throw InputError(location_of(scene, "bond.install_group") + ": bond.install_group: no [[group]] named \"" +
                          scene.bond->install_group + "\"");
     }
-    if (scene.bond->install == BondInstallAt::start) bonds->install_at_next_rebuild(scene.bond->install_gap, mask);
+    if (scene.bond->install == BondInstallAt::start) bonds->install_at_start(scene.bond->install_gap, mask);
     attach_bond_event_log(*sim, scene.output.dir);
   }
   if (!scene.walls.empty()) {

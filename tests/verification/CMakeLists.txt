@@ -29,3 +29,6 @@ set_tests_properties(kdem_voronoi_cli PROPERTIES LABELS "verification;membrane;c
 kdem_add_test(test_parallel_bond SOURCES test_parallel_bond.cpp LABELS bond)
 kdem_add_test(test_peer_lammps SOURCES test_peer_lammps.cpp LABELS contact peer)
 kdem_add_test(test_bonded_sample SOURCES test_bonded_sample.cpp LABELS bond)
+kdem_add_test(test_bond_scenes SOURCES test_bond_scenes.cpp LABELS bond cli)
+target_compile_definitions(test_bond_scenes PRIVATE "KDEM_EXE=\"$<TARGET_FILE:kdem>\"" "KDEM_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
+add_dependencies(test_bond_scenes kdem)
