@@ -37,6 +37,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "contact/bond_stage.hpp"
 #include "contact/contact_factory.hpp"
 #include "contact/contact_settings.hpp"
 #include "contact/material.hpp"
@@ -165,6 +166,7 @@ struct Options {
   real damping_viscous = 0, damping_local = 0;
   int repeat = 1;
   long shuffle = 0;           // > 0: permute the grain order with this seed (locality study)
+  bool bonded = false;        // bond every contact at setup (parallel bonds, see run_case)
 };
 
 [[noreturn]] void usage(int code) {
@@ -173,7 +175,7 @@ struct Options {
                "                        [--law hooke|hertz-mindlin|hertz-mindlin-undamped|hertz|all]\n"
                "                        [--steps S] [--warm W] [--repeat R] [--large] [--lattice n]\n"
                "                        [--no-breakdown] [--kn K] [--kt K] [--damping-viscous C] [--damping-local A]\n"
-               "                        [--shuffle SEED]\n"
+               "                        [--shuffle SEED] [--bonded]\n"
                "                        [Kokkos options, e.g. --kokkos-threads=2]\n"
                "  --n N        read DIR/dense_N.data (make it with ../shared/peers/make_data.sh DIR)\n"
                "  --data-dir   default $KDEM_PEER_DATA, else ~/.cache/kdem/peers\n"
@@ -225,6 +227,7 @@ Options parse(int argc, char** argv) {
     else if (k == "--large") o.large = true;
     else if (k == "--no-breakdown") o.breakdown = false;
     else if (k == "--shuffle") o.shuffle = static_cast<long>(num(val()));
+    else if (k == "--bonded") o.bonded = true;
     else if (k == "--kn") o.kn = num(val());
     else if (k == "--kt") o.kt = num(val());
     else if (k == "--damping-viscous") o.damping_viscous = num(val());
@@ -463,7 +466,21 @@ std::string run_case(const Grains& g, const std::string& law, const Options& o, 
 
   auto sim = std::make_unique<Simulation>(g.domain, run);
   load_grains(sim->particles(), g.grains, {g.density});
-  sim->add_stage(make_pair_stage(ls.contact, ls.materials));
+  // --bonded (bonded-materials engineer): every touching pair bonded at setup, the bond as stiff
+  // as the Hooke-equivalent contact (kb_n A = (4/3) E* sqrt(R* delta_ref)), strengths so high
+  // that nothing breaks, and a bond reach (sigma_c / kb_n) of half the skin.
+  BondSettings bond;
+  if (o.bonded) {
+    const real E_star = kYoungs / (2 * (1 - kPoisson * kPoisson));
+    const real k_ref = 4.0 / 3.0 * E_star * std::sqrt(0.5 * radius * kHookeDeltaRef);
+    bond.normal_stiffness = k_ref / (M_PI * radius * radius);
+    bond.shear_stiffness = bond.normal_stiffness;
+    bond.tensile_strength = bond.normal_stiffness * 0.5 * kSkin;
+    bond.shear_strength = 1e3 * bond.tensile_strength;
+    bond.install_gap = 0;
+  }
+  sim->add_stage(make_pair_stage(ls.contact, ls.materials, o.bonded ? &bond : nullptr));
+  if (o.bonded) sim->find_stage<BondedStage>()->install_at_next_rebuild(0, 0);
   DampingSettings damp;
   damp.viscous = o.damping_viscous;
   damp.local = o.damping_local;
@@ -501,6 +518,8 @@ std::string run_case(const Grains& g, const std::string& law, const Options& o, 
   const std::size_t mem = sim->memory_bytes();
   const int pairs = sim->neighbors().n_pairs;
   const int ghosts = sim->particles().n_ghost;
+  BondCounts bonds;
+  if (auto* b = sim->find_stage<BondedStage>()) bonds = b->bond_counts(*sim);
 
   // Neighbour build alone, on the final state (the list is rebuilt to the same pairs).
   double build_s = -1;
@@ -518,7 +537,9 @@ std::string run_case(const Grains& g, const std::string& law, const Options& o, 
   const double psps = wall > 0 ? static_cast<double>(n) * steps / wall : 0;
   std::ostringstream js;
   js << "{\"benchmark\":\"kdem_bench_dense\",\"scene\":" << jstr(g.scene) << ",\"source\":" << jstr(g.source)
-     << ",\"law\":" << jstr(law) << ",\"N\":" << n << ",\"stages\":[" << stages << "]"
+     << ",\"law\":" << jstr(law) << ",\"bonded\":" << (o.bonded ? "true" : "false")
+     << ",\"bonds_installed\":" << bonds.installed << ",\"bonds_intact\":" << bonds.intact
+     << ",\"bonds_broken\":" << bonds.broken_total() << ",\"N\":" << n << ",\"stages\":[" << stages << "]"
      << ",\"shuffled\":" << (o.shuffle > 0 ? "true" : "false") << ",\"warm_steps\":" << warm << ",\"steps\":" << steps
      << ",\"repeat\":" << repeat_index << ",\"threads\":" << ExecSpace().concurrency()
      << ",\"backend\":" << jstr(ExecSpace::name()) << ",\"kokkos_version\":" << KOKKOS_VERSION

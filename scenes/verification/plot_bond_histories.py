@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Plot the bond stress histories of the four closed-form two-grain bond scenes.
 
 Run the scenes first (from the repository root):
