@@ -18,6 +18,26 @@ const char* axis_name(int d) { return d == 0 ? "x" : (d == 1 ? "y" : "z"); }
 // Message tags: one range per axis and side, so swaps can never be confused.
 int message_tag(int kind, int axis, int side) { return 1000 * kind + 100 * axis + 10 * side; }
 
+// The box and sub-domain as kernels see them (Kokkos::Array: std::array's operator[] is not
+// callable on a CUDA device).
+struct DeviceBox {
+  Kokkos::Array<real, 3> lo, hi, sub_lo, sub_hi;
+  Kokkos::Array<int, 3> periodic, last_along;  // last_along: this rank ends the box on that axis
+};
+
+DeviceBox device_box(const DomainSettings& s, const Decomposition& dec) {
+  DeviceBox b;
+  for (int d = 0; d < 3; ++d) {
+    b.lo[d] = s.lo[d];
+    b.hi[d] = s.hi[d];
+    b.sub_lo[d] = dec.sub_lo[d];
+    b.sub_hi[d] = dec.sub_hi[d];
+    b.periodic[d] = s.periodic[d] ? 1 : 0;
+    b.last_along[d] = dec.at_global_hi(d) ? 1 : 0;
+  }
+  return b;
+}
+
 }  // namespace
 
 Domain::Domain(const DomainSettings& s, Comm comm)
@@ -46,7 +66,7 @@ void Domain::check_width(real width) const {
 void Domain::keep_owned(Particles& p) const {
   if (!comm_.parallel()) return;
   const auto x = p.x;
-  const DomainSettings s = settings_;
+  const DeviceBox s = device_box(settings_, dec_);
   // Grains given outside a periodic box are first brought into it, so that one rank owns each.
   Kokkos::parallel_for(
       "kdem::core::wrap_initial", Kokkos::RangePolicy<ExecSpace>(0, p.n_local), KOKKOS_LAMBDA(const int i) {
@@ -60,15 +80,14 @@ void Domain::keep_owned(Particles& p) const {
         }
       });
   IntView keep("kdem::domain::keep", p.n_local);
-  const Decomposition dec = dec_;
   Kokkos::parallel_for(
       "kdem::core::keep_owned", Kokkos::RangePolicy<ExecSpace>(0, p.n_local), KOKKOS_LAMBDA(const int i) {
         bool mine = true;
         for (int d = 0; d < 3; ++d) {
           const real xd = x(i, d);
           // The last sub-domain along an axis also owns grains exactly on the box's hi face.
-          const bool below_hi = xd < dec.sub_hi[d] || (dec.coords[d] == dec.dims[d] - 1 && xd <= dec.sub_hi[d]);
-          mine = mine && xd >= dec.sub_lo[d] && below_hi;
+          const bool below_hi = xd < s.sub_hi[d] || (s.last_along[d] && xd <= s.sub_hi[d]);
+          mine = mine && xd >= s.sub_lo[d] && below_hi;
         }
         keep(i) = mine ? 1 : 0;
       });
@@ -79,12 +98,12 @@ void Domain::migrate(Particles& p, const std::vector<PairState*>& pair_states, l
   p.n_ghost = 0;
   const auto x = p.x;
   const int n = p.n_local;
-  const DomainSettings s = settings_;
+  const DeviceBox s = device_box(settings_, dec_);
 
   // 1. Wrap periodic axes held by one rank (several ranks: the move across the seam wraps);
   //    find a grain outside a closed axis.
-  const std::array<bool, 3> wrap_here{s.periodic[0] && dec_.dims[0] == 1, s.periodic[1] && dec_.dims[1] == 1,
-                                      s.periodic[2] && dec_.dims[2] == 1};
+  Kokkos::Array<int, 3> wrap_here;
+  for (int d = 0; d < 3; ++d) wrap_here[d] = settings_.periodic[d] && dec_.dims[d] == 1 ? 1 : 0;
   int first_bad = n;
   Kokkos::parallel_reduce(
       "kdem::core::wrap_and_check", Kokkos::RangePolicy<ExecSpace>(0, n),
@@ -153,7 +172,7 @@ void Domain::migrate(Particles& p, const std::vector<PairState*>& pair_states, l
     const auto xs = p.x;
     const real sub_lo = dec_.sub_lo[d], sub_hi = dec_.sub_hi[d];
     // The last sub-domain of a closed axis keeps grains exactly on the box's hi face.
-    const bool keep_hi_face = dec_.at_global_hi(d) && !s.periodic[d];
+    const bool keep_hi_face = dec_.at_global_hi(d) && !settings_.periodic[d];
     IntView side_of("kdem::domain::side_of", n_now);  // 0 stay, 1 to lo, 2 to hi
     Kokkos::parallel_for(
         "kdem::core::migrate_flag", Kokkos::RangePolicy<ExecSpace>(0, n_now), KOKKOS_LAMBDA(const int i) {
