@@ -51,6 +51,23 @@ struct FaceForceKernel {
   }
 };
 
+// Bit mask of the container sides grain i may be a boundary grain of (a functor, not a lambda,
+// so that kernels can capture it on every backend).
+struct AllowedSides {
+  VecView x;
+  real clo[3], chi[3], reach[3];
+  int act[3];
+  KOKKOS_INLINE_FUNCTION int operator()(const int i) const {
+    int mask = 0;
+    for (int d = 0; d < 3; ++d) {
+      if (!act[d]) continue;
+      if (x(i, d) - clo[d] <= reach[d]) mask |= 1 << (2 * d);
+      if (chi[d] - x(i, d) <= reach[d]) mask |= 1 << (2 * d + 1);
+    }
+    return mask;
+  }
+};
+
 }  // namespace
 
 MembraneStage::MembraneStage(MembraneSettings s) : settings_(std::move(s)) {
@@ -287,15 +304,14 @@ void MembraneStage::update(Simulation& sim) {
     act[d] = active[d] ? 1 : 0;
   }
   // Sides a grain may be a boundary grain of: active axis and within reach of that side.
-  auto allowed_sides = [=] KOKKOS_FUNCTION(const int i) {
-    int mask = 0;
-    for (int d = 0; d < 3; ++d) {
-      if (!act[d]) continue;
-      if (x(i, d) - clo[d] <= reach[d]) mask |= 1 << (2 * d);
-      if (chi[d] - x(i, d) <= reach[d]) mask |= 1 << (2 * d + 1);
-    }
-    return mask;
-  };
+  AllowedSides allowed_sides;
+  allowed_sides.x = x;
+  for (int d = 0; d < 3; ++d) {
+    allowed_sides.clo[d] = clo[d];
+    allowed_sides.chi[d] = chi[d];
+    allowed_sides.reach[d] = reach[d];
+    allowed_sides.act[d] = act[d];
+  }
   ensure(participants_, nt);
   const auto part = participants_;
   int npart = 0;

@@ -84,9 +84,10 @@ class MembraneStage final : public Stage {
   void request_update() { dirty_ = true; }
   // Retessellate now with the current pressures without adding forces (analysis, benchmarks).
   void refresh(Simulation& sim);
+  // The update itself (public: CUDA forbids extended lambdas in private member functions).
+  void update(Simulation& sim);
 
  private:
-  void update(Simulation& sim);
   void evaluate_pressures(const Simulation& sim);
   void compile(const Simulation& sim);
 
