@@ -15,4 +15,7 @@ target_compile_definitions(test_kdem_cli PRIVATE "KDEM_EXE=\"$<TARGET_FILE:kdem>
                                                   "KDEM_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
 add_dependencies(test_kdem_cli kdem)
 kdem_add_test(test_wall_expression SOURCES test_wall_expression.cpp LABELS walls)
+kdem_add_test(test_wall_scene SOURCES test_wall_scene.cpp LABELS walls io cli)
+target_compile_definitions(test_wall_scene PRIVATE "KDEM_EXE=\"$<TARGET_FILE:kdem>\"" "KDEM_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
+add_dependencies(test_wall_scene kdem)
 kdem_add_test(test_guard SOURCES test_guard.cpp)

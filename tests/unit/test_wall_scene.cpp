@@ -1,0 +1,188 @@
+// [[wall]] and [[phase]] in scene files (io/scene_walls.cpp) and the kdem command with walls:
+// parsing, error messages naming file:line and key, and a checkpoint restart in the middle of a
+// servo ramp that reproduces the uninterrupted run's thermo rows exactly.
+#include <catch2/catch_test_macros.hpp>
+#include <catch2/matchers/catch_matchers_string.hpp>
+
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "core/kdem_config.hpp"
+#include "io/scene_reader.hpp"
+
+using namespace kdem;
+using Catch::Matchers::ContainsSubstring;
+namespace fs = std::filesystem;
+
+#ifndef KDEM_EXE
+#error "KDEM_EXE must name the kdem executable"
+#endif
+#ifndef KDEM_SOURCE_DIR
+#error "KDEM_SOURCE_DIR must name the source tree"
+#endif
+
+namespace {
+
+const char* base = R"(
+[run]
+dt = 1e-6
+steps = 10
+[domain]
+box = [[0.0, 0.01], [0.0, 0.01], [0.0, 0.02]]
+[[material]]
+name = "glass"
+density = 2500.0
+youngs_modulus = 7e10
+poisson_ratio = 0.25
+friction = 0.3
+[contact]
+law = "hooke"
+kn = 1e4
+kt = 2e3
+gamma_n = 0.0
+gamma_t = 0.0
+[grains]
+positions = [[0.005, 0.005, 0.005]]
+radii = [0.001]
+)";
+
+Scene read(const std::string& extra) { return read_scene_text(std::string(base) + extra, "test.toml"); }
+
+void fails(const std::string& extra, const std::string& needle) {
+  try {
+    read(extra);
+    FAIL("no error for: " << extra);
+  } catch (const InputError& e) {
+    INFO(e.what());
+    CHECK_THAT(std::string(e.what()), ContainsSubstring(needle));
+  }
+}
+
+}  // namespace
+
+TEST_CASE("scene walls and phases are read into the Scene", "[unit][walls][io]") {
+  const Scene s = read(R"(
+[[wall]]
+name = "zhi"
+axis = "z"
+side = "hi"
+position = 0.02
+servo = { stress = "200e3 * time", area = "1e-4", gain = "auto", alpha = 0.7, max_speed = 0.1, feed_forward = true }
+[[wall]]
+name = "zlo"
+axis = "z"
+side = "lo"
+position = 0.0
+translate = [0.01, 0.0, 0.0]
+[[phase]]
+name = "a"
+steps = 100
+until = "zhi_stress > 1e3"
+check_every = 5
+gravity = [0.0, 0.0, -9.81]
+remove_grains = [[0.0, 0.01], [0.0, 0.01], [0.015, 0.02]]
+[[phase.wall]]
+name = ["zhi", "zlo"]
+fixed = true
+[[phase.wall]]
+name = "zhi"
+position = 0.019
+)");
+  REQUIRE(s.walls.size() == 2);
+  CHECK(s.walls[0].axis == 2);
+  CHECK(s.walls[0].side == WallSide::hi);
+  CHECK(s.walls[0].motion.mode == WallMode::servo);
+  CHECK(s.walls[0].motion.servo.stress == "200e3 * time");
+  CHECK(s.walls[0].motion.servo.alpha == 0.7);
+  CHECK(s.walls[0].motion.servo.feed_forward);
+  CHECK(s.walls[1].motion.mode == WallMode::translate);
+  CHECK(s.walls[1].motion.velocity.x == 0.01);
+  CHECK_THAT(s.walls[0].where, ContainsSubstring("test.toml:"));
+  REQUIRE(s.phases.size() == 1);
+  CHECK(s.phases[0].check_every == 5);
+  CHECK(s.phases[0].remove_grains);
+  CHECK(s.phases[0].remove_lo[2] == 0.015);
+  REQUIRE(s.phases[0].walls.size() == 3);
+  CHECK(s.phases[0].walls[2].position.value() == 0.019);
+  CHECK_FALSE(s.phases[0].walls[2].set_motion);
+}
+
+TEST_CASE("scene wall and phase errors name the file, line and key", "[unit][walls][io]") {
+  fails("[[wall]]\nname = \"a\"\naxis = \"w\"\nside = \"lo\"\nposition = 0.0\n", "test.toml:24:8: wall[0].axis");
+  fails("[[wall]]\nname = \"a\"\naxis = \"z\"\nside = \"lo\"\nposition = 0.5\n", "wall[0].position: must lie inside");
+  fails("[[wall]]\nname = \"a\"\naxis = \"z\"\nside = \"lo\"\nposition = 0.0\ncolour = 1\n", "wall[0].colour: unknown key");
+  fails("[[wall]]\nname = \"a\"\naxis = \"z\"\nside = \"lo\"\nposition = 0.0\nservo = { stress = \"1\" }\n",
+        "wall[0].servo.max_speed: required");
+  fails("[[wall]]\nname = \"a\"\naxis = \"z\"\nside = \"lo\"\nposition = 0.0\nservo = { stress = \"1\", gain = 0.1, alpha = 0.3 }\n",
+        "alpha: only with gain = \"auto\"");
+  fails("[[phase]]\nsteps = 10\ninstall_bonds = true\n", "phase[0].install_bonds: not supported yet");
+  fails("[[phase]]\nsteps = 10\n[[phase.wall]]\nname = \"nope\"\nfixed = true\n", "no [[wall]] is named \"nope\"");
+  fails("[[phase]]\nsteps = 0\n", "phase[0].steps");
+}
+
+namespace {
+
+fs::path work = fs::temp_directory_path() / "kdem_test_wall_scene";
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+int run_kdem(const std::string& args) {
+  const std::string cmd = "cd '" + work.string() + "' && OMP_NUM_THREADS=1 '" + std::string(KDEM_EXE) + "' " + args +
+                          " > stdout.txt 2> stderr.txt";
+  const int raw = std::system(cmd.c_str());
+  return WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+}
+
+std::map<std::string, std::string> rows_by_step(const fs::path& csv) {
+  std::map<std::string, std::string> out;
+  std::stringstream ss(slurp(csv));
+  std::string line;
+  std::getline(ss, line);  // header
+  while (std::getline(ss, line)) out[line.substr(0, line.find(','))] = line;
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("kdem with walls: check, run, and a restart mid-ramp reproduces the thermo rows", "[unit][walls][cli]") {
+  fs::remove_all(work);
+  fs::create_directories(work);
+  const fs::path scene = fs::path(KDEM_SOURCE_DIR) / "scenes" / "walls" / "gain_sweep.toml";
+  std::string text = slurp(scene);
+  // Shorter: 2000 + 3000 steps, a checkpoint every 1000.
+  text.replace(text.find("steps = 6000"), 12, "steps = 2000");
+  text.replace(text.find("steps = 20000"), 13, "steps = 3000");
+  text.replace(text.find("dir = \"out/gain_sweep\""), 22, "dir = \"out\"\ncheckpoint_every = 1000");
+  { std::ofstream(work / "walls.toml") << text; }
+  REQUIRE(run_kdem("check walls.toml") == 0);
+  CHECK_THAT(slurp(work / "stdout.txt"), ContainsSubstring("walls:hooke"));
+  CHECK_THAT(slurp(work / "stdout.txt"), ContainsSubstring("phases:"));
+  if (!KDEM_HAVE_HDF5) {
+    REQUIRE(run_kdem("run walls.toml --out full --set output.checkpoint_every=0") == 0);
+    SKIP("built without HDF5: no checkpoints");
+  }
+  REQUIRE(run_kdem("run walls.toml --out full") == 0);
+  // Step 3000 lies inside the ramp phase (servo with gain auto, feed-forward memory, phase clock).
+  REQUIRE(run_kdem("run walls.toml --out part --restart full/checkpoint-3000.h5") == 0);
+  const auto a = rows_by_step(work / "full" / "thermo.csv");
+  const auto b = rows_by_step(work / "part" / "thermo.csv");
+  REQUIRE(b.size() > 10);
+  int compared = 0;
+  for (const auto& [step, row] : b) {
+    REQUIRE(a.count(step));
+    CHECK(a.at(step) == row);
+    ++compared;
+  }
+  CHECK(compared == static_cast<int>(b.size()));
+}
