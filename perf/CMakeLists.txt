@@ -11,14 +11,14 @@ if(BUILD_TESTING)
   add_test(NAME perf.bench_dense_smoke COMMAND kdem_bench_dense --law all)
   set_tests_properties(perf.bench_dense_smoke PROPERTIES
     LABELS perf TIMEOUT 60
-    PASS_REGULAR_EXPRESSION "\"law\":\"hertz-mindlin\",\"N\":4096,.*\"particle_steps_per_second\":[1-9]"
+    PASS_REGULAR_EXPRESSION "\"law\":\"hertz-mindlin\",.*\"N\":4096,.*\"particle_steps_per_second\":[1-9]"
     ENVIRONMENT "OMP_NUM_THREADS=1;OMP_PROC_BIND=false")
   # The data reader on a tiny LAMMPS data file (Atoms # sphere + Velocities), as make_data.sh writes.
   add_test(NAME perf.bench_dense_lammps_data
     COMMAND kdem_bench_dense --data ${CMAKE_CURRENT_SOURCE_DIR}/tiny_dense.data --law all --warm 2 --steps 5)
   set_tests_properties(perf.bench_dense_lammps_data PROPERTIES
     LABELS perf TIMEOUT 60
-    PASS_REGULAR_EXPRESSION "\"law\":\"hertz-mindlin\",\"N\":125,.*\"particle_steps_per_second\":[1-9]"
+    PASS_REGULAR_EXPRESSION "\"law\":\"hertz-mindlin\",.*\"N\":125,.*\"particle_steps_per_second\":[1-9]"
     ENVIRONMENT "OMP_NUM_THREADS=1;OMP_PROC_BIND=false")
 endif()
 

@@ -516,6 +516,9 @@ std::string run_case(const Grains& g, const std::string& law, const Options& o, 
   const double ke1 = sim->kinetic_energy();
   const long rss1 = current_rss_bytes();
   const std::size_t mem = sim->memory_bytes();
+  std::string mem_parts = "\"particles\":" + std::to_string(sim->particles().memory_bytes()) +
+                          ",\"neighbor_list\":" + std::to_string(sim->neighbors().memory_bytes());
+  for (auto& st : sim->stages()) mem_parts += "," + jstr(st->name()) + ":" + std::to_string(st->memory_bytes());
   const int pairs = sim->neighbors().n_pairs;
   const int ghosts = sim->particles().n_ghost;
   BondCounts bonds;
@@ -561,6 +564,7 @@ std::string run_case(const Grains& g, const std::string& law, const Options& o, 
      << ",\"kinetic_energy_start\":" << jnum(ke0) << ",\"kinetic_energy_after_warm\":" << jnum(ke_warm)
      << ",\"kinetic_energy_end\":" << jnum(ke1)
      << ",\"memory_bytes\":" << mem << ",\"memory_bytes_per_grain\":" << jnum(n ? double(mem) / n : 0)
+     << ",\"memory_parts_bytes\":{" << mem_parts << "}"
      << ",\"rss_bytes\":" << rss1 << ",\"rss_growth_bytes_per_grain\":" << jnum(n ? double(rss1 - rss0) / n : 0)
      << ",\"peak_rss_bytes\":" << peak_rss_bytes() << ",\"peak_rss_bytes_per_grain\":" << jnum(n ? double(peak_rss_bytes()) / n : 0);
   js << ",\"params\":{";
