@@ -94,6 +94,7 @@ endfunction()
 add_subdirectory(unit)
 add_subdirectory(verification)
 add_subdirectory(mpi)
+add_subdirectory(stability)
 
 # Install kdem into a scratch prefix and build a consumer with find_package(kdem) (~1 minute).
 add_test(NAME install_consumer
