@@ -9,3 +9,28 @@ if(Python3_FOUND AND TARGET kdem)
   set_tests_properties(stability:bad_inputs PROPERTIES LABELS "stability" TIMEOUT 300
     ENVIRONMENT "OMP_NUM_THREADS=1")
 endif()
+
+# Extreme cases through the kdem binary (run_extreme.py CASE): stiff/soft grains at 0.5, 0.9,
+# 1.0 and 1.5 x the critical step, impacts up to 100 m/s (overlap limit), friction 0 and 10,
+# restitution ~0 and 1, energy drift of an undamped elastic system (20k steps; 10^6: label long).
+# The 10^6-step run (~2 min) is registered only with -DKDEM_LONG_TESTS=ON (scripts/test.sh runs
+# every registered test); run it with: ctest -L long.
+option(KDEM_LONG_TESTS "register the long stability tests (label long)" OFF)
+if(Python3_FOUND AND TARGET kdem)
+  set(_cases stiff soft hooke_dt_one impact_100 impact_speeds friction restitution energy_short)
+  if(KDEM_LONG_TESTS)
+    list(APPEND _cases energy_long)
+  endif()
+  foreach(_case IN LISTS _cases)
+    add_test(NAME stability:extreme:${_case}
+      COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/run_extreme.py --kdem $<TARGET_FILE:kdem> ${_case})
+    set(_labels stability)
+    set(_timeout 120)
+    if(_case STREQUAL "energy_long")
+      set(_labels long)
+      set(_timeout 1800)
+    endif()
+    set_tests_properties(stability:extreme:${_case} PROPERTIES LABELS "${_labels}" TIMEOUT ${_timeout}
+      ENVIRONMENT "OMP_NUM_THREADS=1")
+  endforeach()
+endif()
