@@ -56,25 +56,23 @@ struct ParallelBond {
   enum Slot : int { intact = 0, r0 = 1, fs = 2, mn = 5, ms = 6 };
 
   // The three stresses of PHYSICS.md from the normal force and the stress parts.
-  KOKKOS_INLINE_FUNCTION static void stresses_from(real Fn, real shear, real twist, real bend, real A, BondResult& res) {
-    res.sigma_max = -Fn / A + bend;
-    res.sigma_min = Fn / A + bend;
+  // normal = F_n / A (> 0 compression), shear = |F_s| / A, twist = |M_n| Rb / J, bend = |M_s| Rb / I.
+  KOKKOS_INLINE_FUNCTION static void stresses_from(real normal, real shear, real twist, real bend, BondResult& res) {
+    res.sigma_max = -normal + bend;
+    res.sigma_min = normal + bend;
     res.tau_max = shear + twist;
   }
 
   // Stresses of an intact bond in state s at centre distance r (thermo figures; no update).
   KOKKOS_INLINE_FUNCTION static BondResult stresses(const BondParams& p, real r, real Ra, real Rb, const real* s) {
     const real rb = p.lambda * math::min(Ra, Rb);
-    const real rb2 = rb * rb;
-    const real A = math::pi * rb2;
-    const real I = real(0.25) * math::pi * rb2 * rb2;
-    const real J = real(2) * I;
-    const real Fn = p.kn * A * (s[r0] - r);
-    const real shear = math::sqrt(s[fs] * s[fs] + s[fs + 1] * s[fs + 1] + s[fs + 2] * s[fs + 2]) / A;
-    const real twist = math::abs(s[mn]) * rb / J;
-    const real bend = math::sqrt(s[ms] * s[ms] + s[ms + 1] * s[ms + 1] + s[ms + 2] * s[ms + 2]) * rb / I;
+    const real q = real(1) / (math::pi * rb * rb * rb);
+    const real normal = p.kn * (s[r0] - r);  // F_n / A
+    const real shear = rb * q * math::sqrt(s[fs] * s[fs] + s[fs + 1] * s[fs + 1] + s[fs + 2] * s[fs + 2]);
+    const real twist = real(2) * q * math::abs(s[mn]);
+    const real bend = real(4) * q * math::sqrt(s[ms] * s[ms] + s[ms + 1] * s[ms + 1] + s[ms + 2] * s[ms + 2]);
     BondResult res;
-    stresses_from(Fn, shear, twist, bend, A, res);
+    stresses_from(normal, shear, twist, bend, res);
     return res;
   }
 
@@ -91,9 +89,11 @@ struct ParallelBond {
                                                    const Vec3& va, const Vec3& vb, const Vec3& wa, const Vec3& wb,
                                                    real dt, real* s) {
     const real rb = p.lambda * math::min(Ra, Rb);
-    const real rb2 = rb * rb;
-    const real A = math::pi * rb2;
-    const real I = real(0.25) * math::pi * rb2 * rb2;
+    const real A = math::pi * rb * rb;
+    // One division for every stress: 1/A = rb q, rb/I = 4 q, rb/J = 2 q with q = 1 / (pi rb^3)
+    // (I = pi rb^4 / 4, J = 2 I).
+    const real q = real(1) / (A * rb);
+    const real I = real(0.25) * A * rb * rb;
     const real J = real(2) * I;
     const real delta = Ra + Rb - r;
     const real La = Ra - real(0.5) * delta, Lb = Rb - real(0.5) * delta;
@@ -109,9 +109,9 @@ struct ParallelBond {
     const Vec3 Ms = rotate_onto_plane(Vec3{s[ms], s[ms + 1], s[ms + 2]}, n) - (p.kn * I * dt) * w_t;
 
     BondResult res;
-    const real bend = norm(Ms) * rb / I;
-    const real shear = norm(Fs) / A, twist = math::abs(Mn) * rb / J;
-    stresses_from(Fn, shear, twist, bend, A, res);
+    const real bend = real(4) * q * norm(Ms);
+    const real shear = rb * q * norm(Fs), twist = real(2) * q * math::abs(Mn);
+    stresses_from(Fn * rb * q, shear, twist, bend, res);
     // The mode with the largest stress / strength ratio (ties: tension, compression, shear).
     real worst = real(1);
     bool broken = false;
