@@ -293,9 +293,14 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
   try {
     // Restart (io/run_outputs.hpp): the checkpoint replaces grains and states, no forces are
     // recomputed; else the usual setup. Checkpoints, series and VTK frames: RunOutputs.
+    // [[phase]]s (boundary/phase.hpp): each starts before its first step and ends after its steps
+    // or when its `until` holds (a thermo row is written then); run.steps caps the whole run.
+    // Made before the restart: its state is in checkpoints (/extras/phases).
+    PhaseRunner phases(*sim, sim->find_stage<WallStageBase>(), scene.phases);
+    const StateHolders extras = {{"phases", &phases}};
     long restart_step = -1;
     if (!o.restart.empty()) {
-      const CheckpointInfo info = restart_simulation(o.restart, scene, *sim);
+      const CheckpointInfo info = restart_simulation(o.restart, scene, *sim, extras);
       for (const auto& n : info.notes) std::cerr << "kdem: warning: " << n << "\n";
       restart_step = info.step;
       if (!o.quiet) std::cerr << "kdem: restarting from " << info.path << " at step " << info.step << "\n";
@@ -303,15 +308,13 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
       sim->setup();
     }
     RunOutputs outputs(scene, *sim, restart_step);
+    for (const auto& [name, holder] : extras) outputs.add_state(name, holder);
     outputs.start(*sim);
     first_step = sim->current_step();
     log.write(sim->thermo_values());
     sum.setup_seconds = seconds_since(t_start);
     Progress progress(first_step, steps, rep.grains, !o.quiet);
     t_loop = clock_type::now();
-    // [[phase]]s (boundary/phase.hpp): each starts before its first step and ends after its steps
-    // or when its `until` holds (a thermo row is written then); run.steps caps the whole run.
-    PhaseRunner phases(*sim, sim->find_stage<WallStageBase>(), scene.phases);
     while (sim->current_step() < steps && (phases.empty() || phases.before_step())) {
       sim->step();
       const bool phase_ended = !phases.empty() && phases.after_step();

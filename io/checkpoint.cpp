@@ -72,6 +72,9 @@ namespace {
 void write_checkpoint(const std::string& path, const Simulation&, const Scene&, const StateHolders&) { no_hdf5(path); }
 CheckpointInfo read_checkpoint(const std::string& path, Simulation&, const Scene&, const StateHolders&) { no_hdf5(path); }
 CheckpointInfo inspect_checkpoint(const std::string& path) { no_hdf5(path); }
+std::vector<std::pair<std::string, std::vector<unsigned char>>> hdf5_dataset_bytes(const std::string& path) {
+  no_hdf5(path);
+}
 std::string CheckpointSchedule::write(Simulation&, const Scene&, const StateHolders&) { no_hdf5("[output] checkpoint_every"); }
 
 #else
@@ -218,7 +221,7 @@ void write_checkpoint(const std::string& path, const Simulation& sim, const Scen
     h5::write_attribute(f, grains, "count", total);
     // Owned grains per rank, in rank order (information; restart does not need it).
     std::int64_t nl = n;
-    h5::write_rows<std::int64_t>(f, root, "grains/rank_counts", &nl, 1, 0, h5::Filter::none);
+    h5::write_rows<std::int64_t>(f, root, "grains/rank_counts", &nl, 1, 0, h5::Filter::checksum);
     // Aux columns, one dataset per registered field.
     h5::Id auxg = h5::create_group(f, root, "grains/aux");
     const auto layout = aux_layout(p);
@@ -335,6 +338,30 @@ std::vector<T> read_grain_field(const h5::File& f, const std::string& name, std:
 
 }  // namespace
 
+namespace {
+void collect_datasets(const h5::File& f, hid_t group, const std::string& prefix,
+                      std::vector<std::pair<std::string, std::vector<unsigned char>>>& out) {
+  for (const auto& name : h5::list(f, group)) {
+    h5::Id obj(H5Oopen(group, name.c_str(), H5P_DEFAULT), H5Oclose);
+    if (!obj.valid()) f.fail("cannot open " + prefix + name);
+    const H5I_type_t t = H5Iget_type(obj);
+    if (t == H5I_GROUP) {
+      collect_datasets(f, obj, prefix + name + "/", out);
+    } else if (t == H5I_DATASET) {
+      out.emplace_back(prefix + name, h5::read_raw(f, group, name));
+    }
+  }
+}
+}  // namespace
+
+std::vector<std::pair<std::string, std::vector<unsigned char>>> hdf5_dataset_bytes(const std::string& path) {
+  h5::File f = h5::File::open_read(path);
+  std::vector<std::pair<std::string, std::vector<unsigned char>>> out;
+  collect_datasets(f, f.id(), "", out);
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 CheckpointInfo inspect_checkpoint(const std::string& path) {
   h5::File f = h5::File::open_read(path);
   return read_header(f);
@@ -345,6 +372,14 @@ CheckpointInfo read_checkpoint(const std::string& path, Simulation& sim, const S
   h5::File f = h5::File::open_read(path);
   CheckpointInfo info = read_header(f);
   const hid_t root = f.id();
+
+  // Extra state first (the phase runner re-applies the settings of the phases begun so far,
+  // which may add stages, e.g. damping): before the stage check and before setup.
+  for (const auto& [name, holder] : extras) {
+    h5::Id g = h5::open_group(f, root, "extras/" + name);
+    H5StateReader sr(f, g, name);
+    holder->load_state(sr);
+  }
 
   // The scene must build the same kind of simulation.
   std::vector<std::string> names;
@@ -450,6 +485,27 @@ CheckpointInfo read_checkpoint(const std::string& path, Simulation& sim, const S
     std::sort(owned.begin(), owned.end());
   }
   auto is_owned = [&](tag_t t) { return std::binary_search(owned.begin(), owned.end(), t); };
+  if (sim.comm().parallel()) {
+    // keep_owned moves grains like migration does, without their forces (a normal run
+    // recomputes them): put the saved forces and torques back, grain by grain through the tags.
+    std::unordered_map<tag_t, std::size_t> row_of;
+    row_of.reserve(static_cast<std::size_t>(n));
+    for (std::int64_t i = 0; i < n; ++i) row_of.emplace(tag[i], static_cast<std::size_t>(i));
+    auto ht = Kokkos::create_mirror_view_and_copy(HostSpace(), p.tag);
+    auto hf = Kokkos::create_mirror_view(p.f);
+    auto hq = Kokkos::create_mirror_view(p.torque);
+    Kokkos::deep_copy(hf, p.f);
+    Kokkos::deep_copy(hq, p.torque);
+    for (int i = 0; i < p.n_local; ++i) {
+      const std::size_t row = row_of.at(ht(i));
+      for (int d = 0; d < 3; ++d) {
+        hf(i, d) = fo[row * 3 + d];
+        hq(i, d) = to[row * 3 + d];
+      }
+    }
+    Kokkos::deep_copy(p.f, hf);
+    Kokkos::deep_copy(p.torque, hq);
+  }
 
   // Pair states: the entries with an owned grain at either end (the list of this rank's rows
   // finds a pair under either key order; duplicates from two former owners are identical).
@@ -525,16 +581,11 @@ CheckpointInfo read_checkpoint(const std::string& path, Simulation& sim, const S
     }
   }
 
-  // Stage and extra state, after setup (so that it overrides what setup initialised).
+  // Stage state, after setup (so that it overrides what setup initialised).
   for (std::size_t s = 0; s < stages.size(); ++s) {
     h5::Id g = h5::open_group(f, root, stage_group(s) + "/state");
     H5StateReader sr(f, g, names[s]);
     stages[s]->load_state(sr);
-  }
-  for (const auto& [name, holder] : extras) {
-    h5::Id g = h5::open_group(f, root, "extras/" + name);
-    H5StateReader sr(f, g, name);
-    holder->load_state(sr);
   }
   return info;
 }

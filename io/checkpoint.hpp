@@ -59,12 +59,18 @@ void write_checkpoint(const std::string& path, const Simulation& sim, const Scen
                       const StateHolders& extras = {});
 
 // Restore a checkpoint into `sim`, freshly built from `scene` and not yet set up. Collective.
+// Order: the extras' load_state (phase runner: may re-add phase stages), checks against the
+// scene, grains and pair states, setup(false), aux columns, then every stage's load_state.
 // On return sim is set up at the checkpoint's step and time.
 CheckpointInfo read_checkpoint(const std::string& path, Simulation& sim, const Scene& scene,
                                const StateHolders& extras = {});
 
 // Header of a checkpoint (format, version, step, counts, scene text), validated; no Simulation.
 CheckpointInfo inspect_checkpoint(const std::string& path);
+
+// Every dataset of an HDF5 file as (path, raw bytes in the file's element type), sorted by path:
+// tests compare checkpoints byte for byte with it (attributes are not included).
+std::vector<std::pair<std::string, std::vector<unsigned char>>> hdf5_dataset_bytes(const std::string& path);
 
 // DIR/checkpoint-<step>.h5
 std::string checkpoint_path(const std::string& dir, long step);

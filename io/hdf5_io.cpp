@@ -234,7 +234,7 @@ template <class T>
 void write_replicated(const File& f, hid_t loc, const std::string& name, const std::vector<T>& data, int cols) {
   const int w = cols > 0 ? cols : 1;
   const std::int64_t rows = f.comm().rank() == 0 ? static_cast<std::int64_t>(data.size() / static_cast<std::size_t>(w)) : 0;
-  write_rows<T>(f, loc, name, data.data(), rows, cols, Filter::none);
+  write_rows<T>(f, loc, name, data.data(), rows, cols, Filter::checksum);
 }
 
 template <class T>

@@ -1,0 +1,320 @@
+// Checkpoints through the library (io/checkpoint): bit-for-bit restart of a periodic Hooke
+// scene with contact history, round trip of every dataset, keep-K pruning, and every way a
+// checkpoint can be unusable (truncated, corrupted, mismatched) -> kdem::InputError with a
+// message, never a crash.
+#include <catch2/catch_test_macros.hpp>
+#include <catch2/matchers/catch_matchers_string.hpp>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "core/pair_state.hpp"
+#include "io/build_simulation.hpp"
+#include "io/checkpoint.hpp"
+#include "io/scene_reader.hpp"
+
+using namespace kdem;
+using Catch::Matchers::ContainsSubstring;
+namespace fs = std::filesystem;
+
+namespace {
+
+// A dense, agitated, fully periodic gas: many collisions, grains wrap across every face, and
+// the Hooke law keeps tangential history.
+const char* scene_text = R"(
+[run]
+dt = "auto"
+dt_safety = 0.1
+steps = 200
+thermo_every = 10
+seed = 11
+
+[domain]
+box = [[0.0, 0.0065], [0.0, 0.0065], [0.0, 0.0065]]
+periodic = [true, true, true]
+gravity = [0.0, 0.0, -9.81]
+
+[[material]]
+name = "glass"
+density = 2500.0
+youngs_modulus = 6.3e10
+poisson_ratio = 0.2
+friction = 0.3
+
+[contact]
+law = "hooke"
+kn = 2.0e4
+kt = 5.714e3
+gamma_n = 2.5e4
+gamma_t = 1.0e3
+
+[grains]
+material = "glass"
+
+[grains.generate]
+count = 120
+radius = { distribution = "uniform", min = 0.4e-3, max = 0.6e-3 }
+region = "box"
+method = "random-loose"
+velocity_rms = 3.0
+)";
+
+fs::path work_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("kdem_test_checkpoint_" + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+Scene make_scene(const std::vector<std::string>& sets = {}) { return read_scene_text(scene_text, "gas.toml", sets); }
+
+std::string thermo_line(Simulation& sim) {
+  std::ostringstream os;
+  os.precision(17);
+  for (const auto& [name, v] : sim.thermo_values()) os << name << "=" << v << " ";
+  return os.str();
+}
+
+bool has_history(const Simulation& sim) {
+  for (const auto& s : sim.stages())
+    for (PairState* ps : s->pair_states()) {
+      auto h = Kokkos::create_mirror_view_and_copy(HostSpace(), ps->values);
+      for (std::size_t k = 0; k < h.span(); ++k)
+        if (h.data()[k] != 0) return true;
+    }
+  return false;
+}
+
+void require_same_datasets(const std::string& a, const std::string& b) {
+  const auto da = hdf5_dataset_bytes(a), db = hdf5_dataset_bytes(b);
+  REQUIRE(da.size() == db.size());
+  for (std::size_t k = 0; k < da.size(); ++k) {
+    INFO("dataset " << da[k].first);
+    REQUIRE(da[k].first == db[k].first);
+    REQUIRE(da[k].second.size() == db[k].second.size());
+    CHECK(da[k].second == db[k].second);
+  }
+}
+
+#ifndef KDEM_PYTHON3
+#define KDEM_PYTHON3 ""
+#endif
+// Edit a checkpoint with h5py (Debian's python3-h5py): the corruptions a user could make.
+void python(const std::string& code) {
+  if (std::string(KDEM_PYTHON3).empty()) SKIP("no python3 with h5py");
+  const fs::path script = fs::temp_directory_path() / "kdem_test_checkpoint_edit.py";
+  std::ofstream(script) << code;
+  REQUIRE(std::system((std::string(KDEM_PYTHON3) + " " + script.string()).c_str()) == 0);
+}
+
+}  // namespace
+
+TEST_CASE("restart is bit for bit: 2N straight vs N + restart + N (periodic Hooke, history)", "[io][checkpoint]") {
+  if (!checkpoints_available()) SKIP("built without HDF5");
+  const fs::path d = work_dir("bitwise");
+  const long N = 60;
+  Scene scene = make_scene();
+  std::vector<std::string> straight_rows, restart_rows;
+  {
+    auto sim = build_simulation(scene);
+    sim->setup();
+    for (long k = 0; k < N; ++k) sim->step();
+    sim->rebuild_now();  // the checkpoint's rebuild: part of both runs' sequence
+    write_checkpoint((d / "a_60.h5").string(), *sim, scene);
+    REQUIRE(has_history(*sim));
+    for (long k = 0; k < N; ++k) {
+      sim->step();
+      straight_rows.push_back(thermo_line(*sim));
+    }
+    sim->rebuild_now();
+    write_checkpoint((d / "a_120.h5").string(), *sim, scene);
+  }
+  {
+    auto sim = build_simulation(scene);
+    const CheckpointInfo info = read_checkpoint((d / "a_60.h5").string(), *sim, scene);
+    CHECK(info.step == N);
+    CHECK(info.notes.empty());
+    CHECK(sim->current_step() == N);
+    for (long k = 0; k < N; ++k) {
+      sim->step();
+      restart_rows.push_back(thermo_line(*sim));
+    }
+    sim->rebuild_now();
+    write_checkpoint((d / "b_120.h5").string(), *sim, scene);
+  }
+  REQUIRE(straight_rows.size() == restart_rows.size());
+  for (std::size_t k = 0; k < straight_rows.size(); ++k) {
+    INFO("step " << N + 1 + static_cast<long>(k));
+    REQUIRE(straight_rows[k] == restart_rows[k]);
+  }
+  require_same_datasets((d / "a_120.h5").string(), (d / "b_120.h5").string());
+}
+
+TEST_CASE("checkpoint round trip: every dataset survives write -> read -> write", "[io][checkpoint]") {
+  if (!checkpoints_available()) SKIP("built without HDF5");
+  const fs::path d = work_dir("roundtrip");
+  Scene scene = make_scene();
+  auto sim = build_simulation(scene);
+  sim->setup();
+  sim->run(40);
+  sim->rebuild_now();
+  write_checkpoint((d / "one.h5").string(), *sim, scene);
+  auto again = build_simulation(scene);
+  read_checkpoint((d / "one.h5").string(), *again, scene);
+  write_checkpoint((d / "two.h5").string(), *again, scene);
+  require_same_datasets((d / "one.h5").string(), (d / "two.h5").string());
+  // What the round trip covers: all grain fields, the history, the scene text.
+  std::vector<std::string> names;
+  for (const auto& [n, bytes] : hdf5_dataset_bytes((d / "one.h5").string())) names.push_back(n);
+  for (const char* want : {"grains/x", "grains/v", "grains/w", "grains/f", "grains/torque", "grains/radius",
+                           "grains/mass", "grains/inertia", "grains/material", "grains/tag", "grains/group_mask",
+                           "stages/0/pair_state_0/keys", "stages/0/pair_state_0/values", "scene_text",
+                           "domain/box", "domain/periodic", "domain/gravity"}) {
+    INFO(want);
+    CHECK(std::find(names.begin(), names.end(), want) != names.end());
+  }
+  const CheckpointInfo info = inspect_checkpoint((d / "one.h5").string());
+  CHECK(info.step == 40);
+  CHECK(info.grains == 120);
+  CHECK(info.scene_text == scene_text);
+  CHECK(info.stages == std::vector<std::string>{"pair:hooke"});
+}
+
+TEST_CASE("checkpoint schedule keeps the newest K and ignores .tmp files", "[io][checkpoint]") {
+  if (!checkpoints_available()) SKIP("built without HDF5");
+  const fs::path d = work_dir("keep");
+  Scene scene = make_scene();
+  auto sim = build_simulation(scene);
+  sim->setup();
+  CheckpointSchedule sched(d.string(), 5, 2);
+  std::ofstream(d / "checkpoint-999.h5.tmp") << "partial";
+  for (int k = 0; k < 20; ++k) {
+    sim->step();
+    if (sched.due(sim->current_step())) sched.write(*sim, scene);
+  }
+  CHECK(fs::exists(d / "checkpoint-15.h5"));
+  CHECK(fs::exists(d / "checkpoint-20.h5"));
+  CHECK_FALSE(fs::exists(d / "checkpoint-10.h5"));
+  CHECK_FALSE(fs::exists(d / "checkpoint-5.h5"));
+  CHECK_FALSE(fs::exists(d / "checkpoint-999.h5.tmp"));
+  CHECK(latest_checkpoint(d.string()) == (d / "checkpoint-20.h5").string());
+  std::ofstream(d / "checkpoint-25.h5.tmp") << "partial";  // a .tmp is never "the newest"
+  CHECK(latest_checkpoint(d.string()) == (d / "checkpoint-20.h5").string());
+}
+
+TEST_CASE("unusable checkpoints are InputErrors with a clear message", "[io][checkpoint]") {
+  if (!checkpoints_available()) SKIP("built without HDF5");
+  const fs::path d = work_dir("bad");
+  Scene scene = make_scene();
+  const std::string good = (d / "good.h5").string();
+  {
+    auto sim = build_simulation(scene);
+    sim->setup();
+    sim->run(30);
+    sim->rebuild_now();
+    write_checkpoint(good, *sim, scene);
+  }
+  auto restore = [&](const std::string& path, const Scene& sc) {
+    auto sim = build_simulation(sc);
+    read_checkpoint(path, *sim, sc);
+  };
+  auto copy = [&](const std::string& name) {
+    const std::string p = (d / name).string();
+    fs::copy_file(good, p, fs::copy_options::overwrite_existing);
+    return p;
+  };
+  const auto size = fs::file_size(good);
+
+  SECTION("missing file") { CHECK_THROWS_WITH(restore((d / "nope.h5").string(), scene), ContainsSubstring("not an HDF5 file")); }
+  SECTION("not HDF5 at all") {
+    std::ofstream((d / "text.h5").string()) << "step,time\n1,2\n";
+    CHECK_THROWS_AS(restore((d / "text.h5").string(), scene), InputError);
+  }
+  SECTION("truncated at several lengths") {
+    for (double frac : {0.05, 0.3, 0.6, 0.9, 0.99}) {
+      const std::string p = copy("trunc.h5");
+      fs::resize_file(p, static_cast<std::uintmax_t>(static_cast<double>(size) * frac));
+      INFO("kept " << frac << " of the file");
+      CHECK_THROWS_AS(restore(p, scene), InputError);
+    }
+  }
+  SECTION("corrupted bytes anywhere") {
+    // Overwrite 16 bytes at many offsets: metadata is checksummed (superblock v2+, v2 object
+    // headers), every dataset carries Fletcher32, so a corruption is either detected
+    // (InputError) or harmless (free space, padding: the restored state is exactly the good
+    // one). An undetected change of the state fails the test; a crash fails it too.
+    const std::string ref = (d / "ref_rewritten.h5").string();
+    {
+      auto sim = build_simulation(scene);
+      read_checkpoint(good, *sim, scene);
+      write_checkpoint(ref, *sim, scene);
+    }
+    const auto ref_data = hdf5_dataset_bytes(ref);
+    int detected = 0, harmless = 0, tries = 0;
+    for (std::uintmax_t off = 0; off + 16 < size; off += size / 41 + 1) {
+      const std::string p = copy("corrupt.h5");
+      {
+        std::fstream f(p, std::ios::in | std::ios::out | std::ios::binary);
+        f.seekp(static_cast<std::streamoff>(off));
+        for (int k = 0; k < 16; ++k) f.put(static_cast<char>(0x5a ^ (k * 37)));
+      }
+      ++tries;
+      try {
+        auto sim = build_simulation(scene);
+        read_checkpoint(p, *sim, scene);
+        const std::string again = (d / "corrupt_rewritten.h5").string();
+        write_checkpoint(again, *sim, scene);
+        INFO("corruption at byte " << off << " of " << size << " went undetected");
+        REQUIRE(hdf5_dataset_bytes(again) == ref_data);
+        ++harmless;
+      } catch (const InputError&) {
+        ++detected;
+      }
+    }
+    INFO(detected << " detected, " << harmless << " harmless, of " << tries);
+    CHECK(detected >= tries / 3);  // about half the file is headers and data; the rest is padding
+  }
+  SECTION("wrong format version") {
+    const std::string p = copy("version.h5");
+    python("import h5py\nf = h5py.File('" + p + "', 'r+')\nf.attrs['format_version'] = 99\nf.close()\n");
+    CHECK_THROWS_WITH(restore(p, scene), ContainsSubstring("format version 99"));
+  }
+  SECTION("wrong kdem version") {
+    const std::string p = copy("kversion.h5");
+    python("import h5py, numpy\nf = h5py.File('" + p + "', 'r+')\nf.attrs['kdem_version'] = numpy.bytes_(b'0.0.1')\nf.close()\n");
+    CHECK_THROWS_WITH(restore(p, scene), ContainsSubstring("written by kdem 0.0.1"));
+  }
+  SECTION("missing dataset") {
+    const std::string p = copy("missing.h5");
+    python("import h5py\nf = h5py.File('" + p + "', 'r+')\ndel f['grains/v']\nf.close()\n");
+    CHECK_THROWS_WITH(restore(p, scene), ContainsSubstring("grains/v' is missing"));
+  }
+  SECTION("grain count mismatch") {
+    const std::string p = copy("count.h5");
+    python("import h5py\nf = h5py.File('" + p + "', 'r+')\nf['grains'].attrs['count'] = 121\nf.close()\n");
+    CHECK_THROWS_WITH(restore(p, scene), ContainsSubstring("121 grains"));
+  }
+  SECTION("incomplete file") {
+    const std::string p = copy("incomplete.h5");
+    python("import h5py\nf = h5py.File('" + p + "', 'r+')\ndel f.attrs['complete']\nf.close()\n");
+    CHECK_THROWS_WITH(restore(p, scene), ContainsSubstring("incomplete checkpoint"));
+  }
+  SECTION("scene with other stages") {
+    const Scene other = make_scene({"contact.law=\"hooke-no-history\""});
+    CHECK_THROWS_WITH(restore(good, other), ContainsSubstring("stages"));
+  }
+  SECTION("scene with another box") {
+    const Scene other = make_scene({"domain.box=[[0.0, 0.007], [0.0, 0.0065], [0.0, 0.0065]]"});
+    CHECK_THROWS_WITH(restore(good, other), ContainsSubstring("box"));
+  }
+  SECTION("a compatible scene change is a note, not an error") {
+    const Scene longer = read_scene_text(std::string(scene_text) + "\n# longer run\n", "gas.toml", {"run.steps=400"});
+    auto sim = build_simulation(longer);
+    const CheckpointInfo info = read_checkpoint(good, *sim, longer);
+    REQUIRE(info.notes.size() == 1);
+    CHECK_THAT(info.notes[0], ContainsSubstring("scene text differs"));
+  }
+}
