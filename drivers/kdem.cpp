@@ -229,7 +229,7 @@ int cmd_check(const Options& o, Scene& scene) {
     std::cout << "\n";
   }
   std::cout << "stages:              " << stage_list(*sim) << "\n";
-  std::cout << "neighbour skin:       " << format_double(sim->skin()) << " m, interaction width "
+  std::cout << "neighbour skin:      " << format_double(sim->skin()) << " m, interaction width "
             << format_double(sim->interaction_width()) << " m\n";
   std::cout << "estimated memory:    " << format_bytes(static_cast<double>(sim->memory_bytes()))
             << " of simulation state after setup (" << format_double(std::round(static_cast<double>(sim->memory_bytes()) /
@@ -323,6 +323,9 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
       if (s % every == 0 || s == steps || phase_ended) log.write(sim->thermo_values());
       progress.update(s);
     }
+    for (const PhaseRecord& r : phases.records())
+      sum.phases.push_back({r.name, r.start_step, r.end_step, r.start_time, r.end_time,
+                            r.reason.empty() ? "run.steps" : r.reason, r.grains_removed});
     if (!o.quiet)
       for (const PhaseRecord& r : phases.records())
         std::cerr << "kdem: phase " << r.name << ": steps " << r.start_step << " to " << r.end_step << " ("

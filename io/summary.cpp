@@ -42,6 +42,21 @@ std::string summary_json(const RunSummary& s) {
   w.key("stages").begin_array();
   for (const auto& st : s.stages) w.value(st);
   w.end_array();
+  if (!s.phases.empty()) {
+    w.key("phases").begin_array();
+    for (const auto& ph : s.phases) {
+      w.begin_object();
+      w.key("name").value(ph.name);
+      w.key("start_step").value(ph.start_step);
+      w.key("end_step").value(ph.end_step);
+      w.key("start_time").value(ph.start_time);
+      w.key("end_time").value(ph.end_time);
+      w.key("ended_by").value(ph.ended_by);
+      w.key("grains_removed").value(ph.grains_removed);
+      w.end_object();
+    }
+    w.end_array();
+  }
   w.key("final").begin_object();
   for (const auto& kv : s.final_thermo) w.key(kv.first).value(kv.second);
   w.end_object();

@@ -10,6 +10,15 @@
 
 namespace kdem {
 
+// One [[phase]] of a multi-phase run, as it happened.
+struct PhaseSummary {
+  std::string name;
+  long start_step = 0, end_step = 0;
+  double start_time = 0, end_time = 0;
+  std::string ended_by;  // "steps", "until", or "run.steps" (the run's cap came first)
+  int grains_removed = 0;
+};
+
 struct RunSummary {
   std::string status = "completed";  // "completed" | "numerical_error"
   std::string error;                 // the NumericalError message when status says so
@@ -32,6 +41,7 @@ struct RunSummary {
   std::int64_t simulation_memory_bytes = 0;  // Simulation::memory_bytes() at the end
   long rebuilds = 0;
   std::vector<std::string> stages;
+  std::vector<PhaseSummary> phases;  // empty when the scene has no [[phase]]
   ThermoValues final_thermo;  // the last thermo row
 };
 

@@ -143,6 +143,14 @@ TEST_CASE("summary: keys and an atomic write", "[io][summary]") {
                           "\"critical_dt\": ", "\"dt\": ", "\"rebuilds\": ", "a \\\"quoted\\\" path"})
     CHECK_THAT(j, ContainsSubstring(key));
   CHECK(s.peak_memory_bytes > 0);
+  CHECK_THAT(j, !ContainsSubstring("\"phases\""));  // only for multi-phase runs
+  s.phases.push_back({"rain", 0, 300, 0.0, 0.5, "until", 0});
+  s.phases.push_back({"flatten", 300, 400, 0.5, 0.75, "steps", 12});
+  const std::string jp = summary_json(s);
+  CHECK_THAT(jp, ContainsSubstring("\"phases\": ["));
+  CHECK_THAT(jp, ContainsSubstring("\"name\": \"flatten\""));
+  CHECK_THAT(jp, ContainsSubstring("\"ended_by\": \"until\""));
+  CHECK_THAT(jp, ContainsSubstring("\"grains_removed\": 12"));
   std::filesystem::remove_all(dir);
 }
 

@@ -163,7 +163,7 @@ TEST_CASE("kdem: exit 2 for bad input and usage, with kdem: error: on stderr", "
   r = kdem("run scenes/missing.toml");
   CHECK(r.status == 2);
   CHECK_THAT(r.err, StartsWith("kdem: error: scenes/missing.toml: cannot open scene file"));
-  r = kdem("run scenes/two.toml --restart x.h5");  // no such checkpoint
+  r = kdem("run scenes/two.toml -q --restart x.h5");  // no such checkpoint
   CHECK(r.status == 2);
   CHECK_THAT(r.err, StartsWith("kdem: error: "));
   CHECK_THAT(r.err, ContainsSubstring("x.h5"));
