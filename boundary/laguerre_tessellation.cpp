@@ -41,6 +41,10 @@ struct CellKernel {
   real lo[3], hi[3], known_lo[3], known_hi[3];
   real r_max_all;
   bool stop_interior;
+  bool seeded;
+  IntView seed_offset, seed_count, seed_neighbor;
+  bool tight_check;
+  real tight_lo[3], tight_hi[3];
   // Outputs per cell.
   RealView volume, area;
   IntView n_faces, sides, status;
@@ -79,6 +83,19 @@ struct CellKernel {
     int cand_j[max_candidates];
     int nc = 0;
     bool interior = false;  // stop_interior: no container face is left
+    if (seeded) {
+      const int sb = seed_offset(k), se = sb + seed_count(k);
+      for (int q = sb; q < se && !cell.empty && !cell.overflow; ++q) {
+        const int j = seed_neighbor(q);
+        if (j < 0) continue;
+        const Vec3 r = load(x, j) - xi;
+        const real d2 = dot(r, r);
+        if (!(d2 > 0)) continue;
+        const real dd = math::sqrt(d2);
+        const real rj = radius(j);
+        cell.clip(r * (real(1) / dd), (d2 + ri * ri - rj * rj) / (2 * dd), j);
+      }
+    }
     auto flush = [&]() {
       for (int a = 1; a < nc; ++a) {  // sort by plane distance, ties by index (deterministic)
         const real t = cand_t[a];
@@ -168,6 +185,14 @@ struct CellKernel {
       const real bound = laguerre::search_bound(cell.rho, ri, r_max_all);
       for (int d = 0; d < 3; ++d)
         if (xi[d] - bound < known_lo[d] || xi[d] + bound > known_hi[d]) st |= cell_uncertified;
+      if (tight_check) {
+        bool out = false;
+        for (int v = 0; v < cell.nv && !out; ++v)
+          out = xi.x + cell.vx[v] < tight_lo[0] - cell.eps || xi.x + cell.vx[v] > tight_hi[0] + cell.eps ||
+                xi.y + cell.vy[v] < tight_lo[1] - cell.eps || xi.y + cell.vy[v] > tight_hi[1] + cell.eps ||
+                xi.z + cell.vz[v] < tight_lo[2] - cell.eps || xi.z + cell.vz[v] > tight_hi[2] + cell.eps;
+        if (out) st |= cell_outside;
+      }
     }
     volume(k) = vol;
     area(k) = ar;
@@ -221,6 +246,8 @@ std::size_t LaguerreTessellator::memory_bytes() const {
 void LaguerreTessellator::compute(const TessellationInput& in, const TessellationOptions& opt, Tessellation& out) {
   const int np = in.n_points;
   const int ncell = in.n_cells;
+  const int sb = std::max(0, std::min(in.search_begin, np));  // binned points: [sb, np)
+  const int nbin_points = np - sb;
   const auto x = in.x;
   const auto radius = in.radius;
   for (int d = 0; d < 3; ++d)
@@ -257,7 +284,7 @@ void LaguerreTessellator::compute(const TessellationInput& in, const Tessellatio
           Kokkos::Max<real>(r_max_all));
     double vol = 1;
     for (int d = 0; d < 3; ++d) vol *= mm[d].max_val - mm[d].min_val;
-    real h = opt.bin_size > 0 ? opt.bin_size : std::cbrt(vol / std::max(np, 1));
+    real h = opt.bin_size > 0 ? opt.bin_size : std::cbrt(vol / std::max(nbin_points, 1));
     for (int attempt = 0; attempt < 200; ++attempt) {
       double total = 1;
       for (int d = 0; d < 3; ++d) {
@@ -265,7 +292,7 @@ void LaguerreTessellator::compute(const TessellationInput& in, const Tessellatio
         g.nb[d] = std::max(1, static_cast<int>(std::floor(ext / h)));
         total *= g.nb[d];
       }
-      if (total <= std::max(2.0 * np, 27.0)) break;  // cap the bins near the point count
+      if (total <= std::max(2.0 * nbin_points, 27.0)) break;  // cap the bins near the point count
       h *= 1.1;
     }
     g.hmin = std::numeric_limits<real>::infinity();
@@ -286,7 +313,7 @@ void LaguerreTessellator::compute(const TessellationInput& in, const Tessellatio
   const auto counts = bin_counts_, offsets = bin_offsets_, bin_of = bin_of_, items = bin_items_;
   Kokkos::deep_copy(Kokkos::subview(counts, std::make_pair(0, n_bins)), 0);
   Kokkos::parallel_for(
-      "kdem::boundary::laguerre_bin", Kokkos::RangePolicy<ExecSpace>(0, np), KOKKOS_LAMBDA(const int i) {
+      "kdem::boundary::laguerre_bin", Kokkos::RangePolicy<ExecSpace>(sb, np), KOKKOS_LAMBDA(const int i) {
         int c[3];
         for (int d = 0; d < 3; ++d) {
           const int q = static_cast<int>(math::floor((x(i, d) - g.lo[d]) * g.inv[d]));
@@ -306,7 +333,7 @@ void LaguerreTessellator::compute(const TessellationInput& in, const Tessellatio
       });
   Kokkos::deep_copy(Kokkos::subview(counts, std::make_pair(0, n_bins)), 0);
   Kokkos::parallel_for(
-      "kdem::boundary::laguerre_bin_fill", Kokkos::RangePolicy<ExecSpace>(0, np), KOKKOS_LAMBDA(const int i) {
+      "kdem::boundary::laguerre_bin_fill", Kokkos::RangePolicy<ExecSpace>(sb, np), KOKKOS_LAMBDA(const int i) {
         const int bin = bin_of(i);
         const int slot = Kokkos::atomic_fetch_add(&counts(bin), 1);
         items(offsets(bin) + slot) = i;
@@ -366,6 +393,15 @@ void LaguerreTessellator::compute(const TessellationInput& in, const Tessellatio
     }
     kernel.r_max_all = r_max_all;
     kernel.stop_interior = opt.stop_when_interior;
+    kernel.seeded = in.seed_offset.extent(0) > 0;
+    kernel.seed_offset = in.seed_offset;
+    kernel.seed_count = in.seed_count;
+    kernel.seed_neighbor = in.seed_neighbor;
+    kernel.tight_check = in.tight_check;
+    for (int d = 0; d < 3; ++d) {
+      kernel.tight_lo[d] = in.tight_lo[d];
+      kernel.tight_hi[d] = in.tight_hi[d];
+    }
     kernel.volume = out.volume;
     kernel.area = out.area;
     kernel.n_faces = out.n_faces;
@@ -459,6 +495,15 @@ void LaguerreTessellator::compute(const TessellationInput& in, const Tessellatio
       emp);
   out.uncertified = unc;
   out.empty = emp;
+  int outs = 0;
+  if (in.tight_check)
+    Kokkos::parallel_reduce(
+        "kdem::boundary::laguerre_outside", Kokkos::RangePolicy<ExecSpace>(0, ncell),
+        KOKKOS_LAMBDA(const int k, int& o) {
+          if (status(k) & cell_outside) ++o;
+        },
+        outs);
+  out.outside = outs;
 }
 
 }  // namespace kdem

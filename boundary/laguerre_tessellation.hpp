@@ -43,6 +43,17 @@ struct TessellationInput {
                                -std::numeric_limits<real>::infinity()};
   std::array<real, 3> known_hi{std::numeric_limits<real>::infinity(), std::numeric_limits<real>::infinity(),
                                std::numeric_limits<real>::infinity()};
+  // Clipping of known cells by extra points (the membrane's second pass): only the points
+  // [search_begin, n_points) are binned and searched; before the search, cell k is clipped by the
+  // planes of the points seed_neighbor[seed_offset(k), seed_offset(k) + seed_count(k)) (entries
+  // < 0 skipped), e.g. the real neighbours of its cell from an earlier tessellation. The caller
+  // guarantees that the seeds and the searched points together include every point that can cut
+  // the cell. With tight_check, a cell with a vertex outside the box tight_lo/tight_hi gets
+  // status cell_outside (the caller recomputes it in full).
+  int search_begin = 0;
+  IntView seed_offset, seed_count, seed_neighbor;  // empty: no seeds
+  bool tight_check = false;
+  std::array<real, 3> tight_lo{0, 0, 0}, tight_hi{0, 0, 0};
 };
 
 struct TessellationOptions {
@@ -57,7 +68,7 @@ struct TessellationOptions {
 };
 
 // Per-cell status bits.
-enum CellStatus : int { cell_ok = 0, cell_empty = 1, cell_uncertified = 2, cell_interior = 4 };
+enum CellStatus : int { cell_ok = 0, cell_empty = 1, cell_uncertified = 2, cell_interior = 4, cell_outside = 8 };
 
 struct Tessellation {
   // Per cell k (in the order of TessellationInput::cells):
@@ -78,6 +89,7 @@ struct Tessellation {
   int cells_large = 0, cells_huge = 0;  // cells retried with larger buffers
   int uncertified = 0, empty = 0;  // (empty also counts interior-stopped cells as not empty)
   int face_passes = 0;                  // 2 when the face buffer had to grow
+  int outside = 0;                      // cells with status cell_outside (tight_check)
 
   std::size_t memory_bytes() const;
 };

@@ -153,7 +153,9 @@ void MembraneStage::on_rebuild(Simulation& sim) {
 
 std::size_t MembraneStage::memory_bytes() const {
   return tess_.memory_bytes() + first_.memory_bytes() + second_.memory_bytes() +
-         (participants_.span() + imag_offset_.span() + boundary_cells_.span() + imag_side_.span()) * sizeof(int) +
+         (participants_.span() + imag_offset_.span() + boundary_cells_.span() + imag_side_.span() + seed_offset_.span() +
+          seed_count_.span()) *
+             sizeof(int) +
          (points_x_.span() + points_r_.span()) * sizeof(real);
 }
 
@@ -344,6 +346,8 @@ void MembraneStage::update(Simulation& sim) {
   }
   TessellationOptions opt;
   opt.stop_when_interior = true;  // only the touched sides matter here
+  const bool fast = fast_second_;
+  if (fast) opt.faces = TessellationOptions::Faces::all;  // complete (boundary) cells only: the seeds
   Kokkos::Timer timer;
   tess_.compute(in, opt, first_);
   Kokkos::fence();
@@ -395,14 +399,24 @@ void MembraneStage::update(Simulation& sim) {
       });
   // Owned boundary grains (their second cells carry the membrane faces).
   ensure(boundary_cells_, static_cast<std::size_t>(npart));
+  ensure(seed_offset_, static_cast<std::size_t>(npart));
+  ensure(seed_count_, static_cast<std::size_t>(npart));
   const auto bcells = boundary_cells_;
+  const auto soff = seed_offset_, scnt = seed_count_;
+  const auto foff = first_.face_offset, fcnt = first_.face_count;
   int nb = 0;
   Kokkos::parallel_scan(
       "kdem::boundary::membrane_boundary_cells", Kokkos::RangePolicy<ExecSpace>(0, npart),
       KOKKOS_LAMBDA(const int k, int& sum, const bool final) {
         const int i = part(k);
         if (i < nl && ioff(k + 1) > ioff(k)) {
-          if (final) bcells(sum) = i;
+          if (final) {
+            bcells(sum) = i;
+            if (fast) {
+              soff(sum) = foff(k);
+              scnt(sum) = fcnt(k);
+            }
+          }
           ++sum;
         }
       },
@@ -439,7 +453,27 @@ void MembraneStage::update(Simulation& sim) {
     opt2.faces = TessellationOptions::Faces::neighbours_from;
     opt2.face_min_neighbour = nt;
     timer.reset();
-    tess_.compute(in2, opt2, second_);
+    if (fast) {
+      // Each cell = its first cell's real planes (exactly the real grains that can cut it, the
+      // first cell being certified) clipped by the imaginary grains, the only ones searched.
+      // Within the first container this is the second tessellation's cell; a cell reaching out
+      // of it (a side it touches but is beyond reach of) makes the whole pass fall back.
+      TessellationInput in3 = in2;
+      in3.search_begin = nt;
+      in3.seed_offset = soff;
+      in3.seed_count = scnt;
+      in3.seed_neighbor = first_.face_neighbor;
+      in3.tight_check = true;
+      in3.tight_lo = lo;
+      in3.tight_hi = hi;
+      tess_.compute(in3, opt2, second_);
+      if (second_.outside > 0) {
+        ++fallbacks_;
+        tess_.compute(in2, opt2, second_);
+      }
+    } else {
+      tess_.compute(in2, opt2, second_);
+    }
     Kokkos::fence();
     t_second_ += timer.seconds();
     cells_second_ += nb;

@@ -80,6 +80,12 @@ class MembraneStage final : public Stage {
   double seconds_second() const { return t_second_; }
   long cells_first() const { return cells_first_; }
   long cells_second() const { return cells_second_; }
+  // Second tessellation: fast (default: each boundary grain's cell is rebuilt from its first
+  // cell's real faces and clipped by the imaginary grains only, with a full second tessellation
+  // as fallback when a cell reaches outside the first container) or full (every cell searched
+  // again among real and imaginary grains). Both give the same faces (tests: 1e-12).
+  void set_fast_second(bool on) { fast_second_ = on; }
+  long fast_fallbacks() const { return fallbacks_; }
   // Force the next apply() to retessellate.
   void request_update() { dirty_ = true; }
   // Retessellate now with the current pressures without adding forces (analysis, benchmarks).
@@ -106,7 +112,11 @@ class MembraneStage final : public Stage {
   double phase_time0_ = 0;
   long phase_step0_ = 0;
 
+  bool fast_second_ = true;
+  long fallbacks_ = 0;
   LaguerreTessellator tess_;
+  IntView seed_offset_{"kdem::membrane::seed_offset", 0};
+  IntView seed_count_{"kdem::membrane::seed_count", 0};
   Tessellation first_, second_;
   // Work arrays (grown, reused).
   IntView participants_{"kdem::membrane::participants", 0};

@@ -4,7 +4,8 @@
 //     An FCC block of about N grains (Hooke contacts, membrane on all six sides, reach = 2.5 grain
 //     layers). After setup, times C calls of the pair stage and C forced membrane updates on the
 //     same state: seconds per call of each, microseconds per tessellated cell in the first and
-//     the second tessellation, the membrane's share of (pair + membrane). JSON on stdout.
+//     the second tessellation, the membrane's share of (pair + membrane); then the same updates
+//     with the full second tessellation (full_second_*, the path before the fast one). JSON.
 //
 //  kdem_bench_membrane sweep [--n N] [--steps S] [--every 1,2,5,10,50]
 //     A loose block (gaps between grains) compacting under 100 kPa membranes; for each
@@ -159,15 +160,33 @@ void cost(int n, int calls) {
   const double mem_cpu = double(std::clock() - cpu) / CLOCKS_PER_SEC / calls;
   const double first = b.membrane->seconds_first() - f0, second = b.membrane->seconds_second() - s0;
   const long cf = b.membrane->cells_first() - c0, cs = b.membrane->cells_second() - d0;
+  // The same updates with the full second tessellation (the path before the fast one), in the
+  // same run, so that the ratio is meaningful on a loaded machine.
+  b.membrane->set_fast_second(false);
+  const double s1 = b.membrane->seconds_second();
+  t.reset();
+  cpu = std::clock();
+  for (int c = 0; c < calls; ++c) {
+    b.membrane->request_update();
+    b.membrane->apply(sim);
+  }
+  Kokkos::fence();
+  const double full_s = t.seconds() / calls;
+  const double full_cpu = double(std::clock() - cpu) / CLOCKS_PER_SEC / calls;
+  const double second_full = b.membrane->seconds_second() - s1;
+  b.membrane->set_fast_second(true);
   std::printf("{\"bench\":\"membrane_cost\",\"grains\":%zu,\"threads\":%d,\"pair_seconds_per_call\":%.6g,"
               "\"membrane_seconds_per_update\":%.6g,\"membrane_share\":%.4f,\"first_cells\":%ld,"
               "\"first_us_per_cell\":%.4g,\"second_cells\":%ld,\"second_us_per_cell\":%.4g,\"faces\":%ld,"
               "\"boundary_grains\":%ld,\"membrane_memory_bytes\":%zu,\"pair_cpu_seconds_per_call\":%.6g,"
-              "\"membrane_cpu_seconds_per_update\":%.6g,\"contacts_per_grain\":%.3f}\n",
+              "\"membrane_cpu_seconds_per_update\":%.6g,\"contacts_per_grain\":%.3f,"
+              "\"full_second_membrane_seconds_per_update\":%.6g,\"full_second_membrane_cpu_seconds_per_update\":%.6g,"
+              "\"full_second_us_per_cell\":%.4g,\"fast_fallbacks\":%ld}\n",
               g.size(), Kokkos::DefaultExecutionSpace().concurrency(), pair_s, mem_s, mem_s / (pair_s + mem_s), cf / calls,
               1e6 * first / std::max(cf, 1L), cs / calls, 1e6 * second / std::max(cs, 1L), b.membrane->faces(),
               b.membrane->boundary_grains(), b.membrane->memory_bytes(), pair_cpu, mem_cpu,
-              2.0 * sim.neighbors().n_pairs / static_cast<double>(g.size()));
+              2.0 * sim.neighbors().n_pairs / static_cast<double>(g.size()), full_s, full_cpu,
+              1e6 * second_full / std::max(cs, 1L), b.membrane->fast_fallbacks());
 }
 
 void sweep(int n, int steps, const std::string& list) {

@@ -4,7 +4,9 @@
 //  - the membrane of a sample confined on all six sides is closed: the net force is ~0
 //    (sum of a n_f over a closed surface vanishes), and the forces on the grains add up to it;
 //  - an axis with pressure "none" gets no force; forces scale with p; update_every reuses the
-//    face areas (the same forces while the grains do not move).
+//    face areas (the same forces while the grains do not move);
+//  - the fast second pass (each boundary cell = its first cell's real planes clipped by the
+//    imaginary grains) gives the full second tessellation's per-grain areas to 1e-12.
 #include <catch2/catch_test_macros.hpp>
 
 #include <cmath>
@@ -328,4 +330,60 @@ update_every = 3
   CHECK(e2.find("membrane.update") != std::string::npos);
   const std::string e3 = error_of("[membrane]\npressure = [1.0, 2.0, 3.0]\n");
   CHECK(e3.find("membrane.container") != std::string::npos);
+}
+
+namespace {
+
+// Per-grain membrane area vectors (the 9 aux columns) of the last update.
+std::vector<real> membrane_areas(Simulation& sim) {
+  int col = -1;
+  for (const auto& f : sim.particles().aux_fields())
+    if (f.first == "membrane:area") col = f.second;
+  REQUIRE(col >= 0);
+  auto aux = Kokkos::create_mirror_view_and_copy(HostSpace(), sim.particles().aux);
+  std::vector<real> v;
+  for (int i = 0; i < sim.particles().n_local; ++i)
+    for (int c = 0; c < 9; ++c) v.push_back(aux(i, col + c));
+  return v;
+}
+
+}  // namespace
+
+TEST_CASE("fast second pass (first cell's planes + imaginary grains) = full second tessellation") {
+  struct Case {
+    const char* what;
+    real jitter, shake;
+    bool z_none;
+    real reach;
+  };
+  const Case cases[] = {{"shaken FCC, all six sides", 0.2, 0.02, false, 1e300},
+                        {"polydisperse, loose, reach 2 layers", 0.6, 0.08, false, 0.15},
+                        {"triaxial-like: z held by walls (none)", 0.4, 0.05, true, 0.2}};
+  for (const Case& c : cases) {
+    INFO(c.what);
+    const GrainSet g = fcc_sample(6, 5, 7, 0.1, c.jitter, c.shake, 11);
+    MembraneSettings s = uniform(30e3);
+    if (c.reach < 1e300) s.reach = {c.reach, c.reach, c.reach};
+    if (c.z_none) s.pressure[2].kind = MembranePressure::Kind::none;
+    MembraneRun r = make_run(g, s);
+    r.membrane->set_fast_second(false);
+    r.membrane->refresh(*r.sim);
+    const std::vector<real> full = membrane_areas(*r.sim);
+    const long faces_full = r.membrane->faces();
+    std::array<real, 6> f_full;
+    for (int side = 0; side < 6; ++side) f_full[side] = r.membrane->side_force(side);
+    r.membrane->set_fast_second(true);
+    r.membrane->refresh(*r.sim);
+    const std::vector<real> fast = membrane_areas(*r.sim);
+    CHECK(r.membrane->fast_fallbacks() == 0);
+    CHECK(r.membrane->faces() == faces_full);
+    REQUIRE(fast.size() == full.size());
+    real scale = 0, worst = 0;
+    for (real v : full) scale = std::max(scale, std::abs(v));
+    REQUIRE(scale > 0);
+    for (std::size_t q = 0; q < full.size(); ++q) worst = std::max(worst, std::abs(fast[q] - full[q]));
+    CHECK(worst <= 1e-12 * scale);
+    for (int side = 0; side < 6; ++side)
+      CHECK(std::abs(r.membrane->side_force(side) - f_full[side]) <= 1e-12 * std::abs(f_full[side]) + 1e-300);
+  }
 }
