@@ -1,6 +1,9 @@
 #include "core/grain_buffer.hpp"
 
+#include <algorithm>
 #include <vector>
+
+#include "core/math.hpp"
 
 namespace kdem {
 
@@ -19,6 +22,7 @@ GrainBuffer pack_grains(const Particles& p, const IntView& index, int n, int axi
   const auto mask = p.group_mask;
   const auto reals = buf.reals;
   const auto ints = buf.ints;
+  const auto f = p.f, t = p.torque;
   Kokkos::parallel_for(
       "kdem::core::pack_grains", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(const int k) {
         const int i = index(k);
@@ -30,7 +34,11 @@ GrainBuffer pack_grains(const Particles& p, const IntView& index, int n, int axi
         reals(k, 9) = radius(i);
         reals(k, 10) = mass(i);
         reals(k, 11) = inertia(i);
-        for (int c = 0; c < n_aux; ++c) reals(k, 12 + c) = aux(i, c);
+        for (int d = 0; d < 3; ++d) {
+          reals(k, 12 + d) = f(i, d);
+          reals(k, 15 + d) = t(i, d);
+        }
+        for (int c = 0; c < n_aux; ++c) reals(k, 18 + c) = aux(i, c);
         ints(k, 0) = tag(i);
         ints(k, 1) = material(i);
         ints(k, 2) = mask(i);
@@ -56,13 +64,13 @@ void unpack_grains(Particles& p, const GrainBuffer& buf, int first) {
           x(i, d) = reals(k, d);
           v(i, d) = reals(k, 3 + d);
           w(i, d) = reals(k, 6 + d);
-          f(i, d) = 0;
-          t(i, d) = 0;
+          f(i, d) = reals(k, 12 + d);
+          t(i, d) = reals(k, 15 + d);
         }
         radius(i) = reals(k, 9);
         mass(i) = reals(k, 10);
         inertia(i) = reals(k, 11);
-        for (int c = 0; c < n_aux; ++c) aux(i, c) = reals(k, 12 + c);
+        for (int c = 0; c < n_aux; ++c) aux(i, c) = reals(k, 18 + c);
         tag(i) = ints(k, 0);
         material(i) = static_cast<int>(ints(k, 1));
         mask(i) = static_cast<std::uint32_t>(ints(k, 2));
@@ -178,6 +186,85 @@ void compact_owned(Particles& p, const IntView& keep) {
   const GrainBuffer buf = pack_grains(p, index, kept, 0, 0);
   unpack_grains(p, buf, 0);
   p.n_local = kept;
+}
+
+void sort_owned_by_cell(Particles& p, real cell) {
+  const int n = p.n_local;
+  p.n_ghost = 0;
+  if (n < 2 || !(cell > 0)) return;
+  const auto x = p.x;
+  const auto tag = p.tag;
+  real lo[3], hi[3];
+  for (int d = 0; d < 3; ++d) {
+    Kokkos::MinMaxScalar<real> mm;
+    Kokkos::parallel_reduce(
+        "kdem::core::sort_bounds", Kokkos::RangePolicy<ExecSpace>(0, n),
+        KOKKOS_LAMBDA(const int i, Kokkos::MinMaxScalar<real>& acc) {
+          if (x(i, d) < acc.min_val) acc.min_val = x(i, d);
+          if (x(i, d) > acc.max_val) acc.max_val = x(i, d);
+        },
+        Kokkos::MinMax<real>(mm));
+    lo[d] = mm.min_val;
+    hi[d] = mm.max_val;
+  }
+  // About one grain per cell at most: coarser cells if the sample is sparse.
+  int nc[3];
+  double scale = 1;
+  for (int attempt = 0; attempt < 64; ++attempt) {
+    double total = 1;
+    for (int d = 0; d < 3; ++d) {
+      nc[d] = std::max(1, static_cast<int>((hi[d] - lo[d]) / (cell * scale)));
+      total *= nc[d];
+    }
+    if (total <= 2.0 * n) break;
+    scale *= 1.25;
+  }
+  const int ncx = nc[0], ncy = nc[1], ncz = nc[2], n_cells = ncx * ncy * ncz;
+  const real lx = lo[0], ly = lo[1], lz = lo[2];
+  const real ix = ncx / std::max(hi[0] - lo[0], real(1e-300)), iy = ncy / std::max(hi[1] - lo[1], real(1e-300)),
+             iz = ncz / std::max(hi[2] - lo[2], real(1e-300));
+  IntView cell_of(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::sort::cell_of"), n);
+  IntView counts("kdem::sort::counts", n_cells);
+  Kokkos::parallel_for(
+      "kdem::core::sort_cell", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(const int i) {
+        const int cx = math::imin(ncx - 1, math::imax(0, static_cast<int>((x(i, 0) - lx) * ix)));
+        const int cy = math::imin(ncy - 1, math::imax(0, static_cast<int>((x(i, 1) - ly) * iy)));
+        const int cz = math::imin(ncz - 1, math::imax(0, static_cast<int>((x(i, 2) - lz) * iz)));
+        const int c = (cz * ncy + cy) * ncx + cx;
+        cell_of(i) = c;
+        Kokkos::atomic_add(&counts(c), 1);
+      });
+  IntView offsets(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::sort::offsets"), n_cells + 1);
+  Kokkos::parallel_scan(
+      "kdem::core::sort_scan", Kokkos::RangePolicy<ExecSpace>(0, n_cells),
+      KOKKOS_LAMBDA(const int c, int& sum, const bool final) {
+        if (final) offsets(c) = sum;
+        sum += counts(c);
+        if (final && c == n_cells - 1) offsets(n_cells) = sum;
+      });
+  Kokkos::deep_copy(counts, 0);
+  IntView order(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::sort::order"), n);
+  Kokkos::parallel_for(
+      "kdem::core::sort_fill", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(const int i) {
+        const int c = cell_of(i);
+        order(offsets(c) + Kokkos::atomic_fetch_add(&counts(c), 1)) = i;
+      });
+  // The fill order within a cell depends on threads: sort each cell by tag (cells are small).
+  Kokkos::parallel_for(
+      "kdem::core::sort_within_cells", Kokkos::RangePolicy<ExecSpace>(0, n_cells), KOKKOS_LAMBDA(const int c) {
+        for (int a = offsets(c) + 1; a < offsets(c + 1); ++a) {
+          const int item = order(a);
+          const tag_t key = tag(item);
+          int b = a - 1;
+          while (b >= offsets(c) && tag(order(b)) > key) {
+            order(b + 1) = order(b);
+            --b;
+          }
+          order(b + 1) = item;
+        }
+      });
+  const GrainBuffer buf = pack_grains(p, order, n, 0, 0);
+  unpack_grains(p, buf, 0);
 }
 
 }  // namespace kdem

@@ -10,11 +10,12 @@
 namespace kdem {
 
 struct GrainBuffer {
-  // Per grain: x(3) v(3) w(3) radius mass inertia aux(...)  |  tag material group_mask
+  // Per grain: x(3) v(3) w(3) radius mass inertia f(3) torque(3) aux(...)  |  tag material group_mask
+  // (forces travel too: a rebuild between steps, as at checkpoints, must keep them)
   Kokkos::View<real**, Kokkos::LayoutRight, MemSpace> reals{"kdem::buffer::reals", 0, 0};
   Kokkos::View<std::int64_t**, Kokkos::LayoutRight, MemSpace> ints{"kdem::buffer::ints", 0, 0};
   int count = 0;
-  static constexpr int base_reals = 12;
+  static constexpr int base_reals = 18;
   static constexpr int n_ints = 3;
 };
 
@@ -39,5 +40,11 @@ std::vector<std::int64_t> sendrecv_values(const Comm& comm, const std::vector<st
 
 // Remove the owned grains with keep(i) == 0, keeping the others in order. Ghosts are dropped.
 void compact_owned(Particles& p, const IntView& keep);
+
+// Reorder the owned grains by spatial cell (cells of about `cell` per side, in z-y-x order;
+// within a cell by tag), so that neighbours are near each other in memory. The order is a
+// pure function of positions and tags; forces are summed in tag order everywhere, so
+// trajectories do not depend on it. Ghosts are dropped.
+void sort_owned_by_cell(Particles& p, real cell);
 
 }  // namespace kdem

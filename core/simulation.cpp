@@ -1,10 +1,12 @@
 #include "core/simulation.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <sstream>
 
 #include "core/error.hpp"
+#include "core/grain_buffer.hpp"
 #include "core/integrator.hpp"
 #include "core/math.hpp"
 
@@ -101,6 +103,7 @@ void Simulation::rebuild() {
     for (PairState* ps : s->pair_states()) states.push_back(ps);
   domain_.migrate(particles_, states, step_);
   const real width = interaction_width();
+  if (run_.sort_every > 0 && rebuilds_ % run_.sort_every == 0) sort_owned_by_cell(particles_, width);
   domain_.build_ghosts(particles_, width);
   real extra = 0;
   for (auto& s : stages_) extra = std::max(extra, static_cast<real>(s->interaction_reach()));
@@ -119,6 +122,62 @@ void Simulation::check_finite(const VecView& field, const char* what, const std:
   std::ostringstream msg;
   msg << "step " << step_ << ": non-finite " << what << " on grain tag " << first << " after " << where
       << " (a time step above the stable limit, an extreme overlap or a zero-mass grain can cause this)";
+  throw NumericalError(msg.str());
+}
+
+void Simulation::check_overlap() const {
+  const real limit = run_.overlap_limit;
+  if (!(limit > 0) || !set_up_) return;
+  const auto x = particles_.x;
+  const auto radius = particles_.radius;
+  const auto offs = neighbors_.offsets, nbrs = neighbors_.neighbors;
+  const int n_local = particles_.n_local;
+  // Every rank takes the same collective path (an empty rank reduces 0).
+  const bool have = n_local > 0 && static_cast<int>(offs.extent(0)) >= n_local + 1;
+  double worst = 0;
+  if (have)
+  Kokkos::parallel_reduce(
+      "kdem::core::overlap_ratio", Kokkos::RangePolicy<ExecSpace>(0, n_local),
+      KOKKOS_LAMBDA(const int i, double& m) {
+        for (int k = offs(i); k < offs(i + 1); ++k) {
+          const int j = nbrs(k);
+          real d2 = 0;
+          for (int a = 0; a < 3; ++a) d2 += (x(i, a) - x(j, a)) * (x(i, a) - x(j, a));
+          const double ratio = (radius(i) + radius(j) - math::sqrt(d2)) / math::min(radius(i), radius(j));
+          if (ratio > m) m = ratio;
+        }
+      },
+      Kokkos::Max<double>(worst));
+  const double global = comm().max(worst);
+  if (!(global > limit)) return;
+  // Exceeded (the run stops): find the pair on the host; the rank holding it names the tags.
+  auto hx = Kokkos::create_mirror_view_and_copy(HostSpace(), x);
+  auto hr = Kokkos::create_mirror_view_and_copy(HostSpace(), radius);
+  auto ho = Kokkos::create_mirror_view_and_copy(HostSpace(), offs);
+  auto hn = Kokkos::create_mirror_view_and_copy(HostSpace(), nbrs);
+  auto ht = Kokkos::create_mirror_view_and_copy(HostSpace(), particles_.tag);
+  std::int64_t ti = -1, tj = -1;
+  double best = -1;
+  for (int i = 0; have && i < n_local; ++i)
+    for (int k = ho(i); k < ho(i + 1); ++k) {
+      const int j = hn(k);
+      real d2 = 0;
+      for (int a = 0; a < 3; ++a) d2 += (hx(i, a) - hx(j, a)) * (hx(i, a) - hx(j, a));
+      const double ratio = (hr(i) + hr(j) - std::sqrt(d2)) / std::min(hr(i), hr(j));
+      if (ratio > best) {
+        best = ratio;
+        ti = static_cast<std::int64_t>(std::min(ht(i), ht(j)));
+        tj = static_cast<std::int64_t>(std::max(ht(i), ht(j)));
+      }
+    }
+  const bool mine = best >= global - 1e-12 * std::abs(global);
+  ti = comm().max(mine ? ti : std::int64_t(-1));
+  tj = comm().max(mine ? tj : std::int64_t(-1));
+  std::ostringstream msg;
+  msg.precision(6);
+  msg << "step " << step_ << ": grains tag " << ti << " and tag " << tj << " overlap by " << global
+      << " x the smaller radius, above the overlap limit " << limit
+      << " (run.overlap_limit; too large a time step, too soft a contact or too fast an impact; 0 = off)";
   throw NumericalError(msg.str());
 }
 
@@ -178,6 +237,8 @@ void Simulation::step() {
   apply_group_motion();
   ++step_;
   time_ += run_.dt;
+  if (run_.overlap_limit > 0 && run_.overlap_check_every > 0 && step_ % run_.overlap_check_every == 0)
+    check_overlap();
   for (auto& s : stages_) s->end_step(*this);
 }
 
@@ -220,6 +281,7 @@ ThermoValues Simulation::thermo_values() {
   row.emplace_back("step", static_cast<double>(step_));
   row.emplace_back("time", time_);
   row.emplace_back("kinetic_energy", kinetic_energy());
+  check_overlap();
   for (auto& s : stages_) s->thermo_values(*this, row);
   return row;
 }

@@ -23,6 +23,14 @@ struct RunSettings {
   // (fused into the kick, so it costs no extra pass); when one is found the forces are
   // recomputed stage by stage to name the stage that produced it. 0 = never.
   int check_every = 1;
+  // Reorder grains by spatial cell every sort_every-th rebuild (memory locality; results do
+  // not depend on the order). 0 = never.
+  int sort_every = 1;
+  // Overlap limit: overlap / smaller radius of any grain pair above this stops the run
+  // (NumericalError naming the step, tags and ratio). Checked at thermo rows and every
+  // overlap_check_every steps (one reduction over the neighbour list). 0 = off.
+  real overlap_limit = 0.5;
+  int overlap_check_every = 10;
   std::uint64_t seed = 42;
 };
 
@@ -98,6 +106,9 @@ class Simulation {
   // Thermo row (all columns, in order): step, time, kinetic_energy, then each stage's.
   std::vector<std::string> thermo_columns() const;
   ThermoValues thermo_values();
+  // Throws NumericalError when a pair's overlap ratio exceeds run_settings().overlap_limit
+  // (no-op when the limit is 0); collective.
+  void check_overlap() const;
   double kinetic_energy() const;  // translational + rotational, all grains (all ranks)
   std::int64_t grain_count() const;  // over all ranks
 
