@@ -357,7 +357,8 @@ void Reader::read(const toml::table& root, Scene& s) {
 }
 
 void Reader::read_run(const Section& sec, Scene& s) {
-  check_keys(sec, {"dt", "steps", "thermo_every", "seed", "skin", "dt_safety", "force_dt"});
+  check_keys(sec, {"dt", "steps", "thermo_every", "seed", "skin", "dt_safety", "force_dt", "overlap_limit",
+                   "overlap_check_every"});
   RunSettings& r = s.run;
   const std::string p = sec.path;
   if (const toml::node* n = get(sec, "dt")) {
@@ -400,6 +401,16 @@ void Reader::read_run(const Section& sec, Scene& s) {
   }
   if (const toml::node* n = get(sec, "force_dt")) s.locations["run.force_dt"] = where(n);
   if (const toml::node* n = get(sec, "force_dt")) s.force_dt = boolean(*n, p + ".force_dt");
+  if (const toml::node* n = get(sec, "overlap_limit")) {
+    const double v = number(*n, p + ".overlap_limit");
+    if (!(v >= 0)) fail(n, p + ".overlap_limit", "expected a number >= 0 (0 = off), got " + describe(*n));
+    r.overlap_limit = v;
+  }
+  if (const toml::node* n = get(sec, "overlap_check_every")) {
+    const long long v = integer(*n, p + ".overlap_check_every");
+    if (v < 0) fail(n, p + ".overlap_check_every", "expected an integer >= 0 (0 = thermo rows only), got " + describe(*n));
+    r.overlap_check_every = static_cast<int>(std::min<long long>(v, 2000000000LL));
+  }
 }
 
 void Reader::read_domain(const Section& sec, Scene& s) {

@@ -34,3 +34,25 @@ if(Python3_FOUND AND TARGET kdem)
       ENVIRONMENT "OMP_NUM_THREADS=1")
   endforeach()
 endif()
+
+# Fuzz targets (scripts/fuzz.sh builds them with clang and -fsanitize=fuzzer: KDEM_FUZZ=ON).
+# Without KDEM_FUZZ the same sources are linked with replay_main.cpp and ctest runs every saved
+# input of fuzz_regressions/ (plus the bad-input scenes and grain files as seeds).
+option(KDEM_FUZZ "build the libFuzzer targets (clang)" OFF)
+foreach(_target scene grain_csv)
+  if(KDEM_FUZZ)
+    add_executable(kdem_fuzz_${_target} fuzz/fuzz_${_target}.cpp)
+    target_compile_options(kdem_fuzz_${_target} PRIVATE -fsanitize=fuzzer)
+    target_link_options(kdem_fuzz_${_target} PRIVATE -fsanitize=fuzzer)
+  else()
+    add_executable(kdem_fuzz_${_target} fuzz/fuzz_${_target}.cpp fuzz/replay_main.cpp)
+  endif()
+  target_link_libraries(kdem_fuzz_${_target} PRIVATE kdem::kdem)
+  add_test(NAME stability:fuzz_regressions:${_target}
+    COMMAND kdem_fuzz_${_target} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_regressions/${_target}
+            ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs)
+  set_tests_properties(stability:fuzz_regressions:${_target} PROPERTIES LABELS "stability" TIMEOUT 120)
+endforeach()
+
+# Binning at extreme size ratios and grains on bin boundaries (brute-force oracle).
+kdem_add_test(test_binning_extremes SOURCES test_binning_extremes.cpp LABELS stability)

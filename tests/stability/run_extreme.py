@@ -103,15 +103,17 @@ def case_impact_100(tmp):
 
 
 def case_impact_speeds(tmp):
-    for v, limit_hit in ((1.0, False), (10.0, True)):
+    # Undamped Hooke: max overlap = v_rel sqrt(m*/k) = 2 v x 7.24e-5 s -> ratio 0.01448 v (R = 0.01).
+    for v in (1.0, 10.0, 40.0):
         vel = f"grains.velocities=[[{v}, 0.0, 0.0], [{-v}, 0.0, 0.0]]"
         rc, _, err = kdem("run", TWO, "--set", vel, out=tmp)
-        if limit_hit:
-            expect(rc == 3 and "overlap limit" in err, f"{v} m/s: max overlap 2 v sqrt(m*/k) > 0.5 R: exit 3 ({err.strip()})")
+        expected = 2 * v * math.sqrt(0.5 * 2500.0 * 4.0 / 3.0 * math.pi * 0.01 ** 3 / 1.0e6) / 0.01
+        if expected > 0.5:
+            expect(rc == 3 and "overlap limit 0.5" in err, f"{v} m/s: closed-form ratio {expected:.3f} > 0.5: exit 3 ({err.strip()})")
         else:
-            expect(rc == 0, f"{v} m/s: max overlap 0.46 R < limit: exit 0 ({err.strip()})")
+            expect(rc == 0, f"{v} m/s: exit 0 ({err.strip()})")
             mx = max(float(x["max_overlap_ratio"]) for x in rows(tmp))
-            expect(0.40 < mx < 0.5, f"{v} m/s: max_overlap_ratio {mx:.4f} near the closed form 0.463")
+            expect(abs(mx / expected - 1) < 0.03, f"{v} m/s: max_overlap_ratio {mx:.5f} vs closed form {expected:.5f}")
 
 
 def case_friction(tmp):
