@@ -219,3 +219,22 @@ TEST_CASE("kdem run --restart with an unusable checkpoint exits 2 with a message
     CHECK_THAT(r.err, ContainsSubstring("stages"));
   }
 }
+
+#ifdef KDEM_SOURCE_DIR
+TEST_CASE("kdem run --restart with six servo walls and phases: bit for bit", "[io][restart][walls]") {
+  if (!kdem::checkpoints_available()) SKIP("built without HDF5");
+  use_dir("walls");
+  const std::string scene_path = std::string(KDEM_SOURCE_DIR) + "/scenes/walls/gain_sweep.toml";
+  const std::string o = scene_path + " --set run.steps=400 --set phase[0].steps=200 --set run.thermo_every=20"
+                                     " --set output.checkpoint_every=100";
+  REQUIRE(run_kdem("run " + o + " --out straight").status == 0);
+  for (long at : {200L, 300L}) {  // at the phase boundary and inside the servo ramp
+    const std::string out = "re" + std::to_string(at);
+    const Result r = run_kdem("run " + o + " --out " + out + " --restart straight/checkpoint-" + std::to_string(at) + ".h5");
+    INFO(r.err);
+    REQUIRE(r.status == 0);
+    CHECK(rows_from(work / out / "thermo.csv", at) == rows_from(work / "straight/thermo.csv", at));
+    require_same_datasets(work / "straight/checkpoint-400.h5", work / out / "checkpoint-400.h5");
+  }
+}
+#endif
