@@ -44,7 +44,7 @@ WallStageBase::WallStageBase(std::vector<WallSpec> walls) {
                      std::to_string(max_walls) + " walls are supported, got " + std::to_string(walls.size()));
   // Every variable exists before any expression is compiled, so targets may read any wall.
   for (const char* g : {"time", "step", "dt", "phase_time", "phase_step", "mean_wall_stress", "volumetric_strain"})
-    vars_.define(g);
+    global_vars_.push_back(vars_.define(g));
   walls_.resize(walls.size());
   for (std::size_t k = 0; k < walls.size(); ++k) {
     const WallSpec& s = walls[k];
@@ -57,7 +57,8 @@ WallStageBase::WallStageBase(std::vector<WallSpec> walls) {
     walls_[k].spec = s;
     walls_[k].position = s.position;
     if (s.motion.mode == WallMode::translate) walls_[k].velocity = s.motion.velocity;
-    for (const char* f : per_wall_fields) vars_.define(s.name + "_" + f);
+    wall_vars_.emplace_back();
+    for (const char* f : per_wall_fields) wall_vars_.back().push_back(vars_.define(s.name + "_" + f));
   }
   for (auto& w : walls_) compile_motion(w, w.spec.where);
 }
@@ -181,7 +182,11 @@ void WallStageBase::post_drift(Simulation& sim) {
   for (auto& w : walls_) w.position += dt * w.velocity[w.spec.axis];
 }
 
-void WallStageBase::end_step(Simulation& sim) { update_servo(sim); }
+void WallStageBase::end_step(Simulation& sim) {
+  update_servo(sim);
+  // Other stages read the wall variables (membrane pressure expressions): always current.
+  update_variables(sim);
+}
 
 real WallStageBase::normal_force(int k) const {
   const State& w = walls_[k];
@@ -231,29 +236,19 @@ real WallStageBase::mean_stress() const {
 }
 
 void WallStageBase::update_variables(const Simulation& sim) {
-  vars_.set("time", sim.time());
-  vars_.set("step", static_cast<double>(sim.current_step()));
-  vars_.set("dt", sim.dt());
-  vars_.set("phase_time", sim.time() - phase_time0_);
-  vars_.set("phase_step", static_cast<double>(sim.current_step() - phase_step0_));
-  vars_.set("mean_wall_stress", mean_stress());
-  vars_.set("volumetric_strain", volumetric_strain());
+  // Order as in the constructor: time, step, dt, phase_time, phase_step, mean_wall_stress,
+  // volumetric_strain; per wall the order of per_wall_fields.
+  const double globals[] = {sim.time(), static_cast<double>(sim.current_step()), sim.dt(), sim.time() - phase_time0_,
+                            static_cast<double>(sim.current_step() - phase_step0_), mean_stress(), volumetric_strain()};
+  for (std::size_t g = 0; g < global_vars_.size(); ++g) *global_vars_[g] = globals[g];
   for (int k = 0; k < wall_count(); ++k) {
     const State& w = walls_[k];
-    const std::string& n = w.spec.name;
     const real vel = w.velocity[w.spec.axis];
-    vars_.set(n + "_position", w.position);
-    vars_.set(n + "_pos", w.position);
-    vars_.set(n + "_velocity", vel);
-    vars_.set(n + "_vel", vel);
-    vars_.set(n + "_force", normal_force(k));
-    vars_.set(n + "_force_x", w.force.x);
-    vars_.set(n + "_force_y", w.force.y);
-    vars_.set(n + "_force_z", w.force.z);
-    vars_.set(n + "_stress", stress(k));
-    vars_.set(n + "_area", face_area(k));
-    vars_.set(n + "_stiffness", w.stiffness);
-    vars_.set(n + "_contacts", w.contacts);
+    const double values[] = {w.position, w.position, vel,        vel,          normal_force(k), w.force.x,
+                             w.force.y,  w.force.z,  stress(k),  face_area(k), w.stiffness,     double(w.contacts)};
+    static_assert(sizeof(values) / sizeof(values[0]) == sizeof(per_wall_fields) / sizeof(per_wall_fields[0]),
+                  "one value per per_wall_fields entry");
+    for (std::size_t f = 0; f < wall_vars_[k].size(); ++f) *wall_vars_[k][f] = values[f];
   }
 }
 

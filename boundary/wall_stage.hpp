@@ -97,7 +97,7 @@ class WallStageBase : public Stage {
   void save_state(StateWriter& w) const override;
   void load_state(StateReader& r) override;
 
-  // The variables servo expressions see (docs/scenes.md): time, step, dt, phase_time,
+  // The variables servo expressions see (docs/walls.md), refreshed at the end of every step: time, step, dt, phase_time,
   // phase_step, mean_wall_stress, volumetric_strain and per wall W: W_position (W_pos),
   // W_velocity (W_vel), W_force, W_force_x/_y/_z, W_stress, W_area, W_stiffness, W_contacts.
   const ExpressionVariables& variables() const { return vars_; }
@@ -142,6 +142,9 @@ class WallStageBase : public Stage {
   double phase_time0_ = 0;
   long phase_step0_ = 0;
   std::vector<std::string> warnings_;
+  // Storage of the expression variables (stable addresses in vars_): globals, then per wall.
+  std::vector<double*> global_vars_;
+  std::vector<std::vector<double*>> wall_vars_;
 };
 
 // -----------------------------------------------------------------------------------------------
