@@ -85,9 +85,18 @@ inline ImpactResult run_impact(const ImpactCase& c) {
   auto hv = Kokkos::create_mirror_view(p.v);
   auto hw = Kokkos::create_mirror_view(p.w);
   auto hf = Kokkos::create_mirror_view(p.f);
-  const auto hm = Kokkos::create_mirror_view_and_copy(HostSpace(), p.mass);
-  const double P0[3] = {hm(0) * c.v1.x + hm(1) * c.v2.x, hm(0) * c.v1.y + hm(1) * c.v2.y,
-                        hm(0) * c.v1.z + hm(1) * c.v2.z};
+  auto ht = Kokkos::create_mirror_view(p.tag);
+  // Grains are reordered spatially at rebuilds: find the two by tag after every step.
+  int a = 0, b = 1;
+  auto locate = [&] {
+    Kokkos::deep_copy(ht, p.tag);
+    a = ht(0) == g.tag[0] ? 0 : 1;
+    b = 1 - a;
+  };
+  const auto hm_raw = Kokkos::create_mirror_view_and_copy(HostSpace(), p.mass);
+  locate();
+  const double m1 = hm_raw(a), m2 = hm_raw(b);
+  const double P0[3] = {m1 * c.v1.x + m2 * c.v2.x, m1 * c.v1.y + m2 * c.v2.y, m1 * c.v1.z + m2 * c.v2.z};
   const double P0mag = std::sqrt(P0[0] * P0[0] + P0[1] * P0[1] + P0[2] * P0[2]);
 
   ImpactResult res;
@@ -97,19 +106,20 @@ inline ImpactResult run_impact(const ImpactCase& c) {
   for (long s = 1; s <= c.max_steps; ++s) {
     sim.step();
     res.steps = s;
+    locate();
     Kokkos::deep_copy(hx, p.x);
     Kokkos::deep_copy(hf, p.f);
-    const double d[3] = {hx(0, 0) - hx(1, 0), hx(0, 1) - hx(1, 1), hx(0, 2) - hx(1, 2)};
+    const double d[3] = {hx(a, 0) - hx(b, 0), hx(a, 1) - hx(b, 1), hx(a, 2) - hx(b, 2)};
     const double r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
     const double delta = c.R1 + c.R2 - r;
-    const double fn = (hf(0, 0) * d[0] + hf(0, 1) * d[1] + hf(0, 2) * d[2]) / r;
+    const double fn = (hf(a, 0) * d[0] + hf(a, 1) * d[1] + hf(a, 2) * d[2]) / r;
     res.peak_overlap = std::max(res.peak_overlap, delta);
     res.peak_force = std::max(res.peak_force, fn);
     if (!c.fix_second && P0mag > 0) {
       Kokkos::deep_copy(hv, p.v);
       double e2 = 0;
       for (int k = 0; k < 3; ++k) {
-        const double dp = hm(0) * hv(0, k) + hm(1) * hv(1, k) - P0[k];
+        const double dp = m1 * hv(a, k) + m2 * hv(b, k) - P0[k];
         e2 += dp * dp;
       }
       res.momentum_error = std::max(res.momentum_error, std::sqrt(e2) / P0mag);
@@ -125,10 +135,11 @@ inline ImpactResult run_impact(const ImpactCase& c) {
   res.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   Kokkos::deep_copy(hv, p.v);
   Kokkos::deep_copy(hw, p.w);
-  res.v1_after = Vec3{hv(0, 0), hv(0, 1), hv(0, 2)};
-  res.v2_after = Vec3{hv(1, 0), hv(1, 1), hv(1, 2)};
-  res.w1_after = Vec3{hw(0, 0), hw(0, 1), hw(0, 2)};
-  res.w2_after = Vec3{hw(1, 0), hw(1, 1), hw(1, 2)};
+  locate();
+  res.v1_after = Vec3{hv(a, 0), hv(a, 1), hv(a, 2)};
+  res.v2_after = Vec3{hv(b, 0), hv(b, 1), hv(b, 2)};
+  res.w1_after = Vec3{hw(a, 0), hw(a, 1), hw(a, 2)};
+  res.w2_after = Vec3{hw(b, 0), hw(b, 1), hw(b, 2)};
   return res;
 }
 
