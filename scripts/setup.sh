@@ -2,6 +2,7 @@
 # Sets up everything kdem needs on Debian 12 and builds it (Release, build/drivers/kdem).
 #
 #   scripts/setup.sh [--kokkos PATH] [--no-apt] [--no-build] [--jobs N] [--preset release|debug]
+#                    [--cuda]
 #
 # Steps (each one is skipped when already done, so reruns take seconds):
 #   1. apt: the Debian packages below, plus Catch2 v3 from bookworm-backports. The backports
@@ -13,6 +14,13 @@
 #   3. kdem: `cmake --preset release` + `cmake --build --preset release` (build/).
 #      --preset debug: a Debug build in build-debug/ against a second Kokkos built with bounds
 #      checking (kokkos-3.4.01-openmp-debug in the same cache).
+#      --cuda: the CUDA variant (needs nvcc): Kokkos 3.4.01 with CUDA + CUDA_LAMBDA +
+#      ARCH_AMPERE80 (sm_80 code plus compute_80 PTX, so newer GPUs such as the H100 run it
+#      through the JIT), patched for CUDA 13 by scripts/kokkos-3.4.01-cuda13.patch, in
+#      kokkos-3.4.01-cuda-ampere80; kdem in build-cuda/ with g++ as the host compiler (Kokkos'
+#      launch compiler sends the Kokkos translation units through nvcc_wrapper). Builds the
+#      library and the `kdem` driver; KDEM_CUDA_TARGETS=all builds the tests too. Nothing here
+#      runs on a GPU (perf/gpu_check.sh does, on a machine that has one).
 #
 # Environment: KDEM_CACHE (default ~/.cache/kdem), KDEM_KOKKOS_PREFIX, Kokkos_ROOT,
 # KDEM_JOBS, KDEM_DEBIAN_URI (archive URI when the machine's apt sources cannot tell it).
@@ -69,9 +77,7 @@ while [[ $# -gt 0 ]]; do
     --no-build) DO_BUILD=0; shift ;;
     --jobs|-j) [[ $# -ge 2 ]] || die "$1 needs a number"; JOBS=$2; shift 2 ;;
     --preset) [[ $# -ge 2 ]] || die "--preset needs a name"; PRESET=$2; shift 2 ;;
-    --cuda)
-      die "--cuda is not supported yet (a CUDA build of Kokkos comes with the GPU work, issue 10);
-       for now build a CUDA Kokkos yourself and pass it with --kokkos PATH" ;;
+    --cuda) PRESET=cuda; shift ;;
     -h|--help) usage 0 ;;
     *) echo "unknown option: $1" >&2; usage 2 ;;
   esac
@@ -83,6 +89,24 @@ if [[ "$PRESET" == debug ]]; then
   KOKKOS_FLAVOR=openmp-debug
   KOKKOS_OPTIONS=("${KOKKOS_OPTIONS[@]/-DCMAKE_BUILD_TYPE=Release/-DCMAKE_BUILD_TYPE=RelWithDebInfo}"
                   -DKokkos_ENABLE_DEBUG=ON -DKokkos_ENABLE_DEBUG_BOUNDS_CHECK=ON)
+fi
+
+KOKKOS_PATCH=""
+if [[ "$PRESET" == cuda ]]; then
+  command -v nvcc >/dev/null || [[ -x /usr/local/cuda/bin/nvcc ]] ||
+    die "--cuda needs nvcc (the CUDA toolkit) on PATH or in /usr/local/cuda/bin"
+  command -v nvcc >/dev/null || export PATH="/usr/local/cuda/bin:$PATH"
+  KOKKOS_FLAVOR=cuda-ampere80
+  KOKKOS_PATCH="$ROOT/scripts/kokkos-3.4.01-cuda13.patch"
+  KOKKOS_OPTIONS=(
+    -DCMAKE_BUILD_TYPE=Release
+    -DKokkos_ENABLE_SERIAL=ON
+    -DKokkos_ENABLE_CUDA=ON
+    -DKokkos_ENABLE_CUDA_LAMBDA=ON
+    -DKokkos_ARCH_AMPERE80=ON
+    -DCMAKE_CXX_STANDARD=17
+    -DBUILD_SHARED_LIBS=OFF
+  )
 fi
 
 SECONDS=0
@@ -178,6 +202,10 @@ kokkos_stamp() {
   echo "source=pykokkos-base-$PYKOKKOS_VERSION.tar.gz sha256=$PYKOKKOS_SHA256"
   echo "options=${KOKKOS_OPTIONS[*]}"
   echo "cxx=$(${CXX:-c++} -dumpfullversion -dumpversion 2>/dev/null | head -1)"
+  if [[ -n "$KOKKOS_PATCH" ]]; then
+    echo "patch=$(sha256sum "$KOKKOS_PATCH" | cut -d' ' -f1)"
+    echo "nvcc=$(nvcc --version 2>/dev/null | tail -1)"
+  fi
 }
 
 fetch_kokkos_source() {
@@ -225,8 +253,14 @@ build_kokkos() {
   [[ -f "$src/CMakeLists.txt" ]] || die "no external/kokkos in the sdist"
   build="$work/build"
   stage="$work/stage"
+  local extra=()
+  if [[ -n "$KOKKOS_PATCH" ]]; then
+    log "kokkos: applying $(basename "$KOKKOS_PATCH") (CUDA 13 fixes)"
+    patch -d "$src" -p1 --quiet < "$KOKKOS_PATCH" || die "the Kokkos patch does not apply"
+    extra=(-DCMAKE_CXX_COMPILER="$src/bin/nvcc_wrapper")
+  fi
   log "kokkos: configuring ${KOKKOS_OPTIONS[*]}"
-  cmake -S "$src" -B "$build" -G Ninja "${KOKKOS_OPTIONS[@]}" \
+  cmake -S "$src" -B "$build" -G Ninja "${KOKKOS_OPTIONS[@]}" "${extra[@]}" \
     -DCMAKE_INSTALL_PREFIX="$prefix" > "$work/configure.log" 2>&1 ||
     { tail -40 "$work/configure.log"; die "Kokkos configure failed"; }
   log "kokkos: building with $JOBS jobs"
@@ -307,7 +341,11 @@ step_build() {
   (cd "$ROOT" && Kokkos_ROOT="$KOKKOS_PREFIX" cmake --preset "$PRESET") ||
     die "kdem configure failed"
   log "kdem: + cmake --build --preset $PRESET -j $JOBS"
-  (cd "$ROOT" && cmake --build --preset "$PRESET" -j "$JOBS") || die "kdem build failed"
+  if [[ "$PRESET" == cuda && "${KDEM_CUDA_TARGETS:-}" != all ]]; then
+    (cd "$ROOT" && cmake --build --preset "$PRESET" -j "$JOBS" --target kdem) || die "kdem CUDA build failed"
+  else
+    (cd "$ROOT" && cmake --build --preset "$PRESET" -j "$JOBS") || die "kdem build failed"
+  fi
   if [[ -x "$bdir/drivers/kdem" ]]; then
     log "kdem: built ${bdir#"$ROOT"/}/drivers/kdem"
   fi
