@@ -10,6 +10,7 @@
 #include <cstring>
 
 #include "contact/hooke.hpp"
+#include "tests/support/hooke_stage.hpp"
 #include "contact/pair_stage.hpp"
 #include "core/simulation.hpp"
 
@@ -17,19 +18,7 @@ using namespace kdem;
 
 namespace {
 
-std::unique_ptr<PairStage<HookeLaw>> hooke_stage(real kn, real kt, real gn, real gt, real mu) {
-  Kokkos::View<HookeLaw::PairParams**, MemSpace> table("hooke_table", 1, 1);
-  auto h = Kokkos::create_mirror_view(table);
-  HookeLaw::PairParams pp;
-  pp.kn = kn;
-  pp.kt = kt;
-  pp.gamma_n = gn;
-  pp.gamma_t = gt;
-  pp.mu = mu;
-  h(0, 0) = pp;
-  Kokkos::deep_copy(table, h);
-  return std::make_unique<PairStage<HookeLaw>>(table);
-}
+using test::hooke_stage;
 
 // A jittered cubic lattice with overlaps and random velocities/spins: many contacts at once.
 GrainSet jittered_lattice(int per_side, real spacing, real radius, unsigned seed, real offset) {
