@@ -117,7 +117,8 @@ V from_host_vector(const std::vector<typename V::value_type>& data, int rows, in
 
 }  // namespace
 
-std::vector<double> sendrecv_values(const Comm& comm, const std::vector<double>& out, int to, int from, int tag) {
+template <class T>
+std::vector<T> sendrecv_values(const Comm& comm, const std::vector<T>& out, int to, int from, int tag) {
   if (to == comm.rank() && from == comm.rank()) return out;
 #if KDEM_HAVE_MPI
   return sendrecv(comm, out, to, from, tag);
@@ -126,17 +127,8 @@ std::vector<double> sendrecv_values(const Comm& comm, const std::vector<double>&
   return {};
 #endif
 }
-
-std::vector<std::int64_t> sendrecv_values(const Comm& comm, const std::vector<std::int64_t>& out, int to, int from,
-                                          int tag) {
-  if (to == comm.rank() && from == comm.rank()) return out;
-#if KDEM_HAVE_MPI
-  return sendrecv(comm, out, to, from, tag);
-#else
-  (void)tag;
-  return {};
-#endif
-}
+template std::vector<double> sendrecv_values(const Comm&, const std::vector<double>&, int, int, int);
+template std::vector<std::int64_t> sendrecv_values(const Comm&, const std::vector<std::int64_t>&, int, int, int);
 
 GrainBuffer exchange(const Comm& comm, const GrainBuffer& out, int to, int from, int n_reals, int tag) {
   if (to == comm.rank() && from == comm.rank()) return out;  // periodic image of oneself

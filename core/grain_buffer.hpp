@@ -34,9 +34,9 @@ Kokkos::View<real**, Kokkos::LayoutRight, MemSpace> exchange_reals(
 
 // Send a flat host array to `to` while receiving one from `from` (-1 = nobody; counts are
 // exchanged first). Without MPI, or to == from == self, the array comes back unchanged.
-std::vector<double> sendrecv_values(const Comm& comm, const std::vector<double>& out, int to, int from, int tag);
-std::vector<std::int64_t> sendrecv_values(const Comm& comm, const std::vector<std::int64_t>& out, int to, int from,
-                                          int tag);
+// Instantiated for double and std::int64_t.
+template <class T>
+std::vector<T> sendrecv_values(const Comm& comm, const std::vector<T>& out, int to, int from, int tag);
 
 // Remove the owned grains with keep(i) == 0, keeping the others in order. Ghosts are dropped.
 void compact_owned(Particles& p, const IntView& keep);
