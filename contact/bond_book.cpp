@@ -11,6 +11,63 @@
 
 namespace kdem {
 
+namespace {
+
+// The kernels of the private members below live in free functions: nvcc rejects an extended
+// __host__ __device__ lambda whose enclosing function is a private or protected member.
+using BondValues = Kokkos::View<real**, Kokkos::LayoutRight, MemSpace>;
+using BondKeys = Kokkos::View<pair_key_t*, MemSpace>;
+using IntactMap = Kokkos::UnorderedMap<pair_key_t, void, MemSpace>;
+
+int count_recordable(const BondValues& s, const BondKeys& keys, int n_entries) {
+  int n = 0;
+  Kokkos::parallel_reduce(
+      "kdem::contact::bond_count_recordable", Kokkos::RangePolicy<ExecSpace>(0, n_entries),
+      KOKKOS_LAMBDA(const int k, int& c) {
+        const auto row = static_cast<std::uint32_t>(keys(k) >> 32), partner = static_cast<std::uint32_t>(keys(k));
+        if (s(k, ParallelBond::intact) != real(0) && row < partner) ++c;
+      },
+      n);
+  return n;
+}
+
+int count_intact(const BondValues& nv, int n_new) {
+  int n_active = 0;
+  Kokkos::parallel_reduce(
+      "kdem::contact::bond_count_intact", Kokkos::RangePolicy<ExecSpace>(0, n_new),
+      KOKKOS_LAMBDA(const int k, int& c) { c += nv(k, ParallelBond::intact) != real(0) ? 1 : 0; }, n_active);
+  return n_active;
+}
+
+void index_intact(const IntactMap& map, const BondValues& nv, const BondKeys& nk, int n_new) {
+  Kokkos::parallel_for(
+      "kdem::contact::bond_index_intact", Kokkos::RangePolicy<ExecSpace>(0, n_new), KOKKOS_LAMBDA(const int k) {
+        if (nv(k, ParallelBond::intact) != real(0)) map.insert(nk(k));
+      });
+}
+
+// Intact old entries whose bond is in neither key order in `map`: counts each bond once and
+// leaves the index of one such entry in first_lost (-1: none).
+int find_lost(const IntactMap& map, const BondValues& old_values, const BondKeys& old_keys, int n_old,
+              const Kokkos::View<int, MemSpace>& first_lost) {
+  int lost = 0;
+  Kokkos::parallel_reduce(
+      "kdem::contact::bond_find_lost", Kokkos::RangePolicy<ExecSpace>(0, n_old),
+      KOKKOS_LAMBDA(const int k, int& c) {
+        if (old_values(k, ParallelBond::intact) == real(0)) return;
+        const pair_key_t key = old_keys(k);
+        if (map.exists(key) || map.exists(reverse_pair_key(key))) return;
+        // Count each bond once (its entry keyed with the smaller tag first, or its only entry).
+        const auto row = static_cast<std::uint32_t>(key >> 32), partner = static_cast<std::uint32_t>(key);
+        if (row < partner) ++c;
+        Kokkos::atomic_compare_exchange(&first_lost(), -1, k);
+      },
+      lost);
+  return lost;
+}
+
+}  // namespace
+
 BondBook::BondBook(const BondParams& params, real reach)
     : params_(params), reach_(reach), bonds_(ParallelBond::state_size) {}
 
@@ -29,17 +86,7 @@ BondKernelData BondBook::kernel_data(const Simulation& sim) const {
 int BondBook::local_recordable() const {
   // Entries this rank records when they break: intact, and the row has the smaller tag (every
   // bond has exactly one such entry over all ranks; see contact/bond_stage.hpp).
-  const auto s = bonds_.values;
-  const auto keys = bonds_.keys;
-  int n = 0;
-  Kokkos::parallel_reduce(
-      "kdem::contact::bond_count_recordable", Kokkos::RangePolicy<ExecSpace>(0, bonds_.entries()),
-      KOKKOS_LAMBDA(const int k, int& c) {
-        const auto row = static_cast<std::uint32_t>(keys(k) >> 32), partner = static_cast<std::uint32_t>(keys(k));
-        if (s(k, ParallelBond::intact) != real(0) && row < partner) ++c;
-      },
-      n);
-  return n;
+  return count_recordable(bonds_.values, bonds_.keys, bonds_.entries());
 }
 
 void BondBook::drain_device() {
@@ -68,32 +115,13 @@ void BondBook::check_lost(Simulation& sim, const Kokkos::View<real**, Kokkos::La
   const auto nv = bonds_.values;
   const auto nk = bonds_.keys;
   const int n_new = bonds_.entries();
-  int n_active = 0;
-  Kokkos::parallel_reduce(
-      "kdem::contact::bond_count_intact", Kokkos::RangePolicy<ExecSpace>(0, n_new),
-      KOKKOS_LAMBDA(const int k, int& c) { c += nv(k, ParallelBond::intact) != real(0) ? 1 : 0; }, n_active);
-  using Map = Kokkos::UnorderedMap<pair_key_t, void, MemSpace>;
-  Map map(static_cast<std::uint32_t>(2 * n_active + 16));
-  Kokkos::parallel_for(
-      "kdem::contact::bond_index_intact", Kokkos::RangePolicy<ExecSpace>(0, n_new), KOKKOS_LAMBDA(const int k) {
-        if (nv(k, ParallelBond::intact) != real(0)) map.insert(nk(k));
-      });
+  const int n_active = count_intact(nv, n_new);
+  IntactMap map(static_cast<std::uint32_t>(2 * n_active + 16));
+  index_intact(map, nv, nk, n_new);
   if (map.failed_insert()) Kokkos::abort("kdem::BondBook: hash map overflow");
   Kokkos::View<int, MemSpace> first_lost("kdem::bond::first_lost");
   Kokkos::deep_copy(first_lost, -1);
-  int lost = 0;
-  Kokkos::parallel_reduce(
-      "kdem::contact::bond_find_lost", Kokkos::RangePolicy<ExecSpace>(0, n_old),
-      KOKKOS_LAMBDA(const int k, int& c) {
-        if (old_values(k, ParallelBond::intact) == real(0)) return;
-        const pair_key_t key = old_keys(k);
-        if (map.exists(key) || map.exists(reverse_pair_key(key))) return;
-        // Count each bond once (its entry keyed with the smaller tag first, or its only entry).
-        const auto row = static_cast<std::uint32_t>(key >> 32), partner = static_cast<std::uint32_t>(key);
-        if (row < partner) ++c;
-        Kokkos::atomic_compare_exchange(&first_lost(), -1, k);
-      },
-      lost);
+  const int lost = find_lost(map, old_values, old_keys, n_old, first_lost);
   // Collective (every rank must take the same branch below): bonds lost on any rank.
   const std::int64_t grains = sim.grain_count();
   const std::int64_t lost_all = sim.comm().sum(static_cast<std::int64_t>(lost));
