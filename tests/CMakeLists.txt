@@ -17,9 +17,90 @@
 # running the program with --list-tests at build time (catch_discover_tests); Kokkos is
 # initialised by the listener in tests/kokkos_listener.cpp, which also provides main().
 # A test program can also be run by hand: build/tests/unit/<name> [catch2 options] [--kokkos-...].
+#
+# GPU builds (a Kokkos with the CUDA device, e.g. scripts/setup.sh --cuda): Kokkos::initialize
+# aborts where there is no GPU, so no test that starts Kokkos can run there. Every test then
+# runs through the launcher kdem_device_run (device_run.cpp), gets the label "gpu" and
+# SKIP_RETURN_CODE 77: without a device, ctest reports it "Skipped" (never "Passed"); on a GPU
+# machine `ctest -L gpu` runs them all. This covers the add_test calls of every folder (add_test
+# is wrapped below) as well as kdem_add_test; the few tests that start no Kokkos at all are
+# listed in KDEM_TESTS_WITHOUT_DEVICE and run everywhere.
 find_package(Catch2 3 CONFIG REQUIRED)
 set_package_properties(Catch2 PROPERTIES TYPE REQUIRED PURPOSE "Unit and verification tests")
 include(Catch)
+
+# ---- GPU builds: the device launcher ---------------------------------------------------------
+set(KDEM_DEVICE_TESTS OFF)
+if("CUDA" IN_LIST Kokkos_DEVICES)
+  set(KDEM_DEVICE_TESTS ON)
+endif()
+set(KDEM_TEST_LAUNCHER "")
+set(KDEM_TESTS_WITHOUT_DEVICE plot_script)  # python only, no kdem program
+if(KDEM_DEVICE_TESTS)
+  if(CMAKE_VERSION VERSION_LESS 3.19)
+    message(FATAL_ERROR "the tests of a GPU build need CMake 3.19 (cmake_language(DEFER))")
+  endif()
+  # Test discovery runs the programs at build time, where there may be no driver: a directory
+  # with libcuda.so.1 -> the toolkit's stub (the library Kokkos links at build time).
+  set(_stub_dir "${CMAKE_CURRENT_BINARY_DIR}/cuda-stub")
+  set(_stub "")
+  if(TARGET CUDA::cuda_driver)
+    get_target_property(_stub CUDA::cuda_driver IMPORTED_LOCATION)
+  endif()
+  if(_stub AND _stub MATCHES "/stubs/")
+    file(MAKE_DIRECTORY "${_stub_dir}")
+    file(CREATE_LINK "${_stub}" "${_stub_dir}/libcuda.so.1" SYMBOLIC)
+  endif()
+  add_executable(kdem_device_run device_run.cpp)
+  target_link_libraries(kdem_device_run PRIVATE ${CMAKE_DL_LIBS})
+  # A fixed path (CROSSCOMPILING_EMULATOR takes no generator expressions before CMake 3.29),
+  # beside cuda-stub/, where the launcher looks for the stub.
+  set_target_properties(kdem_device_run PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
+  set(KDEM_TEST_LAUNCHER "${CMAKE_CURRENT_BINARY_DIR}/kdem_device_run")
+  message(STATUS "tests: GPU build (Kokkos devices ${Kokkos_DEVICES}): every test but "
+                 "${KDEM_TESTS_WITHOUT_DEVICE} has label gpu and is skipped where no CUDA device is present")
+
+  function(_kdem_mark_device_test name)
+    get_property(_labels TEST "${name}" PROPERTY LABELS)
+    if(NOT "gpu" IN_LIST _labels)
+      set_property(TEST "${name}" APPEND PROPERTY LABELS gpu)
+    endif()
+    set_property(TEST "${name}" PROPERTY SKIP_RETURN_CODE 77)
+  endfunction()
+
+  # add_test(NAME n COMMAND cmd ...) everywhere (tests/*, perf/): cmd runs through the launcher;
+  # the label and the skip code are set at the end of the calling directory, after its own
+  # set_tests_properties (which replaces LABELS).
+  # (Global properties: the function also runs in other directories, e.g. perf/.)
+  set_property(GLOBAL PROPERTY KDEM_TEST_LAUNCHER "${KDEM_TEST_LAUNCHER}")
+  set_property(GLOBAL PROPERTY KDEM_TESTS_WITHOUT_DEVICE "${KDEM_TESTS_WITHOUT_DEVICE}")
+  function(add_test)
+    cmake_parse_arguments(PARSE_ARGV 0 _kat "COMMAND_EXPAND_LISTS" "NAME;WORKING_DIRECTORY" "COMMAND;CONFIGURATIONS")
+    get_property(_launcher GLOBAL PROPERTY KDEM_TEST_LAUNCHER)
+    get_property(_free GLOBAL PROPERTY KDEM_TESTS_WITHOUT_DEVICE)
+    if(NOT _kat_NAME OR NOT _kat_COMMAND OR _kat_NAME IN_LIST _free)
+      _add_test(${ARGV})
+      return()
+    endif()
+    list(GET _kat_COMMAND 0 _exe)
+    if(TARGET "${_exe}")
+      list(REMOVE_AT _kat_COMMAND 0)
+      list(INSERT _kat_COMMAND 0 "$<TARGET_FILE:${_exe}>")
+    endif()
+    set(_extra "")
+    if(_kat_WORKING_DIRECTORY)
+      list(APPEND _extra WORKING_DIRECTORY "${_kat_WORKING_DIRECTORY}")
+    endif()
+    if(_kat_CONFIGURATIONS)
+      list(APPEND _extra CONFIGURATIONS ${_kat_CONFIGURATIONS})
+    endif()
+    if(_kat_COMMAND_EXPAND_LISTS)
+      list(APPEND _extra COMMAND_EXPAND_LISTS)
+    endif()
+    _add_test(NAME "${_kat_NAME}" COMMAND "${_launcher}" ${_kat_COMMAND} ${_extra})
+    cmake_language(EVAL CODE "cmake_language(DEFER CALL _kdem_mark_device_test [==[${_kat_NAME}]==])")
+  endfunction()
+endif()
 
 # main() + Kokkos listener, compiled once (and once more with MPI for the MPI tests).
 add_library(kdem_test_main STATIC kokkos_listener.cpp)
@@ -52,6 +133,14 @@ function(kdem_add_test name)
 
   add_executable(${name} ${arg_SOURCES})
   target_link_libraries(${name} PRIVATE kdem::kdem ${arg_LIBS})
+  set(_skip "")
+  if(KDEM_DEVICE_TESTS)
+    # Discovery and every discovered test run through the launcher (see the top of this file).
+    set_target_properties(${name} PROPERTIES CROSSCOMPILING_EMULATOR "${KDEM_TEST_LAUNCHER}")
+    add_dependencies(${name} kdem_device_run)
+    list(APPEND _labels gpu)
+    set(_skip SKIP_RETURN_CODE 77)
+  endif()
 
   if(arg_MPI_RANKS)
     if(NOT KDEM_ENABLE_MPI)
@@ -79,7 +168,7 @@ function(kdem_add_test name)
   catch_discover_tests(${name}
     TEST_PREFIX "${name}:"
     PROPERTIES TIMEOUT ${arg_TIMEOUT} PROCESSORS ${arg_THREADS}
-               ENVIRONMENT "OMP_NUM_THREADS=${arg_THREADS}"
+               ENVIRONMENT "OMP_NUM_THREADS=${arg_THREADS}" ${_skip}
     DISCOVERY_TIMEOUT 60)
   set(_script "${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake")
   file(WRITE "${_script}"
