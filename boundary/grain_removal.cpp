@@ -9,6 +9,19 @@ namespace {
 // Stable compaction of rows [0, n) of one per-grain view: row i goes to dest(i) when kept.
 // NOTE for maintainers: every per-grain field of Particles must be listed in
 // remove_grains_in_box below (this belongs next to Particles in core once the lead takes it).
+// to(j) = from(i) for a rank-1 view, row i -> row j for a rank-2 one. (The `if constexpr` is
+// here, not in the kernels: nvcc rejects an extended lambda that first captures a variable
+// inside an `if constexpr`.)
+template <class V>
+KOKKOS_INLINE_FUNCTION void copy_row(const V& to, int j, const V& from, int i, int cols) {
+  if constexpr (static_cast<int>(V::rank) == 1) {
+    (void)cols;
+    to(j) = from(i);
+  } else {
+    for (int c = 0; c < cols; ++c) to(j, c) = from(i, c);
+  }
+}
+
 template <class V>
 void compact(const V& view, const IntView& keep, const IntView& dest, int n) {
   if (view.extent(0) == 0 || n == 0) return;
@@ -16,22 +29,11 @@ void compact(const V& view, const IntView& keep, const IntView& dest, int n) {
   const int cols = static_cast<int>(V::rank) == 1 ? 1 : static_cast<int>(view.extent(1));
   Kokkos::parallel_for(
       "kdem::boundary::compact_grains", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(const int i) {
-        if (!keep(i)) return;
-        if constexpr (static_cast<int>(V::rank) == 1) {
-          tmp(dest(i)) = view(i);
-        } else {
-          for (int c = 0; c < cols; ++c) tmp(dest(i), c) = view(i, c);
-        }
+        if (keep(i)) copy_row(tmp, dest(i), view, i, cols);
       });
   Kokkos::parallel_for(
-      "kdem::boundary::compact_grains_back", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(const int i) {
-        if constexpr (static_cast<int>(V::rank) == 1) {
-          view(i) = tmp(i);
-        } else {
-          for (int c = 0; c < cols; ++c) view(i, c) = tmp(i, c);
-        }
-      });
-  (void)cols;
+      "kdem::boundary::compact_grains_back", Kokkos::RangePolicy<ExecSpace>(0, n),
+      KOKKOS_LAMBDA(const int i) { copy_row(view, i, tmp, i, cols); });
 }
 
 }  // namespace
