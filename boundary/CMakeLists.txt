@@ -25,6 +25,7 @@ add_library(kdem_boundary
   phase.cpp
   laguerre_tessellation.cpp  # membrane engineer: Laguerre cells, membrane
   membrane_stage.cpp
+  sample_stress.cpp          # average stress (thermo)
 )
 add_library(kdem::boundary ALIAS kdem_boundary)
 target_include_directories(kdem_boundary PUBLIC

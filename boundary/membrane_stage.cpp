@@ -20,14 +20,15 @@ void ensure(V& view, std::size_t n) {
 const char* side_names[6] = {"xlo", "xhi", "ylo", "yhi", "zlo", "zhi"};
 const char* axis_names[3] = {"x", "y", "z"};
 
-// Face sums of the second tessellation: per side, sum of a n_f (3 components), then faces.
-enum : int { sums_faces = 18, sums_count = 19 };
+// Face sums of the second tessellation: per side, sum of a n_f (3 components), then faces and
+// the volume the membrane cuts off the boundary cells (first minus second cell volume).
+enum : int { sums_faces = 18, sums_cut = 19, sums_count = 20 };
 
 struct FaceForceKernel {
   using value_type = double[];
   unsigned value_count;
-  IntView cells, face_offset, face_count, face_neighbor, imag_side;
-  RealView face_area;
+  IntView cells, first_cell, face_offset, face_count, face_neighbor, imag_side;
+  RealView face_area, volume_first, volume_second;
   VecView face_normal;
   Kokkos::View<real**, Kokkos::LayoutRight, MemSpace> aux;
   int col, n_real;
@@ -47,6 +48,7 @@ struct FaceForceKernel {
       }
       sums[sums_faces] += 1.0;
     }
+    sums[sums_cut] += volume_first(first_cell(k)) - volume_second(k);
     for (int c = 0; c < 9; ++c) aux(i, col + c) = s[c];
   }
 };
@@ -147,6 +149,82 @@ void MembraneStage::evaluate_pressures(const Simulation& sim) {
   }
 }
 
+void MembraneStage::share_extents(Simulation& sim) const {
+  WallStageBase* walls = sim.find_stage<WallStageBase>();
+  if (!walls) return;
+  for (int d = 0; d < 3; ++d)
+    walls->set_membrane_extent(d, active_at_update_[d] && sample_volume_ > 0 ? grain_extent(d) : real(0));
+}
+
+void MembraneStage::save_state(StateWriter& w) const {
+  std::vector<std::int64_t> kinds;
+  std::vector<double> values;
+  for (int d = 0; d < 3; ++d) {
+    kinds.push_back(static_cast<std::int64_t>(settings_.pressure[d].kind));
+    values.push_back(settings_.pressure[d].value);
+    w.attribute("pressure_expression_" + std::to_string(d), settings_.pressure[d].expression);
+  }
+  w.write("pressure_kind", kinds);
+  w.write("pressure_value", values);
+  w.attribute("enabled", static_cast<std::int64_t>(settings_.enabled));
+  w.write("flags", std::vector<std::int64_t>{dirty_, idle_, last_update_in_setup_, active_at_update_[0],
+                                             active_at_update_[1], active_at_update_[2]});
+  w.attribute("last_update_step", static_cast<std::int64_t>(last_update_step_));
+  w.attribute("phase_time0", phase_time0_);
+  w.attribute("phase_step0", static_cast<std::int64_t>(phase_step0_));
+  w.write("pressure_now", std::vector<double>(pressure_now_.begin(), pressure_now_.end()));
+  std::vector<double> fig(side_area_.begin(), side_area_.end());
+  for (const auto& v : side_vec_) fig.insert(fig.end(), v.begin(), v.end());
+  fig.push_back(sample_volume_);
+  fig.insert(fig.end(), grain_lo_.begin(), grain_lo_.end());
+  fig.insert(fig.end(), grain_hi_.begin(), grain_hi_.end());
+  w.write("figures", fig);
+  w.write("counts", std::vector<std::int64_t>{faces_, boundary_grains_, uncertified_, updates_});
+}
+
+void MembraneStage::load_state(StateReader& r) {
+  const auto kinds = r.read_ints("pressure_kind");
+  const auto values = r.read_doubles("pressure_value");
+  const auto flags = r.read_ints("flags");
+  const auto now = r.read_doubles("pressure_now");
+  const auto fig = r.read_doubles("figures");
+  const auto counts = r.read_ints("counts");
+  if (kinds.size() != 3 || values.size() != 3 || flags.size() != 6 || now.size() != 3 || fig.size() != 31 ||
+      counts.size() != 4)
+    throw InputError("checkpoint: membrane state has the wrong size (incompatible kdem version)");
+  for (int d = 0; d < 3; ++d) {
+    MembranePressure p;
+    if (kinds[d] < 0 || kinds[d] > 2) throw InputError("checkpoint: membrane pressure kind out of range");
+    p.kind = static_cast<MembranePressure::Kind>(kinds[d]);
+    p.value = values[d];
+    p.expression = r.attribute_string("pressure_expression_" + std::to_string(d));
+    const std::string where = expr_where_[d].empty() ? "checkpoint: membrane.pressure[" + std::to_string(d) + "]"
+                                                     : expr_where_[d];
+    set_pressure(d, p, where);
+    pressure_now_[d] = now[d];
+  }
+  settings_.enabled = r.attribute_int("enabled") != 0;
+  dirty_ = flags[0] != 0;
+  idle_ = flags[1] != 0;
+  last_update_in_setup_ = flags[2] != 0;
+  for (int d = 0; d < 3; ++d) active_at_update_[d] = flags[3 + d] != 0;
+  last_update_step_ = static_cast<long>(r.attribute_int("last_update_step"));
+  phase_time0_ = r.attribute_double("phase_time0");
+  phase_step0_ = static_cast<long>(r.attribute_int("phase_step0"));
+  for (int s = 0; s < 6; ++s) side_area_[s] = fig[s];
+  for (int c = 0; c < 3; ++c)
+    for (int s = 0; s < 6; ++s) side_vec_[c][s] = fig[6 + 6 * c + s];
+  sample_volume_ = fig[24];
+  for (int d = 0; d < 3; ++d) {
+    grain_lo_[d] = fig[25 + d];
+    grain_hi_[d] = fig[28 + d];
+  }
+  faces_ = static_cast<long>(counts[0]);
+  boundary_grains_ = static_cast<long>(counts[1]);
+  uncertified_ = static_cast<long>(counts[2]);
+  updates_ = static_cast<long>(counts[3]);
+}
+
 void MembraneStage::on_rebuild(Simulation& sim) {
   if (aux_col_ < 0) aux_col_ = sim.particles().add_aux("membrane:area", 9);
 }
@@ -203,6 +281,8 @@ void MembraneStage::apply(Simulation& sim) {
     if (!idle_) {
       idle_ = true;
       dirty_ = true;
+      sample_volume_ = 0;
+      share_extents(sim);
     }
     return;
   }
@@ -258,6 +338,12 @@ void MembraneStage::update(Simulation& sim) {
   side_area_.fill(0);
   for (auto& v : side_vec_) v.fill(0);
   faces_ = boundary_grains_ = uncertified_ = 0;
+  sample_volume_ = 0;
+  struct ShareOnExit {  // every return below: the walls see this update's extents
+    const MembraneStage* m;
+    Simulation& sim;
+    ~ShareOnExit() { m->share_extents(sim); }
+  } share_on_exit{this, sim};
   if (!any) return;
 
   // 0. Effective container: the scene's box grown to enclose every grain sphere (all ranks).
@@ -278,7 +364,10 @@ void MembraneStage::update(Simulation& sim) {
     // Every rank must use the same container (the membrane is one surface).
     real a = sim.comm().min(static_cast<double>(mm.min_val));
     real b = sim.comm().max(static_cast<double>(mm.max_val));
-    if (!settings_.container_auto) {
+    grain_lo_[d] = a;
+    grain_hi_[d] = b;
+    // The scene's box only on membrane axes (elsewhere rigid walls hold the grains' extent).
+    if (!settings_.container_auto && active[d]) {
       a = std::min(a, settings_.lo[d]);
       b = std::max(b, settings_.hi[d]);
     }
@@ -286,6 +375,7 @@ void MembraneStage::update(Simulation& sim) {
     lo[d] = a;
     hi[d] = b;
   }
+  sample_volume_ = (hi[0] - lo[0]) * (hi[1] - lo[1]) * (hi[2] - lo[2]);
 
   real max_r = 0;
   if (nt > 0)
@@ -399,9 +489,11 @@ void MembraneStage::update(Simulation& sim) {
       });
   // Owned boundary grains (their second cells carry the membrane faces).
   ensure(boundary_cells_, static_cast<std::size_t>(npart));
+  ensure(boundary_first_, static_cast<std::size_t>(npart));
   ensure(seed_offset_, static_cast<std::size_t>(npart));
   ensure(seed_count_, static_cast<std::size_t>(npart));
   const auto bcells = boundary_cells_;
+  const auto bfirst = boundary_first_;
   const auto soff = seed_offset_, scnt = seed_count_;
   const auto foff = first_.face_offset, fcnt = first_.face_count;
   int nb = 0;
@@ -412,6 +504,7 @@ void MembraneStage::update(Simulation& sim) {
         if (i < nl && ioff(k + 1) > ioff(k)) {
           if (final) {
             bcells(sum) = i;
+            bfirst(sum) = k;
             if (fast) {
               soff(sum) = foff(k);
               scnt(sum) = fcnt(k);
@@ -482,6 +575,9 @@ void MembraneStage::update(Simulation& sim) {
     FaceForceKernel k;
     k.value_count = sums_count;
     k.cells = bcells;
+    k.first_cell = bfirst;
+    k.volume_first = first_.volume;
+    k.volume_second = second_.volume;
     k.face_offset = second_.face_offset;
     k.face_count = second_.face_count;
     k.face_neighbor = second_.face_neighbor;
@@ -505,6 +601,7 @@ void MembraneStage::update(Simulation& sim) {
     side_area_[s] = ((s % 2) ? 1.0 : -1.0) * sums[3 * s + s / 2];
   }
   faces_ = static_cast<long>(sums[sums_faces]);
+  sample_volume_ -= sums[sums_cut];
   boundary_grains_ = static_cast<long>(sums[sums_count]);
   uncertified_ = static_cast<long>(sums[sums_count + 1]);
   (void)axis_names;

@@ -23,6 +23,18 @@
 // has walls, every wall variable (docs/scenes.md: W_position, W_force, mean_wall_stress, ...), so
 // a membrane can take over from walls that a phase moves away: "xhi_position > 1 ? 100e3 : 0".
 //
+// Sample volume (for the average stress, boundary/sample_stress.hpp): the Laguerre cells of all
+// grains fill the container, and the membrane cuts the boundary cells, so the volume inside the
+// membrane is V_container - sum over boundary cells (V_first - V_second) (every rank adds its
+// owned boundary cells; one value per update). On an axis without membrane the container is the
+// grains' extent (centre +- radius), the sample between rigid walls there.
+//
+// Checkpoints (save_state/load_state): the pressures and enabled flag (phases change them), the
+// update schedule (last update step, pending retessellation, the axes of the last update), the
+// phase clock, the last pressures and every figure of the last update; the per-grain area sums
+// are the aux columns "membrane:area" that the checkpoint code saves with the grains. A restart
+// thus continues bit-for-bit, also between two updates.
+//
 // Thermo: membrane_<side>_force = p_d sum_faces a (n_f . e_s) over the faces of side s (e_s the
 // outward axis direction; compression positive: the force the membrane exerts inwards),
 // membrane_faces, membrane_grains (boundary grains, first tessellation), all summed over ranks.
@@ -75,6 +87,15 @@ class MembraneStage final : public Stage {
   long boundary_grains() const { return boundary_grains_; }
   long uncertified_cells() const { return uncertified_; }
   long updates() const { return updates_; }
+  // Volume inside the membrane at the last update (all ranks); 0 when the membrane is idle.
+  double sample_volume() const { return sample_volume_; }
+  // The grains' extent (centre +- radius over all ranks) at the last update.
+  real grain_extent(int axis) const { return grain_hi_[axis] - grain_lo_[axis]; }
+  // True when the last update tessellated (some axis active with a non-zero pressure).
+  bool has_surface() const { return sample_volume_ > 0; }
+
+  void save_state(StateWriter& w) const override;
+  void load_state(StateReader& r) override;
   // Seconds spent in the two tessellations (this rank, cumulative), for benchmarks.
   double seconds_first() const { return t_first_; }
   double seconds_second() const { return t_second_; }
@@ -95,6 +116,7 @@ class MembraneStage final : public Stage {
 
  private:
   void evaluate_pressures(const Simulation& sim);
+  void share_extents(Simulation& sim) const;  // the walls' contact areas follow the membrane
   void compile(const Simulation& sim);
 
   MembraneSettings settings_;
@@ -122,6 +144,7 @@ class MembraneStage final : public Stage {
   IntView participants_{"kdem::membrane::participants", 0};
   IntView imag_offset_{"kdem::membrane::imag_offset", 0};
   IntView boundary_cells_{"kdem::membrane::boundary_cells", 0};
+  IntView boundary_first_{"kdem::membrane::boundary_first", 0};  // first-tessellation cell of each
   VecView points_x_{"kdem::membrane::points_x", 0};
   RealView points_r_{"kdem::membrane::points_r", 0};
   IntView imag_side_{"kdem::membrane::imag_side", 0};
@@ -129,6 +152,8 @@ class MembraneStage final : public Stage {
   std::array<real, 6> side_area_{0, 0, 0, 0, 0, 0};
   std::array<real, 6> side_vec_[3]{};  // sum a n_f per side, component c: side_vec_[c][side]
   long faces_ = 0, boundary_grains_ = 0, uncertified_ = 0, updates_ = 0;
+  double sample_volume_ = 0;
+  std::array<real, 3> grain_lo_{0, 0, 0}, grain_hi_{0, 0, 0};
   double t_first_ = 0, t_second_ = 0;
   long cells_first_ = 0, cells_second_ = 0;
 };

@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "boundary/grain_removal.hpp"
+#include "boundary/membrane_stage.hpp"
 #include "boundary/wall_stage.hpp"
 #include "contact/contact_factory.hpp"
 #include "contact/damping_stage.hpp"
@@ -21,6 +22,8 @@ PhaseRunner::PhaseRunner(Simulation& sim, WallStageBase* walls, std::vector<Phas
       if (!walls_ || walls_->find(wc.wall) < 0)
         throw InputError(wc.where + ".name: no [[wall]] is named \"" + wc.wall + "\"");
     }
+    if (p.membrane && !sim_.find_stage<MembraneStage>())
+      throw InputError(p.membrane->where + ": the scene has no [membrane] section");
     until_.emplace_back(p.until.empty() ? Expression() : Expression(p.until, p.where + ".until", vars_));
   }
 }
@@ -47,6 +50,13 @@ void PhaseRunner::apply_settings(const PhaseSpec& p) {
   }
   for (const auto& wc : p.walls)
     if (wc.set_motion) walls_->set_motion(walls_->find(wc.wall), wc.motion, wc.where);
+  if (p.membrane) {
+    MembraneStage* m = sim_.find_stage<MembraneStage>();
+    if (p.membrane->pressure)
+      for (int d = 0; d < 3; ++d)
+        m->set_pressure(d, (*p.membrane->pressure)[d], p.membrane->where + ".pressure[" + std::to_string(d) + "]");
+    if (p.membrane->enabled) m->set_enabled(*p.membrane->enabled);
+  }
 }
 
 void PhaseRunner::begin(std::size_t k) {
@@ -64,6 +74,7 @@ void PhaseRunner::begin(std::size_t k) {
     if (p.reset_strain) walls_->reset_strain_reference();
     walls_->start_phase(sim_);
   }
+  if (MembraneStage* m = sim_.find_stage<MembraneStage>()) m->start_phase(sim_);
   records_.push_back(rec);
   current_ = k;
   running_ = true;

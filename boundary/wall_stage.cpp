@@ -207,7 +207,8 @@ real WallStageBase::extent(int axis) const {
 
 real WallStageBase::face_area(int k) const {
   const int a = walls_[k].spec.axis;
-  return extent((a + 1) % 3) * extent((a + 2) % 3);
+  const auto length = [&](int d) { return membrane_extent_[d] > 0 ? membrane_extent_[d] : extent(d); };
+  return length((a + 1) % 3) * length((a + 2) % 3);
 }
 
 real WallStageBase::volume() const { return extent(0) * extent(1) * extent(2); }
@@ -372,6 +373,7 @@ void WallStageBase::save_state(StateWriter& out) const {
   out.attribute("phase_time0", phase_time0_);
   out.attribute("phase_step0", static_cast<std::int64_t>(phase_step0_));
   out.attribute("motion_ready", static_cast<std::int64_t>(motion_ready_));
+  out.write("membrane_extent", std::vector<double>(membrane_extent_.begin(), membrane_extent_.end()));
 }
 
 void WallStageBase::load_state(StateReader& in) {
@@ -404,6 +406,10 @@ void WallStageBase::load_state(StateReader& in) {
   phase_time0_ = in.attribute_double("phase_time0");
   phase_step0_ = static_cast<long>(in.attribute_int("phase_step0"));
   motion_ready_ = in.attribute_int("motion_ready") != 0;
+  if (in.has("membrane_extent")) {  // (absent in checkpoints written before the membrane extent)
+    const auto e = in.read_doubles("membrane_extent");
+    for (std::size_t d = 0; d < 3 && d < e.size(); ++d) membrane_extent_[d] = e[d];
+  }
 }
 
 }  // namespace kdem

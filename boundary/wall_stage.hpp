@@ -62,8 +62,13 @@ class WallStageBase : public Stage {
   real stiffness(int k) const { return walls_[k].stiffness; }  // sum of normal contact stiffnesses
   int contacts(int k) const { return walls_[k].contacts; }
   real target(int k) const { return walls_[k].target; }        // servo target force (0 otherwise)
-  // Current face area: the lengths along the two other axes between the walls there, else the box.
+  // Current contact area: the product of the sample's current lengths along the two other axes:
+  // on an axis a membrane holds, the grains' current extent (set_membrane_extent); else the
+  // distance between the walls there (they may move), else the box.
   real face_area(int k) const;
+  // The membrane stage's grains' extent along `axis` at its last update (length <= 0: the
+  // membrane does not hold that axis). Saved in checkpoints.
+  void set_membrane_extent(int axis, real length) { membrane_extent_[axis] = length; }
   real stress(int k) const { return normal_force(k) / face_area(k); }
   bool any_axis_walls() const { return !walls_.empty(); }
   // Mean over the axes that have walls of that axis' mean wall stress: (s_x + s_y + s_z)/3 for six.
@@ -136,6 +141,7 @@ class WallStageBase : public Stage {
   std::vector<State> walls_;
   ExpressionVariables vars_;
   std::array<real, 3> box_lo_{0, 0, 0}, box_hi_{0, 0, 0};
+  std::array<real, 3> membrane_extent_{0, 0, 0};
   real volume0_ = 0;
   bool attached_ = false;
   bool motion_ready_ = false;

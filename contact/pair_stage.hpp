@@ -20,6 +20,7 @@
 
 #include "contact/bond_book.hpp"
 #include "contact/contact_geometry.hpp"
+#include "contact/contact_moment.hpp"
 #include "core/pair_state.hpp"
 #include "core/simulation.hpp"
 #include "core/stage.hpp"
@@ -34,7 +35,9 @@ struct ContactStats {
 };
 
 template <class Law, bool Bonded = false>
-class PairStage final : public Stage, public std::conditional_t<Bonded, BondBook, NoBonds> {
+class PairStage final : public Stage,
+                        public ContactMomentSource,
+                        public std::conditional_t<Bonded, BondBook, NoBonds> {
  public:
   using Params = typename Law::PairParams;
   using ParamTable = Kokkos::View<Params**, MemSpace>;
@@ -115,6 +118,10 @@ class PairStage final : public Stage, public std::conditional_t<Bonded, BondBook
   }
 
   ContactStats stats(const Simulation& sim) const;
+  // Average-stress moment of the contact forces (contact/contact_moment.hpp; thermo rows only).
+  std::array<double, 9> contact_moment(const Simulation& sim) const override {
+    return compute_contact_moment<Law>(params_, history_, sim);
+  }
   const PairState& history() const { return history_; }
   long coincident_pairs() const { return coincident_total_; }
 

@@ -1,8 +1,8 @@
 #pragma once
 // [membrane] section of a scene (docs/scenes.md; SCENES.md): owned by the membrane engineer,
-// called by the main reader (io/scene_reader.cpp) after [grains]. Header-only and included by
-// scene_reader.cpp alone (toml++ is header-only and private to the io sources that include it),
-// so it needs no build-file change.
+// called by the main reader (io/scene_reader.cpp) after [grains], and by the [[phase]] reader
+// (io/scene_walls.cpp, read_phase_membrane). Header-only (inline; toml++ is header-only and
+// private to the io sources that include it), so it needs no build-file change.
 //
 //   [membrane]
 //   container = [[0.0, 0.01], [0.0, 0.01], [0.0, 0.02]]   # or "auto" (the grains' bounding box)
@@ -12,6 +12,13 @@
 //   update_every = 10                   # optional (default 10; 1 = every step)
 //   enabled = true                      # optional (false: off until a phase turns it on)
 // Errors: InputError "FILE:LINE:COL: membrane.key: ...".
+//
+// In a phase (io/scene_walls.cpp calls read_phase_membrane):
+//   [[phase]]
+//   membrane = { pressure = [100e3, 100e3, "none"], enabled = true }   # both optional, >= 1
+// pressure replaces all three axes' pressures (same forms as above; expressions then see
+// phase_time / phase_step of this phase); enabled turns the whole membrane on or off.
+#include <array>
 #include <cmath>
 #include <string>
 
@@ -52,7 +59,59 @@ inline const toml::array& triple(const std::string& file, const toml::node& n, c
   return *a;
 }
 
+// pressure = [px, py, pz]: a number in Pa, "none", or an expression. true when some axis has one.
+inline bool pressures(const std::string& file, const toml::node& p, const std::string& key,
+                      std::array<MembranePressure, 3>& out) {
+  const toml::array& a = triple(file, p, key);
+  bool any = false;
+  for (int d = 0; d < 3; ++d) {
+    const toml::node& e = *a.get(static_cast<std::size_t>(d));
+    const std::string k = key + "[" + std::to_string(d) + "]";
+    MembranePressure& mp = out[d];
+    mp = MembranePressure();
+    if (auto* str = e.as_string()) {
+      if (str->get() == "none") {
+        mp.kind = MembranePressure::Kind::none;
+      } else {
+        if (str->get().find_first_not_of(" \t") == std::string::npos) fail(file, e, k, "empty expression");
+        mp.kind = MembranePressure::Kind::expression;
+        mp.expression = str->get();
+      }
+    } else {
+      mp.kind = MembranePressure::Kind::value;
+      mp.value = number(file, e, k);
+    }
+    any = any || mp.kind != MembranePressure::Kind::none;
+  }
+  return any;
+}
+
 }  // namespace membrane_reader
+
+// phase[k].membrane = { pressure = [...], enabled = true/false } (key = "phase[k].membrane").
+inline MembraneChange read_phase_membrane(const std::string& file, const toml::node& n, const std::string& key) {
+  using namespace membrane_reader;
+  const toml::table* t = n.as_table();
+  if (!t) fail(file, n, key, "expected a table: membrane = { pressure = [px, py, pz], enabled = true }");
+  MembraneChange c;
+  c.where = at(file, n) + ": " + key;
+  for (auto&& kv : *t) {
+    const std::string k(kv.first.str());
+    if (k != "pressure" && k != "enabled") fail(file, kv.second, key + "." + k, "unknown key; allowed: pressure, enabled");
+  }
+  if (const toml::node* p = t->get("pressure")) {
+    std::array<MembranePressure, 3> ps;
+    pressures(file, *p, key + ".pressure", ps);
+    c.pressure = ps;
+  }
+  if (const toml::node* e = t->get("enabled")) {
+    const auto* b = e->as_boolean();
+    if (!b) fail(file, *e, key + ".enabled", "expected true or false");
+    c.enabled = b->get();
+  }
+  if (!c.pressure && !c.enabled) fail(file, n, key, "give pressure, enabled or both");
+  return c;
+}
 
 // Fills scene.membrane when the root table has [membrane] (absent: no membrane, no stage).
 inline void read_membrane(const toml::table& root, Scene& scene, const std::string& file) {
@@ -89,28 +148,8 @@ inline void read_membrane(const toml::table& root, Scene& scene, const std::stri
   const toml::node* p = t->get("pressure");
   if (!p) throw InputError(at(file, *node) + ": membrane.pressure: required key missing ([px, py, pz]; "
                                                  "a number in Pa, \"none\", or an expression)");
-  {
-    const toml::array& a = triple(file, *p, "membrane.pressure");
-    bool any = false;
-    for (int d = 0; d < 3; ++d) {
-      const toml::node& e = *a.get(static_cast<std::size_t>(d));
-      const std::string key = "membrane.pressure[" + std::to_string(d) + "]";
-      MembranePressure& mp = s.pressure[d];
-      if (auto* str = e.as_string()) {
-        if (str->get() == "none") {
-          mp.kind = MembranePressure::Kind::none;
-        } else {
-          mp.kind = MembranePressure::Kind::expression;
-          mp.expression = str->get();
-        }
-      } else {
-        mp.kind = MembranePressure::Kind::value;
-        mp.value = number(file, e, key);
-      }
-      any = any || mp.kind != MembranePressure::Kind::none;
-    }
-    if (!any) fail(file, *p, "membrane.pressure", "every axis is \"none\": remove [membrane] instead");
-  }
+  if (!pressures(file, *p, "membrane.pressure", s.pressure))
+    fail(file, *p, "membrane.pressure", "every axis is \"none\": remove [membrane] instead");
   if (const toml::node* r = t->get("reach")) {
     if (r->as_array()) {
       const toml::array& a = triple(file, *r, "membrane.reach");

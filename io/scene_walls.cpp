@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "io/scene_membrane.hpp"  // [[phase]] membrane = { ... } (membrane engineer)
 
 namespace kdem {
 
@@ -209,8 +210,8 @@ class WallReader {
       const toml::table& t = *arr->get(k)->as_table();
       const std::string p = "phase[" + std::to_string(k) + "]";
       check_keys(t, p, {"name", "steps", "until", "check_every", "gravity", "dt", "damping", "remove_grains", "wall",
-                        "reset_strain"},
-                 {"bond", "install_bonds", "membrane"});
+                        "reset_strain", "membrane"},
+                 {"bond", "install_bonds"});
       PhaseSpec ph;
       ph.where = where(&t) + ": " + p;
       ph.name = "phase" + std::to_string(k);
@@ -260,6 +261,7 @@ class WallReader {
         ph.remove_grains = true;
       }
       if (const toml::node* rs = t.get("reset_strain")) ph.reset_strain = boolean(*rs, p + ".reset_strain");
+      if (const toml::node* m = t.get("membrane")) ph.membrane = read_phase_membrane(file_, *m, p + ".membrane");
       if (const toml::node* wn = t.get("wall")) {
         const toml::array* wa = wn->as_array();
         if (!wa || !wa->is_array_of_tables())

@@ -18,6 +18,7 @@ else()
   message(STATUS "Voro++ not found: test_laguerre_voro (Laguerre cells vs Voro++) is not built")
 endif()
 kdem_add_test(test_membrane_pressure SOURCES test_membrane_pressure.cpp LABELS membrane)
+kdem_add_test(test_membrane_state SOURCES test_membrane_state.cpp LABELS membrane)
 # kdem voronoi on the example grain file: the cells fill the container (membrane engineer).
 add_test(NAME kdem_voronoi_cli
   COMMAND kdem voronoi ${PROJECT_SOURCE_DIR}/scenes/examples/grains.csv

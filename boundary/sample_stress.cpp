@@ -1,0 +1,49 @@
+#include "boundary/sample_stress.hpp"
+
+#include <vector>
+
+#include "boundary/membrane_stage.hpp"
+#include "boundary/wall_stage.hpp"
+#include "contact/contact_moment.hpp"
+
+namespace kdem {
+
+std::vector<std::string> SampleStressStage::thermo_columns() const {
+  return {"stress_xx", "stress_yy", "stress_zz", "mean_stress", "sample_volume"};
+}
+
+double SampleStressStage::sample_volume(const Simulation& sim) {
+  if (const auto* m = sim.find_stage<MembraneStage>())
+    if (m->has_surface()) return m->sample_volume();
+  if (const auto* w = sim.find_stage<WallStageBase>()) return w->volume();
+  const auto& d = sim.domain().settings();
+  return (d.hi[0] - d.lo[0]) * (d.hi[1] - d.lo[1]) * (d.hi[2] - d.lo[2]);
+}
+
+std::array<double, 9> SampleStressStage::stress(const Simulation& sim, double* volume) const {
+  std::vector<double> m(9, 0.0);
+  if (const auto* src = sim.find_stage<ContactMomentSource>()) {
+    const std::array<double, 9> local = src->contact_moment(sim);
+    m.assign(local.begin(), local.end());
+  }
+  sim.comm().sum_in_place(m);
+  const double v = sample_volume(sim);
+  if (volume) *volume = v;
+  std::array<double, 9> s{};
+  for (int c = 0; c < 9; ++c) s[c] = v > 0 ? m[c] / v : 0.0;
+  return s;
+}
+
+void SampleStressStage::thermo_values(Simulation& sim, ThermoValues& row) {
+  double v = 0;
+  const std::array<double, 9> s = stress(sim, &v);
+  row.emplace_back("stress_xx", s[0]);
+  row.emplace_back("stress_yy", s[4]);
+  row.emplace_back("stress_zz", s[8]);
+  row.emplace_back("mean_stress", (s[0] + s[4] + s[8]) / 3.0);
+  row.emplace_back("sample_volume", v);
+}
+
+std::unique_ptr<SampleStressStage> make_sample_stress_stage() { return std::make_unique<SampleStressStage>(); }
+
+}  // namespace kdem
