@@ -4,7 +4,6 @@
 
 #include "boundary/grain_removal.hpp"
 #include "boundary/membrane_stage.hpp"
-#include "boundary/membrane_stage.hpp"
 #include "boundary/wall_stage.hpp"
 #include "contact/contact_factory.hpp"
 #include "contact/damping_stage.hpp"
@@ -23,8 +22,6 @@ PhaseRunner::PhaseRunner(Simulation& sim, WallStageBase* walls, std::vector<Phas
       if (!walls_ || walls_->find(wc.wall) < 0)
         throw InputError(wc.where + ".name: no [[wall]] is named \"" + wc.wall + "\"");
     }
-    if (p.membrane && !sim_.find_stage<MembraneStage>())
-      throw InputError(p.membrane->where + ": the scene has no [membrane] section");
     if (p.membrane && !sim_.find_stage<MembraneStage>())
       throw InputError(p.membrane->where + ": the scene has no [membrane] section");
     until_.emplace_back(p.until.empty() ? Expression() : Expression(p.until, p.where + ".until", vars_));
@@ -77,7 +74,6 @@ void PhaseRunner::begin(std::size_t k) {
     if (p.reset_strain) walls_->reset_strain_reference();
     walls_->start_phase(sim_);
   }
-  if (MembraneStage* m = sim_.find_stage<MembraneStage>()) m->start_phase(sim_);
   if (MembraneStage* m = sim_.find_stage<MembraneStage>()) m->start_phase(sim_);
   records_.push_back(rec);
   current_ = k;

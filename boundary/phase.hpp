@@ -9,7 +9,6 @@
 
 #include "boundary/expression.hpp"
 #include "boundary/membrane_settings.hpp"
-#include "boundary/membrane_settings.hpp"
 #include "boundary/wall.hpp"
 #include "contact/contact_settings.hpp"
 #include "core/state_io.hpp"
@@ -35,20 +34,12 @@ struct MembraneChange {
   std::string where;  // "file:line:col: phase[k].membrane"
 };
 
-// A phase's membrane change ([[phase]] membrane = { pressure = [...], enabled = ... }).
-struct MembraneChange {
-  std::optional<std::array<MembranePressure, 3>> pressure;  // all three axes, as [membrane]
-  std::optional<bool> enabled;
-  std::string where;  // "file:line:col: phase[k].membrane"
-};
-
 struct PhaseSpec {
   std::string name;
   long steps = 0;              // the phase ends after this many steps (> 0)
   std::string until;           // optional: ends earlier when this expression is true (non-zero)
   long check_every = 0;        // steps between evaluations of `until` (0: the run's thermo_every)
   std::vector<WallChange> walls;
-  std::optional<MembraneChange> membrane;  // needs [membrane] in the scene
   std::optional<MembraneChange> membrane;  // needs [membrane] in the scene
   std::optional<Vec3> gravity;
   std::optional<real> dt;

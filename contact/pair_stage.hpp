@@ -21,7 +21,6 @@
 #include "contact/bond_book.hpp"
 #include "contact/contact_geometry.hpp"
 #include "contact/contact_moment.hpp"
-#include "contact/contact_moment.hpp"
 #include "core/pair_state.hpp"
 #include "core/simulation.hpp"
 #include "core/stage.hpp"
@@ -119,10 +118,6 @@ class PairStage final : public Stage,
   }
 
   ContactStats stats(const Simulation& sim) const;
-  // Average-stress moment of the contact forces (contact/contact_moment.hpp; thermo rows only).
-  std::array<double, 9> contact_moment(const Simulation& sim) const override {
-    return compute_contact_moment<Law>(params_, history_, sim);
-  }
   // Average-stress moment of the contact forces (contact/contact_moment.hpp; thermo rows only).
   std::array<double, 9> contact_moment(const Simulation& sim) const override {
     return compute_contact_moment<Law>(params_, history_, sim);

@@ -6,7 +6,6 @@
 
 #include "boundary/membrane_stage.hpp"
 #include "boundary/sample_stress.hpp"
-#include "boundary/sample_stress.hpp"
 #include "boundary/wall_factory.hpp"
 #include "core/error.hpp"
 #include "contact/bond_stage.hpp"
@@ -150,8 +149,6 @@ std::unique_ptr<Simulation> build_simulation(const Scene& scene, BuildReport* re
   }
   // [membrane]: after the walls, before damping (ARCHITECTURE.md step order).
   if (scene.membrane) sim->add_stage(make_membrane_stage(*scene.membrane));
-  // Average stress of the sample (thermo columns stress_xx.. mean_stress, sample_volume).
-  if (!scene.walls.empty() || scene.membrane) sim->add_stage(make_sample_stress_stage());
   // Average stress of the sample (thermo columns stress_xx.. mean_stress, sample_volume).
   if (!scene.walls.empty() || scene.membrane) sim->add_stage(make_sample_stress_stage());
   if (scene.damping) {

@@ -6,7 +6,6 @@
 
 #include "core/error.hpp"
 #include "io/scene_membrane.hpp"  // [[phase]] membrane = { ... } (membrane engineer)
-#include "io/scene_membrane.hpp"  // [[phase]] membrane = { ... } (membrane engineer)
 
 namespace kdem {
 
@@ -262,7 +261,6 @@ class WallReader {
         ph.remove_grains = true;
       }
       if (const toml::node* rs = t.get("reset_strain")) ph.reset_strain = boolean(*rs, p + ".reset_strain");
-      if (const toml::node* m = t.get("membrane")) ph.membrane = read_phase_membrane(file_, *m, p + ".membrane");
       if (const toml::node* m = t.get("membrane")) ph.membrane = read_phase_membrane(file_, *m, p + ".membrane");
       if (const toml::node* wn = t.get("wall")) {
         const toml::array* wa = wn->as_array();

@@ -19,7 +19,6 @@ else()
 endif()
 kdem_add_test(test_membrane_pressure SOURCES test_membrane_pressure.cpp LABELS membrane)
 kdem_add_test(test_membrane_state SOURCES test_membrane_state.cpp LABELS membrane)
-kdem_add_test(test_membrane_state SOURCES test_membrane_state.cpp LABELS membrane)
 # kdem voronoi on the example grain file: the cells fill the container (membrane engineer).
 add_test(NAME kdem_voronoi_cli
   COMMAND kdem voronoi ${PROJECT_SOURCE_DIR}/scenes/examples/grains.csv
