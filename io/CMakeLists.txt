@@ -10,6 +10,10 @@ if(NOT KDEM_TOMLPLUSPLUS_INCLUDE_DIR)
   message(FATAL_ERROR "toml++ headers not found (toml++/toml.h): install libtomlplusplus-dev "
                       "(scripts/setup.sh does) or set KDEM_TOMLPLUSPLUS_INCLUDE_DIR")
 endif()
+# CUDA builds (nvcc compiles these sources too): a copy of toml++ that nvcc 13 translates
+# correctly (cmake/kdemTomlForNvcc.cmake); other builds use KDEM_TOMLPLUSPLUS_INCLUDE_DIR as is.
+include(kdemTomlForNvcc)
+kdem_toml_for_nvcc("${KDEM_TOMLPLUSPLUS_INCLUDE_DIR}" KDEM_TOML_INCLUDE_DIR)
 
 add_library(kdem_io
   number_format.cpp
@@ -36,8 +40,8 @@ target_include_directories(kdem_io PUBLIC
 # toml++ is private to scene_reader.cpp. Its directory is added only when it is not one the
 # compiler searches anyway (-isystem /usr/include breaks the C++ headers' #include_next).
 set_source_files_properties(scene_reader.cpp scene_walls.cpp PROPERTIES COMPILE_DEFINITIONS "TOML_HEADER_ONLY=1")
-if(NOT KDEM_TOMLPLUSPLUS_INCLUDE_DIR IN_LIST CMAKE_CXX_IMPLICIT_INCLUDE_DIRECTORIES)
-  set_source_files_properties(scene_reader.cpp scene_walls.cpp PROPERTIES INCLUDE_DIRECTORIES "${KDEM_TOMLPLUSPLUS_INCLUDE_DIR}")
+if(NOT KDEM_TOML_INCLUDE_DIR IN_LIST CMAKE_CXX_IMPLICIT_INCLUDE_DIRECTORIES)
+  set_source_files_properties(scene_reader.cpp scene_walls.cpp PROPERTIES INCLUDE_DIRECTORIES "${KDEM_TOML_INCLUDE_DIR}")
 endif()
 target_compile_features(kdem_io PUBLIC cxx_std_17)
 if(TARGET kdem_boundary)
