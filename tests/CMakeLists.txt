@@ -21,10 +21,10 @@
 # GPU builds (a Kokkos with the CUDA device, e.g. scripts/setup.sh --cuda): Kokkos::initialize
 # aborts where there is no GPU, so no test that starts Kokkos can run there. Every test then
 # runs through the launcher kdem_device_run (device_run.cpp), gets the label "gpu" and
-# SKIP_RETURN_CODE 77: without a device, ctest reports it "Skipped" (never "Passed"); on a GPU
-# machine `ctest -L gpu` runs them all. This covers the add_test calls of every folder (add_test
-# is wrapped below) as well as kdem_add_test; the few tests that start no Kokkos at all are
-# listed in KDEM_TESTS_WITHOUT_DEVICE and run everywhere.
+# SKIP_RETURN_CODE 4 (Catch2's skip code): without a device, ctest reports it "Skipped" (never
+# "Passed"); on a GPU machine `ctest -L gpu` runs them all. This covers the add_test calls of
+# every folder (add_test is wrapped below) as well as kdem_add_test; the few tests that start
+# no Kokkos at all are listed in KDEM_TESTS_WITHOUT_DEVICE and run everywhere.
 find_package(Catch2 3 CONFIG REQUIRED)
 set_package_properties(Catch2 PROPERTIES TYPE REQUIRED PURPOSE "Unit and verification tests")
 include(Catch)
@@ -65,7 +65,7 @@ if(KDEM_DEVICE_TESTS)
     if(NOT "gpu" IN_LIST _labels)
       set_property(TEST "${name}" APPEND PROPERTY LABELS gpu)
     endif()
-    set_property(TEST "${name}" PROPERTY SKIP_RETURN_CODE 77)
+    set_property(TEST "${name}" PROPERTY SKIP_RETURN_CODE 4)
   endfunction()
 
   # add_test(NAME n COMMAND cmd ...) everywhere (tests/*, perf/): cmd runs through the launcher;
@@ -139,7 +139,7 @@ function(kdem_add_test name)
     set_target_properties(${name} PROPERTIES CROSSCOMPILING_EMULATOR "${KDEM_TEST_LAUNCHER}")
     add_dependencies(${name} kdem_device_run)
     list(APPEND _labels gpu)
-    set(_skip SKIP_RETURN_CODE 77)
+    set(_skip SKIP_RETURN_CODE 4)
   endif()
 
   if(arg_MPI_RANKS)

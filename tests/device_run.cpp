@@ -1,10 +1,12 @@
 // kdem_device_run: the launcher of every test of a GPU (CUDA) build (tests/CMakeLists.txt).
 //
-//   kdem_device_run --probe            exit 0 and name the devices, or exit 77: no CUDA device
+//   kdem_device_run --probe            exit 0 and name the devices, or exit 4: no CUDA device
 //   kdem_device_run COMMAND [ARGS...]  run COMMAND (exec) where a CUDA device is present;
-//                                      exit 77 without running it where none is
+//                                      exit 4 without running it where none is
 //
-// 77 is the tests' SKIP_RETURN_CODE: without a GPU, ctest reports every test of a CUDA build
+// 4 is the tests' SKIP_RETURN_CODE (Catch2's own exit code for skipped tests, which
+// catch_discover_tests sets on every discovered test, so one code serves both): without a GPU,
+// ctest reports every test of a CUDA build
 // that needs one as "Skipped", never as passed (Kokkos::initialize aborts without a device, so
 // no such test could run). Catch2's test discovery (--list-tests, --list-reporters), which
 // does not initialise Kokkos, still runs the program; where no CUDA driver is installed at all
@@ -25,7 +27,7 @@
 
 namespace {
 
-constexpr int kSkip = 77;
+constexpr int kSkip = 4;  // Catch2's "all tests skipped" exit code
 
 // Number of CUDA devices the driver sees (0: no driver, the stub, or no device); why in `why`.
 int cuda_devices(std::string& why, bool& have_driver) {
