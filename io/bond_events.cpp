@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <fstream>
 
+#include "contact/bond_book.hpp"
 #include "contact/bond_stage.hpp"
 #include "core/error.hpp"
 #include "core/simulation.hpp"
@@ -51,6 +52,29 @@ void attach_bond_event_log(Simulation& sim, const std::string& dir) {
   if (!bonds) return;
   auto file = std::make_shared<BondEventFile>(dir + "/bond_events.csv");
   bonds->set_event_sink([file](const std::vector<BondEvent>& events) { file->write(events); });
+}
+
+std::vector<std::int32_t> intact_bonds_per_grain(const Simulation& sim) {
+  const Particles& p = sim.particles();
+  std::vector<std::int32_t> count(static_cast<std::size_t>(p.n_local), 0);
+  const BondBook* book = sim.find_stage<BondBook>();
+  if (!book) return count;
+  const NeighborList& list = sim.neighbors();
+  const PairState& bonds = book->bond_state();
+  if (bonds.entries() != list.n_pairs || list.n_pairs == 0) return count;  // not keyed to the list
+  const auto pairs = std::make_pair(0, list.n_pairs);
+  auto rows = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(list.pair_row, pairs));
+  auto nbrs = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(list.neighbors, pairs));
+  // (whole rows: a contiguous copy on every backend)
+  auto st = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(bonds.values, pairs, Kokkos::ALL));
+  // Both grains owned: one entry for the pair. One a ghost: the owned grain's entry here, and
+  // the ghost's owner (another rank, or this one across a periodic boundary) has its mirror.
+  for (int k = 0; k < list.n_pairs; ++k) {
+    if (st(k, ParallelBond::intact) == real(0)) continue;
+    ++count[static_cast<std::size_t>(rows(k))];
+    if (nbrs(k) < p.n_local) ++count[static_cast<std::size_t>(nbrs(k))];
+  }
+  return count;
 }
 
 }  // namespace kdem

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <unordered_map>
 
+#include "contact/bond_stage.hpp"
 #include "core/error.hpp"
 #include "core/kdem_config.hpp"
 #include "core/pair_state.hpp"
@@ -59,6 +60,13 @@ void prune_checkpoints(const std::string& dir, int keep, long up_to_step) {
     if (n.size() > 4 && n.compare(n.size() - 4, 4, ".tmp") == 0 && checkpoint_step(n.substr(0, n.size() - 4)) >= 0)
       std::remove(e.path().string().c_str());
   }
+}
+
+void prepare_checkpoint(Simulation& sim) {
+  sim.rebuild_now();
+  // Bond breakages recorded since the last thermo row are published now (counts, event sink):
+  // the checkpoint holds the counts, and a restart must not miss events it never saw.
+  if (BondedStage* b = sim.find_stage<BondedStage>()) b->publish_events(sim);
 }
 
 #if !KDEM_HAVE_HDF5
@@ -591,7 +599,7 @@ CheckpointInfo read_checkpoint(const std::string& path, Simulation& sim, const S
 }
 
 std::string CheckpointSchedule::write(Simulation& sim, const Scene& scene, const StateHolders& extras) {
-  sim.rebuild_now();
+  prepare_checkpoint(sim);
   const std::string path = checkpoint_path(dir_, sim.current_step());
   write_checkpoint(path, sim, scene, extras);
   if (sim.comm().is_root()) prune_checkpoints(dir_, keep_, sim.current_step());

@@ -54,7 +54,13 @@ struct CheckpointInfo {
 // True when this build can write and read checkpoints (HDF5 compiled in).
 bool checkpoints_available();
 
-// Write the simulation's state to `path` (via path.tmp). Collective. Call after rebuild_now().
+// What a checkpoint step does before writing (collective): Simulation::rebuild_now(), and the
+// bond breakages recorded since the last thermo row are published (the checkpoint stores the
+// bond counts; an unpublished event would be lost to the restarted run).
+void prepare_checkpoint(Simulation& sim);
+
+// Write the simulation's state to `path` (via path.tmp). Collective. Call after
+// prepare_checkpoint() (at least rebuild_now()).
 void write_checkpoint(const std::string& path, const Simulation& sim, const Scene& scene,
                       const StateHolders& extras = {});
 
@@ -85,7 +91,7 @@ class CheckpointSchedule {
  public:
   CheckpointSchedule(std::string dir, long every, int keep) : dir_(std::move(dir)), every_(every), keep_(keep) {}
   bool due(long step) const { return every_ > 0 && step > 0 && step % every_ == 0; }
-  // rebuild_now + write + prune (rank 0 deletes; collective). Returns the file written.
+  // prepare_checkpoint + write + prune (rank 0 deletes; collective). Returns the file written.
   std::string write(Simulation& sim, const Scene& scene, const StateHolders& extras = {});
 
  private:

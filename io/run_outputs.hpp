@@ -42,6 +42,8 @@ class RunOutputs {
   void finish(Simulation& sim);      // close the series (rename to series.h5)
 
   const std::vector<std::string>& checkpoints() const { return checkpoints_; }
+  // The VTK writer ([output] vtk_every > 0; else nullptr): more layers with add_layer().
+  VtkWriter* vtk() { return vtk_.get(); }
 
  private:
   const Scene& scene_;

@@ -6,6 +6,7 @@
 #include "core/error.hpp"
 #include "core/kdem_config.hpp"
 #include "core/simulation.hpp"
+#include "io/bond_events.hpp"
 #include "io/hdf5_io.hpp"
 
 namespace kdem {
@@ -13,7 +14,7 @@ namespace kdem {
 const std::vector<std::string>& series_field_names() {
   static const std::vector<std::string> names = {"position", "velocity", "angular_velocity", "force", "torque",
                                                  "radius",   "mass",     "inertia",          "material", "tag",
-                                                 "group_mask", "aux"};
+                                                 "group_mask", "bond_count", "aux"};
   return names;
 }
 
@@ -134,6 +135,9 @@ void SeriesWriter::write(const Simulation& sim) {
       auto h = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.group_mask, sub));
       std::vector<std::uint32_t> b(h.data(), h.data() + n);
       h5::write_rows<std::uint32_t>(f, g, "group_mask", b.data(), n, 0, h5::Filter::compress);
+    } else if (field == "bond_count") {
+      const std::vector<std::int32_t> b = intact_bonds_per_grain(sim);
+      h5::write_rows<std::int32_t>(f, g, "bond_count", b.data(), n, 0, h5::Filter::compress);
     } else if (field == "aux") {
       h5::Id ag = h5::create_group(f, g, "aux");
       if (p.aux_columns() > 0) {

@@ -5,10 +5,13 @@
 #include <fstream>
 #include <sstream>
 
+#include "boundary/membrane_stage.hpp"
 #include "boundary/wall_stage.hpp"
+#include "contact/bond_book.hpp"
 #include "core/error.hpp"
 #include "core/kdem_config.hpp"
 #include "core/simulation.hpp"
+#include "io/bond_events.hpp"
 #include "io/number_format.hpp"
 #include "io/output_file.hpp"
 
@@ -73,6 +76,10 @@ bool VtkWriter::grains_mesh(const Simulation& sim, VtkMesh& mesh) {
     auto h = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.tag, sub));
     mesh.point_ids.emplace_back("tag", std::vector<std::int64_t>(h.data(), h.data() + n));
   }
+  if (sim.find_stage<BondBook>()) {
+    const std::vector<std::int32_t> c = intact_bonds_per_grain(sim);
+    mesh.point_data.push_back({"bond_count", 1, std::vector<double>(c.begin(), c.end())});
+  }
   if (p.aux_columns() > 0) {
     auto h = Kokkos::create_mirror_view_and_copy(HostSpace(), p.aux);
     const auto& af = p.aux_fields();
@@ -127,6 +134,63 @@ bool VtkWriter::walls_mesh(const Simulation& sim, VtkMesh& mesh) {
   }
   mesh.cell_data = {index, position, velocity, force, stress};
   return true;
+}
+
+bool VtkWriter::bonds_mesh(const Simulation& sim, VtkMesh& mesh) {
+  const BondBook* book = sim.find_stage<BondBook>();
+  if (!book) return false;
+  const Particles& p = sim.particles();
+  const NeighborList& list = sim.neighbors();
+  const PairState& bonds = book->bond_state();
+  VtkMesh::Array normal_force{"normal_force", 1, {}}, normal_stress{"normal_stress", 1, {}},
+      shear_force{"shear_force", 3, {}}, sigma_max{"sigma_max", 1, {}}, tau_max{"tau_max", 1, {}},
+      r0{"r0", 1, {}}, length{"length", 1, {}};
+  std::vector<std::int64_t> tag_i, tag_j;
+  // Between rebuilds the bond state is keyed to the list (entry k = pair k); it always is after
+  // a step. Anything else (a bag of entries just after a restore) has no geometry to draw.
+  if (bonds.entries() == list.n_pairs && list.n_pairs > 0) {
+    const int nt = p.n_total();
+    const auto all = std::make_pair(0, nt);
+    auto x = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.x, all, Kokkos::ALL));
+    auto radius = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.radius, all));
+    auto tag = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.tag, all));
+    const auto pairs = std::make_pair(0, list.n_pairs);
+    auto rows = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(list.pair_row, pairs));
+    auto nbrs = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(list.neighbors, pairs));
+    auto st = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(bonds.values, pairs, Kokkos::ALL));
+    const BondParams bp = book->bond_params();
+    for (int k = 0; k < list.n_pairs; ++k) {
+      if (st(k, ParallelBond::intact) == real(0)) continue;
+      const int i = rows(k), j = nbrs(k);
+      // A pair with a ghost is listed by both owners (and twice on one rank across a periodic
+      // boundary): the row with the smaller tag draws it, as the bond stage counts it.
+      if (j >= p.n_local && !(tag(i) < tag(j))) continue;
+      real s[ParallelBond::state_size];
+      for (int e = 0; e < ParallelBond::state_size; ++e) s[e] = st(k, e);
+      const Vec3 xi{x(i, 0), x(i, 1), x(i, 2)}, xj{x(j, 0), x(j, 1), x(j, 2)};
+      const real r = norm(xi - xj);
+      const BondResult res = ParallelBond::stresses(bp, r, radius(i), radius(j), s);
+      const real rb = bp.lambda * math::min(radius(i), radius(j));
+      const real area = math::pi * rb * rb;
+      const std::int64_t first = static_cast<std::int64_t>(mesh.point_count());
+      mesh.points.insert(mesh.points.end(), {xi.x, xi.y, xi.z, xj.x, xj.y, xj.z});
+      mesh.lines.push_back({first, first + 1});
+      normal_stress.values.push_back(bp.kn * (s[ParallelBond::r0] - r));
+      normal_force.values.push_back(bp.kn * area * (s[ParallelBond::r0] - r));
+      shear_force.values.insert(shear_force.values.end(),
+                                {s[ParallelBond::fs], s[ParallelBond::fs + 1], s[ParallelBond::fs + 2]});
+      sigma_max.values.push_back(res.sigma_max);
+      tau_max.values.push_back(res.tau_max);
+      r0.values.push_back(s[ParallelBond::r0]);
+      length.values.push_back(r);
+      // Canonical orientation of the state: a = the smaller tag.
+      tag_i.push_back(std::min<std::int64_t>(tag(i), tag(j)));
+      tag_j.push_back(std::max<std::int64_t>(tag(i), tag(j)));
+    }
+  }
+  mesh.cell_data = {normal_force, normal_stress, shear_force, sigma_max, tau_max, r0, length};
+  mesh.cell_ids = {{"tag_i", std::move(tag_i)}, {"tag_j", std::move(tag_j)}};
+  return true;  // a file every frame, empty when every bond broke (the series stays complete)
 }
 
 namespace {
@@ -191,13 +255,15 @@ vtkSmartPointer<vtkPolyData> to_polydata(const VtkMesh& m) {
   };
   for (const auto& a : m.point_data) add(pd->GetPointData(), a);
   for (const auto& a : m.cell_data) add(pd->GetCellData(), a);
-  for (const auto& [name, ids] : m.point_ids) {
+  auto add_ids = [](vtkDataSetAttributes* attrs, const std::string& name, const std::vector<std::int64_t>& ids) {
     vtkNew<vtkTypeInt64Array> arr;
     arr->SetName(name.c_str());
     arr->SetNumberOfTuples(static_cast<vtkIdType>(ids.size()));
     for (std::size_t i = 0; i < ids.size(); ++i) arr->SetValue(static_cast<vtkIdType>(i), ids[i]);
-    pd->GetPointData()->AddArray(arr);
-  }
+    attrs->AddArray(arr);
+  };
+  for (const auto& [name, ids] : m.point_ids) add_ids(pd->GetPointData(), name, ids);
+  for (const auto& [name, ids] : m.cell_ids) add_ids(pd->GetCellData(), name, ids);
   if (pd->GetPointData()->HasArray("radius")) pd->GetPointData()->SetActiveScalars("radius");
   return pd;
 }
@@ -229,7 +295,7 @@ vtkMPIController* mpi_controller() {
 }  // namespace
 
 VtkWriter::VtkWriter(const std::string& dir, const Simulation& sim, long resume_step)
-    : dir_(dir + "/vtk"), comm_(sim.comm()) {
+    : dir_(dir + "/vtk"), comm_(sim.comm()), resume_step_(resume_step) {
 #if !KDEM_HAVE_VTK
   (void)resume_step;
   throw InputError(dir_ + ": [output] vtk_every needs VTK, and this kdem was built without it");
@@ -238,18 +304,32 @@ VtkWriter::VtkWriter(const std::string& dir, const Simulation& sim, long resume_
   comm_.barrier();  // the directory exists before any rank writes into it
   add_layer("grains", &VtkWriter::grains_mesh, true);
   if (sim.find_stage<WallStageBase>()) add_layer("walls", &VtkWriter::walls_mesh, false);
-  if (resume_step >= 0)
-    for (auto& l : layers_) l->frames = read_collection(dir_ + "/" + l->kind + ".pvd", l->kind, resume_step);
+  if (sim.find_stage<BondBook>()) add_layer("bonds", &VtkWriter::bonds_mesh, true);
+  add_polygon_layer<MembraneStage>(*this, sim, "membrane");  // once the stage has vtk_polygons
 #endif
 }
 
 VtkWriter::~VtkWriter() = default;
 
+bool VtkWriter::has_layer(const std::string& kind) const {
+  for (const auto& l : layers_)
+    if (l->kind == kind) return true;
+  return false;
+}
+
 void VtkWriter::add_layer(const std::string& kind, VtkLayer layer, bool distributed) {
+  for (auto& l : layers_)
+    if (l->kind == kind) {
+      l->fill = std::move(layer);
+      l->distributed = distributed;
+      return;
+    }
   auto l = std::make_unique<Layer>();
   l->kind = kind;
   l->fill = std::move(layer);
   l->distributed = distributed;
+  // A restart continues the layer's collection up to its step (later frames are redone).
+  if (resume_step_ >= 0) l->frames = read_collection(dir_ + "/" + kind + ".pvd", kind, resume_step_);
   layers_.push_back(std::move(l));
 }
 
@@ -262,7 +342,9 @@ void VtkWriter::write(const Simulation& sim) {
 #if KDEM_VTK_MPI
       // Every rank writes its piece, rank 0 the .pvtp that names them (VTK's parallel writer).
       VtkMesh mesh;
-      l->fill(sim, mesh);
+      const bool filled = l->fill(sim, mesh);
+      // No file when no rank has anything this frame (every rank decides the same).
+      if (comm_.max(static_cast<std::int64_t>(filled ? 1 : 0)) == 0) continue;
       auto pd = to_polydata(mesh);
       file = l->kind + "_" + step + ".pvtp";
       vtkNew<vtkXMLPPolyDataWriter> w;

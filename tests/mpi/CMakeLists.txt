@@ -12,3 +12,8 @@ if(TARGET test_checkpoint_ranks AND KDEM_ENABLE_MPI)
   set_tests_properties(test_checkpoint_ranks_np1 test_checkpoint_ranks_np4
                        PROPERTIES FIXTURES_REQUIRED kdem_checkpoint_np2)
 endif()
+# VTK under MPI (data-I/O engineer): .pvtp of grains and bonds read back whole on 1, 2, 4 ranks.
+if(KDEM_ENABLE_VTK)
+  kdem_add_test(test_vtk_ranks SOURCES test_vtk_ranks.cpp MPI_RANKS 1 2 4 LABELS io vtk bond TIMEOUT 300
+                LIBS VTK::IOXML VTK::CommonDataModel)
+endif()

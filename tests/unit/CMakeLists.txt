@@ -40,6 +40,7 @@ foreach(_py IN ITEMS /usr/bin/python3 ${KDEM_PATH_PYTHON3})
   endif()
 endforeach()
 target_compile_definitions(test_checkpoint PRIVATE "KDEM_PYTHON3=\"${KDEM_TEST_PYTHON3}\"")
+target_compile_definitions(test_kdem_restart PRIVATE "KDEM_PYTHON3=\"${KDEM_TEST_PYTHON3}\"")
 if(KDEM_TEST_PYTHON3)
   add_test(NAME "plot_script" COMMAND "${KDEM_TEST_PYTHON3}" "${CMAKE_CURRENT_SOURCE_DIR}/test_plot_script.py"
            "${PROJECT_SOURCE_DIR}/scripts/plot.py" "${CMAKE_CURRENT_BINARY_DIR}/plot_script")

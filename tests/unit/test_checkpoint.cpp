@@ -6,15 +6,20 @@
 #include <catch2/matchers/catch_matchers_string.hpp>
 
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 
+#include "contact/bond_stage.hpp"
 #include "core/error.hpp"
 #include "core/pair_state.hpp"
 #include "io/build_simulation.hpp"
 #include "io/checkpoint.hpp"
+#include "io/bond_events.hpp"
 #include "io/scene_reader.hpp"
+#include "io/series.hpp"
 
 using namespace kdem;
 using Catch::Matchers::ContainsSubstring;
@@ -61,6 +66,68 @@ region = "box"
 method = "random-loose"
 velocity_rms = 3.0
 )";
+
+// Bonded grains between two z walls under servo control (walls: stage state and per-grain aux
+// history; bonds: a second pair state, bond counts in the stage state).
+const char* bonded_walls_text = R"(
+[run]
+dt = 5.0e-6
+steps = 100
+thermo_every = 10
+seed = 3
+
+[domain]
+box = [[-0.003, 0.012], [-0.003, 0.012], [-0.003, 0.012]]
+periodic = [false, false, false]
+gravity = [0.0, 0.0, -9.81]
+
+[[material]]
+name = "glass"
+density = 2500.0
+youngs_modulus = 7.0e10
+poisson_ratio = 0.25
+friction = 0.3
+
+[contact]
+law = "hooke"
+kn = 1.0e4
+kt = 2857.0
+gamma_n = 200.0
+gamma_t = 100.0
+
+[bond]
+law = "parallel"
+normal_stiffness = 1.0e10
+shear_stiffness = 1.0e10
+tensile_strength = 3.0e3
+shear_strength = 3.0e3
+install_gap = -2.5e-4
+install = "start"
+
+[grains]
+generate = { count = 64, radius = { distribution = "uniform", min = 0.95e-3, max = 1.05e-3 }, region = [[0.0, 0.0084], [0.0, 0.0084], [0.0, 0.0084]], method = "lattice", spacing = 2.1e-3, velocity_rms = 0.02 }
+material = "glass"
+
+[[wall]]
+name = "zlo"
+axis = "z"
+side = "lo"
+position = 0.0
+servo = { stress = 2.0e3, gain = "auto", max_speed = 0.05 }
+[[wall]]
+name = "zhi"
+axis = "z"
+side = "hi"
+position = 0.0084
+servo = { stress = 2.0e3, gain = "auto", max_speed = 0.05 }
+)";
+
+template <class T>
+std::vector<T> as(const std::vector<unsigned char>& bytes) {
+  std::vector<T> v(bytes.size() / sizeof(T));
+  std::memcpy(v.data(), bytes.data(), v.size() * sizeof(T));
+  return v;
+}
 
 fs::path work_dir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("kdem_test_checkpoint_" + name);
@@ -181,6 +248,147 @@ TEST_CASE("checkpoint round trip: every dataset survives write -> read -> write"
   CHECK(info.grains == 120);
   CHECK(info.scene_text == scene_text);
   CHECK(info.stages == std::vector<std::string>{"pair:hooke"});
+}
+
+TEST_CASE("checkpoint round trip with servo walls and bonds: stage state, aux, bond state", "[io][checkpoint][bond]") {
+  if (!checkpoints_available()) SKIP("built without HDF5");
+  const fs::path d = work_dir("roundtrip_bonds");
+  fs::create_directories(d / "out");  // the scene's [output] dir (bond_events.csv)
+  const Scene scene = read_scene_text(bonded_walls_text, (d / "bonded.toml").string());
+  auto sim = build_simulation(scene);
+  sim->setup();
+  sim->run(60);
+  prepare_checkpoint(*sim);  // rebuild + publish the bond events of the last steps
+  write_checkpoint((d / "one.h5").string(), *sim, scene);
+  auto again = build_simulation(scene);
+  read_checkpoint((d / "one.h5").string(), *again, scene);
+  write_checkpoint((d / "two.h5").string(), *again, scene);
+  require_same_datasets((d / "one.h5").string(), (d / "two.h5").string());
+  std::map<std::string, std::vector<unsigned char>> data;
+  for (auto& [n, bytes] : hdf5_dataset_bytes((d / "one.h5").string())) data[n] = bytes;
+  std::string all;
+  for (const auto& [n, b] : data) all += n + " ";
+  INFO(all);
+  // Grain fields hold the simulation's values (not only the same bytes twice).
+  {
+    auto hx = Kokkos::create_mirror_view_and_copy(HostSpace(), sim->particles().x);
+    const auto x = as<double>(data.at("grains/x"));
+    REQUIRE(x.size() == 64 * 3);
+    for (int i = 0; i < 64; ++i)
+      for (int c = 0; c < 3; ++c) CHECK(x[static_cast<std::size_t>(i) * 3 + c] == hx(i, c));
+  }
+  // Per-grain aux (wall history), the walls' own state, two pair states (contacts, bonds).
+  bool aux = false, wall_state = false, bond_values = false;
+  for (const auto& [n, b] : data) {
+    aux = aux || n.rfind("grains/aux/", 0) == 0;
+    wall_state = wall_state || (n.rfind("stages/", 0) == 0 && n.find("/state/") != std::string::npos);
+    if (n.find("pair_state_1/values") != std::string::npos) {
+      // Bond entries: 9 reals each, the intact flag first; every bond of the lattice (144) was
+      // installed and the stored ones are intact or hold a contact's value.
+      const auto v = as<double>(b);
+      REQUIRE(v.size() % 9 == 0);
+      long intact = 0;
+      for (std::size_t k = 0; k < v.size(); k += 9) intact += v[k] == 1.0;
+      BondedStage* bs = sim->find_stage<BondedStage>();
+      REQUIRE(bs);
+      CHECK(intact == bs->bond_counts(*sim).intact);
+      bond_values = true;
+    }
+  }
+  CHECK(aux);
+  CHECK(wall_state);
+  CHECK(bond_values);
+  // The restored simulation continues as the original does (same next step).
+  sim->step();
+  again->step();
+  CHECK(thermo_line(*sim) == thermo_line(*again));
+}
+
+TEST_CASE("time series: every field reads back with the simulation's values", "[io][series]") {
+  if (!checkpoints_available()) SKIP("built without HDF5");
+  const fs::path d = work_dir("series");
+  fs::create_directories(d / "out");
+  const Scene scene = read_scene_text(bonded_walls_text, (d / "bonded.toml").string());
+  auto sim = build_simulation(scene);
+  sim->setup();
+  {
+    SeriesWriter series(d.string(), series_field_names(), sim->comm());
+    series.write(*sim);
+    sim->run(40);
+    series.write(*sim);
+    series.finish();
+  }
+  CHECK_FALSE(fs::exists(d / "series.h5.tmp"));
+  std::map<std::string, std::vector<unsigned char>> data;
+  for (auto& [n, bytes] : hdf5_dataset_bytes((d / "series.h5").string())) data[n] = bytes;
+  std::string all;
+  for (const auto& [n, b] : data) all += n + " ";
+  INFO(all);
+  const std::string f = "frames/000000000040/";
+  const Particles& p = sim->particles();
+  const int n = p.n_local;
+  REQUIRE(n == 64);
+  auto vec = [&](const char* name, const VecView& view) {
+    INFO(name);
+    auto h = Kokkos::create_mirror_view_and_copy(HostSpace(), view);
+    const auto v = as<double>(data.at(f + name));
+    REQUIRE(v.size() == static_cast<std::size_t>(n) * 3);
+    for (int i = 0; i < n; ++i)
+      for (int c = 0; c < 3; ++c) CHECK(v[static_cast<std::size_t>(i) * 3 + c] == h(i, c));
+  };
+  auto scal = [&](const char* name, const RealView& view) {
+    INFO(name);
+    auto h = Kokkos::create_mirror_view_and_copy(HostSpace(), view);
+    const auto v = as<double>(data.at(f + name));
+    REQUIRE(v.size() == static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) CHECK(v[static_cast<std::size_t>(i)] == h(i));
+  };
+  vec("position", p.x);
+  vec("velocity", p.v);
+  vec("angular_velocity", p.w);
+  vec("force", p.f);
+  vec("torque", p.torque);
+  scal("radius", p.radius);
+  scal("mass", p.mass);
+  scal("inertia", p.inertia);
+  {
+    auto h = Kokkos::create_mirror_view_and_copy(HostSpace(), p.tag);
+    const auto v = as<std::int64_t>(data.at(f + "tag"));
+    for (int i = 0; i < n; ++i) CHECK(v[static_cast<std::size_t>(i)] == h(i));
+    auto m = Kokkos::create_mirror_view_and_copy(HostSpace(), p.material);
+    const auto vm = as<std::int32_t>(data.at(f + "material"));
+    for (int i = 0; i < n; ++i) CHECK(vm[static_cast<std::size_t>(i)] == m(i));
+    auto g = Kokkos::create_mirror_view_and_copy(HostSpace(), p.group_mask);
+    const auto vg = as<std::uint32_t>(data.at(f + "group_mask"));
+    for (int i = 0; i < n; ++i) CHECK(vg[static_cast<std::size_t>(i)] == g(i));
+  }
+  // Bond counts: at step 0 the lattice's 144 bonds, each counted at both grains (2 x 144);
+  // a grain inside the 4 x 4 x 4 lattice has 6, a corner grain 3. Later: twice the intact count.
+  {
+    const auto c0 = as<std::int32_t>(data.at("frames/000000000000/bond_count"));
+    long sum = 0;
+    int six = 0, three = 0;
+    for (auto c : c0) {
+      sum += c;
+      six += c == 6;
+      three += c == 3;
+    }
+    CHECK(sum == 2 * 144);
+    CHECK(six == 8);    // the 2 x 2 x 2 inner grains
+    CHECK(three == 8);  // the corners
+    const auto c1 = as<std::int32_t>(data.at(f + "bond_count"));
+    long sum1 = 0;
+    for (auto c : c1) sum1 += c;
+    BondedStage* bs = sim->find_stage<BondedStage>();
+    REQUIRE(bs);
+    CHECK(sum1 == 2 * bs->bond_counts(*sim).intact);
+    const auto mine = intact_bonds_per_grain(*sim);
+    CHECK(std::vector<std::int32_t>(mine.begin(), mine.end()) == c1);
+  }
+  // Aux: the walls' per-grain history, by name.
+  bool aux = false;
+  for (const auto& [name, b] : data) aux = aux || name.rfind(f + "aux/", 0) == 0;
+  CHECK(aux);
 }
 
 TEST_CASE("checkpoint schedule keeps the newest K and ignores .tmp files", "[io][checkpoint]") {

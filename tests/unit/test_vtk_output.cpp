@@ -13,11 +13,15 @@
 #include <vtkPolyData.h>
 #include <vtkXMLPolyDataReader.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <set>
 #include <sstream>
 
 #include "boundary/wall_stage.hpp"
+#include "contact/bond_stage.hpp"
 #include "io/build_simulation.hpp"
 #include "io/number_format.hpp"
 #include "io/scene_reader.hpp"
@@ -74,6 +78,50 @@ name = "xlo"
 axis = "x"
 side = "lo"
 position = 0.0
+)";
+
+// 27 grains on a 3x3x3 periodic simple-cubic lattice (spacing 2 mm, R = 0.98 mm: gaps 0.04 mm),
+// bonded at the start with install_gap = -0.1 mm: exactly the 27 * 6 / 2 = 81 nearest-neighbour
+// pairs, a third of them across a periodic boundary. Random velocities break some of them.
+const char* bonds_scene = R"(
+[run]
+dt = "auto"
+dt_safety = 0.2
+steps = 400
+thermo_every = 50
+seed = 7
+
+[domain]
+box = [[0.0, 0.006], [0.0, 0.006], [0.0, 0.006]]
+periodic = [true, true, true]
+gravity = [0.0, 0.0, 0.0]
+
+[[material]]
+name = "glass"
+density = 2500.0
+youngs_modulus = 7.0e10
+poisson_ratio = 0.25
+friction = 0.3
+
+[contact]
+law = "hooke"
+kn = 1.0e4
+kt = 2857.0
+gamma_n = 0.0
+gamma_t = 0.0
+
+[bond]
+law = "parallel"
+normal_stiffness = 1.0e10
+shear_stiffness = 1.0e10
+tensile_strength = 1.0e5
+shear_strength = 1.0e5
+install_gap = -1.0e-4
+install = "start"
+
+[grains]
+generate = { count = 27, radius = 0.98e-3, region = "box", method = "lattice", spacing = 2.0e-3, velocity_rms = 0.5 }
+material = "glass"
 )";
 
 std::string slurp(const fs::path& p) {
@@ -187,4 +235,157 @@ TEST_CASE("VTK layers: an extension point for later geometry (lines, polygons)",
   CHECK(b->GetNumberOfLines() == 2);
   CHECK(b->GetCellData()->GetArray("strength")->GetTuple1(1) == 2.0);
   CHECK(fs::exists(d / "vtk" / "bonds.pvd"));
+}
+
+TEST_CASE("VTK bonds: one line per intact bond between the two grains, fields read back", "[io][vtk][bond]") {
+  const fs::path d = fs::temp_directory_path() / "kdem_test_vtk_bonds";
+  fs::remove_all(d);
+  fs::create_directories(d / "out");  // the scene's [output] dir (bond_events.csv)
+  Scene scene = read_scene_text(bonds_scene, (d / "bonds.toml").string());
+  auto sim = build_simulation(scene);
+  sim->setup();
+  BondedStage* bonded = sim->find_stage<BondedStage>();
+  REQUIRE(bonded);
+  const BondParams bp = bonded->bond_params();
+  VtkWriter vtk(d.string(), *sim);
+  REQUIRE(vtk.has_layer("bonds"));
+  vtk.write(*sim);
+  const double L = 0.006;
+  // Grain positions by tag (for the independent check of the line ends).
+  auto positions = [&] {
+    std::map<std::int64_t, std::array<double, 3>> at;
+    const auto& p = sim->particles();
+    auto hx = Kokkos::create_mirror_view_and_copy(HostSpace(), p.x);
+    auto ht = Kokkos::create_mirror_view_and_copy(HostSpace(), p.tag);
+    for (int i = 0; i < p.n_local; ++i) at[ht(i)] = {hx(i, 0), hx(i, 1), hx(i, 2)};
+    return at;
+  };
+  // Every line: ends at the two tagged grains (one end possibly a periodic image), length and
+  // normal stress consistent with the read-back points, each pair once.
+  auto check_lines = [&](vtkPolyData* b, const std::map<std::int64_t, std::array<double, 3>>& at) {
+    auto* ti = b->GetCellData()->GetArray("tag_i");
+    auto* tj = b->GetCellData()->GetArray("tag_j");
+    REQUIRE(ti);
+    REQUIRE(tj);
+    for (const char* a : {"normal_force", "normal_stress", "shear_force", "sigma_max", "tau_max", "r0", "length"}) {
+      INFO(a);
+      REQUIRE(b->GetCellData()->GetArray(a) != nullptr);
+    }
+    CHECK(b->GetCellData()->GetArray("shear_force")->GetNumberOfComponents() == 3);
+    std::set<std::pair<std::int64_t, std::int64_t>> seen;
+    int across = 0;
+    vtkCellArray* lines = b->GetLines();
+    lines->InitTraversal();
+    vtkNew<vtkIdList> ids;
+    for (vtkIdType c = 0; lines->GetNextCell(ids); ++c) {
+      REQUIRE(ids->GetNumberOfIds() == 2);
+      const auto a = static_cast<std::int64_t>(ti->GetTuple1(c)), bb = static_cast<std::int64_t>(tj->GetTuple1(c));
+      CHECK(a < bb);
+      CHECK(seen.insert({a, bb}).second);
+      double p0[3], p1[3];
+      b->GetPoint(ids->GetId(0), p0);
+      b->GetPoint(ids->GetId(1), p1);
+      // Each end is one of the two grains, or its image shifted by whole periods.
+      bool image = false;
+      for (const double* q : {p0, p1}) {
+        const bool is_a = [&] {
+          for (int k = 0; k < 3; ++k) {
+            const double s = (q[k] - at.at(a)[k]) / L;
+            if (std::abs(s - std::round(s)) > 1e-9) return false;
+          }
+          return true;
+        }();
+        const auto& g = at.at(is_a ? a : bb);
+        for (int k = 0; k < 3; ++k) {
+          const double s = (q[k] - g[k]) / L;
+          CHECK(std::abs(s - std::round(s)) < 1e-9);
+          if (std::round(s) != 0) image = true;
+        }
+      }
+      across += image ? 1 : 0;
+      const double len = std::sqrt((p0[0] - p1[0]) * (p0[0] - p1[0]) + (p0[1] - p1[1]) * (p0[1] - p1[1]) +
+                                   (p0[2] - p1[2]) * (p0[2] - p1[2]));
+      CHECK(len < 2.2e-3);  // never a line across the box
+      CHECK(b->GetCellData()->GetArray("length")->GetTuple1(c) == Catch::Approx(len).epsilon(1e-12));
+      const double r0 = b->GetCellData()->GetArray("r0")->GetTuple1(c);
+      CHECK(b->GetCellData()->GetArray("normal_stress")->GetTuple1(c) ==
+            Catch::Approx(bp.kn * (r0 - len)).margin(1e-6 * bp.kn * 1e-4));
+      const double rb = bp.lambda * 0.98e-3;
+      CHECK(b->GetCellData()->GetArray("normal_force")->GetTuple1(c) ==
+            Catch::Approx(bp.kn * M_PI * rb * rb * (r0 - len)).margin(1e-6 * bp.kn * M_PI * rb * rb * 1e-4));
+    }
+    return across;
+  };
+
+  auto b0 = read(d / "vtk" / "bonds_0.vtp");
+  REQUIRE(b0->GetNumberOfLines() == 81);
+  REQUIRE(b0->GetNumberOfPoints() == 162);
+  CHECK(check_lines(b0, positions()) == 27);  // the 3 x 9 bonds through the periodic faces
+  for (vtkIdType c = 0; c < 81; ++c) CHECK(b0->GetCellData()->GetArray("r0")->GetTuple1(c) == Catch::Approx(2.0e-3));
+
+  sim->run(300);
+  vtk.write(*sim);
+  const BondCounts counts = bonded->bond_counts(*sim);
+  INFO("intact " << counts.intact << ", broken " << counts.broken_total());
+  CHECK(counts.broken_total() > 0);  // the scene breaks some...
+  CHECK(counts.intact > 0);          // ...but not all
+  auto b1 = read(d / "vtk" / "bonds_300.vtp");
+  CHECK(b1->GetNumberOfLines() == counts.intact);
+  check_lines(b1, positions());
+  const std::string pvd = slurp(d / "vtk" / "bonds.pvd");
+  CHECK_THAT(pvd, ContainsSubstring("file=\"bonds_0.vtp\""));
+  CHECK_THAT(pvd, ContainsSubstring("file=\"bonds_300.vtp\""));
+}
+
+namespace {
+// A stage below io that offers its surface as plain polygons (the membrane's route to VTK).
+struct SurfaceStage final : Stage {
+  std::string name() const override { return "surface"; }
+  void apply(Simulation&) override {}
+  bool vtk_polygons(const Simulation& sim, std::vector<double>& points, std::vector<std::vector<std::int64_t>>& polygons,
+                    std::vector<std::pair<std::string, std::vector<double>>>& cell_fields) const {
+    // A pentagon and a triangle sharing two corners.
+    points = {0, 0, 0, 1, 0, 0, 1.5, 1, 0, 0.5, 1.5, 0, -0.5, 1, 0, 2, 0, 0};
+    polygons = {{0, 1, 2, 3, 4}, {1, 5, 2}};
+    cell_fields = {{"pressure", {1.0e5, 2.0e5}}, {"normal", {0, 0, 1, 0, 0, -1}},
+                   {"step", {double(sim.current_step()), double(sim.current_step())}}};
+    return true;
+  }
+};
+struct NoSurfaceStage final : Stage {
+  std::string name() const override { return "plain"; }
+  void apply(Simulation&) override {}
+};
+}  // namespace
+
+TEST_CASE("VTK polygon layers from a stage's vtk_polygons (membrane faces)", "[io][vtk]") {
+  const fs::path d = fs::temp_directory_path() / "kdem_test_vtk_polygons";
+  fs::remove_all(d);
+  Scene scene = read_scene_text(walls_scene, "walls.toml");
+  auto sim = build_simulation(scene);
+  sim->add_stage(std::make_unique<SurfaceStage>());
+  sim->add_stage(std::make_unique<NoSurfaceStage>());
+  sim->setup();
+  VtkWriter vtk(d.string(), *sim);
+  CHECK_FALSE(vtk.has_layer("membrane"));  // the scene has no membrane stage
+  CHECK(add_polygon_layer<SurfaceStage>(vtk, *sim, "surface"));
+  CHECK_FALSE(add_polygon_layer<NoSurfaceStage>(vtk, *sim, "plain"));  // no vtk_polygons member
+  sim->run(10);
+  vtk.write(*sim);
+  auto s = read(d / "vtk" / "surface_10.vtp");
+  REQUIRE(s->GetNumberOfPolys() == 2);
+  REQUIRE(s->GetNumberOfPoints() == 6);
+  vtkNew<vtkIdList> ids;
+  s->GetPolys()->InitTraversal();
+  s->GetPolys()->GetNextCell(ids);
+  CHECK(ids->GetNumberOfIds() == 5);
+  s->GetPolys()->GetNextCell(ids);
+  CHECK(ids->GetNumberOfIds() == 3);
+  CHECK(ids->GetId(1) == 5);
+  CHECK(s->GetCellData()->GetArray("pressure")->GetTuple1(1) == 2.0e5);
+  REQUIRE(s->GetCellData()->GetArray("normal")->GetNumberOfComponents() == 3);
+  CHECK(s->GetCellData()->GetArray("normal")->GetComponent(1, 2) == -1.0);
+  CHECK(s->GetCellData()->GetArray("step")->GetTuple1(0) == 10.0);
+  CHECK(fs::exists(d / "vtk" / "surface.pvd"));
+  CHECK_FALSE(fs::exists(d / "vtk" / "plain_10.vtp"));
 }
