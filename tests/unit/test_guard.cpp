@@ -21,9 +21,10 @@ class PoisonStage final : public Stage {
     if (sim.current_step() < from_) return;
     const auto f = sim.particles().f;
     const int i = index_;
+    const real nan = std::numeric_limits<real>::quiet_NaN();  // host-side (constexpr host function)
     Kokkos::parallel_for(
         "kdem::test::poison", Kokkos::RangePolicy<ExecSpace>(0, 1),
-        KOKKOS_LAMBDA(const int) { f(i, 1) = std::numeric_limits<real>::quiet_NaN(); });
+        KOKKOS_LAMBDA(const int) { f(i, 1) = nan; });
   }
 
  private:
@@ -94,9 +95,10 @@ TEST_CASE("a non-finite velocity is caught at the next step", "[guard]") {
   sim->setup();
   // Poison a velocity directly: the next checked step reports the velocity (the integrator).
   const auto v = sim->particles().v;
+  const real inf = std::numeric_limits<real>::infinity();  // host-side (constexpr host function)
   Kokkos::parallel_for(
       "kdem::test::poison_v", Kokkos::RangePolicy<ExecSpace>(0, 1),
-      KOKKOS_LAMBDA(const int) { v(2, 0) = std::numeric_limits<real>::infinity(); });
+      KOKKOS_LAMBDA(const int) { v(2, 0) = inf; });
   try {
     sim->run(100);
     FAIL("the guard did not stop the run");
