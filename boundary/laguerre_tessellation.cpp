@@ -59,6 +59,27 @@ struct CellKernel {
   IntView face_offset, face_count, face_neighbor;
   RealView face_area;
   VecView face_normal;
+  // Polygons.
+  bool polygons;
+  Kokkos::View<int, MemSpace> vertex_counter;
+  int vertex_capacity;
+  IntView face_vertex_offset, face_vertex_count;
+  VecView face_vertex;
+  // Stored cells (Faces::all): complete cells packed for a later seeded pass.
+  bool store;
+  Kokkos::View<int, MemSpace> store_icounter, store_rcounter;
+  int store_icap, store_rcap;
+  IntView store_ioff, store_roff, store_point, store_first_face, store_ibuf, face_cell;
+  VecView store_centre;
+  RealView store_rbuf;
+  // Seeded pass from stored cells: the seeds of cell k are the faces of a stored cell, which is
+  // restored instead of clipping the container by them (see compute()).
+  bool from_store;
+  int load_ncells, load_face_cells;
+  IntView load_ioff, load_roff, load_point, load_first_face, load_ibuf, load_face_cell;
+  RealView load_rbuf;
+  VecView load_centre;
+  int grown_sides;  // container sides that differ from the tight box (loaded cells: outside)
 
   KOKKOS_INLINE_FUNCTION int bin_coord(int d, real v) const {
     const int b = static_cast<int>(math::floor((v - g.lo[d]) * g.inv[d]));
@@ -83,7 +104,22 @@ struct CellKernel {
     int cand_j[max_candidates];
     int nc = 0;
     bool interior = false;  // stop_interior: no container face is left
-    if (seeded) {
+    bool loaded = false;
+    if (from_store) {
+      // The stored cell whose faces are this cell's seeds (validated: same point, same centre).
+      const int so = seed_offset(k);
+      const int c = (so >= 0 && so < load_face_cells) ? load_face_cell(so) : -1;
+      if (c >= 0 && c < load_ncells && load_first_face(c) == so && load_point(c) == i && load_ioff(c) >= 0 &&
+          load_centre(c, 0) == xi.x && load_centre(c, 1) == xi.y && load_centre(c, 2) == xi.z) {
+        loaded = cell.unpack(&load_ibuf(load_ioff(c)), &load_rbuf(load_roff(c)));
+        if (!loaded && cell.overflow) {
+          const int slot = Kokkos::atomic_fetch_add(&overflow_count(), 1);
+          overflow_list(slot) = k;
+          return;
+        }
+      }
+    }
+    if (seeded && !loaded) {
       const int sb = seed_offset(k), se = sb + seed_count(k);
       for (int q = sb; q < se && !cell.empty && !cell.overflow; ++q) {
         const int j = seed_neighbor(q);
@@ -113,7 +149,10 @@ struct CellKernel {
         const int j = cand_j[a];
         const Vec3 r = load(x, j) - xi;
         const real dd = norm(r);
-        if (cell.clip(r * (real(1) / dd), cand_t[a], j) && stop_interior) {
+        const Vec3 nj = r * (real(1) / dd);
+        const bool cut = cell.clip(nj, cand_t[a], j);
+        if (!cut && loaded) cell.take_over_side(nj, cand_t[a], j);
+        if (cut && stop_interior) {
           bool side = false;
           for (int f = 0; f < cell.nf && !side; ++f) side = cell.ftag[f] < 0;
           interior = !side && !cell.empty;
@@ -185,12 +224,19 @@ struct CellKernel {
       const real bound = laguerre::search_bound(cell.rho, ri, r_max_all);
       for (int d = 0; d < 3; ++d)
         if (xi[d] - bound < known_lo[d] || xi[d] + bound > known_hi[d]) st |= cell_uncertified;
-      if (tight_check) {
+      if (tight_check && loaded) {
+        // A restored cell lies inside the first container: it reaches out of it exactly when a
+        // face on a side where the containers differ is left.
+        bool out = false;
+        for (int f = 0; f < cell.nf && !out; ++f)
+          out = cell.ftag[f] < 0 && ((grown_sides >> laguerre::side_index(cell.ftag[f])) & 1);
+        if (out) st |= cell_outside;
+      } else if (tight_check) {
         bool out = false;
         for (int v = 0; v < cell.nv && !out; ++v)
-          out = xi.x + cell.vx[v] < tight_lo[0] - cell.eps || xi.x + cell.vx[v] > tight_hi[0] + cell.eps ||
+          out = cell.alive(v) && (xi.x + cell.vx[v] < tight_lo[0] - cell.eps || xi.x + cell.vx[v] > tight_hi[0] + cell.eps ||
                 xi.y + cell.vy[v] < tight_lo[1] - cell.eps || xi.y + cell.vy[v] > tight_hi[1] + cell.eps ||
-                xi.z + cell.vz[v] < tight_lo[2] - cell.eps || xi.z + cell.vz[v] > tight_hi[2] + cell.eps;
+                xi.z + cell.vz[v] < tight_lo[2] - cell.eps || xi.z + cell.vz[v] > tight_hi[2] + cell.eps);
         if (out) st |= cell_outside;
       }
     }
@@ -215,6 +261,49 @@ struct CellKernel {
           ++q;
         }
       }
+      if (polygons && nout > 0) {
+        int nvo = 0;
+        for (int f = 0; f < cell.nf; ++f)
+          if (face_mode == 1 || (face_mode == 2 && cell.ftag[f] >= face_min)) nvo += cell.face_size(f);
+        const int vpos = Kokkos::atomic_fetch_add(&vertex_counter(), nvo);
+        if (pos + nout <= face_capacity && vpos + nvo <= vertex_capacity) {
+          int q = pos, c = vpos;
+          for (int f = 0; f < cell.nf; ++f) {
+            if (!(face_mode == 1 || (face_mode == 2 && cell.ftag[f] >= face_min))) continue;
+            const int m = cell.face_size(f);
+            face_vertex_offset(q) = c;
+            face_vertex_count(q) = m;
+            for (int a = 0; a < m; ++a, ++c) {
+              const int v = cell.face_vertex(f, a);
+              face_vertex(c, 0) = xi.x + cell.vx[v];
+              face_vertex(c, 1) = xi.y + cell.vy[v];
+              face_vertex(c, 2) = xi.z + cell.vz[v];
+            }
+            ++q;
+          }
+        }
+      }
+      if (store) {
+        int io = -1, ro = -1;
+        if (!interior && !cell.empty && nout > 0) {
+          const int ni = cell.packed_ints(), nr = cell.packed_reals();
+          io = Kokkos::atomic_fetch_add(&store_icounter(), ni);
+          ro = Kokkos::atomic_fetch_add(&store_rcounter(), nr);
+          if (io + ni <= store_icap && ro + nr <= store_rcap) {
+            cell.pack(&store_ibuf(io), &store_rbuf(ro));
+            if (pos < face_capacity) face_cell(pos) = k;
+          } else {
+            io = ro = -1;
+          }
+        }
+        store_ioff(k) = io;
+        store_roff(k) = ro;
+        store_point(k) = i;
+        store_first_face(k) = nout > 0 ? pos : -1;
+        store_centre(k, 0) = xi.x;
+        store_centre(k, 1) = xi.y;
+        store_centre(k, 2) = xi.z;
+      }
     }
   }
 };
@@ -231,16 +320,18 @@ int run_level(const char* label, CellKernel<Cap> kernel, int n_work) {
 }  // namespace
 
 std::size_t Tessellation::memory_bytes() const {
-  return (volume.span() + area.span() + face_area.span() + face_normal.span()) * sizeof(real) +
+  return (volume.span() + area.span() + face_area.span() + face_normal.span() + face_vertex.span()) * sizeof(real) +
          (n_faces.span() + sides.span() + status.span() + face_offset.span() + face_count.span() +
-          face_neighbor.span()) *
+          face_neighbor.span() + face_vertex_offset.span() + face_vertex_count.span()) *
              sizeof(int);
 }
 
 std::size_t LaguerreTessellator::memory_bytes() const {
   return (bin_offsets_.span() + bin_items_.span() + bin_counts_.span() + bin_of_.span() + retry_.span() +
-          retry_next_.span()) *
-         sizeof(int);
+          retry_next_.span() + store_ioff_.span() + store_roff_.span() + store_point_.span() +
+          store_first_face_.span() + store_ibuf_.span() + face_cell_.span()) *
+             sizeof(int) +
+         (store_rbuf_.span() + store_centre_.span()) * sizeof(real);
 }
 
 void LaguerreTessellator::compute(const TessellationInput& in, const TessellationOptions& opt, Tessellation& out) {
@@ -374,6 +465,41 @@ void LaguerreTessellator::compute(const TessellationInput& in, const Tessellatio
   ensure(retry_, ncell);
   ensure(retry_next_, ncell);
 
+  // Stored cells: written by a Faces::all compute; read by a seeded compute (with tight_check
+  // against the same container) whose seeds are exactly those face lists. A restored cell is
+  // the first container clipped by every real plane; the seeded pass then only clips it by the
+  // searched points, and a plane that coincides with a container face takes that face over.
+  // Within the first container this is the cell that clipping the (grown) container by the
+  // seeds and the searched points gives; a cell left with a face on a side where the two
+  // containers differ reaches out of the first one (cell_outside, as the vertex test says).
+  const bool store = face_mode == 1;
+  const bool seeded = in.seed_offset.extent(0) > 0;
+  if (!store && stored_valid_ && out.face_neighbor.data() == stored_faces_ptr_) stored_valid_ = false;
+  const bool load = seeded && in.tight_check && stored_valid_ && in.seed_neighbor.data() == stored_faces_ptr_ &&
+                    in.tight_lo == stored_lo_ && in.tight_hi == stored_hi_;
+  int grown_sides = 0;
+  for (int d = 0; d < 3; ++d) {
+    if (in.lo[d] != in.tight_lo[d]) grown_sides |= 1 << (2 * d);
+    if (in.hi[d] != in.tight_hi[d]) grown_sides |= 1 << (2 * d + 1);
+  }
+  if (store) {
+    stored_valid_ = false;
+    ensure(store_ioff_, ncell);
+    ensure(store_roff_, ncell);
+    ensure(store_point_, ncell);
+    ensure(store_first_face_, ncell);
+    ensure(store_centre_, ncell);
+    if (store_ibuf_.extent(0) == 0) {
+      ensure(store_ibuf_, static_cast<std::size_t>(160) * ncell + 256);
+      ensure(store_rbuf_, static_cast<std::size_t>(160) * ncell + 256);
+    }
+  }
+  const bool polygons = face_mode != 0 && opt.polygons;
+  Kokkos::View<int, MemSpace> vertex_counter("kdem::laguerre::vertex_counter");
+  if (polygons && out.face_vertex.extent(0) == 0) ensure(out.face_vertex, static_cast<std::size_t>(6) * out.face_neighbor.extent(0) + 64);
+  Kokkos::View<int, MemSpace> store_icounter("kdem::laguerre::store_icounter");
+  Kokkos::View<int, MemSpace> store_rcounter("kdem::laguerre::store_rcounter");
+
   Kokkos::View<int, MemSpace> overflow_count("kdem::laguerre::overflow_count");
   Kokkos::View<int, MemSpace> face_counter("kdem::laguerre::face_counter");
 
@@ -417,12 +543,53 @@ void LaguerreTessellator::compute(const TessellationInput& in, const Tessellatio
     kernel.face_neighbor = out.face_neighbor;
     kernel.face_area = out.face_area;
     kernel.face_normal = out.face_normal;
+    kernel.polygons = polygons;
+    kernel.vertex_counter = vertex_counter;
+    kernel.vertex_capacity = static_cast<int>(out.face_vertex.extent(0));
+    kernel.face_vertex_offset = out.face_vertex_offset;
+    kernel.face_vertex_count = out.face_vertex_count;
+    kernel.face_vertex = out.face_vertex;
+    kernel.store = store;
+    kernel.store_icounter = store_icounter;
+    kernel.store_rcounter = store_rcounter;
+    kernel.store_icap = static_cast<int>(store_ibuf_.extent(0));
+    kernel.store_rcap = static_cast<int>(store_rbuf_.extent(0));
+    kernel.store_ioff = store_ioff_;
+    kernel.store_roff = store_roff_;
+    kernel.store_point = store_point_;
+    kernel.store_first_face = store_first_face_;
+    kernel.store_ibuf = store_ibuf_;
+    kernel.store_rbuf = store_rbuf_;
+    kernel.store_centre = store_centre_;
+    kernel.face_cell = face_cell_;
+    kernel.from_store = load;
+    kernel.load_ncells = stored_cells_;
+    kernel.load_face_cells = std::min(stored_faces_, static_cast<int>(face_cell_.extent(0)));
+    kernel.load_ioff = store_ioff_;
+    kernel.load_roff = store_roff_;
+    kernel.load_point = store_point_;
+    kernel.load_first_face = store_first_face_;
+    kernel.load_ibuf = store_ibuf_;
+    kernel.load_rbuf = store_rbuf_;
+    kernel.load_centre = store_centre_;
+    kernel.load_face_cell = face_cell_;
+    kernel.grown_sides = grown_sides;
   };
 
   out.face_passes = 0;
   for (int pass = 0; pass < 2; ++pass) {
     ++out.face_passes;
     Kokkos::deep_copy(face_counter, 0);
+    if (polygons) {
+      Kokkos::deep_copy(vertex_counter, 0);
+      ensure(out.face_vertex_offset, out.face_neighbor.extent(0));
+      ensure(out.face_vertex_count, out.face_neighbor.extent(0));
+    }
+    if (store) {
+      Kokkos::deep_copy(store_icounter, 0);
+      Kokkos::deep_copy(store_rcounter, 0);
+      ensure(face_cell_, out.face_neighbor.extent(0));
+    }
     CellKernel<laguerre::CapacitySmall> k0;
     fill(k0);
     k0.use_todo = false;
@@ -470,13 +637,45 @@ void LaguerreTessellator::compute(const TessellationInput& in, const Tessellatio
     int used = 0;
     Kokkos::deep_copy(used, face_counter);
     out.total_faces = used;
-    if (used <= static_cast<int>(out.face_neighbor.extent(0))) break;
+    bool rest_fits = true;
+    if (store) {
+      int ui = 0, ur = 0;
+      Kokkos::deep_copy(ui, store_icounter);
+      Kokkos::deep_copy(ur, store_rcounter);
+      rest_fits = ui <= static_cast<int>(store_ibuf_.extent(0)) && ur <= static_cast<int>(store_rbuf_.extent(0));
+      if (!rest_fits) {
+        store_ibuf_ = IntView(Kokkos::view_alloc(Kokkos::WithoutInitializing, store_ibuf_.label()), ui + ui / 8 + 16);
+        store_rbuf_ = RealView(Kokkos::view_alloc(Kokkos::WithoutInitializing, store_rbuf_.label()), ur + ur / 8 + 16);
+      }
+    }
+    if (polygons) {
+      int uv = 0;
+      Kokkos::deep_copy(uv, vertex_counter);
+      out.total_face_vertices = uv;
+      if (uv > static_cast<int>(out.face_vertex.extent(0))) {
+        rest_fits = false;
+        out.face_vertex = VecView(Kokkos::view_alloc(Kokkos::WithoutInitializing, out.face_vertex.label()), uv + uv / 8 + 16);
+      }
+    }
+    if (used <= static_cast<int>(out.face_neighbor.extent(0))) {
+      if (rest_fits) break;
+      continue;
+    }
     // Too small: grow to the exact need (plus head room) and repeat the pass.
     out.face_neighbor = IntView(Kokkos::view_alloc(Kokkos::WithoutInitializing, out.face_neighbor.label()), used + used / 8);
     out.face_area = RealView(Kokkos::view_alloc(Kokkos::WithoutInitializing, out.face_area.label()), used + used / 8);
     out.face_normal = VecView(Kokkos::view_alloc(Kokkos::WithoutInitializing, out.face_normal.label()), used + used / 8);
   }
   if (face_mode == 0) out.total_faces = 0;
+  if (!polygons) out.total_face_vertices = 0;
+  if (store) {
+    stored_valid_ = true;
+    stored_faces_ptr_ = out.face_neighbor.data();
+    stored_cells_ = ncell;
+    stored_faces_ = out.total_faces;
+    stored_lo_ = in.lo;
+    stored_hi_ = in.hi;
+  }
 
   // Statistics.
   const auto status = out.status;

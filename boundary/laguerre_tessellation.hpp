@@ -65,6 +65,9 @@ struct TessellationOptions {
   // only remove faces, so it can never touch the container again). Such cells get status
   // cell_interior and no volume/area/faces; cells that touch the container are complete.
   bool stop_when_interior = false;
+  // With faces: also each returned face's polygon (absolute coordinates, in order,
+  // counter-clockwise seen from outside the cell), e.g. for VTK output. Off: no cost.
+  bool polygons = false;
 };
 
 // Per-cell status bits.
@@ -84,6 +87,12 @@ struct Tessellation {
   RealView face_area{"kdem::laguerre::face_area", 0};
   VecView face_normal{"kdem::laguerre::face_normal", 0};      // unit, from the cell outwards
   int total_faces = 0;
+  // Polygons (TessellationOptions::polygons): face q's corners are
+  // face_vertex[face_vertex_offset(q), face_vertex_offset(q) + face_vertex_count(q)).
+  IntView face_vertex_offset{"kdem::laguerre::face_vertex_offset", 0};
+  IntView face_vertex_count{"kdem::laguerre::face_vertex_count", 0};
+  VecView face_vertex{"kdem::laguerre::face_vertex", 0};
+  int total_face_vertices = 0;
 
   // Statistics of the last compute().
   int cells_large = 0, cells_huge = 0;  // cells retried with larger buffers
@@ -107,6 +116,17 @@ class LaguerreTessellator {
   IntView bin_of_{"kdem::laguerre::bin_of", 0};
   IntView retry_{"kdem::laguerre::retry", 0};
   IntView retry_next_{"kdem::laguerre::retry_next", 0};
+  // Complete cells of the last Faces::all compute, packed (laguerre::Cell::pack), so that a
+  // seeded compute whose seeds are those face lists restores each cell instead of re-clipping.
+  IntView store_ioff_{"kdem::laguerre::store_ioff", 0}, store_roff_{"kdem::laguerre::store_roff", 0};
+  IntView store_point_{"kdem::laguerre::store_point", 0}, store_first_face_{"kdem::laguerre::store_first_face", 0};
+  IntView store_ibuf_{"kdem::laguerre::store_ibuf", 0}, face_cell_{"kdem::laguerre::face_cell", 0};
+  RealView store_rbuf_{"kdem::laguerre::store_rbuf", 0};
+  VecView store_centre_{"kdem::laguerre::store_centre", 0};
+  bool stored_valid_ = false;
+  const int* stored_faces_ptr_ = nullptr;
+  int stored_cells_ = 0, stored_faces_ = 0;
+  std::array<real, 3> stored_lo_{0, 0, 0}, stored_hi_{0, 0, 0};
 };
 
 }  // namespace kdem

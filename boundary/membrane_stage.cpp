@@ -338,6 +338,7 @@ void MembraneStage::update(Simulation& sim) {
   side_area_.fill(0);
   for (auto& v : side_vec_) v.fill(0);
   faces_ = boundary_grains_ = uncertified_ = 0;
+  last_valid_ = false;
   sample_volume_ = 0;
   struct ShareOnExit {  // every return below: the walls see this update's extents
     const MembraneStage* m;
@@ -560,6 +561,7 @@ void MembraneStage::update(Simulation& sim) {
       in3.tight_lo = lo;
       in3.tight_hi = hi;
       tess_.compute(in3, opt2, second_);
+      last_in3_ = in3;
       if (second_.outside > 0) {
         ++fallbacks_;
         tess_.compute(in2, opt2, second_);
@@ -567,6 +569,10 @@ void MembraneStage::update(Simulation& sim) {
     } else {
       tess_.compute(in2, opt2, second_);
     }
+    last_in2_ = in2;
+    last_opt2_ = opt2;
+    last_fast_ = fast;
+    last_valid_ = true;
     Kokkos::fence();
     t_second_ += timer.seconds();
     cells_second_ += nb;
@@ -605,6 +611,51 @@ void MembraneStage::update(Simulation& sim) {
   boundary_grains_ = static_cast<long>(sums[sums_count]);
   uncertified_ = static_cast<long>(sums[sums_count + 1]);
   (void)axis_names;
+}
+
+bool MembraneStage::vtk_polygons(const Simulation&, std::vector<double>& points,
+                                 std::vector<std::vector<std::int64_t>>& polygons,
+                                 std::vector<std::pair<std::string, std::vector<double>>>& cell_fields) const {
+  std::vector<double> normal, area, side, pressure, force;
+  if (last_valid_ && !idle_ && settings_.enabled) {
+    TessellationOptions o = last_opt2_;
+    o.polygons = true;
+    if (last_fast_) {
+      vtk_tess_.compute(last_in3_, o, vtk_faces_);
+      if (vtk_faces_.outside > 0) vtk_tess_.compute(last_in2_, o, vtk_faces_);
+    } else {
+      vtk_tess_.compute(last_in2_, o, vtk_faces_);
+    }
+    auto host = [](const auto& v) { return Kokkos::create_mirror_view_and_copy(HostSpace(), v); };
+    const auto off = host(vtk_faces_.face_offset), cnt = host(vtk_faces_.face_count);
+    const auto nbr = host(vtk_faces_.face_neighbor), voff = host(vtk_faces_.face_vertex_offset);
+    const auto vcnt = host(vtk_faces_.face_vertex_count), iside = host(imag_side_);
+    const auto fa = host(vtk_faces_.face_area);
+    const auto fn = host(vtk_faces_.face_normal), vx = host(vtk_faces_.face_vertex);
+    const int n_real = last_opt2_.face_min_neighbour;
+    for (int k = 0; k < last_in2_.n_cells; ++k)
+      for (int q = off(k); q < off(k) + cnt(k); ++q) {
+        const int s = iside(nbr(q) - n_real);
+        const double p = pressure_now_[s / 2];
+        std::vector<std::int64_t> poly;
+        for (int c = voff(q); c < voff(q) + vcnt(q); ++c) {
+          poly.push_back(static_cast<std::int64_t>(points.size() / 3));
+          for (int d = 0; d < 3; ++d) points.push_back(vx(c, d));
+        }
+        polygons.push_back(std::move(poly));
+        for (int d = 0; d < 3; ++d) normal.push_back(fn(q, d));
+        area.push_back(fa(q));
+        side.push_back(s);
+        pressure.push_back(p);
+        for (int d = 0; d < 3; ++d) force.push_back(-p * fa(q) * fn(q, d));
+      }
+  }
+  cell_fields = {{"normal", std::move(normal)},
+                 {"area", std::move(area)},
+                 {"side", std::move(side)},
+                 {"pressure", std::move(pressure)},
+                 {"force", std::move(force)}};
+  return true;
 }
 
 std::unique_ptr<MembraneStage> make_membrane_stage(const MembraneSettings& s) {

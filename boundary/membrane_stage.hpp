@@ -39,8 +39,10 @@
 // outward axis direction; compression positive: the force the membrane exerts inwards),
 // membrane_faces, membrane_grains (boundary grains, first tessellation), all summed over ranks.
 #include <array>
+#include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "boundary/expression.hpp"
@@ -113,6 +115,14 @@ class MembraneStage final : public Stage {
   void refresh(Simulation& sim);
   // The update itself (public: CUDA forbids extended lambdas in private member functions).
   void update(Simulation& sim);
+  // The membrane faces of the last update as polygons, for the VTK "membrane" layer
+  // (io/vtk_output.hpp finds this member): this rank's faces, corners in order (counter-clockwise
+  // seen from the grain), cell fields normal (3, from the grain to its imaginary grain), area,
+  // side (0..5 = xlo..zhi), pressure and force (3, -p a n). Recomputes the last second
+  // tessellation with polygons, so only frames that are written pay for them. Empty while the
+  // membrane is off or idle.
+  bool vtk_polygons(const Simulation& sim, std::vector<double>& points, std::vector<std::vector<std::int64_t>>& polygons,
+                    std::vector<std::pair<std::string, std::vector<double>>>& cell_fields) const;
 
  private:
   void evaluate_pressures(const Simulation& sim);
@@ -137,6 +147,12 @@ class MembraneStage final : public Stage {
   bool fast_second_ = true;
   long fallbacks_ = 0;
   LaguerreTessellator tess_;
+  // The last second tessellation's inputs (vtk_polygons recomputes it with polygons).
+  TessellationInput last_in2_, last_in3_;
+  TessellationOptions last_opt2_;
+  bool last_fast_ = false, last_valid_ = false;
+  mutable LaguerreTessellator vtk_tess_;
+  mutable Tessellation vtk_faces_;
   IntView seed_offset_{"kdem::membrane::seed_offset", 0};
   IntView seed_count_{"kdem::membrane::seed_count", 0};
   Tessellation first_, second_;

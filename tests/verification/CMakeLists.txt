@@ -19,6 +19,10 @@ else()
 endif()
 kdem_add_test(test_membrane_pressure SOURCES test_membrane_pressure.cpp LABELS membrane)
 kdem_add_test(test_membrane_state SOURCES test_membrane_state.cpp LABELS membrane)
+# Membrane faces as VTK polygons read back with vtkXMLPolyDataReader (membrane engineer).
+if(KDEM_ENABLE_VTK)
+  kdem_add_test(test_membrane_vtk SOURCES test_membrane_vtk.cpp LABELS membrane vtk LIBS VTK::IOXML VTK::CommonDataModel)
+endif()
 # kdem voronoi on the example grain file: the cells fill the container (membrane engineer).
 add_test(NAME kdem_voronoi_cli
   COMMAND kdem voronoi ${PROJECT_SOURCE_DIR}/scenes/examples/grains.csv

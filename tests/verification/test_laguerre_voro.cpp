@@ -88,6 +88,10 @@ Compare compare(const Points& p, const std::array<real, 3>& lo, const std::array
   return c;
 }
 
+VoroCells voro_cells(const Points& p, const std::array<real, 3>& lo, const std::array<real, 3>& hi) {
+  return voro(p, lo, hi);
+}
+
 void check(const Compare& c, double box_volume, const char* what) {
   std::printf("%s: cells %d, max rel volume err %.3e, max rel area err %.3e, volume sum rel err %.3e, "
               "neighbour mismatches %d, empty-cell mismatches %d\n",
@@ -160,6 +164,92 @@ TEST_CASE("random polydisperse packings (size ratio 1:10) match Voro++") {
     Points p = random_packing(1500, L, 0.2, 0.8, 14);
     check(compare(p, {-2, -1, -3}, {L + 2, L + 1, 2 * L}), (L + 4) * (L + 2) * (2 * L + 3), "sample in a larger box");
   }
+}
+
+TEST_CASE("face polygons: ordered corners on the face plane, area and normal from the corners") {
+  // The polygons (TessellationOptions::polygons, for VTK output) against the face areas and
+  // normals of the same tessellation and the total surface areas of Voro++ (independent).
+  const real L = 14;
+  const Points p = random_packing(1200, L, 0.15, 1.0, 31);
+  const std::array<real, 3> lo{-0.5, 0, 0}, hi{L, L + 0.5, L};
+  TessellationInput in;
+  to_device(p, in.x, in.radius);
+  in.n_points = in.n_cells = static_cast<int>(p.size());
+  in.lo = lo;
+  in.hi = hi;
+  TessellationOptions opt;
+  opt.faces = TessellationOptions::Faces::all;
+  opt.polygons = true;
+  LaguerreTessellator tess;
+  Tessellation t;
+  tess.compute(in, opt, t);
+  auto off = Kokkos::create_mirror_view_and_copy(HostSpace(), t.face_offset);
+  auto cnt = Kokkos::create_mirror_view_and_copy(HostSpace(), t.face_count);
+  auto fa = Kokkos::create_mirror_view_and_copy(HostSpace(), t.face_area);
+  auto fn = Kokkos::create_mirror_view_and_copy(HostSpace(), t.face_normal);
+  auto voff = Kokkos::create_mirror_view_and_copy(HostSpace(), t.face_vertex_offset);
+  auto vcnt = Kokkos::create_mirror_view_and_copy(HostSpace(), t.face_vertex_count);
+  auto vx = Kokkos::create_mirror_view_and_copy(HostSpace(), t.face_vertex);
+  const VoroCells v = voro_cells(p, lo, hi);
+  double worst_area = 0, worst_normal = 0, worst_plane = 0, worst_cell = 0;
+  int convex_bad = 0, faces = 0;
+  for (int k = 0; k < in.n_cells; ++k) {
+    double cell_area = 0;
+    for (int q = off(k); q < off(k) + cnt(k); ++q) {
+      ++faces;
+      const int b = voff(q), m = vcnt(q);
+      if (m < 3) ++convex_bad;
+      // Newell's vector: 2 a n for a planar polygon, counter-clockwise about n.
+      double a[3] = {0, 0, 0};
+      for (int c = 0; c < m; ++c) {
+        const int e = b + (c + 1) % m;
+        a[0] += (vx(b + c, 1) - vx(e, 1)) * (vx(b + c, 2) + vx(e, 2));
+        a[1] += (vx(b + c, 2) - vx(e, 2)) * (vx(b + c, 0) + vx(e, 0));
+        a[2] += (vx(b + c, 0) - vx(e, 0)) * (vx(b + c, 1) + vx(e, 1));
+      }
+      const double area = 0.5 * std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+      cell_area += area;
+      worst_area = std::max(worst_area, std::abs(area - fa(q)) / v.area[k]);
+      if (fa(q) > 1e-6 * v.area[k]) {
+        double dn = 0;
+        for (int d = 0; d < 3; ++d) dn = std::max(dn, std::abs(0.5 * a[d] / area - fn(q, d)));
+        worst_normal = std::max(worst_normal, dn);
+      }
+      // Every corner on the face plane; consecutive edges turn the same way (convex, ordered).
+      double h0 = 0;
+      for (int d = 0; d < 3; ++d) h0 += fn(q, d) * vx(b, d);
+      for (int c = 0; c < m; ++c) {
+        double h = 0;
+        for (int d = 0; d < 3; ++d) h += fn(q, d) * vx(b + c, d);
+        worst_plane = std::max(worst_plane, std::abs(h - h0) / std::sqrt(v.area[k]));
+        const int c1 = b + (c + 1) % m, c2 = b + (c + 2) % m;
+        double e1[3], e2[3];
+        for (int d = 0; d < 3; ++d) {
+          e1[d] = vx(c1, d) - vx(b + c, d);
+          e2[d] = vx(c2, d) - vx(c1, d);
+        }
+        const double turn = fn(q, 0) * (e1[1] * e2[2] - e1[2] * e2[1]) + fn(q, 1) * (e1[2] * e2[0] - e1[0] * e2[2]) +
+                            fn(q, 2) * (e1[0] * e2[1] - e1[1] * e2[0]);
+        if (turn < -1e-9 * v.area[k]) ++convex_bad;
+      }
+    }
+    if (v.has[k]) worst_cell = std::max(worst_cell, std::abs(cell_area - v.area[k]) / v.area[k]);
+  }
+  std::printf("polygons: %d faces, %d corners; worst |area(corners) - face area| / cell area %.3e, normal %.3e, "
+              "corner off plane %.3e, cell surface vs Voro++ %.3e, non-convex turns %d\n",
+              faces, t.total_face_vertices, worst_area, worst_normal, worst_plane, worst_cell, convex_bad);
+  CHECK(faces == t.total_faces);
+  CHECK(worst_area < 1e-12);
+  CHECK(worst_normal < 1e-9);
+  CHECK(worst_plane < 1e-12);
+  CHECK(worst_cell < 1e-9);
+  CHECK(convex_bad == 0);
+  // Without the option nothing is written.
+  Tessellation t2;
+  opt.polygons = false;
+  tess.compute(in, opt, t2);
+  CHECK(t2.total_face_vertices == 0);
+  CHECK(t2.face_vertex.extent(0) == 0);
 }
 
 TEST_CASE("boundary detection that stops interior cells early finds the same boundary cells") {
