@@ -14,6 +14,8 @@
 //                                 normal_force, normal_stress (> 0 compression), shear_force
 //                                 (vector), sigma_max, tau_max, r0, length. Each bond once over
 //                                 all ranks; .pvtp + pieces under MPI like the grains.
+//   DIR/vtk/membrane_<step>.vtp   membrane faces as polygons (MembraneStage::vtk_polygons through
+//                                 add_polygon_layer below), .pvtp + pieces under MPI
 //   DIR/vtk/<kind>.pvd            one collection per layer (time = simulated time), so ParaView
 //                                 opens each series at once
 //

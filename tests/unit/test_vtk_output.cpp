@@ -335,6 +335,13 @@ TEST_CASE("VTK bonds: one line per intact bond between the two grains, fields re
   const std::string pvd = slurp(d / "vtk" / "bonds.pvd");
   CHECK_THAT(pvd, ContainsSubstring("file=\"bonds_0.vtp\""));
   CHECK_THAT(pvd, ContainsSubstring("file=\"bonds_300.vtp\""));
+  // A restarted writer (from step 0) continues bonds.pvd too: frames after 0 are redone.
+  VtkWriter resumed(d.string(), *sim, 0);
+  REQUIRE(resumed.has_layer("bonds"));
+  resumed.write(*sim);
+  const std::string pvd2 = slurp(d / "vtk" / "bonds.pvd");
+  CHECK_THAT(pvd2, ContainsSubstring("file=\"bonds_0.vtp\""));
+  CHECK(pvd2.find("bonds_300.vtp") == pvd2.rfind("bonds_300.vtp"));  // once, not twice
 }
 
 namespace {
