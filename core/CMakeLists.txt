@@ -1,4 +1,5 @@
 add_library(kdem_core
+  binning.cpp
   comm.cpp
   decomposition.cpp
   grain_buffer.cpp

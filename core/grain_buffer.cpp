@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <vector>
 
+#include "core/binning.hpp"
 #include "core/math.hpp"
 
 namespace kdem {
@@ -184,63 +185,12 @@ void sort_owned_by_cell(Particles& p, real cell) {
   const int n = p.n_local;
   p.n_ghost = 0;
   if (n < 2 || !(cell > 0)) return;
-  const auto x = p.x;
   const auto tag = p.tag;
-  real lo[3], hi[3];
-  for (int d = 0; d < 3; ++d) {
-    Kokkos::MinMaxScalar<real> mm;
-    Kokkos::parallel_reduce(
-        "kdem::core::sort_bounds", Kokkos::RangePolicy<ExecSpace>(0, n),
-        KOKKOS_LAMBDA(const int i, Kokkos::MinMaxScalar<real>& acc) {
-          if (x(i, d) < acc.min_val) acc.min_val = x(i, d);
-          if (x(i, d) > acc.max_val) acc.max_val = x(i, d);
-        },
-        Kokkos::MinMax<real>(mm));
-    lo[d] = mm.min_val;
-    hi[d] = mm.max_val;
-  }
-  // About one grain per cell at most: coarser cells if the sample is sparse.
-  int nc[3];
-  double scale = 1;
-  for (int attempt = 0; attempt < 64; ++attempt) {
-    double total = 1;
-    for (int d = 0; d < 3; ++d) {
-      nc[d] = std::max(1, static_cast<int>((hi[d] - lo[d]) / (cell * scale)));
-      total *= nc[d];
-    }
-    if (total <= 2.0 * n) break;
-    scale *= 1.25;
-  }
-  const int ncx = nc[0], ncy = nc[1], ncz = nc[2], n_cells = ncx * ncy * ncz;
-  const real lx = lo[0], ly = lo[1], lz = lo[2];
-  const real ix = ncx / std::max(hi[0] - lo[0], real(1e-300)), iy = ncy / std::max(hi[1] - lo[1], real(1e-300)),
-             iz = ncz / std::max(hi[2] - lo[2], real(1e-300));
-  IntView cell_of(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::sort::cell_of"), n);
-  IntView counts("kdem::sort::counts", n_cells);
-  Kokkos::parallel_for(
-      "kdem::core::sort_cell", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(const int i) {
-        const int cx = math::imin(ncx - 1, math::imax(0, static_cast<int>((x(i, 0) - lx) * ix)));
-        const int cy = math::imin(ncy - 1, math::imax(0, static_cast<int>((x(i, 1) - ly) * iy)));
-        const int cz = math::imin(ncz - 1, math::imax(0, static_cast<int>((x(i, 2) - lz) * iz)));
-        const int c = (cz * ncy + cy) * ncx + cx;
-        cell_of(i) = c;
-        Kokkos::atomic_add(&counts(c), 1);
-      });
-  IntView offsets(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::sort::offsets"), n_cells + 1);
-  Kokkos::parallel_scan(
-      "kdem::core::sort_scan", Kokkos::RangePolicy<ExecSpace>(0, n_cells),
-      KOKKOS_LAMBDA(const int c, int& sum, const bool final) {
-        if (final) offsets(c) = sum;
-        sum += counts(c);
-        if (final && c == n_cells - 1) offsets(n_cells) = sum;
-      });
-  Kokkos::deep_copy(counts, 0);
-  IntView order(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::sort::order"), n);
-  Kokkos::parallel_for(
-      "kdem::core::sort_fill", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(const int i) {
-        const int c = cell_of(i);
-        order(offsets(c) + Kokkos::atomic_fetch_add(&counts(c), 1)) = i;
-      });
+  // About two grains per cell at most: coarser cells if the sample is sparse (core/binning.hpp,
+  // the neighbour list's binning).
+  const GrainBins bins = bin_grains(p.x, n, cell, 2.0 * n);
+  const int n_cells = bins.n_bins;
+  const IntView offsets = bins.offsets, order = bins.items;
   // The fill order within a cell depends on threads: sort each cell by tag (cells are small).
   Kokkos::parallel_for(
       "kdem::core::sort_within_cells", Kokkos::RangePolicy<ExecSpace>(0, n_cells), KOKKOS_LAMBDA(const int c) {

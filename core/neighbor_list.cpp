@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/binning.hpp"
 #include "core/domain.hpp"
 #include "core/math.hpp"
 
@@ -75,75 +76,16 @@ void NeighborList::build(const Particles& p, const Domain&, real reach, real bin
   const auto radius = p.radius;
   const auto tag = p.tag;
 
-  // Bin grid over the extent of all grains (owned and ghosts).
-  struct {
-    real lo[3] = {0, 0, 0};
-    real hi[3] = {0, 0, 0};
-  } b;
-  for (int d = 0; d < 3; ++d) {
-    Kokkos::MinMaxScalar<real> mm;
-    mm.min_val = 0;
-    mm.max_val = 0;
-    if (n_total > 0)
-      Kokkos::parallel_reduce(
-          "kdem::core::nlist_bounds", Kokkos::RangePolicy<ExecSpace>(0, n_total),
-          KOKKOS_LAMBDA(const int i, Kokkos::MinMaxScalar<real>& acc) {
-            if (x(i, d) < acc.min_val) acc.min_val = x(i, d);
-            if (x(i, d) > acc.max_val) acc.max_val = x(i, d);
-          },
-          Kokkos::MinMax<real>(mm));
-    b.lo[d] = mm.min_val;
-    b.hi[d] = mm.max_val;
-  }
-  int nb[3];
-  real cell[3];
-  // Cap the bin count near the grain count: a sparse or elongated sample would otherwise
-  // allocate far more bins than grains. Coarser bins stay correct (cell >= bin_size).
-  const double max_bins = std::max(8.0 * n_total, 27.0);
-  double scale = 1.0;
-  for (int attempt = 0; attempt < 64; ++attempt) {
-    double total = 1;
-    for (int d = 0; d < 3; ++d) {
-      const real extent = b.hi[d] - b.lo[d];
-      nb[d] = std::max(1, static_cast<int>(std::floor(extent / (bin_size * scale))));
-      cell[d] = nb[d] > 1 ? extent / nb[d] : std::max(extent, bin_size);
-      total *= nb[d];
-    }
-    if (total <= max_bins) break;
-    scale *= 1.25;
-  }
-  const int nbx = nb[0], nby = nb[1], nbz = nb[2];
-  const int n_bins = nbx * nby * nbz;
-  bins = n_bins;
-  const real lo0 = b.lo[0], lo1 = b.lo[1], lo2 = b.lo[2];
-  const real ic0 = 1 / cell[0], ic1 = 1 / cell[1], ic2 = 1 / cell[2];
-
-  IntView bin_of(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::nlist::bin_of"), n_total);
-  IntView bin_counts("kdem::nlist::bin_counts", n_bins);
-  IntView bin_offsets(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::nlist::bin_offsets"), n_bins + 1);
-  IntView bin_items(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::nlist::bin_items"), n_total);
-
-  Kokkos::parallel_for(
-      "kdem::core::nlist_bin", Kokkos::RangePolicy<ExecSpace>(0, n_total), KOKKOS_LAMBDA(const int i) {
-        const int bx = math::imin(nbx - 1, math::imax(0, static_cast<int>((x(i, 0) - lo0) * ic0)));
-        const int by = math::imin(nby - 1, math::imax(0, static_cast<int>((x(i, 1) - lo1) * ic1)));
-        const int bz = math::imin(nbz - 1, math::imax(0, static_cast<int>((x(i, 2) - lo2) * ic2)));
-        const int bin = (bz * nby + by) * nbx + bx;
-        bin_of(i) = bin;
-        Kokkos::atomic_add(&bin_counts(bin), 1);
-      });
-  exclusive_scan(bin_counts, bin_offsets, n_bins);
-  Kokkos::deep_copy(bin_counts, 0);
-  Kokkos::parallel_for(
-      "kdem::core::nlist_bin_fill", Kokkos::RangePolicy<ExecSpace>(0, n_total), KOKKOS_LAMBDA(const int i) {
-        const int bin = bin_of(i);
-        const int slot = Kokkos::atomic_fetch_add(&bin_counts(bin), 1);
-        bin_items(bin_offsets(bin) + slot) = i;
-      });
+  // Bins over the extent of all grains (owned and ghosts), at most ~8 per grain
+  // (core/binning.hpp, shared with the spatial sort).
+  const GrainBins gb = bin_grains(x, n_total, bin_size, std::max(8.0 * n_total, 27.0));
+  const int nbx = gb.nx, nby = gb.ny, nbz = gb.nz;
+  bins = gb.n_bins;
+  const IntView bin_of = gb.bin_of, bin_offsets = gb.offsets, bin_items = gb.items, bin_counts = gb.counts;
   {
     int mx = 0;
     Kokkos::parallel_reduce(
-        "kdem::core::nlist_bin_max", Kokkos::RangePolicy<ExecSpace>(0, n_bins),
+        "kdem::core::nlist_bin_max", Kokkos::RangePolicy<ExecSpace>(0, gb.n_bins),
         KOKKOS_LAMBDA(const int k, int& m) {
           if (bin_counts(k) > m) m = bin_counts(k);
         },
