@@ -36,8 +36,11 @@ KOKKOS_INLINE_FUNCTION ContactGeometry make_pair_geometry(const Vec3& d, real r,
   g.n = rinv * d;
   g.r = r;
   g.delta = Ri + Rj - r;
-  g.R_star = Ri * Rj / (Ri + Rj);
-  g.m_star = mi * mj / (mi + mj);
+  // R* and m* from one division: q = 1 / ((Ri + Rj)(mi + mj)) (within round-off of two).
+  const real rsum = Ri + Rj, msum = mi + mj;
+  const real q = real(1) / (rsum * msum);
+  g.R_star = (Ri * Rj) * (msum * q);
+  g.m_star = (mi * mj) * (rsum * q);
   g.v_rel = (vi - vj) - cross(Ri * wi + Rj * wj, g.n);
   g.v_n = dot(g.v_rel, g.n);
   g.v_t = g.v_rel - g.v_n * g.n;

@@ -16,6 +16,9 @@ target_include_directories(kdem_core PUBLIC
   $<INSTALL_INTERFACE:include/kdem>)
 target_compile_features(kdem_core PUBLIC cxx_std_17)
 target_link_libraries(kdem_core PUBLIC Kokkos::kokkos)
+# kdem never reads errno: without it every sqrt is a bare sqrtsd instead of a compare and a
+# branch to libm per call (docs/performance.md). Results are unchanged (sqrt is exact-rounded).
+target_compile_options(kdem_core PUBLIC $<$<AND:$<COMPILE_LANGUAGE:CXX>,$<CXX_COMPILER_ID:GNU,Clang>>:-fno-math-errno>)
 if(KDEM_ENABLE_MPI)
   target_link_libraries(kdem_core PUBLIC MPI::MPI_CXX)
 endif()

@@ -97,6 +97,30 @@ real drift(Particles& p, real dt) {
   return p.n_local > 0 ? max_d2 : real(0);
 }
 
+real kick_drift(Particles& p, real dt) {
+  const auto x = p.x, v = p.v, w = p.w, f = p.f, t = p.torque, x0 = p.x_at_build;
+  const auto mass = p.mass, inertia = p.inertia;
+  const real half_dt = 0.5 * dt;
+  real max_d2 = 0;
+  Kokkos::parallel_reduce(
+      "kdem::core::kick_drift", Kokkos::RangePolicy<ExecSpace>(0, p.n_local),
+      KOKKOS_LAMBDA(const int i, real& m) {
+        const real a = half_dt / mass(i), b = half_dt / inertia(i);
+        real d2 = 0;
+        for (int d = 0; d < 3; ++d) {
+          const real vd = v(i, d) + a * f(i, d);
+          v(i, d) = vd;
+          w(i, d) += b * t(i, d);
+          x(i, d) += dt * vd;
+          const real dd = x(i, d) - x0(i, d);
+          d2 += dd * dd;
+        }
+        if (d2 > m) m = d2;
+      },
+      Kokkos::Max<real>(max_d2));
+  return p.n_local > 0 ? max_d2 : real(0);
+}
+
 tag_t first_nonfinite(const Particles& p, const VecView& field) {
   const auto tag = p.tag;
   tag_t first = std::numeric_limits<tag_t>::max();

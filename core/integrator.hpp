@@ -16,6 +16,9 @@ int half_kick(Particles& p, real dt, bool check);
 void apply_group_motion(Particles& p, const GroupMotion& g);
 // x += dt v; returns the largest squared displacement since the last neighbour build.
 real drift(Particles& p, real dt);
+// half_kick(p, dt, false) then drift(p, dt) in one pass over the grains (the same arithmetic,
+// bitwise the same result): for steps without group motion between the two.
+real kick_drift(Particles& p, real dt);
 // The smallest tag of an owned grain with a non-finite entry of `field` (INT64_MAX if none).
 tag_t first_nonfinite(const Particles& p, const VecView& field);
 

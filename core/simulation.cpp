@@ -216,9 +216,14 @@ bool Simulation::needs_rebuild() const {
 
 void Simulation::step() {
   if (!set_up_) setup();
-  half_kick();
-  apply_group_motion();
-  drift();
+  if (groups_.empty()) {
+    // No prescribed motion between the kick and the drift: one pass over the grains.
+    max_displacement2_ = comm().max(integrator::kick_drift(particles_, run_.dt));
+  } else {
+    half_kick();
+    apply_group_motion();
+    drift();
+  }
   for (auto& s : stages_) s->post_drift(*this);
   if (needs_rebuild())
     rebuild();
