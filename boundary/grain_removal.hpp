@@ -10,7 +10,8 @@ namespace kdem {
 class Simulation;
 
 // Remove the owned grains whose centre lies in the box lo <= x <= hi (all three axes); the
-// others keep their order (a stable compaction of every per-grain field, aux columns included).
+// others keep their order (core's compact_owned: every per-grain field, aux columns included;
+// x_at_build is left for the rebuild to reset).
 // Ghosts are dropped (n_ghost = 0): the caller must rebuild before the next force evaluation.
 // Returns the number of grains removed on this rank.
 int remove_grains_in_box(Particles& p, const std::array<real, 3>& lo, const std::array<real, 3>& hi);
