@@ -4,7 +4,7 @@ add_executable(kdem_bench_dense
   bench_dense.cpp
   lammps_data.cpp
 )
-target_link_libraries(kdem_bench_dense PRIVATE kdem::core kdem::contact)
+target_link_libraries(kdem_bench_dense PRIVATE kdem::core kdem::contact kdem::boundary)
 
 if(BUILD_TESTING)
   # Built-in 16^3 lattice, 10 + 50 steps, one thread (ctest may run tests side by side).
@@ -19,6 +19,13 @@ if(BUILD_TESTING)
   set_tests_properties(perf.bench_dense_lammps_data PROPERTIES
     LABELS perf TIMEOUT 60
     PASS_REGULAR_EXPRESSION "\"law\":\"hertz-mindlin\",.*\"N\":125,.*\"particle_steps_per_second\":[1-9]"
+    ENVIRONMENT "OMP_NUM_THREADS=1;OMP_PROC_BIND=false")
+  # --scene settle (compare_peers.sh): the same grains in a closed box of six walls under gravity.
+  add_test(NAME perf.bench_settle_smoke
+    COMMAND kdem_bench_dense --scene settle --data ${CMAKE_CURRENT_SOURCE_DIR}/tiny_dense.data --law all --warm 2 --steps 5)
+  set_tests_properties(perf.bench_settle_smoke PROPERTIES
+    LABELS perf TIMEOUT 60
+    PASS_REGULAR_EXPRESSION "\"scene\":\"settle\",.*\"law\":\"hertz-mindlin\",.*\"N\":125,\"stages\":\\[[^]]*\"walls:[^]]*\\],.*\"particle_steps_per_second\":[1-9]"
     ENVIRONMENT "OMP_NUM_THREADS=1;OMP_PROC_BIND=false")
 endif()
 
@@ -47,5 +54,16 @@ if(BUILD_TESTING)
   set_tests_properties(perf.error_vs_runtime_quick PROPERTIES
     LABELS "perf;contact" TIMEOUT 60
     PASS_REGULAR_EXPRESSION "co1-limestone,[^,]+,[^,]+,1000,[0-9.]+e-07,[0-9.]+e-07,[0-9.]+e-07,"
+    ENVIRONMENT "OMP_NUM_THREADS=1;OMP_PROC_BIND=false")
+endif()
+
+# Memory bandwidth for the roofline estimate (docs/performance.md): a STREAM-like triad.
+add_executable(kdem_stream_triad stream_triad.cpp)
+target_link_libraries(kdem_stream_triad PRIVATE Kokkos::kokkos)
+if(BUILD_TESTING)
+  add_test(NAME perf.stream_triad_smoke COMMAND kdem_stream_triad --n 100000 --repeat 2)
+  set_tests_properties(perf.stream_triad_smoke PROPERTIES
+    LABELS perf TIMEOUT 60
+    PASS_REGULAR_EXPRESSION "\"benchmark\":\"kdem_stream_triad\",\"elements\":100000,.*\"best_GB_per_s\":[0-9.]*[1-9]"
     ENVIRONMENT "OMP_NUM_THREADS=1;OMP_PROC_BIND=false")
 endif()

@@ -37,6 +37,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "boundary/wall_factory.hpp"
 #include "contact/bond_stage.hpp"
 #include "contact/contact_factory.hpp"
 #include "contact/contact_settings.hpp"
@@ -122,9 +123,11 @@ std::string group_of(const std::string& label) {
   if (starts_with(label, "kdem::contact::pair_stats")) return "thermo";
   if (starts_with(label, "kdem::contact::pair_")) return "pair_force";
   if (starts_with(label, "kdem::contact::damping")) return "damping";
-  if (label == "kdem::core::half_kick" || label == "kdem::core::drift" || label == "kdem::core::zero_forces" ||
-      label == "kdem::core::group_motion")
+  if (starts_with(label, "kdem::core::half_kick") || label == "kdem::core::drift" ||
+      label == "kdem::core::kick_drift" || label == "kdem::core::zero_forces" || label == "kdem::core::group_motion")
     return "integrate";
+  // Binning (core/binning.hpp: the neighbour list's and the spatial sort's) and the sort itself.
+  if (starts_with(label, "kdem::core::bin_") || starts_with(label, "kdem::core::sort_")) return "bins_and_sort";
   return "other_kernels";
 }
 
@@ -157,6 +160,7 @@ struct Options {
   long n = 0;                 // 0: built-in lattice unless --data
   std::string data;           // LAMMPS data file
   std::string data_dir;       // where dense_<n>.data lives
+  std::string scene = "dense";  // dense | settle (the peer scene whose data --n reads)
   std::vector<std::string> laws{"hooke"};
   long steps = -1, warm = -1;
   int lattice = 16;           // built-in scene: lattice^3 grains
@@ -177,7 +181,9 @@ struct Options {
                "                        [--no-breakdown] [--kn K] [--kt K] [--damping-viscous C] [--damping-local A]\n"
                "                        [--shuffle SEED] [--bonded]\n"
                "                        [Kokkos options, e.g. --kokkos-threads=2]\n"
-               "  --n N        read DIR/dense_N.data (make it with ../shared/peers/make_data.sh DIR)\n"
+               "  --n N        read DIR/<scene>_N.data (make it with ../shared/peers/make_data.sh DIR)\n"
+               "  --scene S    dense (periodic packing, default) or settle (loose lattice in a box of six\n"
+               "               walls of the grains' material, gravity -z: ../shared/peers/in.settle.lmp)\n"
                "  --data-dir   default $KDEM_PEER_DATA, else ~/.cache/kdem/peers\n"
                "  --large      sweep N = 32768, 262144 x laws hooke, hertz-mindlin (peer data needed)\n"
                "  no --n/--data: built-in jittered lattice of n^3 grains (smoke test), 10 + 50 steps\n"
@@ -211,6 +217,13 @@ Options parse(int argc, char** argv) {
     if (k == "--help" || k == "-h") usage(0);
     else if (k == "--n") o.n = static_cast<long>(num(val()));
     else if (k == "--data") o.data = val();
+    else if (k == "--scene") {
+      o.scene = val();
+      if (o.scene != "dense" && o.scene != "settle") {
+        std::fprintf(stderr, "kdem_bench_dense: --scene: dense or settle, not '%s'\n", o.scene.c_str());
+        std::exit(2);
+      }
+    }
     else if (k == "--data-dir") o.data_dir = val();
     else if (k == "--law") {
       const std::string l = val();
@@ -248,14 +261,18 @@ struct Grains {
   real density = 2500;
 };
 
-Grains from_lammps(const std::string& path) {
+// scene "dense": fully periodic, no gravity; "settle": closed box (six walls at the data file's
+// box faces, added in run_case), gravity 9.81 m/s^2 along -z.
+Grains from_lammps(const std::string& path, const std::string& scene) {
   kdem::perf::LammpsData d = kdem::perf::read_lammps_data(path);
   Grains g;
-  g.scene = "dense";
+  g.scene = scene;
   g.source = path;
   g.domain.lo = d.lo;
   g.domain.hi = d.hi;
-  g.domain.periodic = {true, true, true};
+  const bool periodic = scene != "settle";
+  g.domain.periodic = {periodic, periodic, periodic};
+  if (!periodic) g.domain.gravity = kdem::Vec3{0, 0, -9.81};
   if (d.atom_types > 1) throw kdem::InputError(path + ": the dense benchmark expects one atom type");
   for (std::size_t i = 0; i < d.density.size(); ++i)
     if (d.density[i] != d.density[0]) throw kdem::InputError(path + ": grains of different densities");
@@ -480,6 +497,23 @@ std::string run_case(const Grains& g, const std::string& law, const Options& o, 
     bond.install_gap = 0;
   }
   sim->add_stage(make_pair_stage(ls.contact, ls.materials, o.bonded ? &bond : nullptr));
+  if (g.scene == "settle") {
+    // Six fixed walls on the box faces, of the grains' material (the peers' walls: LAMMPS'
+    // E_wall is chosen so that its wall E* equals E / (2 (1 - nu^2)), kdem's and LIGGGHTS' rule).
+    std::vector<WallSpec> walls;
+    for (int axis = 0; axis < 3; ++axis)
+      for (int side = 0; side < 2; ++side) {
+        WallSpec w;
+        w.axis = axis;
+        w.side = side == 0 ? WallSide::lo : WallSide::hi;
+        w.position = side == 0 ? g.domain.lo[axis] : g.domain.hi[axis];
+        w.name = std::string(axis_name(axis)) + (side == 0 ? "lo" : "hi");
+        w.material = 0;
+        w.where = "kdem_bench_dense: wall " + w.name;
+        walls.push_back(w);
+      }
+    sim->add_stage(make_wall_stage(ls.contact, ls.materials, walls));
+  }
   if (o.bonded) sim->find_stage<BondedStage>()->install_at_next_rebuild(0, 0);
   DampingSettings damp;
   damp.viscous = o.damping_viscous;
@@ -620,11 +654,11 @@ int run_all(const Options& o) {
   };
   std::vector<std::pair<std::string, long>> sources;  // (data file or "", lattice n)
   if (o.large) {
-    for (long n : {32768L, 262144L}) sources.emplace_back(o.data_dir + "/dense_" + std::to_string(n) + ".data", 0);
+    for (long n : {32768L, 262144L}) sources.emplace_back(o.data_dir + "/" + o.scene + "_" + std::to_string(n) + ".data", 0);
   } else if (!o.data.empty()) {
     sources.emplace_back(o.data, 0);
   } else if (o.n > 0) {
-    sources.emplace_back(o.data_dir + "/dense_" + std::to_string(o.n) + ".data", 0);
+    sources.emplace_back(o.data_dir + "/" + o.scene + "_" + std::to_string(o.n) + ".data", 0);
   } else {
     sources.emplace_back("", o.lattice);
   }
@@ -637,7 +671,7 @@ int run_all(const Options& o) {
         throw kdem::InputError(path + ": no such peer data file; make it with "
                                "../shared/peers/make_data.sh " + o.data_dir + " (needs LAMMPS: apt-get install lammps)");
     }
-    Grains g = path.empty() ? lattice(static_cast<int>(n_lattice)) : from_lammps(path);
+    Grains g = path.empty() ? lattice(static_cast<int>(n_lattice)) : from_lammps(path, o.scene);
     if (o.shuffle > 0) shuffle_grains(g.grains, static_cast<std::uint64_t>(o.shuffle));
     const bool peer = !path.empty();
     const long warm = o.warm >= 0 ? o.warm : (peer ? 200 : 10);
