@@ -1,6 +1,25 @@
 #include "core/comm.hpp"
 
+#include <chrono>
+
 namespace kdem {
+
+namespace {
+// Only the thread that calls MPI (the main thread) touches these.
+double g_collective_seconds = 0;
+long g_collective_calls = 0;
+
+struct CollectiveTimer {
+  std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
+  ~CollectiveTimer() {
+    g_collective_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ++g_collective_calls;
+  }
+};
+}  // namespace
+
+double Comm::collective_seconds() { return g_collective_seconds; }
+long Comm::collective_calls() { return g_collective_calls; }
 
 Comm Comm::self() { return Comm(); }
 
@@ -25,6 +44,7 @@ namespace {
 template <class T>
 T reduce(const Comm& c, bool active, MPI_Comm comm, T v, MPI_Datatype type, MPI_Op op) {
   if (!active || c.size() == 1) return v;
+  CollectiveTimer timer;
   T out{};
   MPI_Allreduce(&v, &out, 1, type, op, comm);
   return out;
@@ -45,6 +65,7 @@ std::int64_t Comm::min(std::int64_t v) const { return KDEM_REDUCE(v, MPI_INT64_T
 void Comm::sum_in_place(std::vector<double>& v) const {
 #if KDEM_HAVE_MPI
   if (!active_ || size_ == 1 || v.empty()) return;
+  CollectiveTimer timer;
   MPI_Allreduce(MPI_IN_PLACE, v.data(), static_cast<int>(v.size()), MPI_DOUBLE, MPI_SUM, comm_);
 #else
   (void)v;
@@ -53,7 +74,10 @@ void Comm::sum_in_place(std::vector<double>& v) const {
 
 void Comm::barrier() const {
 #if KDEM_HAVE_MPI
-  if (active_ && size_ > 1) MPI_Barrier(comm_);
+  if (active_ && size_ > 1) {
+    CollectiveTimer timer;
+    MPI_Barrier(comm_);
+  }
 #endif
 }
 

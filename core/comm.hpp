@@ -34,6 +34,12 @@ class Comm {
   void sum_in_place(std::vector<double>& v) const;
   void barrier() const;
 
+  // Wall-clock seconds this process spent in kdem's collectives (the reductions and barriers
+  // above, when they call MPI), and how many; process-wide, host clock, for the time shares
+  // of Simulation::step_times(). Point-to-point exchanges are timed by Domain.
+  static double collective_seconds();
+  static long collective_calls();
+
 #if KDEM_HAVE_MPI
   MPI_Comm handle() const { return comm_; }
 #endif

@@ -1,6 +1,7 @@
 #include "core/domain.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -37,6 +38,18 @@ DeviceBox device_box(const DomainSettings& s, const Decomposition& dec) {
   }
   return b;
 }
+
+// Adds the wall-clock time of its scope, less the collectives inside it, to `acc`.
+struct ExchangeTimer {
+  double& acc;
+  std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
+  double c0 = Comm::collective_seconds();
+  explicit ExchangeTimer(double& a) : acc(a) {}
+  ~ExchangeTimer() {
+    acc += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() -
+           (Comm::collective_seconds() - c0);
+  }
+};
 
 }  // namespace
 
@@ -95,6 +108,8 @@ void Domain::keep_owned(Particles& p) const {
 }
 
 void Domain::migrate(Particles& p, const std::vector<PairState*>& pair_states, long step) const {
+  ExchangeTimer timer(stats_.seconds);
+  ++stats_.migrations;
   p.n_ghost = 0;
   const auto x = p.x;
   const int n = p.n_local;
@@ -213,6 +228,11 @@ void Domain::migrate(Particles& p, const std::vector<PairState*>& pair_states, l
       // Side 0 goes to the lo neighbour while the hi neighbour's side-0 grains arrive.
       const int to = dec_.neighbor[d][side], from = dec_.neighbor[d][1 - side];
       const GrainBuffer in = exchange(comm_, out[side], to, from, n_reals, message_tag(1, d, side));
+      if (to >= 0 && to != comm_.rank()) {
+        stats_.migrated_grains += out[side].count;
+        stats_.migrate_messages += 4;
+        stats_.migrate_bytes += static_cast<double>(out[side].count) * (n_reals * sizeof(real) + GrainBuffer::n_ints * 8);
+      }
       const int first = p.n_local;
       p.reserve(first + in.count);
       unpack_grains(p, in, first);
@@ -223,6 +243,9 @@ void Domain::migrate(Particles& p, const std::vector<PairState*>& pair_states, l
 }
 
 void Domain::build_ghosts(Particles& p, real width) {
+  ExchangeTimer timer(stats_.seconds);
+  ++stats_.ghost_builds;
+  stats_.ghosts_received = 0;
   p.n_ghost = 0;
   swaps_.clear();
   for (int d = 0; d < 3; ++d) {
@@ -262,6 +285,11 @@ void Domain::build_ghosts(Particles& p, real width) {
       const GrainBuffer in = sw.send_to >= 0 || sw.recv_from >= 0
                                  ? exchange(comm_, out, sw.send_to, sw.recv_from, n_reals, message_tag(3, d, side))
                                  : GrainBuffer{};
+      if (sw.send_to >= 0 && sw.send_to != comm_.rank()) {
+        stats_.build_messages += 4;
+        stats_.build_bytes += static_cast<double>(count) * (n_reals * sizeof(real) + GrainBuffer::n_ints * 8);
+      }
+      if (sw.recv_from >= 0 && sw.recv_from != comm_.rank()) stats_.ghosts_received += in.count;
       sw.recv_first = p.n_total();
       sw.recv_count = in.count;
       p.reserve(sw.recv_first + in.count);
@@ -273,6 +301,8 @@ void Domain::build_ghosts(Particles& p, real width) {
 }
 
 void Domain::update_ghosts(Particles& p) const {
+  ExchangeTimer timer(stats_.seconds);
+  ++stats_.ghost_updates;
   using Rows = Kokkos::View<real**, Kokkos::LayoutRight, MemSpace>;
   const auto x = p.x, v = p.v, w = p.w;
   for (const Swap& sw : swaps_) {
@@ -291,6 +321,10 @@ void Domain::update_ghosts(Particles& p) const {
           }
         });
     const Rows in = exchange_reals(comm_, out, sw.send_to, sw.recv_from, sw.recv_count, message_tag(4, sw.axis, sw.side));
+    if (sw.send_to >= 0 && sw.send_to != comm_.rank()) {
+      stats_.update_messages += 2;
+      stats_.update_bytes += static_cast<double>(count) * 9 * sizeof(real);
+    }
     const int first = sw.recv_first;
     Kokkos::parallel_for(
         "kdem::core::ghost_unpack", Kokkos::RangePolicy<ExecSpace>(0, sw.recv_count), KOKKOS_LAMBDA(const int k) {

@@ -55,6 +55,33 @@ class Domain {
   // Total bytes sent per step by update_ghosts (communication volume, performance model).
   std::size_t ghost_update_bytes() const;
 
+  // Counters of this rank's exchanges with OTHER ranks since construction or the last reset
+  // (a periodic image copied to oneself costs no message and is not counted): the time
+  // shares of Simulation::step_times() and the communication model of docs/performance.md.
+  // A message is one MPI_Sendrecv pair leg; each exchange sends its count first, then the
+  // data (two messages), and grain buffers go as two arrays (reals, ints).
+  struct CommStats {
+    double seconds = 0;          // wall clock in migrate/build_ghosts/update_ghosts, packing
+                                 // included, collectives excluded (Comm::collective_seconds)
+    long ghost_updates = 0;      // update_ghosts calls
+    long update_messages = 0;
+    double update_bytes = 0;
+    long ghost_builds = 0;       // build_ghosts calls
+    long build_messages = 0;
+    double build_bytes = 0;
+    long ghosts_received = 0;    // at the last build, from other ranks
+    long migrations = 0;         // migrate calls
+    long migrated_grains = 0;    // sent to other ranks
+    long migrate_messages = 0;   // grain buffers only (pair-state entries: PairState::move_rows)
+    double migrate_bytes = 0;
+  };
+  const CommStats& comm_stats() const { return stats_; }
+  void reset_comm_stats() const {  // keeps ghosts_received (a state, not a counter)
+    const long g = stats_.ghosts_received;
+    stats_ = CommStats{};
+    stats_.ghosts_received = g;
+  }
+
  private:
   struct Swap {
     int axis = 0, side = 0;       // side 0: sent to the lo neighbour, received from the hi one
@@ -69,6 +96,7 @@ class Domain {
   Comm comm_;
   Decomposition dec_;
   std::vector<Swap> swaps_;
+  mutable CommStats stats_;
 };
 
 }  // namespace kdem

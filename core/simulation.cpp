@@ -1,6 +1,7 @@
 #include "core/simulation.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -16,6 +17,28 @@ Simulation::Simulation(const DomainSettings& domain, const RunSettings& run, Com
     : domain_(domain, comm), run_(run) {}
 
 Simulation::~Simulation() = default;
+
+namespace {
+double seconds_now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+}  // namespace
+
+Simulation::StepTimes Simulation::step_times() const {
+  StepTimes t;
+  t.comm = domain_.comm_stats().seconds + (Comm::collective_seconds() - collective_base_);
+  t.neighbor = neighbor_seconds_;
+  for (std::size_t k = 0; k < stages_.size(); ++k)
+    t.stages.emplace_back(stages_[k]->name(), k < stage_seconds_.size() ? stage_seconds_[k] : 0.0);
+  return t;
+}
+
+void Simulation::reset_step_times() {
+  domain_.reset_comm_stats();
+  collective_base_ = Comm::collective_seconds();
+  neighbor_seconds_ = 0;
+  stage_seconds_.assign(stages_.size(), 0.0);
+}
 
 void Simulation::add_stage(std::unique_ptr<Stage> s) {
   stages_.push_back(std::move(s));
@@ -98,6 +121,8 @@ void Simulation::rebuild_now() {
 }
 
 void Simulation::rebuild() {
+  // Timed as "neighbor" less what the exchanges and collectives inside took (step_times()).
+  const double t0 = seconds_now(), d0 = domain_.comm_stats().seconds, c0 = Comm::collective_seconds();
   std::vector<PairState*> states;
   for (auto& s : stages_)
     for (PairState* ps : s->pair_states()) states.push_back(ps);
@@ -113,6 +138,7 @@ void Simulation::rebuild() {
   for (auto& s : stages_) s->on_rebuild(*this);
   ++rebuilds_;
   rebuild_requested_ = false;
+  neighbor_seconds_ += (seconds_now() - t0) - (domain_.comm_stats().seconds - d0) - (Comm::collective_seconds() - c0);
 }
 
 void Simulation::check_finite(const VecView& field, const char* what, const std::string& where) const {
@@ -183,8 +209,12 @@ void Simulation::check_overlap() const {
 
 void Simulation::compute_forces(bool checked) {
   integrator::zero_forces(particles_, domain_.settings().gravity);
-  for (auto& s : stages_) {
+  if (stage_seconds_.size() != stages_.size()) stage_seconds_.resize(stages_.size(), 0.0);
+  for (std::size_t k = 0; k < stages_.size(); ++k) {
+    Stage* s = stages_[k].get();
+    const double t0 = seconds_now(), c0 = Comm::collective_seconds();
     s->apply(*this);
+    stage_seconds_[k] += (seconds_now() - t0) - (Comm::collective_seconds() - c0);
     if (checked) {
       check_finite(particles_.f, "force", "stage '" + s->name() + "'");
       check_finite(particles_.torque, "torque", "stage '" + s->name() + "'");
@@ -286,6 +316,12 @@ ThermoValues Simulation::thermo_values() {
   row.emplace_back("step", static_cast<double>(step_));
   row.emplace_back("time", time_);
   row.emplace_back("kinetic_energy", kinetic_energy());
+  // Ghosts carry the velocities of the last ghost update (before this step's second half
+  // kick); stages that measure at thermo rows from pairs with a ghost partner (contact moment,
+  // energies) need their owners' end-of-step values, as one rank has them. Positions are
+  // unchanged by this, so the trajectory is not affected. Collective (thermo rows are); with
+  // one rank it refreshes the periodic images.
+  domain_.update_ghosts(particles_);
   check_overlap();
   for (auto& s : stages_) s->thermo_values(*this, row);
   return row;

@@ -114,6 +114,19 @@ class Simulation {
 
   std::size_t memory_bytes() const;
 
+  // Host wall-clock seconds per part of the work, accumulated since construction or the last
+  // reset_step_times() (cheap: two clock reads per part and stage; no fence, so on a device
+  // backend a kernel's time falls to the part that waits for it). perf/strong_scaling reports
+  // them as shares of the loop time; the rest (kicks, drift, walls' motion) is integration.
+  struct StepTimes {
+    double comm = 0;      // exchanges of Domain (migration, ghosts, ghost updates; packing
+                          // included) + every collective of Comm (waits for slower ranks too)
+    double neighbor = 0;  // rebuilds less their exchanges: spatial sort, list, on_rebuild (remap)
+    std::vector<std::pair<std::string, double>> stages;  // each stage's apply(), collectives excluded
+  };
+  StepTimes step_times() const;
+  void reset_step_times();
+
  private:
   void rebuild();
   void compute_forces(bool checked = false);
@@ -140,6 +153,10 @@ class Simulation {
   real max_radius_ = 0;
   real skin_ = 0;
   real max_displacement2_ = 0;  // since the last build, from the last drift
+  // step_times(): neighbour seconds, per-stage apply seconds, Comm's collective clock at reset.
+  double neighbor_seconds_ = 0;
+  std::vector<double> stage_seconds_;
+  double collective_base_ = 0;
 };
 
 }  // namespace kdem

@@ -1,6 +1,13 @@
 // The kdem command: kdem run | check | --help | --version (docs/scenes.md).
 // Exit status: 0 success, 2 bad input or usage (InputError), 3 numerical failure
 // (NumericalError), 1 anything else (an internal error: please report it).
+//
+// MPI (built with it): `mpiexec -n N kdem run scene.toml` runs the scene decomposed over N
+// ranks; without mpiexec kdem is one rank (MPI singleton). Every rank reads the scene and runs
+// the same driver; rank 0 alone writes thermo.csv and summary.json (reduced figures), prints
+// the progress line and the messages. Every rank ends with the same exit status: the ranks
+// agree on it at the end (MpiSession::agree); a rank that fails alone while the others wait in
+// a collective aborts the job with its exit status after a grace period.
 #include <Kokkos_Core.hpp>
 
 #include <algorithm>
@@ -30,9 +37,147 @@
 #include "io/summary.hpp"
 #include "io/thermo_log.hpp"
 
+#if KDEM_HAVE_MPI
+#include <mpi.h>
+#endif
+
 namespace {
 
 using namespace kdem;
+
+// The MPI lifetime of the process: initialised first (a no-op without MPI), finalised last.
+class MpiSession {
+ public:
+  MpiSession(int& argc, char**& argv) {
+#if KDEM_HAVE_MPI
+    int initialised = 0;
+    MPI_Initialized(&initialised);
+    if (!initialised && !launched_by_mpi()) return;  // one rank, no MPI at all
+    if (!initialised) {
+      int provided = 0;
+      // Kokkos' host threads never call MPI: only the main thread does (FUNNELED).
+      MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
+      owner_ = true;
+    }
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
+    MPI_Comm_size(MPI_COMM_WORLD, &size_);
+    // Ranks on this node (the default thread count shares the node's cores between them).
+    MPI_Comm node;
+    MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, rank_, MPI_INFO_NULL, &node);
+    MPI_Comm_size(node, &node_size_);
+    MPI_Comm_free(&node);
+    // A communicator of its own for the exit agreement, so that it can never be matched with a
+    // collective of the simulation that another rank is still waiting in.
+    MPI_Comm_dup(MPI_COMM_WORLD, &agree_comm_);
+#else
+    (void)argc;
+    (void)argv;
+#endif
+  }
+  ~MpiSession() {
+#if KDEM_HAVE_MPI
+    if (agree_comm_ != MPI_COMM_NULL) MPI_Comm_free(&agree_comm_);
+    if (owner_) MPI_Finalize();
+#endif
+  }
+#if KDEM_HAVE_MPI
+  // mpiexec / srun set these (Open MPI, PMIx, MPICH/Hydra and Intel MPI's PMI). Without them
+  // kdem is one rank and does not initialise MPI (an MPI singleton start costs ~0.7 s, which
+  // every short kdem check / kdem run would pay). KDEM_MPI=1 forces MPI on, KDEM_MPI=0 off.
+  static bool launched_by_mpi() {
+    if (const char* e = std::getenv("KDEM_MPI")) return std::strcmp(e, "0") != 0;
+    for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK", "PMI_SIZE"})
+      if (std::getenv(v)) return true;
+    return false;
+  }
+#endif
+  MpiSession(const MpiSession&) = delete;
+  MpiSession& operator=(const MpiSession&) = delete;
+
+  int rank() const { return rank_; }
+  int size() const { return size_; }
+  int node_size() const { return node_size_; }
+  bool root() const { return rank_ == 0; }
+
+  // Every rank calls this once at the end with its exit status and error message (empty when
+  // none); it returns the status the process exits with, the same on every rank (the largest:
+  // 3 numerical over 2 input over 1 internal over 0), and prints the error: rank 0 prints its
+  // own, another rank prints its own only when rank 0 had none (an error of that rank alone).
+  // If some rank does not arrive within the grace period it is stuck in a collective that the
+  // failing rank left: the job is aborted (MPI_Abort) with this rank's status.
+  int agree(int rc, const std::string& message) {
+    int out[2] = {rc, root() ? rc : 0};
+#if KDEM_HAVE_MPI
+    if (size_ > 1) {
+      int in[2] = {rc, root() ? rc : 0};
+      MPI_Request req;
+      MPI_Iallreduce(in, out, 2, MPI_INT, MPI_MAX, agree_comm_, &req);
+      const auto t0 = std::chrono::steady_clock::now();
+      int done = 0;
+      while (true) {
+        MPI_Test(&req, &done, MPI_STATUS_IGNORE);
+        if (done) break;
+        // Ranks that all succeed (or all fail the same collective check) arrive together;
+        // only a rank failing alone waits here for the full grace period.
+        if (rc != 0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > grace_seconds()) {
+          print(message, true);
+          std::fprintf(stderr, "kdem: rank %d: the other ranks did not stop (the error is this rank's alone); aborting the job\n", rank_);
+          std::fflush(stderr);
+          MPI_Abort(MPI_COMM_WORLD, rc);
+        }
+        std::this_thread::sleep_for(std::chrono::microseconds(rc != 0 ? 1000 : 50));
+      }
+    }
+#endif
+    if (rc != 0 && (root() || out[1] == 0)) print(message, !root());
+    return out[0];
+  }
+
+ private:
+  static double grace_seconds() {
+    // KDEM_MPI_ERROR_GRACE (seconds) overrides the default (tests of the abort path).
+    if (const char* e = std::getenv("KDEM_MPI_ERROR_GRACE")) {
+      const double v = std::atof(e);
+      if (v > 0) return v;
+    }
+    return 10.0;
+  }
+  void print(const std::string& message, bool with_rank) const {
+    std::fflush(stdout);
+    if (message.empty()) return;
+    if (with_rank && size_ > 1) std::fprintf(stderr, "kdem: error: rank %d: %s\n", rank_, message.c_str());
+    else std::fprintf(stderr, "kdem: error: %s\n", message.c_str());
+    std::fflush(stderr);
+  }
+  int rank_ = 0, size_ = 1, node_size_ = 1;
+#if KDEM_HAVE_MPI
+  bool owner_ = false;
+  MPI_Comm agree_comm_ = MPI_COMM_NULL;
+#endif
+};
+
+// Runs fn on rank 0 only (a file that rank 0 alone writes); a failure there is thrown on every
+// rank (rank 0 with its message), so that no rank goes on alone into the next collective.
+template <class F>
+void on_root(const Comm& comm, F&& fn) {
+  int failed = 0;
+  std::string what;
+  if (comm.is_root()) {
+    try {
+      fn();
+    } catch (const InputError& e) {
+      failed = InputError::exit_code;
+      what = e.what();
+    } catch (const std::exception& e) {
+      failed = 1;
+      what = e.what();
+    }
+  }
+  // Collective: every rank learns whether rank 0's output step failed.
+  failed = static_cast<int>(comm.max(static_cast<std::int64_t>(failed)));
+  if (failed == InputError::exit_code) throw InputError(comm.is_root() ? what : "rank 0 could not write its output");
+  if (failed) throw std::runtime_error(comm.is_root() ? what : "rank 0 could not write its output");
+}
 
 const char* usage_text =
     "usage:\n"
@@ -220,6 +365,10 @@ int cmd_check(const Options& o, Scene& scene) {
   sim->setup();  // ghosts, neighbour list, first forces: what the run allocates
   // [[phase]] until expressions are checked against the thermo columns here, as by kdem run.
   const PhaseRunner phases(*sim, sim->find_stage<WallStageBase>(), scene.phases);
+  // Under MPI every rank builds and sets up its part; rank 0 prints (memory: summed over ranks).
+  const Comm& comm = sim->comm();
+  const double memory = comm.sum(static_cast<double>(sim->memory_bytes()));
+  if (!comm.is_root()) return 0;
   print_scene_figures(std::cout, scene, rep);
   if (!phases.empty()) {
     std::cout << "phases:              ";
@@ -231,16 +380,19 @@ int cmd_check(const Options& o, Scene& scene) {
   std::cout << "stages:              " << stage_list(*sim) << "\n";
   std::cout << "neighbour skin:      " << format_double(sim->skin()) << " m, interaction width "
             << format_double(sim->interaction_width()) << " m\n";
-  std::cout << "estimated memory:    " << format_bytes(static_cast<double>(sim->memory_bytes()))
-            << " of simulation state after setup (" << format_double(std::round(static_cast<double>(sim->memory_bytes()) /
-                                                                                static_cast<double>(rep.grains)))
-            << " bytes per grain)\n";
+  std::cout << "estimated memory:    " << format_bytes(memory) << " of simulation state after setup ("
+            << format_double(std::round(memory / static_cast<double>(rep.grains))) << " bytes per grain)\n";
   std::cout << "thermo columns:      ";
   const auto cols = sim->thermo_columns();
   for (std::size_t i = 0; i < cols.size(); ++i) std::cout << (i ? "," : "") << cols[i];
   std::cout << "\n";
   std::cout << "output:              " << scene.output.dir << "/ (thermo.csv, summary.json)\n";
   std::cout << "backend:             " << ExecSpace::name() << ", " << ExecSpace().concurrency() << " threads\n";
+  if (comm.parallel()) {
+    const auto& dims = sim->domain().decomposition().dims;
+    std::cout << "ranks:               " << comm.size() << " (grid " << dims[0] << " x " << dims[1] << " x " << dims[2]
+              << ")\n";
+  }
   std::cout << "scene OK\n";
   return 0;
 }
@@ -249,27 +401,41 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
   if (!o.out.empty()) scene.output.dir = o.out;
   BuildReport rep;
   auto sim = build_simulation(scene, &rep);
+  // Under MPI: every rank runs this function (all collectives in the same order); rank 0 alone
+  // writes thermo.csv and summary.json and prints. Thermo figures are already totals over ranks
+  // (Simulation::thermo_values reduces them).
+  const Comm& comm = sim->comm();
+  const bool root = comm.is_root();
   const std::string dir = scene.output.dir;
-  make_output_dir(dir);
   // A previous run's outputs must not pass for this run's if this one fails.
-  std::remove((dir + "/thermo.csv").c_str());
-  std::remove((dir + "/summary.json").c_str());
-  for (const auto& n : rep.notes) std::cerr << "kdem: warning: " << n << "\n";
+  on_root(comm, [&] {
+    make_output_dir(dir);
+    std::remove((dir + "/thermo.csv").c_str());
+    std::remove((dir + "/summary.json").c_str());
+  });
+  if (root)
+    for (const auto& n : rep.notes) std::cerr << "kdem: warning: " << n << "\n";
 
   const long steps = scene.run.steps;
   const long every = scene.run.thermo_every;
-  if (!o.quiet)
+  if (!o.quiet && root) {
     std::cerr << "kdem: " << rep.grains << " grains, " << steps << " steps of " << format_double(rep.dt) << " s ("
               << format_double(std::round(rep.dt / rep.critical.critical_dt * 1e4) / 1e4) << " x critical), " << ExecSpace::name() << " x"
-              << ExecSpace().concurrency() << ", output " << dir << "/\n";
+              << ExecSpace().concurrency();
+    if (comm.parallel()) {
+      const auto& dims = sim->domain().decomposition().dims;
+      std::cerr << " threads, " << comm.size() << " ranks (" << dims[0] << " x " << dims[1] << " x " << dims[2] << ")";
+    }
+    std::cerr << ", output " << dir << "/\n";
+  }
 
   RunSummary sum;
   sum.scene = scene.source_path;
   sum.kdem_version = KDEM_VERSION;
   sum.git_hash = KDEM_GIT_HASH;
   sum.backend = ExecSpace::name();
-  sum.threads = ExecSpace().concurrency();
-  sum.ranks = 1;
+  sum.threads = ExecSpace().concurrency();  // per rank
+  sum.ranks = comm.size();
   sum.grains = rep.grains;
   sum.steps_requested = steps;
   sum.dt = rep.dt;
@@ -277,17 +443,29 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
   sum.critical_dt_basis = rep.critical.basis;
   for (const auto& st : sim->stages()) sum.stages.push_back(st->name());
 
-  ThermoLog log(dir, sim->thermo_columns());
+  // Rank 0 writes the file; the other ranks keep the rows (last_row, rows) without a file.
+  std::unique_ptr<ThermoLog> log_ptr;
+  on_root(comm, [&] { log_ptr = std::make_unique<ThermoLog>(dir, sim->thermo_columns()); });
+  if (!log_ptr) log_ptr = std::make_unique<ThermoLog>(dir, sim->thermo_columns(), false);
+  ThermoLog& log = *log_ptr;
   clock_type::time_point t_loop = clock_type::now();
   long first_step = 0;
-  auto fill_summary = [&]() {
+  // collective = false on the error path: no reduction there (the failure may not be every
+  // rank's), so memory figures are rank 0's own.
+  auto fill_summary = [&](bool collective) {
     sum.wall_seconds = seconds_since(t_loop);
     sum.steps = sim->current_step() - first_step;
-    sum.particle_steps_per_second =
-        sum.wall_seconds > 0 ? static_cast<double>(sum.steps) * static_cast<double>(rep.grains) / sum.wall_seconds : 0.0;
     sum.peak_memory_bytes = peak_rss_bytes();
     sum.simulation_memory_bytes = static_cast<std::int64_t>(sim->memory_bytes());
-    sum.rebuilds = sim->rebuild_count();
+    if (collective) {
+      // Reductions: the slowest rank's loop time is the run's; memory is the job's total.
+      sum.wall_seconds = comm.max(sum.wall_seconds);
+      sum.peak_memory_bytes = comm.sum(sum.peak_memory_bytes);
+      sum.simulation_memory_bytes = comm.sum(sum.simulation_memory_bytes);
+    }
+    sum.particle_steps_per_second =
+        sum.wall_seconds > 0 ? static_cast<double>(sum.steps) * static_cast<double>(rep.grains) / sum.wall_seconds : 0.0;
+    sum.rebuilds = sim->rebuild_count();  // the same on every rank (a collective decision)
     sum.final_thermo = log.last_row();
   };
   try {
@@ -301,9 +479,12 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
     long restart_step = -1;
     if (!o.restart.empty()) {
       const CheckpointInfo info = restart_simulation(o.restart, scene, *sim, extras);
-      for (const auto& n : info.notes) std::cerr << "kdem: warning: " << n << "\n";
+      if (root)
+        for (const auto& n : info.notes) std::cerr << "kdem: warning: " << n << "\n";
       restart_step = info.step;
-      if (!o.quiet) std::cerr << "kdem: restarting from " << info.path << " at step " << info.step << "\n";
+      if (!o.quiet && root)
+        std::cerr << "kdem: restarting from " << info.path << " at step " << info.step << " (written on " << info.ranks
+                  << (info.ranks == 1 ? " rank)\n" : " ranks)\n");
     } else {
       sim->setup();
     }
@@ -312,8 +493,8 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
     outputs.start(*sim);
     first_step = sim->current_step();
     log.write(sim->thermo_values());
-    sum.setup_seconds = seconds_since(t_start);
-    Progress progress(first_step, steps, rep.grains, !o.quiet);
+    sum.setup_seconds = comm.max(seconds_since(t_start));  // the slowest rank's set-up
+    Progress progress(first_step, steps, rep.grains, !o.quiet && root);
     t_loop = clock_type::now();
     while (sim->current_step() < steps && (phases.empty() || phases.before_step())) {
       sim->step();
@@ -326,7 +507,7 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
     for (const PhaseRecord& r : phases.records())
       sum.phases.push_back({r.name, r.start_step, r.end_step, r.start_time, r.end_time,
                             r.reason.empty() ? "run.steps" : r.reason, r.grains_removed});
-    if (!o.quiet)
+    if (!o.quiet && root)
       for (const PhaseRecord& r : phases.records())
         std::cerr << "kdem: phase " << r.name << ": steps " << r.start_step << " to " << r.end_step << " ("
                   << (r.reason.empty() ? "run.steps reached" : "ended by " + r.reason)
@@ -336,23 +517,24 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
     progress.finish(sim->current_step());
   } catch (const NumericalError& e) {
     // Keep the rows up to the failure and say what happened in the summary (docs/scenes.md).
-    fill_summary();
+    fill_summary(false);
     sum.status = "numerical_error";
     sum.error = e.what();
     log.finish();
-    write_summary(dir + "/summary.json", sum);
-    if (!o.quiet) std::cerr << "\n";
+    if (root) write_summary(dir + "/summary.json", sum);
+    if (!o.quiet && root) std::cerr << "\n";
     throw;
   } catch (const InputError&) {
     log.abandon();  // the run never started (e.g. the box is too small for the grains)
     throw;
   }
-  fill_summary();
+  fill_summary(true);
   log.finish();
-  write_summary(dir + "/summary.json", sum);
-  std::printf("kdem: %ld grains x %ld steps in %.3g s (%.3g grain-steps/s); wrote %s/thermo.csv (%ld rows), %s/summary.json\n",
-              static_cast<long>(rep.grains), sum.steps, sum.wall_seconds, sum.particle_steps_per_second, dir.c_str(),
-              log.rows(), dir.c_str());
+  on_root(comm, [&] { write_summary(dir + "/summary.json", sum); });
+  if (root)
+    std::printf("kdem: %ld grains x %ld steps in %.3g s (%.3g grain-steps/s); wrote %s/thermo.csv (%ld rows), %s/summary.json\n",
+                static_cast<long>(rep.grains), sum.steps, sum.wall_seconds, sum.particle_steps_per_second, dir.c_str(),
+                log.rows(), dir.c_str());
   return 0;
 }
 
@@ -361,21 +543,28 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
 int main(int argc, char** argv) {
   // `kdem voronoi ...` has its own options and Kokkos lifetime (drivers/voronoi_tool.cpp).
   if (argc >= 2 && std::string(argv[1]) == "voronoi") return kdem::voronoi_main(argc - 1, argv + 1);
+  // MPI first (it may remove its own arguments); finalised when `mpi` goes out of scope, after
+  // Kokkos. Every path below ends through mpi.agree(), so every rank exits with one status.
+  MpiSession mpi(argc, argv);
   Options opts;
   try {
     opts = parse_args(argc, argv);
   } catch (const InputError& e) {
-    std::fprintf(stderr, "kdem: error: %s\n%s", e.what(), usage_text);
-    return InputError::exit_code;
+    // The same arguments on every rank: every rank fails the same way; rank 0 prints.
+    const int rc = mpi.agree(InputError::exit_code, e.what());
+    if (mpi.root()) std::fputs(usage_text, stderr);
+    return rc;
   }
   if (opts.command == "help") {
-    std::fputs(usage_text, stdout);
-    std::fputs("\n", stdout);
-    std::fputs(help_text, stdout);
+    if (mpi.root()) {
+      std::fputs(usage_text, stdout);
+      std::fputs("\n", stdout);
+      std::fputs(help_text, stdout);
+    }
     return 0;
   }
   if (opts.command == "version") {
-    std::fputs(version_text().c_str(), stdout);
+    if (mpi.root()) std::fputs(version_text().c_str(), stdout);
     return 0;
   }
 
@@ -383,19 +572,25 @@ int main(int argc, char** argv) {
   // fast and the thread count can follow the scene's size.
   const auto t_start = clock_type::now();
   Scene scene;
-  try {
-    scene = read_scene(opts.scene, opts.sets);
-  } catch (const InputError& e) {
-    std::fprintf(stderr, "kdem: error: %s\n", e.what());
-    return InputError::exit_code;
+  {
+    int rc = 0;
+    std::string msg;
+    try {
+      scene = read_scene(opts.scene, opts.sets);
+    } catch (const InputError& e) {
+      rc = InputError::exit_code;
+      msg = e.what();
+    }
+    rc = mpi.agree(rc, msg);  // every rank reads the scene; all stop if any could not
+    if (rc != 0) return rc;
   }
 
   // Kokkos gets only its own arguments (it would also answer --help). Threads: --threads, else
-  // --kokkos-(num-)threads, else OMP_NUM_THREADS (read by the OpenMP runtime), else all cores
-  // but at most one per 1000 grains (a thread per core costs more than it gives on tiny
-  // scenes, and much more on a loaded machine). OMP_PROC_BIND unset means no binding for
-  // libgomp (it reads the environment at load time); say so to Kokkos too, which otherwise
-  // prints a warning on every run.
+  // --kokkos-(num-)threads, else OMP_NUM_THREADS (read by the OpenMP runtime), else the cores
+  // of the node shared by its ranks, but at most one per 1000 grains of the rank (a thread per
+  // core costs more than it gives on tiny scenes, and much more on a loaded machine).
+  // OMP_PROC_BIND unset means no binding for libgomp (it reads the environment at load time);
+  // say so to Kokkos too, which otherwise prints a warning on every run.
   if (!std::getenv("OMP_PROC_BIND")) setenv("OMP_PROC_BIND", "false", 0);
   std::vector<std::string> kargs_s = {argv[0]};
   bool threads_given = opts.threads > 0 || std::getenv("OMP_NUM_THREADS") != nullptr;
@@ -405,8 +600,10 @@ int main(int argc, char** argv) {
   }
   if (!threads_given) {
     const long hw = static_cast<long>(std::thread::hardware_concurrency());
-    const long by_size = std::max(1L, static_cast<long>(scene.grains.size()) / 1000);
-    if (hw > 0 && by_size < hw) opts.threads = static_cast<int>(by_size);
+    const long share = std::max(1L, hw / std::max(1, mpi.node_size()));
+    const long by_size = std::max(1L, static_cast<long>(scene.grains.size()) / mpi.size() / 1000);
+    const long n = std::min(share, by_size);
+    if (hw > 0 && n < hw) opts.threads = static_cast<int>(n);
   }
   if (opts.threads > 0) {
 #if KOKKOS_VERSION >= 40000
@@ -421,23 +618,22 @@ int main(int argc, char** argv) {
   int kargc = static_cast<int>(kargs_s.size());
 
   int rc = 0;
+  std::string msg;
   // One Kokkos lifetime for the whole process; every View is gone before finalize.
   Kokkos::initialize(kargc, kargv.data());
   try {
     rc = opts.command == "run" ? cmd_run(opts, scene, t_start) : cmd_check(opts, scene);
   } catch (const InputError& e) {
-    std::fflush(stdout);
-    std::fprintf(stderr, "kdem: error: %s\n", e.what());
     rc = InputError::exit_code;
+    msg = e.what();
   } catch (const NumericalError& e) {
-    std::fflush(stdout);
-    std::fprintf(stderr, "kdem: error: %s\n", e.what());
     rc = NumericalError::exit_code;
+    msg = e.what();
   } catch (const std::exception& e) {
-    std::fflush(stdout);
-    std::fprintf(stderr, "kdem: error: internal error: %s (please report it)\n", e.what());
     rc = 1;
+    msg = std::string("internal error: ") + e.what() + " (please report it)";
   }
+  rc = mpi.agree(rc, msg);
   Kokkos::finalize();
   return rc;
 }

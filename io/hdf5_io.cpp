@@ -222,7 +222,9 @@ std::int64_t write_rows(const File& f, hid_t loc, const std::string& name, const
     H5Sselect_none(fspace);
     H5Sselect_none(mspace);
   }
-  if (total > 0 || f.parallel()) {
+  // An empty dataset has no storage to write to (parallel HDF5 fails with "addr overflow" on
+  // a zero-size contiguous write); every rank knows the total, so all skip together.
+  if (total > 0) {
     Id dxpl = dxpl_for(f);
     check_ok(H5Dwrite(dset, Type<T>::mem(), mspace, fspace, dxpl, rows > 0 ? data : nullptr), f,
              "cannot write dataset " + name);

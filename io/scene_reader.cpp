@@ -414,7 +414,7 @@ void Reader::read_run(const Section& sec, Scene& s) {
 }
 
 void Reader::read_domain(const Section& sec, Scene& s) {
-  check_keys(sec, {"box", "periodic", "gravity"});
+  check_keys(sec, {"box", "periodic", "gravity", "grid"});
   DomainSettings& d = s.domain;
   const toml::node* b = get(sec, "box");
   if (!b) fail_missing(sec, "box", "required key missing: box = [[x0, x1], [y0, y1], [z0, z1]]");
@@ -442,6 +442,17 @@ void Reader::read_domain(const Section& sec, Scene& s) {
     }
   }
   if (const toml::node* n = get(sec, "gravity")) d.gravity = vec3(*n, "domain.gravity");
+  if (const toml::node* n = get(sec, "grid")) {
+    // MPI ranks per axis (0 = chosen); checked against the rank count when the run starts.
+    const toml::array* ga = n->as_array();
+    if (!ga || ga->size() != 3) fail(n, "domain.grid", "expected [nx, ny, nz] (ranks per axis, 0 = automatic), got " + describe(*n));
+    for (int k = 0; k < 3; ++k) {
+      const std::string key = "domain.grid[" + std::to_string(k) + "]";
+      const long long v = integer(*ga->get(static_cast<std::size_t>(k)), key);
+      if (v < 0 || v > 1000000) fail(ga->get(static_cast<std::size_t>(k)), key, "expected an integer >= 0, got " + describe(*ga->get(static_cast<std::size_t>(k))));
+      d.grid[k] = static_cast<int>(v);
+    }
+  }
 }
 
 void Reader::read_materials(const toml::node& n, Scene& s) {

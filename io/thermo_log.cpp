@@ -18,12 +18,16 @@ std::string ThermoLog::format_value(double v) {
   return format_double(v);
 }
 
-ThermoLog::ThermoLog(const std::string& dir, std::vector<std::string> columns)
-    : path_(dir + "/thermo.csv"), columns_(std::move(columns)) {
+ThermoLog::ThermoLog(const std::string& dir, std::vector<std::string> columns, bool write_file)
+    : path_(dir + "/thermo.csv"), columns_(std::move(columns)), write_file_(write_file) {
+  open_ = true;
+  if (!write_file_) return;
   const std::string tmp = temporary_name(path_);
   out_.open(tmp, std::ios::binary | std::ios::trunc);
-  if (!out_) throw InputError("cannot write " + tmp + ": " + std::strerror(errno));
-  open_ = true;
+  if (!out_) {
+    open_ = false;
+    throw InputError("cannot write " + tmp + ": " + std::strerror(errno));
+  }
   for (std::size_t i = 0; i < columns_.size(); ++i) {
     if (i) out_ << ',';
     out_ << columns_[i];
@@ -34,7 +38,7 @@ ThermoLog::ThermoLog(const std::string& dir, std::vector<std::string> columns)
 
 ThermoLog::~ThermoLog() {
   // Not finished: keep the temporary file (what a crash would leave), never the final name.
-  if (open_) out_.close();
+  if (open_ && write_file_) out_.close();
 }
 
 void ThermoLog::write(const ThermoValues& row) {
@@ -51,23 +55,28 @@ void ThermoLog::write(const ThermoValues& row) {
     line += format_value(row[i].second);
   }
   line += '\n';
-  out_ << line;
-  out_.flush();
-  if (!out_) throw InputError("cannot write " + temporary_name(path_) + ": " + std::strerror(errno));
+  if (write_file_) {
+    out_ << line;
+    out_.flush();
+    if (!out_) throw InputError("cannot write " + temporary_name(path_) + ": " + std::strerror(errno));
+  }
   last_ = row;
   ++rows_;
 }
 
 void ThermoLog::finish() {
   if (!open_) return;
-  out_.close();
   open_ = false;
+  if (!write_file_) return;
+  out_.close();
   commit_temporary(path_);
 }
 
 void ThermoLog::abandon() {
-  if (open_) out_.close();
+  const bool was_open = open_;
   open_ = false;
+  if (!write_file_) return;
+  if (was_open) out_.close();
   std::remove(temporary_name(path_).c_str());
 }
 

@@ -7,6 +7,10 @@
 // finish() renames it to DIR/thermo.csv. The driver calls finish() after a complete run and
 // also after a NumericalError (the rows before the failure are kept; see docs/scenes.md).
 // Any other failure leaves only thermo.csv.tmp, never a half-written thermo.csv.
+//
+// Under MPI the thermo values are already totals over ranks; rank 0 writes the file and the
+// other ranks make their log with write_file = false: it checks and keeps the rows (last_row,
+// rows) and touches no file.
 #include <fstream>
 #include <string>
 #include <vector>
@@ -17,7 +21,7 @@ namespace kdem {
 
 class ThermoLog {
  public:
-  ThermoLog(const std::string& dir, std::vector<std::string> columns);
+  ThermoLog(const std::string& dir, std::vector<std::string> columns, bool write_file = true);
   ~ThermoLog();
   ThermoLog(const ThermoLog&) = delete;
   ThermoLog& operator=(const ThermoLog&) = delete;
@@ -45,6 +49,7 @@ class ThermoLog {
   ThermoValues last_;
   long rows_ = 0;
   bool open_ = false;
+  bool write_file_ = true;
 };
 
 }  // namespace kdem

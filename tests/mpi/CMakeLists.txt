@@ -17,3 +17,21 @@ if(KDEM_ENABLE_VTK)
   kdem_add_test(test_vtk_ranks SOURCES test_vtk_ranks.cpp MPI_RANKS 1 2 4 LABELS io vtk bond TIMEOUT 300
                 LIBS VTK::IOXML VTK::CommonDataModel)
 endif()
+# The kdem executable under mpiexec on 1, 2 and 4 ranks (tests/mpi/kdem_ranks.py): dense periodic,
+# walled box with servos, bonded sample (thermo.csv to 1e-10, counts identical), restart written
+# on 2 ranks read on 1 and 4, exit status and messages of errors under MPI.
+find_package(Python3 COMPONENTS Interpreter)
+if(KDEM_ENABLE_MPI AND Python3_FOUND AND TARGET kdem)
+  set(_cases dense walls bonded errors)
+  if(KDEM_ENABLE_HDF5)
+    list(APPEND _cases restart)  # checkpoints need HDF5
+  endif()
+  foreach(_case IN LISTS _cases)
+    add_test(NAME kdem_ranks_${_case}
+      COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/kdem_ranks.py --kdem $<TARGET_FILE:kdem>
+              --mpiexec ${MPIEXEC_EXECUTABLE} --work ${CMAKE_CURRENT_BINARY_DIR}/kdem_ranks ${_case})
+    set_tests_properties(kdem_ranks_${_case} PROPERTIES LABELS "mpi;cli" PROCESSORS 2 TIMEOUT 300
+                         PASS_REGULAR_EXPRESSION "PASS" FAIL_REGULAR_EXPRESSION "FAIL:")
+  endforeach()
+  set_tests_properties(kdem_ranks_errors PROPERTIES LABELS "mpi;cli;stability")
+endif()
