@@ -67,3 +67,18 @@ if(BUILD_TESTING)
     PASS_REGULAR_EXPRESSION "\"benchmark\":\"kdem_stream_triad\",\"elements\":100000,.*\"best_GB_per_s\":[0-9.]*[1-9]"
     ENVIRONMENT "OMP_NUM_THREADS=1;OMP_PROC_BIND=false")
 endif()
+
+# Strong scaling over MPI ranks x threads (issue 6; docs/performance.md "MPI"): one point per
+# mpiexec run; perf/strong_scaling.py runs the 1x1, 1x2, 2x1 grid and computes efficiencies.
+add_executable(kdem_strong_scaling strong_scaling.cpp lammps_data.cpp)
+target_link_libraries(kdem_strong_scaling PRIVATE kdem::core kdem::contact)
+if(BUILD_TESTING AND KDEM_ENABLE_MPI)
+  # Smoke test: a 12^3 lattice, 2 + 10 steps on 2 ranks; the JSON must show ghosts from the
+  # other rank and a comm share.
+  add_test(NAME perf.strong_scaling_smoke
+    COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 $<TARGET_FILE:kdem_strong_scaling> --lattice 12 --warm 2 --steps 10)
+  set_tests_properties(perf.strong_scaling_smoke PROPERTIES
+    LABELS "perf;mpi" TIMEOUT 120 PROCESSORS 2
+    PASS_REGULAR_EXPRESSION "\"N\":1728,\"ranks\":2,.*\"comm\":\\{\"seconds_max\":[0-9.e-]+.*\"ghosts_from_other_ranks_mean\":[1-9]"
+    ENVIRONMENT "OMP_NUM_THREADS=1;OMP_PROC_BIND=false;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
+endif()
