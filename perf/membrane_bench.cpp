@@ -1,11 +1,12 @@
 // Membrane benchmark (issue 8, docs/performance.md "Membrane"):
 //
-//  kdem_bench_membrane cost [--n N] [--calls C]
+//  kdem_bench_membrane cost [--n N] [--calls C] [--full 0|1]
 //     An FCC block of about N grains (Hooke contacts, membrane on all six sides, reach = 2.5 grain
 //     layers). After setup, times C calls of the pair stage and C forced membrane updates on the
 //     same state: seconds per call of each, microseconds per tessellated cell in the first and
 //     the second tessellation, the membrane's share of (pair + membrane); then the same updates
-//     with the full second tessellation (full_second_*, the path before the fast one). JSON.
+//     with the full second tessellation (full_second_*, the path before the fast one; skipped
+//     with --full 0, e.g. for instruction counts of the default path under callgrind). JSON.
 //
 //  kdem_bench_membrane sweep [--n N] [--steps S] [--every 1,2,5,10,50]
 //     A loose block (gaps between grains) compacting under 100 kPa membranes; for each
@@ -132,7 +133,7 @@ double total_side_force(const MembraneStage& m) {
   return f;
 }
 
-void cost(int n, int calls) {
+void cost(int n, int calls, bool with_full) {
   real L = 0;
   const real a = 0.2;
   const GrainSet g = fcc_block(n, a, 1.0, 1.03, 1, &L);  // touching, ~12 contacts each
@@ -162,11 +163,11 @@ void cost(int n, int calls) {
   const long cf = b.membrane->cells_first() - c0, cs = b.membrane->cells_second() - d0;
   // The same updates with the full second tessellation (the path before the fast one), in the
   // same run, so that the ratio is meaningful on a loaded machine.
-  b.membrane->set_fast_second(false);
+  if (with_full) b.membrane->set_fast_second(false);
   const double s1 = b.membrane->seconds_second();
   t.reset();
   cpu = std::clock();
-  for (int c = 0; c < calls; ++c) {
+  for (int c = 0; c < (with_full ? calls : 0); ++c) {
     b.membrane->request_update();
     b.membrane->apply(sim);
   }
@@ -241,12 +242,12 @@ int main(int argc, char** argv) {
   {
     const std::string mode = argc > 1 ? argv[1] : "cost";
     if (mode == "cost") {
-      cost(arg_int(argc, argv, "--n", 4000), arg_int(argc, argv, "--calls", 3));
+      cost(arg_int(argc, argv, "--n", 4000), arg_int(argc, argv, "--calls", 3), arg_int(argc, argv, "--full", 1) != 0);
     } else if (mode == "sweep") {
       sweep(arg_int(argc, argv, "--n", 2000), arg_int(argc, argv, "--steps", 200),
             arg_str(argc, argv, "--every", "1,2,5,10,50"));
     } else {
-      std::fprintf(stderr, "usage: kdem_bench_membrane cost [--n N] [--calls C] | sweep [--n N] [--steps S] "
+      std::fprintf(stderr, "usage: kdem_bench_membrane cost [--n N] [--calls C] [--full 0|1] | sweep [--n N] [--steps S] "
                            "[--every 1,2,5,10,50]\n");
     }
   }

@@ -14,6 +14,9 @@ find_library(KDEM_VORO_LIBRARY NAMES voro++ DOC "Voro++ library (test oracle onl
 find_path(KDEM_VORO_INCLUDE_DIR voro++/voro++.hh DOC "Directory holding voro++/voro++.hh")
 if(KDEM_VORO_LIBRARY AND KDEM_VORO_INCLUDE_DIR)
   kdem_add_test(test_laguerre_voro SOURCES test_laguerre_voro.cpp LIBS ${KDEM_VORO_LIBRARY} LABELS membrane)
+  # kdem voronoi's columns against Voro++ (the test runs the kdem binary).
+  target_compile_definitions(test_laguerre_voro PRIVATE "KDEM_EXE=\"$<TARGET_FILE:kdem>\"")
+  add_dependencies(test_laguerre_voro kdem)
 else()
   message(STATUS "Voro++ not found: test_laguerre_voro (Laguerre cells vs Voro++) is not built")
 endif()

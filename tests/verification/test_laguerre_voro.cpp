@@ -9,7 +9,12 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <set>
+#include <sstream>
+#include <string>
 
 #include <voro++/voro++.hh>
 
@@ -270,3 +275,74 @@ TEST_CASE("boundary detection that stops interior cells early finds the same bou
   CHECK(interior + boundary == static_cast<int>(p.size()));
   CHECK(differ == 0);
 }
+
+#ifdef KDEM_EXE
+TEST_CASE("kdem voronoi: per-grain volume, faces, surface area and boundary flag match Voro++") {
+  // The command-line tool (drivers/voronoi_tool.cpp) on a grain file, column by column against
+  // Voro++ on the same container: volume and surface area to 1e-9, number of faces and the
+  // boundary flag exactly, sides mask = the container walls among Voro++'s neighbours.
+  namespace fs = std::filesystem;
+  const real L = 12;
+  const Points p = random_packing(800, L, 0.2, 1.0, 41);
+  const std::array<real, 3> lo{-0.3, 0, -0.2}, hi{L, L + 0.4, L};
+  const fs::path dir = fs::temp_directory_path() / "kdem_test_voronoi_cli";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  {
+    std::ofstream f(dir / "grains.csv");
+    f << "x,y,z,radius,tag\n";
+    char line[256];
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      std::snprintf(line, sizeof line, "%.17g,%.17g,%.17g,%.17g,%zu\n", p.x[i], p.y[i], p.z[i], p.r[i], 100 + i);
+      f << line;
+    }
+  }
+  char box[256];
+  std::snprintf(box, sizeof box, "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g", lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]);
+  const std::string cmd = "OMP_NUM_THREADS=1 OMP_PROC_BIND=false '" + std::string(KDEM_EXE) + "' voronoi '" +
+                          (dir / "grains.csv").string() + "' --container " + box + " --out '" +
+                          (dir / "cells.csv").string() + "' --threads 1 > '" + (dir / "log.txt").string() + "'";
+  REQUIRE(std::system(cmd.c_str()) == 0);
+  std::ifstream in(dir / "cells.csv");
+  std::string header;
+  std::getline(in, header);
+  CHECK(header == "tag,x,y,z,radius,volume,faces,surface_area,boundary,sides,solid_fraction");
+  const VoroCells v = voro_cells(p, lo, hi);
+  int rows = 0, bad_faces = 0, bad_boundary = 0, bad_sides = 0, bad_tag = 0;
+  double worst_vol = 0, worst_area = 0, worst_fraction = 0;
+  for (std::string line; std::getline(in, line);) {
+    std::stringstream ss(line);
+    std::vector<std::string> c;
+    for (std::string item; std::getline(ss, item, ',');) c.push_back(item);
+    REQUIRE(c.size() == 11);
+    const int i = rows++;
+    REQUIRE(i < static_cast<int>(p.size()));
+    if (std::stol(c[0]) != 100 + i) ++bad_tag;
+    REQUIRE(v.has[i]);
+    const double vol = std::stod(c[5]), area = std::stod(c[7]), frac = std::stod(c[10]);
+    const int faces = std::stoi(c[6]), boundary = std::stoi(c[8]), sides = std::stoi(c[9]);
+    worst_vol = std::max(worst_vol, std::abs(vol - v.volume[i]) / v.volume[i]);
+    worst_area = std::max(worst_area, std::abs(area - v.area[i]) / v.area[i]);
+    const double sphere = 4.0 / 3.0 * M_PI * p.r[i] * p.r[i] * p.r[i];
+    worst_fraction = std::max(worst_fraction, std::abs(frac - sphere / v.volume[i]) / (sphere / v.volume[i]));
+    if (faces != static_cast<int>(v.nbr[i].size())) ++bad_faces;
+    int walls = 0;
+    for (int n : v.nbr[i])
+      if (n < 0) walls |= 1 << (-1 - n);  // Voro++: -1..-6 = xlo, xhi, ylo, yhi, zlo, zhi
+    if (boundary != (walls != 0 ? 1 : 0)) ++bad_boundary;
+    if (sides != walls) ++bad_sides;
+  }
+  std::printf("kdem voronoi vs Voro++: %d rows, worst rel volume %.3e, surface area %.3e, solid fraction %.3e, face "
+              "count mismatches %d, boundary flag mismatches %d, sides mismatches %d\n",
+              rows, worst_vol, worst_area, worst_fraction, bad_faces, bad_boundary, bad_sides);
+  CHECK(rows == static_cast<int>(p.size()));
+  CHECK(bad_tag == 0);
+  CHECK(worst_vol < 1e-9);
+  CHECK(worst_area < 1e-9);
+  CHECK(worst_fraction < 1e-9);
+  CHECK(bad_faces == 0);
+  CHECK(bad_boundary == 0);
+  CHECK(bad_sides == 0);
+  fs::remove_all(dir);
+}
+#endif
