@@ -19,6 +19,7 @@
 #include <sstream>
 #include <thread>
 
+#include "core/kdem_config.hpp"
 #include "io/checkpoint.hpp"
 
 #ifndef KDEM_EXE
@@ -291,6 +292,25 @@ TEST_CASE("kdem run --restart: servo walls, breaking bonds and a membrane, bit f
   const auto faces = column(work / "straight/thermo.csv", "membrane_faces");
   REQUIRE_FALSE(faces.empty());
   CHECK(faces.back() > 0);
+}
+
+TEST_CASE("kdem run with vtk_every: one .pvd per layer (grains, walls, bonds, membrane)", "[io][vtk][cli]") {
+  use_dir("vtk_layers", bonded_scene(true));
+  const Result r = run_kdem("run scene.toml --out v --set run.steps=100 --set phase[0].steps=50 --set phase[1].steps=50"
+                            " --set output.checkpoint_every=0 --set output.vtk_every=50");
+  INFO(r.err);
+  REQUIRE(r.status == 0);
+#if KDEM_HAVE_VTK
+  for (const char* kind : {"grains", "walls", "bonds", "membrane"}) {
+    INFO(kind);
+    const std::string pvd = slurp(work / "v/vtk" / (std::string(kind) + ".pvd"));
+    for (int step : {0, 50, 100}) {
+      const std::string file = std::string(kind) + "_" + std::to_string(step) + ".vtp";
+      CHECK_THAT(pvd, ContainsSubstring("file=\"" + file + "\""));
+      CHECK(fs::file_size(work / "v/vtk" / file) > 0);
+    }
+  }
+#endif
 }
 
 TEST_CASE("kdem run --restart: same thermo rows and final checkpoint as the uninterrupted run", "[io][restart]") {
