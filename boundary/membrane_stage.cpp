@@ -20,15 +20,18 @@ void ensure(V& view, std::size_t n) {
 const char* side_names[6] = {"xlo", "xhi", "ylo", "yhi", "zlo", "zhi"};
 const char* axis_names[3] = {"x", "y", "z"};
 
-// Face sums of the second tessellation: per side, sum of a n_f (3 components), then faces and
-// the volume the membrane cuts off the boundary cells (first minus second cell volume).
-enum : int { sums_faces = 18, sums_cut = 19, sums_count = 20 };
+// Face sums of the second tessellation: per side, sum of a n_f (3 components), then faces, the
+// volume the membrane cuts off the boundary cells (first minus second cell volume), and per
+// pressure axis d and component c the sum of a t n_c^2 (t the distance of the face's radical
+// plane from the grain centre: the membrane's average-stress moment per unit pressure).
+enum : int { sums_faces = 18, sums_cut = 19, sums_moment = 20, sums_count = 29 };
 
 struct FaceForceKernel {
   using value_type = double[];
   unsigned value_count;
   IntView cells, first_cell, face_offset, face_count, face_neighbor, imag_side;
-  RealView face_area, volume_first, volume_second;
+  RealView face_area, volume_first, volume_second, point_r;
+  VecView point_x;
   VecView face_normal;
   Kokkos::View<real**, Kokkos::LayoutRight, MemSpace> aux;
   int col, n_real;
@@ -47,6 +50,13 @@ struct FaceForceKernel {
         sums[3 * side + c] += v;
       }
       sums[sums_faces] += 1.0;
+      // Radical plane of i and the imaginary grain m: at t = (D^2 + R_i^2 - R_m^2) / (2 D) from x_i.
+      const int m = face_neighbor(q);
+      real D2 = 0;
+      for (int c = 0; c < 3; ++c) D2 += (point_x(m, c) - point_x(i, c)) * (point_x(m, c) - point_x(i, c));
+      const real D = math::sqrt(D2);
+      const real t = (D2 + point_r(i) * point_r(i) - point_r(m) * point_r(m)) / (2 * D);
+      for (int c = 0; c < 3; ++c) sums[sums_moment + 3 * d + c] += a * t * face_normal(q, c) * face_normal(q, c);
     }
     sums[sums_cut] += volume_first(first_cell(k)) - volume_second(k);
     for (int c = 0; c < 9; ++c) aux(i, col + c) = s[c];
@@ -178,6 +188,7 @@ void MembraneStage::save_state(StateWriter& w) const {
   fig.push_back(sample_volume_);
   fig.insert(fig.end(), grain_lo_.begin(), grain_lo_.end());
   fig.insert(fig.end(), grain_hi_.begin(), grain_hi_.end());
+  fig.insert(fig.end(), axis_moment_.begin(), axis_moment_.end());
   w.write("figures", fig);
   w.write("counts", std::vector<std::int64_t>{faces_, boundary_grains_, uncertified_, updates_});
 }
@@ -189,7 +200,7 @@ void MembraneStage::load_state(StateReader& r) {
   const auto now = r.read_doubles("pressure_now");
   const auto fig = r.read_doubles("figures");
   const auto counts = r.read_ints("counts");
-  if (kinds.size() != 3 || values.size() != 3 || flags.size() != 6 || now.size() != 3 || fig.size() != 31 ||
+  if (kinds.size() != 3 || values.size() != 3 || flags.size() != 6 || now.size() != 3 || fig.size() != 40 ||
       counts.size() != 4)
     throw InputError("checkpoint: membrane state has the wrong size (incompatible kdem version)");
   for (int d = 0; d < 3; ++d) {
@@ -219,6 +230,7 @@ void MembraneStage::load_state(StateReader& r) {
     grain_lo_[d] = fig[25 + d];
     grain_hi_[d] = fig[28 + d];
   }
+  for (int c = 0; c < 9; ++c) axis_moment_[c] = fig[31 + c];
   faces_ = static_cast<long>(counts[0]);
   boundary_grains_ = static_cast<long>(counts[1]);
   uncertified_ = static_cast<long>(counts[2]);
@@ -336,6 +348,7 @@ void MembraneStage::update(Simulation& sim) {
         for (int c = 0; c < 9; ++c) aux(i, col + c) = 0;
       });
   side_area_.fill(0);
+  axis_moment_.fill(0);
   for (auto& v : side_vec_) v.fill(0);
   faces_ = boundary_grains_ = uncertified_ = 0;
   last_valid_ = false;
@@ -584,6 +597,8 @@ void MembraneStage::update(Simulation& sim) {
     k.first_cell = bfirst;
     k.volume_first = first_.volume;
     k.volume_second = second_.volume;
+    k.point_x = px;
+    k.point_r = pr;
     k.face_offset = second_.face_offset;
     k.face_count = second_.face_count;
     k.face_neighbor = second_.face_neighbor;
@@ -608,6 +623,7 @@ void MembraneStage::update(Simulation& sim) {
   }
   faces_ = static_cast<long>(sums[sums_faces]);
   sample_volume_ -= sums[sums_cut];
+  for (int c = 0; c < 9; ++c) axis_moment_[c] = sums[sums_moment + c];
   boundary_grains_ = static_cast<long>(sums[sums_count]);
   uncertified_ = static_cast<long>(sums[sums_count + 1]);
   (void)axis_names;

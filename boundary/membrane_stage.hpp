@@ -95,6 +95,13 @@ class MembraneStage final : public Stage {
   real grain_extent(int axis) const { return grain_hi_[axis] - grain_lo_[axis]; }
   // True when the last update tessellated (some axis active with a non-zero pressure).
   bool has_surface() const { return sample_volume_ > 0; }
+  // The membrane's share of the sample's average-stress moment, diagonal entry c (N m): sum over
+  // faces of p a t n_c^2 (t: distance of the face plane from the grain centre, R_i for a face
+  // with the grain's own imaginary grain), with the current pressures.
+  double contact_moment(int c) const {
+    return pressure_now_[0] * axis_moment_[c] + pressure_now_[1] * axis_moment_[3 + c] +
+           pressure_now_[2] * axis_moment_[6 + c];
+  }
 
   void save_state(StateWriter& w) const override;
   void load_state(StateReader& r) override;
@@ -166,6 +173,7 @@ class MembraneStage final : public Stage {
   IntView imag_side_{"kdem::membrane::imag_side", 0};
 
   std::array<real, 6> side_area_{0, 0, 0, 0, 0, 0};
+  std::array<real, 9> axis_moment_{};  // [3 d + c]: sum a t n_c^2 over faces of axis d (last update)
   std::array<real, 6> side_vec_[3]{};  // sum a n_f per side, component c: side_vec_[c][side]
   long faces_ = 0, boundary_grains_ = 0, uncertified_ = 0, updates_ = 0;
   double sample_volume_ = 0;

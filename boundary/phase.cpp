@@ -16,6 +16,8 @@ PhaseRunner::PhaseRunner(Simulation& sim, WallStageBase* walls, std::vector<Phas
     : sim_(sim), walls_(walls), phases_(std::move(phases)) {
   // `until` may read every thermo column (docs/scenes.md).
   for (const auto& c : sim_.thermo_columns()) vars_.define(c);
+  // ... and the phase clock (time and steps since the phase began).
+  for (const char* v : {"phase_time", "phase_step"}) vars_.define(v);
   for (const auto& p : phases_) {
     if (p.steps <= 0) throw InputError(p.where + ".steps: must be a positive integer");
     for (const auto& wc : p.walls) {
@@ -92,6 +94,8 @@ bool PhaseRunner::condition_holds() {
   const Expression& e = until_[current_];
   if (e.empty()) return false;
   for (const auto& kv : sim_.thermo_values()) vars_.set(kv.first, kv.second);
+  vars_.set("phase_time", sim_.time() - records_.back().start_time);
+  vars_.set("phase_step", static_cast<double>(sim_.current_step() - phase_start_step_));
   return e.eval() != 0.0;
 }
 

@@ -27,6 +27,12 @@ std::array<double, 9> SampleStressStage::stress(const Simulation& sim, double* v
     m.assign(local.begin(), local.end());
   }
   sim.comm().sum_in_place(m);
+  // Boundary contacts (already totals over ranks): walls r F_n along their axis, membrane faces
+  // p a R along theirs.
+  if (const auto* w = sim.find_stage<WallStageBase>())
+    for (int k = 0; k < w->wall_count(); ++k) m[4 * w->spec(k).axis] += w->contact_moment(k);
+  if (const auto* mem = sim.find_stage<MembraneStage>())
+    for (int d = 0; d < 3; ++d) m[4 * d] += mem->contact_moment(d);
   const double v = sample_volume(sim);
   if (volume) *volume = v;
   std::array<double, 9> s{};

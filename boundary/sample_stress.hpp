@@ -2,9 +2,17 @@
 // Average stress of the sample (PHYSICS.md "Stresses and strains"): thermo columns
 //   stress_xx, stress_yy, stress_zz  = M_aa / V,   mean_stress = (M_xx + M_yy + M_zz) / (3 V),
 //   sample_volume = V,
-// M = sum over grain-grain contacts of f (x) l (contact/contact_moment.hpp; f on grain j from i,
-// l = x_j - x_i; compression positive), every contact counted once over all ranks, measured at
-// thermo rows only. V: the volume inside the membrane (MembraneStage::sample_volume, its last
+// M = sum over contacts of f (x) l, compression positive, every contact counted once over all
+// ranks: grain-grain contacts with f the force on grain j from i and l = x_j - x_i (the branch
+// vector; contact/contact_moment.hpp, evaluated from the state at the thermo row), and the
+// boundary contacts, l from the grain centre to the contact point: a wall contact adds r F_n to
+// its axis' diagonal entry (r the centre's distance from the wall; the step's forces,
+// WallStageBase::contact_moment), a membrane face p a t n_a^2 to entry a (t the distance of the face
+// plane from the centre, R_i for the grain's own imaginary grain; MembraneStage::contact_moment). The boundary terms make the tensor the
+// sample's full average (Love-Weber) stress: at rest it equals the mean boundary traction
+// (sigma V = sum over boundary forces x (x) f), so between walls at rest mean_stress equals the
+// walls' stress, and under a membrane its pressure. Off-diagonal entries hold grain-grain terms
+// only (tests and the API; the thermo columns are the diagonal). V: the volume inside the membrane (MembraneStage::sample_volume, its last
 // update) while a membrane holds the sample, else the walls' box (WallStageBase::volume: wall
 // to wall on axes with two walls, the domain box elsewhere), else the domain box.
 // Built when the scene has walls or a membrane (io/build_simulation).

@@ -172,6 +172,7 @@ void WallStageBase::apply(Simulation& sim) {
     const double* s = sums.data() + k * wall_sum_count;
     w.force = Vec3{s[wall_fx], s[wall_fy], s[wall_fz]};
     w.stiffness = s[wall_k];
+    w.moment = s[wall_moment];
     w.contacts = static_cast<int>(std::lround(s[wall_contacts]));
   }
 }
@@ -374,6 +375,9 @@ void WallStageBase::save_state(StateWriter& out) const {
   out.attribute("phase_step0", static_cast<std::int64_t>(phase_step0_));
   out.attribute("motion_ready", static_cast<std::int64_t>(motion_ready_));
   out.write("membrane_extent", std::vector<double>(membrane_extent_.begin(), membrane_extent_.end()));
+  std::vector<double> moments;
+  for (const auto& w : walls_) moments.push_back(w.moment);
+  out.write("wall_moment", moments);
 }
 
 void WallStageBase::load_state(StateReader& in) {
@@ -409,6 +413,10 @@ void WallStageBase::load_state(StateReader& in) {
   if (in.has("membrane_extent")) {  // (absent in checkpoints written before the membrane extent)
     const auto e = in.read_doubles("membrane_extent");
     for (std::size_t d = 0; d < 3 && d < e.size(); ++d) membrane_extent_[d] = e[d];
+  }
+  if (in.has("wall_moment")) {
+    const auto m = in.read_doubles("wall_moment");
+    for (std::size_t k = 0; k < walls_.size() && k < m.size(); ++k) walls_[k].moment = m[k];
   }
 }
 

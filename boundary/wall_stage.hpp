@@ -35,7 +35,9 @@
 namespace kdem {
 
 // Values reduced per wall per step (the layout of the kernel's reduction array).
-enum WallSum : int { wall_fx = 0, wall_fy, wall_fz, wall_k, wall_contacts, wall_sum_count };
+// wall_moment: sum over the wall's contacts of r F_n (centre-to-contact distance x normal force),
+// the wall's share of the sample's average stress (boundary/sample_stress.hpp).
+enum WallSum : int { wall_fx = 0, wall_fy, wall_fz, wall_k, wall_contacts, wall_moment, wall_sum_count };
 
 // Sum the per-wall partial sums over all ranks: the ONE collective of the wall stage
 // (Comm::sum_in_place = MPI_Allreduce(MPI_IN_PLACE, ..., MPI_SUM) under MPI, nothing on one rank).
@@ -60,6 +62,9 @@ class WallStageBase : public Stage {
   Vec3 force(int k) const { return walls_[k].force; }
   real normal_force(int k) const;
   real stiffness(int k) const { return walls_[k].stiffness; }  // sum of normal contact stiffnesses
+  // Sum over the wall's contacts of r F_n (distance of the grain centre from the wall x the
+  // normal force): its contribution to the sample's average-stress moment along its axis.
+  real contact_moment(int k) const { return walls_[k].moment; }
   int contacts(int k) const { return walls_[k].contacts; }
   real target(int k) const { return walls_[k].target; }        // servo target force (0 otherwise)
   // Current contact area: the product of the sample's current lengths along the two other axes:
@@ -123,6 +128,7 @@ class WallStageBase : public Stage {
     Vec3 velocity{0, 0, 0};
     Vec3 force{0, 0, 0};
     real stiffness = 0;
+    real moment = 0;  // sum of r F_n over its contacts (last step)
     int contacts = 0;
     real target = 0;
     real target_prev = 0;
@@ -211,6 +217,7 @@ struct WallKernel {
       s[wall_fz] += cf.force.z;
       s[wall_k] += cf.normal_stiffness;
       s[wall_contacts] += 1.0;
+      s[wall_moment] += r * dot(cf.force, g.n);
     }
     add_to(f, i, fi);
     add_to(torque, i, ti);

@@ -22,6 +22,9 @@ else()
 endif()
 kdem_add_test(test_membrane_pressure SOURCES test_membrane_pressure.cpp LABELS membrane)
 kdem_add_test(test_membrane_state SOURCES test_membrane_state.cpp LABELS membrane)
+# The seed's test and the bulging compression on scenes/membrane (each ~20-40 s on one busy core).
+kdem_add_test(test_membrane_seed SOURCES test_membrane_seed.cpp LABELS membrane TIMEOUT 300)
+target_compile_definitions(test_membrane_seed PRIVATE "KDEM_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
 # Membrane faces as VTK polygons read back with vtkXMLPolyDataReader (membrane engineer).
 if(KDEM_ENABLE_VTK)
   kdem_add_test(test_membrane_vtk SOURCES test_membrane_vtk.cpp LABELS membrane vtk LIBS VTK::IOXML VTK::CommonDataModel)
