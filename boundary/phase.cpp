@@ -43,8 +43,8 @@ void PhaseRunner::apply_settings(const PhaseSpec& p) {
   if (p.damping) {
     DampingStage* d = sim_.find_stage<DampingStage>();
     if (d) {
-      *d = DampingStage(*p.damping);  // same stage slot, new coefficients
-    } else if (auto s = make_damping_stage(*p.damping)) {
+      d->set(*p.damping);  // same stage slot, new coefficients (an energy audit sum is kept)
+    } else if (auto s = make_damping_stage(*p.damping, sim_.run_settings().energy_audit)) {
       // No damping stage yet: add one (the next step re-runs Simulation::setup, which
       // recomputes the forces at the current positions).
       sim_.add_stage(std::move(s));

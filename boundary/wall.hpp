@@ -33,6 +33,9 @@ struct ServoSpec {
   real alpha = 0.5;     // gain = "auto": G = alpha / (K dt), K = sum of normal contact stiffnesses
   real max_speed = 0;   // m/s; 0 = unlimited (not allowed with gain = "auto")
   bool feed_forward = false;  // u_n += (dF_target/dt) / K
+  // Where the scene gave each expression, "file:line:col: wall[k].servo.stress" (the reader sets
+  // them; error messages name that line). Empty: derived from the wall's `where`.
+  std::string force_at, stress_at, area_at;
 };
 
 // How a wall moves (the part a [[phase]] may change).

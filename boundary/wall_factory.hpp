@@ -14,7 +14,8 @@ namespace kdem {
 // against grain material m are the law's mixing rule of (m, wall material) -- the same function as
 // grain-grain pairs (contact/material_table.hpp pair_params), the wall being a partner of
 // infinite radius and mass. Throws InputError (naming the wall) on bad settings.
+// energy_audit: the audited kernels (WallStage<Law, true>, energy columns of the walls).
 std::unique_ptr<WallStageBase> make_wall_stage(const ContactSettings& contact, const MaterialList& materials,
-                                               std::vector<WallSpec> walls);
+                                               std::vector<WallSpec> walls, bool energy_audit = false);
 
 }  // namespace kdem

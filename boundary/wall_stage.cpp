@@ -38,7 +38,7 @@ const char* const per_wall_fields[] = {"position", "pos",     "velocity", "vel",
 
 }  // namespace
 
-WallStageBase::WallStageBase(std::vector<WallSpec> walls) {
+WallStageBase::WallStageBase(std::vector<WallSpec> walls, bool energy_audit) : audit_(energy_audit) {
   if (walls.size() > static_cast<std::size_t>(max_walls))
     throw InputError((walls.empty() ? std::string("wall") : walls.back().where) + ": at most " +
                      std::to_string(max_walls) + " walls are supported, got " + std::to_string(walls.size()));
@@ -93,9 +93,11 @@ void WallStageBase::compile_motion(State& w, const std::string& where) {
     throw InputError(key + ".gain: must be a positive number or \"auto\", got " + fmt(s.gain));
   }
   if (!(s.max_speed >= 0)) throw InputError(key + ".max_speed: must be >= 0, got " + fmt(s.max_speed));
-  if (has_force) w.force_expr = Expression(s.force, key + ".force", vars_);
-  if (has_stress) w.stress_expr = Expression(s.stress, key + ".stress", vars_);
-  if (!s.area.empty()) w.area_expr = Expression(s.area, key + ".area", vars_);
+  // Messages name the expression's own line in the scene when the reader recorded it.
+  auto at = [&](const std::string& recorded, const char* k) { return recorded.empty() ? key + k : recorded; };
+  if (has_force) w.force_expr = Expression(s.force, at(s.force_at, ".force"), vars_);
+  if (has_stress) w.stress_expr = Expression(s.stress, at(s.stress_at, ".stress"), vars_);
+  if (!s.area.empty()) w.area_expr = Expression(s.area, at(s.area_at, ".area"), vars_);
 }
 
 void WallStageBase::set_motion(int k, const WallMotion& m, const std::string& where) {
@@ -167,6 +169,20 @@ void WallStageBase::apply(Simulation& sim) {
   std::vector<double> sums;
   compute_contacts(sim, geoms, sums);
   reduce_wall_sums_over_ranks(sim, sums);
+  if (audit_) {
+    const double* a = sums.data() + wall_count() * wall_sum_count;
+    audit_elastic_ = a[0];
+    audit_dashpot_ += a[1];
+    audit_dashpot_now_ = a[1];
+    audit_friction_ += a[2];
+    // Work of the walls on the grains over this step (they moved at `velocity` in its drift).
+    const double dt = sim.increment_dt();
+    for (int k = 0; k < wall_count(); ++k) {
+      const double* s = sums.data() + k * wall_sum_count;
+      const Vec3 f_new{s[wall_fx], s[wall_fy], s[wall_fz]};
+      work_walls_ += dt * 0.5 * dot(walls_[k].force + f_new, walls_[k].velocity);
+    }
+  }
   for (int k = 0; k < wall_count(); ++k) {
     State& w = walls_[k];
     const double* s = sums.data() + k * wall_sum_count;
@@ -331,6 +347,10 @@ std::vector<std::string> WallStageBase::thermo_columns() const {
     cols.push_back("mean_wall_stress");
     cols.push_back("volumetric_strain");
   }
+  if (audit_)
+    for (const char* c : {"energy_elastic_wall", "energy_dissipated_wall_dashpot", "energy_dissipated_wall_friction",
+                          "work_walls"})
+      cols.push_back(c);
   return cols;
 }
 
@@ -354,6 +374,12 @@ void WallStageBase::thermo_values(Simulation& sim, ThermoValues& row) {
     row.emplace_back("mean_wall_stress", mean_stress());
     row.emplace_back("volumetric_strain", volumetric_strain());
   }
+  if (audit_) {
+    row.emplace_back("energy_elastic_wall", audit_elastic_);
+    row.emplace_back("energy_dissipated_wall_dashpot", reported_dissipation(audit_dashpot_, audit_dashpot_now_));
+    row.emplace_back("energy_dissipated_wall_friction", audit_friction_);
+    row.emplace_back("work_walls", work_walls_);
+  }
 }
 
 void WallStageBase::save_state(StateWriter& out) const {
@@ -374,6 +400,7 @@ void WallStageBase::save_state(StateWriter& out) const {
   out.attribute("phase_time0", phase_time0_);
   out.attribute("phase_step0", static_cast<std::int64_t>(phase_step0_));
   out.attribute("motion_ready", static_cast<std::int64_t>(motion_ready_));
+  if (audit_) out.write("energy_audit", std::vector<double>{audit_dashpot_, audit_friction_, work_walls_});
   out.write("membrane_extent", std::vector<double>(membrane_extent_.begin(), membrane_extent_.end()));
   std::vector<double> moments;
   for (const auto& w : walls_) moments.push_back(w.moment);
@@ -410,6 +437,14 @@ void WallStageBase::load_state(StateReader& in) {
   phase_time0_ = in.attribute_double("phase_time0");
   phase_step0_ = static_cast<long>(in.attribute_int("phase_step0"));
   motion_ready_ = in.attribute_int("motion_ready") != 0;
+  if (audit_ && in.has("energy_audit")) {
+    const auto e = in.read_doubles("energy_audit");
+    if (e.size() == 3) {
+      audit_dashpot_ = e[0];
+      audit_friction_ = e[1];
+      work_walls_ = e[2];
+    }
+  }
   if (in.has("membrane_extent")) {  // (absent in checkpoints written before the membrane extent)
     const auto e = in.read_doubles("membrane_extent");
     for (std::size_t d = 0; d < 3 && d < e.size(); ++d) membrane_extent_[d] = e[d];

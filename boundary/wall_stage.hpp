@@ -20,6 +20,11 @@
 //
 // Per wall the kernel reduces (deterministically: a parallel_reduce over a static range):
 //   force on the grains (3 components), the sum K of the normal contact stiffnesses, contacts.
+// Energy audit (WallStage<Law, true>, [run] energy_audit = true): three more sums after the
+// per-wall ones (stored elastic energy, dashpot and friction dissipation of this step, from
+// contact/energy_audit.hpp), and the work the moving walls do on the grains,
+// sum over steps of dt (F_k,old + F_k,new)/2 . u_k; columns energy_elastic_wall,
+// energy_dissipated_wall_dashpot, energy_dissipated_wall_friction, work_walls.
 #include <array>
 #include <memory>
 #include <string>
@@ -28,6 +33,7 @@
 #include "boundary/expression.hpp"
 #include "boundary/wall.hpp"
 #include "contact/contact_geometry.hpp"
+#include "contact/energy_audit.hpp"
 #include "core/simulation.hpp"
 #include "core/stage.hpp"
 #include "core/state_io.hpp"
@@ -49,7 +55,7 @@ class WallStageBase : public Stage {
  public:
   // Validates the walls (unique names of letters/digits/_, at most max_walls, motions) and
   // compiles their expressions; InputError naming the wall and key otherwise.
-  explicit WallStageBase(std::vector<WallSpec> walls);
+  explicit WallStageBase(std::vector<WallSpec> walls, bool energy_audit = false);
   ~WallStageBase() override;
 
   int wall_count() const { return static_cast<int>(walls_.size()); }
@@ -145,6 +151,9 @@ class WallStageBase : public Stage {
   void warn(const std::string& msg);
 
   std::vector<State> walls_;
+  // Energy audit (totals over ranks, replicated): stored now, dissipated and work so far.
+  bool audit_ = false;
+  double audit_elastic_ = 0, audit_dashpot_ = 0, audit_dashpot_now_ = 0, audit_friction_ = 0, work_walls_ = 0;
   ExpressionVariables vars_;
   std::array<real, 3> box_lo_{0, 0, 0}, box_hi_{0, 0, 0};
   std::array<real, 3> membrane_extent_{0, 0, 0};
@@ -161,7 +170,7 @@ class WallStageBase : public Stage {
 
 // -----------------------------------------------------------------------------------------------
 
-template <class Law>
+template <class Law, bool Audit = false>
 struct WallKernel {
   using Params = typename Law::PairParams;
   static constexpr int H = Law::history_size;
@@ -207,6 +216,16 @@ struct WallKernel {
       if constexpr (H > 0)
         for (int e = 0; e < H; ++e) h[e] = aux(i, wg.hist_col + e);
       const ContactForce cf = Law::compute(params(k, mat), g, dt, h.v);
+      if constexpr (Audit) {
+        History<H> h0;
+        if constexpr (H > 0)
+          for (int e = 0; e < H; ++e) h0[e] = aux(i, wg.hist_col + e);
+        const ContactEnergy ce = contact_energy<Law>(params(k, mat), g, dt, h0.v, h.v, cf);
+        double* a = sums + n_walls * wall_sum_count;
+        a[0] += ce.elastic;
+        a[1] += ce.dashpot;
+        a[2] += ce.friction;
+      }
       if constexpr (H > 0)
         for (int e = 0; e < H; ++e) aux(i, wg.hist_col + e) = h[e];
       fi += cf.force;
@@ -224,7 +243,7 @@ struct WallKernel {
   }
 };
 
-template <class Law>
+template <class Law, bool Audit = false>
 class WallStage final : public WallStageBase {
  public:
   using Params = typename Law::PairParams;
@@ -232,7 +251,7 @@ class WallStage final : public WallStageBase {
 
   // params(k, m): the law's parameters for wall k against grain material m.
   WallStage(std::vector<WallSpec> walls, ParamTable params)
-      : WallStageBase(std::move(walls)), params_(params) {}
+      : WallStageBase(std::move(walls), Audit), params_(params) {}
 
   std::string name() const override { return std::string("walls:") + Law::name; }
   std::size_t memory_bytes() const override { return params_.span() * sizeof(Params); }
@@ -242,8 +261,8 @@ class WallStage final : public WallStageBase {
 
   void compute_contacts(Simulation& sim, const WallGeom* geoms, std::vector<double>& sums) override {
     auto& p = sim.particles();
-    WallKernel<Law> kernel;
-    kernel.value_count = static_cast<unsigned>(wall_count() * wall_sum_count);
+    WallKernel<Law, Audit> kernel;
+    kernel.value_count = static_cast<unsigned>(wall_count() * wall_sum_count + (Audit ? 3 : 0));
     kernel.x = p.x;
     kernel.v = p.v;
     kernel.w = p.w;

@@ -3,6 +3,8 @@
 add_library(kdem_contact
   material_table.cpp
   damping_stage.cpp
+  energy_audit_stage.cpp
+  energy_audit_pairs.cpp
   contact_factory.cpp
   bond_settings.cpp
   bond_book.cpp

@@ -10,43 +10,26 @@
 #include "contact/law_dispatch.hpp"
 #include "contact/material_table.hpp"
 #include "contact/pair_stage.hpp"
+#include "contact/pair_stage_factory.hpp"
 #include "core/error.hpp"
 
 namespace kdem {
 
-namespace {
-
-template <class Law>
-std::unique_ptr<Stage> make_for(const ContactSettings& contact, const MaterialList& materials,
-                                const BondSettings* bond) {
-  if (bond) {
-    validate_bond(*bond);
-    BondParams bp;
-    bp.kn = bond->normal_stiffness;
-    bp.ks = bond->shear_stiffness;
-    bp.sigma_c = bond->tensile_strength;
-    bp.tau_c = bond->shear_strength;
-    bp.sigma_comp = bond->compressive_strength;
-    bp.lambda = bond->radius_multiplier;
-    return std::make_unique<PairStage<Law, true>>(make_pair_table<Law>(contact, materials), bp, bond_reach(*bond));
-  }
-  return std::make_unique<PairStage<Law>>(make_pair_table<Law>(contact, materials));
-}
-
-}  // namespace
+// The audited kernels are compiled in energy_audit_pairs.cpp (in parallel with this file).
+extern template std::unique_ptr<Stage> make_pair_stage_of<true>(const ContactSettings&, const MaterialList&,
+                                                                const BondSettings*);
 
 // The closed list of compiled pair kernels (contact/law_dispatch.hpp: the same selection as
 // every other per-law factory).
 std::unique_ptr<Stage> make_pair_stage(const ContactSettings& contact, const MaterialList& materials,
-                                       const BondSettings* bond) {
-  return dispatch_law(contact, materials, [&](auto tag) {
-    using Law = typename decltype(tag)::type;
-    return make_for<Law>(contact, materials, bond);
-  });
+                                       const BondSettings* bond, bool energy_audit) {
+  // The audited instantiation only when asked for: the audit costs nothing otherwise.
+  if (energy_audit) return make_pair_stage_of<true>(contact, materials, bond);
+  return make_pair_stage_of<false>(contact, materials, bond);
 }
 
-std::unique_ptr<Stage> make_damping_stage(const DampingSettings& damping) {
-  auto stage = std::make_unique<DampingStage>(damping);  // validates
+std::unique_ptr<Stage> make_damping_stage(const DampingSettings& damping, bool energy_audit) {
+  auto stage = std::make_unique<DampingStage>(damping, energy_audit);  // validates
   if (stage->viscous() == 0 && stage->viscous_rotational() == 0 && stage->local() == 0)
     return nullptr;
   return stage;
@@ -57,6 +40,11 @@ std::unique_ptr<Stage> make_damping_stage(const DampingSettings& damping) {
 // R* = R_min / 2 (two smallest grains), a deliberately large overlap (DEM runs aim for < 1 %).
 constexpr real hertz_reference_overlap = 0.05;
 
+// Spring laws: velocity Verlet is stable for a contact of stiffness k between masses m_i, m_j
+// while dt < 2 / omega, omega = sqrt(k / m*), m* = m_i m_j / (m_i + m_j). The stiffest case is two
+// of the lightest grains, m* = m_min / 2 (a grain on a wall has m* = m_i, a limit sqrt(2) longer).
+// (Until this change the limit used m_min itself, sqrt(2) above the two-grain limit.)
+
 TimeStepEstimate critical_time_step(const ContactSettings& contact, const MaterialList& materials,
                                     real radius_min, real mass_min) {
   validate_contact(contact, materials);
@@ -66,14 +54,14 @@ TimeStepEstimate critical_time_step(const ContactSettings& contact, const Materi
   switch (contact.law) {
     case ContactLawKind::hooke:
     case ContactLawKind::hooke_no_history:
-      est.critical_dt = 2 * std::sqrt(mass_min / contact.kn);
-      est.basis = "spring: 2 sqrt(m_min / k_n)";
+      est.critical_dt = 2 * std::sqrt(0.5 * mass_min / contact.kn);
+      est.basis = "spring: 2 sqrt(m* / k_n), m* = m_min / 2";
       break;
     case ContactLawKind::hertz: {
       const real delta = hertz_reference_overlap * radius_min;
       const real k = 1.5 * contact.kn * std::sqrt(delta * 0.5 * radius_min);
-      est.critical_dt = 2 * std::sqrt(mass_min / k);
-      est.basis = "spring: 2 sqrt(m_min / k_ref), k_ref = 1.5 k_n sqrt(delta R*) at "
+      est.critical_dt = 2 * std::sqrt(0.5 * mass_min / k);
+      est.basis = "spring: 2 sqrt(m* / k_ref), m* = m_min / 2, k_ref = 1.5 k_n sqrt(delta R*) at "
                   "delta = 0.05 R_min, R* = R_min / 2";
       break;
     }

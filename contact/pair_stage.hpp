@@ -14,12 +14,18 @@
 // the parallel bonds (contact/parallel_bond.hpp, contact/bond_book.hpp). A bonded pair is
 // evaluated even when the grains do not touch; the bond force and moments add to the contact
 // law's. With Bonded = false the bond branch is compiled out and no bond state exists.
+//
+// Energy audit (PairStage<Law, Bonded, true>, only with [run] energy_audit = true): the kernel
+// also sums each contact's stored and dissipated energy (contact/energy_audit.hpp) into a small
+// device view, and the stage adds the energy_* thermo columns. With Audit = false none of it is
+// compiled and no audit view exists.
 #include <memory>
 #include <string>
 #include <type_traits>
 
 #include "contact/bond_book.hpp"
 #include "contact/contact_geometry.hpp"
+#include "contact/energy_audit.hpp"
 #include "contact/contact_moment.hpp"
 #include "core/pair_state.hpp"
 #include "core/simulation.hpp"
@@ -34,7 +40,7 @@ struct ContactStats {
   real max_overlap_ratio = 0;  // overlap / smaller radius
 };
 
-template <class Law, bool Bonded = false>
+template <class Law, bool Bonded = false, bool Audit = false>
 class PairStage final : public Stage,
                         public ContactMomentSource,
                         public std::conditional_t<Bonded, BondBook, NoBonds> {
@@ -43,6 +49,7 @@ class PairStage final : public Stage,
   using ParamTable = Kokkos::View<Params**, MemSpace>;
   static constexpr int H = Law::history_size;
   static constexpr bool bonded = Bonded;
+  static constexpr bool audited = Audit;
 
   explicit PairStage(ParamTable params) : params_(params), history_(H) {
     static_assert(!Bonded, "a bonded pair stage needs its BondParams and reach");
@@ -83,9 +90,16 @@ class PairStage final : public Stage,
 
   void save_state(StateWriter& w) const override {
     if constexpr (Bonded) this->bond_save_state(w);
+    if constexpr (Audit) {  // collective (every rank writes the checkpoint): the totals
+      std::vector<double> e = audit_host();
+      Comm::world().sum_in_place(e);
+      w.write("energy_audit", e);
+    }
   }
   void load_state(StateReader& r) override {
     if constexpr (Bonded) this->bond_load_state(r);
+    if constexpr (Audit)
+      if (r.has("energy_audit")) audit_load(r.read_doubles("energy_audit"));
   }
 
   std::size_t memory_bytes() const override {
@@ -105,6 +119,12 @@ class PairStage final : public Stage,
     std::vector<std::string> cols = {"contacts", "coordination_number", "max_overlap", "max_overlap_ratio"};
     if constexpr (Bonded)
       for (auto& c : BondBook::bond_thermo_columns()) cols.push_back(c);
+    if constexpr (Audit) {
+      for (const char* c : {"energy_elastic_contact", "energy_dissipated_dashpot", "energy_dissipated_friction"})
+        cols.push_back(c);
+      if constexpr (Bonded)
+        for (const char* c : {"energy_elastic_bond", "energy_dissipated_bond_break"}) cols.push_back(c);
+    }
     return cols;
   }
   void thermo_values(Simulation& sim, ThermoValues& row) override {
@@ -115,6 +135,17 @@ class PairStage final : public Stage,
     row.emplace_back("max_overlap", s.max_overlap);
     row.emplace_back("max_overlap_ratio", s.max_overlap_ratio);
     if constexpr (Bonded) this->bond_thermo_values(sim, row);
+    if constexpr (Audit) {
+      std::vector<double> e = audit_host();
+      sim.comm().sum_in_place(e);
+      row.emplace_back("energy_elastic_contact", e[audit_elastic]);
+      row.emplace_back("energy_dissipated_dashpot", reported_dissipation(e[audit_dashpot], e[audit_dashpot_now]));
+      row.emplace_back("energy_dissipated_friction", e[audit_friction]);
+      if constexpr (Bonded) {
+        row.emplace_back("energy_elastic_bond", e[audit_bond_elastic]);
+        row.emplace_back("energy_dissipated_bond_break", e[audit_bond_break]);
+      }
+    }
   }
 
   ContactStats stats(const Simulation& sim) const;
@@ -132,10 +163,27 @@ class PairStage final : public Stage,
   VecView buffer_torque_{"kdem::pair::buffer_torque", 0};
   Kokkos::View<int, MemSpace> coincident_{"kdem::pair::coincident"};
   long coincident_total_ = 0;
+  // Energy audit sums (AuditSlot), this rank's share; empty unless Audit.
+  Kokkos::View<double*, MemSpace> audit_{"kdem::pair::energy_audit", Audit ? audit_slot_count : 0};
+  std::vector<double> audit_host() const {
+    std::vector<double> e(audit_slot_count, 0.0);
+    auto h = Kokkos::create_mirror_view_and_copy(HostSpace(), audit_);
+    for (int k = 0; k < static_cast<int>(h.extent(0)); ++k) e[k] = h(k);
+    return e;
+  }
+  void audit_load(const std::vector<double>& e) {
+    // Checkpoints are replicated stage state: rank 0 keeps the totals, the others start at 0.
+    auto h = Kokkos::create_mirror_view(audit_);
+    for (int k = 0; k < static_cast<int>(h.extent(0)); ++k) h(k) = 0;
+    if (Comm::world().rank() == 0)
+      for (int k = audit_stored_slots; k < static_cast<int>(h.extent(0)) && k < static_cast<int>(e.size()); ++k)
+        h(k) = e[k];
+    Kokkos::deep_copy(audit_, h);
+  }
 };
 
 // The kernel body for one row; a functor (not a lambda capturing `this`) holding views only.
-template <class Law, bool Bonded = false>
+template <class Law, bool Bonded = false, bool Audit = false>
 struct PairKernel {
   using Params = typename Law::PairParams;
   static constexpr int H = Law::history_size;
@@ -150,6 +198,7 @@ struct PairKernel {
   int n_local;
   real dt;
   std::conditional_t<Bonded, BondKernelData, NoBondKernelData> bond;
+  Kokkos::View<double*, MemSpace> audit;  // AuditSlot sums (Audit only)
 
   KOKKOS_INLINE_FUNCTION void operator()(const int i) const {
     const Vec3 xi = load(x, i), vi = load(v, i), wi = load(w, i);
@@ -157,6 +206,7 @@ struct PairKernel {
     const int mat_i = material(i);
     const tag_t ti = tag(i);
     Vec3 fi, ti_acc;
+    PairAuditSums<Audit> es;
     for (int k = offsets(i); k < offsets(i + 1); ++k) {
       const int j = neighbors(k);
       const real rj = radius(j);
@@ -205,6 +255,12 @@ struct PairKernel {
           for (int e = 0; e < H; ++e) h[e] = hist(k, e);
         const Params& pp = params(mat_i, material(j));
         const ContactForce cf = Law::compute(pp, g, dt, h.v);
+        if constexpr (Audit) {  // a pair with a ghost is computed by both owners: half each
+          History<H> h0;
+          if constexpr (H > 0)
+            for (int e = 0; e < H; ++e) h0[e] = hist(k, e);
+          es.contact(j < n_local ? real(1) : real(0.5), contact_energy<Law>(pp, g, dt, h0.v, h.v, cf));
+        }
         if constexpr (H > 0)
           for (int e = 0; e < H; ++e) hist(k, e) = h[e];
         const Vec3 nxft = cross(g.n, cf.tangential);
@@ -216,6 +272,8 @@ struct PairKernel {
         if (bonded) {
           real st[ParallelBond::state_size];
           for (int e = 0; e < ParallelBond::state_size; ++e) st[e] = bond.state(k, e);
+          [[maybe_unused]] real bond_e0 = 0;
+          if constexpr (Audit) bond_e0 = bond_energy(bond.params, r, ra, rb, st);
           const BondResult br = ParallelBond::compute(bond.params, g.n, r, ra, rb, va, vb, wa, wb, dt, st);
           for (int e = 0; e < ParallelBond::state_size; ++e) bond.state(k, e) = st[e];
           if (br.mode != bond_intact) {
@@ -234,7 +292,10 @@ struct PairKernel {
                 bond.events(slot) = ev;
               }
             }
+            if constexpr (Audit) es.add(audit_bond_break, (j < n_local ? real(1) : real(0.5)) * bond_e0);
           } else {
+            if constexpr (Audit)
+              es.add(audit_bond_elastic, (j < n_local ? real(1) : real(0.5)) * bond_energy(bond.params, r, ra, rb, st));
             force_a += br.force;
             tau_a += br.torque_a;
             tau_b += br.torque_b;
@@ -255,17 +316,23 @@ struct PairKernel {
     }
     add_to(f, i, fi);
     add_to(torque, i, ti_acc);
+    if constexpr (Audit) es.flush(audit);
   }
 };
 
-template <class Law, bool Bonded>
-void PairStage<Law, Bonded>::apply(Simulation& sim) {
+template <class Law, bool Bonded, bool Audit>
+void PairStage<Law, Bonded, Audit>::apply(Simulation& sim) {
   auto& p = sim.particles();
   const auto& list = sim.neighbors();
-  PairKernel<Law, Bonded> kernel{p.x, p.v, p.w, p.f, p.torque, buffer_force_, buffer_torque_, p.radius, p.mass,
+  PairKernel<Law, Bonded, Audit> kernel{p.x, p.v, p.w, p.f, p.torque, buffer_force_, buffer_torque_, p.radius, p.mass,
                                  p.material, p.tag, list.offsets, list.neighbors, history_.values, params_,
-                                 coincident_, p.n_local, sim.increment_dt(), {}};
+                                 coincident_, p.n_local, sim.increment_dt(), {}, {}};
   if constexpr (Bonded) kernel.bond = this->kernel_data(sim);
+  if constexpr (Audit) {
+    // The stored energies are those of this evaluation; the dissipated ones accumulate.
+    Kokkos::deep_copy(Kokkos::subview(audit_, std::make_pair(0, audit_stored_slots)), 0.0);
+    kernel.audit = audit_;
+  }
   const std::string label = std::string("kdem::contact::pair_") + Law::name + (Bonded ? "_bonded" : "");
   Kokkos::parallel_for(label, Kokkos::RangePolicy<ExecSpace>(0, p.n_local), kernel);
 
@@ -284,8 +351,8 @@ void PairStage<Law, Bonded>::apply(Simulation& sim) {
       });
 }
 
-template <class Law, bool Bonded>
-ContactStats PairStage<Law, Bonded>::stats(const Simulation& sim) const {
+template <class Law, bool Bonded, bool Audit>
+ContactStats PairStage<Law, Bonded, Audit>::stats(const Simulation& sim) const {
   const auto& p = sim.particles();
   const auto& list = sim.neighbors();
   const auto x = p.x;

@@ -31,6 +31,9 @@ struct RunSettings {
   // overlap_check_every steps (one reduction over the neighbour list). 0 = off.
   real overlap_limit = 0.5;
   int overlap_check_every = 10;
+  // Energy audit ([run] energy_audit): the factories build the audited stage instantiations
+  // (energy_* and work_* thermo columns, docs/output.md); off, no audit code runs.
+  bool energy_audit = false;
   std::uint64_t seed = 42;
 };
 

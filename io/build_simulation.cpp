@@ -9,6 +9,7 @@
 #include "boundary/wall_factory.hpp"
 #include "core/error.hpp"
 #include "contact/bond_stage.hpp"
+#include "contact/energy_audit_stage.hpp"
 #include "core/math.hpp"
 #include "io/bond_events.hpp"
 #include "io/number_format.hpp"
@@ -26,7 +27,9 @@ std::string location_of(const Scene& s, const std::string& key) {
 // Errors from the contact layer name the key but not the file: add it.
 [[noreturn]] void rethrow_with_file(const Scene& s, const InputError& e, const char* key = "contact.law") {
   const std::string at = location_of(s, key);
-  throw InputError(at + ": " + e.what());
+  const std::string what = e.what();
+  if (what.rfind(at + ":", 0) == 0) throw InputError(what);  // already names the file (and its line)
+  throw InputError(at + ": " + what);
 }
 
 }  // namespace
@@ -87,6 +90,18 @@ BuildReport time_step_report(const Scene& scene) {
   if (!(rep.dt > 0) || !std::isfinite(rep.dt))
     throw InputError(location_of(scene, "run.dt") + ": run.dt: the time step is not a positive number (" +
                      format_double(rep.dt) + ")");
+  // A [[phase]] dt is held to the same limit (the laws and grains do not change between phases).
+  for (const PhaseSpec& ph : scene.phases) {
+    if (!ph.dt || !(*ph.dt > rep.critical.critical_dt)) continue;
+    if (!scene.force_dt)
+      throw InputError(ph.where + ".dt: " + format_double(*ph.dt) + " s (phase \"" + ph.name +
+                       "\") is above the critical time step " + format_double(rep.critical.critical_dt) + " s (" +
+                       rep.critical.basis + "); use a smaller dt, or force it with run.force_dt = true");
+    rep.dt_above_critical = true;
+    rep.notes.push_back("phase \"" + ph.name + "\" dt " + format_double(*ph.dt) +
+                        " s is above the critical time step " + format_double(rep.critical.critical_dt) +
+                        " s (forced by run.force_dt)");
+  }
   return rep;
 }
 
@@ -121,7 +136,8 @@ std::unique_ptr<Simulation> build_simulation(const Scene& scene, BuildReport* re
   }
 
   try {
-    sim->add_stage(make_pair_stage(scene.contact, scene.materials, scene.bond ? &*scene.bond : nullptr));
+    sim->add_stage(make_pair_stage(scene.contact, scene.materials, scene.bond ? &*scene.bond : nullptr,
+                                   scene.run.energy_audit));
   } catch (const InputError& e) {
     rethrow_with_file(scene, e);
   }
@@ -142,7 +158,7 @@ std::unique_ptr<Simulation> build_simulation(const Scene& scene, BuildReport* re
   if (!scene.walls.empty()) {
     // Walls after the pair stage and before damping (local damping reads the force sum).
     try {
-      sim->add_stage(make_wall_stage(scene.contact, scene.materials, scene.walls));
+      sim->add_stage(make_wall_stage(scene.contact, scene.materials, scene.walls, scene.run.energy_audit));
     } catch (const InputError& e) {
       rethrow_with_file(scene, e, "wall");
     }
@@ -153,11 +169,13 @@ std::unique_ptr<Simulation> build_simulation(const Scene& scene, BuildReport* re
   if (!scene.walls.empty() || scene.membrane) sim->add_stage(make_sample_stress_stage());
   if (scene.damping) {
     try {
-      if (auto d = make_damping_stage(*scene.damping)) sim->add_stage(std::move(d));
+      if (auto d = make_damping_stage(*scene.damping, scene.run.energy_audit)) sim->add_stage(std::move(d));
     } catch (const InputError& e) {
       rethrow_with_file(scene, e, "damping");
     }
   }
+  // Energy audit: last, so that its thermo columns sum those of every stage before it.
+  if (scene.run.energy_audit) sim->add_stage(std::make_unique<EnergyAuditStage>());
   if (report) *report = rep;
   return sim;
 }

@@ -358,7 +358,7 @@ void Reader::read(const toml::table& root, Scene& s) {
 
 void Reader::read_run(const Section& sec, Scene& s) {
   check_keys(sec, {"dt", "steps", "thermo_every", "seed", "skin", "dt_safety", "force_dt", "overlap_limit",
-                   "overlap_check_every"});
+                   "overlap_check_every", "energy_audit"});
   RunSettings& r = s.run;
   const std::string p = sec.path;
   if (const toml::node* n = get(sec, "dt")) {
@@ -411,6 +411,7 @@ void Reader::read_run(const Section& sec, Scene& s) {
     if (v < 0) fail(n, p + ".overlap_check_every", "expected an integer >= 0 (0 = thermo rows only), got " + describe(*n));
     r.overlap_check_every = static_cast<int>(std::min<long long>(v, 2000000000LL));
   }
+  if (const toml::node* n = get(sec, "energy_audit")) r.energy_audit = boolean(*n, p + ".energy_audit");
 }
 
 void Reader::read_domain(const Section& sec, Scene& s) {

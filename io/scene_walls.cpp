@@ -124,9 +124,18 @@ class WallReader {
       m = WallMotion();
       m.mode = WallMode::servo;
       ServoSpec& s = m.servo;
-      if (const toml::node* n = st->get("force")) s.force = expression(*n, key + ".force");
-      if (const toml::node* n = st->get("stress")) s.stress = expression(*n, key + ".stress");
-      if (const toml::node* n = st->get("area")) s.area = expression(*n, key + ".area");
+      if (const toml::node* n = st->get("force")) {
+        s.force = expression(*n, key + ".force");
+        s.force_at = where(n) + ": " + key + ".force";
+      }
+      if (const toml::node* n = st->get("stress")) {
+        s.stress = expression(*n, key + ".stress");
+        s.stress_at = where(n) + ": " + key + ".stress";
+      }
+      if (const toml::node* n = st->get("area")) {
+        s.area = expression(*n, key + ".area");
+        s.area_at = where(n) + ": " + key + ".area";
+      }
       if (s.force.empty() == s.stress.empty()) fail(sv, key, "give exactly one of force (N) and stress (Pa)");
       if (!s.area.empty() && s.stress.empty()) fail(st->get("area"), key + ".area", "only with stress");
       if (const toml::node* n = st->get("gain")) {

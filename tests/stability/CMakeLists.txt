@@ -56,3 +56,5 @@ endforeach()
 
 # Binning at extreme size ratios and grains on bin boundaries (brute-force oracle).
 kdem_add_test(test_binning_extremes SOURCES test_binning_extremes.cpp LABELS stability)
+kdem_add_test(test_energy_audit SOURCES test_energy_audit.cpp LABELS stability)
+kdem_add_test(test_extreme_cases SOURCES test_extreme_cases.cpp LABELS stability)

@@ -398,7 +398,8 @@ TEST_CASE("critical time step: spring and Rayleigh figures", "[contact][unit][ti
   c.law = ContactLawKind::hooke;
   c.kn = 1e5;
   const auto e1 = critical_time_step(c, mats, 0.001, 1e-5);
-  CHECK(e1.critical_dt == Approx(2 * std::sqrt(1e-5 / 1e5)));
+  // Two of the lightest grains: reduced mass m* = m_min / 2 (docs/verification.md).
+  CHECK(e1.critical_dt == Approx(2 * std::sqrt(0.5e-5 / 1e5)));
   CHECK(e1.basis.find("spring") != std::string::npos);
 
   c.law = ContactLawKind::hertz_mindlin;
@@ -413,7 +414,7 @@ TEST_CASE("critical time step: spring and Rayleigh figures", "[contact][unit][ti
   c.law = ContactLawKind::hertz;
   const auto e3 = critical_time_step(c, mats, 0.01, 1e-3);
   const real k = 1.5 * 1e5 * std::sqrt(0.05 * 0.01 * 0.005);
-  CHECK(e3.critical_dt == Approx(2 * std::sqrt(1e-3 / k)));
+  CHECK(e3.critical_dt == Approx(2 * std::sqrt(0.5e-3 / k)));
 }
 
 TEST_CASE("hertz-mindlin-damped: restitution dashpots (LIGGGHTS hertz form)",

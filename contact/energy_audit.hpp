@@ -1,0 +1,213 @@
+#pragma once
+// Energy audit ([run] energy_audit = true; docs/output.md "Energy audit"): the energy stored in
+// and dissipated by one contact (or bond) evaluation, computed from the law's own parts.
+//
+// Only the audited instantiations of the pair and wall kernels call these functions
+// (PairStage<Law, Bonded, true>, WallStage<Law, true>, chosen by the factories); with the audit
+// off they are not compiled into any kernel.
+//
+// For one evaluation of a contact law in a step of length dt (the geometry g seen by the law,
+// the history before and after the law's update, the law's result):
+//   elastic   the energy stored after the update: the normal potential U(delta) with
+//             dU/d delta = the elastic normal force, plus the tangential spring:
+//               Hooke/Hertz shear displacement s:  scale k_t |s|^2 / 2
+//               Mindlin shear force F_s:           |F_s|^2 / (2 k_s),  k_s = 8 G* a
+//   dashpot   work of the dashpots on the relative motion in this step (>= 0):
+//               normal  -F_d v_n dt;  tangential  (dashpot coefficient) |v_t|^2 dt
+//   friction  energy taken by Coulomb slip in this step (>= 0): the spring energy of the trial
+//             (elastic-predictor) state less that of the state the limit left.
+// Exact energy conservation of the tangential spring needs a constant stiffness: Hooke laws are
+// exact up to the time discretisation; for Hertzian laws (stiffness ~ sqrt(delta)) the spring
+// energy is the usual estimate, and the balance closes only approximately while a contact is
+// sheared and loaded at once.
+#include <type_traits>
+
+#include "contact/contact_law.hpp"
+#include "contact/parallel_bond.hpp"
+
+namespace kdem {
+
+struct ContactEnergy {
+  real elastic = 0;
+  real dashpot = 0;
+  real friction = 0;
+};
+
+// Slots of the audit sums (pair stage view).
+enum AuditSlot : int {
+  audit_elastic = 0,   // stored now (reset at each force evaluation)
+  audit_bond_elastic,  // stored now in intact bonds (reset at each force evaluation)
+  audit_dashpot_now,   // dashpot dissipation of this evaluation's step (reset at each evaluation)
+  audit_dashpot,       // cumulative
+  audit_friction,      // cumulative
+  audit_bond_break,    // cumulative: energy of bonds when they broke
+  audit_slot_count
+};
+constexpr int audit_stored_slots = 3;  // the first slots are reset at each evaluation
+
+// Velocity Verlet applies a step's forces half in this step's closing kick and half in the
+// next step's opening kick, so at a thermo row the kinetic energy has felt only half of the
+// latest force evaluation. A dissipation summed as dt F(t_n+1) . v over whole steps is therefore
+// reported less half of its latest increment: the figure the kinetic energy is consistent with.
+KOKKOS_INLINE_FUNCTION double reported_dissipation(double cumulative, double latest) {
+  return cumulative - 0.5 * latest;
+}
+
+template <class Part>
+struct NormalPotential {
+  static_assert(!std::is_same<Part, Part>::value,
+                "energy audit: add a NormalPotential specialisation for this normal part (contact/energy_audit.hpp)");
+};
+template <>
+struct NormalPotential<HookeNormal> {
+  template <class P>
+  KOKKOS_INLINE_FUNCTION static real of(const P& p, const ContactGeometry& g) {
+    return real(0.5) * p.kn * g.delta * g.delta;
+  }
+};
+template <>
+struct NormalPotential<HertzNormal> {  // F = k_n sqrt(R*) delta^(3/2)
+  template <class P>
+  KOKKOS_INLINE_FUNCTION static real of(const P& p, const ContactGeometry& g) {
+    const real d = math::max(g.delta, real(0));
+    return real(0.4) * p.kn * math::sqrt(g.R_star * d) * d * d;
+  }
+};
+template <>
+struct NormalPotential<HertzMaterialNormal> {  // F = (4/3) E* sqrt(R*) delta^(3/2)
+  template <class P>
+  KOKKOS_INLINE_FUNCTION static real of(const P& p, const ContactGeometry& g) {
+    const real d = math::max(g.delta, real(0));
+    return real(8) / real(15) * p.E_star * math::sqrt(g.R_star * d) * d * d;
+  }
+};
+
+template <class Part>
+struct TangentialEnergy {
+  static_assert(!std::is_same<Part, Part>::value,
+                "energy audit: add a TangentialEnergy specialisation for this tangential part (contact/energy_audit.hpp)");
+};
+template <>
+struct TangentialEnergy<NoTangential> {
+  template <class P>
+  KOKKOS_INLINE_FUNCTION static void add(const P&, const ContactGeometry&, const NormalState&, real, const real*,
+                                         const real*, const Vec3&, ContactEnergy&) {}
+};
+template <>
+struct TangentialEnergy<ViscousTangential> {  // all dissipative: dashpot, or slip when limited
+  template <class P>
+  KOKKOS_INLINE_FUNCTION static void add(const P& p, const ContactGeometry& g, const NormalState& st, real dt,
+                                         const real*, const real*, const Vec3& ft, ContactEnergy& e) {
+    const real vt = norm(g.v_t);
+    const real w = -dot(ft, g.v_t) * dt;
+    const real unlimited = st.scale * g.m_star * p.gamma_t * vt;
+    if (norm(ft) < unlimited * (real(1) - real(1e-12)))
+      e.friction += w;
+    else
+      e.dashpot += w;
+  }
+};
+template <>
+struct TangentialEnergy<LinearHistoryTangential> {
+  template <class P>
+  KOKKOS_INLINE_FUNCTION static void add(const P& p, const ContactGeometry& g, const NormalState& st, real dt,
+                                         const real* before, const real* after, const Vec3&, ContactEnergy& e) {
+    const Vec3 trial = rotate_onto_plane(Vec3{before[0], before[1], before[2]}, g.n) + dt * g.v_t;
+    const Vec3 s{after[0], after[1], after[2]};
+    const real k = real(0.5) * st.scale * p.kt;
+    e.elastic += k * norm2(s);
+    e.friction += k * (norm2(trial) - norm2(s));
+    e.dashpot += st.scale * g.m_star * p.gamma_t * norm2(g.v_t) * dt;
+  }
+};
+template <>
+struct TangentialEnergy<MindlinTangential> {
+  template <class P>
+  KOKKOS_INLINE_FUNCTION static void add(const P& p, const ContactGeometry& g, const NormalState& st, real dt,
+                                         const real* before, const real* after, const Vec3&, ContactEnergy& e) {
+    const real ks = real(8) * p.G_star * st.scale;
+    if (!(ks > real(0))) return;
+    const Vec3 trial = rotate_onto_plane(Vec3{before[0], before[1], before[2]}, g.n) - (ks * dt) * g.v_t;
+    const Vec3 fs{after[0], after[1], after[2]};
+    e.elastic += norm2(fs) / (real(2) * ks);
+    e.friction += (norm2(trial) - norm2(fs)) / (real(2) * ks);
+  }
+};
+template <>
+struct TangentialEnergy<MindlinDampedTangential> {
+  template <class P>
+  KOKKOS_INLINE_FUNCTION static void add(const P& p, const ContactGeometry& g, const NormalState& st, real dt,
+                                         const real* before, const real* after, const Vec3&, ContactEnergy& e) {
+    const real ks = real(8) * p.G_star * st.scale;
+    if (!(ks > real(0))) return;
+    const Vec3 trial = rotate_onto_plane(Vec3{before[0], before[1], before[2]}, g.n) - (ks * dt) * g.v_t;
+    const Vec3 fs{after[0], after[1], after[2]};
+    e.elastic += norm2(fs) / (real(2) * ks);
+    e.friction += (norm2(trial) - norm2(fs)) / (real(2) * ks);
+    const real gamma_t = real(2) * sqrt_five_sixths * p.beta_t * math::sqrt(ks * g.m_star);
+    e.dashpot += gamma_t * norm2(g.v_t) * dt;
+  }
+};
+
+// One evaluation of Law (ContactLaw<Normal, Damping, Tangential>) on geometry g: hist_before and
+// hist_after are the law's history before and after its update, cf its result.
+template <class Law>
+KOKKOS_INLINE_FUNCTION ContactEnergy contact_energy(const typename Law::PairParams& p, const ContactGeometry& g,
+                                                    real dt, const real* hist_before, const real* hist_after,
+                                                    const ContactForce& cf) {
+  using N = typename Law::normal_part;
+  using D = typename Law::damping_part;
+  using T = typename Law::tangential_part;
+  ContactEnergy e;
+  const NormalState st = N::evaluate(p, g);
+  e.elastic = NormalPotential<N>::of(p, g);
+  if constexpr (Law::has_damping) e.dashpot = -D::normal(p, g, st) * g.v_n * dt;
+  constexpr int off = N::history_size + D::history_size;
+  TangentialEnergy<T>::add(p, g, st, dt, hist_before + off, hist_after + off, cf.tangential, e);
+  return e;
+}
+
+// Elastic energy of an intact parallel bond in state s at centre distance r:
+//   k_n A (r0 - r)^2 / 2 + |F_s|^2 / (2 k_s A) + M_n^2 / (2 k_s J) + |M_s|^2 / (2 k_n I).
+KOKKOS_INLINE_FUNCTION real bond_energy(const BondParams& p, real r, real Ra, real Rb, const real* s) {
+  using PB = ParallelBond;
+  if (s[PB::intact] == real(0)) return 0;
+  const real rb = p.lambda * math::min(Ra, Rb);
+  const real A = math::pi * rb * rb;
+  const real I = real(0.25) * A * rb * rb;
+  const real J = real(2) * I;
+  const real dn = s[PB::r0] - r;
+  real e = real(0.5) * p.kn * A * dn * dn;
+  const real fs2 = s[PB::fs] * s[PB::fs] + s[PB::fs + 1] * s[PB::fs + 1] + s[PB::fs + 2] * s[PB::fs + 2];
+  const real ms2 = s[PB::ms] * s[PB::ms] + s[PB::ms + 1] * s[PB::ms + 1] + s[PB::ms + 2] * s[PB::ms + 2];
+  if (p.ks > real(0)) e += fs2 / (real(2) * p.ks * A) + s[PB::mn] * s[PB::mn] / (real(2) * p.ks * J);
+  if (p.kn > real(0)) e += ms2 / (real(2) * p.kn * I);
+  return e;
+}
+
+// Per-work-item audit sums of a kernel; PairAuditSums<false> is empty and its calls vanish.
+template <bool On>
+struct PairAuditSums {
+  KOKKOS_INLINE_FUNCTION void contact(real, const ContactEnergy&) {}
+  KOKKOS_INLINE_FUNCTION void add(int, real) {}
+  template <class V>
+  KOKKOS_INLINE_FUNCTION void flush(const V&) const {}
+};
+template <>
+struct PairAuditSums<true> {
+  double e[audit_slot_count] = {0, 0, 0, 0, 0, 0};
+  KOKKOS_INLINE_FUNCTION void contact(real weight, const ContactEnergy& c) {
+    e[audit_elastic] += weight * c.elastic;
+    e[audit_dashpot] += weight * c.dashpot;
+    e[audit_dashpot_now] += weight * c.dashpot;
+    e[audit_friction] += weight * c.friction;
+  }
+  KOKKOS_INLINE_FUNCTION void add(int slot, real value) { e[slot] += value; }
+  template <class V>
+  KOKKOS_INLINE_FUNCTION void flush(const V& sums) const {
+    for (int k = 0; k < audit_slot_count; ++k)
+      if (e[k] != 0) Kokkos::atomic_add(&sums(k), e[k]);
+  }
+};
+
+}  // namespace kdem
