@@ -3,6 +3,8 @@
 # See tests/CMakeLists.txt for all options.
 kdem_add_test(test_ranks_agree SOURCES test_ranks_agree.cpp MPI_RANKS 1 2 4 TIMEOUT 600)
 kdem_add_test(test_bond_ranks SOURCES test_bond_ranks.cpp MPI_RANKS 1 2 4 LABELS bond TIMEOUT 600)
+# Grains exactly on sub-domain faces and the periodic seam (stability engineer).
+kdem_add_test(test_subdomain_boundaries SOURCES test_subdomain_boundaries.cpp MPI_RANKS 1 2 4 LABELS stability TIMEOUT 300)
 # The membrane on 1, 2, 4 ranks (test_membrane_ranks.cpp, membrane engineer) is not registered yet: on 2 and 4
 # ranks the run departs from the one-rank run after ~30 steps (kinetic energy 2e-4 relative; 32 boundary cells
 # uncertified: their Laguerre cells need points beyond the ghost layer). Register it once the membrane widens
