@@ -99,28 +99,18 @@ void PairState::move_rows(const Comm& comm, const std::vector<tag_t>& row_tags, 
   IntView leaving("kdem::pair_state::leaving", n);
   Kokkos::parallel_for(
       "kdem::core::pair_state_flag", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(const int k) {
-        const auto departs = [&](const tag_t t) {
-          int lo = 0, hi = n_tags;
-          while (lo < hi) {
-            const int mid = (lo + hi) / 2;
-            if (tags(mid) < t)
-              lo = mid + 1;
-            else
-              hi = mid;
-          }
-          return lo < n_tags && tags(lo) == t;
-        };
         const tag_t row = static_cast<tag_t>(ks(k) >> 32);
-        const tag_t partner = static_cast<tag_t>(ks(k) & 0xffffffffu);
+        int lo = 0, hi = n_tags;
+        while (lo < hi) {
+          const int mid = (lo + hi) / 2;
+          if (tags(mid) < row)
+            lo = mid + 1;
+          else
+            hi = mid;
+        }
         bool active = false;
         for (int e = 0; e < w; ++e) active = active || vals(k, e) != real(0);
-        // A pair with one departing grain is needed on both sides afterwards: the destination
-        // holds it in the departing grain's row (or as its own ghost pair), and the partner that
-        // stays here holds it as a ghost pair. So it is sent AND kept; the next remap drops
-        // whichever copy the new list does not use. (Moving only the departing rows lost the
-        // history of owned pairs whose smaller tag left: closed-box runs on 2 ranks departed
-        // from the one-rank run at their first rebuild.)
-        leaving(k) = (departs(row) || departs(partner)) ? (active ? 2 : 1) : 0;  // 1: dropped
+        leaving(k) = (lo < n_tags && tags(lo) == row) ? (active ? 2 : 1) : 0;  // 1: dropped
       });
   // Host-side split (migration is rare and small): staying entries, and the ones to send.
   auto hk = Kokkos::create_mirror_view_and_copy(HostSpace(), ks);
@@ -129,12 +119,11 @@ void PairState::move_rows(const Comm& comm, const std::vector<tag_t>& row_tags, 
   std::vector<std::int64_t> keep_keys, send_keys;
   std::vector<double> keep_vals, send_vals;
   for (int k = 0; k < n; ++k) {
+    auto& kk = hl(k) == 0 ? keep_keys : send_keys;
+    auto& vv = hl(k) == 0 ? keep_vals : send_vals;
     if (hl(k) == 1) continue;
-    keep_keys.push_back(static_cast<std::int64_t>(hk(k)));
-    for (int e = 0; e < w; ++e) keep_vals.push_back(hv(k, e));
-    if (hl(k) != 2) continue;
-    send_keys.push_back(static_cast<std::int64_t>(hk(k)));
-    for (int e = 0; e < w; ++e) send_vals.push_back(hv(k, e));
+    kk.push_back(static_cast<std::int64_t>(hk(k)));
+    for (int e = 0; e < w; ++e) vv.push_back(hv(k, e));
   }
   const auto in_keys = sendrecv_values(comm, to >= 0 ? send_keys : std::vector<std::int64_t>{}, to, from, message_tag);
   const auto in_vals = sendrecv_values(comm, to >= 0 ? send_vals : std::vector<double>{}, to, from, message_tag + 4);

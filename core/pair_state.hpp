@@ -37,9 +37,8 @@ class PairState {
 
   // Re-key to the new list, carrying values of pairs present before and after.
   void remap(const NeighborList& list, const Particles& p);
-  // Migration: send the non-zero entries whose row or partner is one of `row_tags` (sorted) to
-  // rank `to` (keeping them here too: the partner that stays needs them as a ghost pair), and
-  // append the entries rank `from` sends (-1 = nobody). Between this and the next remap
+  // Migration: send the non-zero entries whose row is one of `row_tags` (sorted) to rank `to`,
+  // and append the entries rank `from` sends (-1 = nobody). Between this and the next remap
   // the state is a bag of (key, values) not tied to list positions.
   void move_rows(const Comm& comm, const std::vector<tag_t>& row_tags, int to, int from, int message_tag);
   int entries() const { return n_entries_; }
