@@ -29,6 +29,7 @@ add_library(kdem_io
   bond_events.cpp
   hdf5_io.cpp
   checkpoint.cpp
+  cell_volume.cpp
   series.cpp
   vtk_output.cpp
   run_outputs.cpp

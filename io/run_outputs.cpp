@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include "core/error.hpp"
+#include "io/cell_volume.hpp"
 #include "io/output_file.hpp"
 #include "io/series.hpp"
 #include "io/vtk_output.hpp"
@@ -31,9 +32,25 @@ RunOutputs::RunOutputs(const Scene& scene, Simulation& sim, long restart_step)
   sim.comm().barrier();  // the directory exists before any rank writes into it
   if (out_.checkpoint_every > 0 && !checkpoints_available())
     throw InputError("[output] checkpoint_every: checkpoints need HDF5, and this kdem was built without it");
+  for (const auto& field : out_.series_fields)
+    if (field == "cell_volume") cells_ = std::make_shared<CellVolumes>();
   if (out_.series_every > 0)
-    series_ = std::make_unique<SeriesWriter>(out_.dir, out_.series_fields, sim.comm(), restart_step);
-  if (out_.vtk_every > 0) vtk_ = std::make_unique<VtkWriter>(out_.dir, sim, restart_step);
+    series_ = std::make_unique<SeriesWriter>(out_.dir, out_.series_fields, sim.comm(), restart_step, cells_);
+  if (out_.vtk_every > 0) {
+    vtk_ = std::make_unique<VtkWriter>(out_.dir, sim, restart_step);
+    if (cells_) {
+      std::shared_ptr<CellVolumes> cells = cells_;
+      vtk_->add_layer(
+          "grains",
+          [cells](const Simulation& s, VtkMesh& mesh) {
+            VtkWriter::grains_mesh(s, mesh);
+            const std::vector<double>& v = cells->at_step(s);
+            mesh.point_data.push_back({"cell_volume", 1, v});
+            return true;
+          },
+          true);
+    }
+  }
 }
 
 RunOutputs::~RunOutputs() = default;

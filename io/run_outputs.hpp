@@ -11,6 +11,8 @@
 // (Simulation::rebuild_now), and the row must see the same state that a restarted run sees
 // right after restoring. Series and VTK frames are written at step 0 of a fresh run and every
 // N steps; a restarted run continues DIR/series.h5 and the .pvd collections from its step.
+// When series_fields names "cell_volume", the VTK grains carry it too (one tessellation per
+// step shared by both; io/cell_volume.hpp), so it costs nothing when it is not asked for.
 #include <memory>
 #include <string>
 #include <vector>
@@ -22,6 +24,7 @@ namespace kdem {
 
 class SeriesWriter;
 class VtkWriter;
+class CellVolumes;
 
 // `file`: a checkpoint, or a directory (its newest complete checkpoint-<step>.h5).
 // Reads it into `sim` (built from `scene`, not set up); InputError when unusable.
@@ -53,6 +56,7 @@ class RunOutputs {
   StateHolders extras_;
   std::unique_ptr<SeriesWriter> series_;
   std::unique_ptr<VtkWriter> vtk_;
+  std::shared_ptr<CellVolumes> cells_;  // series field "cell_volume": also VTK grain point data
   std::vector<std::string> checkpoints_;
 };
 

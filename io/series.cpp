@@ -7,6 +7,7 @@
 #include "core/kdem_config.hpp"
 #include "core/simulation.hpp"
 #include "io/bond_events.hpp"
+#include "io/cell_volume.hpp"
 #include "io/hdf5_io.hpp"
 
 namespace kdem {
@@ -14,7 +15,7 @@ namespace kdem {
 const std::vector<std::string>& series_field_names() {
   static const std::vector<std::string> names = {"position", "velocity", "angular_velocity", "force", "torque",
                                                  "radius",   "mass",     "inertia",          "material", "tag",
-                                                 "group_mask", "bond_count", "aux"};
+                                                 "group_mask", "bond_count", "cell_volume", "aux"};
   return names;
 }
 
@@ -26,7 +27,8 @@ const std::vector<std::string>& default_series_fields() {
 #if !KDEM_HAVE_HDF5
 
 struct SeriesWriter::Impl {};
-SeriesWriter::SeriesWriter(const std::string& dir, std::vector<std::string>, const Comm&, long) {
+SeriesWriter::SeriesWriter(const std::string& dir, std::vector<std::string>, const Comm&, long,
+                           std::shared_ptr<CellVolumes>) {
   throw InputError(dir + "/series.h5: [output] series_every needs HDF5, and this kdem was built without it");
 }
 SeriesWriter::~SeriesWriter() = default;
@@ -48,9 +50,12 @@ std::string frame_name(long step) {
 }
 }  // namespace
 
-SeriesWriter::SeriesWriter(const std::string& dir, std::vector<std::string> fields, const Comm& comm, long resume_step)
-    : path_(dir + "/series.h5"), fields_(std::move(fields)) {
+SeriesWriter::SeriesWriter(const std::string& dir, std::vector<std::string> fields, const Comm& comm, long resume_step,
+                           std::shared_ptr<CellVolumes> cells)
+    : path_(dir + "/series.h5"), fields_(std::move(fields)), cells_(std::move(cells)) {
   if (fields_.empty()) fields_ = default_series_fields();
+  for (const auto& field : fields_)
+    if (field == "cell_volume" && !cells_) cells_ = std::make_shared<CellVolumes>();
   const std::string tmp = path_ + ".tmp";
   bool resume = false;
   if (resume_step >= 0) {
@@ -138,6 +143,14 @@ void SeriesWriter::write(const Simulation& sim) {
     } else if (field == "bond_count") {
       const std::vector<std::int32_t> b = intact_bonds_per_grain(sim);
       h5::write_rows<std::int32_t>(f, g, "bond_count", b.data(), n, 0, h5::Filter::compress);
+    } else if (field == "cell_volume") {
+      // Radical (Laguerre) cell volumes: tessellated here, only on the frames that are written.
+      const std::vector<double>& v = cells_->at_step(sim);
+      h5::write_rows<double>(f, g, "cell_volume", v.data(), n, 0, h5::Filter::compress);
+      const CellVolumeContainer& c = cells_->container();
+      h5::write_replicated<double>(f, g, "cell_volume_container",
+                                   {c.lo[0], c.lo[1], c.lo[2], c.hi[0], c.hi[1], c.hi[2]}, 3);
+      h5::write_attribute(f, g, "cell_volume_recomputed", static_cast<std::int64_t>(cells_->recomputed()));
     } else if (field == "aux") {
       h5::Id ag = h5::create_group(f, g, "aux");
       if (p.aux_columns() > 0) {

@@ -6,7 +6,9 @@
 //                          (so name order is step order); attributes step, time, grains
 //   /frames/<step>/<field> one dataset per field: (grains, 3) vectors or (grains,) scalars,
 //                          chunked, shuffled, deflate-compressed, Fletcher32-checksummed;
-//                          aux fields as /frames/<step>/aux/<name> (grains, columns)
+//                          aux fields as /frames/<step>/aux/<name> (grains, columns);
+//                          cell_volume (io/cell_volume.hpp) also writes cell_volume_container
+//                          (2, 3: lo, hi) and the frame attribute cell_volume_recomputed
 // One group per frame (rather than extendible datasets) because the grain count may change
 // between frames (grain removal, later insertion), and a frame is self-describing.
 // Under MPI the rows are the ranks' owned grains, rank after rank: match grains by "tag".
@@ -21,6 +23,7 @@
 namespace kdem {
 
 class Simulation;
+class CellVolumes;
 
 // Names accepted in [output] series_fields.
 const std::vector<std::string>& series_field_names();
@@ -31,7 +34,10 @@ class SeriesWriter {
  public:
   // Creates DIR/series.h5.tmp. With resume_step >= 0 (a restart) an existing DIR/series.h5 is
   // continued: its frames after resume_step are dropped. Collective.
-  SeriesWriter(const std::string& dir, std::vector<std::string> fields, const Comm& comm, long resume_step = -1);
+  // `cells`: the cell-volume computation to use for "cell_volume" (shared with the VTK grains,
+  // io/run_outputs.cpp); null: the writer makes its own when the field is asked for.
+  SeriesWriter(const std::string& dir, std::vector<std::string> fields, const Comm& comm, long resume_step = -1,
+               std::shared_ptr<CellVolumes> cells = nullptr);
   ~SeriesWriter();
   SeriesWriter(const SeriesWriter&) = delete;
   SeriesWriter& operator=(const SeriesWriter&) = delete;
@@ -48,6 +54,7 @@ class SeriesWriter {
   std::unique_ptr<Impl> impl_;
   std::string path_;
   std::vector<std::string> fields_;
+  std::shared_ptr<CellVolumes> cells_;
   long frames_ = 0;
 };
 

@@ -347,9 +347,24 @@ void VtkWriter::write(const Simulation& sim) {
       if (comm_.max(static_cast<std::int64_t>(filled ? 1 : 0)) == 0) continue;
       auto pd = to_polydata(mesh);
       file = l->kind + "_" + step + ".pvtp";
+      // Atomic as every output: VTK writes the .pvtp and the pieces (<kind>_<step>_<rank>.vtp,
+      // named after the .pvtp, which refers to them by relative name) into a hidden temporary
+      // directory; once every rank's writer has returned, rank 0 moves the pieces into DIR/vtk,
+      // then the .pvtp (rename: atomic on one file system), then rewrites the .pvd. A killed run
+      // leaves at most DIR/vtk/.tmp_<kind>_<step>/ and unreferenced pieces, never a final name
+      // that ParaView would read half written.
+      const std::string tmpdir = dir_ + "/.tmp_" + l->kind + "_" + step;
+      std::string err;
+      if (comm_.is_root()) {
+        std::error_code ec;
+        std::filesystem::remove_all(tmpdir, ec);
+        std::filesystem::create_directories(tmpdir, ec);
+        if (ec) err = "cannot create " + tmpdir + ": " + ec.message();
+      }
+      if (comm_.sum(err.empty() ? 0 : 1) > 0) throw InputError(err.empty() ? "cannot create " + tmpdir : err);
       vtkNew<vtkXMLPPolyDataWriter> w;
       w->SetController(mpi_controller());
-      w->SetFileName((dir_ + "/" + file).c_str());
+      w->SetFileName((tmpdir + "/" + file).c_str());
       w->SetInputData(pd);
       w->SetNumberOfPieces(comm_.size());
       w->SetStartPiece(comm_.rank());
@@ -357,7 +372,24 @@ void VtkWriter::write(const Simulation& sim) {
       w->SetDataModeToAppended();
       w->SetCompressorTypeToZLib();
       const int ok = w->Write();
+      // Also the point after which every rank's piece is complete on disk.
       if (comm_.sum(ok == 1 ? 0 : 1) > 0) throw InputError("cannot write " + dir_ + "/" + file + " (VTK writer failed)");
+      if (comm_.is_root()) {
+        std::error_code ec;
+        std::vector<std::string> pieces;
+        for (const auto& e : std::filesystem::directory_iterator(tmpdir, ec))
+          if (e.path().filename().string() != file) pieces.push_back(e.path().filename().string());
+        if (ec) err = "cannot list " + tmpdir + ": " + ec.message();
+        if (pieces.size() != static_cast<std::size_t>(comm_.size()) && err.empty())
+          err = tmpdir + ": " + std::to_string(pieces.size()) + " pieces for " + std::to_string(comm_.size()) + " ranks";
+        for (const auto& piece : pieces)
+          if (err.empty() && std::rename((tmpdir + "/" + piece).c_str(), (dir_ + "/" + piece).c_str()) != 0)
+            err = "cannot rename " + tmpdir + "/" + piece + " to " + dir_ + "/" + piece;
+        if (err.empty() && std::rename((tmpdir + "/" + file).c_str(), (dir_ + "/" + file).c_str()) != 0)
+          err = "cannot rename " + tmpdir + "/" + file + " to " + dir_ + "/" + file;
+        if (err.empty()) std::filesystem::remove(tmpdir, ec);
+      }
+      if (comm_.sum(err.empty() ? 0 : 1) > 0) throw InputError(err.empty() ? "cannot move " + tmpdir : err);
 #else
       throw InputError("VTK output on several ranks needs VTK's ParallelMPI module");
 #endif

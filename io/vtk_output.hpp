@@ -6,6 +6,8 @@
 //                                 radius, velocity, angular_velocity, force, torque, tag,
 //                                 material and every aux field (e.g. wall:<name> history)
 //                                 Under MPI: DIR/vtk/grains_<step>.pvtp + grains_<step>_<rank>.vtp
+//                                 (written into DIR/vtk/.tmp_<kind>_<step>/, then renamed into
+//                                 DIR/vtk, pieces first: every file is atomic, as the .vtp and .pvd)
 //   DIR/vtk/walls_<step>.vtp      planar walls as quads (cell data: wall index, position,
 //                                 velocity, normal force, stress), written by rank 0
 //   DIR/vtk/bonds_<step>.vtp      intact parallel bonds as line cells from one grain's centre to

@@ -17,6 +17,8 @@ if(KDEM_VORO_LIBRARY AND KDEM_VORO_INCLUDE_DIR)
   # kdem voronoi's columns against Voro++ (the test runs the kdem binary).
   target_compile_definitions(test_laguerre_voro PRIVATE "KDEM_EXE=\"$<TARGET_FILE:kdem>\"")
   add_dependencies(test_laguerre_voro kdem)
+  # Per-grain cell volumes (io/cell_volume, series field cell_volume) vs Voro++ (data-I/O engineer).
+  kdem_add_test(test_cell_volume SOURCES test_cell_volume.cpp LIBS ${KDEM_VORO_LIBRARY} LABELS io membrane)
 else()
   message(STATUS "Voro++ not found: test_laguerre_voro (Laguerre cells vs Voro++) is not built")
 endif()
