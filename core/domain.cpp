@@ -240,6 +240,7 @@ void Domain::migrate(Particles& p, const std::vector<PairState*>& pair_states, l
       for (PairState* ps : pair_states) ps->move_rows(comm_, tags_out[side], to, from, message_tag(2, d, side));
     }
   }
+  for (PairState* ps : pair_states) ps->drop_unowned(p);
 }
 
 void Domain::build_ghosts(Particles& p, real width) {

@@ -82,35 +82,49 @@ void PairState::assign(const std::vector<pair_key_t>& new_keys, const std::vecto
   carried_ = 0;
 }
 
-void PairState::move_rows(const Comm& comm, const std::vector<tag_t>& row_tags, int to, int from, int message_tag) {
+void PairState::move_rows(const Comm& comm, const std::vector<tag_t>& departing, int to, int from, int message_tag) {
   if (to < 0 && from < 0) return;
   const int w = width_;
   const int n = n_entries_;
-  // Device copy of the departing rows' tags, searched by bisection.
-  Kokkos::View<tag_t*, MemSpace> tags("kdem::pair_state::departing", row_tags.size());
+  // Device copy of the departing tags, searched by bisection.
+  Kokkos::View<tag_t*, MemSpace> tags("kdem::pair_state::departing", departing.size());
   {
     auto h = Kokkos::create_mirror_view(tags);
-    for (std::size_t k = 0; k < row_tags.size(); ++k) h(k) = row_tags[k];
+    for (std::size_t k = 0; k < departing.size(); ++k) h(k) = departing[k];
     Kokkos::deep_copy(tags, h);
   }
-  const int n_tags = static_cast<int>(row_tags.size());
+  const int n_tags = static_cast<int>(departing.size());
   const auto vals = values;
   const auto ks = keys;
+  // 0: stays; 1: inactive and departing (dropped); 2: sent and kept; 3: sent only.
+  // A pair whose row OR partner departs is sent: an owned pair is stored once, in its
+  // smaller-tag row, yet after the move it straddles the two ranks and each owner needs it under
+  // its own row. It is also kept unless both grains depart; copies left with no owned grain
+  // here are pruned once the migration is complete (drop_unowned).
   IntView leaving("kdem::pair_state::leaving", n);
   Kokkos::parallel_for(
       "kdem::core::pair_state_flag", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(const int k) {
-        const tag_t row = static_cast<tag_t>(ks(k) >> 32);
-        int lo = 0, hi = n_tags;
-        while (lo < hi) {
-          const int mid = (lo + hi) / 2;
-          if (tags(mid) < row)
-            lo = mid + 1;
-          else
-            hi = mid;
-        }
+        auto departs = [&](const tag_t t) {
+          int lo = 0, hi = n_tags;
+          while (lo < hi) {
+            const int mid = (lo + hi) / 2;
+            if (tags(mid) < t)
+              lo = mid + 1;
+            else
+              hi = mid;
+          }
+          return lo < n_tags && tags(lo) == t;
+        };
+        const bool row_departs = departs(static_cast<tag_t>(ks(k) >> 32));
+        const bool partner_departs = departs(static_cast<tag_t>(ks(k) & 0xffffffffu));
         bool active = false;
         for (int e = 0; e < w; ++e) active = active || vals(k, e) != real(0);
-        leaving(k) = (lo < n_tags && tags(lo) == row) ? (active ? 2 : 1) : 0;  // 1: dropped
+        if (!row_departs && !partner_departs)
+          leaving(k) = 0;
+        else if (!active)
+          leaving(k) = row_departs ? 1 : 0;
+        else
+          leaving(k) = row_departs && partner_departs ? 3 : 2;
       });
   // Host-side split (migration is rare and small): staying entries, and the ones to send.
   auto hk = Kokkos::create_mirror_view_and_copy(HostSpace(), ks);
@@ -119,11 +133,15 @@ void PairState::move_rows(const Comm& comm, const std::vector<tag_t>& row_tags, 
   std::vector<std::int64_t> keep_keys, send_keys;
   std::vector<double> keep_vals, send_vals;
   for (int k = 0; k < n; ++k) {
-    auto& kk = hl(k) == 0 ? keep_keys : send_keys;
-    auto& vv = hl(k) == 0 ? keep_vals : send_vals;
-    if (hl(k) == 1) continue;
-    kk.push_back(static_cast<std::int64_t>(hk(k)));
-    for (int e = 0; e < w; ++e) vv.push_back(hv(k, e));
+    const int f = hl(k);
+    if (f == 0 || f == 2) {
+      keep_keys.push_back(static_cast<std::int64_t>(hk(k)));
+      for (int e = 0; e < w; ++e) keep_vals.push_back(hv(k, e));
+    }
+    if (f == 2 || f == 3) {
+      send_keys.push_back(static_cast<std::int64_t>(hk(k)));
+      for (int e = 0; e < w; ++e) send_vals.push_back(hv(k, e));
+    }
   }
   const auto in_keys = sendrecv_values(comm, to >= 0 ? send_keys : std::vector<std::int64_t>{}, to, from, message_tag);
   const auto in_vals = sendrecv_values(comm, to >= 0 ? send_vals : std::vector<double>{}, to, from, message_tag + 4);
@@ -143,6 +161,45 @@ void PairState::move_rows(const Comm& comm, const std::vector<tag_t>& row_tags, 
   values = new_values;
   keys = new_keys;
   n_entries_ = n_new;
+}
+
+void PairState::drop_unowned(const Particles& p) {
+  const int w = width_;
+  const int n = n_entries_;
+  const int n_owned = p.n_local;
+  using TagSet = Kokkos::UnorderedMap<tag_t, void, MemSpace>;
+  TagSet owned(static_cast<std::uint32_t>(2 * n_owned + 16));
+  const auto tag = p.tag;
+  Kokkos::parallel_for(
+      "kdem::core::pair_state_owned_tags", Kokkos::RangePolicy<ExecSpace>(0, n_owned),
+      KOKKOS_LAMBDA(const int i) { owned.insert(tag(i)); });
+  if (owned.failed_insert()) Kokkos::abort("kdem::PairState::drop_unowned: hash set overflow");
+  const auto ks = keys;
+  const auto vals = values;
+  IntView index("kdem::pair_state::kept_index", n);
+  int n_kept = 0;
+  Kokkos::parallel_scan(
+      "kdem::core::pair_state_select_owned", Kokkos::RangePolicy<ExecSpace>(0, n),
+      KOKKOS_LAMBDA(const int k, int& c, const bool final) {
+        const tag_t row = static_cast<tag_t>(ks(k) >> 32);
+        const tag_t partner = static_cast<tag_t>(ks(k) & 0xffffffffu);
+        if (!owned.valid_at(owned.find(row)) && !owned.valid_at(owned.find(partner))) return;
+        if (final) index(c) = k;
+        ++c;
+      },
+      n_kept);
+  if (n_kept == n) return;
+  decltype(values) new_values(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::pair_state::values"), n_kept, w);
+  decltype(keys) new_keys(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::pair_state::keys"), n_kept);
+  Kokkos::parallel_for(
+      "kdem::core::pair_state_compact_owned", Kokkos::RangePolicy<ExecSpace>(0, n_kept), KOKKOS_LAMBDA(const int k) {
+        const int from = index(k);
+        new_keys(k) = ks(from);
+        for (int e = 0; e < w; ++e) new_values(k, e) = vals(from, e);
+      });
+  values = new_values;
+  keys = new_keys;
+  n_entries_ = n_kept;
 }
 
 }  // namespace kdem

@@ -37,10 +37,15 @@ class PairState {
 
   // Re-key to the new list, carrying values of pairs present before and after.
   void remap(const NeighborList& list, const Particles& p);
-  // Migration: send the non-zero entries whose row is one of `row_tags` (sorted) to rank `to`,
-  // and append the entries rank `from` sends (-1 = nobody). Between this and the next remap
-  // the state is a bag of (key, values) not tied to list positions.
-  void move_rows(const Comm& comm, const std::vector<tag_t>& row_tags, int to, int from, int message_tag);
+  // Migration: send the non-zero entries whose row or partner is one of `departing` (sorted
+  // tags) to rank `to`, keep them too unless both grains depart, and append the entries rank
+  // `from` sends (-1 = nobody). Between this and the next remap the state is a bag of
+  // (key, values) not tied to list positions, possibly with identical copies of one pair.
+  void move_rows(const Comm& comm, const std::vector<tag_t>& departing, int to, int from, int message_tag);
+  // After the last move of a migration: drop the entries with no owned grain on this rank
+  // (copies kept for a partner that left later), so every remaining entry must reappear in
+  // the next list (the bond book's loss check relies on it).
+  void drop_unowned(const Particles& p);
   int entries() const { return n_entries_; }
   // Restart: replace the state by a bag of entries (key k, values v[k * width() + c]) that the
   // next remap carries over by key (keys in either orientation; all-zero entries are dropped).

@@ -5,11 +5,9 @@ kdem_add_test(test_ranks_agree SOURCES test_ranks_agree.cpp MPI_RANKS 1 2 4 TIME
 kdem_add_test(test_bond_ranks SOURCES test_bond_ranks.cpp MPI_RANKS 1 2 4 LABELS bond TIMEOUT 600)
 # Grains exactly on sub-domain faces and the periodic seam (stability engineer).
 kdem_add_test(test_subdomain_boundaries SOURCES test_subdomain_boundaries.cpp MPI_RANKS 1 2 4 LABELS stability TIMEOUT 300)
-# The membrane on 1, 2, 4 ranks (test_membrane_ranks.cpp, membrane engineer) is not registered yet: on 2 and 4
-# ranks the run departs from the one-rank run after ~30 steps (kinetic energy 2e-4 relative; 32 boundary cells
-# uncertified: their Laguerre cells need points beyond the ghost layer). Register it once the membrane widens
-# the ghost layer (Stage::interaction_reach):
-#   kdem_add_test(test_membrane_ranks SOURCES test_membrane_ranks.cpp MPI_RANKS 1 2 4 LABELS membrane TIMEOUT 300)
+# The membrane on 1, 2, 4 ranks (membrane engineer): agrees with the one-rank run since migration keeps
+# contact history for pairs that straddle ranks after a move (core/pair_state.cpp).
+kdem_add_test(test_membrane_ranks SOURCES test_membrane_ranks.cpp MPI_RANKS 1 2 4 LABELS membrane TIMEOUT 300)
 # Checkpoints across rank counts (data-I/O engineer): np2 writes, np1 and np4 restart from it.
 kdem_add_test(test_checkpoint_ranks SOURCES test_checkpoint_ranks.cpp MPI_RANKS 2 1 4 LABELS io checkpoint TIMEOUT 300)
 if(TARGET test_checkpoint_ranks AND KDEM_ENABLE_MPI)

@@ -2,6 +2,7 @@
 // reference with Comm::self()): thermo figures agree to round-off, contact history follows
 // grains across sub-domains. ctest runs this program on 1, 2 and 4 ranks.
 #include <catch2/catch_test_macros.hpp>
+#include <catch2/generators/catch_generators.hpp>
 
 #include <cmath>
 #include <random>
@@ -97,8 +98,13 @@ TEST_CASE("thermo figures agree with the one-rank run over 200 steps", "[mpi]") 
 TEST_CASE("contact history follows a grain across sub-domains", "[mpi]") {
   // Grain 1 rides on top of grain 0 (both spinning-free, moving together in x through the
   // periodic box) while sliding slowly in y: the shear history builds up across many
-  // sub-domain crossings and must equal the one-rank run's.
-  auto make = [](const Comm& comm) {
+  // sub-domain crossings and must equal the one-rank run's. Stacked (dx = 0), both grains
+  // cross together; staggered, grain 0 (the smaller tag, whose row holds an owned pair) leads,
+  // so at every crossing the pair first straddles the two ranks with the history row gone
+  // ahead, then both are owned on the new rank again.
+  const double dx = GENERATE(0.0, 0.003);
+  CAPTURE(dx);
+  auto make = [dx](const Comm& comm) {
     DomainSettings ds;
     ds.lo = {0, 0, 0};
     ds.hi = {0.08, 0.04, 0.04};
@@ -110,9 +116,9 @@ TEST_CASE("contact history follows a grain across sub-domains", "[mpi]") {
     GrainSet g;
     g.resize(2);
     g.radius = {0.005, 0.005};
-    g.x = {0.001, 0.001};
+    g.x = {0.001 + dx, 0.001};
     g.y = {0.02, 0.02};
-    g.z = {0.02, 0.0299};
+    g.z = {0.02, dx > 0 ? 0.029 : 0.0299};
     g.tag = {0, 1};
     load_grains(sim->particles(), g, {2500.0});
     GroupMotion a{"A", 0, true, {4.0, 0, 0}, true, {0, 0, 0}};
@@ -129,6 +135,8 @@ TEST_CASE("contact history follows a grain across sub-domains", "[mpi]") {
   ref->run(6000);
   auto* ps = par->find_stage<PairStage<HookeLaw>>();
   auto* rs = ref->find_stage<PairStage<HookeLaw>>();
+  REQUIRE(ps != nullptr);
+  REQUIRE(rs != nullptr);
   auto hr = Kokkos::create_mirror_view_and_copy(HostSpace(), rs->history().values);
   REQUIRE(rs->history().entries() >= 1);
   // Shear displacement of the canonical pair (0 is i): about -(0.01 m/s)(6000)(1e-5 s) in y
@@ -137,20 +145,16 @@ TEST_CASE("contact history follows a grain across sub-domains", "[mpi]") {
   for (int k = 0; k < rs->history().entries(); ++k) ref_sy += hr(k, 1);
   REQUIRE(std::abs(ref_sy - (-0.01 * 6000 * 1e-5)) < 0.01 * 6e-4);
   // On several ranks: the rank that owns grain 0 or 1 has the entry; sum of the y shear over
-  // ranks counts each owner's copy (1 owner row if both on one rank, 2 rows if split).
+  // ranks every owner's copy (1 row if both grains are on one rank, 2 if split) must equal it.
   auto hp = Kokkos::create_mirror_view_and_copy(HostSpace(), ps->history().values);
-  double local_sy = 0;
   int local_rows = 0;
   for (int k = 0; k < ps->history().entries(); ++k) {
     if (hp(k, 1) != 0) {
-      local_sy += hp(k, 1);
+      require_close(hp(k, 1), ref_sy, 1e-9, "shear history of an owner's copy", 6000);
       ++local_rows;
     }
   }
   const Comm world = Comm::world();
-  const double rows = world.sum(static_cast<double>(local_rows));
-  const double total = world.sum(local_sy);
-  REQUIRE(rows >= 1);
-  require_close(total / rows, ref_sy, 1e-9, "shear history", 6000);
+  REQUIRE(world.sum(static_cast<double>(local_rows)) >= 1);
   require_close(par->thermo_values()[2].second, ref->thermo_values()[2].second, 1e-12, "kinetic_energy", 6000);
 }

@@ -103,9 +103,9 @@ TEST_CASE("grains exactly on sub-domain boundaries, periodic box: each owned onc
   run_case(true);
 }
 
-// KNOWN FAILURE (found 2026-12-12, not fixed yet): in the non-periodic box the 2- and 4-rank runs
-// leave the one-rank run at step ~125 (kinetic energy 0.0359604 vs 0.03596 on 2 ranks), beyond
-// round-off, while the grain count agrees. Kept visible with [!mayfail] until it is resolved.
-TEST_CASE("grains exactly on sub-domain boundaries, closed box: same run as one rank", "[mpi][!mayfail]") {
+// This case found the migration history loss of 2026-12-12 (an owned pair's history stayed only
+// in the smaller-tag row, so the partner's rank lost it when that grain moved): the 2- and 4-rank
+// runs left the one-rank run at the first rebuild with migration.
+TEST_CASE("grains exactly on sub-domain boundaries, closed box: same run as one rank", "[mpi]") {
   run_case(false);
 }
