@@ -17,6 +17,7 @@
 #include "io/checkpoint.hpp"
 #include "io/scene_reader.hpp"
 #include "io/vtk_output.hpp"
+#include "tests/support/scene_texts.hpp"
 
 #ifndef KDEM_CHECKPOINT_DIR
 #error "KDEM_CHECKPOINT_DIR must name a directory shared by the np2/np1/np4 runs"
@@ -27,43 +28,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const char* scene_text = R"(
-[run]
-dt = "auto"
-dt_safety = 0.1
-steps = 200
-thermo_every = 10
-seed = 21
-
-[domain]
-box = [[0.0, 0.008], [0.0, 0.008], [0.0, 0.008]]
-periodic = [true, true, true]
-gravity = [0.0, 0.0, -9.81]
-
-[[material]]
-name = "glass"
-density = 2500.0
-youngs_modulus = 6.3e10
-poisson_ratio = 0.2
-friction = 0.3
-
-[contact]
-law = "hooke"
-kn = 2.0e4
-kt = 5.714e3
-gamma_n = 2.5e4
-gamma_t = 1.0e3
-
-[grains]
-material = "glass"
-
-[grains.generate]
-count = 200
-radius = { distribution = "uniform", min = 0.4e-3, max = 0.6e-3 }
-region = "box"
-method = "random-loose"
-velocity_rms = 3.0
-)";
+// 200 grains in a dense, agitated periodic gas (tests/support/scene_texts.hpp).
+const std::string scene_text = test::periodic_gas({200, 21, "0.008", "-9.81", 200});
 
 const long N = 40;
 

@@ -20,6 +20,7 @@
 #include "io/bond_events.hpp"
 #include "io/scene_reader.hpp"
 #include "io/series.hpp"
+#include "tests/support/io_test_support.hpp"
 
 using namespace kdem;
 using Catch::Matchers::ContainsSubstring;
@@ -28,86 +29,12 @@ namespace fs = std::filesystem;
 namespace {
 
 // A dense, agitated, fully periodic gas: many collisions, grains wrap across every face, and
-// the Hooke law keeps tangential history.
-const char* scene_text = R"(
-[run]
-dt = "auto"
-dt_safety = 0.1
-steps = 200
-thermo_every = 10
-seed = 11
-
-[domain]
-box = [[0.0, 0.0065], [0.0, 0.0065], [0.0, 0.0065]]
-periodic = [true, true, true]
-gravity = [0.0, 0.0, -9.81]
-
-[[material]]
-name = "glass"
-density = 2500.0
-youngs_modulus = 6.3e10
-poisson_ratio = 0.2
-friction = 0.3
-
-[contact]
-law = "hooke"
-kn = 2.0e4
-kt = 5.714e3
-gamma_n = 2.5e4
-gamma_t = 1.0e3
-
-[grains]
-material = "glass"
-
-[grains.generate]
-count = 120
-radius = { distribution = "uniform", min = 0.4e-3, max = 0.6e-3 }
-region = "box"
-method = "random-loose"
-velocity_rms = 3.0
-)";
+// the Hooke law keeps tangential history (tests/support/scene_texts.hpp).
+const std::string scene_text = test::periodic_gas({200, 11, "0.0065", "-9.81", 120});
 
 // Bonded grains between two z walls under servo control (walls: stage state and per-grain aux
 // history; bonds: a second pair state, bond counts in the stage state).
-const char* bonded_walls_text = R"(
-[run]
-dt = 5.0e-6
-steps = 100
-thermo_every = 10
-seed = 3
-
-[domain]
-box = [[-0.003, 0.012], [-0.003, 0.012], [-0.003, 0.012]]
-periodic = [false, false, false]
-gravity = [0.0, 0.0, -9.81]
-
-[[material]]
-name = "glass"
-density = 2500.0
-youngs_modulus = 7.0e10
-poisson_ratio = 0.25
-friction = 0.3
-
-[contact]
-law = "hooke"
-kn = 1.0e4
-kt = 2857.0
-gamma_n = 200.0
-gamma_t = 100.0
-
-[bond]
-law = "parallel"
-normal_stiffness = 1.0e10
-shear_stiffness = 1.0e10
-tensile_strength = 3.0e3
-shear_strength = 3.0e3
-install_gap = -2.5e-4
-install = "start"
-
-[grains]
-generate = { count = 64, radius = { distribution = "uniform", min = 0.95e-3, max = 1.05e-3 }, region = [[0.0, 0.0084], [0.0, 0.0084], [0.0, 0.0084]], method = "lattice", spacing = 2.1e-3, velocity_rms = 0.02 }
-material = "glass"
-
+const std::string bonded_walls_text = test::bonded_block(100, 10, "-9.81", "3.0e3") + R"(
 [[wall]]
 name = "zlo"
 axis = "z"
@@ -122,19 +49,10 @@ position = 0.0084
 servo = { stress = 2.0e3, gain = "auto", max_speed = 0.05 }
 )";
 
-template <class T>
-std::vector<T> as(const std::vector<unsigned char>& bytes) {
-  std::vector<T> v(bytes.size() / sizeof(T));
-  std::memcpy(v.data(), bytes.data(), v.size() * sizeof(T));
-  return v;
-}
+using test::bytes_as;
+using test::require_same_datasets;
 
-fs::path work_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("kdem_test_checkpoint_" + name);
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path work_dir(const std::string& name) { return test::fresh_dir("kdem_test_checkpoint_" + name); }
 
 Scene make_scene(const std::vector<std::string>& sets = {}) { return read_scene_text(scene_text, "gas.toml", sets); }
 
@@ -153,17 +71,6 @@ bool has_history(const Simulation& sim) {
         if (h.data()[k] != 0) return true;
     }
   return false;
-}
-
-void require_same_datasets(const std::string& a, const std::string& b) {
-  const auto da = hdf5_dataset_bytes(a), db = hdf5_dataset_bytes(b);
-  REQUIRE(da.size() == db.size());
-  for (std::size_t k = 0; k < da.size(); ++k) {
-    INFO("dataset " << da[k].first);
-    REQUIRE(da[k].first == db[k].first);
-    REQUIRE(da[k].second.size() == db[k].second.size());
-    CHECK(da[k].second == db[k].second);
-  }
 }
 
 #ifndef KDEM_PYTHON3
@@ -272,7 +179,7 @@ TEST_CASE("checkpoint round trip with servo walls and bonds: stage state, aux, b
   // Grain fields hold the simulation's values (not only the same bytes twice).
   {
     auto hx = Kokkos::create_mirror_view_and_copy(HostSpace(), sim->particles().x);
-    const auto x = as<double>(data.at("grains/x"));
+    const auto x = bytes_as<double>(data.at("grains/x"));
     REQUIRE(x.size() == 64 * 3);
     for (int i = 0; i < 64; ++i)
       for (int c = 0; c < 3; ++c) CHECK(x[static_cast<std::size_t>(i) * 3 + c] == hx(i, c));
@@ -285,7 +192,7 @@ TEST_CASE("checkpoint round trip with servo walls and bonds: stage state, aux, b
     if (n.find("pair_state_1/values") != std::string::npos) {
       // Bond entries: 9 reals each, the intact flag first; every bond of the lattice (144) was
       // installed and the stored ones are intact or hold a contact's value.
-      const auto v = as<double>(b);
+      const auto v = bytes_as<double>(b);
       REQUIRE(v.size() % 9 == 0);
       long intact = 0;
       for (std::size_t k = 0; k < v.size(); k += 9) intact += v[k] == 1.0;
@@ -331,7 +238,7 @@ TEST_CASE("time series: every field reads back with the simulation's values", "[
   auto vec = [&](const char* name, const VecView& view) {
     INFO(name);
     auto h = Kokkos::create_mirror_view_and_copy(HostSpace(), view);
-    const auto v = as<double>(data.at(f + name));
+    const auto v = bytes_as<double>(data.at(f + name));
     REQUIRE(v.size() == static_cast<std::size_t>(n) * 3);
     for (int i = 0; i < n; ++i)
       for (int c = 0; c < 3; ++c) CHECK(v[static_cast<std::size_t>(i) * 3 + c] == h(i, c));
@@ -339,7 +246,7 @@ TEST_CASE("time series: every field reads back with the simulation's values", "[
   auto scal = [&](const char* name, const RealView& view) {
     INFO(name);
     auto h = Kokkos::create_mirror_view_and_copy(HostSpace(), view);
-    const auto v = as<double>(data.at(f + name));
+    const auto v = bytes_as<double>(data.at(f + name));
     REQUIRE(v.size() == static_cast<std::size_t>(n));
     for (int i = 0; i < n; ++i) CHECK(v[static_cast<std::size_t>(i)] == h(i));
   };
@@ -353,19 +260,19 @@ TEST_CASE("time series: every field reads back with the simulation's values", "[
   scal("inertia", p.inertia);
   {
     auto h = Kokkos::create_mirror_view_and_copy(HostSpace(), p.tag);
-    const auto v = as<std::int64_t>(data.at(f + "tag"));
+    const auto v = bytes_as<std::int64_t>(data.at(f + "tag"));
     for (int i = 0; i < n; ++i) CHECK(v[static_cast<std::size_t>(i)] == h(i));
     auto m = Kokkos::create_mirror_view_and_copy(HostSpace(), p.material);
-    const auto vm = as<std::int32_t>(data.at(f + "material"));
+    const auto vm = bytes_as<std::int32_t>(data.at(f + "material"));
     for (int i = 0; i < n; ++i) CHECK(vm[static_cast<std::size_t>(i)] == m(i));
     auto g = Kokkos::create_mirror_view_and_copy(HostSpace(), p.group_mask);
-    const auto vg = as<std::uint32_t>(data.at(f + "group_mask"));
+    const auto vg = bytes_as<std::uint32_t>(data.at(f + "group_mask"));
     for (int i = 0; i < n; ++i) CHECK(vg[static_cast<std::size_t>(i)] == g(i));
   }
   // Bond counts: at step 0 the lattice's 144 bonds, each counted at both grains (2 x 144);
   // a grain inside the 4 x 4 x 4 lattice has 6, a corner grain 3. Later: twice the intact count.
   {
-    const auto c0 = as<std::int32_t>(data.at("frames/000000000000/bond_count"));
+    const auto c0 = bytes_as<std::int32_t>(data.at("frames/000000000000/bond_count"));
     long sum = 0;
     int six = 0, three = 0;
     for (auto c : c0) {
@@ -376,7 +283,7 @@ TEST_CASE("time series: every field reads back with the simulation's values", "[
     CHECK(sum == 2 * 144);
     CHECK(six == 8);    // the 2 x 2 x 2 inner grains
     CHECK(three == 8);  // the corners
-    const auto c1 = as<std::int32_t>(data.at(f + "bond_count"));
+    const auto c1 = bytes_as<std::int32_t>(data.at(f + "bond_count"));
     long sum1 = 0;
     for (auto c : c1) sum1 += c;
     BondedStage* bs = sim->find_stage<BondedStage>();
@@ -519,7 +426,7 @@ TEST_CASE("unusable checkpoints are InputErrors with a clear message", "[io][che
     CHECK_THROWS_WITH(restore(good, other), ContainsSubstring("box"));
   }
   SECTION("a compatible scene change is a note, not an error") {
-    const Scene longer = read_scene_text(std::string(scene_text) + "\n# longer run\n", "gas.toml", {"run.steps=400"});
+    const Scene longer = read_scene_text(scene_text + "\n# longer run\n", "gas.toml", {"run.steps=400"});
     auto sim = build_simulation(longer);
     const CheckpointInfo info = read_checkpoint(good, *sim, longer);
     REQUIRE(info.notes.size() == 1);

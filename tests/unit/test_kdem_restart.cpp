@@ -21,6 +21,7 @@
 
 #include "core/kdem_config.hpp"
 #include "io/checkpoint.hpp"
+#include "tests/support/io_test_support.hpp"
 
 #ifndef KDEM_EXE
 #error "KDEM_EXE must name the kdem executable"
@@ -28,46 +29,12 @@
 
 using Catch::Matchers::ContainsSubstring;
 namespace fs = std::filesystem;
+namespace test = kdem::test;
 
 namespace {
 
-const char* scene = R"(
-[run]
-dt = "auto"
-dt_safety = 0.1
-steps = 240
-thermo_every = 10
-seed = 5
-
-[domain]
-box = [[0.0, 0.0065], [0.0, 0.0065], [0.0, 0.0065]]
-periodic = [true, true, true]
-gravity = [0.0, 0.0, 0.0]
-
-[[material]]
-name = "glass"
-density = 2500.0
-youngs_modulus = 6.3e10
-poisson_ratio = 0.2
-friction = 0.3
-
-[contact]
-law = "hooke"
-kn = 2.0e4
-kt = 5.714e3
-gamma_n = 2.5e4
-gamma_t = 1.0e3
-
-[grains]
-material = "glass"
-
-[grains.generate]
-count = 120
-radius = { distribution = "uniform", min = 0.4e-3, max = 0.6e-3 }
-region = "box"
-method = "random-loose"
-velocity_rms = 3.0
-
+// A dense, agitated, fully periodic gas with frequent checkpoints (tests/support/scene_texts.hpp).
+const std::string scene = test::periodic_gas({240, 5, "0.0065", "0.0", 120}) + R"(
 [output]
 dir = "out"
 checkpoint_every = 60
@@ -79,45 +46,7 @@ checkpoint_keep = 10
 // bonds; random initial velocities break some in tension from the start. With `membrane`, a
 // membrane at 2 kPa on x and y (retessellated every 3 steps, so restarts fall between updates).
 std::string bonded_scene(bool membrane) {
-  std::string s = R"(
-[run]
-dt = 5.0e-6
-steps = 400
-thermo_every = 20
-seed = 3
-
-[domain]
-box = [[-0.003, 0.012], [-0.003, 0.012], [-0.003, 0.012]]
-periodic = [false, false, false]
-gravity = [0.0, 0.0, 0.0]
-
-[[material]]
-name = "glass"
-density = 2500.0
-youngs_modulus = 7.0e10
-poisson_ratio = 0.25
-friction = 0.3
-
-[contact]
-law = "hooke"
-kn = 1.0e4
-kt = 2857.0
-gamma_n = 200.0
-gamma_t = 100.0
-
-[bond]
-law = "parallel"
-normal_stiffness = 1.0e10
-shear_stiffness = 1.0e10
-tensile_strength = 3.0e4
-shear_strength = 3.0e4
-install_gap = -2.5e-4
-install = "start"
-
-[grains]
-generate = { count = 64, radius = { distribution = "uniform", min = 0.95e-3, max = 1.05e-3 }, region = [[0.0, 0.0084], [0.0, 0.0084], [0.0, 0.0084]], method = "lattice", spacing = 2.1e-3, velocity_rms = 0.02 }
-material = "glass"
-
+  std::string s = test::bonded_block(400, 20, "0.0", "3.0e4") + R"(
 [[wall]]
 name = "zlo"
 axis = "z"
@@ -160,28 +89,13 @@ update_every = 3
 
 fs::path work;
 void use_dir(const std::string& name, const std::string& text = scene) {
-  work = fs::temp_directory_path() / ("kdem_test_restart_" + name);
-  fs::remove_all(work);
-  fs::create_directories(work);
+  work = test::fresh_dir("kdem_test_restart_" + name);
   std::ofstream(work / "scene.toml") << text;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-struct Result {
-  int status;
-  std::string err;
-};
-Result run_kdem(const std::string& args) {
-  const std::string cmd = "cd " + work.string() + " && OMP_NUM_THREADS=1 " KDEM_EXE " " + args + " -q >stdout.txt 2>stderr.txt";
-  const int raw = std::system(cmd.c_str());
-  return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(work / "stderr.txt")};
-}
+using test::slurp;
+using Result = test::KdemResult;
+Result run_kdem(const std::string& args) { return test::run_kdem(KDEM_EXE, work, args); }
 
 // Thermo rows (header excluded) with step >= from.
 std::vector<std::string> rows_from(const fs::path& csv, long from) {
@@ -194,15 +108,7 @@ std::vector<std::string> rows_from(const fs::path& csv, long from) {
   return out;
 }
 
-void require_same_datasets(const fs::path& a, const fs::path& b) {
-  const auto da = kdem::hdf5_dataset_bytes(a.string()), db = kdem::hdf5_dataset_bytes(b.string());
-  REQUIRE(da.size() == db.size());
-  for (std::size_t k = 0; k < da.size(); ++k) {
-    INFO("dataset " << da[k].first);
-    REQUIRE(da[k].first == db[k].first);
-    CHECK(da[k].second == db[k].second);
-  }
-}
+using test::require_same_datasets;
 
 // Rows of a bond_events.csv (step first) with step > after.
 std::vector<std::string> event_rows_after(const fs::path& csv, long after) {

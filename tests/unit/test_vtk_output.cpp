@@ -26,6 +26,8 @@
 #include "io/number_format.hpp"
 #include "io/scene_reader.hpp"
 #include "io/vtk_output.hpp"
+#include "tests/support/io_test_support.hpp"
+#include "tests/support/vtk_read.hpp"
 
 using namespace kdem;
 using Catch::Matchers::ContainsSubstring;
@@ -33,7 +35,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const char* walls_scene = R"(
+const std::string walls_scene = R"(
 [run]
 dt = 2.0e-6
 steps = 100
@@ -43,20 +45,7 @@ thermo_every = 10
 box = [[-0.001, 0.011], [-0.001, 0.011], [-0.001, 0.011]]
 periodic = [false, false, false]
 gravity = [0.0, 0.0, -9.81]
-
-[[material]]
-name = "glass"
-density = 2500.0
-youngs_modulus = 7.0e10
-poisson_ratio = 0.25
-friction = 0.3
-
-[contact]
-law = "hooke"
-kn = 1.0e4
-kt = 2857.0
-gamma_n = 200.0
-gamma_t = 100.0
+)" + test::glass_material() + test::hooke_contact("1.0e4", "2857.0", "200.0", "100.0") + R"(
 
 [grains]
 generate = { count = 27, radius = { distribution = "uniform", min = 0.95e-3, max = 1.05e-3 }, region = [[0.0, 0.0063], [0.0, 0.0063], [0.0, 0.0063]], method = "lattice", spacing = 2.1e-3 }
@@ -83,67 +72,15 @@ position = 0.0
 // 27 grains on a 3x3x3 periodic simple-cubic lattice (spacing 2 mm, R = 0.98 mm: gaps 0.04 mm),
 // bonded at the start with install_gap = -0.1 mm: exactly the 27 * 6 / 2 = 81 nearest-neighbour
 // pairs, a third of them across a periodic boundary. Random velocities break some of them.
-const char* bonds_scene = R"(
-[run]
-dt = "auto"
-dt_safety = 0.2
-steps = 400
-thermo_every = 50
-seed = 7
+const std::string bonds_scene = test::bonded_lattice(400, 7, "0.006", "0.006", "0.006", 27);
 
-[domain]
-box = [[0.0, 0.006], [0.0, 0.006], [0.0, 0.006]]
-periodic = [true, true, true]
-gravity = [0.0, 0.0, 0.0]
-
-[[material]]
-name = "glass"
-density = 2500.0
-youngs_modulus = 7.0e10
-poisson_ratio = 0.25
-friction = 0.3
-
-[contact]
-law = "hooke"
-kn = 1.0e4
-kt = 2857.0
-gamma_n = 0.0
-gamma_t = 0.0
-
-[bond]
-law = "parallel"
-normal_stiffness = 1.0e10
-shear_stiffness = 1.0e10
-tensile_strength = 1.0e5
-shear_strength = 1.0e5
-install_gap = -1.0e-4
-install = "start"
-
-[grains]
-generate = { count = 27, radius = 0.98e-3, region = "box", method = "lattice", spacing = 2.0e-3, velocity_rms = 0.5 }
-material = "glass"
-)";
-
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-vtkSmartPointer<vtkPolyData> read(const fs::path& p) {
-  vtkNew<vtkXMLPolyDataReader> r;
-  r->SetFileName(p.string().c_str());
-  r->Update();
-  REQUIRE(r->GetErrorCode() == 0);
-  return vtkSmartPointer<vtkPolyData>(r->GetOutput());
-}
+using test::slurp;
+vtkSmartPointer<vtkPolyData> read(const fs::path& p) { return test::read_polydata(p); }
 
 }  // namespace
 
 TEST_CASE("VTK grains and walls parse back with vtkXMLPolyDataReader", "[io][vtk]") {
-  const fs::path d = fs::temp_directory_path() / "kdem_test_vtk";
-  fs::remove_all(d);
+  const fs::path d = test::fresh_dir("kdem_test_vtk");
   Scene scene = read_scene_text(walls_scene, "walls.toml");
   auto sim = build_simulation(scene);
   sim->setup();
@@ -215,8 +152,7 @@ TEST_CASE("VTK grains and walls parse back with vtkXMLPolyDataReader", "[io][vtk
 }
 
 TEST_CASE("VTK layers: an extension point for later geometry (lines, polygons)", "[io][vtk]") {
-  const fs::path d = fs::temp_directory_path() / "kdem_test_vtk_layer";
-  fs::remove_all(d);
+  const fs::path d = test::fresh_dir("kdem_test_vtk_layer");
   Scene scene = read_scene_text(walls_scene, "walls.toml");
   auto sim = build_simulation(scene);
   sim->setup();
@@ -238,8 +174,7 @@ TEST_CASE("VTK layers: an extension point for later geometry (lines, polygons)",
 }
 
 TEST_CASE("VTK bonds: one line per intact bond between the two grains, fields read back", "[io][vtk][bond]") {
-  const fs::path d = fs::temp_directory_path() / "kdem_test_vtk_bonds";
-  fs::remove_all(d);
+  const fs::path d = test::fresh_dir("kdem_test_vtk_bonds");
   fs::create_directories(d / "out");  // the scene's [output] dir (bond_events.csv)
   Scene scene = read_scene_text(bonds_scene, (d / "bonds.toml").string());
   auto sim = build_simulation(scene);
@@ -366,8 +301,7 @@ struct NoSurfaceStage final : Stage {
 }  // namespace
 
 TEST_CASE("VTK polygon layers from a stage's vtk_polygons (membrane faces)", "[io][vtk]") {
-  const fs::path d = fs::temp_directory_path() / "kdem_test_vtk_polygons";
-  fs::remove_all(d);
+  const fs::path d = test::fresh_dir("kdem_test_vtk_polygons");
   Scene scene = read_scene_text(walls_scene, "walls.toml");
   auto sim = build_simulation(scene);
   sim->add_stage(std::make_unique<SurfaceStage>());
