@@ -1,8 +1,9 @@
 // End to end with the kdem binary (KDEM_EXE): `kdem run SCENE --restart FILE` continues a run
 // with the same thermo rows and the same final checkpoint, byte for byte; a run killed with
 // SIGKILL at random moments always leaves a newest complete checkpoint that restarts (never a
-// partial file); unusable checkpoints exit with status 2 and a message. Also the progress line
-// of long runs on stderr (and none with --quiet), with the same fork/kill machinery.
+// partial file; every VTK file under its final name is whole); unusable checkpoints exit with
+// status 2 and a message. Also the progress line of long runs on stderr (and none with
+// --quiet), with the same fork/kill machinery.
 #include <catch2/catch_test_macros.hpp>
 #include <catch2/matchers/catch_matchers_string.hpp>
 
@@ -241,14 +242,18 @@ TEST_CASE("SIGKILL at random moments: the newest complete checkpoint always rest
   use_dir("kill");
   // Frequent checkpoints, so that kills land during writes too.
   const auto t0 = std::chrono::steady_clock::now();
-  REQUIRE(run_kdem("run scene.toml --out ref --set output.checkpoint_every=4 --set output.checkpoint_keep=3").status == 0);
+  // With VTK, a frame every 2 steps too: every VTK file with its final name must be whole.
+  const std::string vtk_every = KDEM_HAVE_VTK ? "output.vtk_every=2" : "output.vtk_every=0";
+  REQUIRE(run_kdem("run scene.toml --out ref --set output.checkpoint_every=4 --set output.checkpoint_keep=3 --set " +
+                   vtk_every)
+              .status == 0);
   const auto run_ms =
       std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - t0).count();
   const auto reference = rows_from(work / "ref/thermo.csv", 0);
   // Kill moments spread over the whole run (start-up included), whatever the machine's speed.
   std::mt19937 rng(1234);
   std::uniform_int_distribution<long> delay_ms(5, std::max<long>(50, static_cast<long>(run_ms * 0.95)));
-  int restarted = 0, with_partial = 0;
+  int restarted = 0, with_partial = 0, vtk_files = 0;
   for (int trial = 0; trial < 6; ++trial) {
     const fs::path out = work / ("killed" + std::to_string(trial));
     const pid_t pid = fork();
@@ -262,7 +267,8 @@ TEST_CASE("SIGKILL at random moments: the newest complete checkpoint always rest
         dup2(devnull, 2);
       }
       execl(KDEM_EXE, KDEM_EXE, "run", scene_path.c_str(), "--out", out_s.c_str(), "-q", "--set",
-            "output.checkpoint_every=4", "--set", "output.checkpoint_keep=3", static_cast<char*>(nullptr));
+            "output.checkpoint_every=4", "--set", "output.checkpoint_keep=3", "--set", vtk_every.c_str(),
+            static_cast<char*>(nullptr));
       _exit(127);
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms(rng)));
@@ -282,6 +288,23 @@ TEST_CASE("SIGKILL at random moments: the newest complete checkpoint always rest
         INFO("trial " << trial << ": " << f);
         CHECK_NOTHROW(kdem::inspect_checkpoint(e.path().string()));
       }
+    // VTK: each .vtp / .pvd under its final name is a complete XML file (written under a
+    // temporary name and renamed), and every frame a .pvd lists exists.
+    if (fs::is_directory(out / "vtk", ec))
+      for (const auto& e : fs::directory_iterator(out / "vtk")) {
+        const std::string f = e.path().filename().string(), ext = e.path().extension().string();
+        if (ext != ".vtp" && ext != ".pvd") continue;
+        ++vtk_files;
+        const std::string text = test::slurp(e.path());
+        INFO("trial " << trial << ": " << f << " (" << text.size() << " bytes)");
+        CHECK(text.size() >= 12);
+        CHECK(text.find("</VTKFile>", text.size() >= 12 ? text.size() - 12 : 0) != std::string::npos);
+        if (ext == ".pvd")
+          for (std::size_t at = text.find("file=\""); at != std::string::npos; at = text.find("file=\"", at + 1)) {
+            const std::string frame = text.substr(at + 6, text.find('"', at + 6) - at - 6);
+            CHECK(fs::exists(out / "vtk" / frame));
+          }
+      }
     const std::string latest = kdem::latest_checkpoint(out.string());
     INFO("trial " << trial << ", newest checkpoint '" << latest << "'");
     if (latest.empty()) continue;  // killed before the first checkpoint
@@ -299,7 +322,8 @@ TEST_CASE("SIGKILL at random moments: the newest complete checkpoint always rest
     ++restarted;
   }
   // How often a kill left a partial checkpoint behind (informative: depends on timing).
-  WARN("kills that left a checkpoint-*.tmp: " << with_partial << " of 6; run took " << run_ms << " ms");
+  WARN("kills that left a checkpoint-*.tmp: " << with_partial << " of 6; run took " << run_ms << " ms; "
+                                                << vtk_files << " complete VTK files checked");
   CHECK(restarted >= 1);
   CHECK(reference.size() == 25);
 }
