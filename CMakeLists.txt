@@ -74,6 +74,9 @@ if(GIT_FOUND AND EXISTS "${PROJECT_SOURCE_DIR}/.git")
 endif()
 set(KDEM_GENERATED_INCLUDE_DIR "${PROJECT_BINARY_DIR}/include")
 configure_file(cmake/kdem_config.hpp.in "${KDEM_GENERATED_INCLUDE_DIR}/core/kdem_config.hpp" @ONLY)
+# The hash has a header of its own, included only where it is printed (a commit then recompiles
+# those few units, not every one that includes kdem_config.hpp).
+configure_file(cmake/kdem_git_hash.hpp.in "${KDEM_GENERATED_INCLUDE_DIR}/core/kdem_git_hash.hpp" @ONLY)
 
 # ---- Warnings ----------------------------------------------------------------------------------
 option(KDEM_WERROR "Treat compiler warnings as errors" OFF)

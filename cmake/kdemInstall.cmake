@@ -33,6 +33,7 @@ install(DIRECTORY core contact boundary io
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/kdem
   FILES_MATCHING PATTERN "*.hpp" PATTERN "*.h")
 install(FILES "${KDEM_GENERATED_INCLUDE_DIR}/core/kdem_config.hpp"
+              "${KDEM_GENERATED_INCLUDE_DIR}/core/kdem_git_hash.hpp"
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/kdem/core)
 
 install(EXPORT kdemTargets

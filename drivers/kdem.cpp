@@ -26,6 +26,7 @@
 #include "drivers/voronoi_tool.hpp"
 #include "core/error.hpp"
 #include "core/kdem_config.hpp"
+#include "core/kdem_git_hash.hpp"
 #include "boundary/phase.hpp"
 #include "boundary/wall_stage.hpp"
 #include "io/build_simulation.hpp"

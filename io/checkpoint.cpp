@@ -9,6 +9,7 @@
 #include "contact/bond_stage.hpp"
 #include "core/error.hpp"
 #include "core/kdem_config.hpp"
+#include "core/kdem_git_hash.hpp"
 #include "core/pair_state.hpp"
 #include "io/hdf5_io.hpp"
 

@@ -32,6 +32,7 @@
 #include "contact/material.hpp"
 #include "core/error.hpp"
 #include "core/kdem_config.hpp"
+#include "core/kdem_git_hash.hpp"
 #include "core/simulation.hpp"
 #include "perf/lammps_data.hpp"
 

@@ -1,9 +1,10 @@
-// Uses installed kdem headers (core/..., core/kdem_config.hpp) and a compiled library symbol.
+// Uses installed kdem headers (core/..., core/kdem_config.hpp, core/kdem_git_hash.hpp) and a compiled library symbol.
 #include <Kokkos_Core.hpp>
 
 #include <cstdio>
 
 #include "core/kdem_config.hpp"
+#include "core/kdem_git_hash.hpp"
 #include "core/particles.hpp"
 #include "core/vec3.hpp"
 

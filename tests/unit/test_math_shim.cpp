@@ -9,6 +9,7 @@
 #include <cstring>
 
 #include "core/kdem_config.hpp"
+#include "core/kdem_git_hash.hpp"
 #include "core/math.hpp"
 #include "core/vec3.hpp"
 
