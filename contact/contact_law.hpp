@@ -251,21 +251,29 @@ struct MindlinTangential {
 //   gamma_t = 2 sqrt(5/6) beta sqrt(k_s m*),
 // and when |F_t| > mu |F_n| the total is scaled to the limit and F_s = F_t + gamma_t v_t is
 // stored, so the spring carries exactly the limited force less the dashpot (as LAMMPS).
+// With the Hertz material normal (S_n = 2 E* a, k_s = 8 G* a) k_s / S_n = 4 G* / E* is a pair
+// constant, so sqrt(k_s m*) = sqrt(4 G* / E*) sqrt(S_n m*): the square root sqrt(S_n m*) is the
+// one RestitutionDamping takes (the same expression, computed once after inlining), and the
+// constant sqrt(4 G* / E*) is mixed on the host (root_ks_sn). One square root less per contact;
+// gamma_t changes at round-off level.
 struct MindlinDampedTangential {
   static constexpr bool needs_contact_radius = true;  // uses NormalState::scale as a
   static constexpr int history_size = 3;
   struct Params {
     real G_star = 0;  // Pa
     real beta_t = 0;  // as RestitutionDamping::beta (same pair restitution)
+    real root_ks_sn = 0;  // sqrt(k_s / S_n) = sqrt(4 G* / E*) (Hertz material normal only)
   };
+  KOKKOS_INLINE_FUNCTION static real gamma_t(const Params& p, const ContactGeometry& g, const NormalState& st) {
+    return real(2) * sqrt_five_sixths * p.beta_t * p.root_ks_sn * math::sqrt(st.stiffness * g.m_star);
+  }
   KOKKOS_INLINE_FUNCTION static Vec3 evaluate(const Params& p, const ContactGeometry& g,
                                               const NormalState& st, real fn, real mu, real dt,
                                               real* hist) {
     const real ks = real(8) * p.G_star * st.scale;  // st.scale = a = sqrt(R* delta)
     Vec3 fs = rotate_onto_plane(Vec3{hist[0], hist[1], hist[2]}, g.n);
     fs -= (ks * dt) * g.v_t;
-    const real gamma_t = real(2) * sqrt_five_sixths * p.beta_t * math::sqrt(ks * g.m_star);
-    const Vec3 damp = gamma_t * g.v_t;
+    const Vec3 damp = gamma_t(p, g, st) * g.v_t;
     Vec3 ft = fs - damp;
     const real limit = mu * math::abs(fn);
     const real ft2 = norm2(ft);
@@ -297,6 +305,10 @@ struct ContactLaw {
   static_assert(!Tangential::needs_contact_radius || Normal::scale_is_contact_radius,
                 "this tangential part (Mindlin) needs a Hertzian normal part: its k_s uses the "
                 "contact radius sqrt(delta R*) that Hertzian normals pass as NormalState::scale");
+  static_assert(!std::is_same<Tangential, MindlinDampedTangential>::value ||
+                    std::is_same<Normal, HertzMaterialNormal>::value,
+                "MindlinDampedTangential takes its dashpot from sqrt(S_n m*) with S_n = 2 E* a "
+                "(root_ks_sn = sqrt(4 G* / E*)): it needs the Hertz material normal");
 
   // Flat parameter record: the parts' fields (empty parts take no space) and the friction.
   struct PairParams : Normal::Params, Damping::Params, Tangential::Params {

@@ -159,6 +159,9 @@ void MindlinDampedTangential::mix(Params& out, const ContactSettings&, const Mat
                                   const Material& b) {
   out.G_star = effective_shear_modulus(a, b);
   out.beta_t = restitution_beta(mixed_restitution(a, b));
+  // k_s / S_n = 8 G* a / (2 E* a) for the Hertz material normal (contact/contact_law.hpp).
+  const real E_star = effective_youngs_modulus(a, b);
+  out.root_ks_sn = E_star > real(0) ? std::sqrt(real(4) * out.G_star / E_star) : real(0);
 }
 
 void MindlinTangential::mix(Params& out, const ContactSettings&, const Material& a,

@@ -3,8 +3,10 @@
 //
 // Force accumulation is deterministic and independent of when the list was rebuilt:
 //  1. "pair" kernel, one work item per owned row i: the forces on i from its row (sorted by
-//     partner tag) are summed in registers and added to f(i); the force on the partner j is
-//     written to a per-pair buffer (no atomics, no races, on every backend);
+//     partner tag) are summed in registers and added to f(i); the force and torque on the
+//     partner j are written to a per-pair buffer (no atomics, no races, on every backend), one
+//     48-byte record per pair (force x, y, z, torque x, y, z), so the gather reads one record,
+//     not two arrays, per column entry;
 //  2. "gather" kernel, one work item per owned grain j: adds the buffered forces of the pairs
 //     where j is the column, in row-tag order.
 // Pairs with a ghost partner only act on the owned grain (the ghost's owner holds the mirror
@@ -50,6 +52,8 @@ class PairStage final : public Stage,
   static constexpr int H = Law::history_size;
   static constexpr bool bonded = Bonded;
   static constexpr bool audited = Audit;
+  // Per-pair force (0-2) and torque (3-5) on the column grain, written by the pair kernel.
+  using BufferView = Kokkos::View<real* [6], MemSpace>;
 
   explicit PairStage(ParamTable params) : params_(params), history_(H) {
     static_assert(!Bonded, "a bonded pair stage needs its BondParams and reach");
@@ -70,10 +74,9 @@ class PairStage final : public Stage,
     const auto& list = sim.neighbors();
     if constexpr (H > 0) history_.remap(list, sim.particles());
     if constexpr (Bonded) this->bonds_on_rebuild(sim);
-    if (static_cast<int>(buffer_force_.extent(0)) < list.n_pairs) {
+    if (static_cast<int>(buffer_.extent(0)) < list.n_pairs) {
       const std::size_t n = list.n_pairs + list.n_pairs / 8 + 16;
-      buffer_force_ = VecView(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::pair::buffer_force"), n);
-      buffer_torque_ = VecView(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::pair::buffer_torque"), n);
+      buffer_ = BufferView(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::pair::buffer"), n);
     }
   }
 
@@ -103,7 +106,7 @@ class PairStage final : public Stage,
   }
 
   std::size_t memory_bytes() const override {
-    std::size_t b = history_.memory_bytes() + (buffer_force_.span() + buffer_torque_.span()) * sizeof(real);
+    std::size_t b = history_.memory_bytes() + buffer_.span() * sizeof(real);
     if constexpr (Bonded) b += this->bond_memory_bytes();
     return b;
   }
@@ -159,8 +162,7 @@ class PairStage final : public Stage,
  private:
   ParamTable params_;
   PairState history_;
-  VecView buffer_force_{"kdem::pair::buffer_force", 0};
-  VecView buffer_torque_{"kdem::pair::buffer_torque", 0};
+  BufferView buffer_{"kdem::pair::buffer", 0};
   Kokkos::View<int, MemSpace> coincident_{"kdem::pair::coincident"};
   long coincident_total_ = 0;
   // Energy audit sums (AuditSlot), this rank's share; empty unless Audit.
@@ -187,7 +189,8 @@ template <class Law, bool Bonded = false, bool Audit = false>
 struct PairKernel {
   using Params = typename Law::PairParams;
   static constexpr int H = Law::history_size;
-  VecView x, v, w, f, torque, buf_f, buf_t;
+  VecView x, v, w, f, torque;
+  Kokkos::View<real* [6], MemSpace> buf;  // per pair: force, torque on the column grain
   RealView radius, mass;
   IntView material;
   TagView tag;
@@ -221,8 +224,7 @@ struct PairKernel {
         if constexpr (H > 0)
           for (int e = 0; e < H; ++e) hist(k, e) = 0;
         if (!bonded) {
-          store(buf_f, k, Vec3{0, 0, 0});
-          store(buf_t, k, Vec3{0, 0, 0});
+          store_pair(k, Vec3{0, 0, 0}, Vec3{0, 0, 0});
           continue;
         }
       }
@@ -305,18 +307,25 @@ struct PairKernel {
       if (row_is_a) {
         fi += force_a;
         ti_acc += tau_a;
-        store(buf_f, k, -force_a);
-        store(buf_t, k, tau_b);
+        store_pair(k, -force_a, tau_b);
       } else {
         fi -= force_a;
         ti_acc += tau_b;
-        store(buf_f, k, force_a);
-        store(buf_t, k, tau_a);
+        store_pair(k, force_a, tau_a);
       }
     }
     add_to(f, i, fi);
     add_to(torque, i, ti_acc);
     if constexpr (Audit) es.flush(audit);
+  }
+
+  KOKKOS_INLINE_FUNCTION void store_pair(const int k, const Vec3& fc, const Vec3& tc) const {
+    buf(k, 0) = fc.x;
+    buf(k, 1) = fc.y;
+    buf(k, 2) = fc.z;
+    buf(k, 3) = tc.x;
+    buf(k, 4) = tc.y;
+    buf(k, 5) = tc.z;
   }
 };
 
@@ -324,7 +333,7 @@ template <class Law, bool Bonded, bool Audit>
 void PairStage<Law, Bonded, Audit>::apply(Simulation& sim) {
   auto& p = sim.particles();
   const auto& list = sim.neighbors();
-  PairKernel<Law, Bonded, Audit> kernel{p.x, p.v, p.w, p.f, p.torque, buffer_force_, buffer_torque_, p.radius, p.mass,
+  PairKernel<Law, Bonded, Audit> kernel{p.x, p.v, p.w, p.f, p.torque, buffer_, p.radius, p.mass,
                                  p.material, p.tag, list.offsets, list.neighbors, history_.values, params_,
                                  coincident_, p.n_local, sim.increment_dt(), {}, {}};
   if constexpr (Bonded) kernel.bond = this->kernel_data(sim);
@@ -336,15 +345,16 @@ void PairStage<Law, Bonded, Audit>::apply(Simulation& sim) {
   const std::string label = std::string("kdem::contact::pair_") + Law::name + (Bonded ? "_bonded" : "");
   Kokkos::parallel_for(label, Kokkos::RangePolicy<ExecSpace>(0, p.n_local), kernel);
 
-  const auto f = p.f, t = p.torque, bf = buffer_force_, bt = buffer_torque_;
+  const auto f = p.f, t = p.torque;
+  const auto buf = buffer_;
   const auto coffs = list.col_offsets, cpairs = list.col_pairs;
   Kokkos::parallel_for(
       "kdem::contact::pair_gather", Kokkos::RangePolicy<ExecSpace>(0, p.n_local), KOKKOS_LAMBDA(const int j) {
         Vec3 fj, tj;
         for (int c = coffs(j); c < coffs(j + 1); ++c) {
           const int k = cpairs(c);
-          fj += load(bf, k);
-          tj += load(bt, k);
+          fj += Vec3{buf(k, 0), buf(k, 1), buf(k, 2)};
+          tj += Vec3{buf(k, 3), buf(k, 4), buf(k, 5)};
         }
         add_to(f, j, fj);
         add_to(t, j, tj);

@@ -71,6 +71,7 @@ struct PairVisitor {
 void NeighborList::build(const Particles& p, const Domain&, real reach, real bin_size) {
   const int n_local = p.n_local;
   const int n_total = p.n_total();
+  const int n_rows_before = n_rows;
   n_rows = n_local;
   const auto x = p.x;
   const auto radius = p.radius;
@@ -95,15 +96,72 @@ void NeighborList::build(const Particles& p, const Domain&, real reach, real bin
 
   const PairVisitor visit{x, radius, tag, bin_of, bin_offsets, bin_items, nbx, nby, nbz, n_local, reach};
 
-  ensure(offsets, static_cast<std::size_t>(n_local) + 1);
+  // One search pass: every row writes its partners into a scratch row of `cap` slots (cap from
+  // the previous build's longest row, with head room) and counts them all; the rows are then
+  // packed into CSR. A row longer than cap (rare: the first build, or a denser packing) makes
+  // the pass run again with cap = the longest row seen, so the list is never truncated. Visit
+  // order and the in-row sort are those of a count + fill build: the list is the same.
   IntView row_counts(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::nlist::row_counts"), n_local);
-  Kokkos::parallel_for(
-      "kdem::core::nlist_count", Kokkos::RangePolicy<ExecSpace>(0, n_local), KOKKOS_LAMBDA(const int i) {
-        int c = 0;
-        visit(i, [&](int) { ++c; });
-        row_counts(i) = c;
-      });
-  // Count first, then allocate exactly: the list is never truncated.
+  // cap from the previous build's longest row (offsets still hold that list).
+  int cap = 0;
+  if (n_rows_before > 0 && offsets.extent(0) > static_cast<std::size_t>(n_rows_before)) {
+    const auto old_offs = offsets;
+    int prev = 0;
+    Kokkos::parallel_reduce(
+        "kdem::core::nlist_prev_row_max", Kokkos::RangePolicy<ExecSpace>(0, n_rows_before),
+        KOKKOS_LAMBDA(const int i, int& m) {
+          const int len = old_offs(i + 1) - old_offs(i);
+          if (len > m) m = len;
+        },
+        Kokkos::Max<int>(prev));
+    if (prev > 0) cap = prev + prev / 4 + 4;
+  }
+  if (cap == 0) {
+    // First build: count the rows exactly (a second search pass, this once).
+    Kokkos::parallel_for(
+        "kdem::core::nlist_count", Kokkos::RangePolicy<ExecSpace>(0, n_local), KOKKOS_LAMBDA(const int i) {
+          int c = 0;
+          visit(i, [&](int) { ++c; });
+          row_counts(i) = c;
+        });
+    int mx = 0;
+    Kokkos::parallel_reduce(
+        "kdem::core::nlist_row_max", Kokkos::RangePolicy<ExecSpace>(0, n_local),
+        KOKKOS_LAMBDA(const int i, int& m) {
+          if (row_counts(i) > m) m = row_counts(i);
+        },
+        Kokkos::Max<int>(mx));
+    cap = math::imax(mx, 1);
+  }
+  // The scratch rows live only during the build (freed on return: no lasting memory per grain).
+  IntView scratch;
+  int longest = 0;
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    scratch = IntView(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::nlist::scratch"),
+                      static_cast<std::size_t>(n_local) * static_cast<std::size_t>(cap));
+    const int c_cap = cap;
+    longest = 0;
+    Kokkos::parallel_reduce(
+        "kdem::core::nlist_search", Kokkos::RangePolicy<ExecSpace>(0, n_local),
+        KOKKOS_LAMBDA(const int i, int& m) {
+          const std::size_t base = static_cast<std::size_t>(i) * static_cast<std::size_t>(c_cap);
+          int c = 0;
+          visit(i, [&](int j) {
+            if (c < c_cap) scratch(base + c) = j;
+            ++c;
+          });
+          row_counts(i) = c;
+          if (c > m) m = c;
+        },
+        Kokkos::Max<int>(longest));
+    if (n_local == 0) longest = 0;
+    if (longest <= cap) break;
+    // A row outgrew the head room: search again with every row fitting (the counts are exact).
+    if (attempt == 1) Kokkos::abort("kdem::NeighborList::build: a row outgrew its counted length");
+    cap = longest;
+  }
+  // Counted (or searched) first, then allocated exactly: the list is never truncated.
+  ensure(offsets, static_cast<std::size_t>(n_local) + 1);
   n_pairs = exclusive_scan(row_counts, offsets, n_local);
   if (n_local == 0) Kokkos::deep_copy(offsets, 0);
   ensure(neighbors, static_cast<std::size_t>(n_pairs));
@@ -111,17 +169,17 @@ void NeighborList::build(const Particles& p, const Domain&, real reach, real bin
   const auto offs = offsets;
   const auto nbrs = neighbors;
   const auto prow = pair_row;
+  const int c_cap = cap;
   Kokkos::parallel_for(
       "kdem::core::nlist_fill", Kokkos::RangePolicy<ExecSpace>(0, n_local), KOKKOS_LAMBDA(const int i) {
-        const int begin = offs(i);
-        int k = begin;
-        visit(i, [&](int j) {
-          nbrs(k) = j;
+        const int begin = offs(i), end = offs(i + 1);
+        const std::size_t base = static_cast<std::size_t>(i) * static_cast<std::size_t>(c_cap);
+        for (int k = begin; k < end; ++k) {
+          nbrs(k) = scratch(base + (k - begin));
           prow(k) = i;
-          ++k;
-        });
+        }
         // Sort the row by partner tag (rows are short: insertion sort).
-        for (int a = begin + 1; a < k; ++a) {
+        for (int a = begin + 1; a < end; ++a) {
           const int item = nbrs(a);
           const tag_t key = tag(item);
           int b = a - 1;

@@ -1,6 +1,7 @@
 // Neighbour list against a brute-force O(N^2) search, with and without periodic axes.
 #include <catch2/catch_test_macros.hpp>
 
+#include <algorithm>
 #include <map>
 #include <random>
 #include <set>
@@ -54,14 +55,10 @@ std::set<std::pair<tag_t, tag_t>> brute_force(const GrainSet& g, const DomainSet
   return pairs;
 }
 
-void check_against_brute_force(bool periodic, real rmin, real rmax, unsigned seed) {
-  const int n = 1500;
-  const real box = 1.0;
-  DomainSettings ds;
-  ds.lo = {0, 0, 0};
-  ds.hi = {box, box, box};
-  ds.periodic = {periodic, periodic, periodic};
-  const GrainSet g = random_polydisperse(n, box, rmin, rmax, seed);
+// Builds `list` (new or reused from an earlier build) over g and checks it against brute force.
+// Returns the longest row.
+int build_and_check(NeighborList& list, const GrainSet& g, const DomainSettings& ds, real rmin, real rmax) {
+  const int n = static_cast<int>(g.size());
   Particles p;
   load_grains(p, g, {1000.0});
   const real reach = 0.2 * rmin;
@@ -69,7 +66,6 @@ void check_against_brute_force(bool periodic, real rmin, real rmax, unsigned see
   Domain domain(ds);
   domain.check_width(width);
   domain.build_ghosts(p, width);
-  NeighborList list;
   list.build(p, domain, reach, width);
 
   auto offsets = Kokkos::create_mirror_view_and_copy(HostSpace(), list.offsets);
@@ -116,6 +112,23 @@ void check_against_brute_force(bool periodic, real rmin, real rmax, unsigned see
   int owned_pairs = 0;
   for (int k = 0; k < list.n_pairs; ++k) owned_pairs += nbrs(k) < p.n_local ? 1 : 0;
   REQUIRE(col_entries == owned_pairs);
+  int longest = 0;
+  for (int i = 0; i < p.n_local; ++i) longest = std::max(longest, static_cast<int>(offsets(i + 1) - offsets(i)));
+  return longest;
+}
+
+DomainSettings unit_box(real box, bool periodic) {
+  DomainSettings ds;
+  ds.lo = {0, 0, 0};
+  ds.hi = {box, box, box};
+  ds.periodic = {periodic, periodic, periodic};
+  return ds;
+}
+
+void check_against_brute_force(bool periodic, real rmin, real rmax, unsigned seed) {
+  const real box = 1.0;
+  NeighborList list;
+  build_and_check(list, random_polydisperse(1500, box, rmin, rmax, seed), unit_box(box, periodic), rmin, rmax);
 }
 
 }  // namespace
@@ -130,6 +143,24 @@ TEST_CASE("neighbour list equals brute force, periodic box", "[nlist]") {
 
 TEST_CASE("neighbour list equals brute force, size ratio 1:10", "[nlist]") {
   check_against_brute_force(true, 0.008, 0.08, 3);
+}
+
+// The list searches the bins once per rebuild, into rows of the previous build's longest row
+// plus head room, and searches again when a row outgrows that (core/neighbor_list.cpp): one
+// list object rebuilt over a sparse packing (first build: counted), the same packing (head
+// room), a packing compressed to 0.55 of the box (rows outgrow the head room: the retry), and
+// the sparse one again (rows far shorter than the scratch) must equal brute force every time.
+TEST_CASE("neighbour list rebuilt through head room, overflow and shrink equals brute force", "[nlist]") {
+  const real rmin = 0.02, rmax = 0.05;
+  NeighborList list;
+  const GrainSet sparse = random_polydisperse(1500, 1.0, rmin, rmax, 4);
+  const GrainSet dense = random_polydisperse(1500, 0.55, rmin, rmax, 4);
+  const int first = build_and_check(list, sparse, unit_box(1.0, true), rmin, rmax);
+  REQUIRE(build_and_check(list, sparse, unit_box(1.0, true), rmin, rmax) == first);
+  const int compressed = build_and_check(list, dense, unit_box(0.55, true), rmin, rmax);
+  INFO("longest row: sparse " << first << ", compressed " << compressed);
+  REQUIRE(compressed > first + first / 4 + 4);  // the overflow path was taken
+  REQUIRE(build_and_check(list, sparse, unit_box(1.0, true), rmin, rmax) == first);
 }
 
 TEST_CASE("periodic box shorter than two interaction widths is refused", "[nlist]") {
