@@ -164,15 +164,16 @@ struct Cell {
     if (empty || overflow) return false;
     if (!(t < rho + eps)) return false;
   // the plane lies beyond the farthest vertex
-    bool any_out = false, any_in = false;
+    // Branch-free (vectorisable): the extreme distances over the live vertices.
+    real smax = -rho - eps - math::abs(t) - 1, smin = -smax;
     for (int v = 0; v < nv; ++v) {
       const real s = n.x * vx[v] + n.y * vy[v] + n.z * vz[v] - t;
       s_[v] = s;
-      if (alive_[v]) {
-        any_out = any_out || s > eps;
-        any_in = any_in || s < -eps;
-      }
+      const bool live = alive_[v] != 0;
+      smax = (live && s > smax) ? s : smax;
+      smin = (live && s < smin) ? s : smin;
     }
+    const bool any_out = smax > eps, any_in = smin < -eps;
     if (!any_out) return false;
     if (!any_in) {  // nothing of the cell survives with positive thickness
       make_empty();
@@ -483,6 +484,17 @@ struct Cell {
       const int v0 = fv[f * MD];
       const real h = fnx[f] * vx[v0] + fny[f] * vy[v0] + fnz[f] * vz[v0];
       vol += face_area(f) * h;
+    }
+    return vol / 3;
+  }
+  // The same volume, with each face's area stored in areas[0, nf) (computed once).
+  KOKKOS_INLINE_FUNCTION real volume(real* areas) const {
+    real vol = 0;
+    for (int f = 0; f < nf; ++f) {
+      const int v0 = fv[f * MD];
+      const real h = fnx[f] * vx[v0] + fny[f] * vy[v0] + fnz[f] * vz[v0];
+      areas[f] = face_area(f);
+      vol += areas[f] * h;
     }
     return vol / 3;
   }

@@ -41,6 +41,9 @@ struct CellKernel {
   real lo[3], hi[3], known_lo[3], known_hi[3];
   real r_max_all;
   bool stop_interior;
+  IntView side_mask;  // per cell: the container sides of interest (stop_interior); empty: all six
+  bool use_side_mask;
+  bool screen;        // stop_interior: the planar pre-test of the sides (side_empty)
   bool seeded;
   IntView seed_offset, seed_count, seed_neighbor;
   bool tight_check;
@@ -86,6 +89,80 @@ struct CellKernel {
     return math::imin(g.nb[d] - 1, math::imax(0, b));
   }
 
+  // Conservative test that the cell of point i (at xi, radius ri, in bin b) has no face on
+  // container side s. The cell's face on side s is the power diagram of the side's plane: the
+  // points y of the side's rectangle with |y - x_i|^2 - R_i^2 <= |y - x_j|^2 - R_j^2 for every j,
+  // a convex polygon cut from the rectangle by one half-plane per neighbour. Clipping by the
+  // half-planes of some neighbours only (those within screen_rings bins on the side's half) gives
+  // a superset; each half-plane is widened by tol (1e-9 of the rectangle's size, far above the
+  // rounding and the cell's 1e-12 tolerance), so `true` means that the face is empty by a margin:
+  // the full cell cannot touch side s. `false` (not shown empty, or polygon buffer full): the
+  // cell is computed as before.
+  static constexpr int screen_rings = 2;
+  static constexpr int screen_max = 32;
+  KOKKOS_INLINE_FUNCTION bool side_empty(const int i, const Vec3& xi, const real ri, const int b[3], const int s) const {
+    const int d = s / 2, up = s % 2;
+    const int u = d == 0 ? 1 : 0, v = d == 2 ? 1 : 2;
+    const real h = (up ? hi[d] : lo[d]) - xi[d];
+    real pu[screen_max], pv[screen_max], qu[screen_max], qv[screen_max];
+    pu[0] = lo[u] - xi[u], pv[0] = lo[v] - xi[v];
+    pu[1] = hi[u] - xi[u], pv[1] = lo[v] - xi[v];
+    pu[2] = hi[u] - xi[u], pv[2] = hi[v] - xi[v];
+    pu[3] = lo[u] - xi[u], pv[3] = hi[v] - xi[v];
+    int n = 4;
+    const real tol = real(1e-9) * (math::abs(h) + math::max(hi[u] - lo[u], hi[v] - lo[v]) + ri);
+    const int sgn = up ? 1 : -1;
+    for (int ring = 0; ring <= screen_rings; ++ring) {
+      for (int o2 = -ring; o2 <= ring; ++o2) {
+        for (int o1 = -ring; o1 <= ring; ++o1) {
+          const bool edge = o2 == -ring || o2 == ring || o1 == -ring || o1 == ring;
+          for (int od = 0; od <= ring; ++od) {  // towards the side only
+            if (!edge && od != ring) continue;  // inside the ring: visited before
+            int c[3];
+            c[d] = b[d] + sgn * od;
+            c[u] = b[u] + o1;
+            c[v] = b[v] + o2;
+            if (c[0] < 0 || c[0] >= g.nb[0] || c[1] < 0 || c[1] >= g.nb[1] || c[2] < 0 || c[2] >= g.nb[2]) continue;
+            const int bin = (c[2] * g.nb[1] + c[1]) * g.nb[0] + c[0];
+            for (int q = bin_offsets(bin); q < bin_offsets(bin + 1); ++q) {
+              const int j = bin_items(q);
+              if (j == i) continue;
+              const real r[3] = {x(j, 0) - xi.x, x(j, 1) - xi.y, x(j, 2) - xi.z};
+              const real d2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+              if (!(d2 > 0)) continue;  // coincident centres: no plane (as in the cell)
+              const real rj = radius(j);
+              // keep a . y <= cc, widened by tol |r| (|r| <= the sum of |r_c|)
+              const real au = r[u], av = r[v];
+              const real cc = real(0.5) * (d2 + ri * ri - rj * rj) - h * r[d] +
+                              tol * (math::abs(r[0]) + math::abs(r[1]) + math::abs(r[2]));
+              bool any_out = false;
+              for (int a = 0; a < n && !any_out; ++a) any_out = au * pu[a] + av * pv[a] > cc;
+              if (!any_out) continue;
+              int m = 0;
+              for (int a = 0; a < n; ++a) {
+                const int e = a + 1 == n ? 0 : a + 1;
+                const real sa = au * pu[a] + av * pv[a] - cc, se = au * pu[e] + av * pv[e] - cc;
+                if (sa <= 0) {
+                  if (m == screen_max) return false;
+                  qu[m] = pu[a], qv[m] = pv[a], ++m;
+                }
+                if ((sa <= 0) != (se <= 0)) {
+                  if (m == screen_max) return false;
+                  const real w = sa / (sa - se);
+                  qu[m] = pu[a] + w * (pu[e] - pu[a]), qv[m] = pv[a] + w * (pv[e] - pv[a]), ++m;
+                }
+              }
+              if (m == 0) return true;
+              n = m;
+              for (int a = 0; a < n; ++a) pu[a] = qu[a], pv[a] = qv[a];
+            }
+          }
+        }
+      }
+    }
+    return false;
+  }
+
   KOKKOS_INLINE_FUNCTION void operator()(const int w) const {
     const int k = use_todo ? todo(w) : w;
     const int i = use_cells ? cells(k) : k;
@@ -103,9 +180,21 @@ struct CellKernel {
     real cand_t[max_candidates];
     int cand_j[max_candidates];
     int nc = 0;
-    bool interior = false;  // stop_interior: no container face is left
+    bool interior = false;  // stop_interior: no container face (on a side of interest) is left
+    const int want = use_side_mask ? side_mask(k) : 63;
+    bool screened = false;
+    if (stop_interior && screen) {
+      // A grain whose sphere comes within R_i / 2 of a side of interest nearly always touches
+      // it: the screen would only visit all its bins to find so (the cell is computed in full).
+      screened = true;
+      for (int s = 0; s < 6 && screened; ++s)
+        if ((want >> s) & 1) screened = ((s % 2) ? hi[s / 2] - xi[s / 2] : xi[s / 2] - lo[s / 2]) > real(1.5) * ri;
+      for (int s = 0; s < 6 && screened; ++s)
+        if ((want >> s) & 1) screened = side_empty(i, xi, ri, b, s);
+      interior = screened;
+    }
     bool loaded = false;
-    if (from_store) {
+    if (from_store && !interior) {
       // The stored cell whose faces are this cell's seeds (validated: same point, same centre).
       const int so = seed_offset(k);
       const int c = (so >= 0 && so < load_face_cells) ? load_face_cell(so) : -1;
@@ -119,7 +208,7 @@ struct CellKernel {
         }
       }
     }
-    if (seeded && !loaded) {
+    if (seeded && !loaded && !interior) {
       const int sb = seed_offset(k), se = sb + seed_count(k);
       for (int q = sb; q < se && !cell.empty && !cell.overflow; ++q) {
         const int j = seed_neighbor(q);
@@ -154,7 +243,8 @@ struct CellKernel {
         if (!cut && loaded) cell.take_over_side(nj, cand_t[a], j);
         if (cut && stop_interior) {
           bool side = false;
-          for (int f = 0; f < cell.nf && !side; ++f) side = cell.ftag[f] < 0;
+          for (int f = 0; f < cell.nf && !side; ++f)
+            side = cell.ftag[f] < 0 && ((want >> laguerre::side_index(cell.ftag[f])) & 1);
           interior = !side && !cell.empty;
         }
       }
@@ -169,6 +259,11 @@ struct CellKernel {
             b[1] + ring >= g.nb[1] && b[2] + ring >= g.nb[2])
           break;  // every bin visited
       }
+      // A point at distance >= search_bound(rho + eps) has t >= rho + eps (header of
+      // laguerre_cell.hpp) and would be skipped below: reject it before the square root (the
+      // margin covers rounding; rho only shrinks, so the bound stays valid within the ring).
+      const real dcut = laguerre::search_bound(cell.rho + cell.eps, ri, r_max_all) * real(1 + 1e-9);
+      const real dcut2 = dcut * dcut;
       for (int dz = -ring; dz <= ring; ++dz) {
         const int cz = b[2] + dz;
         if (cz < 0 || cz >= g.nb[2]) continue;
@@ -188,6 +283,7 @@ struct CellKernel {
               const real rx = x(j, 0) - xi.x, ry = x(j, 1) - xi.y, rz = x(j, 2) - xi.z;
               const real d2 = rx * rx + ry * ry + rz * rz;
               if (!(d2 > 0)) continue;  // coincident centres: no plane (both grains share the cell)
+              if (!(d2 < dcut2)) continue;
               const real rj = radius(j);
               const real dd = math::sqrt(d2);
               const real t = (d2 + ri * ri - rj * rj) / (2 * dd);
@@ -209,15 +305,16 @@ struct CellKernel {
     }
     int st = cell_ok;
     real vol = 0, ar = 0;
+    real fa[Cap::max_faces];  // face areas (computed once)
     int mask = 0, nout = 0;
     if (interior) {
-      st |= cell_interior;
+      st |= cell_interior | (screened ? cell_screened : 0);
     } else if (cell.empty) {
       st |= cell_empty;
     } else {
-      vol = cell.volume();
+      vol = cell.volume(fa);
       for (int f = 0; f < cell.nf; ++f) {
-        ar += cell.face_area(f);
+        ar += fa[f];
         if (cell.ftag[f] < 0) mask |= 1 << laguerre::side_index(cell.ftag[f]);
         if (face_mode == 1 || (face_mode == 2 && cell.ftag[f] >= face_min)) ++nout;
       }
@@ -254,7 +351,7 @@ struct CellKernel {
         for (int f = 0; f < cell.nf; ++f) {
           if (!(face_mode == 1 || (face_mode == 2 && cell.ftag[f] >= face_min))) continue;
           face_neighbor(q) = cell.ftag[f];
-          face_area(q) = cell.face_area(f);
+          face_area(q) = fa[f];
           face_normal(q, 0) = cell.fnx[f];
           face_normal(q, 1) = cell.fny[f];
           face_normal(q, 2) = cell.fnz[f];
@@ -519,6 +616,9 @@ void LaguerreTessellator::compute(const TessellationInput& in, const Tessellatio
     }
     kernel.r_max_all = r_max_all;
     kernel.stop_interior = opt.stop_when_interior;
+    kernel.side_mask = in.side_mask;
+    kernel.use_side_mask = in.side_mask.extent(0) > 0;
+    kernel.screen = opt.screen_sides;
     kernel.seeded = in.seed_offset.extent(0) > 0;
     kernel.seed_offset = in.seed_offset;
     kernel.seed_count = in.seed_count;
@@ -694,6 +794,15 @@ void LaguerreTessellator::compute(const TessellationInput& in, const Tessellatio
       emp);
   out.uncertified = unc;
   out.empty = emp;
+  int scr = 0;
+  if (opt.stop_when_interior && opt.screen_sides)
+    Kokkos::parallel_reduce(
+        "kdem::boundary::laguerre_screened", Kokkos::RangePolicy<ExecSpace>(0, ncell),
+        KOKKOS_LAMBDA(const int k, int& c) {
+          if (status(k) & cell_screened) ++c;
+        },
+        scr);
+  out.screened = scr;
   int outs = 0;
   if (in.tight_check)
     Kokkos::parallel_reduce(

@@ -54,6 +54,10 @@ struct TessellationInput {
   IntView seed_offset, seed_count, seed_neighbor;  // empty: no seeds
   bool tight_check = false;
   std::array<real, 3> tight_lo{0, 0, 0}, tight_hi{0, 0, 0};
+  // With TessellationOptions::stop_when_interior: per cell k, the container sides of interest
+  // (bit s: side s = 0..5, xlo..zhi); a cell stops as interior once it has no face on those
+  // sides (0: at once). Empty: all six sides.
+  IntView side_mask;
 };
 
 struct TessellationOptions {
@@ -65,13 +69,29 @@ struct TessellationOptions {
   // only remove faces, so it can never touch the container again). Such cells get status
   // cell_interior and no volume/area/faces; cells that touch the container are complete.
   bool stop_when_interior = false;
+  // With stop_when_interior: before clipping, test each side of interest in its plane (the
+  // cell's face on a side is the side's rectangle cut by one half-plane per neighbour; clipping
+  // it by the half-planes of the points in the nearby bins towards the side gives a superset,
+  // widened by 1e-9 of the side's size). A cell whose faces on all sides of interest are thus
+  // shown empty gets cell_interior without 3D clipping (a fraction of the cost; the cells that
+  // touch are computed exactly as without it). A cell whose power cell vanishes may then be
+  // reported interior rather than empty.
+  bool screen_sides = true;
   // With faces: also each returned face's polygon (absolute coordinates, in order,
   // counter-clockwise seen from outside the cell), e.g. for VTK output. Off: no cost.
   bool polygons = false;
 };
 
 // Per-cell status bits.
-enum CellStatus : int { cell_ok = 0, cell_empty = 1, cell_uncertified = 2, cell_interior = 4, cell_outside = 8 };
+// cell_screened: with cell_interior, decided by the planar side screen (no clipping done).
+enum CellStatus : int {
+  cell_ok = 0,
+  cell_empty = 1,
+  cell_uncertified = 2,
+  cell_interior = 4,
+  cell_outside = 8,
+  cell_screened = 16
+};
 
 struct Tessellation {
   // Per cell k (in the order of TessellationInput::cells):
@@ -99,6 +119,7 @@ struct Tessellation {
   int uncertified = 0, empty = 0;  // (empty also counts interior-stopped cells as not empty)
   int face_passes = 0;                  // 2 when the face buffer had to grow
   int outside = 0;                      // cells with status cell_outside (tight_check)
+  int screened = 0;                     // cells with status cell_screened (screen_sides)
 
   std::size_t memory_bytes() const;
 };

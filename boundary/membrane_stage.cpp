@@ -419,13 +419,19 @@ void MembraneStage::update(Simulation& sim) {
     allowed_sides.act[d] = act[d];
   }
   ensure(participants_, nt);
+  ensure(participant_sides_, nt);
   const auto part = participants_;
+  const auto part_sides = participant_sides_;
   int npart = 0;
   Kokkos::parallel_scan(
       "kdem::boundary::membrane_participants", Kokkos::RangePolicy<ExecSpace>(0, nt),
       KOKKOS_LAMBDA(const int i, int& sum, const bool final) {
-        if (allowed_sides(i) != 0) {
-          if (final) part(sum) = i;
+        const int mask = allowed_sides(i);
+        if (mask != 0) {
+          if (final) {
+            part(sum) = i;
+            part_sides(sum) = mask;
+          }
           ++sum;
         }
       },
@@ -439,6 +445,9 @@ void MembraneStage::update(Simulation& sim) {
   in.n_points = nt;
   in.cells = part;
   in.n_cells = npart;
+  // Only the allowed sides decide (a cell with no face left on them stops as interior; the
+  // tessellation's planar screen skips most such cells without clipping).
+  in.side_mask = part_sides;
   in.lo = lo;
   in.hi = hi;
   const auto& dec = sim.domain().decomposition();
@@ -543,6 +552,7 @@ void MembraneStage::update(Simulation& sim) {
   std::vector<double> sums(sums_count, 0.0);
   if (nb > 0) {
     TessellationInput in2 = in;
+    in2.side_mask = IntView();  // (first pass only)
     // The container of the second tessellation is grown on membrane axes: the outermost grains'
     // faces with their imaginary grains lie on the first container's sides (x_i + R_i = hi), and
     // must cut the cell rather than coincide with a container face.

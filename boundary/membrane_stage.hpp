@@ -9,7 +9,9 @@
 //     inside the sample, make no membrane forces).
 //  A. first tessellation (boundary/laguerre_tessellation.hpp) of the participants, every owned
 //     and ghost grain acting as a neighbour: a grain whose cell touches container side s of a
-//     membrane axis (and that lies within reach of s) is a boundary grain of s;
+//     membrane axis (and that lies within reach of s) is a boundary grain of s; only those sides
+//     are asked for, and a cell shown not to touch them in the sides' planes (the tessellation's
+//     planar screen) or left without a face on them stops early;
 //  B. one imaginary grain of the same radius at x_i + 2 R_i e_s per (boundary grain, side), and a
 //     second tessellation of the owned boundary grains with the imaginary grains added (faces
 //     with imaginary neighbours only are returned);
@@ -165,6 +167,7 @@ class MembraneStage final : public Stage {
   Tessellation first_, second_;
   // Work arrays (grown, reused).
   IntView participants_{"kdem::membrane::participants", 0};
+  IntView participant_sides_{"kdem::membrane::participant_sides", 0};  // allowed sides per participant
   IntView imag_offset_{"kdem::membrane::imag_offset", 0};
   IntView boundary_cells_{"kdem::membrane::boundary_cells", 0};
   IntView boundary_first_{"kdem::membrane::boundary_first", 0};  // first-tessellation cell of each

@@ -8,10 +8,12 @@
 #include <catch2/catch_test_macros.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <set>
 #include <sstream>
 #include <string>
@@ -274,6 +276,105 @@ TEST_CASE("boundary detection that stops interior cells early finds the same bou
   CHECK(boundary > 0);
   CHECK(interior + boundary == static_cast<int>(p.size()));
   CHECK(differ == 0);
+}
+
+TEST_CASE("the planar side screen and per-cell side masks keep every cell that touches a side of interest") {
+  // Complete cells (no early stop) are the oracle: with stop_when_interior, a cell with a face on
+  // a side of interest must come out complete (same sides, same volume), every other one
+  // interior. Three point sets: polydisperse 1:10 in a loose box, the same with the container at
+  // the grains' extent (the membrane's container: outermost cells touch at a tangent plane), and
+  // an FCC block at its extent (degenerate: many coplanar planes and degree-4 vertices).
+  struct Case {
+    const char* name;
+    Points p;
+    std::array<real, 3> lo, hi;
+  };
+  std::vector<Case> cases;
+  {
+    const real L = 18;
+    Points p = random_packing(2000, L, 0.1, 1.0, 21);
+    cases.push_back({"polydisperse, loose box", p, {-0.5, 0, 0}, {L, L + 0.5, L}});
+    std::array<real, 3> lo{1e30, 1e30, 1e30}, hi{-1e30, -1e30, -1e30};
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const real c[3] = {p.x[i], p.y[i], p.z[i]};
+      for (int d = 0; d < 3; ++d) {
+        lo[d] = std::min(lo[d], c[d] - p.r[i]);
+        hi[d] = std::max(hi[d], c[d] + p.r[i]);
+      }
+    }
+    cases.push_back({"polydisperse, container at the grains' extent", p, lo, hi});
+  }
+  {
+    Points p;
+    const real a = 2 * std::sqrt(2.0);  // touching unit spheres
+    const int m = 7;
+    const real off[4][3] = {{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}};
+    for (int iz = 0; iz < m; ++iz)
+      for (int iy = 0; iy < m; ++iy)
+        for (int ix = 0; ix < m; ++ix)
+          for (const auto& o : off) p.push((ix + o[0]) * a, (iy + o[1]) * a, (iz + o[2]) * a, 1.0);
+    const real top = (m - 0.5) * a + 1;
+    cases.push_back({"FCC block at its extent", p, {-1, -1, -1}, {top, top, top}});
+  }
+  for (const Case& c : cases) {
+    const int n = static_cast<int>(c.p.size());
+    TessellationInput in;
+    to_device(c.p, in.x, in.radius);
+    in.n_points = in.n_cells = n;
+    in.lo = c.lo;
+    in.hi = c.hi;
+    LaguerreTessellator tess;
+    Tessellation full, scr, plain;
+    TessellationOptions opt;
+    tess.compute(in, opt, full);
+    opt.stop_when_interior = true;
+    opt.screen_sides = false;
+    tess.compute(in, opt, plain);
+    // Per-cell masks: all six sides for a third of the cells, one random side or none for the rest.
+    std::mt19937 rng(5);
+    IntView mask("mask", n);
+    auto hm = Kokkos::create_mirror_view(mask);
+    for (int i = 0; i < n; ++i) hm(i) = i % 3 == 0 ? 63 : (i % 3 == 1 ? 1 << (rng() % 6) : 0);
+    Kokkos::deep_copy(mask, hm);
+    for (int masked = 0; masked < 2; ++masked) {
+      TessellationInput inm = in;
+      if (masked) inm.side_mask = mask;
+      opt.screen_sides = true;
+      tess.compute(inm, opt, scr);
+      TessellationOptions o2 = opt;
+      o2.screen_sides = false;
+      tess.compute(inm, o2, plain);
+      const auto fs = Kokkos::create_mirror_view_and_copy(HostSpace(), full.sides);
+      const auto fv = Kokkos::create_mirror_view_and_copy(HostSpace(), full.volume);
+      const auto ss = Kokkos::create_mirror_view_and_copy(HostSpace(), scr.sides);
+      const auto sst = Kokkos::create_mirror_view_and_copy(HostSpace(), scr.status);
+      const auto sv = Kokkos::create_mirror_view_and_copy(HostSpace(), scr.volume);
+      const auto ps = Kokkos::create_mirror_view_and_copy(HostSpace(), plain.sides);
+      const auto pst = Kokkos::create_mirror_view_and_copy(HostSpace(), plain.status);
+      int touching = 0, wrong = 0, screened = 0, plain_wrong = 0;
+      for (int i = 0; i < n; ++i) {
+        const int want = masked ? hm(i) : 63;
+        const bool touches = (fs(i) & want) != 0;
+        touching += touches ? 1 : 0;
+        if (sst(i) & cell_screened) ++screened;
+        if (touches) {
+          if ((sst(i) & cell_interior) || ss(i) != fs(i) || std::abs(sv(i) - fv(i)) > 1e-12 * fv(i)) ++wrong;
+          if ((pst(i) & cell_interior) || ps(i) != fs(i)) ++plain_wrong;
+        } else {
+          if (!(sst(i) & cell_interior)) ++wrong;
+          if (!(pst(i) & cell_interior)) ++plain_wrong;
+        }
+      }
+      std::printf("%s%s: %d cells, %d touch a side of interest, %d screened out without clipping, %d wrong\n", c.name,
+                  masked ? " (per-cell masks)" : "", n, touching, screened, wrong);
+      CHECK(touching > 0);
+      CHECK(wrong == 0);
+      CHECK(plain_wrong == 0);
+      CHECK(scr.screened == screened);
+      // The screen must do its job: most of the cells that do not touch are screened out.
+      CHECK(screened > (n - touching) / 2);
+    }
+  }
 }
 
 #ifdef KDEM_EXE
