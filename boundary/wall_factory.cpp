@@ -2,6 +2,7 @@
 
 #include "contact/hertz.hpp"
 #include "contact/hooke.hpp"
+#include "contact/law_dispatch.hpp"
 #include "contact/material_table.hpp"
 #include "core/error.hpp"
 
@@ -33,23 +34,13 @@ std::unique_ptr<WallStageBase> make_for(const ContactSettings& contact, const Ma
 std::unique_ptr<WallStageBase> make_wall_stage(const ContactSettings& contact, const MaterialList& materials,
                                                std::vector<WallSpec> walls, bool energy_audit) {
   if (walls.empty()) return nullptr;
-  if (energy_audit) {  // the audited kernels only when asked for
-    switch (contact.law) {
-      case ContactLawKind::hooke: return make_for<HookeLaw, true>(contact, materials, std::move(walls));
-      case ContactLawKind::hooke_no_history:
-        return make_for<HookeNoHistoryLaw, true>(contact, materials, std::move(walls));
-      case ContactLawKind::hertz: return make_for<HertzLaw, true>(contact, materials, std::move(walls));
-      case ContactLawKind::hertz_mindlin: return make_for<HertzMindlinLaw, true>(contact, materials, std::move(walls));
-    }
-  }
-  switch (contact.law) {
-    case ContactLawKind::hooke: return make_for<HookeLaw, false>(contact, materials, std::move(walls));
-    case ContactLawKind::hooke_no_history:
-      return make_for<HookeNoHistoryLaw, false>(contact, materials, std::move(walls));
-    case ContactLawKind::hertz: return make_for<HertzLaw, false>(contact, materials, std::move(walls));
-    case ContactLawKind::hertz_mindlin: return make_for<HertzMindlinLaw, false>(contact, materials, std::move(walls));
-  }
-  throw InputError("[contact] law: unknown law");
+  // The same law as the grain pairs (contact/law_dispatch.hpp): hertz-mindlin with restitution
+  // coefficients is the damped law against walls too (it was the undamped one before).
+  return dispatch_law(contact, materials, [&](auto tag) -> std::unique_ptr<WallStageBase> {
+    using Law = typename decltype(tag)::type;
+    if (energy_audit) return make_for<Law, true>(contact, materials, std::move(walls));  // audited kernels only when asked
+    return make_for<Law, false>(contact, materials, std::move(walls));
+  });
 }
 
 }  // namespace kdem

@@ -14,8 +14,17 @@
 //               Mindlin shear force F_s:           |F_s|^2 / (2 k_s),  k_s = 8 G* a
 //   dashpot   work of the dashpots on the relative motion in this step (>= 0):
 //               normal  -F_d v_n dt;  tangential  (dashpot coefficient) |v_t|^2 dt
-//   friction  energy taken by Coulomb slip in this step (>= 0): the spring energy of the trial
-//             (elastic-predictor) state less that of the state the limit left.
+//   friction  energy taken by Coulomb slip in this step. A step within the limit takes none.
+//             A step at the limit takes the rest of the limited force's work on the relative
+//             motion: -F_t . v_t dt - (E_spring after - E_spring before, rotated) - the dashpot's
+//             share r (dashpot coefficient) |v_t|^2 dt, r = |F_t limited| / |F_t trial|: every
+//             step at the limit closes exactly. (The laws of the LAMMPS gran/*/history family
+//             scale spring + dashpot and store the spring consistent with the limited total;
+//             the rest can then be < 0 and is reported as it is.) Counting instead the trial
+//             spring energy less the stored one, and the whole dashpot, as the audit did first,
+//             over-counts by ~ k_t |v_t dt|^2 / 2 per step at the limit (friction 0: 53 % of the
+//             energy in 20k steps of scenes/extreme/periodic_gas.toml) and by the dashpot's
+//             unlimited part (a sliding impact with gamma_t 4e4 1/s: 15 %).
 // Exact energy conservation of the tangential spring needs a constant stiffness: Hooke laws are
 // exact up to the time discretisation; for Hertzian laws (stiffness ~ sqrt(delta)) the spring
 // energy is the usual estimate, and the balance closes only approximately while a contact is
@@ -111,41 +120,67 @@ template <>
 struct TangentialEnergy<LinearHistoryTangential> {
   template <class P>
   KOKKOS_INLINE_FUNCTION static void add(const P& p, const ContactGeometry& g, const NormalState& st, real dt,
-                                         const real* before, const real* after, const Vec3&, ContactEnergy& e) {
-    const Vec3 trial = rotate_onto_plane(Vec3{before[0], before[1], before[2]}, g.n) + dt * g.v_t;
+                                         const real* before, const real* after, const Vec3& ft, ContactEnergy& e) {
+    const Vec3 rotated = rotate_onto_plane(Vec3{before[0], before[1], before[2]}, g.n);
+    const Vec3 trial = rotated + dt * g.v_t;
     const Vec3 s{after[0], after[1], after[2]};
     const real k = real(0.5) * st.scale * p.kt;
+    const real c = st.scale * g.m_star * p.gamma_t;  // dashpot coefficient
     e.elastic += k * norm2(s);
-    e.friction += k * (norm2(trial) - norm2(s));
-    e.dashpot += st.scale * g.m_star * p.gamma_t * norm2(g.v_t) * dt;
+    const real unlimited = norm(st.scale * p.kt * trial + c * g.v_t);
+    const real limited = norm(ft);
+    if (limited < unlimited * (real(1) - real(1e-12))) {
+      // At the Coulomb limit (LAMMPS rescaling of spring + dashpot): see the header comment.
+      const real dash = (limited / unlimited) * c * norm2(g.v_t) * dt;
+      e.dashpot += dash;
+      e.friction += -dot(ft, g.v_t) * dt - k * (norm2(s) - norm2(rotated)) - dash;
+    } else {
+      e.friction += k * (norm2(trial) - norm2(s));
+      e.dashpot += c * norm2(g.v_t) * dt;
+    }
   }
 };
 template <>
 struct TangentialEnergy<MindlinTangential> {
   template <class P>
   KOKKOS_INLINE_FUNCTION static void add(const P& p, const ContactGeometry& g, const NormalState& st, real dt,
-                                         const real* before, const real* after, const Vec3&, ContactEnergy& e) {
+                                         const real* before, const real* after, const Vec3& ft, ContactEnergy& e) {
     const real ks = real(8) * p.G_star * st.scale;
     if (!(ks > real(0))) return;
-    const Vec3 trial = rotate_onto_plane(Vec3{before[0], before[1], before[2]}, g.n) - (ks * dt) * g.v_t;
+    const Vec3 rotated = rotate_onto_plane(Vec3{before[0], before[1], before[2]}, g.n);
+    const Vec3 trial = rotated - (ks * dt) * g.v_t;
     const Vec3 fs{after[0], after[1], after[2]};
-    e.elastic += norm2(fs) / (real(2) * ks);
-    e.friction += (norm2(trial) - norm2(fs)) / (real(2) * ks);
+    const real inv2k = real(1) / (real(2) * ks);
+    e.elastic += norm2(fs) * inv2k;
+    if (norm2(fs) < norm2(trial) * (real(1) - real(1e-12)))  // at the Coulomb limit
+      e.friction += -dot(ft, g.v_t) * dt - (norm2(fs) - norm2(rotated)) * inv2k;
   }
 };
 template <>
 struct TangentialEnergy<MindlinDampedTangential> {
   template <class P>
   KOKKOS_INLINE_FUNCTION static void add(const P& p, const ContactGeometry& g, const NormalState& st, real dt,
-                                         const real* before, const real* after, const Vec3&, ContactEnergy& e) {
+                                         const real* before, const real* after, const Vec3& ft, ContactEnergy& e) {
     const real ks = real(8) * p.G_star * st.scale;
     if (!(ks > real(0))) return;
-    const Vec3 trial = rotate_onto_plane(Vec3{before[0], before[1], before[2]}, g.n) - (ks * dt) * g.v_t;
+    const Vec3 rotated = rotate_onto_plane(Vec3{before[0], before[1], before[2]}, g.n);
+    const Vec3 trial = rotated - (ks * dt) * g.v_t;
     const Vec3 fs{after[0], after[1], after[2]};
-    e.elastic += norm2(fs) / (real(2) * ks);
-    e.friction += (norm2(trial) - norm2(fs)) / (real(2) * ks);
+    const real inv2k = real(1) / (real(2) * ks);
+    e.elastic += norm2(fs) * inv2k;
     const real gamma_t = real(2) * sqrt_five_sixths * p.beta_t * math::sqrt(ks * g.m_star);
-    e.dashpot += gamma_t * norm2(g.v_t) * dt;
+    const real unlimited = norm(trial - gamma_t * g.v_t);
+    const real limited = norm(ft);
+    if (limited < unlimited * (real(1) - real(1e-12))) {
+      // Coulomb limit on spring + dashpot, F_s stored as the limited total + dashpot (as
+      // LinearHistoryTangential): the dashpot's share, slip the rest of the work.
+      const real dash = (limited / unlimited) * gamma_t * norm2(g.v_t) * dt;
+      e.dashpot += dash;
+      e.friction += -dot(ft, g.v_t) * dt - (norm2(fs) - norm2(rotated)) * inv2k - dash;
+    } else {
+      e.friction += (norm2(trial) - norm2(fs)) * inv2k;
+      e.dashpot += gamma_t * norm2(g.v_t) * dt;
+    }
   }
 };
 

@@ -12,21 +12,22 @@ endif()
 
 # Extreme cases through the kdem binary (run_extreme.py CASE): stiff/soft grains at 0.5, 0.9,
 # 1.0 and 1.5 x the critical step, impacts up to 100 m/s (overlap limit), friction 0 and 10,
-# restitution ~0 and 1, energy drift of an undamped elastic system (20k steps; 10^6: label long).
-# The 10^6-step run (~2 min) is registered only with -DKDEM_LONG_TESTS=ON (scripts/test.sh runs
-# every registered test); run it with: ctest -L long.
+# restitution ~0 and 1, energy drift of an undamped elastic system: two grains bouncing
+# (energy_*) and 27 grains with many contacts, audited (gas_*): 20k steps; 10^6 steps: label long.
+# The 10^6-step runs (~1 and ~3 min) are registered only with -DKDEM_LONG_TESTS=ON (scripts/test.sh
+# runs every registered test); run them with: ctest -L long.
 option(KDEM_LONG_TESTS "register the long stability tests (label long)" OFF)
 if(Python3_FOUND AND TARGET kdem)
-  set(_cases stiff soft hooke_dt_one impact_100 impact_speeds friction restitution energy_short)
+  set(_cases stiff soft hooke_dt_one impact_100 impact_speeds friction restitution energy_short gas_short)
   if(KDEM_LONG_TESTS)
-    list(APPEND _cases energy_long)
+    list(APPEND _cases energy_long gas_long)
   endif()
   foreach(_case IN LISTS _cases)
     add_test(NAME stability:extreme:${_case}
       COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/run_extreme.py --kdem $<TARGET_FILE:kdem> ${_case})
     set(_labels stability)
     set(_timeout 120)
-    if(_case STREQUAL "energy_long")
+    if(_case MATCHES "_long$")
       set(_labels long)
       set(_timeout 1800)
     endif()
@@ -53,6 +54,14 @@ foreach(_target scene grain_csv)
             ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs)
   set_tests_properties(stability:fuzz_regressions:${_target} PROPERTIES LABELS "stability" TIMEOUT 120)
 endforeach()
+
+# The same saved inputs through the kdem binary: `kdem check` exits 2 with one error message.
+if(Python3_FOUND AND TARGET kdem)
+  add_test(NAME stability:fuzz_regressions:cli
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzz_regressions.py --kdem $<TARGET_FILE:kdem>)
+  set_tests_properties(stability:fuzz_regressions:cli PROPERTIES LABELS "stability" TIMEOUT 120
+    ENVIRONMENT "OMP_NUM_THREADS=1")
+endif()
 
 # Binning at extreme size ratios and grains on bin boundaries (brute-force oracle).
 kdem_add_test(test_binning_extremes SOURCES test_binning_extremes.cpp LABELS stability)

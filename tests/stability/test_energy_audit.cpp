@@ -88,7 +88,7 @@ law = "hooke"
 kn = 1.0e4
 kt = 2857.0
 gamma_n = 6000.0    # 1/s: ~7 % of critical damping 2 sqrt(kn / m*) = 8.8e4 1/s
-gamma_t = 0.0       # (a tangential dashpot breaks the balance of this law itself: see below)
+gamma_t = 0.0       # (a tangential dashpot at the Coulomb limit: the case after this one)
 
 [grains]
 material = "m"
@@ -265,6 +265,92 @@ angular_velocities = [[0.0, 0.0, 5.0], [3.0, 0.0, 0.0]]
   INFO("balance error " << a.worst / e0 << ", max elastic " << a.max_elastic / e0);
   CHECK(a.max_elastic > 0.2 * e0);
   CHECK(a.last.at("energy_dissipated_bond_break") == 0);
+  CHECK(a.worst < 0.01 * e0);
+}
+
+// KNOWN OPEN ISSUE (reported, [!mayfail]: it reports and does not fail the suite). The Coulomb
+// limit of LAMMPS gran/hooke/history, which HookeLaw reproduces exactly (test_peer_lammps),
+// scales spring + dashpot and stores the spring consistent with the limited total:
+// k_t s = -(F_t + m* gamma_t v_t). At a contact's first steps mu |F_n| ~ 0 while the dashpot
+// m* gamma_t |v_t| is not, so the stored spring points against the motion with the energy
+// (m* gamma_t |v_t|)^2 / (2 k_t): created in one step (here 0.99 E_kin0; the audit, which now
+// closes every limited step exactly, shows it as slip "dissipation" of -1.02 E_kin0), dissipated
+// by the dashpot during the contact, and what is left when the contact ends (0.18 E_kin0) is
+// dropped with the history, uncounted. A passive limit (LIGGGHTS: the limit on the spring
+// force alone, no dashpot while sliding) would leave LAMMPS' law: a decision for the law's owner.
+TEST_CASE("energy audit: Hooke tangential dashpot at the Coulomb limit (sliding impact)", "[!mayfail]") {
+  std::string text = two_grains;
+  const std::string key = "gamma_t = 0.0 ";
+  text.replace(text.find(key), key.size(), "gamma_t = 4.0e4 ");
+  const AuditRun a = run_audit(text, 7500, 20);
+  const double e0 = a.first.at("kinetic_energy");
+  REQUIRE(e0 > 0);
+  INFO("balance error " << a.worst / e0 << ", dashpot " << a.last.at("energy_dissipated_dashpot") / e0
+                        << ", friction " << a.last.at("energy_dissipated_friction") / e0 << ", kinetic "
+                        << a.last.at("kinetic_energy") / e0);
+  CHECK(a.last.at("contacts") == 0);
+  // The dashpot cannot dissipate more than the grains lost (measured: 1.20 E_kin0 of dashpot for
+  // 0.31 E_kin0 lost, the difference being the spring the limit created).
+  CHECK(a.last.at("energy_dissipated_dashpot") < 1.01 * (e0 - a.last.at("kinetic_energy")));
+  CHECK(a.last.at("energy_dissipated_dashpot") > 0.05 * e0);
+  CHECK(a.worst < 0.01 * e0);
+  CHECK(std::abs(a.last.at("energy_balance_error")) < 0.01);
+}
+
+// Walls use the grain pairs' law (contact/law_dispatch.hpp): hertz-mindlin with restitution
+// coefficients is the damped law against a wall too (walls were undamped: e = 1). Normal
+// impact: an oblique one meets the open issue above (the damped Mindlin limit stores
+// F_s = F_t + gamma_t v_t the same way: slip "dissipation" -0.13 E_kin0, balance 4.9 %).
+TEST_CASE("energy audit: hertz-mindlin restitution against a wall (damped law, balance)") {
+  const std::string text = R"(
+[run]
+dt = "auto"
+dt_safety = 0.05
+steps = 1
+energy_audit = true
+
+[domain]
+box = [[-0.02, 0.02], [-0.02, 0.02], [0.0, 0.04]]
+gravity = [0.0, 0.0, 0.0]
+
+[[material]]
+name = "m"
+density = 2500.0
+youngs_modulus = 7.0e10
+poisson_ratio = 0.25
+friction = 0.1
+restitution = 0.5
+
+[contact]
+law = "hertz-mindlin"
+
+[grains]
+material = "m"
+positions = [[0.0, 0.0, 0.00102]]
+radii = [0.001]
+velocities = [[0.0, 0.0, -0.5]]
+
+[[wall]]
+name = "floor"
+axis = "z"
+side = "lo"
+position = 0.0
+)";
+  const AuditRun a = run_audit(text, 3000, 10);
+  const double e0 = a.first.at("kinetic_energy");
+  REQUIRE(e0 > 0);
+  const Scene scene = read_scene_text(text, scene_path());
+  auto sim = build_simulation(scene);
+  for (int s = 0; s < 3000; ++s) sim->step();
+  auto v = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), sim->particles().v);
+  const double e = v(0, 2) / 0.5;
+  INFO("rebound ratio " << e << ", balance error " << a.worst / e0 << ", wall dashpot "
+                        << a.last.at("energy_dissipated_wall_dashpot") / e0);
+  CHECK(v(0, 2) > 0);  // rebounded
+  // The pair law's restitution (0.499986 between two grains, docs/verification.md) holds for
+  // any m*, R*, so for a wall too.
+  CHECK(std::abs(e - 0.5) < 0.0025);
+  CHECK(a.last.at("energy_dissipated_wall_dashpot") > 0.05 * e0);
   CHECK(a.worst < 0.01 * e0);
 }
 
