@@ -126,38 +126,69 @@ void PairState::move_rows(const Comm& comm, const std::vector<tag_t>& departing,
         else
           leaving(k) = row_departs && partner_departs ? 3 : 2;
       });
-  // Host-side split (migration is rare and small): staying entries, and the ones to send.
-  auto hk = Kokkos::create_mirror_view_and_copy(HostSpace(), ks);
-  auto hv = Kokkos::create_mirror_view_and_copy(HostSpace(), vals);
-  auto hl = Kokkos::create_mirror_view_and_copy(HostSpace(), leaving);
-  std::vector<std::int64_t> keep_keys, send_keys;
-  std::vector<double> keep_vals, send_vals;
-  for (int k = 0; k < n; ++k) {
-    const int f = hl(k);
-    if (f == 0 || f == 2) {
-      keep_keys.push_back(static_cast<std::int64_t>(hk(k)));
-      for (int e = 0; e < w; ++e) keep_vals.push_back(hv(k, e));
-    }
-    if (f == 2 || f == 3) {
-      send_keys.push_back(static_cast<std::int64_t>(hk(k)));
-      for (int e = 0; e < w; ++e) send_vals.push_back(hv(k, e));
-    }
-  }
-  const auto in_keys = sendrecv_values(comm, to >= 0 ? send_keys : std::vector<std::int64_t>{}, to, from, message_tag);
-  const auto in_vals = sendrecv_values(comm, to >= 0 ? send_vals : std::vector<double>{}, to, from, message_tag + 4);
-  keep_keys.insert(keep_keys.end(), in_keys.begin(), in_keys.end());
-  keep_vals.insert(keep_vals.end(), in_vals.begin(), in_vals.end());
-  const int n_new = static_cast<int>(keep_keys.size());
+  // Split on the device: the staying entries (flags 0 and 2) and the ones to send (2 and 3), in
+  // list order. Only the send buffer goes through the host, for MPI (as the grain buffers).
+  Kokkos::View<int* [2], MemSpace> slot("kdem::pair_state::split_slot", n);
+  int n_keep = 0, n_send = 0;
+  Kokkos::parallel_scan(
+      "kdem::core::pair_state_keep_slots", Kokkos::RangePolicy<ExecSpace>(0, n),
+      KOKKOS_LAMBDA(const int k, int& c, const bool final) {
+        const bool keep = leaving(k) == 0 || leaving(k) == 2;
+        if (final) slot(k, 0) = keep ? c : -1;
+        if (keep) ++c;
+      },
+      n_keep);
+  Kokkos::parallel_scan(
+      "kdem::core::pair_state_send_slots", Kokkos::RangePolicy<ExecSpace>(0, n),
+      KOKKOS_LAMBDA(const int k, int& c, const bool final) {
+        const bool send = leaving(k) == 2 || leaving(k) == 3;
+        if (final) slot(k, 1) = send ? c : -1;
+        if (send) ++c;
+      },
+      n_send);
+  if (to < 0) n_send = 0;
+  Kokkos::View<std::int64_t*, MemSpace> send_keys("kdem::pair_state::send_keys", n_send);
+  Kokkos::View<double*, MemSpace> send_vals("kdem::pair_state::send_values", static_cast<std::size_t>(n_send) * w);
+  Kokkos::View<pair_key_t*, MemSpace> keep_keys("kdem::pair_state::keep_keys", n_keep);
+  Kokkos::View<real**, Kokkos::LayoutRight, MemSpace> keep_vals("kdem::pair_state::keep_values", n_keep, w);
+  Kokkos::parallel_for(
+      "kdem::core::pair_state_split", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(const int k) {
+        const int kk = slot(k, 0), ss = slot(k, 1);
+        if (kk >= 0) {
+          keep_keys(kk) = ks(k);
+          for (int e = 0; e < w; ++e) keep_vals(kk, e) = vals(k, e);
+        }
+        if (ss >= 0 && ss < n_send) {
+          send_keys(ss) = static_cast<std::int64_t>(ks(k));
+          for (int e = 0; e < w; ++e) send_vals(static_cast<std::size_t>(ss) * w + e) = vals(k, e);
+        }
+      });
+  auto to_vector = [](const auto& v) {
+    auto h = Kokkos::create_mirror_view_and_copy(HostSpace(), v);
+    return std::vector<typename decltype(h)::value_type>(h.data(), h.data() + h.span());
+  };
+  const auto in_keys = sendrecv_values(comm, to_vector(send_keys), to, from, message_tag);
+  const auto in_vals = sendrecv_values(comm, to_vector(send_vals), to, from, message_tag + 4);
+  const int n_in = static_cast<int>(in_keys.size());
+  Kokkos::View<std::int64_t*, MemSpace> recv_keys("kdem::pair_state::recv_keys", n_in);
+  Kokkos::View<double*, MemSpace> recv_vals("kdem::pair_state::recv_values", in_vals.size());
+  Kokkos::deep_copy(recv_keys, Kokkos::View<const std::int64_t*, HostSpace, Kokkos::MemoryUnmanaged>(in_keys.data(), in_keys.size()));
+  Kokkos::deep_copy(recv_vals, Kokkos::View<const double*, HostSpace, Kokkos::MemoryUnmanaged>(in_vals.data(), in_vals.size()));
+
+  const int n_new = n_keep + n_in;
   decltype(values) new_values(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::pair_state::values"), n_new, w);
   decltype(keys) new_keys(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::pair_state::keys"), n_new);
-  auto nv = Kokkos::create_mirror_view(new_values);
-  auto nk = Kokkos::create_mirror_view(new_keys);
-  for (int k = 0; k < n_new; ++k) {
-    nk(k) = static_cast<pair_key_t>(keep_keys[k]);
-    for (int e = 0; e < w; ++e) nv(k, e) = keep_vals[static_cast<std::size_t>(k) * w + e];
-  }
-  Kokkos::deep_copy(new_values, nv);
-  Kokkos::deep_copy(new_keys, nk);
+  Kokkos::parallel_for(
+      "kdem::core::pair_state_join", Kokkos::RangePolicy<ExecSpace>(0, n_new), KOKKOS_LAMBDA(const int k) {
+        if (k < n_keep) {
+          new_keys(k) = keep_keys(k);
+          for (int e = 0; e < w; ++e) new_values(k, e) = keep_vals(k, e);
+        } else {
+          const int r = k - n_keep;
+          new_keys(k) = static_cast<pair_key_t>(recv_keys(r));
+          for (int e = 0; e < w; ++e) new_values(k, e) = recv_vals(static_cast<std::size_t>(r) * w + e);
+        }
+      });
   values = new_values;
   keys = new_keys;
   n_entries_ = n_new;

@@ -130,9 +130,12 @@ TEST_CASE("contact history follows a grain across sub-domains", "[mpi]") {
   };
   auto par = make(Comm::world());
   auto ref = make(Comm::self());
-  // 4 m/s x 1e-5 s x 6000 steps = 0.24 m: three trips around the 0.08 m box.
-  par->run(6000);
-  ref->run(6000);
+  // 4 m/s x 1e-5 s x 6000 steps = 0.24 m: three trips around the 0.08 m box. The staggered
+  // pair stops 60 steps earlier, straddling the seam x = 0.08 (grain 1 at 78.6 mm, grain 0 at
+  // 1.6 mm), where each of the two owners holds a copy of the history.
+  const long steps = dx > 0 ? 5940 : 6000;
+  par->run(steps);
+  ref->run(steps);
   auto* ps = par->find_stage<PairStage<HookeLaw>>();
   auto* rs = ref->find_stage<PairStage<HookeLaw>>();
   REQUIRE(ps != nullptr);
@@ -141,20 +144,26 @@ TEST_CASE("contact history follows a grain across sub-domains", "[mpi]") {
   REQUIRE(rs->history().entries() >= 1);
   // Shear displacement of the canonical pair (0 is i): about -(0.01 m/s)(6000)(1e-5 s) in y
   // (the contact normal tilts as grain 1 slides, so only approximately).
+  // Across the periodic seam the one-rank run holds the pair twice (each grain's row with the
+  // other's image): both copies must agree.
   double ref_sy = 0;
-  for (int k = 0; k < rs->history().entries(); ++k) ref_sy += hr(k, 1);
-  REQUIRE(std::abs(ref_sy - (-0.01 * 6000 * 1e-5)) < 0.01 * 6e-4);
+  for (int k = 0; k < rs->history().entries(); ++k) {
+    if (hr(k, 1) == 0) continue;
+    if (ref_sy == 0) ref_sy = hr(k, 1);
+    require_close(hr(k, 1), ref_sy, 1e-12, "shear history of the one-rank run's copies", steps);
+  }
+  REQUIRE(std::abs(ref_sy - (-0.01 * steps * 1e-5)) < 0.01 * 6e-4);
   // On several ranks: the rank that owns grain 0 or 1 has the entry; sum of the y shear over
   // ranks every owner's copy (1 row if both grains are on one rank, 2 if split) must equal it.
   auto hp = Kokkos::create_mirror_view_and_copy(HostSpace(), ps->history().values);
   int local_rows = 0;
   for (int k = 0; k < ps->history().entries(); ++k) {
     if (hp(k, 1) != 0) {
-      require_close(hp(k, 1), ref_sy, 1e-9, "shear history of an owner's copy", 6000);
+      require_close(hp(k, 1), ref_sy, 1e-9, "shear history of an owner's copy", steps);
       ++local_rows;
     }
   }
   const Comm world = Comm::world();
   REQUIRE(world.sum(static_cast<double>(local_rows)) >= 1);
-  require_close(par->thermo_values()[2].second, ref->thermo_values()[2].second, 1e-12, "kinetic_energy", 6000);
+  require_close(par->thermo_values()[2].second, ref->thermo_values()[2].second, 1e-12, "kinetic_energy", steps);
 }
