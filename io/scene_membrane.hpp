@@ -22,10 +22,7 @@
 #include <cmath>
 #include <string>
 
-#ifndef TOML_HEADER_ONLY
-#define TOML_HEADER_ONLY 1
-#endif
-#include <toml++/toml.h>
+#include "io/toml.hpp"  // toml++ with the fuzzer-found workarounds
 
 #include "boundary/membrane_settings.hpp"
 #include "core/error.hpp"

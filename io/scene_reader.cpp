@@ -12,10 +12,7 @@
 #include <set>
 #include <sstream>
 
-#ifndef TOML_HEADER_ONLY
-#define TOML_HEADER_ONLY 1
-#endif
-#include <toml++/toml.h>
+#include "io/toml.hpp"  // toml++ with the fuzzer-found workarounds
 
 #include "core/error.hpp"
 #include "io/grain_sources.hpp"

@@ -5,10 +5,7 @@
 // private to the io sources that include this header.
 #include <string>
 
-#ifndef TOML_HEADER_ONLY
-#define TOML_HEADER_ONLY 1
-#endif
-#include <toml++/toml.h>
+#include "io/toml.hpp"  // toml++ with the fuzzer-found workarounds
 
 #include "io/scene.hpp"
 

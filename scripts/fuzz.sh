@@ -1,14 +1,16 @@
 #!/usr/bin/env bash
 # libFuzzer on the scene parser and the grain CSV reader (clang, -fsanitize=fuzzer,address,undefined),
-# each for a bounded time:   scripts/fuzz.sh [SECONDS per target, default 60]
+# each for a bounded time:   scripts/fuzz.sh [SECONDS per target, default 300]
 # Needs clang and libFuzzer (Debian: apt-get install -y clang libclang-rt-14-dev). Build folder:
-# build-fuzz/. Seeds: tests/stability/bad_inputs and the example scenes. Crashing, leaking or
-# hanging inputs are copied to tests/stability/fuzz_regressions/<target>/, which the ctest
-# stability:fuzz_regressions:<target> replays in every normal build: commit them with the fix.
+# build-fuzz/. Seeds: tests/stability/bad_inputs, every scene under scenes/ and the saved
+# regressions. Crashing, leaking or hanging inputs are copied to
+# tests/stability/fuzz_regressions/<target>/, which the ctests stability:fuzz_regressions:<target>
+# (library entry point) and stability:fuzz_regressions:cli (kdem check: exit 2) replay in every
+# normal build: commit them with the fix. Results of the runs so far: docs/robustness.md.
 # Not in CI (run by hand; a nonzero exit means something was found).
 set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-SECONDS_PER=${1:-60}
+SECONDS_PER=${1:-300}
 BUILD=${KDEM_FUZZ_BUILD:-$ROOT/build-fuzz}
 KOKKOS=${KOKKOS_ROOT:-${Kokkos_ROOT:-$HOME/.cache/kdem/kokkos-3.4.01-openmp}}
 CXX=${CXX:-clang++}
@@ -26,11 +28,11 @@ for target in scene grain_csv; do
   corpus="$BUILD/corpus/$target"
   artifacts="$BUILD/artifacts/$target/"
   mkdir -p "$corpus" "$artifacts"
-  if [[ $target == scene ]]; then
-    cp "$ROOT"/tests/stability/bad_inputs/*.toml "$ROOT"/scenes/examples/*.toml "$corpus"/ 2>/dev/null || true
-  else
-    cp "$ROOT"/tests/stability/bad_inputs/*.csv "$ROOT"/scenes/examples/*.csv "$corpus"/ 2>/dev/null || true
-  fi
+  ext=toml
+  [[ $target == scene ]] || ext=csv
+  cp "$ROOT"/tests/stability/bad_inputs/*.$ext "$corpus"/ 2>/dev/null || true
+  find "$ROOT/scenes" -name "*.$ext" -exec cp {} "$corpus"/ \; 2>/dev/null || true
+  find "$ROOT/tests/stability/fuzz_regressions/$target" -type f ! -name ".*" -exec cp {} "$corpus"/ \; 2>/dev/null || true
   echo "[fuzz] $target for $SECONDS_PER s"
   "$exe" "$corpus" -max_total_time="$SECONDS_PER" -max_len=4096 -timeout=10 -rss_limit_mb=2048 \
     -artifact_prefix="$artifacts" -print_final_stats=1 || true
