@@ -24,7 +24,8 @@
 //             spring energy less the stored one, and the whole dashpot, as the audit did first,
 //             over-counts by ~ k_t |v_t dt|^2 / 2 per step at the limit (friction 0: 53 % of the
 //             energy in 20k steps of scenes/extreme/periodic_gas.toml) and by the dashpot's
-//             unlimited part (a sliding impact with gamma_t 4e4 1/s: 15 %).
+//             unlimited part. (What is left of the balance error of a sliding impact with
+//             gamma_t > 0 is the law's own: docs/robustness.md, "Known open issue".)
 // Exact energy conservation of the tangential spring needs a constant stiffness: Hooke laws are
 // exact up to the time discretisation; for Hertzian laws (stiffness ~ sqrt(delta)) the spring
 // energy is the usual estimate, and the balance closes only approximately while a contact is
