@@ -169,7 +169,8 @@ struct TangentialEnergy<MindlinDampedTangential> {
     const Vec3 fs{after[0], after[1], after[2]};
     const real inv2k = real(1) / (real(2) * ks);
     e.elastic += norm2(fs) * inv2k;
-    const real gamma_t = real(2) * sqrt_five_sixths * p.beta_t * math::sqrt(ks * g.m_star);
+    // The law's own coefficient (one expression, so the audit and the force agree bit for bit).
+    const real gamma_t = MindlinDampedTangential::gamma_t(p, g, st);
     const real unlimited = norm(trial - gamma_t * g.v_t);
     const real limited = norm(ft);
     if (limited < unlimited * (real(1) - real(1e-12))) {
