@@ -6,6 +6,7 @@
 
 #include "boundary/wall_stage.hpp"
 #include "core/error.hpp"
+#include "core/grain_extent.hpp"
 #include "core/math.hpp"
 
 namespace kdem {
@@ -361,23 +362,12 @@ void MembraneStage::update(Simulation& sim) {
   if (!any) return;
 
   // 0. Effective container: the scene's box grown to enclose every grain sphere (all ranks).
-  std::array<real, 3> lo, hi;
+  // Every rank must use the same container (the membrane is one surface): a collective.
+  std::array<real, 3> lo, hi, sphere_lo, sphere_hi;
+  global_grain_extent(sim.particles(), sim.comm(), 1, sphere_lo, sphere_hi);
   for (int d = 0; d < 3; ++d) {
-    Kokkos::MinMaxScalar<real> mm;
-    mm.min_val = std::numeric_limits<real>::infinity();
-    mm.max_val = -std::numeric_limits<real>::infinity();
-    if (nl > 0)
-      Kokkos::parallel_reduce(
-          "kdem::boundary::membrane_bounds", Kokkos::RangePolicy<ExecSpace>(0, nl),
-          KOKKOS_LAMBDA(const int i, Kokkos::MinMaxScalar<real>& acc) {
-            const real a = x(i, d) - radius(i), b = x(i, d) + radius(i);
-            if (a < acc.min_val) acc.min_val = a;
-            if (b > acc.max_val) acc.max_val = b;
-          },
-          Kokkos::MinMax<real>(mm));
-    // Every rank must use the same container (the membrane is one surface).
-    real a = sim.comm().min(static_cast<double>(mm.min_val));
-    real b = sim.comm().max(static_cast<double>(mm.max_val));
+    real a = sphere_lo[d];
+    real b = sphere_hi[d];
     grain_lo_[d] = a;
     grain_hi_[d] = b;
     // The scene's box only on membrane axes (elsewhere rigid walls hold the grains' extent).

@@ -3,6 +3,7 @@ add_library(kdem_core
   comm.cpp
   decomposition.cpp
   grain_buffer.cpp
+  grain_extent.cpp
   particles.cpp
   domain.cpp
   neighbor_list.cpp

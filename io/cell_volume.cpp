@@ -7,43 +7,17 @@
 #include "boundary/membrane_stage.hpp"
 #include "boundary/wall_stage.hpp"
 #include "core/error.hpp"
+#include "core/grain_extent.hpp"
 
 namespace kdem {
 
-namespace {
-
-// Global extent of the grain centres (grow = 0) or spheres (grow = 1) along each axis.
-void grain_extent(const Simulation& sim, real grow, std::array<real, 3>& lo, std::array<real, 3>& hi) {
-  const Particles& p = sim.particles();
-  const int nl = p.n_local;
-  const auto x = p.x;
-  const auto radius = p.radius;
-  for (int d = 0; d < 3; ++d) {
-    Kokkos::MinMaxScalar<real> mm;
-    mm.min_val = std::numeric_limits<real>::infinity();
-    mm.max_val = -std::numeric_limits<real>::infinity();
-    if (nl > 0)
-      Kokkos::parallel_reduce(
-          "kdem::io::cell_volume_extent", Kokkos::RangePolicy<ExecSpace>(0, nl),
-          KOKKOS_LAMBDA(const int i, Kokkos::MinMaxScalar<real>& acc) {
-            const real a = x(i, d) - grow * radius(i), b = x(i, d) + grow * radius(i);
-            if (a < acc.min_val) acc.min_val = a;
-            if (b > acc.max_val) acc.max_val = b;
-          },
-          Kokkos::MinMax<real>(mm));
-    lo[d] = sim.comm().min(static_cast<double>(mm.min_val));
-    hi[d] = sim.comm().max(static_cast<double>(mm.max_val));
-  }
-}
-
-}  // namespace
 
 CellVolumeContainer cell_volume_container(const Simulation& sim) {
   CellVolumeContainer c;
   const auto& box = sim.domain().settings();
   std::array<real, 3> centre_lo, centre_hi, sphere_lo, sphere_hi;
-  grain_extent(sim, 0, centre_lo, centre_hi);
-  grain_extent(sim, 1, sphere_lo, sphere_hi);
+  global_grain_extent(sim.particles(), sim.comm(), 0, centre_lo, centre_hi);
+  global_grain_extent(sim.particles(), sim.comm(), 1, sphere_lo, sphere_hi);
   const MembraneStage* membrane = sim.find_stage<MembraneStage>();
   const WallStageBase* walls = sim.find_stage<WallStageBase>();
   for (int d = 0; d < 3; ++d) {
