@@ -2,6 +2,7 @@
 # label "perf"), full size with options (--n, --large); results are JSON on stdout.
 add_executable(kdem_bench_dense
   bench_dense.cpp
+  dense_scene.cpp
   lammps_data.cpp
 )
 target_link_libraries(kdem_bench_dense PRIVATE kdem::core kdem::contact kdem::boundary)
@@ -70,7 +71,7 @@ endif()
 
 # Strong scaling over MPI ranks x threads (issue 6; docs/performance.md "MPI"): one point per
 # mpiexec run; perf/strong_scaling.py runs the 1x1, 1x2, 2x1 grid and computes efficiencies.
-add_executable(kdem_strong_scaling strong_scaling.cpp lammps_data.cpp)
+add_executable(kdem_strong_scaling strong_scaling.cpp dense_scene.cpp lammps_data.cpp)
 target_link_libraries(kdem_strong_scaling PRIVATE kdem::core kdem::contact)
 if(BUILD_TESTING AND KDEM_ENABLE_MPI)
   # Smoke test: a 12^3 lattice, 2 + 10 steps on 2 ranks; the JSON must show ghosts from the

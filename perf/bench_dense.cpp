@@ -46,7 +46,7 @@
 #include "core/kdem_config.hpp"
 #include "core/kdem_git_hash.hpp"
 #include "core/simulation.hpp"
-#include "perf/lammps_data.hpp"
+#include "perf/dense_scene.hpp"
 
 namespace {
 
@@ -255,62 +255,9 @@ Options parse(int argc, char** argv) {
 }
 
 // ---- Scenes --------------------------------------------------------------------------------------
-struct Grains {
-  std::string scene, source;
-  kdem::DomainSettings domain;
-  kdem::GrainSet grains;
-  real density = 2500;
-};
-
-// scene "dense": fully periodic, no gravity; "settle": closed box (six walls at the data file's
-// box faces, added in run_case), gravity 9.81 m/s^2 along -z.
-Grains from_lammps(const std::string& path, const std::string& scene) {
-  kdem::perf::LammpsData d = kdem::perf::read_lammps_data(path);
-  Grains g;
-  g.scene = scene;
-  g.source = path;
-  g.domain.lo = d.lo;
-  g.domain.hi = d.hi;
-  const bool periodic = scene != "settle";
-  g.domain.periodic = {periodic, periodic, periodic};
-  if (!periodic) g.domain.gravity = kdem::Vec3{0, 0, -9.81};
-  if (d.atom_types > 1) throw kdem::InputError(path + ": the dense benchmark expects one atom type");
-  for (std::size_t i = 0; i < d.density.size(); ++i)
-    if (d.density[i] != d.density[0]) throw kdem::InputError(path + ": grains of different densities");
-  if (!d.density.empty()) g.density = d.density[0];
-  g.grains = std::move(d.grains);
-  return g;
-}
-
-// Smoke scene: n^3 grains of 1 mm on a simple cubic lattice of spacing 0.98 d, jittered by
-// +-0.005 d, random velocities U(-0.1, 0.1) m/s: about 6 contacts per grain, periodic.
-Grains lattice(int n) {
-  Grains g;
-  g.scene = "dense-lattice";
-  g.source = "built-in lattice " + std::to_string(n) + "^3";
-  const real d = 1e-3, a = 0.98 * d, jit = 0.005 * d;
-  const real L = n * a;
-  g.domain.lo = {0, 0, 0};
-  g.domain.hi = {L, L, L};
-  g.domain.periodic = {true, true, true};
-  std::mt19937_64 rng(2024);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  g.grains.resize(static_cast<std::size_t>(n) * n * n);
-  std::size_t i = 0;
-  for (int iz = 0; iz < n; ++iz)
-    for (int iy = 0; iy < n; ++iy)
-      for (int ix = 0; ix < n; ++ix, ++i) {
-        g.grains.x[i] = (ix + 0.5) * a + jit * u(rng);
-        g.grains.y[i] = (iy + 0.5) * a + jit * u(rng);
-        g.grains.z[i] = (iz + 0.5) * a + jit * u(rng);
-        g.grains.radius[i] = 0.5 * d;
-        g.grains.vx[i] = 0.1 * u(rng);
-        g.grains.vy[i] = 0.1 * u(rng);
-        g.grains.vz[i] = 0.1 * u(rng);
-        g.grains.tag[i] = static_cast<kdem::tag_t>(i + 1);
-      }
-  return g;
-}
+using Grains = kdem::perf::DenseScene;
+using kdem::perf::dense_from_lammps;
+using kdem::perf::dense_lattice;
 
 // Random permutation of the grain order (tags kept): what an unsorted input costs.
 void shuffle_grains(kdem::GrainSet& g, std::uint64_t seed) {
@@ -672,7 +619,7 @@ int run_all(const Options& o) {
         throw kdem::InputError(path + ": no such peer data file; make it with "
                                "../shared/peers/make_data.sh " + o.data_dir + " (needs LAMMPS: apt-get install lammps)");
     }
-    Grains g = path.empty() ? lattice(static_cast<int>(n_lattice)) : from_lammps(path, o.scene);
+    Grains g = path.empty() ? dense_lattice(static_cast<int>(n_lattice)) : dense_from_lammps(path, o.scene);
     if (o.shuffle > 0) shuffle_grains(g.grains, static_cast<std::uint64_t>(o.shuffle));
     const bool peer = !path.empty();
     const long warm = o.warm >= 0 ? o.warm : (peer ? 200 : 10);

@@ -34,7 +34,7 @@
 #include "core/kdem_config.hpp"
 #include "core/kdem_git_hash.hpp"
 #include "core/simulation.hpp"
-#include "perf/lammps_data.hpp"
+#include "perf/dense_scene.hpp"
 
 #if KDEM_HAVE_MPI
 #include <mpi.h>
@@ -96,51 +96,12 @@ Options parse(int argc, char** argv) {
   return o;
 }
 
-struct Scene {
-  std::string source;
-  kdem::DomainSettings domain;
-  kdem::GrainSet grains;
-  real density = 2500;
-};
-
-Scene lattice(int n) {
-  // As bench_dense's smoke scene: spacing 0.98 d, jitter 0.005 d, velocities U(-0.1, 0.1) m/s.
-  Scene s;
-  s.source = "built-in lattice " + std::to_string(n) + "^3";
-  const real d = 1e-3, a = 0.98 * d, jit = 0.005 * d, L = n * a;
-  s.domain.hi = {L, L, L};
-  s.domain.periodic = {true, true, true};
-  std::mt19937_64 rng(2024);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  s.grains.resize(static_cast<std::size_t>(n) * n * n);
-  std::size_t i = 0;
-  for (int iz = 0; iz < n; ++iz)
-    for (int iy = 0; iy < n; ++iy)
-      for (int ix = 0; ix < n; ++ix, ++i) {
-        s.grains.x[i] = (ix + 0.5) * a + jit * u(rng);
-        s.grains.y[i] = (iy + 0.5) * a + jit * u(rng);
-        s.grains.z[i] = (iz + 0.5) * a + jit * u(rng);
-        s.grains.radius[i] = 0.5 * d;
-        s.grains.vx[i] = 0.1 * u(rng);
-        s.grains.vy[i] = 0.1 * u(rng);
-        s.grains.vz[i] = 0.1 * u(rng);
-        s.grains.tag[i] = static_cast<kdem::tag_t>(i + 1);
-      }
-  return s;
-}
+using Scene = kdem::perf::DenseScene;
 
 Scene peer(const std::string& path) {
   std::ifstream probe(path);
   if (!probe) throw kdem::InputError(path + ": no such peer data file (../shared/peers/make_data.sh makes it)");
-  kdem::perf::LammpsData d = kdem::perf::read_lammps_data(path);
-  Scene s;
-  s.source = path;
-  s.domain.lo = d.lo;
-  s.domain.hi = d.hi;
-  s.domain.periodic = {true, true, true};
-  if (!d.density.empty()) s.density = d.density[0];
-  s.grains = std::move(d.grains);
-  return s;
+  return kdem::perf::dense_from_lammps(path, "dense");
 }
 
 std::string jnum(double v) {
@@ -197,7 +158,7 @@ int run(const Options& o) {
   if (o.pingpong) return pingpong(comm);
   const Scene sc = !o.data.empty() ? peer(o.data)
                    : o.n > 0       ? peer(o.data_dir + "/dense_" + std::to_string(o.n) + ".data")
-                                   : lattice(o.lattice);
+                                   : kdem::perf::dense_lattice(o.lattice);
   RunSettings rs;
   rs.dt = kDt;
   rs.skin = kSkin;
