@@ -126,8 +126,9 @@ void PairState::move_rows(const Comm& comm, const std::vector<tag_t>& departing,
         else
           leaving(k) = row_departs && partner_departs ? 3 : 2;
       });
-  // Split on the device: the staying entries (flags 0 and 2) and the ones to send (2 and 3), in
-  // list order. Only the send buffer goes through the host, for MPI (as the grain buffers).
+  // Split on the device: slots of the staying entries (flags 0 and 2) and of the ones to send
+  // (2 and 3), in list order. Only the send buffer goes through the host, for MPI (as the grain
+  // buffers).
   Kokkos::View<int* [2], MemSpace> slot("kdem::pair_state::split_slot", n);
   int n_keep = 0, n_send = 0;
   Kokkos::parallel_scan(
@@ -149,19 +150,12 @@ void PairState::move_rows(const Comm& comm, const std::vector<tag_t>& departing,
   if (to < 0) n_send = 0;
   Kokkos::View<std::int64_t*, MemSpace> send_keys("kdem::pair_state::send_keys", n_send);
   Kokkos::View<double*, MemSpace> send_vals("kdem::pair_state::send_values", static_cast<std::size_t>(n_send) * w);
-  Kokkos::View<pair_key_t*, MemSpace> keep_keys("kdem::pair_state::keep_keys", n_keep);
-  Kokkos::View<real**, Kokkos::LayoutRight, MemSpace> keep_vals("kdem::pair_state::keep_values", n_keep, w);
   Kokkos::parallel_for(
-      "kdem::core::pair_state_split", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(const int k) {
-        const int kk = slot(k, 0), ss = slot(k, 1);
-        if (kk >= 0) {
-          keep_keys(kk) = ks(k);
-          for (int e = 0; e < w; ++e) keep_vals(kk, e) = vals(k, e);
-        }
-        if (ss >= 0 && ss < n_send) {
-          send_keys(ss) = static_cast<std::int64_t>(ks(k));
-          for (int e = 0; e < w; ++e) send_vals(static_cast<std::size_t>(ss) * w + e) = vals(k, e);
-        }
+      "kdem::core::pair_state_pack_sent", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(const int k) {
+        const int ss = slot(k, 1);
+        if (ss < 0 || ss >= n_send) return;
+        send_keys(ss) = static_cast<std::int64_t>(ks(k));
+        for (int e = 0; e < w; ++e) send_vals(static_cast<std::size_t>(ss) * w + e) = vals(k, e);
       });
   auto to_vector = [](const auto& v) {
     auto h = Kokkos::create_mirror_view_and_copy(HostSpace(), v);
@@ -175,19 +169,21 @@ void PairState::move_rows(const Comm& comm, const std::vector<tag_t>& departing,
   Kokkos::deep_copy(recv_keys, Kokkos::View<const std::int64_t*, HostSpace, Kokkos::MemoryUnmanaged>(in_keys.data(), in_keys.size()));
   Kokkos::deep_copy(recv_vals, Kokkos::View<const double*, HostSpace, Kokkos::MemoryUnmanaged>(in_vals.data(), in_vals.size()));
 
+  // The new bag: the staying entries in list order, then the received ones.
   const int n_new = n_keep + n_in;
   decltype(values) new_values(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::pair_state::values"), n_new, w);
   decltype(keys) new_keys(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::pair_state::keys"), n_new);
   Kokkos::parallel_for(
-      "kdem::core::pair_state_join", Kokkos::RangePolicy<ExecSpace>(0, n_new), KOKKOS_LAMBDA(const int k) {
-        if (k < n_keep) {
-          new_keys(k) = keep_keys(k);
-          for (int e = 0; e < w; ++e) new_values(k, e) = keep_vals(k, e);
-        } else {
-          const int r = k - n_keep;
-          new_keys(k) = static_cast<pair_key_t>(recv_keys(r));
-          for (int e = 0; e < w; ++e) new_values(k, e) = recv_vals(static_cast<std::size_t>(r) * w + e);
-        }
+      "kdem::core::pair_state_keep", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(const int k) {
+        const int kk = slot(k, 0);
+        if (kk < 0) return;
+        new_keys(kk) = ks(k);
+        for (int e = 0; e < w; ++e) new_values(kk, e) = vals(k, e);
+      });
+  Kokkos::parallel_for(
+      "kdem::core::pair_state_unpack_received", Kokkos::RangePolicy<ExecSpace>(0, n_in), KOKKOS_LAMBDA(const int r) {
+        new_keys(n_keep + r) = static_cast<pair_key_t>(recv_keys(r));
+        for (int e = 0; e < w; ++e) new_values(n_keep + r, e) = recv_vals(static_cast<std::size_t>(r) * w + e);
       });
   values = new_values;
   keys = new_keys;
