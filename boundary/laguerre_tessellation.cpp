@@ -49,7 +49,7 @@ struct CellKernel {
   bool tight_check;
   real tight_lo[3], tight_hi[3];
   // Outputs per cell.
-  RealView volume, area;
+  RealView volume, area, cell_rho;
   IntView n_faces, sides, status;
   // Overflowing cells are appended here for the next capacity.
   IntView overflow_list;
@@ -339,6 +339,7 @@ struct CellKernel {
     }
     volume(k) = vol;
     area(k) = ar;
+    cell_rho(k) = (interior || cell.empty) ? real(0) : cell.rho;
     n_faces(k) = interior ? 0 : cell.nf;
     sides(k) = mask;
     status(k) = st;
@@ -417,7 +418,7 @@ int run_level(const char* label, CellKernel<Cap> kernel, int n_work) {
 }  // namespace
 
 std::size_t Tessellation::memory_bytes() const {
-  return (volume.span() + area.span() + face_area.span() + face_normal.span() + face_vertex.span()) * sizeof(real) +
+  return (volume.span() + area.span() + rho.span() + face_area.span() + face_normal.span() + face_vertex.span()) * sizeof(real) +
          (n_faces.span() + sides.span() + status.span() + face_offset.span() + face_count.span() +
           face_neighbor.span() + face_vertex_offset.span() + face_vertex_count.span()) *
              sizeof(int);
@@ -546,6 +547,7 @@ void LaguerreTessellator::compute(const TessellationInput& in, const Tessellatio
   ensure(out.n_faces, ncell);
   ensure(out.sides, ncell);
   ensure(out.status, ncell);
+  ensure(out.rho, ncell);
   const int face_mode = opt.faces == TessellationOptions::Faces::none ? 0
                         : opt.faces == TessellationOptions::Faces::all ? 1
                                                                        : 2;
@@ -630,6 +632,7 @@ void LaguerreTessellator::compute(const TessellationInput& in, const Tessellatio
     }
     kernel.volume = out.volume;
     kernel.area = out.area;
+    kernel.cell_rho = out.rho;
     kernel.n_faces = out.n_faces;
     kernel.sides = out.sides;
     kernel.status = out.status;

@@ -100,6 +100,10 @@ struct Tessellation {
   IntView n_faces{"kdem::laguerre::n_faces", 0};
   IntView sides{"kdem::laguerre::sides", 0};       // bit s set: touches container side s (0..5)
   IntView status{"kdem::laguerre::status", 0};     // CellStatus bits
+  // Distance of the farthest vertex from the grain centre (complete cells; 0 for interior or
+  // empty ones): no point farther than laguerre::search_bound(rho, R_i, R_max) can cut the cell
+  // (the certificate of a caller that knows points this tessellation did not see, e.g. MPI).
+  RealView rho{"kdem::laguerre::rho", 0};
   // Faces (when asked for): cell k's are [face_offset(k), face_offset(k) + face_count(k)).
   IntView face_offset{"kdem::laguerre::face_offset", 0};
   IntView face_count{"kdem::laguerre::face_count", 0};
