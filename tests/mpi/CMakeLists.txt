@@ -21,6 +21,9 @@ endif()
 if(KDEM_ENABLE_VTK)
   kdem_add_test(test_vtk_ranks SOURCES test_vtk_ranks.cpp MPI_RANKS 1 2 4 LABELS io vtk bond TIMEOUT 300
                 LIBS VTK::IOXML VTK::CommonDataModel)
+  if(TARGET test_vtk_ranks)  # output folders shared by the ranks, per build tree (not TMPDIR)
+    target_compile_definitions(test_vtk_ranks PRIVATE "KDEM_TEST_BINARY_DIR=\"${CMAKE_CURRENT_BINARY_DIR}\"")
+  endif()
 endif()
 # The kdem executable under mpiexec on 1, 2 and 4 ranks (tests/mpi/kdem_ranks.py): dense periodic,
 # walled box with servos, bonded sample (thermo.csv to 1e-10, counts identical), restart written

@@ -45,6 +45,13 @@
 using namespace kdem;
 namespace fs = std::filesystem;
 
+// The ranks share one output folder per rank count, in the build tree (tests/mpi/CMakeLists.txt),
+// so that two builds testing at the same time never share it (each rank is a process of its
+// own, so the per-process scratch of tests/support/scratch.hpp cannot serve).
+#ifndef KDEM_TEST_BINARY_DIR
+#error "KDEM_TEST_BINARY_DIR (the test's build folder) must be defined by tests/mpi/CMakeLists.txt"
+#endif
+
 namespace {
 
 const std::string scene_text = test::bonded_lattice(120, 9, "0.012", "0.012", "0.006", 108);
@@ -58,7 +65,7 @@ vtkSmartPointer<vtkPolyData> read_any(const fs::path& p) {
 
 TEST_CASE("VTK grains and bonds on several ranks: every grain and bond once", "[mpi][vtk][bond]") {
   const Comm world = Comm::world();
-  const fs::path d = fs::temp_directory_path() / ("kdem_test_vtk_ranks_np" + std::to_string(world.size()));
+  const fs::path d = fs::path(KDEM_TEST_BINARY_DIR) / ("vtk_ranks_np" + std::to_string(world.size()));
   if (world.is_root()) {
     fs::remove_all(d);
     fs::create_directories(d / "out");  // the scene's [output] dir (bond_events.csv)
@@ -184,7 +191,7 @@ std::map<long, double> reference_volumes(const std::vector<std::array<double, 6>
 
 TEST_CASE("cell volumes on several ranks: lattice cubes in .pvtp and series, complete tessellation", "[mpi][vtk][io]") {
   const Comm world = Comm::world();
-  const fs::path d = fs::temp_directory_path() / ("kdem_test_vtk_cells_np" + std::to_string(world.size()));
+  const fs::path d = fs::path(KDEM_TEST_BINARY_DIR) / ("vtk_cells_np" + std::to_string(world.size()));
   if (world.is_root()) fs::remove_all(d);
   world.barrier();
   const std::string output = "\n[output]\ndir = \"" + d.string() +

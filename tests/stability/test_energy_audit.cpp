@@ -8,8 +8,6 @@
 #include <catch2/catch_test_macros.hpp>
 #include <catch2/matchers/catch_matchers_string.hpp>
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <filesystem>
 #include <cmath>
@@ -20,6 +18,7 @@
 #include "contact/pair_stage.hpp"
 #include "io/build_simulation.hpp"
 #include "io/scene_reader.hpp"
+#include "tests/support/scratch.hpp"
 
 using namespace kdem;
 
@@ -40,9 +39,10 @@ struct AuditRun {
   double max_elastic = 0;
 };
 
-// A scene path in a fresh folder with out/ in it (bonded scenes write out/bond_events.csv).
+// A scene path in this process's scratch folder, with out/ in it (bonded scenes write
+// out/bond_events.csv).
 std::string scene_path() {
-  const auto dir = std::filesystem::temp_directory_path() / ("kdem-energy-audit-" + std::to_string(::getpid()));
+  const auto dir = test::scratch_path("energy-audit");
   std::filesystem::create_directories(dir / "out");
   return (dir / "scene.toml").string();
 }
@@ -357,12 +357,12 @@ position = 0.0
 TEST_CASE("energy audit: off by default, no audited stage and no energy columns") {
   std::string text = two_grains;
   text.replace(text.find("energy_audit = true"), 19, "");
-  const Scene scene = read_scene_text(text, "/tmp/kdem-energy-audit.toml");
+  const Scene scene = read_scene_text(text, scene_path());
   auto sim = build_simulation(scene);
   CHECK(sim->find_stage<PairStage<HookeLaw, false, false>>() != nullptr);
   CHECK(sim->find_stage<PairStage<HookeLaw, false, true>>() == nullptr);
   for (const auto& c : sim->thermo_columns()) CHECK_FALSE(c.rfind("energy_", 0) == 0);
-  const Scene on = read_scene_text(two_grains, "/tmp/kdem-energy-audit.toml");
+  const Scene on = read_scene_text(two_grains, scene_path());
   auto audited = build_simulation(on);
   CHECK(audited->find_stage<PairStage<HookeLaw, false, true>>() != nullptr);
 }

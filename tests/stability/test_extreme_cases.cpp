@@ -22,12 +22,21 @@
 #include "io/build_simulation.hpp"
 #include "io/scene_reader.hpp"
 #include "tests/support/hooke_stage.hpp"
+#include "tests/support/scratch.hpp"
 
 using namespace kdem;
 using Catch::Approx;
 using Catch::Matchers::ContainsSubstring;
 
 namespace {
+
+// A scene path in this process's scratch folder (tests/support/scratch.hpp), with out/ in it
+// (bonded scenes write out/bond_events.csv).
+std::string scene_file() {
+  const auto dir = test::scratch_path("extreme");
+  std::filesystem::create_directories(dir / "out");
+  return (dir / "s.toml").string();
+}
 
 std::unique_ptr<Simulation> coincident_pair(real overlap_limit) {
   DomainSettings ds;
@@ -132,8 +141,8 @@ shear_stiffness = 1.0e14
 tensile_strength = 1.0e9
 shear_strength = 1.0e9
 )";
-  const Scene plain = read_scene_text(two_grain_scene("", ""), "/tmp/s.toml");
-  const Scene bonded = read_scene_text(two_grain_scene("", bond), "/tmp/s.toml");
+  const Scene plain = read_scene_text(two_grain_scene("", ""), scene_file());
+  const Scene bonded = read_scene_text(two_grain_scene("", bond), scene_file());
   const BuildReport rp = time_step_report(plain);
   const BuildReport rb = time_step_report(bonded);
   // Contact: 2 sqrt(m* / k_n), m* = m / 2.
@@ -146,7 +155,7 @@ shear_strength = 1.0e9
   // An explicit dt fine for the contact but above the bond limit: refused (exit 2), naming the bond.
   const std::string dt = "dt = " + num(0.1 * rp.critical.critical_dt);
   try {
-    (void)time_step_report(read_scene_text(two_grain_scene(dt, bond), "/tmp/s.toml"));
+    (void)time_step_report(read_scene_text(two_grain_scene(dt, bond), scene_file()));
     FAIL("no InputError");
   } catch (const InputError& e) {
     CHECK_THAT(std::string(e.what()), ContainsSubstring("is above the critical time step"));
@@ -156,7 +165,7 @@ shear_strength = 1.0e9
   auto run_at = [&](double frac, long steps) {
     Scene s = read_scene_text(
         two_grain_scene("dt = " + num(frac * rb.critical.critical_dt) + "\nforce_dt = true", bond),
-        "/tmp/s.toml");
+        scene_file());
     auto sim = build_simulation(s);
     const double k0 = sim->kinetic_energy();
     double kmax = k0;
@@ -179,11 +188,11 @@ shear_strength = 1.0e9
 }
 
 TEST_CASE("a [[phase]] dt above the critical step is refused, naming the phase") {
-  const Scene s0 = read_scene_text(two_grain_scene("", ""), "/tmp/s.toml");
+  const Scene s0 = read_scene_text(two_grain_scene("", ""), scene_file());
   const double crit = time_step_report(s0).critical.critical_dt;
   const std::string phases = "\n[[phase]]\nname = \"fast\"\nsteps = 5\ndt = " + num(2 * crit) + "\n";
   try {
-    (void)time_step_report(read_scene_text(two_grain_scene("", phases), "/tmp/s.toml"));
+    (void)time_step_report(read_scene_text(two_grain_scene("", phases), scene_file()));
     FAIL("no InputError");
   } catch (const InputError& e) {
     CHECK_THAT(std::string(e.what()), ContainsSubstring("phase[0].dt"));
@@ -191,11 +200,11 @@ TEST_CASE("a [[phase]] dt above the critical step is refused, naming the phase")
   }
   // Forced: accepted, with a note.
   const BuildReport r =
-      time_step_report(read_scene_text(two_grain_scene("force_dt = true", phases), "/tmp/s.toml"));
+      time_step_report(read_scene_text(two_grain_scene("force_dt = true", phases), scene_file()));
   CHECK(r.dt_above_critical);
   // Below the limit: fine.
   const std::string ok = "\n[[phase]]\nname = \"slow\"\nsteps = 5\ndt = " + num(0.5 * crit) + "\n";
-  CHECK_FALSE(time_step_report(read_scene_text(two_grain_scene("", ok), "/tmp/s.toml")).dt_above_critical);
+  CHECK_FALSE(time_step_report(read_scene_text(two_grain_scene("", ok), scene_file())).dt_above_critical);
 }
 
 TEST_CASE("Hooke critical step (reduced mass): impact energy error at dt_safety 0.2 / 0.1 / 0.05") {
@@ -209,7 +218,7 @@ TEST_CASE("Hooke critical step (reduced mass): impact energy error at dt_safety 
       const std::string p = "positions = [[-0.00102, 0.0, 0.0], [0.00102, 0.0, 0.0]]";
       text.replace(text.find(p), p.size(),
                    "positions = [[" + num(-0.001 - gap) + ", 0.0, 0.0], [0.001, 0.0, 0.0]]");
-      auto sim = build_simulation(read_scene_text(text, "/tmp/s.toml"));
+      auto sim = build_simulation(read_scene_text(text, scene_file()));
       const double k0 = sim->kinetic_energy();
       const long steps = static_cast<long>(40 / safety);
       sim->run(steps);

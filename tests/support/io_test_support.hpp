@@ -1,7 +1,7 @@
 #pragma once
 // Scaffolding shared by the I/O tests (checkpoints, restart through the kdem binary, series,
-// VTK, on one or several ranks): scratch directories, whole files, the kdem binary, HDF5
-// datasets compared byte for byte; the scene texts (TOML) they have in common are in
+// VTK, on one or several ranks): scratch directories (tests/support/scratch.hpp, included),
+// whole files, the kdem binary, HDF5 datasets compared byte for byte; the scene texts (TOML) they have in common are in
 // tests/support/scene_texts.hpp (included). Header-only; the checks use Catch2's macros.
 #include <catch2/catch_test_macros.hpp>
 
@@ -19,18 +19,11 @@
 
 #include "io/checkpoint.hpp"
 #include "tests/support/scene_texts.hpp"
+#include "tests/support/scratch.hpp"  // fresh_dir, scratch_path: per-process scratch folders
 
 namespace kdem::test {
 
 namespace fs = std::filesystem;
-
-// TMPDIR/<name>, emptied and created.
-inline fs::path fresh_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
 
 inline std::string slurp(const fs::path& p) {
   std::ifstream f(p);

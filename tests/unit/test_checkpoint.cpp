@@ -79,7 +79,7 @@ bool has_history(const Simulation& sim) {
 // Edit a checkpoint with h5py (Debian's python3-h5py): the corruptions a user could make.
 void python(const std::string& code) {
   if (std::string(KDEM_PYTHON3).empty()) SKIP("no python3 with h5py");
-  const fs::path script = fs::temp_directory_path() / "kdem_test_checkpoint_edit.py";
+  const fs::path script = test::scratch_path("kdem_test_checkpoint_edit.py");
   std::ofstream(script) << code;
   REQUIRE(std::system((std::string(KDEM_PYTHON3) + " " + script.string()).c_str()) == 0);
 }

@@ -13,6 +13,7 @@
 
 #include "core/error.hpp"
 #include "io/grain_sources.hpp"
+#include "tests/support/scratch.hpp"
 
 using namespace kdem;
 using Catch::Matchers::ContainsSubstring;
@@ -56,7 +57,7 @@ GenerateSpec spec(long n, real rmin, real rmax, const DomainSettings& d) {
 }
 
 std::string write_file(const std::string& name, const std::string& text) {
-  const auto p = std::filesystem::temp_directory_path() / name;
+  const auto p = test::scratch_path(name);
   std::ofstream(p) << text;
   return p.string();
 }
@@ -228,7 +229,7 @@ TEST_CASE("CSV reader: a good file with optional columns in any order", "[io][cs
 }
 
 TEST_CASE("CSV reader: errors name the file, the line and the column", "[io][csv]") {
-  const std::string p = (std::filesystem::temp_directory_path() / "kdem_test_grains.csv").string();
+  const std::string p = test::scratch_path("kdem_test_grains.csv").string();
   CHECK(csv_error("") == p + ": empty grain file: expected a header row (x,y,z,radius,...)");
   CHECK(csv_error("# only a comment\n\n") == p + ": empty grain file: expected a header row (x,y,z,radius,...)");
   CHECK_THAT(csv_error("x,y,radius\n1,2,3\n"), StartsWith(p + ":1: missing required column 'z'"));

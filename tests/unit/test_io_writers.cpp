@@ -20,6 +20,7 @@
 #include "io/progress.hpp"
 #include "io/summary.hpp"
 #include "io/thermo_log.hpp"
+#include "tests/support/scratch.hpp"
 
 using namespace kdem;
 using Catch::Matchers::ContainsSubstring;
@@ -30,12 +31,6 @@ std::string slurp(const std::filesystem::path& p) {
   std::stringstream ss;
   ss << f.rdbuf();
   return ss.str();
-}
-std::filesystem::path fresh_dir(const std::string& name) {
-  const auto d = std::filesystem::temp_directory_path() / name;
-  std::filesystem::remove_all(d);
-  std::filesystem::create_directories(d);
-  return d;
 }
 }  // namespace
 
@@ -88,7 +83,7 @@ TEST_CASE("json writer: nesting, escaping, numbers", "[io][json]") {
 }
 
 TEST_CASE("thermo log: header, rows, temporary name until finished", "[io][thermo]") {
-  const auto dir = fresh_dir("kdem_test_thermo");
+  const auto dir = test::fresh_dir("kdem_test_thermo");
   {
     ThermoLog log(dir.string(), {"step", "time", "kinetic_energy"});
     log.write({{"step", 0}, {"time", 0.0}, {"kinetic_energy", 0.1}});
@@ -120,7 +115,7 @@ TEST_CASE("thermo log: header, rows, temporary name until finished", "[io][therm
 }
 
 TEST_CASE("summary: keys and an atomic write", "[io][summary]") {
-  const auto dir = fresh_dir("kdem_test_summary");
+  const auto dir = test::fresh_dir("kdem_test_summary");
   RunSummary s;
   s.kdem_version = "0.1.0";
   s.backend = "OpenMP";
@@ -180,7 +175,7 @@ TEST_CASE("progress: line text and durations", "[io][progress]") {
 }
 
 TEST_CASE("output files: atomic write and directory creation", "[io][files]") {
-  const auto dir = std::filesystem::temp_directory_path() / "kdem_test_out" / "a" / "b";
+  const auto dir = test::scratch_path("kdem_test_out") / "a" / "b";
   std::filesystem::remove_all(dir.parent_path().parent_path());
   make_output_dir(dir.string());
   CHECK(std::filesystem::is_directory(dir));

@@ -14,6 +14,7 @@
 #include <sstream>
 #include <string>
 #include <vector>
+#include "tests/support/scratch.hpp"
 
 #ifndef KDEM_EXE
 #error "KDEM_EXE must name the kdem executable"
@@ -32,9 +33,7 @@ namespace {
 // side by side.
 fs::path work;
 void use_dir(const std::string& name) {
-  work = fs::temp_directory_path() / ("kdem_test_cli_" + name);
-  fs::remove_all(work);
-  fs::create_directories(work);
+  work = kdem::test::fresh_dir("kdem_test_cli_" + name);
 }
 
 std::string slurp(const fs::path& p) {
@@ -50,7 +49,7 @@ struct Result {
 };
 
 // Runs kdem with `args` in `work`, capturing stdout and stderr.
-Result kdem(const std::string& args) {
+Result run_kdem(const std::string& args) {
   const std::string cmd = "cd '" + work.string() + "' && OMP_NUM_THREADS=1 '" + std::string(KDEM_EXE) + "' " + args +
                           " > stdout.txt 2> stderr.txt";
   const int raw = std::system(cmd.c_str());
@@ -107,7 +106,7 @@ void write_scene(const std::string& name, const std::string& text) {
 TEST_CASE("kdem run: exit 0, thermo.csv and summary.json", "[io][cli]") {
   use_dir("run");
   write_scene("two.toml", scene_text);
-  const Result r = kdem("run scenes/two.toml --quiet");
+  const Result r = run_kdem("run scenes/two.toml --quiet");
   INFO(r.err);
   REQUIRE(r.status == 0);
   // [output] dir is relative to the scene file.
@@ -135,7 +134,7 @@ TEST_CASE("kdem run: exit 0, thermo.csv and summary.json", "[io][cli]") {
 TEST_CASE("kdem run: --out (relative to the cwd) and --set", "[io][cli]") {
   use_dir("out_set");
   write_scene("two.toml", scene_text);
-  const Result r = kdem("run scenes/two.toml -q --out here --set run.steps=80 --set=run.thermo_every=20");
+  const Result r = run_kdem("run scenes/two.toml -q --out here --set run.steps=80 --set=run.thermo_every=20");
   INFO(r.err);
   REQUIRE(r.status == 0);
   const auto rows = lines(slurp(work / "here" / "thermo.csv"));
@@ -150,27 +149,27 @@ TEST_CASE("kdem: exit 2 for bad input and usage, with kdem: error: on stderr", "
   std::string bad = scene_text;
   bad.replace(bad.find("kn = 1.0e6"), 10, "kn = -3");
   write_scene("bad.toml", bad);
-  Result r = kdem("run scenes/bad.toml");
+  Result r = run_kdem("run scenes/bad.toml");
   CHECK(r.status == 2);
   CHECK_THAT(r.err, StartsWith("kdem: error: scenes/bad.toml:18:6: contact.kn: expected a positive number, got -3"));
   CHECK_FALSE(fs::exists(work / "scenes" / "results"));
-  r = kdem("check scenes/bad.toml");
+  r = run_kdem("check scenes/bad.toml");
   CHECK(r.status == 2);
-  r = kdem("run scenes/two.toml --set run.dt=1.0");  // above the critical step
+  r = run_kdem("run scenes/two.toml --set run.dt=1.0");  // above the critical step
   CHECK(r.status == 2);
   CHECK_THAT(r.err, ContainsSubstring("run.dt: 1 s is above the critical time step"));
   CHECK_THAT(r.err, ContainsSubstring("run.force_dt = true"));
-  r = kdem("run scenes/missing.toml");
+  r = run_kdem("run scenes/missing.toml");
   CHECK(r.status == 2);
   CHECK_THAT(r.err, StartsWith("kdem: error: scenes/missing.toml: cannot open scene file"));
-  r = kdem("run scenes/two.toml -q --restart x.h5");  // no such checkpoint
+  r = run_kdem("run scenes/two.toml -q --restart x.h5");  // no such checkpoint
   CHECK(r.status == 2);
   CHECK_THAT(r.err, StartsWith("kdem: error: "));
   CHECK_THAT(r.err, ContainsSubstring("x.h5"));
   for (const char* usage : {"", "frobnicate x.toml", "run", "run a.toml b.toml", "run scenes/two.toml --bogus",
                             "run scenes/two.toml --out", "run scenes/two.toml --threads zero"}) {
     INFO("kdem " << usage);
-    r = kdem(usage);
+    r = run_kdem(usage);
     CHECK(r.status == 2);
     CHECK_THAT(r.err, StartsWith("kdem: error: "));
   }
@@ -183,7 +182,7 @@ TEST_CASE("kdem run: exit 3 on a numerical failure keeps the rows before it", "[
   text.replace(text.find("velocities = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]]"), 48,
                "velocities = [[-50.0, 0.0, 0.0], [50.0, 0.0, 0.0]]");
   write_scene("lost.toml", text);
-  const Result r = kdem("run scenes/lost.toml -q --set run.steps=100000");
+  const Result r = run_kdem("run scenes/lost.toml -q --set run.steps=100000");
   CHECK(r.status == 3);
   CHECK_THAT(r.err, StartsWith("kdem: error: "));
   const fs::path out = work / "scenes" / "results";
@@ -195,17 +194,17 @@ TEST_CASE("kdem run: exit 3 on a numerical failure keeps the rows before it", "[
 TEST_CASE("kdem check, --help, --version", "[io][cli]") {
   use_dir("check");
   write_scene("two.toml", scene_text);
-  Result r = kdem("check scenes/two.toml --set run.steps=10");
+  Result r = run_kdem("check scenes/two.toml --set run.steps=10");
   INFO(r.err);
   CHECK(r.status == 0);
   for (const char* what : {"grains:              2", "critical time step:", "dt:", "estimated memory:", "stages:", "scene OK"})
     CHECK_THAT(r.out, ContainsSubstring(what));
   CHECK_FALSE(fs::exists(work / "scenes" / "results"));  // check writes nothing
-  r = kdem("--help");
+  r = run_kdem("--help");
   CHECK(r.status == 0);
   CHECK_THAT(r.out, ContainsSubstring("kdem run SCENE.toml"));
   CHECK_THAT(r.out, ContainsSubstring("exit status"));
-  r = kdem("--version");
+  r = run_kdem("--version");
   CHECK(r.status == 0);
   CHECK_THAT(r.out, StartsWith("kdem "));
   fs::remove_all(work);
@@ -221,7 +220,7 @@ TEST_CASE("every shipped scene passes kdem check", "[io][cli][scenes]") {
     if (e.path().extension() != ".toml") continue;
     if (e.path().string().find("/out/") != std::string::npos) continue;
     INFO(e.path().string());
-    const Result r = kdem("check '" + e.path().string() + "'");
+    const Result r = run_kdem("check '" + e.path().string() + "'");
     INFO(r.err);
     CHECK(r.status == 0);
     CHECK_THAT(r.out, ContainsSubstring("scene OK"));

@@ -11,6 +11,7 @@
 
 #include "core/error.hpp"
 #include "io/scene_reader.hpp"
+#include "tests/support/scratch.hpp"
 
 using namespace kdem;
 using Catch::Matchers::ContainsSubstring;
@@ -308,7 +309,7 @@ TEST_CASE("scene reader: the generator section and its errors", "[io][scene][gen
 }
 
 TEST_CASE("scene reader: CSV grain files relative to the scene", "[io][scene][csv]") {
-  const auto dir = std::filesystem::temp_directory_path() / "kdem_test_scene_csv";
+  const auto dir = test::fresh_dir("kdem_test_scene_csv");
   std::filesystem::create_directories(dir);
   {
     std::ofstream f(dir / "g.csv");
@@ -338,7 +339,7 @@ TEST_CASE("scene reader: CSV grain files relative to the scene", "[io][scene][cs
 }
 
 TEST_CASE("scene reader: read_scene reads a file and reports a missing one", "[io][scene]") {
-  const auto path = std::filesystem::temp_directory_path() / "kdem_test_read_scene.toml";
+  const auto path = test::scratch_path("kdem_test_read_scene.toml");
   {
     std::ofstream f(path);
     f << base_scene;

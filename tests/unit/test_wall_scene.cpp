@@ -15,6 +15,7 @@
 #include "core/error.hpp"
 #include "core/kdem_config.hpp"
 #include "io/scene_reader.hpp"
+#include "tests/support/scratch.hpp"
 
 using namespace kdem;
 using Catch::Matchers::ContainsSubstring;
@@ -128,7 +129,7 @@ TEST_CASE("scene wall and phase errors name the file, line and key", "[unit][wal
 
 namespace {
 
-fs::path work = fs::temp_directory_path() / "kdem_test_wall_scene";
+fs::path work = test::scratch_path("kdem_test_wall_scene");
 
 std::string slurp(const fs::path& p) {
   std::ifstream f(p);

@@ -9,6 +9,7 @@
 #include <sstream>
 #include <string>
 #include <vector>
+#include "tests/support/scratch.hpp"
 
 #ifndef KDEM_EXE
 #error "KDEM_EXE must name the kdem executable"
@@ -50,8 +51,7 @@ TEST_CASE("kdem run: bond scenes write bond_events.csv with the closed-form step
   };
   for (const Case c : {Case{"bond_normal", "3000", "tension"}, Case{"bond_twist", "10000", "torsion"}}) {
     INFO(c.scene);
-    const fs::path out = fs::temp_directory_path() / (std::string("kdem_test_") + c.scene);
-    fs::remove_all(out);
+    const fs::path out = kdem::test::scratch_path(std::string("kdem_test_") + c.scene);  // kdem run creates it
     const std::string cmd = "OMP_NUM_THREADS=1 '" + std::string(KDEM_EXE) + "' run '" + KDEM_SOURCE_DIR +
                             "/scenes/verification/" + c.scene + ".toml' -q --out '" + out.string() + "' > '" +
                             out.string() + ".log' 2>&1";

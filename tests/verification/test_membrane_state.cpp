@@ -33,6 +33,7 @@
 #include "io/build_simulation.hpp"
 #include "io/checkpoint.hpp"
 #include "io/scene_reader.hpp"
+#include "tests/support/scratch.hpp"
 
 using namespace kdem;
 using Catch::Approx;
@@ -274,7 +275,7 @@ TEST_CASE("membrane state round-trips through save_state / load_state between tw
 TEST_CASE("checkpoint restart between two membrane updates continues bit-for-bit", "[membrane][checkpoint]") {
   if (!checkpoints_available()) SKIP("built without HDF5 checkpoints");
   const Scene scene = membrane_scene();
-  const std::string path = (std::filesystem::temp_directory_path() / "kdem_membrane_restart.h5").string();
+  const std::string path = test::scratch_path("kdem_membrane_restart.h5").string();
   auto a = build_simulation(scene);
   a->setup();
   for (int s = 0; s < 31; ++s) a->step();  // updates at 28 and 35: restart 3 steps into a cycle

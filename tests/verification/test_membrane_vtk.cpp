@@ -23,6 +23,7 @@
 #include "contact/contact_factory.hpp"
 #include "core/simulation.hpp"
 #include "io/vtk_output.hpp"
+#include "tests/support/scratch.hpp"
 
 using namespace kdem;
 namespace fs = std::filesystem;
@@ -92,8 +93,7 @@ TEST_CASE("membrane faces as VTK polygons: areas and normals from the corners") 
   auto sim = membrane_block(&membrane);
   sim->setup();
   sim->run(3);
-  const fs::path d = fs::temp_directory_path() / "kdem_test_membrane_vtk";
-  fs::remove_all(d);
+  const fs::path d = test::scratch_path("kdem_test_membrane_vtk");  // VtkWriter creates it
   VtkWriter vtk(d.string(), *sim);
   REQUIRE(vtk.has_layer("membrane"));
   vtk.write(*sim);
