@@ -22,6 +22,7 @@
 
 #include "boundary/laguerre_cell.hpp"
 #include "laguerre_harness.hpp"
+#include "tests/support/scratch.hpp"
 
 using namespace kdem;
 using namespace kdem::lagtest;
@@ -386,9 +387,7 @@ TEST_CASE("kdem voronoi: per-grain volume, faces, surface area and boundary flag
   const real L = 12;
   const Points p = random_packing(800, L, 0.2, 1.0, 41);
   const std::array<real, 3> lo{-0.3, 0, -0.2}, hi{L, L + 0.4, L};
-  const fs::path dir = fs::temp_directory_path() / "kdem_test_voronoi_cli";
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = test::fresh_dir("kdem_test_voronoi_cli");
   {
     std::ofstream f(dir / "grains.csv");
     f << "x,y,z,radius,tag\n";
