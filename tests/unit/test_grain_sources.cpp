@@ -13,6 +13,7 @@
 
 #include "core/error.hpp"
 #include "io/grain_sources.hpp"
+#include "tests/support/grain_sets.hpp"
 #include "tests/support/scratch.hpp"
 
 using namespace kdem;
@@ -21,13 +22,7 @@ using Catch::Matchers::StartsWith;
 
 namespace {
 
-DomainSettings box(real L, bool periodic) {
-  DomainSettings d;
-  d.lo = {0, 0, 0};
-  d.hi = {L, L, L};
-  d.periodic = {periodic, periodic, periodic};
-  return d;
-}
+using test::cube_box;
 
 // Brute force O(N^2) smallest gap (distance - R_i - R_j), minimum image on periodic axes.
 real smallest_gap(const GrainSet& g, const DomainSettings& d) {
@@ -80,7 +75,7 @@ std::string csv_error(const std::string& text) {
 TEST_CASE("generator: random-loose is deterministic for a seed and never overlaps", "[io][generate]") {
   for (bool periodic : {false, true}) {
     INFO("periodic " << periodic);
-    const DomainSettings d = box(0.01, periodic);
+    const DomainSettings d = cube_box(0.01, periodic);
     const GenerateSpec s = spec(600, 2e-4, 4e-4, d);  // solid fraction ~0.19
     const GrainSet a = generate_grains(s, d);
     const GrainSet b = generate_grains(s, d);
@@ -115,7 +110,7 @@ TEST_CASE("generator: the first values for seed 42 are fixed (portable RNG trans
   // std::mt19937_64's output is fixed by the standard and the transforms are kdem's own, so
   // these numbers must be the same on every platform and compiler. Changing them changes
   // every generated scene: do so only on purpose.
-  const DomainSettings d = box(1.0, false);
+  const DomainSettings d = cube_box(1.0, false);
   GenerateSpec s = spec(3, 0.01, 0.02, d);
   s.seed = 42;
   const GrainSet g = generate_grains(s, d);
@@ -128,7 +123,7 @@ TEST_CASE("generator: the first values for seed 42 are fixed (portable RNG trans
 }
 
 TEST_CASE("generator: random-loose reports a packing that does not fit", "[io][generate]") {
-  const DomainSettings d = box(0.01, true);
+  const DomainSettings d = cube_box(0.01, true);
   const GenerateSpec s = spec(4000, 3e-4, 3e-4, d);  // solid fraction 0.45: beyond random loose
   try {
     generate_grains(s, d);
@@ -141,7 +136,7 @@ TEST_CASE("generator: random-loose reports a packing that does not fit", "[io][g
 
 TEST_CASE("generator: lattices fill the region, honour periodic images, and report overflow", "[io][generate]") {
   SECTION("simple cubic, bounded box: (L - 2r) / (2r) + 1 per axis") {
-    const DomainSettings d = box(0.01, false);
+    const DomainSettings d = cube_box(0.01, false);
     GenerateSpec s = spec(1000, 5e-4, 5e-4, d);
     s.method = GenerateSpec::Method::lattice;
     const GrainSet g = generate_grains(s, d);  // exactly 10 x 10 x 10
@@ -152,7 +147,7 @@ TEST_CASE("generator: lattices fill the region, honour periodic images, and repo
   }
   SECTION("hcp is denser than simple cubic and has no overlaps, periodic or not") {
     for (bool periodic : {false, true}) {
-      const DomainSettings d = box(0.01, periodic);
+      const DomainSettings d = cube_box(0.01, periodic);
       GenerateSpec s = spec(1100, 4.5e-4, 5e-4, d);
       s.method = GenerateSpec::Method::lattice;
       s.lattice = GenerateSpec::Lattice::hcp;
@@ -162,7 +157,7 @@ TEST_CASE("generator: lattices fill the region, honour periodic images, and repo
     }
   }
   SECTION("spacing below a diameter is refused") {
-    const DomainSettings d = box(0.01, false);
+    const DomainSettings d = cube_box(0.01, false);
     GenerateSpec s = spec(10, 5e-4, 5e-4, d);
     s.method = GenerateSpec::Method::lattice;
     s.spacing = 9e-4;
@@ -171,7 +166,7 @@ TEST_CASE("generator: lattices fill the region, honour periodic images, and repo
 }
 
 TEST_CASE("generator: random velocities have zero momentum and the requested rms speed", "[io][generate]") {
-  const DomainSettings d = box(0.01, true);
+  const DomainSettings d = cube_box(0.01, true);
   GenerateSpec s = spec(500, 2e-4, 3e-4, d);
   s.velocity_rms = 0.7;
   const GrainSet g = generate_grains(s, d);
@@ -187,7 +182,7 @@ TEST_CASE("generator: random velocities have zero momentum and the requested rms
 }
 
 TEST_CASE("generator: region inside the box", "[io][generate]") {
-  const DomainSettings d = box(0.01, true);
+  const DomainSettings d = cube_box(0.01, true);
   GenerateSpec s = spec(50, 2e-4, 2e-4, d);
   s.lo = {0.0, 0.0, 0.005};
   s.hi = {0.01, 0.01, 0.01};
@@ -259,21 +254,21 @@ TEST_CASE("grain checks: box, tags, overlaps (with periodic images)", "[io][vali
     g.tag = {0, 1};
     return g;
   };
-  DomainSettings d = box(1.0, false);
+  DomainSettings d = cube_box(1.0, false);
   GrainSet g = two(0.3, 0.6);
   CHECK_NOTHROW(validate_grains(g, d, 1, 0.5, where));
   g = two(0.3, 1.2);
   CHECK_THROWS_WITH(validate_grains(g, d, 1, 0.5, where),
                     StartsWith("src[1]: grain 1 (tag 1): centre x = 1.2 is outside the box [0, 1] (axis not periodic)"));
   // Periodic: wrapped into the box, and the overlap across the face is found.
-  d = box(1.0, true);
+  d = cube_box(1.0, true);
   g = two(0.05, 1.02);
   CHECK_THROWS_WITH(validate_grains(g, d, 1, 0.5, where), ContainsSubstring("grains 0 (tag 0) and 1 (tag 1) overlap by"));
   g = two(0.05, 1.9);
   CHECK_NOTHROW(validate_grains(g, d, 1, 0.5, where));
   CHECK(g.x[1] == Catch::Approx(0.9));
   // A small overlap is accepted; a large one is not.
-  d = box(1.0, false);
+  d = cube_box(1.0, false);
   g = two(0.3, 0.49);  // overlap 0.01 = 0.1 R
   CHECK_NOTHROW(validate_grains(g, d, 1, 0.5, where));
   g = two(0.3, 0.39);  // overlap 0.11 = 1.1 R
@@ -292,7 +287,7 @@ TEST_CASE("grain checks: box, tags, overlaps (with periodic images)", "[io][vali
 TEST_CASE("grain checks: the cell-grid overlap search equals brute force", "[io][validate]") {
   // Random polydisperse grains with overlaps allowed; compare the largest overlap ratio.
   for (bool periodic : {false, true}) {
-    const DomainSettings d = box(0.01, periodic);
+    const DomainSettings d = cube_box(0.01, periodic);
     GrainSet g;
     const std::size_t n = 400;
     g.resize(n);

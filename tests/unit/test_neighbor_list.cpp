@@ -2,57 +2,21 @@
 #include <catch2/catch_test_macros.hpp>
 
 #include <algorithm>
-#include <map>
-#include <random>
-#include <set>
-#include <utility>
 
 #include "core/domain.hpp"
 #include "core/neighbor_list.hpp"
 #include "core/particles.hpp"
+#include "tests/support/grain_sets.hpp"
 
 using namespace kdem;
 
 namespace {
 
+using test::cube_box;
+
+// Radii uniform in [rmin, rmax), tags deliberately not in index order.
 GrainSet random_polydisperse(int n, real box, real rmin, real rmax, unsigned seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<real> u(0, box), ur(rmin, rmax);
-  GrainSet g;
-  g.resize(n);
-  for (int i = 0; i < n; ++i) {
-    g.x[i] = u(rng);
-    g.y[i] = u(rng);
-    g.z[i] = u(rng);
-    g.radius[i] = ur(rng);
-    // Tags deliberately not in index order.
-    g.tag[i] = (static_cast<tag_t>(i) * 7919) % n;
-  }
-  return g;
-}
-
-// Minimum-image distance along periodic axes (box >= 2 cutoffs, so one image at most).
-real periodic_delta(real d, real L, bool periodic) {
-  if (!periodic) return d;
-  if (d > L / 2) return d - L;
-  if (d < -L / 2) return d + L;
-  return d;
-}
-
-// Brute force: set of unordered tag pairs within R_i + R_j + reach.
-std::set<std::pair<tag_t, tag_t>> brute_force(const GrainSet& g, const DomainSettings& ds, real reach) {
-  std::set<std::pair<tag_t, tag_t>> pairs;
-  const int n = static_cast<int>(g.size());
-  for (int i = 0; i < n; ++i)
-    for (int j = i + 1; j < n; ++j) {
-      const real dx = periodic_delta(g.x[i] - g.x[j], ds.hi[0] - ds.lo[0], ds.periodic[0]);
-      const real dy = periodic_delta(g.y[i] - g.y[j], ds.hi[1] - ds.lo[1], ds.periodic[1]);
-      const real dz = periodic_delta(g.z[i] - g.z[j], ds.hi[2] - ds.lo[2], ds.periodic[2]);
-      const real cut = g.radius[i] + g.radius[j] + reach;
-      if (dx * dx + dy * dy + dz * dz < cut * cut)
-        pairs.insert({std::min(g.tag[i], g.tag[j]), std::max(g.tag[i], g.tag[j])});
-    }
-  return pairs;
+  return test::random_grains(n, box, rmin, rmax, seed);
 }
 
 // Builds `list` (new or reused from an earlier build) over g and checks it against brute force.
@@ -75,8 +39,7 @@ int build_and_check(NeighborList& list, const GrainSet& g, const DomainSettings&
   auto cpairs = Kokkos::create_mirror_view_and_copy(HostSpace(), list.col_pairs);
   auto tag = Kokkos::create_mirror_view_and_copy(HostSpace(), p.tag);
 
-  // Each owned-owned pair exactly once; each straddling pair once per owned row.
-  std::map<std::pair<tag_t, tag_t>, int> seen;
+  // Rows: sorted by partner tag, no duplicates, an owned-owned pair only in its smaller tag's row.
   for (int i = 0; i < p.n_local; ++i) {
     tag_t last = -1;
     for (int k = offsets(i); k < offsets(i + 1); ++k) {
@@ -85,18 +48,12 @@ int build_and_check(NeighborList& list, const GrainSet& g, const DomainSettings&
       REQUIRE(tag(j) > last);  // sorted by partner tag, no duplicates
       last = tag(j);
       if (j < p.n_local) REQUIRE(tag(i) < tag(j));
-      const auto key = std::make_pair(std::min(tag(i), tag(j)), std::max(tag(i), tag(j)));
-      seen[key] += (j < p.n_local) ? 2 : 1;  // owned pair counts for both sides at once
     }
   }
-  const auto expected = brute_force(g, ds, reach);
+  // Each owned-owned pair exactly once; each straddling pair once per owned row: = brute force.
+  const auto expected = test::brute_force_pairs(g, ds, reach);
   REQUIRE(expected.size() > static_cast<std::size_t>(n));  // the test has real work
-  REQUIRE(seen.size() == expected.size());
-  for (const auto& pr : expected) {
-    INFO("pair " << pr.first << "-" << pr.second);
-    REQUIRE(seen.count(pr) == 1);
-    REQUIRE(seen[pr] == 2);
-  }
+  test::require_same_pairs(test::listed_pairs(p, list), expected);
   // Transpose: every pair with an owned column appears in that column, sorted by row tag.
   int col_entries = 0;
   for (int j = 0; j < p.n_local; ++j) {
@@ -117,18 +74,10 @@ int build_and_check(NeighborList& list, const GrainSet& g, const DomainSettings&
   return longest;
 }
 
-DomainSettings unit_box(real box, bool periodic) {
-  DomainSettings ds;
-  ds.lo = {0, 0, 0};
-  ds.hi = {box, box, box};
-  ds.periodic = {periodic, periodic, periodic};
-  return ds;
-}
-
 void check_against_brute_force(bool periodic, real rmin, real rmax, unsigned seed) {
   const real box = 1.0;
   NeighborList list;
-  build_and_check(list, random_polydisperse(1500, box, rmin, rmax, seed), unit_box(box, periodic), rmin, rmax);
+  build_and_check(list, random_polydisperse(1500, box, rmin, rmax, seed), cube_box(box, periodic), rmin, rmax);
 }
 
 }  // namespace
@@ -155,12 +104,12 @@ TEST_CASE("neighbour list rebuilt through head room, overflow and shrink equals 
   NeighborList list;
   const GrainSet sparse = random_polydisperse(1500, 1.0, rmin, rmax, 4);
   const GrainSet dense = random_polydisperse(1500, 0.55, rmin, rmax, 4);
-  const int first = build_and_check(list, sparse, unit_box(1.0, true), rmin, rmax);
-  REQUIRE(build_and_check(list, sparse, unit_box(1.0, true), rmin, rmax) == first);
-  const int compressed = build_and_check(list, dense, unit_box(0.55, true), rmin, rmax);
+  const int first = build_and_check(list, sparse, cube_box(1.0, true), rmin, rmax);
+  REQUIRE(build_and_check(list, sparse, cube_box(1.0, true), rmin, rmax) == first);
+  const int compressed = build_and_check(list, dense, cube_box(0.55, true), rmin, rmax);
   INFO("longest row: sparse " << first << ", compressed " << compressed);
   REQUIRE(compressed > first + first / 4 + 4);  // the overflow path was taken
-  REQUIRE(build_and_check(list, sparse, unit_box(1.0, true), rmin, rmax) == first);
+  REQUIRE(build_and_check(list, sparse, cube_box(1.0, true), rmin, rmax) == first);
 }
 
 TEST_CASE("periodic box shorter than two interaction widths is refused", "[nlist]") {
