@@ -4,7 +4,8 @@
 #      in ~/.cache/kdem/kokkos-3.4.01-cuda-ampere80, built from scratch otherwise).
 #   2. scripts/setup.sh --cuda --no-apt with KDEM_CUDA_TARGETS=all: configure build-cuda/ and
 #      compile and link the whole project and its tests with nvcc.
-#   3. ctest in build-cuda/ on the tests that need no device (label gpu excluded): must pass.
+#   3. ctest in build-cuda/ on the tests that need no device (label gpu excluded): must pass,
+#      and none may be reported Skipped (that would be a device test without the label).
 #   4. ctest -L gpu: without a GPU every test labelled gpu must be reported Skipped (none may
 #      pass: no test that starts Kokkos can run without a device); with a GPU they run and must
 #      pass.
@@ -48,6 +49,22 @@ report() {
 }
 trap report EXIT
 
+# The tests outside label gpu must pass, and none may be skipped: a skipped one needs the device
+# but lacks the label (it happened to every test with a ';' in its name before the label script
+# of tests/CMakeLists.txt put such names together again).
+tests_without_gpu_label() {
+  local log rc=0
+  log=$(mktemp "${TMPDIR:-/tmp}/kdem-cuda-ci.XXXXXX")
+  ctest --test-dir "$BUILD" -LE gpu -j "$JOBS" --output-on-failure > "$log" 2>&1 || rc=$?
+  cat "$log"
+  if grep -qE '^ *[0-9]+/[0-9]+ Test +#.*\*\*\*Skipped' "$log"; then
+    echo "[cuda-ci] error: tests without label gpu were skipped (they need the device: label them)" >&2
+    rc=1
+  fi
+  rm -f "$log"
+  return "$rc"
+}
+
 gpu_tests_without_device() {
   local log total skipped
   log=$(mktemp "${TMPDIR:-/tmp}/kdem-cuda-ci.XXXXXX")
@@ -66,7 +83,7 @@ step "configure + nvcc build (all targets)" \
   env KDEM_CUDA_TARGETS=all "$ROOT/scripts/setup.sh" --cuda --no-apt --jobs "$JOBS" "$@" < /dev/null
 
 export OMP_NUM_THREADS=1 OMP_PROC_BIND=false OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
-step "ctest -LE gpu (no device needed)" ctest --test-dir "$BUILD" -LE gpu -j "$JOBS" --output-on-failure
+step "ctest -LE gpu (no device needed)" tests_without_gpu_label
 if "$BUILD/tests/kdem_device_run" --probe; then
   step "ctest -L gpu (on the GPU)" ctest --test-dir "$BUILD" -L gpu -j "$JOBS" --output-on-failure
 else
