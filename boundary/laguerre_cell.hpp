@@ -20,31 +20,51 @@
 //   D >= rho + sqrt(rho^2 + R_max^2 - R_i^2)        (equal radii: D >= 2 rho, the classic bound).
 // laguerre::search_bound() returns that D.
 //
-// Representation: vertices (relative coordinates) and faces as vertex loops, counter-clockwise
-// seen from outside (so sum_k v_k x v_{k+1} = 2 a n), each face with a tag: the neighbour's index
-// (>= 0) or a container side (laguerre::side_tag, -1 .. -6 = xlo, xhi, ylo, yhi, zlo, zhi, the
-// convention of Voro++'s neighbour lists). Each face keeps its exact unit normal (r / d for a
-// neighbour, +-e for a container side).
+// Representation (edge-based, the idea of Voro++'s voronoicell; written from that description):
+// every vertex (relative coordinates) carries its edges in counter-clockwise order seen from
+// outside the cell: ed[v][k] is the k-th neighbour vertex, bk[v][k] the index of v in the list of
+// ed[v][k] (so ed[ed[v][k]][bk[v][k]] == v), and fc[v][k] the face to the left of the directed
+// edge v -> ed[v][k]: the face that leaves v along edge k and arrives at v along edge k + 1.
+// Walking a face counter-clockwise (seen from outside): arriving at u along its edge l, leave
+// along edge l - 1. Faces exist only as ids in these tables, each id with its tag (the
+// neighbour's index (>= 0) or a container side, laguerre::side_tag: -1 .. -6 = xlo, xhi, ylo,
+// yhi, zlo, zhi, the convention of Voro++'s neighbour lists) and its exact unit normal (r / d for
+// a neighbour, +-e for a container side). finalize() lists the face loops (counter-clockwise from
+// outside, so sum_k v_k x v_{k+1} = 2 a n) for the areas, the volume and the output.
 //
-// Clipping by a plane (clip()): signed distances s_v = n . v - t; s_v > eps is outside,
-// |s_v| <= eps is on the plane and kept as is. Each face is clipped on its own
-// (Sutherland-Hodgman); an edge from strictly inside to strictly outside gets a new vertex,
-// shared with the other face of that edge through a small edge map (the point is computed from
-// the ordered pair (lo index, hi index), so both faces get the same bits). The new face (the cap)
-// is made of the kept vertices on the plane (new ones and old "on" ones), ordered by angle around
-// their centroid in the plane (the cap is convex), near-duplicates (within eps) merged. Unused
-// vertices are compacted away after each cut.
+// Clipping by a plane (clip()): signed distances s_v = n . v - t; s_v > eps is outside ("out"),
+// everything else is kept, |s_v| <= eps being "on" the plane. The new face is traced from one
+// edge that leaves the kept part (a crossing edge u -> w, u kept, w out): the next crossing
+// counter-clockwise around the new face is found by walking the face left of w -> u backwards
+// through out vertices (at an out vertex x reached along its edge j, go on along edge j + 1) to
+// the next kept vertex. Each crossing gives the new face one corner: a new vertex on the edge
+// when u is strictly inside, u itself when u is on the plane (consecutive crossings at the same
+// on vertex give one corner). A new vertex has degree 3 (the kept end and its two neighbours on
+// the new face); an on vertex loses its run of out edges and gains its two neighbours on the new
+// face (an edge that lies in the plane and already exists is reused, and the face between, now a
+// 2-gon, disappears). All out vertices are then dropped. So a cut costs the distances plus work
+// in proportion to the edges it crosses and removes: no face is clipped one by one, nothing is
+// sorted. Before anything is changed the cut is checked for consistency (one closed cycle through
+// every crossing edge, each on vertex's out edges one contiguous run met consecutively, degree
+// >= 3 everywhere, no doubled edge); a cut that fails it (a tolerance artefact: vertices within
+// rounding of each other or of the plane classified inconsistently) is retried with the "on"
+// band widened 16x (up to 3 times), and a cut that still fails marks the cell `overflow` (the
+// driver's retry, then an error: never a silently wrong cell).
 //
 // Tolerance: eps = tol_rel x rho (the current cell size), tol_rel = 1e-12: far above the rounding
 // of relative coordinates (~1e-16 rho) and far below the 1e-9 agreement the tests ask for. A
 // vertex within eps of a plane is treated as on it, so near-coplanar neighbours, degree-4+
-// vertices (lattices) and planes through existing vertices make no slivers and no duplicate
-// vertices. A cut that leaves fewer than 4 faces or no volume makes the cell empty (a grain
-// whose power cell vanishes, as Voro++ also reports: no cell).
+// vertices (lattices) and planes through existing vertices make no slivers; a plane with no
+// vertex beyond eps does not cut, one with none inside -eps leaves no cell (empty: a grain whose
+// power cell vanishes, as Voro++ also reports: no cell).
 //
-// Buffers are fixed-size arrays (template parameter Cap); every write is checked and an
-// overflow sets `overflow` and stops the cell (the driver retries the grain with the next larger
-// capacity: no silent truncation).
+// Buffers are fixed-size arrays (template parameter Cap: vertex slots, face ids, edges per
+// vertex); every write is checked and an overflow sets `overflow` and stops the cell (the driver
+// retries the grain with the next larger capacity: no silent truncation). The vertex table stays
+// dense (a removed vertex's slot is filled by the last vertex, whose neighbours are redirected),
+// so the distance loop has no holes; face ids are compacted when their table is full. The cell
+// also keeps which container sides still carry a face (has_side(), updated from the faces a cut
+// touches) and its farthest vertex (rho is recomputed only when that vertex is cut away).
 #include "core/math.hpp"
 #include "core/types.hpp"
 #include "core/vec3.hpp"
@@ -65,80 +85,122 @@ KOKKOS_INLINE_FUNCTION real search_bound(real rho, real ri, real r_max_all) {
   return rho + math::sqrt(q > 0 ? q : real(0));
 }
 
-// Buffer capacities: vertex slots, faces, vertices per face.
+// Buffer capacities: vertex slots, face ids (and listed faces), edges per vertex (<= 32).
 template <int V, int F, int D>
 struct Capacity {
   static constexpr int max_vertices = V;
   static constexpr int max_faces = F;
-  static constexpr int max_face_vertices = D;
+  static constexpr int max_degree = D;
+  static_assert(D >= 3 && D <= 32, "vertex degree bound: 3 .. 32 (visited masks are 32 bits)");
 };
-using CapacitySmall = Capacity<128, 64, 24>;
-using CapacityLarge = Capacity<512, 256, 48>;
-using CapacityHuge = Capacity<2048, 1024, 64>;
+using CapacitySmall = Capacity<128, 64, 12>;
+using CapacityLarge = Capacity<512, 256, 16>;
+using CapacityHuge = Capacity<2048, 1024, 32>;
 
 template <class Cap>
 struct Cell {
   static constexpr int MV = Cap::max_vertices;
   static constexpr int MF = Cap::max_faces;
-  static constexpr int MD = Cap::max_face_vertices;
+  static constexpr int MD = Cap::max_degree;
+  static constexpr int ML = 4 * MV;  // corners of all listed faces (= directed edges)
 
-  // Vertex slots [0, nv), relative to the grain centre; a slot is live when alive_[v] (slots of
-  // vertices cut away are reused by later cuts, so no clip renumbers the faces).
+  // Vertices [0, nv), relative to the grain centre (kept dense: a removed vertex's slot is
+  // filled by the last vertex).
   real vx[MV], vy[MV], vz[MV];
   int nv = 0;
-  // Faces [0, nf): face f's loop is fv[f * MD .. f * MD + fdeg[f]).
-  int fdeg[MF];
-  int fv[MF * MD];
+  // Listed faces (after finalize()): [0, nf), tag, exact unit normal, loop.
+  int nf = 0;
   int ftag[MF];
   real fnx[MF], fny[MF], fnz[MF];
-  int nf = 0;
   bool overflow = false;
   bool empty = false;
   real rho = 0;  // distance of the farthest vertex
   real eps = 0;  // current tolerance
 
+  // Edge tables (see the header comment).
+  unsigned char deg_[MV];
+  int ed_[MV * MD];
+  unsigned char bk_[MV * MD];
+  short fc_[MV * MD];
+  // Face ids [0, nid_): tag and normal.
+  int nid_ = 0;
+  int tag_[MF];
+  real nx_[MF], ny_[MF], nz_[MF];
+  // Face loops of finalize().
+  int foff_[MF + 1];
+  int floop_[ML];
+
+  real r2_[MV];          // |v|^2
+  int far_ = 0;          // the farthest vertex (rho^2 = r2_[far_])
+  int side_alive_ = 0;   // bit s: a face on container side s is left
+
   // Scratch for clip().
   real s_[MV];
-  unsigned char alive_[MV];
-  int used_[MV];   // == stamp_: referenced by a kept face in the current clip
-  int free_[MV];   // dead slots
-  int nfree_ = 0;
+  int out_[MV];          // the out vertices of a cut
+  int posn_[MV], posp_[MV];  // corners: index of the edge to the next / previous corner
   int stamp_ = 0;
-  int tmp_[2 * MD + 2];
-  int cut_a_[MV], cut_b_[MV], cut_v_[MV];
-  int cap_[MV];
-  real cap_key_[MV];
+  int vst_[MV];           // == stamp_: vm_/vpos_ valid for this cut
+  unsigned int vm_[MV];   // crossings (edge bits) met; finalize(): directed edges listed
+  int vpos_[MV];          // corner index of an on vertex; pack(): new vertex number
+  int cu_[MV], ck_[MV];   // crossings in the order met: kept vertex, its edge index
+  int pv_[MV];            // corners of the new face: vertex (>= 0) or -(crossing + 1) (new)
+  int run_lo_[MV], run_len_[MV];  // on-vertex corners: their run of out edges
+  int fmap_[MF];          // face id remapping (compaction, pack)
+  int tmp_e_[MD + 2], tmp_f_[MD + 2];
+  unsigned char tmp_b_[MD + 2];
+  int pk_e_ = 0, pk_f_ = 0, pk_nv_ = -1, pk_nid_ = -1, pk_stamp_ = -1;
+  bool pk_valid_ = false;
 
-  KOKKOS_INLINE_FUNCTION bool alive(int v) const { return alive_[v] != 0; }
-  KOKKOS_INLINE_FUNCTION int face_size(int f) const { return fdeg[f]; }
-  // k-th vertex (slot index) of face f, counter-clockwise seen from outside.
-  KOKKOS_INLINE_FUNCTION int face_vertex(int f, int k) const { return fv[f * MD + k]; }
+  KOKKOS_INLINE_FUNCTION bool alive(int v) const { return v >= 0 && v < nv; }
+  KOKKOS_INLINE_FUNCTION int degree(int v) const { return deg_[v]; }
+  KOKKOS_INLINE_FUNCTION int face_size(int f) const { return foff_[f + 1] - foff_[f]; }
+  // k-th vertex (slot index) of listed face f, counter-clockwise seen from outside.
+  KOKKOS_INLINE_FUNCTION int face_vertex(int f, int k) const { return floop_[foff_[f] + k]; }
 
   // The container box [lo, hi] in coordinates relative to the grain centre c.
   KOKKOS_INLINE_FUNCTION void init_box(const Vec3& lo, const Vec3& hi) {
     overflow = false;
     empty = false;
     nv = 8;
-    nfree_ = 0;
-    for (int v = 0; v < 8; ++v) {
-      vx[v] = (v & 1) ? hi.x : lo.x;
-      vy[v] = (v & 2) ? hi.y : lo.y;
-      vz[v] = (v & 4) ? hi.z : lo.z;
-      alive_[v] = 1;
-      used_[v] = 0;
-    }
     stamp_ = 0;
-    // Counter-clockwise from outside; vertex index = ix + 2 iy + 4 iz.
-    const int loops[6][4] = {{0, 4, 6, 2}, {1, 3, 7, 5}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 2, 3, 1}, {4, 5, 7, 6}};
-    nf = 6;
+    nf = 0;
+    side_alive_ = 63;
+    pk_valid_ = false;
+    for (int v = 0; v < 8; ++v) {
+      const int b[3] = {v & 1, (v >> 1) & 1, (v >> 2) & 1};
+      vx[v] = b[0] ? hi.x : lo.x;
+      vy[v] = b[1] ? hi.y : lo.y;
+      vz[v] = b[2] ? hi.z : lo.z;
+      r2_[v] = vx[v] * vx[v] + vy[v] * vy[v] + vz[v] * vz[v];
+      vst_[v] = 0;
+      deg_[v] = 3;
+      // Counter-clockwise about the outward corner direction (sx, sy, sz): axes x, y, z when
+      // sx sy sz > 0, else x, z, y.
+      const bool pos = ((b[0] + b[1] + b[2]) & 1) == 1;
+      const int ax[3] = {0, pos ? 1 : 2, pos ? 2 : 1};
+      for (int k = 0; k < 3; ++k) {
+        ed_[v * MD + k] = v ^ (1 << ax[k]);
+        const int c = 3 - ax[k] - ax[(k + 1) % 3];  // the face between edges k and k + 1
+        fc_[v * MD + k] = static_cast<short>(2 * c + b[c]);
+      }
+    }
+    // Back indices: v's edge along axis a reaches u = v ^ (1 << a), of the other parity, where
+    // axis a has index a (odd parity: x, y, z) or 0, 2, 1 for a = 0, 1, 2 (even: x, z, y).
+    for (int v = 0; v < 8; ++v) {
+      const bool u_odd = (((v & 1) + ((v >> 1) & 1) + ((v >> 2) & 1)) & 1) == 0;
+      for (int k = 0; k < 3; ++k) {
+        const int a = ed_[v * MD + k] ^ v;  // 1, 2 or 4
+        const int axis = a == 1 ? 0 : (a == 2 ? 1 : 2);
+        bk_[v * MD + k] = static_cast<unsigned char>(u_odd ? axis : (axis == 0 ? 0 : 3 - axis));
+      }
+    }
+    nid_ = 6;
     for (int f = 0; f < 6; ++f) {
-      fdeg[f] = 4;
-      for (int k = 0; k < 4; ++k) fv[f * MD + k] = loops[f][k];
-      ftag[f] = side_tag(f / 2, f % 2);
+      tag_[f] = side_tag(f / 2, f % 2);
       const real sgn = (f % 2) ? real(1) : real(-1);
-      fnx[f] = (f / 2 == 0) ? sgn : real(0);
-      fny[f] = (f / 2 == 1) ? sgn : real(0);
-      fnz[f] = (f / 2 == 2) ? sgn : real(0);
+      nx_[f] = (f / 2 == 0) ? sgn : real(0);
+      ny_[f] = (f / 2 == 1) ? sgn : real(0);
+      nz_[f] = (f / 2 == 2) ? sgn : real(0);
     }
     if (!(hi.x > lo.x && hi.y > lo.y && hi.z > lo.z)) {
       make_empty();
@@ -148,288 +210,191 @@ struct Cell {
   }
 
   KOKKOS_INLINE_FUNCTION void update_size() {
-    real m = 0;
+    real m = -1;
+    int f = 0;
     for (int v = 0; v < nv; ++v) {
-      if (!alive_[v]) continue;
-      const real r2 = vx[v] * vx[v] + vy[v] * vy[v] + vz[v] * vz[v];
-      if (r2 > m) m = r2;
+      const bool more = r2_[v] > m;
+      m = more ? r2_[v] : m;
+      f = more ? v : f;
     }
-    rho = math::sqrt(m);
+    far_ = f;
+    rho = math::sqrt(m > 0 ? m : real(0));
     eps = tol_rel * rho;
   }
 
   // Clip by { y : y . n <= t } (n unit), the new face tagged `tag`. Returns true if the plane cut
-  // the cell. On overflow sets `overflow` (the cell is then unusable).
+  // the cell. On overflow sets `overflow` (the cell is then unusable). Call finalize() before
+  // reading the faces.
   KOKKOS_INLINE_FUNCTION bool clip(const Vec3& n, real t, int tag) {
     if (empty || overflow) return false;
-    if (!(t < rho + eps)) return false;
-  // the plane lies beyond the farthest vertex
-    // Branch-free (vectorisable): the extreme distances over the live vertices.
-    real smax = -rho - eps - math::abs(t) - 1, smin = -smax;
-    for (int v = 0; v < nv; ++v) {
-      const real s = n.x * vx[v] + n.y * vy[v] + n.z * vz[v] - t;
+    if (!(t < rho + eps)) return false;  // the plane lies beyond the farthest vertex
+    // Branch-free (vectorisable): the distances and the numbers of vertices beyond +-eps.
+    // (Counting in reals lets the compiler vectorise the loop; the counts are exact.)
+    real nout = 0, nin = 0;
+    const real ax = n.x, ay = n.y, az = n.z, e0 = eps;  // (locals: no aliasing with s_)
+    const int nv0 = nv;
+    for (int v = 0; v < nv0; ++v) {
+      const real s = ax * vx[v] + ay * vy[v] + az * vz[v] - t;
       s_[v] = s;
-      const bool live = alive_[v] != 0;
-      smax = (live && s > smax) ? s : smax;
-      smin = (live && s < smin) ? s : smin;
+      nout += s > e0 ? real(1) : real(0);
+      nin += s < -e0 ? real(1) : real(0);
     }
-    const bool any_out = smax > eps, any_in = smin < -eps;
-    if (!any_out) return false;
-    if (!any_in) {  // nothing of the cell survives with positive thickness
-      make_empty();
-      return true;
+    real e = eps;
+    for (int attempt = 0; attempt < 4; ++attempt, e *= 16) {
+      if (attempt > 0) {
+        nout = nin = 0;
+        for (int v = 0; v < nv; ++v) {
+          nout += s_[v] > e ? real(1) : real(0);
+          nin += s_[v] < -e ? real(1) : real(0);
+        }
+      }
+      if (!(nout > 0)) return false;
+      if (!(nin > 0)) {  // nothing of the cell survives with positive thickness
+        make_empty();
+        return true;
+      }
+      const int r = cut(n, tag, e, static_cast<int>(nout));
+      if (r > 0) return true;
+      if (r < 0) return fail();
     }
-    const int stamp = ++stamp_;
-    int ncut = 0, nc = 0;
-    // Faces: an untouched face (no vertex outside) stays as it is; a face with vertices outside
-    // is clipped in place (Sutherland-Hodgman), or removed when fewer than 3 vertices remain.
-    for (int f = 0; f < nf;) {
-      int* loopf = fv + f * MD;
-      const int m = fdeg[f];
-      bool out = false;
-      for (int k = 0; k < m; ++k) {
-        const int a = loopf[k];
-        if (s_[a] > eps) {
-          out = true;
-          break;
+    return fail();  // inconsistent at every band width (not seen in the tests)
+  }
+
+  // True while a face on a container side in `sides` (bit s: side s) is left.
+  KOKKOS_INLINE_FUNCTION bool has_side(int sides) const { return !empty && (side_alive_ & sides) != 0; }
+
+  // Lists the faces: nf, ftag, fnx/fny/fnz, face_size(), face_vertex(). Sets overflow if they do
+  // not fit (the driver retries with the next capacity).
+  KOKKOS_INLINE_FUNCTION void finalize() {
+    nf = 0;
+    if (empty || overflow) return;
+    for (int v = 0; v < nv; ++v) vm_[v] = 0;
+    int pos = 0;
+    for (int v = 0; v < nv; ++v) {
+      for (int k = 0; k < deg_[v]; ++k) {
+        if ((vm_[v] >> k) & 1u) continue;
+        if (nf == MF) {
+          fail();
+          return;
         }
-      }
-      if (!out) {
-        for (int k = 0; k < m; ++k) {
-          const int a = loopf[k];
-          if (used_[a] != stamp) {
-            used_[a] = stamp;
-            if (s_[a] >= -eps) cap_[nc++] = a;  // on the plane (|s| <= eps): a cap vertex
+        const int id = fc_[v * MD + k];
+        ftag[nf] = tag_[id];
+        fnx[nf] = nx_[id];
+        fny[nf] = ny_[id];
+        fnz[nf] = nz_[id];
+        foff_[nf] = pos;
+        int a = v, ka = k;
+        do {
+          if (pos == ML) {
+            fail();
+            return;
           }
-        }
-        ++f;
-        continue;
-      }
-      int q = 0;
-      for (int k = 0; k < m; ++k) {
-        const int a = loopf[k], b = loopf[k + 1 == m ? 0 : k + 1];
-        const real sa = s_[a], sb = s_[b];
-        if (sa <= eps) tmp_[q++] = a;
-        if ((sa < -eps && sb > eps) || (sa > eps && sb < -eps)) {
-          const int lo = a < b ? a : b, hi = a < b ? b : a;
-          int nvtx = -1;
-          for (int c = 0; c < ncut; ++c)
-            if (cut_a_[c] == lo && cut_b_[c] == hi) {
-              nvtx = cut_v_[c];
-              break;
-            }
-          if (nvtx < 0) {
-            if (ncut >= MV) return fail();
-            if (nfree_ > 0) {
-              nvtx = free_[--nfree_];
-            } else {
-              if (nv >= MV) return fail();
-              nvtx = nv++;
-            }
-            const real sl = s_[lo], sh = s_[hi];
-            const real w = sl / (sl - sh);
-            vx[nvtx] = vx[lo] + w * (vx[hi] - vx[lo]);
-            vy[nvtx] = vy[lo] + w * (vy[hi] - vy[lo]);
-            vz[nvtx] = vz[lo] + w * (vz[hi] - vz[lo]);
-            s_[nvtx] = 0;
-            alive_[nvtx] = 2;  // new in this clip
-            used_[nvtx] = stamp;
-            cut_a_[ncut] = lo;
-            cut_b_[ncut] = hi;
-            cut_v_[ncut] = nvtx;
-            ++ncut;
-            cap_[nc++] = nvtx;
-          }
-          tmp_[q++] = nvtx;
-        }
-        if (q > MD) return fail();
-      }
-      if (q >= 3) {
-        for (int k = 0; k < q; ++k) {
-          const int a = tmp_[k];
-          loopf[k] = a;
-          if (used_[a] != stamp) {
-            used_[a] = stamp;
-            if (s_[a] >= -eps) cap_[nc++] = a;
-          }
-        }
-        fdeg[f] = q;
-        ++f;
-      } else {
-        // The face vanished (outside, or touching along an edge or at a vertex): the last face
-        // takes its slot (and is examined next).
-        --nf;
-        if (f != nf) {
-          const int* src = fv + nf * MD;
-          const int ml = fdeg[nf];
-          for (int k = 0; k < ml; ++k) loopf[k] = src[k];
-          fdeg[f] = ml;
-          ftag[f] = ftag[nf];
-          fnx[f] = fnx[nf];
-          fny[f] = fny[nf];
-          fnz[f] = fnz[nf];
-        }
-      }
-    }
-    // The cap: kept vertices on the plane (cut vertices and old vertices within eps), in angular
-    // order about their centroid, counter-clockwise about n (the outward normal).
-    if (nc >= 3) {
-      real cx = 0, cy = 0, cz = 0;
-      for (int k = 0; k < nc; ++k) {
-        cx += vx[cap_[k]];
-        cy += vy[cap_[k]];
-        cz += vz[cap_[k]];
-      }
-      cx /= nc;
-      cy /= nc;
-      cz /= nc;
-      // In-plane basis (u, w) with u x w = n.
-      Vec3 u = math::abs(n.x) < real(0.6) ? Vec3{0, n.z, -n.y} : Vec3{n.y, -n.x, 0};
-      u *= real(1) / norm(u);
-      const Vec3 w = cross(n, u);
-      for (int k = 0; k < nc; ++k) {
-        const int v = cap_[k];
-        const Vec3 p{vx[v] - cx, vy[v] - cy, vz[v] - cz};
-        const real pu = dot(p, u), pw = dot(p, w);
-        const real den = math::abs(pu) + math::abs(pw);
-        // Pseudo-angle in [0, 4), monotonic in the angle (no atan2 needed).
-        real key = 0;
-        if (den > 0) {
-          const real qq = pu / den;
-          key = pw >= 0 ? 1 - qq : 3 + qq;
-        }
-        cap_key_[k] = key;
-      }
-      for (int a = 1; a < nc; ++a) {  // insertion sort (caps are small); ties by slot index
-        const int item = cap_[a];
-        const real key = cap_key_[a];
-        int b = a - 1;
-        while (b >= 0 && (cap_key_[b] > key || (cap_key_[b] == key && cap_[b] > item))) {
-          cap_[b + 1] = cap_[b];
-          cap_key_[b + 1] = cap_key_[b];
-          --b;
-        }
-        cap_[b + 1] = item;
-        cap_key_[b + 1] = key;
-      }
-      // Merge near-duplicates (consecutive in angle, and last vs first); the dropped ones stay
-      // in their other faces.
-      int m = 0;
-      for (int k = 0; k < nc; ++k) {
-        const int v = cap_[k];
-        if (m > 0 && near(v, cap_[m - 1])) continue;
-        cap_[m++] = v;
-      }
-      while (m > 1 && near(cap_[m - 1], cap_[0])) --m;
-      if (m >= 3) {
-        if (nf >= MF || m > MD) return fail();
-        int* loopf = fv + nf * MD;
-        for (int k = 0; k < m; ++k) loopf[k] = cap_[k];
-        fdeg[nf] = m;
-        ftag[nf] = tag;
-        fnx[nf] = n.x;
-        fny[nf] = n.y;
-        fnz[nf] = n.z;
+          vm_[a] |= 1u << ka;
+          floop_[pos++] = a;
+          const int b = ed_[a * MD + ka];
+          const int j = bk_[a * MD + ka];
+          ka = (j == 0 ? deg_[b] : j) - 1;
+          a = b;
+        } while (a != v || ka != k);
         ++nf;
       }
     }
-    if (nf < 4) {
-      make_empty();
-      return true;
-    }
-    // Slots of vertices cut away (and of on-plane vertices no kept face uses) are freed; the
-    // size is updated over the live ones.
-    real r2max = 0;
-    for (int v = 0; v < nv; ++v) {
-      if (!alive_[v]) continue;
-      if (alive_[v] == 2) {
-        alive_[v] = 1;
-      } else if (s_[v] > eps || (s_[v] >= -eps && used_[v] != stamp)) {
-        alive_[v] = 0;
-        free_[nfree_++] = v;
-        continue;
-      }
-      const real r2 = vx[v] * vx[v] + vy[v] * vy[v] + vz[v] * vz[v];
-      if (r2 > r2max) r2max = r2;
-    }
-    rho = math::sqrt(r2max);
-    eps = tol_rel * rho;
-    return true;
+    foff_[nf] = pos;
   }
 
   // Compact copy of the cell (for a later pass that continues from it): ints
-  //   [nv, nf, deg_0 .. deg_{nf-1}, loops (renumbered live vertices), tags]
-  // and reals [vertices (x, y, z) ..., normals (x, y, z) ...]. packed_ints()/packed_reals() give
-  // the sizes. pack() uses the clip scratch (the cell stays valid).
-  KOKKOS_INLINE_FUNCTION int live_vertices() const {
-    int c = 0;
-    for (int v = 0; v < nv; ++v) c += alive_[v] ? 1 : 0;
-    return c;
+  //   [nv, nid, deg_0 .. deg_{nv-1}, edges per vertex, back indices, face ids (renumbered),
+  //    face tags]
+  // and reals [vertices (x, y, z) ..., face normals (x, y, z) ...]. packed_ints()/packed_reals()
+  // give the sizes.
+  // (The sizes and numbering are computed once and kept until the cell changes.)
+  KOKKOS_INLINE_FUNCTION int packed_ints() {
+    prepare_pack();
+    return 2 + nv + 3 * pk_e_ + pk_f_;
   }
-  KOKKOS_INLINE_FUNCTION int packed_ints() const {
-    int c = 2 + 2 * nf;
-    for (int f = 0; f < nf; ++f) c += fdeg[f];
-    return c;
+  KOKKOS_INLINE_FUNCTION int packed_reals() {
+    prepare_pack();
+    return 3 * (nv + pk_f_);
   }
-  KOKKOS_INLINE_FUNCTION int packed_reals() const { return 3 * (live_vertices() + nf); }
   KOKKOS_INLINE_FUNCTION void pack(int* ib, real* rb) {
-    int* remap = used_;  // scratch
-    int m = 0;
-    for (int v = 0; v < nv; ++v) {
-      if (!alive_[v]) continue;
-      remap[v] = m;
-      rb[3 * m] = vx[v];
-      rb[3 * m + 1] = vy[v];
-      rb[3 * m + 2] = vz[v];
-      ++m;
-    }
+    prepare_pack();
+    pk_valid_ = false;
+    const int m = nv, nff = pk_f_, ne = pk_e_;
     ib[0] = m;
-    ib[1] = nf;
-    int q = 2 + nf;
-    for (int f = 0; f < nf; ++f) {
-      ib[2 + f] = fdeg[f];
-      for (int k = 0; k < fdeg[f]; ++k) ib[q++] = remap[fv[f * MD + k]];
+    ib[1] = nff;
+    int* degs = ib + 2;
+    int* eds = degs + m;
+    int* bks = eds + ne;
+    int* fcs = bks + ne;
+    int* tags = fcs + ne;
+    int q = 0;
+    for (int v = 0; v < nv; ++v) {
+      rb[3 * v] = vx[v];
+      rb[3 * v + 1] = vy[v];
+      rb[3 * v + 2] = vz[v];
+      degs[v] = deg_[v];
+      for (int k = 0; k < deg_[v]; ++k, ++q) {
+        eds[q] = ed_[v * MD + k];
+        bks[q] = bk_[v * MD + k];
+        fcs[q] = fmap_[fc_[v * MD + k]];
+      }
     }
-    for (int f = 0; f < nf; ++f) {
-      ib[q++] = ftag[f];
-      rb[3 * (m + f)] = fnx[f];
-      rb[3 * (m + f) + 1] = fny[f];
-      rb[3 * (m + f) + 2] = fnz[f];
+    for (int f = 0; f < nid_; ++f) {
+      const int g = fmap_[f];
+      if (g < 0) continue;
+      tags[g] = tag_[f];
+      rb[3 * (m + g)] = nx_[f];
+      rb[3 * (m + g) + 1] = ny_[f];
+      rb[3 * (m + g) + 2] = nz_[f];
     }
-    stamp_ = 0;
-    for (int v = 0; v < nv; ++v) used_[v] = 0;
   }
   // Restores a packed cell; false (and overflow set) if it does not fit this capacity.
   KOKKOS_INLINE_FUNCTION bool unpack(const int* ib, const real* rb) {
     overflow = false;
     empty = false;
+    nf = 0;
     const int m = ib[0], nff = ib[1];
     if (m > MV || nff > MF) return fail();
+    const int* degs = ib + 2;
+    int ne = 0;
+    for (int v = 0; v < m; ++v) {
+      if (degs[v] > MD) return fail();
+      ne += degs[v];
+    }
+    const int* eds = degs + m;
+    const int* bks = eds + ne;
+    const int* fcs = bks + ne;
+    const int* tags = fcs + ne;
     nv = m;
-    nf = nff;
-    nfree_ = 0;
     stamp_ = 0;
+    pk_valid_ = false;
+    int q = 0;
     for (int v = 0; v < m; ++v) {
       vx[v] = rb[3 * v];
       vy[v] = rb[3 * v + 1];
       vz[v] = rb[3 * v + 2];
-      alive_[v] = 1;
-      used_[v] = 0;
+      r2_[v] = vx[v] * vx[v] + vy[v] * vy[v] + vz[v] * vz[v];
+      vst_[v] = 0;
+      deg_[v] = static_cast<unsigned char>(degs[v]);
+      for (int k = 0; k < degs[v]; ++k, ++q) {
+        ed_[v * MD + k] = eds[q];
+        bk_[v * MD + k] = static_cast<unsigned char>(bks[q]);
+        fc_[v * MD + k] = static_cast<short>(fcs[q]);
+      }
     }
-    int q = 2 + nf;
-    for (int f = 0; f < nf; ++f) {
-      const int d = ib[2 + f];
-      if (d > MD) return fail();
-      fdeg[f] = d;
-      for (int k = 0; k < d; ++k) fv[f * MD + k] = ib[q++];
+    nid_ = nff;
+    for (int f = 0; f < nff; ++f) {
+      tag_[f] = tags[f];
+      nx_[f] = rb[3 * (m + f)];
+      ny_[f] = rb[3 * (m + f) + 1];
+      nz_[f] = rb[3 * (m + f) + 2];
     }
-    for (int f = 0; f < nf; ++f) {
-      ftag[f] = ib[q++];
-      fnx[f] = rb[3 * (m + f)];
-      fny[f] = rb[3 * (m + f) + 1];
-      fnz[f] = rb[3 * (m + f) + 2];
+    side_alive_ = 0;
+    for (int e = 0; e < ne; ++e) {
+      const int t = tags[fcs[e]];
+      side_alive_ |= t < 0 ? 1 << side_index(t) : 0;
     }
-    if (nf < 4) make_empty();
+    if (m < 4) make_empty();
     else update_size();
     return true;
   }
@@ -440,30 +405,34 @@ struct Cell {
   KOKKOS_INLINE_FUNCTION bool take_over_side(const Vec3& n, real t, int tag) {
     if (empty || overflow) return false;
     bool any = false;
-    for (int f = 0; f < nf; ++f) {
-      if (ftag[f] >= 0) continue;
-      if (!(fnx[f] * n.x + fny[f] * n.y + fnz[f] * n.z > real(1) - real(1e-12))) continue;
-      bool on = true;
-      for (int k = 0; k < fdeg[f] && on; ++k) {
-        const int v = fv[f * MD + k];
+    for (int f = 0; f < nid_; ++f) {
+      if (tag_[f] >= 0) continue;
+      if (!(nx_[f] * n.x + ny_[f] * n.y + nz_[f] * n.z > real(1) - real(1e-12))) continue;
+      bool found = false, on = true;
+      for (int v = 0; v < nv && on; ++v) {
+        bool in_face = false;
+        for (int k = 0; k < deg_[v] && !in_face; ++k) in_face = fc_[v * MD + k] == f;
+        if (!in_face) continue;
+        found = true;
         const real s = n.x * vx[v] + n.y * vy[v] + n.z * vz[v] - t;
         on = s >= -eps && s <= eps;
       }
-      if (on) {
-        ftag[f] = tag;
-        fnx[f] = n.x;
-        fny[f] = n.y;
-        fnz[f] = n.z;
+      if (found && on) {
+        side_alive_ &= ~(1 << side_index(tag_[f]));
+        tag_[f] = tag;
+        nx_[f] = n.x;
+        ny_[f] = n.y;
+        nz_[f] = n.z;
         any = true;
       }
     }
     return any;
   }
 
-  // Area of face f (from its loop and its exact normal).
+  // Area of listed face f (from its loop and its exact normal).
   KOKKOS_INLINE_FUNCTION real face_area(int f) const {
-    const int* loopf = fv + f * MD;
-    const int m = fdeg[f];
+    const int* loopf = floop_ + foff_[f];
+    const int m = face_size(f);
     real ax = 0, ay = 0, az = 0;
     const int v0 = loopf[0];
     for (int k = 1; k + 1 < m; ++k) {
@@ -477,11 +446,12 @@ struct Cell {
     return real(0.5) * (ax * fnx[f] + ay * fny[f] + az * fnz[f]);
   }
 
-  // Volume by the divergence theorem about the grain centre (valid with the centre outside).
+  // Volume by the divergence theorem about the grain centre (valid with the centre outside);
+  // needs finalize().
   KOKKOS_INLINE_FUNCTION real volume() const {
     real vol = 0;
     for (int f = 0; f < nf; ++f) {
-      const int v0 = fv[f * MD];
+      const int v0 = floop_[foff_[f]];
       const real h = fnx[f] * vx[v0] + fny[f] * vy[v0] + fnz[f] * vz[v0];
       vol += face_area(f) * h;
     }
@@ -491,7 +461,7 @@ struct Cell {
   KOKKOS_INLINE_FUNCTION real volume(real* areas) const {
     real vol = 0;
     for (int f = 0; f < nf; ++f) {
-      const int v0 = fv[f * MD];
+      const int v0 = floop_[foff_[f]];
       const real h = fnx[f] * vx[v0] + fny[f] * vy[v0] + fnz[f] * vz[v0];
       areas[f] = face_area(f);
       vol += areas[f] * h;
@@ -499,17 +469,322 @@ struct Cell {
     return vol / 3;
   }
 
+  // The cut itself (clip() has computed s_ and checked that vertices lie on both sides of the
+  // band [-e, e]; nout vertices lie beyond e). Returns 1 when done, 0 when the classification
+  // is inconsistent (nothing was changed), -1 on overflow (nothing was changed).
+  KOKKOS_INLINE_FUNCTION int cut(const Vec3& n, int tag, real e, int nout) {
+    // (1) The out vertices (connected: a plane splits a convex polytope's vertex graph into
+    // connected parts; checked against the count), the crossing edges (out w -> kept u): their
+    // number and a first one, and the container sides whose faces lose vertices.
+    const int stamp = ++stamp_;
+    int w0 = 0;
+    while (w0 < nv && !(s_[w0] > e)) ++w0;
+    if (w0 == nv) return 0;
+    int no = 1, ncross = 0, su = -1, sk = -1, touched = 0;
+    out_[0] = w0;
+    vst_[w0] = stamp;
+    for (int q = 0; q < no; ++q) {
+      const int w = out_[q];
+      const int d = deg_[w];
+      for (int j = 0; j < d; ++j) {
+        const int y = ed_[w * MD + j];
+        const int t = tag_[fc_[w * MD + j]];
+        touched |= t < 0 ? 1 << side_index(t) : 0;
+        if (s_[y] > e) {
+          if (vst_[y] != stamp) {
+            vst_[y] = stamp;
+            out_[no++] = y;
+          }
+        } else {
+          if (su < 0) {
+            su = y;
+            sk = bk_[w * MD + j];
+          }
+          ++ncross;
+        }
+      }
+    }
+    if (no != nout || ncross == 0) return 0;
+    if (ncross > MV) return -1;
+    // (2) Trace the new face counter-clockwise about n: corners pv_[0, m).
+    int m = 0, nc = 0, nnew = 0;
+    int u = su, k = sk;
+    int steps = 0;
+    const int limit = nv * MD;
+    bool tail = false;  // the cycle came back to the first corner's on vertex
+    do {
+      if (nc == ncross) return 0;
+      if (vst_[u] != stamp) {
+        vst_[u] = stamp;
+        vm_[u] = 0;
+        vpos_[u] = -1;
+      }
+      const unsigned int bit = 1u << k;
+      if (vm_[u] & bit) return 0;
+      vm_[u] |= bit;
+      cu_[nc] = u;
+      ck_[nc] = k;
+      ++nc;
+      if (s_[u] >= -e) {  // on the plane: the vertex is the corner
+        if (!(m > 0 && pv_[m - 1] == u)) {
+          if (vpos_[u] >= 0) {
+            if (vpos_[u] != 0) return 0;
+            tail = true;
+          } else {
+            if (tail) return 0;
+            vpos_[u] = m;
+            pv_[m++] = u;
+          }
+        }
+      } else {
+        if (tail) return 0;
+        pv_[m++] = -nc;
+        ++nnew;
+      }
+      int x = ed_[u * MD + k], j = bk_[u * MD + k];
+      for (;;) {
+        const int dx = deg_[x];
+        const int j2 = j + 1 == dx ? 0 : j + 1;
+        const int y = ed_[x * MD + j2];
+        if (s_[y] <= e) {
+          u = y;
+          k = bk_[x * MD + j2];
+          break;
+        }
+        j = bk_[x * MD + j2];
+        x = y;
+        if (++steps > limit) return 0;
+      }
+    } while (u != su || k != sk);
+    if (nc != ncross || m < 3) return 0;
+    // (3) On-vertex corners: one contiguous run of out edges, the result's degree, no edge twice,
+    // no edge in the plane to a corner other than the two neighbours on the new face.
+    for (int i = 0; i < m; ++i) {
+      const int a = pv_[i];
+      if (a < 0) continue;
+      const int d = deg_[a];
+      const int* ea = ed_ + a * MD;
+      int lo = -1, len = 0, starts = 0;
+      for (int q = 0; q < d; ++q) {
+        const bool o = s_[ea[q]] > e;
+        const bool op = s_[ea[q == 0 ? d - 1 : q - 1]] > e;
+        len += o ? 1 : 0;
+        if (o && !op) {
+          lo = q;
+          ++starts;
+        }
+      }
+      if (starts != 1 || len >= d) return 0;
+      run_lo_[i] = lo;
+      run_len_[i] = len;
+      const int hi = (lo + len - 1) % d;
+      const int nx = pv_[i + 1 == m ? 0 : i + 1], pr = pv_[i == 0 ? m - 1 : i - 1];
+      const int before = lo == 0 ? d - 1 : lo - 1, after = hi + 1 == d ? 0 : hi + 1;
+      const bool skip_n = nx >= 0 && nx == ea[before];
+      const bool skip_p = pr >= 0 && pr == ea[after];
+      const int nd = d - len + 2 - (skip_n ? 1 : 0) - (skip_p ? 1 : 0);
+      if (nd < 3) return 0;
+      if (nd > MD) return -1;
+      for (int q = 0; q < d; ++q) {
+        const int b = ea[q];
+        if (s_[b] > e) continue;
+        if ((skip_n && q == before) || (skip_p && q == after)) continue;
+        if (b == nx || b == pr) return 0;  // a doubled edge
+        if (s_[b] >= -e && vst_[b] == stamp && vpos_[b] >= 0) return 0;  // a chord in the plane
+      }
+    }
+    if (nnew > MV - nv) return -1;
+    if (nid_ == MF) compact_faces();
+    if (nid_ == MF) return -1;
+
+    // (4) Apply. The new face id.
+    const int nface = nid_++;
+    tag_[nface] = tag;
+    nx_[nface] = n.x;
+    ny_[nface] = n.y;
+    nz_[nface] = n.z;
+    // New vertices on the crossing edges from strictly inside (appended after the live ones).
+    for (int i = 0; i < m; ++i) {
+      if (pv_[i] >= 0) continue;
+      const int c = -pv_[i] - 1;
+      const int a = cu_[c], ka = ck_[c];
+      const int w = ed_[a * MD + ka];
+      const int p = nv++;
+      const real sa = s_[a], sw = s_[w];
+      const real wt = sa / (sa - sw);
+      vx[p] = vx[a] + wt * (vx[w] - vx[a]);
+      vy[p] = vy[a] + wt * (vy[w] - vy[a]);
+      vz[p] = vz[a] + wt * (vz[w] - vz[a]);
+      r2_[p] = vx[p] * vx[p] + vy[p] * vy[p] + vz[p] * vz[p];
+      s_[p] = 0;
+      vst_[p] = 0;
+      deg_[p] = 3;
+      ed_[p * MD] = a;
+      bk_[p * MD] = static_cast<unsigned char>(ka);
+      fc_[p * MD] = fc_[a * MD + (ka == 0 ? deg_[a] - 1 : ka - 1)];
+      fc_[p * MD + 1] = static_cast<short>(nface);
+      fc_[p * MD + 2] = fc_[a * MD + ka];
+      ed_[a * MD + ka] = p;
+      bk_[a * MD + ka] = 0;
+      pv_[i] = p;
+      run_len_[i] = -1;  // marks a new vertex
+      posn_[i] = 1;
+      posp_[i] = 2;
+    }
+    // Links along the new face; on vertices replace their out run by their two face neighbours.
+    int surv = 0;  // container sides with a face at a corner (the crossed faces that survive)
+    for (int i = 0; i < m; ++i) {
+      const int a = pv_[i];
+      const int nx = pv_[i + 1 == m ? 0 : i + 1], pr = pv_[i == 0 ? m - 1 : i - 1];
+      if (run_len_[i] < 0) {
+        ed_[a * MD + 1] = nx;
+        ed_[a * MD + 2] = pr;
+        const int t0 = tag_[fc_[a * MD]], t2 = tag_[fc_[a * MD + 2]];
+        surv |= (t0 < 0 ? 1 << side_index(t0) : 0) | (t2 < 0 ? 1 << side_index(t2) : 0);
+        continue;
+      }
+      const int d = deg_[a], lo = run_lo_[i], len = run_len_[i];
+      const int hi = (lo + len - 1) % d;
+      int* ea = ed_ + a * MD;
+      const bool skip_n = nx == ea[lo == 0 ? d - 1 : lo - 1];
+      const bool skip_p = pr == ea[hi + 1 == d ? 0 : hi + 1];
+      const short f_hi = fc_[a * MD + hi];
+      int cnt = 0;
+      for (int q = 0; q < d - len; ++q) {
+        int j = hi + 1 + q;
+        j = j >= d ? j - d : j;
+        tmp_e_[cnt] = ea[j];
+        tmp_b_[cnt] = bk_[a * MD + j];
+        tmp_f_[cnt] = fc_[a * MD + j];
+        ++cnt;
+      }
+      const int kept = cnt;
+      if (skip_n) {
+        tmp_f_[cnt - 1] = nface;  // the in-plane edge now borders the new face
+        posn_[i] = cnt - 1;
+      } else {
+        tmp_e_[cnt] = nx;
+        tmp_b_[cnt] = 0;
+        tmp_f_[cnt] = nface;
+        posn_[i] = cnt;
+        ++cnt;
+      }
+      if (skip_p) {
+        posp_[i] = 0;
+      } else {
+        tmp_e_[cnt] = pr;
+        tmp_b_[cnt] = 0;
+        tmp_f_[cnt] = f_hi;
+        posp_[i] = cnt;
+        ++cnt;
+      }
+      for (int q = 0; q < cnt; ++q) {
+        ea[q] = tmp_e_[q];
+        bk_[a * MD + q] = tmp_b_[q];
+        fc_[a * MD + q] = static_cast<short>(tmp_f_[q]);
+        const int t = tag_[tmp_f_[q]];
+        surv |= t < 0 ? 1 << side_index(t) : 0;
+      }
+      deg_[a] = static_cast<unsigned char>(cnt);
+      // Kept edges to vertices off the new face: their back indices.
+      for (int q = 0; q < kept; ++q) {
+        if ((skip_n && q == kept - 1) || (skip_p && q == 0)) continue;
+        bk_[ea[q] * MD + tmp_b_[q]] = static_cast<unsigned char>(q);
+      }
+    }
+    // Back indices along the new face.
+    for (int i = 0; i < m; ++i) {
+      const int i1 = i + 1 == m ? 0 : i + 1;
+      const int a = pv_[i], b = pv_[i1];
+      bk_[a * MD + posn_[i]] = static_cast<unsigned char>(posp_[i1]);
+      bk_[b * MD + posp_[i1]] = static_cast<unsigned char>(posn_[i]);
+    }
+    side_alive_ &= ~(touched & ~surv);
+    // (5) Drop the out vertices: each slot is filled by the last live vertex.
+    const bool far_cut = s_[far_] > e;
+    for (int q = 0; q < no; ++q) deg_[out_[q]] = 0;  // dead
+    for (int q = 0; q < no; ++q) {
+      const int h = out_[q];
+      while (nv > 0 && deg_[nv - 1] == 0) --nv;
+      if (h >= nv) continue;
+      move_vertex(nv - 1, h);
+      --nv;
+    }
+    while (nv > 0 && deg_[nv - 1] == 0) --nv;
+    if (far_cut) {
+      update_size();
+    } else if (far_ >= nv) {
+      update_size();  // (moved: not expected, as the farthest vertex is kept)
+    }
+    return 1;
+  }
+
  private:
-  KOKKOS_INLINE_FUNCTION bool near(int a, int b) const {
-    const real dx = vx[a] - vx[b], dy = vy[a] - vy[b], dz = vz[a] - vz[b];
-    return dx * dx + dy * dy + dz * dz <= eps * eps;
+  // Moves vertex a into the free slot h (the neighbours' edges follow).
+  KOKKOS_INLINE_FUNCTION void move_vertex(int a, int h) {
+    vx[h] = vx[a];
+    vy[h] = vy[a];
+    vz[h] = vz[a];
+    r2_[h] = r2_[a];
+    s_[h] = s_[a];
+    vst_[h] = vst_[a];
+    const int d = deg_[a];
+    deg_[h] = static_cast<unsigned char>(d);
+    for (int k = 0; k < d; ++k) {
+      const int b = ed_[a * MD + k];
+      const int j = bk_[a * MD + k];
+      ed_[h * MD + k] = b;
+      bk_[h * MD + k] = static_cast<unsigned char>(j);
+      fc_[h * MD + k] = fc_[a * MD + k];
+      ed_[b * MD + j] = h;
+    }
+    deg_[a] = 0;
+    if (far_ == a) far_ = h;
+  }
+  // Renumbers the face ids in use (order kept), freeing the ids of faces that were cut away.
+  KOKKOS_INLINE_FUNCTION void compact_faces() {
+    for (int f = 0; f < nid_; ++f) fmap_[f] = -1;
+    for (int v = 0; v < nv; ++v)
+      for (int k = 0; k < deg_[v]; ++k) fmap_[fc_[v * MD + k]] = 0;
+    int g = 0;
+    for (int f = 0; f < nid_; ++f) {
+      if (fmap_[f] < 0) continue;
+      fmap_[f] = g;
+      tag_[g] = tag_[f];
+      nx_[g] = nx_[f];
+      ny_[g] = ny_[f];
+      nz_[g] = nz_[f];
+      ++g;
+    }
+    for (int v = 0; v < nv; ++v)
+      for (int k = 0; k < deg_[v]; ++k) fc_[v * MD + k] = static_cast<short>(fmap_[fc_[v * MD + k]]);
+    nid_ = g;
+  }
+  // Face id numbers of the packed copy (fmap_) and its sizes.
+  KOKKOS_INLINE_FUNCTION void prepare_pack() {
+    if (pk_valid_ && pk_nv_ == nv && pk_nid_ == nid_ && pk_stamp_ == stamp_) return;
+    pk_valid_ = true;
+    pk_nv_ = nv;
+    pk_nid_ = nid_;
+    pk_stamp_ = stamp_;
+    int ne = 0;
+    for (int f = 0; f < nid_; ++f) fmap_[f] = -1;
+    for (int v = 0; v < nv; ++v) {
+      ne += deg_[v];
+      for (int k = 0; k < deg_[v]; ++k) fmap_[fc_[v * MD + k]] = 0;
+    }
+    int g = 0;
+    for (int f = 0; f < nid_; ++f)
+      if (fmap_[f] >= 0) fmap_[f] = g++;
+    pk_e_ = ne;
+    pk_f_ = g;
   }
   KOKKOS_INLINE_FUNCTION void make_empty() {
     empty = true;
     nv = 0;
     nf = 0;
-    nfree_ = 0;
     rho = 0;
+    side_alive_ = 0;
   }
   KOKKOS_INLINE_FUNCTION bool fail() {
     overflow = true;

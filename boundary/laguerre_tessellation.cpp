@@ -241,12 +241,7 @@ struct CellKernel {
         const Vec3 nj = r * (real(1) / dd);
         const bool cut = cell.clip(nj, cand_t[a], j);
         if (!cut && loaded) cell.take_over_side(nj, cand_t[a], j);
-        if (cut && stop_interior) {
-          bool side = false;
-          for (int f = 0; f < cell.nf && !side; ++f)
-            side = cell.ftag[f] < 0 && ((want >> laguerre::side_index(cell.ftag[f])) & 1);
-          interior = !side && !cell.empty;
-        }
+        if (cut && stop_interior) interior = !cell.empty && !cell.has_side(want);
       }
       nc = 0;
     };
@@ -298,6 +293,7 @@ struct CellKernel {
       }
       flush();
     }
+    if (!interior) cell.finalize();  // lists the faces (may overflow)
     if (cell.overflow) {
       const int slot = Kokkos::atomic_fetch_add(&overflow_count(), 1);
       overflow_list(slot) = k;
@@ -730,7 +726,9 @@ void LaguerreTessellator::compute(const TessellationInput& in, const Tessellatio
           }
           std::ostringstream msg;
           msg << "Laguerre cell of point " << point << " needs more than " << laguerre::CapacityHuge::max_vertices
-              << " vertices / " << laguerre::CapacityHuge::max_faces << " faces (" << n3
+              << " vertices / " << laguerre::CapacityHuge::max_faces << " faces / "
+              << laguerre::CapacityHuge::max_degree << " edges per vertex, or a cut whose classification stayed"
+              << " inconsistent at every tolerance band (" << n3
               << " such cells): the packing is far more polydisperse than the cell buffers allow";
           throw NumericalError(msg.str());
         }

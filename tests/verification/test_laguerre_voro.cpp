@@ -117,25 +117,75 @@ void check(const Compare& c, double box_volume, const char* what) {
 TEST_CASE("single cell: a box and one cutting plane") {
   laguerre::Cell<laguerre::CapacitySmall> cell;
   cell.init_box(Vec3{-1, -1, -1}, Vec3{1, 1, 1});
+  cell.finalize();
   CHECK(std::abs(cell.volume() - 8.0) < 1e-14);
   // Plane x = 0.5 (neighbour on +x).
   cell.clip(Vec3{1, 0, 0}, 0.5, 7);
+  cell.finalize();
   CHECK(std::abs(cell.volume() - 6.0) < 1e-14);
   CHECK(cell.nf == 6);
   // A diagonal cut through the corner region, then a plane through existing vertices.
   const real s = 1 / std::sqrt(3.0);
   cell.clip(Vec3{s, s, s}, 0.0, 8);
   REQUIRE(!cell.empty);
+  cell.finalize();
   real area = 0;
   for (int f = 0; f < cell.nf; ++f) area += cell.face_area(f);
   CHECK(area > 0);
   cell.clip(Vec3{0, 0, 1}, 1.0, 9);  // coincides with the zhi face: no cut
+  cell.finalize();
   bool has9 = false;
   for (int f = 0; f < cell.nf; ++f) has9 = has9 || cell.ftag[f] == 9;
   CHECK(!has9);
   // Everything cut away.
   cell.clip(Vec3{1, 0, 0}, -5.0, 10);
   CHECK(cell.empty);
+}
+
+TEST_CASE("single cell: planes through edges and vertices (on-plane vertices, edges in the plane)") {
+  // The cube [-1, 1]^3 cut by x + y <= 0: the plane contains the two cube edges at (1, -1, z)
+  // and (-1, 1, z); the faces x = 1 and y = 1 touch it along an edge only and disappear. Left:
+  // a triangular prism (volume 4) with faces xlo, ylo, zlo, zhi and the cut (area 2 sqrt(8)).
+  laguerre::Cell<laguerre::CapacitySmall> cell;
+  cell.init_box(Vec3{-1, -1, -1}, Vec3{1, 1, 1});
+  const real h = 1 / std::sqrt(2.0);
+  CHECK(cell.clip(Vec3{h, h, 0}, 0.0, 7));
+  cell.finalize();
+  REQUIRE(!cell.overflow);
+  CHECK(cell.nf == 5);
+  CHECK(std::abs(cell.volume() - 4.0) < 1e-14);
+  real cut_area = 0;
+  for (int f = 0; f < cell.nf; ++f) {
+    CHECK(cell.ftag[f] != laguerre::side_tag(0, 1));
+    CHECK(cell.ftag[f] != laguerre::side_tag(1, 1));
+    if (cell.ftag[f] == 7) cut_area += cell.face_area(f);
+  }
+  CHECK(std::abs(cut_area - 2 * std::sqrt(8.0)) < 1e-14);
+  CHECK(cell.has_side(1 << 0));   // xlo left
+  CHECK(!cell.has_side(1 << 1));  // xhi gone
+  CHECK(!cell.has_side(1 << 3));  // yhi gone
+  // x >= -1 + 1e-14 lies within the tolerance (1e-12 of the cell size) of the face xlo: no cut.
+  CHECK(!cell.clip(Vec3{-1, 0, 0}, 1.0 - 1e-14, 8));
+  // x - z <= 0 passes through the prism's vertices (-1, -1, -1), (-1, 1, -1) and (1, -1, 1):
+  // on-plane vertices next to cut edges.
+  const real q = 1 / std::sqrt(2.0);
+  CHECK(cell.clip(Vec3{q, 0, -q}, 0.0, 9));
+  cell.finalize();
+  REQUIRE(!cell.overflow);
+  REQUIRE(!cell.empty);
+  // Volume of {x + y <= 0, x <= z} in the cube: for x in [-1, 1], z in [x, 1] (length 1 - x)
+  // and y in [-1, -x] (length 1 - x): the integral of (1 - x)^2 over [-1, 1] = 8/3.
+  CHECK(std::abs(cell.volume() - 8.0 / 3.0) < 1e-13);
+  // Packed and restored: the same faces, areas and volume.
+  std::vector<int> ib(cell.packed_ints());
+  std::vector<real> rb(cell.packed_reals());
+  cell.pack(ib.data(), rb.data());
+  laguerre::Cell<laguerre::CapacitySmall> copy;
+  REQUIRE(copy.unpack(ib.data(), rb.data()));
+  copy.finalize();
+  CHECK(copy.nf == cell.nf);
+  CHECK(std::abs(copy.volume() - cell.volume()) < 1e-15);
+  CHECK(copy.has_side(1 << 4) == cell.has_side(1 << 4));
 }
 
 TEST_CASE("lattice (degenerate vertices of degree 6) matches Voro++") {
