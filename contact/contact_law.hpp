@@ -317,22 +317,26 @@ struct ContactLaw {
 
   KOKKOS_INLINE_FUNCTION static ContactForce compute(const PairParams& p, const ContactGeometry& g,
                                                      real dt, real* hist) {
-    ContactForce out;
+    // Plain locals, the result struct filled once at the end: GCC then keeps every value in
+    // registers (scalar replacement), which the SIMD contact pass needs to vectorise the law.
     const NormalState st = Normal::evaluate(p, g);
     real fn = st.elastic;
     if constexpr (has_damping) fn += Damping::normal(p, g, st);
-    out.force = fn * g.n;
-    out.normal_stiffness = st.stiffness;
+    Vec3 force = fn * g.n;
+    Vec3 ft{0, 0, 0};
     if constexpr (has_tangential) {
       real* th = nullptr;
       if constexpr (Tangential::history_size > 0)
         th = hist + (Normal::history_size + Damping::history_size);
-      const Vec3 ft = Tangential::evaluate(p, g, st, fn, p.mu, dt, th);
-      out.force += ft;
-      out.tangential = ft;
+      ft = Tangential::evaluate(p, g, st, fn, p.mu, dt, th);
+      force += ft;
     }
     (void)dt;
     (void)hist;
+    ContactForce out;
+    out.force = force;
+    out.tangential = ft;
+    out.normal_stiffness = st.stiffness;
     return out;
   }
 

@@ -21,6 +21,7 @@
 // also sums each contact's stored and dissipated energy (contact/energy_audit.hpp) into a small
 // device view, and the stage adds the energy_* thermo columns. With Audit = false none of it is
 // compiled and no audit view exists.
+#include <cstring>
 #include <memory>
 #include <string>
 #include <type_traits>
@@ -329,6 +330,242 @@ struct PairKernel {
   }
 };
 
+// Host backends (OpenMP, Serial), no bonds, no audit: PairKernel's arithmetic in three passes
+// over a block of rows, so that the compiler vectorises the contact law across contacts
+// (GCC needs -fno-trapping-math to if-convert the law's branches, core/CMakeLists.txt):
+//  1. select: for each row of the block, each listed pair: the touching test (not touching: zero
+//     history and buffer, as PairKernel); a touching pair's inputs (both grains' rows, the pair
+//     parameters, the history) are copied into structure-of-arrays scratch (C contacts);
+//  2. force: one plain loop over the scratch: the canonical orientation (selects), geometry,
+//     Law::compute; no cross-iteration dependence, every branch a select;
+//  3. accumulate: per row, its contacts in list order: the same sums, buffer records and history
+//     as PairKernel.
+// Every contact sees the same IEEE operations as in PairKernel (no fused multiply-add is
+// enabled, GCC does not reassociate), so the results are bit-identical (test_pair_block_kernel
+// compares the two kernels). With GCC on x86-64 the block is compiled twice, for SSE2 (the
+// build's baseline, two contacts per instruction) and for AVX2 (four, three-operand forms),
+// chosen once at run time (__builtin_cpu_supports); AVX2 without FMA gives the same results.
+// A row with more than C listed pairs is computed by PairKernel itself. Device backends use
+// PairKernel (one row per thread): this functor is host-only and never instantiated for them.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__CUDACC__)
+#define KDEM_PAIR_BLOCK_AVX2 1
+#else
+#define KDEM_PAIR_BLOCK_AVX2 0
+#endif
+template <class Law>
+struct PairBlockKernel {
+  using Params = typename Law::PairParams;
+  static constexpr int H = Law::history_size;
+  static constexpr int HS = H > 0 ? H : 1;
+  static constexpr int NP = static_cast<int>(sizeof(Params) / sizeof(real));
+  static_assert(sizeof(Params) == NP * sizeof(real), "PairParams must hold reals only");
+  static constexpr int C = 64;               // contacts per force pass
+  static constexpr int rows_per_block = 64;  // work item
+
+  PairKernel<Law, false, false> row;  // the views; also computes rows longer than C
+  bool avx2 = false;
+
+  struct Scratch {
+    real dx[C], dy[C], dz[C], r2[C];  // x_row - x_partner, |.|^2
+    real a[C];                        // 1: the row grain is a (smaller tag), 0: the partner is
+    real ri[C], rj[C], mi[C], mj[C];
+    real vix[C], viy[C], viz[C], vjx[C], vjy[C], vjz[C];
+    real wix[C], wiy[C], wiz[C], wjx[C], wjy[C], wjz[C];
+    real pp[NP][C];
+    real h[HS][C];
+    real ra[C], rb[C];
+    real fx[C], fy[C], fz[C], nx[C], ny[C], nz[C];  // force on a; n x F_t
+    int pair[C];
+    int rows[rows_per_block], row_end[rows_per_block];
+  };
+
+  static int blocks(int n_local) { return (n_local + rows_per_block - 1) / rows_per_block; }
+
+  static bool cpu_has_avx2() {
+#if KDEM_PAIR_BLOCK_AVX2
+    return __builtin_cpu_supports("avx2");
+#else
+    return false;
+#endif
+  }
+
+  void operator()(const int b) const {
+#if KDEM_PAIR_BLOCK_AVX2
+    if (avx2) {
+      block_avx2(b);
+      return;
+    }
+#endif
+    block(b);
+  }
+
+#if KDEM_PAIR_BLOCK_AVX2
+  __attribute__((target("avx2"), noinline)) void block_avx2(const int b) const { block(b); }
+  __attribute__((always_inline))
+#endif
+  inline void block(const int b) const {
+    Scratch s;
+    const int i0 = b * rows_per_block;
+    const int i1 = i0 + rows_per_block < row.n_local ? i0 + rows_per_block : row.n_local;
+    int nc = 0, nr = 0;
+    for (int i = i0; i < i1; ++i) {
+      const int len = row.offsets(i + 1) - row.offsets(i);
+      if (len > C) {
+        row(i);
+        continue;
+      }
+      if (nc + len > C) {
+        flush(s, nc, nr);
+        nc = nr = 0;
+      }
+      nc = select(s, i, nc);
+      s.rows[nr] = i;
+      s.row_end[nr] = nc;
+      ++nr;
+    }
+    flush(s, nc, nr);
+  }
+
+  // Pass 1 for row i: returns the new contact count.
+#if KDEM_PAIR_BLOCK_AVX2
+  __attribute__((always_inline))
+#endif
+  inline int select(Scratch& s, const int i, int nc) const {
+    const Vec3 xi = load(row.x, i), vi = load(row.v, i), wi = load(row.w, i);
+    const real ri = row.radius(i), mi = row.mass(i);
+    const int mat_i = row.material(i);
+    const tag_t ti = row.tag(i);
+    for (int k = row.offsets(i); k < row.offsets(i + 1); ++k) {
+      const int j = row.neighbors(k);
+      const real rj = row.radius(j);
+      const Vec3 d = xi - load(row.x, j);
+      const real r2 = norm2(d);
+      const real rsum = ri + rj;
+      if (!(r2 < rsum * rsum)) {
+        if constexpr (H > 0)
+          for (int e = 0; e < H; ++e) row.hist(k, e) = 0;
+        row.store_pair(k, Vec3{0, 0, 0}, Vec3{0, 0, 0});
+        continue;
+      }
+      // sqrt(r2) == 0: PairKernel's coincident centres (pass 2 takes its +z normal)
+      if (r2 == real(0)) Kokkos::atomic_add(&row.coincident(), 1);
+      const int c = nc++;
+      s.dx[c] = d.x;
+      s.dy[c] = d.y;
+      s.dz[c] = d.z;
+      s.r2[c] = r2;
+      s.a[c] = ti < row.tag(j) ? real(1) : real(0);
+      s.ri[c] = ri;
+      s.rj[c] = rj;
+      s.mi[c] = mi;
+      s.mj[c] = row.mass(j);
+      s.vix[c] = vi.x;
+      s.viy[c] = vi.y;
+      s.viz[c] = vi.z;
+      s.vjx[c] = row.v(j, 0);
+      s.vjy[c] = row.v(j, 1);
+      s.vjz[c] = row.v(j, 2);
+      s.wix[c] = wi.x;
+      s.wiy[c] = wi.y;
+      s.wiz[c] = wi.z;
+      s.wjx[c] = row.w(j, 0);
+      s.wjy[c] = row.w(j, 1);
+      s.wjz[c] = row.w(j, 2);
+      real pv[NP];
+      std::memcpy(static_cast<void*>(pv), static_cast<const void*>(&row.params(mat_i, row.material(j))), sizeof pv);
+      for (int e = 0; e < NP; ++e) s.pp[e][c] = pv[e];
+      if constexpr (H > 0)
+        for (int e = 0; e < H; ++e) s.h[e][c] = row.hist(k, e);
+      s.pair[c] = k;
+    }
+    return nc;
+  }
+
+  // Pass 2 (the loop the compiler vectorises) and pass 3.
+#if KDEM_PAIR_BLOCK_AVX2
+  __attribute__((always_inline))
+#endif
+  inline void flush(Scratch& s, const int nc, const int nr) const {
+    const real dt = row.dt;
+    for (int c = 0; c < nc; ++c) {
+      const bool row_is_a = s.a[c] > real(0);
+      Vec3 d{s.dx[c], s.dy[c], s.dz[c]};
+      if (!row_is_a) d = -d;  // d = x_a - x_b
+      const real r = math::sqrt(s.r2[c]);
+      if (r == real(0)) d = Vec3{0, 0, 1};
+      const real ra = row_is_a ? s.ri[c] : s.rj[c], rb = row_is_a ? s.rj[c] : s.ri[c];
+      const real ma = row_is_a ? s.mi[c] : s.mj[c], mb = row_is_a ? s.mj[c] : s.mi[c];
+      const Vec3 vi{s.vix[c], s.viy[c], s.viz[c]}, vj{s.vjx[c], s.vjy[c], s.vjz[c]};
+      const Vec3 wi{s.wix[c], s.wiy[c], s.wiz[c]}, wj{s.wjx[c], s.wjy[c], s.wjz[c]};
+      const real rr = r > real(0) ? r : real(1);
+      ContactGeometry g = make_pair_geometry(d, rr, ra, rb, ma, mb, row_is_a ? vi : vj, row_is_a ? vj : vi,
+                                             row_is_a ? wi : wj, row_is_a ? wj : wi);
+      g.r = r;
+      g.delta = ra + rb - r;
+      real pv[NP];
+      for (int e = 0; e < NP; ++e) pv[e] = s.pp[e][c];
+      Params pp;
+      std::memcpy(static_cast<void*>(&pp), static_cast<const void*>(pv), sizeof pv);
+      real h[HS];
+      if constexpr (H > 0)
+        for (int e = 0; e < H; ++e) h[e] = s.h[e][c];
+      const ContactForce cf = Law::compute(pp, g, dt, h);
+      if constexpr (H > 0)
+        for (int e = 0; e < H; ++e) s.h[e][c] = h[e];
+      const Vec3 nxft = cross(g.n, cf.tangential);
+      s.ra[c] = ra;
+      s.rb[c] = rb;
+      s.fx[c] = cf.force.x;
+      s.fy[c] = cf.force.y;
+      s.fz[c] = cf.force.z;
+      s.nx[c] = nxft.x;
+      s.ny[c] = nxft.y;
+      s.nz[c] = nxft.z;
+    }
+    int c = 0;
+    for (int q = 0; q < nr; ++q) {
+      const int i = s.rows[q];
+      Vec3 fi, ti_acc;
+      for (; c < s.row_end[q]; ++c) {
+        const int k = s.pair[c];
+        if constexpr (H > 0)
+          for (int e = 0; e < H; ++e) row.hist(k, e) = s.h[e][c];
+        const Vec3 force_a{s.fx[c], s.fy[c], s.fz[c]};
+        const Vec3 nxft{s.nx[c], s.ny[c], s.nz[c]};
+        const Vec3 tau_a = -s.ra[c] * nxft;
+        const Vec3 tau_b = -s.rb[c] * nxft;
+        if (s.a[c] > real(0)) {
+          fi += force_a;
+          ti_acc += tau_a;
+          row.store_pair(k, -force_a, tau_b);
+        } else {
+          fi -= force_a;
+          ti_acc += tau_b;
+          row.store_pair(k, force_a, tau_a);
+        }
+      }
+      add_to(row.f, i, fi);
+      add_to(row.torque, i, ti_acc);
+    }
+  }
+};
+
+// Whether PairStage<Law, Bonded, Audit> can run PairBlockKernel on this build's execution space.
+template <bool Bonded, bool Audit>
+constexpr bool pair_block_kernel_used() {
+  return !Bonded && !Audit && Kokkos::SpaceAccessibility<ExecSpace, Kokkos::HostSpace>::accessible;
+}
+
+// Which kernel the unbonded, unaudited pair stages run on a host backend (process-wide, host
+// only): automatic = PairBlockKernel, AVX2 where the CPU has it; row = PairKernel; block_sse2 =
+// PairBlockKernel without the AVX2 copy. All three give bit-identical results; the choice exists
+// so that tests (test_pair_block_kernel) and benchmarks can compare them.
+enum class PairKernelChoice { automatic, row, block_sse2 };
+inline PairKernelChoice& pair_kernel_choice() {
+  static PairKernelChoice choice = PairKernelChoice::automatic;
+  return choice;
+}
+
 template <class Law, bool Bonded, bool Audit>
 void PairStage<Law, Bonded, Audit>::apply(Simulation& sim) {
   auto& p = sim.particles();
@@ -343,7 +580,17 @@ void PairStage<Law, Bonded, Audit>::apply(Simulation& sim) {
     kernel.audit = audit_;
   }
   const std::string label = std::string("kdem::contact::pair_") + Law::name + (Bonded ? "_bonded" : "");
-  Kokkos::parallel_for(label, Kokkos::RangePolicy<ExecSpace>(0, p.n_local), kernel);
+  bool row_kernel = true;
+  if constexpr (pair_block_kernel_used<Bonded, Audit>()) {
+    const PairKernelChoice choice = pair_kernel_choice();
+    if (choice != PairKernelChoice::row) {
+      row_kernel = false;
+      static const bool cpu_avx2 = PairBlockKernel<Law>::cpu_has_avx2();
+      const PairBlockKernel<Law> block{kernel, cpu_avx2 && choice == PairKernelChoice::automatic};
+      Kokkos::parallel_for(label, Kokkos::RangePolicy<ExecSpace>(0, PairBlockKernel<Law>::blocks(p.n_local)), block);
+    }
+  }
+  if (row_kernel) Kokkos::parallel_for(label, Kokkos::RangePolicy<ExecSpace>(0, p.n_local), kernel);
 
   const auto f = p.f, t = p.torque;
   const auto buf = buffer_;
