@@ -20,10 +20,14 @@
 #      kokkos-3.4.01-cuda-ampere80; kdem in build-cuda/ with g++ as the host compiler (Kokkos'
 #      launch compiler sends the Kokkos translation units through nvcc_wrapper). Builds the
 #      library and the `kdem` driver; KDEM_CUDA_TARGETS=all builds the tests too. Nothing here
-#      runs on a GPU (perf/gpu_check.sh does, on a machine that has one).
+#      runs on a GPU (perf/gpu_check.sh does, on a machine that has one). nvcc runs through
+#      ccache when it is installed (cache in $KDEM_CACHE/ccache unless CCACHE_DIR is set;
+#      scripts/lib/ccache-nvcc/nvcc): a rebuild of unchanged units costs ~1 CPU s each instead
+#      of ~12. KDEM_CCACHE=0 turns that off, KDEM_CCACHE=1 makes a missing ccache an error.
 #
 # Environment: KDEM_CACHE (default ~/.cache/kdem), KDEM_KOKKOS_PREFIX, Kokkos_ROOT,
-# KDEM_JOBS, KDEM_DEBIAN_URI (archive URI when the machine's apt sources cannot tell it).
+# KDEM_JOBS, KDEM_CCACHE, KDEM_DEBIAN_URI (archive URI when the machine's apt sources cannot
+# tell it).
 set -euo pipefail
 shopt -s inherit_errexit  # a failing command inside $(...) fails the script too
 
@@ -56,6 +60,7 @@ APT_PACKAGES=(
   libopenmpi-dev openmpi-bin libhdf5-openmpi-dev
   libeigen3-dev libtomlplusplus-dev voro++-dev libmuparser-dev libvtk9-dev
   python3-matplotlib python3-h5py python3-venv python3-pip
+  ccache
 )
 # Catch2 v3 lives in bookworm-backports (bookworm itself has 2.13).
 BACKPORTS_PACKAGES=(catch2 libcatch2-dev)
@@ -323,6 +328,28 @@ cache_value() {  # cache_value BUILD_DIR VAR
   sed -n "s/^$2:[A-Z]*=//p" "$1/CMakeCache.txt" 2>/dev/null | head -1
 }
 
+# nvcc through ccache for the CUDA build (KDEM_CCACHE: auto = when installed, 0 = never, 1 =
+# required). Kokkos' nvcc_wrapper runs the first nvcc on PATH: scripts/lib/ccache-nvcc/nvcc,
+# which hands the real one (KDEM_REAL_NVCC) to ccache. Only nvcc units: the plain g++ units of
+# a CUDA build are few, and a compiler launcher would get in the way of Kokkos' own.
+use_ccache_for_nvcc() {
+  local mode=${KDEM_CCACHE:-auto} real
+  [[ "$mode" != 0 ]] || { log "kdem: ccache off (KDEM_CCACHE=0)"; return 0; }
+  if ! command -v ccache >/dev/null; then
+    [[ "$mode" != 1 ]] || die "KDEM_CCACHE=1 but ccache is not installed"
+    log "kdem: ccache not installed: nvcc runs without a cache"
+    return 0
+  fi
+  real=$(command -v nvcc)
+  [[ "$real" != "$ROOT/scripts/lib/ccache-nvcc/nvcc" ]] || return 0  # already set up
+  export KDEM_REAL_NVCC=$real
+  export CCACHE_DIR=${CCACHE_DIR:-$CACHE/ccache}
+  export PATH="$ROOT/scripts/lib/ccache-nvcc:$PATH"
+  ccache --zero-stats >/dev/null 2>&1 || true
+  log "kdem: nvcc through ccache (cache $CCACHE_DIR, real nvcc $real; KDEM_CCACHE=0 turns it off)"
+  CCACHE_REPORT=1
+}
+
 step_build() {
   # Preset "release" builds in build/, every other preset NAME in build-NAME/ (CMakePresets.json).
   local bdir="$ROOT/build"
@@ -340,6 +367,7 @@ step_build() {
   log "kdem: + Kokkos_ROOT=$KOKKOS_PREFIX cmake --preset $PRESET"
   (cd "$ROOT" && Kokkos_ROOT="$KOKKOS_PREFIX" cmake --preset "$PRESET") ||
     die "kdem configure failed"
+  if [[ "$PRESET" == cuda ]]; then use_ccache_for_nvcc; fi
   log "kdem: + cmake --build --preset $PRESET -j $JOBS"
   if [[ "$PRESET" == cuda && "${KDEM_CUDA_TARGETS:-}" != all ]]; then
     (cd "$ROOT" && cmake --build --preset "$PRESET" -j "$JOBS" --target kdem) || die "kdem CUDA build failed"
@@ -348,6 +376,9 @@ step_build() {
   fi
   if [[ -x "$bdir/drivers/kdem" ]]; then
     log "kdem: built ${bdir#"$ROOT"/}/drivers/kdem"
+  fi
+  if [[ "${CCACHE_REPORT:-0}" == 1 ]]; then
+    log "kdem: ccache: $(ccache --print-stats 2>/dev/null | awk -F'\t' '$1 ~ /^(direct_cache_hit|preprocessed_cache_hit|cache_miss)$/ {printf "%s %s  ", $1, $2}')"
   fi
 }
 
