@@ -25,6 +25,7 @@ add_library(kdem_boundary
   phase.cpp
   laguerre_tessellation.cpp  # membrane engineer: Laguerre cells, membrane
   membrane_stage.cpp
+  grain_gather.cpp           # completing Laguerre cells over MPI (membrane, io/cell_volume)
   sample_stress.cpp          # average stress (thermo)
 )
 add_library(kdem::boundary ALIAS kdem_boundary)

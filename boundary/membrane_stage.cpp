@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "boundary/grain_gather.hpp"
+#include "boundary/laguerre_cell.hpp"
 #include "boundary/wall_stage.hpp"
 #include "core/error.hpp"
 #include "core/grain_extent.hpp"
@@ -36,9 +38,41 @@ struct FaceForceKernel {
   VecView face_normal;
   Kokkos::View<real**, Kokkos::LayoutRight, MemSpace> aux;
   int col, n_real;
+  IntView skip;     // non-empty: cells k with skip(k) != 0 are left out (recomputed elsewhere)
+  IntView aux_row;  // non-empty: the grain row of cell k (else its point cells(k))
+
+  // The face sums of the second cells `second` (cells(k): their points in px/pr).
+  FaceForceKernel(const IntView& cells_, const IntView& first_cell_, const RealView& volume_first_,
+                  const Tessellation& second, const VecView& px, const RealView& pr, const IntView& imag_side_,
+                  const Kokkos::View<real**, Kokkos::LayoutRight, MemSpace>& aux_, int col_, int n_real_)
+      : value_count(sums_count),
+        cells(cells_),
+        first_cell(first_cell_),
+        face_offset(second.face_offset),
+        face_count(second.face_count),
+        face_neighbor(second.face_neighbor),
+        imag_side(imag_side_),
+        face_area(second.face_area),
+        volume_first(volume_first_),
+        volume_second(second.volume),
+        point_r(pr),
+        point_x(px),
+        face_normal(second.face_normal),
+        aux(aux_),
+        col(col_),
+        n_real(n_real_) {}
+
+  std::vector<double> sum(int n, const char* label) const {
+    Kokkos::View<double*, HostSpace> result("kdem::membrane::sums", sums_count);
+    Kokkos::parallel_reduce(label, Kokkos::RangePolicy<ExecSpace>(0, n), *this, result);
+    Kokkos::fence();
+    return std::vector<double>(result.data(), result.data() + sums_count);
+  }
 
   KOKKOS_INLINE_FUNCTION void operator()(const int k, value_type sums) const {
+    if (skip.extent(0) > 0 && skip(k) != 0) return;
     const int i = cells(k);
+    const int row = aux_row.extent(0) > 0 ? aux_row(k) : i;
     real s[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
     const int b = face_offset(k), e = b + face_count(k);
     for (int q = b; q < e; ++q) {
@@ -60,7 +94,7 @@ struct FaceForceKernel {
       for (int c = 0; c < 3; ++c) sums[sums_moment + 3 * d + c] += a * t * face_normal(q, c) * face_normal(q, c);
     }
     sums[sums_cut] += volume_first(first_cell(k)) - volume_second(k);
-    for (int c = 0; c < 9; ++c) aux(i, col + c) = s[c];
+    for (int c = 0; c < 9; ++c) aux(row, col + c) = s[c];
   }
 };
 
@@ -80,6 +114,109 @@ struct AllowedSides {
     return mask;
   }
 };
+
+template <class T>
+Kokkos::View<T*, MemSpace> to_device(const std::vector<T>& v, const char* label) {
+  Kokkos::View<T*, MemSpace> d(Kokkos::view_alloc(Kokkos::WithoutInitializing, std::string(label)), std::max<std::size_t>(v.size(), 1));
+  const Kokkos::View<const T*, HostSpace, Kokkos::MemoryTraits<Kokkos::Unmanaged>> h(v.data(), v.size());
+  if (!v.empty()) Kokkos::deep_copy(Kokkos::subview(d, std::make_pair(std::size_t(0), v.size())), h);
+  return d;
+}
+
+std::vector<int> own_points(const GatheredGrains& g, int rank, const std::vector<int>& rows) {
+  auto own = g.find_own(rank, rows);
+  for (const int q : own)
+    if (q < 0) throw NumericalError("membrane: an owned grain is missing from the grains gathered around it");
+  return own;
+}
+
+// First cells (owned, uncertified) recomputed from the grains gathered inside their certificate
+// balls; their sides and volumes replace those of `first` (cells ks), fixed(k) = 1.
+void recompute_first(LaguerreTessellator& tess, Tessellation& out, const GatheredGrains& g, const std::vector<int>& ks,
+                     const std::vector<int>& rows, const AllowedSides& allowed, const std::array<real, 3>& lo,
+                     const std::array<real, 3>& hi, int rank, Tessellation& first, const IntView& fixed) {
+  const int n = static_cast<int>(ks.size());
+  TessellationInput in;
+  in.x = VecView("kdem::membrane::gathered_x", static_cast<std::size_t>(g.n));
+  in.radius = to_device(g.r, "kdem::membrane::gathered_r");
+  {
+    const Kokkos::View<const real* [3], HostSpace, Kokkos::MemoryTraits<Kokkos::Unmanaged>> h(g.x.data(), g.n);
+    Kokkos::deep_copy(in.x, h);
+  }
+  in.n_points = g.n;
+  in.cells = to_device(own_points(g, rank, rows), "kdem::membrane::gathered_cells");
+  in.n_cells = n;
+  const auto rows_d = to_device(rows, "kdem::membrane::fix_rows");
+  const auto ks_d = to_device(ks, "kdem::membrane::fix_cells");
+  IntView mask("kdem::membrane::fix_mask", static_cast<std::size_t>(n));
+  Kokkos::parallel_for(
+      "kdem::boundary::membrane_fix_masks", Kokkos::RangePolicy<ExecSpace>(0, n),
+      KOKKOS_LAMBDA(const int q) { mask(q) = allowed(rows_d(q)); });
+  in.side_mask = mask;
+  in.lo = lo;
+  in.hi = hi;
+  TessellationOptions opt;
+  opt.stop_when_interior = true;
+  tess.compute(in, opt, out);
+  const auto sides = first.sides, sides_new = out.sides;
+  const auto vol = first.volume, vol_new = out.volume;
+  Kokkos::parallel_for(
+      "kdem::boundary::membrane_fix_first", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(const int q) {
+        const int k = ks_d(q);
+        sides(k) = sides_new(q);
+        vol(k) = vol_new(q);
+        fixed(k) = 1;
+      });
+}
+
+// Second cells of the owned grains `rows` (first cells `firsts`) recomputed from the gathered
+// grains and their imaginary grains (one per side in the owner's payload); adds their face areas
+// to the aux columns and returns their face sums. Keeps the input for VTK.
+std::vector<double> recompute_second(LaguerreTessellator& tess, Tessellation& out, const GatheredGrains& g,
+                                     const std::vector<int>& rows, const std::vector<int>& firsts,
+                                     const std::array<real, 3>& lo, const std::array<real, 3>& hi, int rank,
+                                     const RealView& volume_first,
+                                     const Kokkos::View<real**, Kokkos::LayoutRight, MemSpace>& aux, int col,
+                                     TessellationInput& keep_in, IntView& keep_side) {
+  const int n = static_cast<int>(rows.size());
+  std::vector<real> px(g.x.begin(), g.x.end()), pr(g.r.begin(), g.r.end());
+  std::vector<int> side;
+  for (int q = 0; q < g.n; ++q) {
+    const int m = g.payload[static_cast<std::size_t>(q)];
+    for (int s = 0; s < 6; ++s) {
+      if (!((m >> s) & 1)) continue;
+      const int d = s / 2;
+      const real sign = (s % 2) ? real(1) : real(-1);
+      const real r = g.r[static_cast<std::size_t>(q)];
+      for (int c = 0; c < 3; ++c) px.push_back(g.x[static_cast<std::size_t>(q) * 3 + c] + (c == d ? 2 * sign * r : real(0)));
+      pr.push_back(r);
+      side.push_back(s);
+    }
+  }
+  const int np = static_cast<int>(pr.size());
+  TessellationInput in;
+  in.x = VecView("kdem::membrane::gathered_x2", static_cast<std::size_t>(np));
+  {
+    const Kokkos::View<const real* [3], HostSpace, Kokkos::MemoryTraits<Kokkos::Unmanaged>> h(static_cast<const real*>(px.data()), np);
+    Kokkos::deep_copy(in.x, h);
+  }
+  in.radius = to_device(pr, "kdem::membrane::gathered_r2");
+  in.n_points = np;
+  in.cells = to_device(own_points(g, rank, rows), "kdem::membrane::gathered_cells2");
+  in.n_cells = n;
+  in.lo = lo;
+  in.hi = hi;
+  TessellationOptions opt;
+  opt.faces = TessellationOptions::Faces::neighbours_from;
+  opt.face_min_neighbour = g.n;
+  tess.compute(in, opt, out);
+  keep_in = in;
+  keep_side = to_device(side, "kdem::membrane::gathered_side");
+  FaceForceKernel k(in.cells, to_device(firsts, "kdem::membrane::gathered_first"), volume_first, out, in.x, in.radius,
+                    keep_side, aux, col, g.n);
+  k.aux_row = to_device(rows, "kdem::membrane::gathered_rows");
+  return k.sum(n, "kdem::boundary::membrane_gathered_face_areas");
+}
 
 }  // namespace
 
@@ -243,9 +380,10 @@ void MembraneStage::on_rebuild(Simulation& sim) {
 }
 
 std::size_t MembraneStage::memory_bytes() const {
-  return tess_.memory_bytes() + first_.memory_bytes() + second_.memory_bytes() +
+  return tess_.memory_bytes() + first_.memory_bytes() + second_.memory_bytes() + gather_tess_.memory_bytes() +
+         fixed1_.memory_bytes() + second_g_.memory_bytes() +
          (participants_.span() + imag_offset_.span() + boundary_cells_.span() + imag_side_.span() + seed_offset_.span() +
-          seed_count_.span()) *
+          seed_count_.span() + fixed_first_.span() + replaced_.span() + owner_sides_.span()) *
              sizeof(int) +
          (points_x_.span() + points_r_.span()) * sizeof(real);
 }
@@ -351,7 +489,7 @@ void MembraneStage::update(Simulation& sim) {
   side_area_.fill(0);
   axis_moment_.fill(0);
   for (auto& v : side_vec_) v.fill(0);
-  faces_ = boundary_grains_ = uncertified_ = 0;
+  faces_ = boundary_grains_ = uncertified_ = recomputed_ = gathered_ = 0;
   last_valid_ = false;
   sample_volume_ = 0;
   struct ShareOnExit {  // every return below: the walls see this update's extents
@@ -426,7 +564,14 @@ void MembraneStage::update(Simulation& sim) {
         }
       },
       npart);
-  if (npart == 0) return;
+  if (npart == 0) {
+    // No membrane cell on this rank; the other ranks' collectives still need it (the gathers of
+    // A' and B', then the totals).
+    gather_grains_near(sim, {});
+    gather_grains_near(sim, {});
+    finish_update(sim, std::vector<double>(sums_count, 0.0), 0);
+    return;
+  }
 
   // A. First tessellation (participants' cells, every grain a neighbour).
   TessellationInput in;
@@ -440,13 +585,7 @@ void MembraneStage::update(Simulation& sim) {
   in.side_mask = part_sides;
   in.lo = lo;
   in.hi = hi;
-  const auto& dec = sim.domain().decomposition();
-  const real width = sim.interaction_width();
-  for (int d = 0; d < 3; ++d) {
-    // Beyond the ghost layer of an inner sub-domain face the point set is incomplete.
-    if (!dec.at_global_lo(d) || sim.domain().settings().periodic[d]) in.known_lo[d] = dec.sub_lo[d] - width;
-    if (!dec.at_global_hi(d) || sim.domain().settings().periodic[d]) in.known_hi[d] = dec.sub_hi[d] + width;
-  }
+  // (Certificates against the known region are checked below, with every rank's largest radius.)
   TessellationOptions opt;
   opt.stop_when_interior = true;  // only the touched sides matter here
   const bool fast = fast_second_;
@@ -457,11 +596,56 @@ void MembraneStage::update(Simulation& sim) {
   t_first_ += timer.seconds();
   cells_first_ += npart;
 
+  // A'. Cells whose certificate ball leaves the region where this rank knows every grain (MPI
+  // sub-domain faces, periodic seams: boundary/grain_gather.hpp). Owned ones are recomputed from
+  // the grains gathered inside their balls (so every owner knows its grains' exact sides); a
+  // ghost's cell is not, and such a ghost adds no imaginary grains here: the owned second cells
+  // that such a ghost's imaginary grains could reach are recomputed from gathered grains below.
+  Kokkos::Timer gather_timer;
+  const KnownRegion known = known_region(sim);
+  const real r_all = std::max<real>(sim.max_radius(), max_r);
+  std::vector<UncertifiedCell> unreliable;
+  std::vector<int> fix_k, fix_i;
+  {
+    std::vector<GatherBall> balls;
+    for (const auto& u : find_uncertified(first_, part, npart, x, radius, known.lo, known.hi, r_all)) {
+      if (u.i < nl) {
+        balls.push_back(u.ball);
+        fix_k.push_back(u.k);
+        fix_i.push_back(u.i);
+      } else {
+        unreliable.push_back(u);
+      }
+    }
+    const GatheredGrains g = gather_grains_near(sim, balls);  // collective
+    ensure(fixed_first_, static_cast<std::size_t>(npart));
+    Kokkos::deep_copy(fixed_first_, 0);
+    if (!fix_k.empty())
+      recompute_first(gather_tess_, fixed1_, g, fix_k, fix_i, allowed_sides, lo, hi, sim.comm().rank(), first_,
+                      fixed_first_);
+    if (!unreliable.empty()) {
+      std::vector<int> ks;
+      for (const auto& u : unreliable) ks.push_back(u.k);
+      const auto list = to_device(ks, "kdem::membrane::unreliable");
+      const auto sides1 = first_.sides;
+      Kokkos::parallel_for(
+          "kdem::boundary::membrane_unreliable_ghosts", Kokkos::RangePolicy<ExecSpace>(0, static_cast<int>(ks.size())),
+          KOKKOS_LAMBDA(const int q) { sides1(list(q)) = 0; });
+    }
+  }
+  // Where the unreliable ghosts' imaginary grains could lie (every membrane side).
+  std::vector<real> cand;
+  for (const auto& u : unreliable)
+    for (int d = 0; d < 3; ++d)
+      if (active[d])
+        for (const real sign : {real(-1), real(1)})
+          for (int c = 0; c < 3; ++c) cand.push_back(u.ball.x[c] + (c == d ? 2 * sign * u.radius : real(0)));
+  t_gather_ += gather_timer.seconds();
+
   // B. Imaginary grains: one per (boundary grain, touched allowed side).
   ensure(imag_offset_, static_cast<std::size_t>(npart) + 1);
   const auto ioff = imag_offset_;
   const auto sides = first_.sides;
-  const auto status1 = first_.status;
   int nim = 0;
   Kokkos::parallel_scan(
       "kdem::boundary::membrane_imaginary_count", Kokkos::RangePolicy<ExecSpace>(0, npart),
@@ -527,19 +711,13 @@ void MembraneStage::update(Simulation& sim) {
         }
       },
       nb);
-  {
-    int unc = 0;
-    Kokkos::parallel_reduce(
-        "kdem::boundary::membrane_uncertified", Kokkos::RangePolicy<ExecSpace>(0, npart),
-        KOKKOS_LAMBDA(const int k, int& u) {
-          if (part(k) < nl && (status1(k) & cell_uncertified)) ++u;
-        },
-        unc);
-    uncertified_ = unc;
-  }
+  uncertified_ = static_cast<long>(fix_k.size());
 
   // Second tessellation: owned boundary grains with the imaginary grains added.
   std::vector<double> sums(sums_count, 0.0);
+  std::vector<GatherBall> redo_balls;  // B': second cells recomputed from gathered grains
+  std::vector<int> redo_rows, redo_first;
+  last_gathered_ = false;
   if (nb > 0) {
     TessellationInput in2 = in;
     in2.side_mask = IntView();  // (first pass only)
@@ -590,32 +768,119 @@ void MembraneStage::update(Simulation& sim) {
     t_second_ += timer.seconds();
     cells_second_ += nb;
 
+    // B'. Second cells that may lack a grain or an imaginary grain: a first cell recomputed
+    // above, or a certificate ball (second cell) that leaves the region where the imaginary grains
+    // are known too (an unknown grain's imaginary grain lies 2 R inside the known region, when an
+    // unknown grain can lie within reach of that side), or that holds a possible imaginary grain
+    // of an unreliable ghost. Their cells come from gathered grains, with the owners' sides.
+    gather_timer.reset();
+    std::array<real, 3> klo = known.lo, khi = known.hi;
+    for (int d = 0; d < 3; ++d) {
+      if (!active[d]) continue;
+      if (chi[d] - reach[d] < klo[d]) klo[d] += 2 * r_all;
+      if (clo[d] + reach[d] > khi[d]) khi[d] -= 2 * r_all;
+    }
+    const auto cand_d = to_device(cand, "kdem::membrane::unreliable_imaginary");
+    const int ncand = static_cast<int>(cand.size() / 3);
+    ensure(replaced_, static_cast<std::size_t>(nb));
+    const auto repl = replaced_;
+    const auto fixed = fixed_first_;
+    const auto rho2 = second_.rho;
+    const auto status2 = second_.status;
+    const real l0 = klo[0], l1 = klo[1], l2 = klo[2], h0 = khi[0], h1 = khi[1], h2 = khi[2];
+    int nrep = 0;
+    Kokkos::parallel_reduce(
+        "kdem::boundary::membrane_second_certificates", Kokkos::RangePolicy<ExecSpace>(0, nb),
+        KOKKOS_LAMBDA(const int b, int& n) {
+          const int i = bcells(b);
+          int flag = fixed(bfirst(b));
+          if (!flag && !(status2(b) & (cell_empty | cell_interior))) {
+            const real r = laguerre::search_bound(rho2(b), radius(i), r_all) * real(1 + 1e-9);
+            flag = x(i, 0) - r < l0 || x(i, 0) + r > h0 || x(i, 1) - r < l1 || x(i, 1) + r > h1 ||
+                   x(i, 2) - r < l2 || x(i, 2) + r > h2;
+            for (int c = 0; c < ncand && !flag; ++c) {
+              real d2 = 0;
+              for (int e = 0; e < 3; ++e) d2 += (cand_d(3 * c + e) - x(i, e)) * (cand_d(3 * c + e) - x(i, e));
+              flag = d2 <= r * r;
+            }
+          }
+          repl(b) = flag;
+          n += flag;
+        },
+        nrep);
+    if (nrep > 0) {
+      // The cells to recompute, with their balls (second certificate + 2 R: the grains whose
+      // imaginary grains can reach the cell), packed on the device (a short list).
+      Kokkos::View<real* [5], MemSpace> packed("kdem::membrane::redo", static_cast<std::size_t>(nrep));
+      IntView rows("kdem::membrane::redo_rows", static_cast<std::size_t>(nrep));
+      IntView firsts("kdem::membrane::redo_first", static_cast<std::size_t>(nrep));
+      Kokkos::parallel_scan(
+          "kdem::boundary::membrane_redo_list", Kokkos::RangePolicy<ExecSpace>(0, nb),
+          KOKKOS_LAMBDA(const int b, int& sum, const bool final) {
+            if (!repl(b)) return;
+            if (final) {
+              const int i = bcells(b);
+              rows(sum) = i;
+              firsts(sum) = bfirst(b);
+              for (int c = 0; c < 3; ++c) packed(sum, c) = x(i, c);
+              packed(sum, 3) = rho2(b);
+              packed(sum, 4) = radius(i);
+            }
+            ++sum;
+          });
+      const auto hp = Kokkos::create_mirror_view_and_copy(HostSpace(), packed);
+      const auto hrows = Kokkos::create_mirror_view_and_copy(HostSpace(), rows);
+      const auto hfirst = Kokkos::create_mirror_view_and_copy(HostSpace(), firsts);
+      for (int q = 0; q < nrep; ++q) {
+        GatherBall ball;
+        for (int c = 0; c < 3; ++c) ball.x[c] = hp(q, c);
+        ball.r = (laguerre::search_bound(hp(q, 3), hp(q, 4), r_all) + 2 * r_all) * real(1 + 1e-9);
+        redo_balls.push_back(ball);
+        redo_rows.push_back(hrows(q));
+        redo_first.push_back(hfirst(q));
+      }
+    }
+    t_gather_ += gather_timer.seconds();
+
     // C. Per-grain area vectors and per-side sums.
-    FaceForceKernel k;
-    k.value_count = sums_count;
-    k.cells = bcells;
-    k.first_cell = bfirst;
-    k.volume_first = first_.volume;
-    k.volume_second = second_.volume;
-    k.point_x = px;
-    k.point_r = pr;
-    k.face_offset = second_.face_offset;
-    k.face_count = second_.face_count;
-    k.face_neighbor = second_.face_neighbor;
-    k.imag_side = iside;
-    k.face_area = second_.face_area;
-    k.face_normal = second_.face_normal;
-    k.aux = aux;
-    k.col = col;
-    k.n_real = nt;
-    Kokkos::View<double*, HostSpace> result("kdem::membrane::sums", sums_count);
-    Kokkos::parallel_reduce("kdem::boundary::membrane_face_areas", Kokkos::RangePolicy<ExecSpace>(0, nb), k, result);
-    Kokkos::fence();
-    for (int c = 0; c < sums_count; ++c) sums[c] = result(c);
+    FaceForceKernel k(bcells, bfirst, first_.volume, second_, px, pr, iside, aux, col, nt);
+    if (nrep > 0) k.skip = repl;
+    sums = k.sum(nb, "kdem::boundary::membrane_face_areas");
   }
+  // The second cells of B' from the grains gathered inside their balls (collective).
+  {
+    gather_timer.reset();
+    ensure(owner_sides_, static_cast<std::size_t>(std::max(nl, 1)));
+    const auto own = owner_sides_;
+    const auto sides1 = first_.sides;
+    Kokkos::deep_copy(own, 0);
+    Kokkos::parallel_for(
+        "kdem::boundary::membrane_owner_sides", Kokkos::RangePolicy<ExecSpace>(0, npart), KOKKOS_LAMBDA(const int k) {
+          const int i = part(k);
+          if (i < nl) own(i) = sides1(k) & allowed_sides(i);
+        });
+    const GatheredGrains g = gather_grains_near(sim, redo_balls, own);
+    recomputed_ = static_cast<long>(redo_rows.size());
+    gathered_ = g.n;
+    if (!redo_rows.empty()) {
+      const auto add = recompute_second(gather_tess_, second_g_, g, redo_rows, redo_first, last_in2_.lo, last_in2_.hi,
+                                        sim.comm().rank(), first_.volume, aux, col, last_in_g_, g_imag_side_);
+      for (int c = 0; c < sums_count; ++c) sums[c] += add[c];
+      last_opt_g_ = last_opt2_;
+      last_opt_g_.face_min_neighbour = g.n;
+      last_gathered_ = true;
+    }
+    t_gather_ += gather_timer.seconds();
+  }
+  finish_update(sim, std::move(sums), nb);
+}
+
+void MembraneStage::finish_update(Simulation& sim, std::vector<double> sums, int nb) {
   // Totals over ranks (thermo, tests): one collective per update.
   sums.push_back(static_cast<double>(nb));
   sums.push_back(static_cast<double>(uncertified_));
+  sums.push_back(static_cast<double>(recomputed_));
+  sums.push_back(static_cast<double>(gathered_));
   sim.comm().sum_in_place(sums);
   for (int s = 0; s < 6; ++s) {
     for (int c = 0; c < 3; ++c) side_vec_[c][s] = sums[3 * s + c];
@@ -626,6 +891,9 @@ void MembraneStage::update(Simulation& sim) {
   for (int c = 0; c < 9; ++c) axis_moment_[c] = sums[sums_moment + c];
   boundary_grains_ = static_cast<long>(sums[sums_count]);
   uncertified_ = static_cast<long>(sums[sums_count + 1]);
+  recomputed_ = static_cast<long>(sums[sums_count + 2]);
+  gathered_ = static_cast<long>(sums[sums_count + 3]);
+  if (uncertified_ > 0 || recomputed_ > 0) ++gather_updates_;
   (void)axis_names;
 }
 
@@ -633,23 +901,18 @@ bool MembraneStage::vtk_polygons(const Simulation&, std::vector<double>& points,
                                  std::vector<std::vector<std::int64_t>>& polygons,
                                  std::vector<std::pair<std::string, std::vector<double>>>& cell_fields) const {
   std::vector<double> normal, area, side, pressure, force;
-  if (last_valid_ && !idle_ && settings_.enabled) {
-    TessellationOptions o = last_opt2_;
-    o.polygons = true;
-    if (last_fast_) {
-      vtk_tess_.compute(last_in3_, o, vtk_faces_);
-      if (vtk_faces_.outside > 0) vtk_tess_.compute(last_in2_, o, vtk_faces_);
-    } else {
-      vtk_tess_.compute(last_in2_, o, vtk_faces_);
-    }
-    auto host = [](const auto& v) { return Kokkos::create_mirror_view_and_copy(HostSpace(), v); };
+  auto host = [](const auto& v) { return Kokkos::create_mirror_view_and_copy(HostSpace(), v); };
+  // One pass: the local second cells (less those recomputed from gathered grains), then those.
+  auto add_faces = [&](const TessellationOptions& o, const IntView& sides_of, const IntView& skip, int n_cells) {
     const auto off = host(vtk_faces_.face_offset), cnt = host(vtk_faces_.face_count);
     const auto nbr = host(vtk_faces_.face_neighbor), voff = host(vtk_faces_.face_vertex_offset);
-    const auto vcnt = host(vtk_faces_.face_vertex_count), iside = host(imag_side_);
+    const auto vcnt = host(vtk_faces_.face_vertex_count), iside = host(sides_of);
     const auto fa = host(vtk_faces_.face_area);
     const auto fn = host(vtk_faces_.face_normal), vx = host(vtk_faces_.face_vertex);
-    const int n_real = last_opt2_.face_min_neighbour;
-    for (int k = 0; k < last_in2_.n_cells; ++k)
+    const auto hskip = host(skip);
+    const int n_real = o.face_min_neighbour;
+    for (int k = 0; k < n_cells; ++k) {
+      if (hskip.extent(0) > 0 && hskip(k)) continue;
       for (int q = off(k); q < off(k) + cnt(k); ++q) {
         const int s = iside(nbr(q) - n_real);
         const double p = pressure_now_[s / 2];
@@ -665,6 +928,24 @@ bool MembraneStage::vtk_polygons(const Simulation&, std::vector<double>& points,
         pressure.push_back(p);
         for (int d = 0; d < 3; ++d) force.push_back(-p * fa(q) * fn(q, d));
       }
+    }
+  };
+  if (last_valid_ && !idle_ && settings_.enabled) {
+    TessellationOptions o = last_opt2_;
+    o.polygons = true;
+    if (last_fast_) {
+      vtk_tess_.compute(last_in3_, o, vtk_faces_);
+      if (vtk_faces_.outside > 0) vtk_tess_.compute(last_in2_, o, vtk_faces_);
+    } else {
+      vtk_tess_.compute(last_in2_, o, vtk_faces_);
+    }
+    add_faces(o, imag_side_, last_gathered_ ? replaced_ : IntView(), last_in2_.n_cells);
+    if (last_gathered_) {
+      TessellationOptions og = last_opt_g_;
+      og.polygons = true;
+      vtk_tess_.compute(last_in_g_, og, vtk_faces_);
+      add_faces(og, g_imag_side_, IntView(), last_in_g_.n_cells);
+    }
   }
   cell_fields = {{"normal", std::move(normal)},
                  {"area", std::move(area)},

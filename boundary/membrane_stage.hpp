@@ -18,6 +18,11 @@
 //  C. for every real-imaginary face (area a, unit normal n_f from real to imaginary) of side s on
 //     axis d: S_d(i) += a n_f, kept per grain in 9 aux columns "membrane:area" (so they follow
 //     the grain through rebuilds and migration).
+// MPI (and periodic seams): a cell whose certificate ball leaves the region where this rank
+// knows every grain is completed from the grains gathered inside it (boundary/grain_gather.hpp):
+// owned first cells (so owners know their grains' exact sides), and owned second cells whose
+// first cell was completed, whose ball leaves the region where imaginary grains are known, or
+// that a ghost with an uncertified first cell (it adds no imaginary grains here) could reach.
 // Every step: F_i += -sum_d p_d S_d(i) with the current pressures (p > 0 compresses), so between
 // updates the last face areas are reused with the pressures of the step (expressions, phases).
 //
@@ -89,7 +94,14 @@ class MembraneStage final : public Stage {
   Vec3 net_force() const;
   long faces() const { return faces_; }
   long boundary_grains() const { return boundary_grains_; }
+  // MPI (and periodic seams): owned first cells of the last update whose certificate ball left
+  // the region where this rank knows every grain (recomputed from gathered grains), owned second
+  // cells recomputed from gathered grains, and the grains gathered for them (all ranks); updates
+  // since construction that gathered anything.
   long uncertified_cells() const { return uncertified_; }
+  long recomputed_cells() const { return recomputed_; }
+  long gathered_grains() const { return gathered_; }
+  long gather_updates() const { return gather_updates_; }
   long updates() const { return updates_; }
   // Volume inside the membrane at the last update (all ranks); 0 when the membrane is idle.
   double sample_volume() const { return sample_volume_; }
@@ -110,6 +122,7 @@ class MembraneStage final : public Stage {
   // Seconds spent in the two tessellations (this rank, cumulative), for benchmarks.
   double seconds_first() const { return t_first_; }
   double seconds_second() const { return t_second_; }
+  double seconds_gather() const { return t_gather_; }  // certificates, gathers, recomputed cells
   long cells_first() const { return cells_first_; }
   long cells_second() const { return cells_second_; }
   // Second tessellation: fast (default: each boundary grain's cell is rebuilt from its first
@@ -137,6 +150,7 @@ class MembraneStage final : public Stage {
   void evaluate_pressures(const Simulation& sim);
   void share_extents(Simulation& sim) const;  // the walls' contact areas follow the membrane
   void compile(const Simulation& sim);
+  void finish_update(Simulation& sim, std::vector<double> sums, int nb);  // totals over ranks
 
   MembraneSettings settings_;
   ExpressionVariables vars_;
@@ -174,6 +188,18 @@ class MembraneStage final : public Stage {
   VecView points_x_{"kdem::membrane::points_x", 0};
   RealView points_r_{"kdem::membrane::points_r", 0};
   IntView imag_side_{"kdem::membrane::imag_side", 0};
+  // Cells completed from gathered grains (boundary/grain_gather.hpp).
+  IntView fixed_first_{"kdem::membrane::fixed_first", 0};  // per participant: first cell recomputed
+  IntView replaced_{"kdem::membrane::replaced", 0};        // per boundary cell: second cell recomputed
+  IntView owner_sides_{"kdem::membrane::owner_sides", 0};  // per owned grain: its membrane sides
+  LaguerreTessellator gather_tess_;
+  Tessellation fixed1_, second_g_;
+  TessellationInput last_in_g_;
+  TessellationOptions last_opt_g_;
+  IntView g_imag_side_{"kdem::membrane::gathered_side", 0};
+  bool last_gathered_ = false;
+  long recomputed_ = 0, gathered_ = 0, gather_updates_ = 0;
+  double t_gather_ = 0;
 
   std::array<real, 6> side_area_{0, 0, 0, 0, 0, 0};
   std::array<real, 9> axis_moment_{};  // [3 d + c]: sum a t n_c^2 over faces of axis d (last update)

@@ -4,13 +4,13 @@
 #include <cstdint>
 #include <limits>
 
+#include "boundary/grain_gather.hpp"
 #include "boundary/membrane_stage.hpp"
 #include "boundary/wall_stage.hpp"
 #include "core/error.hpp"
 #include "core/grain_extent.hpp"
 
 namespace kdem {
-
 
 CellVolumeContainer cell_volume_container(const Simulation& sim) {
   CellVolumeContainer c;
@@ -87,7 +87,7 @@ const std::vector<double>& CellVolumes::compute(const Simulation& sim) {
   volumes_.assign(static_cast<std::size_t>(nl), 0.0);
 
   // 1. Owned cells, every owned and ghost grain a neighbour.
-  std::vector<int> uncertified;
+  std::vector<UncertifiedCell> uncertified;
   if (nl > 0) {
     TessellationInput in;
     in.x = p.x;
@@ -96,106 +96,64 @@ const std::vector<double>& CellVolumes::compute(const Simulation& sim) {
     in.n_cells = nl;
     in.lo = lo;
     in.hi = hi;
-    const auto& dec = sim.domain().decomposition();
-    const real width = sim.interaction_width();
-    for (int d = 0; d < 3; ++d) {
-      // Beyond the ghost layer of an inner sub-domain face or a periodic seam the set is incomplete.
-      if (!dec.at_global_lo(d) || c.periodic[d]) in.known_lo[d] = dec.sub_lo[d] - width;
-      if (!dec.at_global_hi(d) || c.periodic[d]) in.known_hi[d] = dec.sub_hi[d] + width;
-    }
     local_.compute(in, TessellationOptions{}, cells_);
     auto vol = Kokkos::create_mirror_view_and_copy(HostSpace(), cells_.volume);
-    auto status = Kokkos::create_mirror_view_and_copy(HostSpace(), cells_.status);
-    for (int i = 0; i < nl; ++i) {
-      volumes_[static_cast<std::size_t>(i)] = vol(i);
-      if (status(i) & cell_uncertified) uncertified.push_back(i);
-    }
+    for (int i = 0; i < nl; ++i) volumes_[static_cast<std::size_t>(i)] = vol(i);
+    // Cells whose certificate ball (with every rank's largest radius) leaves the region where
+    // this rank knows every grain: inner sub-domain faces, periodic seams.
+    const KnownRegion known = known_region(sim);
+    real r_max = 0;
+    const auto radius = p.radius;
+    Kokkos::parallel_reduce(
+        "kdem::io::cell_volume_max_radius", Kokkos::RangePolicy<ExecSpace>(0, p.n_total()),
+        KOKKOS_LAMBDA(const int i, real& m) {
+          if (radius(i) > m) m = radius(i);
+        },
+        Kokkos::Max<real>(r_max));
+    r_max = std::max<real>(r_max, sim.max_radius());  // (every rank's largest, once set up)
+    uncertified = find_uncertified(cells_, IntView(), nl, p.x, p.radius, known.lo, known.hi, r_max);
   }
+  // 2. Those cells again from the grains (and periodic images) gathered inside their balls.
+  std::vector<GatherBall> balls;
+  std::vector<int> rows;
+  for (const auto& u : uncertified) {
+    balls.push_back(u.ball);
+    rows.push_back(u.i);
+  }
+  const GatheredGrains g = gather_grains_near(sim, balls);  // collective
   recomputed_ = static_cast<long>(comm.sum(static_cast<std::int64_t>(uncertified.size())));
-  if (recomputed_ == 0) return volumes_;
-
-  // 2. Some cell may reach beyond the known grains: gather every grain (x, y, z, r), add the
-  // periodic images, and recompute exactly the uncertified cells with the complete set.
-  std::vector<double> mine(static_cast<std::size_t>(nl) * 4);
-  {
-    const auto sub = std::make_pair(0, nl);
-    auto hx = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.x, sub, Kokkos::ALL));
-    auto hr = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.radius, sub));
-    for (int i = 0; i < nl; ++i) {
-      for (int d = 0; d < 3; ++d) mine[static_cast<std::size_t>(i) * 4 + d] = hx(i, d);
-      mine[static_cast<std::size_t>(i) * 4 + 3] = hr(i);
-    }
-  }
-  std::vector<double> all;
-  std::int64_t my_offset = 0;
-  if (comm.parallel()) {
-#if KDEM_HAVE_MPI
-    const int nranks = comm.size();
-    std::vector<int> counts(nranks), displs(nranks, 0);
-    int mine_count = nl * 4;
-    MPI_Allgather(&mine_count, 1, MPI_INT, counts.data(), 1, MPI_INT, comm.handle());
-    long total = 0;
-    for (int r = 0; r < nranks; ++r) {
-      displs[r] = static_cast<int>(total);
-      total += counts[r];
-    }
-    if (total > std::numeric_limits<int>::max())
-      throw NumericalError("cell_volume: too many grains to gather for the uncertified cells");
-    all.resize(static_cast<std::size_t>(total));
-    MPI_Allgatherv(mine.data(), mine_count, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE,
-                   comm.handle());
-    my_offset = displs[comm.rank()] / 4;
-#endif
-  } else {
-    all = std::move(mine);
-  }
-  const std::int64_t n_all = static_cast<std::int64_t>(all.size() / 4);
-  int shifts = 1;
-  for (int d = 0; d < 3; ++d)
-    if (c.periodic[d]) shifts *= 3;
-  const std::int64_t n_points = n_all * shifts;
-  if (n_points > std::numeric_limits<int>::max())
-    throw NumericalError("cell_volume: too many grain images for the uncertified cells");
-  const int np = static_cast<int>(n_points);
-  const int nu = static_cast<int>(uncertified.size());
+  gathered_ = static_cast<long>(comm.sum(static_cast<std::int64_t>(g.n)));
+  const int nu = static_cast<int>(rows.size());
   if (nu > 0) {
+    const std::vector<int> own = g.find_own(comm.rank(), rows);
     TessellationInput in;
-    in.x = VecView("kdem::io::cell_volume_x", np);
-    in.radius = RealView("kdem::io::cell_volume_r", np);
-    in.cells = IntView("kdem::io::cell_volume_cells", nu);
+    in.x = VecView("kdem::io::cell_volume_x", static_cast<std::size_t>(g.n));
+    in.radius = RealView("kdem::io::cell_volume_r", static_cast<std::size_t>(g.n));
+    in.cells = IntView("kdem::io::cell_volume_cells", static_cast<std::size_t>(nu));
     {
       auto hx = Kokkos::create_mirror_view(in.x);
       auto hr = Kokkos::create_mirror_view(in.radius);
       auto hc = Kokkos::create_mirror_view(in.cells);
-      // Copy 0 is the unshifted set (so this rank's grain i is point my_offset + i).
-      int q = 0;
-      for (int s = 0; s < shifts; ++s) {
-        int code = s;
-        real shift[3] = {0, 0, 0};
-        for (int d = 0; d < 3; ++d) {
-          if (!c.periodic[d]) continue;
-          const int k = code % 3;  // 0, 1, 2 -> 0, +L, -L
-          code /= 3;
-          const real L = c.hi[d] - c.lo[d];
-          shift[d] = k == 0 ? real(0) : (k == 1 ? L : -L);
-        }
-        for (std::int64_t j = 0; j < n_all; ++j, ++q) {
-          for (int d = 0; d < 3; ++d) hx(q, d) = all[static_cast<std::size_t>(j) * 4 + d] + shift[d];
-          hr(q) = all[static_cast<std::size_t>(j) * 4 + 3];
-        }
+      for (int q = 0; q < g.n; ++q) {
+        for (int d = 0; d < 3; ++d) hx(q, d) = g.x[static_cast<std::size_t>(q) * 3 + d];
+        hr(q) = g.r[static_cast<std::size_t>(q)];
       }
-      for (int k = 0; k < nu; ++k) hc(k) = static_cast<int>(my_offset) + uncertified[static_cast<std::size_t>(k)];
+      for (int k = 0; k < nu; ++k) {
+        if (own[static_cast<std::size_t>(k)] < 0)
+          throw NumericalError("cell_volume: an owned grain is missing from the grains gathered around it");
+        hc(k) = own[static_cast<std::size_t>(k)];
+      }
       Kokkos::deep_copy(in.x, hx);
       Kokkos::deep_copy(in.radius, hr);
       Kokkos::deep_copy(in.cells, hc);
     }
-    in.n_points = np;
+    in.n_points = g.n;
     in.n_cells = nu;
     in.lo = lo;
     in.hi = hi;
     global_.compute(in, TessellationOptions{}, cells_global_);
     auto vol = Kokkos::create_mirror_view_and_copy(HostSpace(), cells_global_.volume);
-    for (int k = 0; k < nu; ++k) volumes_[static_cast<std::size_t>(uncertified[static_cast<std::size_t>(k)])] = vol(k);
+    for (int k = 0; k < nu; ++k) volumes_[static_cast<std::size_t>(rows[static_cast<std::size_t>(k)])] = vol(k);
   }
   return volumes_;
 }

@@ -16,12 +16,14 @@
 // The cells fill the container: with no periodic axis the volumes sum to its volume.
 //
 // MPI: each rank tessellates its owned grains with its ghosts as neighbours. A cell whose
-// certificate ball (boundary/laguerre_cell.hpp: no point beyond it can cut the cell) leaves
-// the region in which this rank knows every grain (its sub-domain + the ghost width, on inner
-// faces and periodic axes) is uncertified: when any rank has such a cell, every rank gathers
-// all grains (x, radius; MPI_Allgatherv, plus the periodic images) and recomputes exactly those
-// cells with the complete point set. So every volume is that of the complete tessellation;
-// recomputed() says how many cells needed the gathered set (the series records it per frame).
+// certificate ball (boundary/laguerre_cell.hpp: no grain beyond it can cut the cell; radius from
+// the cell and every rank's largest grain) leaves the region in which this rank knows every
+// grain (boundary/grain_gather.hpp: its sub-domain + the ghost width less half the skin, on inner
+// faces and periodic axes) is uncertified: the grains of all ranks inside the uncertified cells'
+// balls (with their periodic images) are gathered and exactly those cells are recomputed with
+// them (one exchange of the balls, one of the grains inside them; no rank receives the whole
+// set). So every volume is that of the complete tessellation; recomputed() says how many cells
+// needed the gathered grains (the series records it per frame), gathered() how many grains came.
 #include <array>
 #include <vector>
 
@@ -50,13 +52,15 @@ class CellVolumes {
   const CellVolumeContainer& container() const { return container_; }
   // Cells (all ranks) of the last compute() recomputed with the gathered point set.
   long recomputed() const { return recomputed_; }
+  // Grains (and images) gathered for them (all ranks) in the last compute().
+  long gathered() const { return gathered_; }
 
  private:
   LaguerreTessellator local_, global_;
   Tessellation cells_, cells_global_;
   std::vector<double> volumes_;
   CellVolumeContainer container_;
-  long recomputed_ = 0;
+  long recomputed_ = 0, gathered_ = 0;
   long step_ = -1;
 };
 
