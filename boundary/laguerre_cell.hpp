@@ -92,10 +92,13 @@ struct Capacity {
   static constexpr int max_faces = F;
   static constexpr int max_degree = D;
   static_assert(D >= 3 && D <= 32, "vertex degree bound: 3 .. 32 (visited masks are 32 bits)");
+  static_assert(V <= 32767 && F <= 32767, "vertex and face numbers are stored as short");
 };
 using CapacitySmall = Capacity<128, 64, 12>;
 using CapacityLarge = Capacity<512, 256, 16>;
-using CapacityHuge = Capacity<2048, 1024, 32>;
+// (A cell's buffers are per-thread memory on a GPU, where a kernel may use at most 512 KB:
+// CapacityHuge is ~490 KB.)
+using CapacityHuge = Capacity<2048, 1024, 20>;
 
 template <class Cap>
 struct Cell {
@@ -119,7 +122,7 @@ struct Cell {
 
   // Edge tables (see the header comment).
   unsigned char deg_[MV];
-  int ed_[MV * MD];
+  short ed_[MV * MD];  // (short: the per-thread memory of the largest capacity stays < 512 KB)
   unsigned char bk_[MV * MD];
   short fc_[MV * MD];
   // Face ids [0, nid_): tag and normal.
@@ -563,7 +566,7 @@ struct Cell {
       const int a = pv_[i];
       if (a < 0) continue;
       const int d = deg_[a];
-      const int* ea = ed_ + a * MD;
+      const short* ea = ed_ + a * MD;
       int lo = -1, len = 0, starts = 0;
       for (int q = 0; q < d; ++q) {
         const bool o = s_[ea[q]] > e;
@@ -645,7 +648,7 @@ struct Cell {
       }
       const int d = deg_[a], lo = run_lo_[i], len = run_len_[i];
       const int hi = (lo + len - 1) % d;
-      int* ea = ed_ + a * MD;
+      short* ea = ed_ + a * MD;
       const bool skip_n = nx == ea[lo == 0 ? d - 1 : lo - 1];
       const bool skip_p = pr == ea[hi + 1 == d ? 0 : hi + 1];
       const short f_hi = fc_[a * MD + hi];
