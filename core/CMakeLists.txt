@@ -22,9 +22,12 @@ target_link_libraries(kdem_core PUBLIC Kokkos::kokkos)
 # kdem never tests or traps floating-point exceptions either: -fno-trapping-math lets GCC
 # if-convert the contact laws' branches (both sides computed, one selected), which the SIMD
 # contact pass of contact/pair_stage.hpp needs. Neither flag changes a computed value (they
-# are not -ffast-math: no reassociation, no contraction, IEEE results).
+# are not -ffast-math: no reassociation, IEEE results). -ffp-contract=off states the "no
+# contraction" that GCC's -std=c++17 already implies and Clang's default does not: with FMA in
+# the target (-march=native, aarch64) a compiler could fuse the vectorised and the row kernel's
+# a*b+c differently, and their bit-identity (test_pair_block_kernel) would be lost.
 target_compile_options(kdem_core PUBLIC
-  $<$<AND:$<COMPILE_LANGUAGE:CXX>,$<CXX_COMPILER_ID:GNU,Clang>>:-fno-math-errno -fno-trapping-math>)
+  $<$<AND:$<COMPILE_LANGUAGE:CXX>,$<CXX_COMPILER_ID:GNU,Clang>>:-fno-math-errno -fno-trapping-math -ffp-contract=off>)
 if(KDEM_ENABLE_MPI)
   target_link_libraries(kdem_core PUBLIC MPI::MPI_CXX)
 endif()
