@@ -38,7 +38,7 @@ struct CellKernel {
   bool use_todo;
   IntView bin_offsets, bin_items;
   Grid g;
-  real lo[3], hi[3], known_lo[3], known_hi[3];
+  real lo[3], hi[3];
   real r_max_all;
   bool stop_interior;
   IntView side_mask;  // per cell: the container sides of interest (stop_interior); empty: all six
@@ -314,9 +314,6 @@ struct CellKernel {
         if (cell.ftag[f] < 0) mask |= 1 << laguerre::side_index(cell.ftag[f]);
         if (face_mode == 1 || (face_mode == 2 && cell.ftag[f] >= face_min)) ++nout;
       }
-      const real bound = laguerre::search_bound(cell.rho, ri, r_max_all);
-      for (int d = 0; d < 3; ++d)
-        if (xi[d] - bound < known_lo[d] || xi[d] + bound > known_hi[d]) st |= cell_uncertified;
       if (tight_check && loaded) {
         // A restored cell lies inside the first container: it reaches out of it exactly when a
         // face on a side where the containers differ is left.
@@ -609,8 +606,6 @@ void LaguerreTessellator::compute(const TessellationInput& in, const Tessellatio
     for (int d = 0; d < 3; ++d) {
       kernel.lo[d] = in.lo[d];
       kernel.hi[d] = in.hi[d];
-      kernel.known_lo[d] = in.known_lo[d];
-      kernel.known_hi[d] = in.known_hi[d];
     }
     kernel.r_max_all = r_max_all;
     kernel.stop_interior = opt.stop_when_interior;
@@ -780,20 +775,13 @@ void LaguerreTessellator::compute(const TessellationInput& in, const Tessellatio
 
   // Statistics.
   const auto status = out.status;
-  int unc = 0, emp = 0;
-  Kokkos::parallel_reduce(
-      "kdem::boundary::laguerre_status", Kokkos::RangePolicy<ExecSpace>(0, ncell),
-      KOKKOS_LAMBDA(const int k, int& u) {
-        if (status(k) & cell_uncertified) ++u;
-      },
-      unc);
+  int emp = 0;
   Kokkos::parallel_reduce(
       "kdem::boundary::laguerre_empty", Kokkos::RangePolicy<ExecSpace>(0, ncell),
       KOKKOS_LAMBDA(const int k, int& e) {
         if (status(k) & cell_empty) ++e;
       },
       emp);
-  out.uncertified = unc;
   out.empty = emp;
   int scr = 0;
   if (opt.stop_when_interior && opt.screen_sides)

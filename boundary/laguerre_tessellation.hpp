@@ -20,9 +20,9 @@
 // whole pass is repeated with the exact size (never truncated). Within a cell the faces are in
 // a deterministic order.
 //
-// Over MPI (or for any partial point set) `known_lo/known_hi` describe the region in which all
-// points are present (sub-domain + ghost width); a cell whose certificate ball leaves it is
-// flagged uncertified (status bit 2). Default: everything known.
+// The tessellation assumes its point set is complete. A caller that holds only part of the points
+// (MPI) checks each cell's certificate ball, laguerre::search_bound(rho, R_i, R_max) around the
+// grain, against the region it knows completely (boundary/grain_gather.hpp: find_uncertified).
 #include <array>
 #include <cstddef>
 #include <limits>
@@ -39,10 +39,6 @@ struct TessellationInput {
   IntView cells;        // point index of each cell to compute; empty: cells are points [0, n_cells)
   int n_cells = 0;
   std::array<real, 3> lo{0, 0, 0}, hi{0, 0, 0};  // container box
-  std::array<real, 3> known_lo{-std::numeric_limits<real>::infinity(), -std::numeric_limits<real>::infinity(),
-                               -std::numeric_limits<real>::infinity()};
-  std::array<real, 3> known_hi{std::numeric_limits<real>::infinity(), std::numeric_limits<real>::infinity(),
-                               std::numeric_limits<real>::infinity()};
   // Clipping of known cells by extra points (the membrane's second pass): only the points
   // [search_begin, n_points) are binned and searched; before the search, cell k is clipped by the
   // planes of the points seed_neighbor[seed_offset(k), seed_offset(k) + seed_count(k)) (entries
@@ -87,7 +83,6 @@ struct TessellationOptions {
 enum CellStatus : int {
   cell_ok = 0,
   cell_empty = 1,
-  cell_uncertified = 2,
   cell_interior = 4,
   cell_outside = 8,
   cell_screened = 16
@@ -120,7 +115,7 @@ struct Tessellation {
 
   // Statistics of the last compute().
   int cells_large = 0, cells_huge = 0;  // cells retried with larger buffers
-  int uncertified = 0, empty = 0;  // (empty also counts interior-stopped cells as not empty)
+  int empty = 0;                        // (interior-stopped cells count as not empty)
   int face_passes = 0;                  // 2 when the face buffer had to grow
   int outside = 0;                      // cells with status cell_outside (tight_check)
   int screened = 0;                     // cells with status cell_screened (screen_sides)
