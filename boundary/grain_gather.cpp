@@ -4,7 +4,9 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <string>
 #include <utility>
+#include <vector>
 
 #include "boundary/laguerre_cell.hpp"
 #include "core/error.hpp"
@@ -14,6 +16,31 @@ namespace kdem {
 namespace {
 GatherStats stats_;
 constexpr int fields = 7;  // x, y, z, r, payload, owned index, image code
+
+#if KDEM_HAVE_MPI
+// The receive layout of per-rank value counts (for MPI_Allgatherv / MPI_Alltoallv): each rank's
+// displacement, and the source rank of every record of `record` values in rank order. `what`
+// names the buffer in the error when the total does not fit an int.
+struct ReceiveLayout {
+  std::vector<int> displs;
+  std::vector<int> record_rank;
+  std::size_t total = 0;
+};
+ReceiveLayout receive_layout(const std::vector<int>& counts, int record, const char* what) {
+  ReceiveLayout l;
+  l.displs.assign(counts.size(), 0);
+  long total = 0;
+  for (std::size_t r = 0; r < counts.size(); ++r) {
+    l.displs[r] = static_cast<int>(total);
+    total += counts[r];
+  }
+  if (total > std::numeric_limits<int>::max()) throw NumericalError(std::string("cell gather: too many ") + what);
+  l.total = static_cast<std::size_t>(total);
+  for (std::size_t r = 0; r < counts.size(); ++r)
+    for (int q = 0; q < counts[r] / record; ++q) l.record_rank.push_back(static_cast<int>(r));
+  return l;
+}
+#endif
 }  // namespace
 
 const GatherStats& gather_stats() { return stats_; }
@@ -123,20 +150,14 @@ GatheredGrains gather_grains_near(const Simulation& sim, const std::vector<Gathe
   std::vector<int> ball_rank;
   if (comm.parallel()) {
 #if KDEM_HAVE_MPI
-    std::vector<int> counts(nranks), displs(nranks, 0);
+    std::vector<int> counts(nranks);
     const int mine_count = static_cast<int>(mine.size());
     MPI_Allgather(&mine_count, 1, MPI_INT, counts.data(), 1, MPI_INT, comm.handle());
-    long total = 0;
-    for (int r = 0; r < nranks; ++r) {
-      displs[r] = static_cast<int>(total);
-      total += counts[r];
-    }
-    if (total > std::numeric_limits<int>::max()) throw NumericalError("cell gather: too many certificate balls");
-    all_balls.resize(static_cast<std::size_t>(total));
-    MPI_Allgatherv(mine.data(), mine_count, MPI_DOUBLE, all_balls.data(), counts.data(), displs.data(), MPI_DOUBLE,
-                   comm.handle());
-    for (int r = 0; r < nranks; ++r)
-      for (int q = 0; q < counts[r] / 4; ++q) ball_rank.push_back(r);
+    ReceiveLayout layout = receive_layout(counts, 4, "certificate balls");
+    all_balls.resize(layout.total);
+    MPI_Allgatherv(mine.data(), mine_count, MPI_DOUBLE, all_balls.data(), counts.data(), layout.displs.data(),
+                   MPI_DOUBLE, comm.handle());
+    ball_rank = std::move(layout.record_rank);
 #endif
   } else {
     all_balls = mine;
@@ -237,7 +258,7 @@ GatheredGrains gather_grains_near(const Simulation& sim, const std::vector<Gathe
   std::vector<int> recv_rank;
   if (comm.parallel()) {
 #if KDEM_HAVE_MPI
-    std::vector<int> scount(nranks), rcount(nranks), sdispl(nranks, 0), rdispl(nranks, 0);
+    std::vector<int> scount(nranks), rcount(nranks), sdispl(nranks, 0);
     std::vector<double> sbuf;
     for (int r = 0; r < nranks; ++r) {
       if (send[r].size() > static_cast<std::size_t>(std::numeric_limits<int>::max() / 2))
@@ -247,17 +268,11 @@ GatheredGrains gather_grains_near(const Simulation& sim, const std::vector<Gathe
       sbuf.insert(sbuf.end(), send[r].begin(), send[r].end());
     }
     MPI_Alltoall(scount.data(), 1, MPI_INT, rcount.data(), 1, MPI_INT, comm.handle());
-    long total = 0;
-    for (int r = 0; r < nranks; ++r) {
-      rdispl[r] = static_cast<int>(total);
-      total += rcount[r];
-    }
-    if (total > std::numeric_limits<int>::max()) throw NumericalError("cell gather: too many grains to receive");
-    recv.resize(static_cast<std::size_t>(total));
-    MPI_Alltoallv(sbuf.data(), scount.data(), sdispl.data(), MPI_DOUBLE, recv.data(), rcount.data(), rdispl.data(),
-                  MPI_DOUBLE, comm.handle());
-    for (int r = 0; r < nranks; ++r)
-      for (int q = 0; q < rcount[r] / fields; ++q) recv_rank.push_back(r);
+    ReceiveLayout layout = receive_layout(rcount, fields, "grains to receive");
+    recv.resize(layout.total);
+    MPI_Alltoallv(sbuf.data(), scount.data(), sdispl.data(), MPI_DOUBLE, recv.data(), rcount.data(),
+                  layout.displs.data(), MPI_DOUBLE, comm.handle());
+    recv_rank = std::move(layout.record_rank);
 #endif
   } else {
     recv = std::move(send[0]);
