@@ -5,6 +5,7 @@
 #include "boundary/grain_removal.hpp"
 #include "boundary/membrane_stage.hpp"
 #include "boundary/wall_stage.hpp"
+#include "contact/bond_stage.hpp"
 #include "contact/contact_factory.hpp"
 #include "contact/damping_stage.hpp"
 #include "core/error.hpp"
@@ -27,6 +28,18 @@ PhaseRunner::PhaseRunner(Simulation& sim, WallStageBase* walls, std::vector<Phas
     if (p.membrane && !sim_.find_stage<MembraneStage>())
       throw InputError(p.membrane->where + ": the scene has no [membrane] section");
     until_.emplace_back(p.until.empty() ? Expression() : Expression(p.until, p.where + ".until", vars_));
+    std::uint32_t mask = 0;
+    if (p.install_bonds) {
+      if (!sim_.find_stage<BondedStage>())
+        throw InputError(p.where + ".install_bonds: the scene has no [bond] section");
+      if (!p.bond_group.empty()) {
+        for (const GroupMotion& g : sim_.groups())
+          if (g.name == p.bond_group) mask = 1u << g.bit;
+        if (mask == 0)
+          throw InputError(p.where + ".install_bonds: bond.install_group: no [[group]] named \"" + p.bond_group + "\"");
+      }
+    }
+    bond_masks_.push_back(mask);
   }
 }
 
@@ -71,6 +84,10 @@ void PhaseRunner::begin(std::size_t k) {
   if (p.remove_grains) rec.grains_removed = remove_grains_in_box(sim_, p.remove_lo, p.remove_hi);
   for (const auto& wc : p.walls)
     if (wc.position) walls_->set_position(walls_->find(wc.wall), *wc.position);
+  // Bonds between the grains present now (after the removal), at their current distances
+  // (collective under MPI). Not repeated on a restart: the checkpoint holds the bonds.
+  if (p.install_bonds)
+    rec.bonds_installed = sim_.find_stage<BondedStage>()->install_bonds(sim_, p.bond_gap, bond_masks_[k]);
   apply_settings(p);
   if (walls_) {
     if (p.reset_strain) walls_->reset_strain_reference();

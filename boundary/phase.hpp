@@ -1,8 +1,10 @@
 #pragma once
-// Multi-phase runs ([[phase]] in a scene): each phase may change wall motions, gravity, damping
-// and dt, delete the grains in a box, and ends after `steps` steps or, earlier, when its `until`
-// expression holds. The driver calls before_step() / after_step() around Simulation::step().
+// Multi-phase runs ([[phase]] in a scene): each phase may change wall motions, gravity, damping,
+// dt and the membrane, delete the grains in a box, install bonds, and ends after `steps` steps or,
+// earlier, when its `until` expression holds. The driver calls before_step() / after_step()
+// around Simulation::step().
 #include <array>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -47,6 +49,11 @@ struct PhaseSpec {
   bool remove_grains = false;  // remove the grains whose centre lies in [remove_lo, remove_hi]
   std::array<real, 3> remove_lo{0, 0, 0}, remove_hi{0, 0, 0};
   bool reset_strain = false;   // volumetric_strain counts from the volume at the phase start
+  // install_bonds = true: install parallel bonds at the phase start, between the grains then
+  // present, with [bond] install_gap and install_group (the seed's pair_modify use); needs [bond].
+  bool install_bonds = false;
+  real bond_gap = 0;
+  std::string bond_group;      // "" = every grain
   std::string where;           // "file:line:col: phase[k]" for messages
 };
 
@@ -56,6 +63,7 @@ struct PhaseRecord {
   long start_step = 0, end_step = 0;
   double start_time = 0, end_time = 0;
   int grains_removed = 0;
+  std::int64_t bonds_installed = 0;  // by install_bonds at the phase start (all ranks)
   std::string reason;  // "steps" or "until"
 };
 
@@ -92,6 +100,7 @@ class PhaseRunner : public Checkpointable {
   WallStageBase* walls_;
   std::vector<PhaseSpec> phases_;
   std::vector<Expression> until_;
+  std::vector<std::uint32_t> bond_masks_;  // per phase: install_group's bit (0 = every grain)
   ExpressionVariables vars_;
   std::size_t next_ = 0;
   bool running_ = false;

@@ -219,8 +219,8 @@ class WallReader {
       const toml::table& t = *arr->get(k)->as_table();
       const std::string p = "phase[" + std::to_string(k) + "]";
       check_keys(t, p, {"name", "steps", "until", "check_every", "gravity", "dt", "damping", "remove_grains", "wall",
-                        "reset_strain", "membrane"},
-                 {"bond", "install_bonds"});
+                        "reset_strain", "membrane", "install_bonds"},
+                 {"bond"});
       PhaseSpec ph;
       ph.where = where(&t) + ": " + p;
       ph.name = "phase" + std::to_string(k);
@@ -270,6 +270,14 @@ class WallReader {
         ph.remove_grains = true;
       }
       if (const toml::node* rs = t.get("reset_strain")) ph.reset_strain = boolean(*rs, p + ".reset_strain");
+      if (const toml::node* ib = t.get("install_bonds")) {
+        ph.install_bonds = boolean(*ib, p + ".install_bonds");
+        if (ph.install_bonds && !s_.bond) fail(ib, p + ".install_bonds", "the scene has no [bond] section");
+        if (s_.bond) {
+          ph.bond_gap = s_.bond->install_gap;
+          ph.bond_group = s_.bond->install_group;
+        }
+      }
       if (const toml::node* m = t.get("membrane")) ph.membrane = read_phase_membrane(file_, *m, p + ".membrane");
       if (const toml::node* wn = t.get("wall")) {
         const toml::array* wa = wn->as_array();

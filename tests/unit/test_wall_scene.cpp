@@ -122,7 +122,9 @@ TEST_CASE("scene wall and phase errors name the file, line and key", "[unit][wal
         "wall[0].servo.max_speed: required");
   fails("[[wall]]\nname = \"a\"\naxis = \"z\"\nside = \"lo\"\nposition = 0.0\nservo = { stress = \"1\", gain = 0.1, alpha = 0.3 }\n",
         "alpha: only with gain = \"auto\"");
-  fails("[[phase]]\nsteps = 10\ninstall_bonds = true\n", "phase[0].install_bonds: not supported yet");
+  fails("[[phase]]\nsteps = 10\ninstall_bonds = true\n", "phase[0].install_bonds: the scene has no [bond] section");
+  fails("[[phase]]\nsteps = 10\ninstall_bonds = 1\n", "phase[0].install_bonds");
+  fails("[[phase]]\nsteps = 10\nbond = { install = true }\n", "phase[0].bond: not supported yet");
   fails("[[phase]]\nsteps = 10\n[[phase.wall]]\nname = \"nope\"\nfixed = true\n", "no [[wall]] is named \"nope\"");
   fails("[[phase]]\nsteps = 0\n", "phase[0].steps");
 }
@@ -186,4 +188,74 @@ TEST_CASE("kdem with walls: check, run, and a restart mid-ramp reproduces the th
     ++compared;
   }
   CHECK(compared == static_cast<int>(b.size()));
+}
+
+TEST_CASE("kdem: a phase with install_bonds installs parallel bonds at the phase start", "[unit][walls][cli][bond]") {
+  // Two grains (R = 1 cm) touching; A fixed, B pulled along +x at v = 1 mm/s, dt = 1e-6 s.
+  // [bond] install = "none": no bond in phase "free" (50 steps, B moves 50 nm away); phase
+  // "bonded" installs the bond at the distance of its start (install_gap = -1 um covers the gap),
+  // so sigma = kb_n v dt n after n steps of that phase and it breaks in tension at
+  // n = ceil(sigma_c / (kb_n v dt)) = ceil(2.0555e6 / 1e4) = 206, i.e. at step 50 + 206 = 256.
+  fs::create_directories(work);
+  const char* text = R"(
+[run]
+dt = 1.0e-6
+steps = 400
+thermo_every = 1
+[domain]
+box = [[-0.05, 0.05], [-0.05, 0.05], [-0.05, 0.05]]
+[[material]]
+name = "rock"
+density = 2500.0
+friction = 0.5
+[contact]
+law = "hooke"
+kn = 1.0e5
+kt = 2.857e4
+[bond]
+normal_stiffness = 1.0e13
+shear_stiffness = 1.0e13
+tensile_strength = 2.0555e6
+shear_strength = 5.0e6
+install_gap = -1.0e-6
+install = "none"
+[grains]
+material = "rock"
+positions = [[-0.01, 0.0, 0.0], [0.01, 0.0, 0.0]]
+radii = [0.01, 0.01]
+[[group]]
+name = "A"
+ids = [0]
+velocity = "fixed"
+[[group]]
+name = "B"
+ids = [1]
+velocity = [0.001, 0.0, 0.0]
+[[phase]]
+name = "free"
+steps = 50
+[[phase]]
+name = "bonded"
+steps = 350
+install_bonds = true
+)";
+  { std::ofstream(work / "phase_bond.toml") << text; }
+  REQUIRE(run_kdem("run phase_bond.toml --out phase_bond") == 0);
+  CHECK_THAT(slurp(work / "stderr.txt"), ContainsSubstring("kdem: phase bonded: steps 50 to 400 (ended by steps, 1 bonds installed)"));
+  const auto rows = rows_by_step(work / "phase_bond" / "thermo.csv");
+  auto intact = [&](const std::string& step) {  // bonds_intact is column 8 (after max_overlap_ratio)
+    std::stringstream ss(rows.at(step));
+    std::string v;
+    for (int c = 0; c < 8; ++c) std::getline(ss, v, ',');
+    return v;
+  };
+  CHECK(slurp(work / "phase_bond" / "thermo.csv").find("bonds_intact") != std::string::npos);
+  CHECK(intact("0") == "0");
+  CHECK(intact("50") == "0");
+  CHECK(intact("51") == "1");
+  CHECK(intact("255") == "1");
+  CHECK(intact("256") == "0");
+  const std::string events = slurp(work / "phase_bond" / "bond_events.csv");
+  CHECK_THAT(events, ContainsSubstring("\n256,"));
+  CHECK_THAT(events, ContainsSubstring(",0,1,tension,"));
 }
