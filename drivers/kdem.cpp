@@ -182,7 +182,7 @@ void on_root(const Comm& comm, F&& fn) {
 
 const char* usage_text =
     "usage:\n"
-    "  kdem run SCENE.toml [--out DIR] [--set KEY=VALUE]... [--quiet] [--threads N]\n"
+    "  kdem run SCENE.toml [--out DIR] [--set KEY=VALUE]... [--quiet] [--threads N] [--restart FILE]\n"
     "  kdem check SCENE.toml [--set KEY=VALUE]... [--out DIR]\n"
     "  kdem voronoi GRAINS.csv [--container x0,x1,y0,y1,z0,z1] [--out cells.csv] [--threads N]\n"
     "  kdem --help | --version\n";
@@ -194,6 +194,7 @@ const char* help_text =
     "  run SCENE.toml     run the scene; writes DIR/thermo.csv and DIR/summary.json\n"
     "  check SCENE.toml   validate the scene and print grains, critical time step, dt,\n"
     "                     estimated memory and the stages that will run; runs no step\n"
+    "  voronoi GRAINS.csv radical Voronoi cells of a grain file (kdem voronoi --help)\n"
     "\n"
     "options:\n"
     "  --out DIR          output directory (relative to the current directory); default:\n"
@@ -271,7 +272,7 @@ Options parse_args(int argc, char** argv) {
     } else if (!a.empty() && a[0] == '-') {
       throw UsageError("unknown option '" + a + "'");
     } else if (o.command.empty()) {
-      if (a != "run" && a != "check") throw UsageError("unknown command '" + a + "' (commands: run, check)");
+      if (a != "run" && a != "check") throw UsageError("unknown command '" + a + "' (commands: run, check, voronoi)");
       o.command = a;
     } else if (o.scene.empty()) {
       o.scene = a;
@@ -512,7 +513,8 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
       for (const PhaseRecord& r : phases.records())
         std::cerr << "kdem: phase " << r.name << ": steps " << r.start_step << " to " << r.end_step << " ("
                   << (r.reason.empty() ? "run.steps reached" : "ended by " + r.reason)
-                  << (r.grains_removed ? ", " + std::to_string(r.grains_removed) + " grains removed" : "") << ")\n";
+                  << (r.grains_removed ? ", " + std::to_string(r.grains_removed) + " grains removed" : "")
+                  << (r.bonds_installed ? ", " + std::to_string(r.bonds_installed) + " bonds installed" : "") << ")\n";
     outputs.finish(*sim);
     Kokkos::fence();
     progress.finish(sim->current_step());

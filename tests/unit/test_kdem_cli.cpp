@@ -173,6 +173,12 @@ TEST_CASE("kdem: exit 2 for bad input and usage, with kdem: error: on stderr", "
     CHECK(r.status == 2);
     CHECK_THAT(r.err, StartsWith("kdem: error: "));
   }
+  // The usage and the unknown-command message name every command and option (QA: voronoi and
+  // --restart were missing from them).
+  r = run_kdem("frobnicate x.toml");
+  CHECK_THAT(r.err, ContainsSubstring("(commands: run, check, voronoi)"));
+  CHECK_THAT(r.err, ContainsSubstring("kdem voronoi GRAINS.csv"));
+  CHECK_THAT(r.err, ContainsSubstring("[--restart FILE]"));
 }
 
 TEST_CASE("kdem run: exit 3 on a numerical failure keeps the rows before it", "[io][cli]") {
@@ -204,6 +210,7 @@ TEST_CASE("kdem check, --help, --version", "[io][cli]") {
   CHECK(r.status == 0);
   CHECK_THAT(r.out, ContainsSubstring("kdem run SCENE.toml"));
   CHECK_THAT(r.out, ContainsSubstring("exit status"));
+  CHECK_THAT(r.out, ContainsSubstring("  voronoi GRAINS.csv"));
   r = run_kdem("--version");
   CHECK(r.status == 0);
   CHECK_THAT(r.out, StartsWith("kdem "));
