@@ -127,9 +127,19 @@ def run_case(args, case):
         for key in ("grains", "steps", "rebuilds", "status"):
             if sums[np][key] != sums[1][key]:
                 fail("np%d: summary.json %s = %r, np1 %r" % (np, key, sums[np][key], sums[1][key]))
-        for k, v in sums[1]["final"].items():
-            if not close(v, sums[np]["final"][k]):
-                fail("np%d: summary.json final %s = %r, np1 %r" % (np, k, sums[np]["final"][k], v))
+        # The final row is the last thermo row: compared as there, a vector's components
+        # (NAME_force_x/_y/_z) relative to the vector's size (a small tangential component carries
+        # the normal one's round-off: walls np2 ylo_force_x differs by 4e-10 of itself at step 170).
+        f1, fn = sums[1]["final"], sums[np]["final"]
+        if sorted(f1) != sorted(fn):
+            fail("np%d: summary.json final keys differ: %s vs %s" % (np, sorted(fn), sorted(f1)))
+        for k, v in f1.items():
+            parts = [k]
+            if k[-2:] in ("_x", "_y", "_z") and all(k[:-2] + s in f1 for s in ("_x", "_y", "_z")):
+                parts = [k[:-2] + s for s in ("_x", "_y", "_z")]
+            scale = max([abs(f1[q]) for q in parts] + [abs(fn[q]) for q in parts])
+            if v is None or fn[k] is None or abs(v - fn[k]) > REL * scale:
+                fail("np%d: summary.json final %s = %r, np1 %r" % (np, k, fn[k], v))
         compare_thermo(os.path.join(outs[1], "thermo.csv"), os.path.join(outs[np], "thermo.csv"),
                        "%s np%d vs np1" % (case, np))
     head, rows = read_thermo(os.path.join(outs[1], "thermo.csv"))
