@@ -58,12 +58,6 @@ def read_thermo(path):
     return rows[0], [[float(v) for v in r] for r in rows[1:]]
 
 
-def close(a, b, rel=REL):
-    if math.isnan(a) or math.isnan(b):
-        return False
-    return abs(a - b) <= rel * max(abs(a), abs(b)) + 1e-300
-
-
 def compare_thermo(ref_path, path, label, first_step=None):
     h0, r0 = read_thermo(ref_path)
     h1, r1 = read_thermo(path)
