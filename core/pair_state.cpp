@@ -4,13 +4,115 @@
 
 namespace kdem {
 
+namespace {
+
+// Carry-over through the grains (remap's fast path): every active old entry (a, b) is filed
+// under each of its two grains that is owned here, found through a dense tag -> owned index
+// table; a new pair (i, j) of row i then looks only at the entries filed under i (all the old
+// entries involving tag(i): ~2x the pairs per grain), for its key and, failing that, for its
+// reversed key, exactly as the hash map is searched (forward first). Among identical copies of
+// one key (a migration's bag may hold several) the one with the smallest old index is taken,
+// so the result does not depend on the threads. Returns the entries carried.
+template <class Values, class Keys, class NewValues>
+int remap_by_grain(const Values& old_values, const Keys& old_keys, const int n_old, const int w,
+                   const NeighborList& list, const Particles& p, const tag_t tmin,
+                   const std::int64_t range, const NewValues& new_values, const Keys& new_keys) {
+  const int n_local = p.n_local;
+  const auto tag = p.tag;
+  IntView slot_of(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::pair_state::owned_slot"),
+                  static_cast<std::size_t>(range));
+  Kokkos::deep_copy(slot_of, -1);
+  Kokkos::parallel_for(
+      "kdem::core::pair_state_owned_slots", Kokkos::RangePolicy<ExecSpace>(0, n_local),
+      KOKKOS_LAMBDA(const int i) { slot_of(static_cast<std::size_t>(tag(i) - tmin)) = i; });
+  // Owned index of the grain with (key-truncated, as make_pair_key) tag t, or -1.
+  const std::int64_t r = range;
+  auto owned_index = KOKKOS_LAMBDA(const std::uint32_t t)->int {
+    const std::int64_t s = static_cast<std::int64_t>(t) - tmin;
+    return s >= 0 && s < r ? slot_of(static_cast<std::size_t>(s)) : -1;
+  };
+  IntView counts("kdem::pair_state::grain_counts", n_local + 1);
+  Kokkos::parallel_for(
+      "kdem::core::pair_state_grain_count", Kokkos::RangePolicy<ExecSpace>(0, n_old), KOKKOS_LAMBDA(const int k) {
+        bool active = false;
+        for (int e = 0; e < w; ++e) active = active || old_values(k, e) != real(0);
+        if (!active) return;
+        const pair_key_t key = old_keys(k);
+        const int ia = owned_index(static_cast<std::uint32_t>(key >> 32));
+        const int ib = owned_index(static_cast<std::uint32_t>(key & 0xffffffffu));
+        if (ia >= 0) Kokkos::atomic_add(&counts(ia), 1);
+        if (ib >= 0 && ib != ia) Kokkos::atomic_add(&counts(ib), 1);
+      });
+  IntView offs(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::pair_state::grain_offsets"), n_local + 1);
+  int filed = 0;
+  Kokkos::parallel_scan(
+      "kdem::core::pair_state_grain_scan", Kokkos::RangePolicy<ExecSpace>(0, n_local + 1),
+      KOKKOS_LAMBDA(const int i, int& sum, const bool final) {
+        const int c = i < n_local ? counts(i) : 0;
+        if (final) offs(i) = sum;
+        sum += c;
+      },
+      filed);
+  Kokkos::deep_copy(counts, 0);
+  Kokkos::View<pair_key_t*, MemSpace> fkeys(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::pair_state::filed_keys"),
+                                            static_cast<std::size_t>(filed));
+  IntView fidx(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::pair_state::filed_index"),
+               static_cast<std::size_t>(filed));
+  Kokkos::parallel_for(
+      "kdem::core::pair_state_grain_fill", Kokkos::RangePolicy<ExecSpace>(0, n_old), KOKKOS_LAMBDA(const int k) {
+        bool active = false;
+        for (int e = 0; e < w; ++e) active = active || old_values(k, e) != real(0);
+        if (!active) return;
+        const pair_key_t key = old_keys(k);
+        const int ia = owned_index(static_cast<std::uint32_t>(key >> 32));
+        const int ib = owned_index(static_cast<std::uint32_t>(key & 0xffffffffu));
+        if (ia >= 0) {
+          const int s = offs(ia) + Kokkos::atomic_fetch_add(&counts(ia), 1);
+          fkeys(s) = key;
+          fidx(s) = k;
+        }
+        if (ib >= 0 && ib != ia) {
+          const int s = offs(ib) + Kokkos::atomic_fetch_add(&counts(ib), 1);
+          fkeys(s) = key;
+          fidx(s) = k;
+        }
+      });
+  const int n_new = list.n_pairs;
+  const auto rows = list.pair_row;
+  const auto nbrs = list.neighbors;
+  int carried = 0;
+  Kokkos::parallel_reduce(
+      "kdem::core::pair_state_remap", Kokkos::RangePolicy<ExecSpace>(0, n_new),
+      KOKKOS_LAMBDA(const int k, int& c) {
+        const int i = rows(k);
+        const pair_key_t key = make_pair_key(tag(i), tag(nbrs(k)));
+        const pair_key_t rkey = reverse_pair_key(key);
+        new_keys(k) = key;
+        int fwd = -1, rev = -1;
+        for (int s = offs(i); s < offs(i + 1); ++s) {
+          const pair_key_t fk = fkeys(s);
+          const int e = fidx(s);
+          if (fk == key && (fwd < 0 || e < fwd)) fwd = e;
+          if (fk == rkey && (rev < 0 || e < rev)) rev = e;
+        }
+        const int old = fwd >= 0 ? fwd : rev;
+        if (old < 0) return;
+        for (int e = 0; e < w; ++e) new_values(k, e) = old_values(old, e);
+        ++c;
+      },
+      carried);
+  return carried;
+}
+
+}  // namespace
+
 void PairState::remap(const NeighborList& list, const Particles& p) {
   const int w = width_;
   const int n_old = n_entries_;
   const auto old_values = values;
   const auto old_keys = keys;
 
-  // Old entries with any non-zero value, in a device hash map key -> old index.
+  // Old entries with any non-zero value.
   int n_active = 0;
   Kokkos::parallel_reduce(
       "kdem::core::pair_state_count", Kokkos::RangePolicy<ExecSpace>(0, n_old),
@@ -22,18 +124,6 @@ void PairState::remap(const NeighborList& list, const Particles& p) {
           }
       },
       n_active);
-  using Map = Kokkos::UnorderedMap<pair_key_t, int, MemSpace>;
-  Map map(static_cast<std::uint32_t>(2 * n_active + 16));
-  if (n_active > 0) {
-    Kokkos::parallel_for(
-        "kdem::core::pair_state_index", Kokkos::RangePolicy<ExecSpace>(0, n_old), KOKKOS_LAMBDA(const int k) {
-          bool active = false;
-          for (int e = 0; e < w; ++e) active = active || old_values(k, e) != real(0);
-          if (active) map.insert(old_keys(k), k);
-        });
-    // Capacity is twice the entries inserted, so a failed insert is a bug, never input.
-    if (map.failed_insert()) Kokkos::abort("kdem::PairState::remap: hash map overflow");
-  }
 
   const int n_new = list.n_pairs;
   decltype(values) new_values("kdem::pair_state::values", n_new, w);
@@ -42,20 +132,56 @@ void PairState::remap(const NeighborList& list, const Particles& p) {
   const auto nbrs = list.neighbors;
   const auto tag = p.tag;
   int carried = 0;
-  Kokkos::parallel_reduce(
-      "kdem::core::pair_state_remap", Kokkos::RangePolicy<ExecSpace>(0, n_new),
-      KOKKOS_LAMBDA(const int k, int& c) {
-        const pair_key_t key = make_pair_key(tag(rows(k)), tag(nbrs(k)));
-        new_keys(k) = key;
-        if (n_active == 0) return;
-        std::uint32_t slot = map.find(key);
-        if (!map.valid_at(slot)) slot = map.find(reverse_pair_key(key));
-        if (!map.valid_at(slot)) return;
-        const int old = map.value_at(slot);
-        for (int e = 0; e < w; ++e) new_values(k, e) = old_values(old, e);
-        ++c;
-      },
-      carried);
+
+  // The owned tags' range: compact (the usual case, tags 0 .. N-1 spread over the ranks) ->
+  // carry-over through the grains (remap_by_grain); otherwise through a hash map of the keys.
+  tag_t tmin = 0, tmax = -1;
+  if (n_active > 0 && p.n_local > 0) {
+    Kokkos::MinMaxScalar<tag_t> mm;
+    Kokkos::parallel_reduce(
+        "kdem::core::pair_state_tag_range", Kokkos::RangePolicy<ExecSpace>(0, p.n_local),
+        KOKKOS_LAMBDA(const int i, Kokkos::MinMaxScalar<tag_t>& acc) {
+          if (tag(i) < acc.min_val) acc.min_val = tag(i);
+          if (tag(i) > acc.max_val) acc.max_val = tag(i);
+        },
+        Kokkos::MinMax<tag_t>(mm));
+    tmin = mm.min_val;
+    tmax = mm.max_val;
+  }
+  const std::int64_t range = tmax - tmin + 1;
+  const bool by_grain = n_active > 0 && p.n_local > 0 && tmin >= 0 && tmax <= std::int64_t(0xffffffff) &&
+                        range <= 4 * static_cast<std::int64_t>(p.n_local) + 4096;
+  if (by_grain) {
+    carried = remap_by_grain(old_values, old_keys, n_old, w, list, p, tmin, range, new_values, new_keys);
+  } else {
+    // Hash map key -> old index of the active old entries.
+    using Map = Kokkos::UnorderedMap<pair_key_t, int, MemSpace>;
+    Map map(static_cast<std::uint32_t>(2 * n_active + 16));
+    if (n_active > 0) {
+      Kokkos::parallel_for(
+          "kdem::core::pair_state_index", Kokkos::RangePolicy<ExecSpace>(0, n_old), KOKKOS_LAMBDA(const int k) {
+            bool active = false;
+            for (int e = 0; e < w; ++e) active = active || old_values(k, e) != real(0);
+            if (active) map.insert(old_keys(k), k);
+          });
+      // Capacity is twice the entries inserted, so a failed insert is a bug, never input.
+      if (map.failed_insert()) Kokkos::abort("kdem::PairState::remap: hash map overflow");
+    }
+    Kokkos::parallel_reduce(
+        "kdem::core::pair_state_remap", Kokkos::RangePolicy<ExecSpace>(0, n_new),
+        KOKKOS_LAMBDA(const int k, int& c) {
+          const pair_key_t key = make_pair_key(tag(rows(k)), tag(nbrs(k)));
+          new_keys(k) = key;
+          if (n_active == 0) return;
+          std::uint32_t slot = map.find(key);
+          if (!map.valid_at(slot)) slot = map.find(reverse_pair_key(key));
+          if (!map.valid_at(slot)) return;
+          const int old = map.value_at(slot);
+          for (int e = 0; e < w; ++e) new_values(k, e) = old_values(old, e);
+          ++c;
+        },
+        carried);
+  }
   values = new_values;
   keys = new_keys;
   n_entries_ = n_new;

@@ -5,6 +5,9 @@
 // both owners of a straddling pair hold the pair, each under its own row's key.
 // After every rebuild, remap() carries values over by key on the device (found: keep; new:
 // zero; gone: drop). An entry whose values are all zero is not carried (nothing to keep).
+// The search goes through the grains (each new pair looks at the old entries of its row grain,
+// filed through a dense tag table) when the owned tags span a compact range, else through a
+// hash map of the keys; both give the same result.
 #include <Kokkos_UnorderedMap.hpp>
 
 #include <cstddef>

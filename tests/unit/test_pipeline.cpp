@@ -62,7 +62,7 @@ Totals totals(const Simulation& sim) {
   return t;
 }
 
-std::unique_ptr<Simulation> lattice_sim(bool periodic, bool damped, real skin) {
+std::unique_ptr<Simulation> lattice_sim(bool periodic, bool damped, real skin, int tag_stride = 1) {
   DomainSettings ds;
   const int per_side = 8;
   const real spacing = 1.9e-3, radius = 1e-3;
@@ -79,7 +79,9 @@ std::unique_ptr<Simulation> lattice_sim(bool periodic, bool damped, real skin) {
   rs.dt = 1e-6;
   rs.skin = skin;
   auto sim = std::make_unique<Simulation>(ds, rs);
-  load_grains(sim->particles(), jittered_lattice(per_side, spacing, radius, 7, 0.0), {2500.0});
+  GrainSet g = jittered_lattice(per_side, spacing, radius, 7, 0.0);
+  for (auto& t : g.tag) t = t * tag_stride + (tag_stride > 1 ? 3 : 0);
+  load_grains(sim->particles(), g, {2500.0});
   // Undamped and frictionless: the only forces are the conservative normal springs.
   sim->add_stage(damped ? hooke_stage(2e5, 1e5, 5e3, 2e3, 0.5) : hooke_stage(2e5, 1e5, 0, 0, 0.0));
   return sim;
@@ -144,6 +146,99 @@ TEST_CASE("rebuild frequency does not change the trajectory (bitwise)", "[pipeli
       // total kinetic energy, which does not depend on the grains' order).
       const double ka = a->kinetic_energy(), kb = b->kinetic_energy();
       REQUIRE(std::abs(ka - kb) <= 1e-9 * ka);
+    }
+  }
+}
+
+TEST_CASE("history carried through the grains or through the hash map: the same run (bitwise)", "[pipeline]") {
+  // PairState::remap searches the old entries through the grains when the owned tags are
+  // compact (tags 0 .. 511 here) and through a hash map of the keys otherwise (tags 16 n + 3:
+  // range 8,177 > 4 x 512 + 4,096). Same grains, same tag order, a rebuild at every step, with
+  // friction (tangential history) and, periodic, ghost pairs held under both keys. And remap
+  // itself, on both paths: a bag of the current entries under reversed keys is found
+  // (the reversed-key search), and where the bag also holds an entry under its own key with
+  // other (negated) values, that one wins (the forward search first).
+  auto check_remap = [](Simulation* sim) {
+    const PairState& cur = sim->find_stage<PairStage<HookeLaw>>()->history();
+    auto hk = Kokkos::create_mirror_view_and_copy(HostSpace(), cur.keys);
+    auto hv = Kokkos::create_mirror_view_and_copy(HostSpace(), cur.values);
+    const int n = cur.entries(), w = cur.width();
+    int nonzero = 0;
+    std::vector<pair_key_t> rev_keys, both_keys;
+    std::vector<real> rev_vals, both_vals;
+    std::vector<pair_key_t> own(hk.data(), hk.data() + n);
+    std::sort(own.begin(), own.end());
+    for (int k = 0; k < n; ++k) {
+      bool nz = false;
+      for (int e = 0; e < w; ++e) nz = nz || hv(k, e) != 0;
+      nonzero += nz;
+      // A pair held under both keys (a ghost pair of the periodic box: each owner's entry, equal
+      // to round-off) keeps its own key: reversed, the two entries would trade places.
+      const bool held_twice = std::binary_search(own.begin(), own.end(), reverse_pair_key(hk(k)));
+      rev_keys.push_back(held_twice ? hk(k) : reverse_pair_key(hk(k)));
+      for (int e = 0; e < w; ++e) rev_vals.push_back(hv(k, e));
+      if (held_twice) continue;
+      both_keys.push_back(reverse_pair_key(hk(k)));
+      for (int e = 0; e < w; ++e) both_vals.push_back(-hv(k, e));
+    }
+    for (int k = 0; k < n; ++k) {
+      both_keys.push_back(hk(k));
+      for (int e = 0; e < w; ++e) both_vals.push_back(hv(k, e));
+    }
+    REQUIRE(nonzero > 100);
+    for (int variant = 0; variant < 2; ++variant) {
+      PairState ps(w);
+      if (variant == 0)
+        ps.assign(rev_keys, rev_vals);
+      else
+        ps.assign(both_keys, both_vals);
+      ps.remap(sim->neighbors(), sim->particles());
+      REQUIRE(ps.carried() == nonzero);
+      auto pv = Kokkos::create_mirror_view_and_copy(HostSpace(), ps.values);
+      int differing = 0;
+      for (int k = 0; k < n; ++k)
+        for (int e = 0; e < w; ++e)
+          if (std::memcmp(&pv(k, e), &hv(k, e), sizeof(real)) != 0) ++differing;
+      REQUIRE(differing == 0);
+    }
+  };
+  for (bool periodic : {false, true}) {
+    INFO("periodic " << periodic);
+    auto a = lattice_sim(periodic, true, 2e-4, 1);
+    auto b = lattice_sim(periodic, true, 2e-4, 16);
+    long carried_a = 0, carried_b = 0;
+    for (int s = 0; s < 200; ++s) {
+      a->request_rebuild();
+      b->request_rebuild();
+      a->step();
+      b->step();
+      carried_a += a->find_stage<PairStage<HookeLaw>>()->history().carried();
+      carried_b += b->find_stage<PairStage<HookeLaw>>()->history().carried();
+      if (s == 5) {
+        check_remap(a.get());
+        check_remap(b.get());
+      }
+    }
+    REQUIRE(carried_a > 1000);
+    REQUIRE(carried_a == carried_b);
+    for (auto field : {&Particles::x, &Particles::v, &Particles::w}) {
+      auto ha = Kokkos::create_mirror_view_and_copy(HostSpace(), a->particles().*field);
+      auto hb = Kokkos::create_mirror_view_and_copy(HostSpace(), b->particles().*field);
+      auto ta = Kokkos::create_mirror_view_and_copy(HostSpace(), a->particles().tag);
+      auto tb = Kokkos::create_mirror_view_and_copy(HostSpace(), b->particles().tag);
+      const int n = a->particles().n_local;
+      REQUIRE(n == b->particles().n_local);
+      std::vector<int> ia(n), ib(n);
+      for (int i = 0; i < n; ++i) ia[i] = ib[i] = i;
+      std::sort(ia.begin(), ia.end(), [&](int p, int q) { return ta(p) < ta(q); });
+      std::sort(ib.begin(), ib.end(), [&](int p, int q) { return tb(p) < tb(q); });
+      int differing = 0;
+      for (int k = 0; k < n; ++k) {
+        REQUIRE(tb(ib[k]) == 16 * ta(ia[k]) + 3);
+        for (int d = 0; d < 3; ++d)
+          if (std::memcmp(&ha(ia[k], d), &hb(ib[k], d), sizeof(real)) != 0) ++differing;
+      }
+      REQUIRE(differing == 0);
     }
   }
 }
