@@ -275,6 +275,13 @@ void WallStageBase::warn(const std::string& msg) {
   std::cerr << "kdem: warning: " << msg << "\n";
 }
 
+real WallStageBase::servo_target(int k) {
+  State& w = walls_[k];
+  if (!w.force_expr.empty()) return w.force_expr.eval();
+  const real area = w.area_expr.empty() ? face_area(k) : w.area_expr.eval();
+  return w.stress_expr.eval() * area;
+}
+
 void WallStageBase::update_servo(const Simulation& sim) {
   motion_ready_ = true;
   bool any = false;
@@ -286,13 +293,7 @@ void WallStageBase::update_servo(const Simulation& sim) {
     State& w = walls_[k];
     if (w.spec.motion.mode != WallMode::servo) continue;
     const ServoSpec& s = w.spec.motion.servo;
-    real ft;
-    if (!w.force_expr.empty()) {
-      ft = w.force_expr.eval();
-    } else {
-      const real area = w.area_expr.empty() ? face_area(k) : w.area_expr.eval();
-      ft = w.stress_expr.eval() * area;
-    }
+    const real ft = servo_target(k);
     if (!std::isfinite(ft)) {
       std::ostringstream o;
       o << "step " << sim.current_step() << ": wall " << w.spec.name << ": servo target force is " << ft
@@ -356,6 +357,17 @@ std::vector<std::string> WallStageBase::thermo_columns() const {
 
 void WallStageBase::thermo_values(Simulation& sim, ThermoValues& row) {
   attach(sim);
+  if (!motion_ready_) {
+    // The servo has not run since the last change (the row at step 0, or after a phase set a
+    // new motion): show the target it will aim at from this state rather than 0 or a stale one
+    // (the servo itself still runs in the next drift; nothing else changes).
+    update_variables(sim);
+    for (int k = 0; k < wall_count(); ++k)
+      if (walls_[k].spec.motion.mode == WallMode::servo) {
+        const real ft = servo_target(k);
+        if (std::isfinite(ft)) walls_[k].target = ft;
+      }
+  }
   for (int k = 0; k < wall_count(); ++k) {
     const State& w = walls_[k];
     const std::string& n = w.spec.name;

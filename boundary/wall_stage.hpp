@@ -147,6 +147,8 @@ class WallStageBase : public Stage {
   void compile_motion(State& w, const std::string& where);
   void update_variables(const Simulation& sim);
   void update_servo(const Simulation& sim);
+  // Servo wall k's target force now (N) from its expressions; update_variables first.
+  real servo_target(int k);
   real extent(int axis) const;
   void warn(const std::string& msg);
 

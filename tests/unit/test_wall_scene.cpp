@@ -2,6 +2,7 @@
 // parsing, error messages naming file:line and key, and a checkpoint restart in the middle of a
 // servo ramp that reproduces the uninterrupted run's thermo rows exactly.
 #include <catch2/catch_test_macros.hpp>
+#include <catch2/matchers/catch_matchers_floating_point.hpp>
 #include <catch2/matchers/catch_matchers_string.hpp>
 
 #include <sys/wait.h>
@@ -11,6 +12,7 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <vector>
 
 #include "core/error.hpp"
 #include "core/kdem_config.hpp"
@@ -258,4 +260,37 @@ install_bonds = true
   const std::string events = slurp(work / "phase_bond" / "bond_events.csv");
   CHECK_THAT(events, ContainsSubstring("\n256,"));
   CHECK_THAT(events, ContainsSubstring(",0,1,tension,"));
+}
+
+TEST_CASE("kdem: a servo wall's target is in the thermo row at step 0", "[unit][walls][cli]") {
+  // A constant stress target: the target force (stress x face area, 1e3 Pa x 1e-4 m^2) is the
+  // same in every row, the first included (it read 0 there before the servo's first update).
+  fs::create_directories(work);
+  std::string text = std::string(base) + R"(
+[[wall]]
+name = "lid"
+axis = "z"
+side = "hi"
+position = 0.0065
+servo = { stress = 1.0e3, gain = "auto", max_speed = 0.01 }
+)";
+  text.replace(text.find("steps = 10"), 10, "steps = 20\nthermo_every = 10");
+  { std::ofstream(work / "servo0.toml") << text; }
+  REQUIRE(run_kdem("run servo0.toml --out servo0 -q") == 0);
+  std::stringstream ss(slurp(work / "servo0" / "thermo.csv"));
+  std::string header, line;
+  std::getline(ss, header);
+  int col = 0;
+  for (std::size_t p = 0; p < header.find("lid_target"); ++p) col += header[p] == ',';
+  std::vector<double> targets;
+  while (std::getline(ss, line)) {
+    std::stringstream ls(line);
+    std::string v;
+    for (int c = 0; c <= col; ++c) std::getline(ls, v, ',');
+    targets.push_back(std::stod(v));
+  }
+  REQUIRE(targets.size() == 3);  // steps 0, 10, 20
+  CHECK_THAT(targets[0], Catch::Matchers::WithinRel(0.1, 1e-12));
+  CHECK(targets[0] == targets[1]);
+  CHECK(targets[1] == targets[2]);
 }
