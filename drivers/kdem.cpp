@@ -388,7 +388,16 @@ int cmd_check(const Options& o, Scene& scene) {
   const auto cols = sim->thermo_columns();
   for (std::size_t i = 0; i < cols.size(); ++i) std::cout << (i ? "," : "") << cols[i];
   std::cout << "\n";
-  std::cout << "output:              " << scene.output.dir << "/ (thermo.csv, summary.json)\n";
+  // Every file the run will write (docs/scenes.md "Output files", docs/output.md).
+  std::string files = "thermo.csv, summary.json";
+  if (scene.bond) files += ", bond_events.csv";
+  const OutputSettings& out = scene.output;
+  if (out.checkpoint_every > 0)
+    files += ", checkpoint-<step>.h5 every " + std::to_string(out.checkpoint_every) + " steps (newest " +
+             std::to_string(out.checkpoint_keep) + " kept)";
+  if (out.series_every > 0) files += ", series.h5 every " + std::to_string(out.series_every) + " steps";
+  if (out.vtk_every > 0) files += ", vtk/*.vtp + .pvd every " + std::to_string(out.vtk_every) + " steps";
+  std::cout << "output:              " << scene.output.dir << "/ (" << files << ")\n";
   std::cout << "backend:             " << ExecSpace::name() << ", " << ExecSpace().concurrency() << " threads\n";
   if (comm.parallel()) {
     const auto& dims = sim->domain().decomposition().dims;

@@ -205,6 +205,11 @@ TEST_CASE("kdem check, --help, --version", "[io][cli]") {
   CHECK(r.status == 0);
   for (const char* what : {"grains:              2", "critical time step:", "dt:", "estimated memory:", "stages:", "scene OK"})
     CHECK_THAT(r.out, ContainsSubstring(what));
+  CHECK_THAT(r.out, ContainsSubstring("/ (thermo.csv, summary.json)\n"));
+  // The output line names every file the run will write (QA: it named thermo.csv and summary.json only).
+  r = run_kdem("check scenes/two.toml --set output.checkpoint_every=5 --set output.series_every=2");
+  CHECK_THAT(r.out, ContainsSubstring("/ (thermo.csv, summary.json, checkpoint-<step>.h5 every 5 steps (newest 3 kept), "
+                                      "series.h5 every 2 steps)\n"));
   CHECK_FALSE(fs::exists(work / "scenes" / "results"));  // check writes nothing
   r = run_kdem("--help");
   CHECK(r.status == 0);
