@@ -50,19 +50,23 @@ struct PairVisitor {
     const int bx = bin % nbx, by = (bin / nbx) % nby, bz = bin / (nbx * nby);
     const real xi = xs(i, 0), yi = xs(i, 1), zi = xs(i, 2), ri = rad(i);
     const tag_t ti = tags(i);
+    // The up to three bins cx - 1 .. cx + 1 of a (cy, cz) line are consecutive, and so are their
+    // items: one run of candidates per line (9 runs, not 27 bins). The visit order does not
+    // matter: rows are sorted by partner tag afterwards.
+    const int cx0 = math::imax(0, bx - 1), cx1 = math::imin(nbx - 1, bx + 1);
     for (int cz = math::imax(0, bz - 1); cz <= math::imin(nbz - 1, bz + 1); ++cz)
-      for (int cy = math::imax(0, by - 1); cy <= math::imin(nby - 1, by + 1); ++cy)
-        for (int cx = math::imax(0, bx - 1); cx <= math::imin(nbx - 1, bx + 1); ++cx) {
-          const int nbin = (cz * nby + cy) * nbx + cx;
-          for (int s = bin_offsets(nbin); s < bin_offsets(nbin + 1); ++s) {
-            const int j = bin_items(s);
-            if (j == i) continue;
-            if (j < n_local && tags(j) < ti) continue;  // owned pair: row of the smaller tag
-            const real dx = xi - xs(j, 0), dy = yi - xs(j, 1), dz = zi - xs(j, 2);
-            const real cut = ri + rad(j) + reach;
-            if (dx * dx + dy * dy + dz * dz < cut * cut) on_pair(j);
-          }
+      for (int cy = math::imax(0, by - 1); cy <= math::imin(nby - 1, by + 1); ++cy) {
+        const int line = (cz * nby + cy) * nbx;
+        const int s1 = bin_offsets(line + cx1 + 1);
+        for (int s = bin_offsets(line + cx0); s < s1; ++s) {
+          const int j = bin_items(s);
+          if (j == i) continue;
+          if (j < n_local && tags(j) < ti) continue;  // owned pair: row of the smaller tag
+          const real dx = xi - xs(j, 0), dy = yi - xs(j, 1), dz = zi - xs(j, 2);
+          const real cut = ri + rad(j) + reach;
+          if (dx * dx + dy * dy + dz * dz < cut * cut) on_pair(j);
         }
+      }
   }
 };
 
