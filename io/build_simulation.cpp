@@ -78,7 +78,7 @@ BuildReport time_step_report(const Scene& scene) {
     rep.dt = scene.run.dt;
     if (rep.dt > rep.critical.critical_dt) {
       if (!scene.force_dt)
-        throw InputError(location_of(scene, "run.dt") + ": run.dt: " + format_double(rep.dt) +
+        throw NumericalError(location_of(scene, "run.dt") + ": run.dt: " + format_double(rep.dt) +
                          " s is above the critical time step " + format_double(rep.critical.critical_dt) + " s (" +
                          rep.critical.basis + "); use dt = \"auto\" (dt_safety x critical, dt_safety = " +
                          format_double(scene.dt_safety) + ") or a smaller dt, or force it with run.force_dt = true");
@@ -94,7 +94,7 @@ BuildReport time_step_report(const Scene& scene) {
   for (const PhaseSpec& ph : scene.phases) {
     if (!ph.dt || !(*ph.dt > rep.critical.critical_dt)) continue;
     if (!scene.force_dt)
-      throw InputError(ph.where + ".dt: " + format_double(*ph.dt) + " s (phase \"" + ph.name +
+      throw NumericalError(ph.where + ".dt: " + format_double(*ph.dt) + " s (phase \"" + ph.name +
                        "\") is above the critical time step " + format_double(rep.critical.critical_dt) + " s (" +
                        rep.critical.basis + "); use a smaller dt, or force it with run.force_dt = true");
     rep.dt_above_critical = true;

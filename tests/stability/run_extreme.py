@@ -63,7 +63,7 @@ def dt_fractions(tmp, name):
         k = ke(r)
         expect(abs(k[-1] - k[0]) <= 0.05 * k[0], f"{name} at {f} x critical: KE after/before = {k[-1] / k[0]:.6f} (undamped; within 5 %: the Rayleigh step resolves a slow soft contact in a few steps)")
     rc, _, err = kdem("run", scene, "--set", f"run.dt={crit * 1.5!r}", out=tmp)
-    expect(rc == 2 and "is above the critical time step" in err, f"{name} at 1.5 x critical refused with exit 2 ({err.strip()[:120]}...)")
+    expect(rc == 3 and "is above the critical time step" in err, f"{name} at 1.5 x critical refused with exit 3 ({err.strip()[:120]}...)")
     rc, _, err = kdem("run", scene, "--set", f"run.dt={crit * 1.5!r}", "--set", "run.force_dt=true", "--set", "run.steps=60", out=tmp)
     if rc == 0:
         rows(tmp)

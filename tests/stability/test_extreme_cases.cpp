@@ -152,12 +152,12 @@ shear_strength = 1.0e9
   CHECK(rb.critical.critical_dt == Approx(2 * std::sqrt(grain_mass() / kb)));
   CHECK(rb.critical.critical_dt < 0.01 * rp.critical.critical_dt);
   CHECK_THAT(rb.critical.basis, ContainsSubstring("bond"));
-  // An explicit dt fine for the contact but above the bond limit: refused (exit 2), naming the bond.
+  // An explicit dt fine for the contact but above the bond limit: refused (exit 3), naming the bond.
   const std::string dt = "dt = " + num(0.1 * rp.critical.critical_dt);
   try {
     (void)time_step_report(read_scene_text(two_grain_scene(dt, bond), scene_file()));
-    FAIL("no InputError");
-  } catch (const InputError& e) {
+    FAIL("no NumericalError");
+  } catch (const NumericalError& e) {
     CHECK_THAT(std::string(e.what()), ContainsSubstring("is above the critical time step"));
     CHECK_THAT(std::string(e.what()), ContainsSubstring("bond: 2 sqrt(m_min / k_b)"));
   }
@@ -193,8 +193,8 @@ TEST_CASE("a [[phase]] dt above the critical step is refused, naming the phase")
   const std::string phases = "\n[[phase]]\nname = \"fast\"\nsteps = 5\ndt = " + num(2 * crit) + "\n";
   try {
     (void)time_step_report(read_scene_text(two_grain_scene("", phases), scene_file()));
-    FAIL("no InputError");
-  } catch (const InputError& e) {
+    FAIL("no NumericalError");
+  } catch (const NumericalError& e) {
     CHECK_THAT(std::string(e.what()), ContainsSubstring("phase[0].dt"));
     CHECK_THAT(std::string(e.what()), ContainsSubstring("(phase \"fast\") is above the critical time step"));
   }

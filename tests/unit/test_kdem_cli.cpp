@@ -155,8 +155,8 @@ TEST_CASE("kdem: exit 2 for bad input and usage, with kdem: error: on stderr", "
   CHECK_FALSE(fs::exists(work / "scenes" / "results"));
   r = run_kdem("check scenes/bad.toml");
   CHECK(r.status == 2);
-  r = run_kdem("run scenes/two.toml --set run.dt=1.0");  // above the critical step
-  CHECK(r.status == 2);
+  r = run_kdem("run scenes/two.toml --set run.dt=1.0");  // above the critical step: exit 3 (SCENES.md)
+  CHECK(r.status == 3);
   CHECK_THAT(r.err, ContainsSubstring("run.dt: 1 s is above the critical time step"));
   CHECK_THAT(r.err, ContainsSubstring("run.force_dt = true"));
   r = run_kdem("run scenes/missing.toml");
