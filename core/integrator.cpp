@@ -97,15 +97,19 @@ real drift(Particles& p, real dt) {
   return p.n_local > 0 ? max_d2 : real(0);
 }
 
-real kick_drift(Particles& p, real dt) {
+real kick_drift(Particles& p, real dt, const Vec3* reset_gravity) {
   const auto x = p.x, v = p.v, w = p.w, f = p.f, t = p.torque, x0 = p.x_at_build;
   const auto mass = p.mass, inertia = p.inertia;
   const real half_dt = 0.5 * dt;
+  const bool reset = reset_gravity != nullptr;
+  const real gx = reset ? reset_gravity->x : real(0), gy = reset ? reset_gravity->y : real(0),
+             gz = reset ? reset_gravity->z : real(0);
   real max_d2 = 0;
   Kokkos::parallel_reduce(
       "kdem::core::kick_drift", Kokkos::RangePolicy<ExecSpace>(0, p.n_local),
       KOKKOS_LAMBDA(const int i, real& m) {
-        const real a = half_dt / mass(i), b = half_dt / inertia(i);
+        const real mi = mass(i);
+        const real a = half_dt / mi, b = half_dt / inertia(i);
         real d2 = 0;
         for (int d = 0; d < 3; ++d) {
           const real vd = v(i, d) + a * f(i, d);
@@ -114,6 +118,12 @@ real kick_drift(Particles& p, real dt) {
           x(i, d) += dt * vd;
           const real dd = x(i, d) - x0(i, d);
           d2 += dd * dd;
+        }
+        if (reset) {  // zero_forces, fused: the lines of f and torque are already in cache
+          f(i, 0) = mi * gx;
+          f(i, 1) = mi * gy;
+          f(i, 2) = mi * gz;
+          t(i, 0) = t(i, 1) = t(i, 2) = 0;
         }
         if (d2 > m) m = d2;
       },

@@ -18,7 +18,8 @@ void apply_group_motion(Particles& p, const GroupMotion& g);
 real drift(Particles& p, real dt);
 // half_kick(p, dt, false) then drift(p, dt) in one pass over the grains (the same arithmetic,
 // bitwise the same result): for steps without group motion between the two.
-real kick_drift(Particles& p, real dt);
+// With `reset_gravity`, the same pass then sets f = m g and torque = 0 (zero_forces' values).
+real kick_drift(Particles& p, real dt, const Vec3* reset_gravity = nullptr);
 // The smallest tag of an owned grain with a non-finite entry of `field` (INT64_MAX if none).
 tag_t first_nonfinite(const Particles& p, const VecView& field);
 

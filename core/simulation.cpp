@@ -208,7 +208,8 @@ void Simulation::check_overlap() const {
 }
 
 void Simulation::compute_forces(bool checked) {
-  integrator::zero_forces(particles_, domain_.settings().gravity);
+  if (!forces_reset_) integrator::zero_forces(particles_, domain_.settings().gravity);
+  forces_reset_ = false;
   if (stage_seconds_.size() != stages_.size()) stage_seconds_.resize(stages_.size(), 0.0);
   for (std::size_t k = 0; k < stages_.size(); ++k) {
     Stage* s = stages_[k].get();
@@ -247,8 +248,11 @@ bool Simulation::needs_rebuild() const {
 void Simulation::step() {
   if (!set_up_) setup();
   if (groups_.empty()) {
-    // No prescribed motion between the kick and the drift: one pass over the grains.
-    max_displacement2_ = comm().max(integrator::kick_drift(particles_, run_.dt));
+    // No prescribed motion between the kick and the drift: one pass over the grains, which
+    // also resets the forces for this step's compute_forces (nothing reads f or torque between
+    // the two: post_drift stages, migration, sort and ghosts carry them along unused).
+    max_displacement2_ = comm().max(integrator::kick_drift(particles_, run_.dt, &domain_.settings().gravity));
+    forces_reset_ = true;
   } else {
     half_kick();
     apply_group_motion();

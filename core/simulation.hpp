@@ -152,6 +152,8 @@ class Simulation {
   long rebuilds_ = 0;
   bool set_up_ = false;
   bool in_setup_forces_ = false;
+  // The kick_drift of this step already set f = m g, torque = 0 (compute_forces skips that pass).
+  bool forces_reset_ = false;
   bool rebuild_requested_ = false;
   real max_radius_ = 0;
   real skin_ = 0;
