@@ -135,7 +135,8 @@ std::vector<int> GatheredGrains::find_own(int my_rank, const std::vector<int>& o
   return out;
 }
 
-GatheredGrains gather_grains_near(const Simulation& sim, const std::vector<GatherBall>& balls, const IntView& payload) {
+GatheredGrains gather_grains_near(const Simulation& sim, const std::vector<GatherBall>& balls, const IntView& payload,
+                                  bool payload_imaginary) {
   GatheredGrains g;
   const Comm& comm = sim.comm();
   const std::int64_t total_balls = comm.sum(static_cast<std::int64_t>(balls.size()));
@@ -202,6 +203,7 @@ GatheredGrains gather_grains_near(const Simulation& sim, const std::vector<Gathe
   std::sort(keyed.begin(), keyed.end());
 
   // 3. This rank's owned grains (and periodic images) inside some rank's ball.
+  Kokkos::Timer select_timer;
   const Particles& p = sim.particles();
   const int nl = p.n_local;
   const auto sub = std::make_pair(0, nl);
@@ -215,6 +217,34 @@ GatheredGrains gather_grains_near(const Simulation& sim, const std::vector<Gathe
     if (box.periodic[d]) shifts *= 3;
   std::vector<std::vector<double>> send(static_cast<std::size_t>(nranks));
   std::vector<int> stamp(static_cast<std::size_t>(nranks), -1);
+  // The balls (of any rank) holding the point q: the grain (image `s`, centre pos) goes to
+  // their ranks, once per rank.
+  auto visit = [&](const real* q, const real* pos, int i, int s, int serial) {
+    for (int d = 0; d < 3; ++d)
+      if (!(q[d] >= blo[d] && q[d] <= bhi[d])) return;
+    std::int64_t c[3];
+    cell_of(q, c);
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const std::int64_t cx = c[0] + dx, cy = c[1] + dy, cz = c[2] + dz;
+          if (cx < 0 || cy < 0 || cz < 0 || cx >= nc[0] || cy >= nc[1] || cz >= nc[2]) continue;
+          const std::int64_t key = (cz * nc[1] + cy) * nc[0] + cx;
+          auto it = std::lower_bound(keyed.begin(), keyed.end(), std::make_pair(key, -1));
+          for (; it != keyed.end() && it->first == key; ++it) {
+            const int r = ball_rank[static_cast<std::size_t>(it->second)];
+            if (stamp[static_cast<std::size_t>(r)] == serial) continue;
+            const double* b = &all_balls[static_cast<std::size_t>(it->second) * 4];
+            const double ex = q[0] - b[0], ey = q[1] - b[1], ez = q[2] - b[2];
+            if (ex * ex + ey * ey + ez * ez > b[3] * b[3]) continue;
+            stamp[static_cast<std::size_t>(r)] = serial;
+            auto& out = send[static_cast<std::size_t>(r)];
+            out.insert(out.end(), {pos[0], pos[1], pos[2], hr(i), static_cast<double>(hp.extent(0) > 0 ? hp(i) : 0),
+                                   static_cast<double>(i), static_cast<double>(s)});
+          }
+        }
+  };
+  const bool imaginary = payload_imaginary && hp.extent(0) > 0;
   int serial = 0;
   for (int i = 0; i < nl; ++i)
     for (int s = 0; s < shifts; ++s, ++serial) {
@@ -227,31 +257,21 @@ GatheredGrains gather_grains_near(const Simulation& sim, const std::vector<Gathe
         const real L = box.hi[d] - box.lo[d];
         pos[d] += k == 0 ? real(0) : (k == 1 ? L : -L);
       }
-      bool inside = true;
-      for (int d = 0; d < 3 && inside; ++d) inside = pos[d] >= blo[d] && pos[d] <= bhi[d];
-      if (!inside) continue;
-      std::int64_t c[3];
-      cell_of(pos, c);
-      for (int dz = -1; dz <= 1; ++dz)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) {
-            const std::int64_t cx = c[0] + dx, cy = c[1] + dy, cz = c[2] + dz;
-            if (cx < 0 || cy < 0 || cz < 0 || cx >= nc[0] || cy >= nc[1] || cz >= nc[2]) continue;
-            const std::int64_t key = (cz * nc[1] + cy) * nc[0] + cx;
-            auto it = std::lower_bound(keyed.begin(), keyed.end(), std::make_pair(key, -1));
-            for (; it != keyed.end() && it->first == key; ++it) {
-              const int r = ball_rank[static_cast<std::size_t>(it->second)];
-              if (stamp[static_cast<std::size_t>(r)] == serial) continue;
-              const double* b = &all_balls[static_cast<std::size_t>(it->second) * 4];
-              const double ex = pos[0] - b[0], ey = pos[1] - b[1], ez = pos[2] - b[2];
-              if (ex * ex + ey * ey + ez * ez > b[3] * b[3]) continue;
-              stamp[static_cast<std::size_t>(r)] = serial;
-              auto& out = send[static_cast<std::size_t>(r)];
-              out.insert(out.end(), {pos[0], pos[1], pos[2], hr(i), static_cast<double>(hp.extent(0) > 0 ? hp(i) : 0),
-                                     static_cast<double>(i), static_cast<double>(s)});
-            }
-          }
+      visit(pos, pos, i, s, serial);
+      if (!imaginary) continue;
+      // Its imaginary grains (the receiver makes them the same way: membrane_stage.cpp).
+      const int mask = hp(i);
+      for (int side = 0; side < 6; ++side) {
+        if (!((mask >> side) & 1)) continue;
+        const int d = side / 2;
+        const real sign = (side % 2) ? real(1) : real(-1);
+        real q[3];
+        for (int c = 0; c < 3; ++c) q[c] = pos[c] + (c == d ? 2 * sign * hr(i) : real(0));
+        visit(q, pos, i, s, serial);
+      }
     }
+
+  stats_.select_seconds += select_timer.seconds();
 
   // 4. Exchange (each rank receives what lies in its balls).
   std::vector<double> recv;

@@ -62,14 +62,19 @@ struct GatheredGrains {
 // length on the domain's periodic axes), whose centre lies within one of this rank's balls
 // (each grain once, however many balls hold it). `payload` (optional, one int per owned grain)
 // travels with the grains. With no ball on any rank it returns at once after one reduction.
+// payload_imaginary (the membrane's second cells): the payload is a mask of container sides s
+// (bit s, 0..5 = xlo..zhi), and a grain also goes where one of its imaginary grains
+// x + 2 R e_s (s in its mask; e_s the outward axis direction) lies inside a ball, so the balls
+// need only hold the points that can cut the cells, real or imaginary.
 GatheredGrains gather_grains_near(const Simulation& sim, const std::vector<GatherBall>& balls,
-                                  const IntView& payload = IntView());
+                                  const IntView& payload = IntView(), bool payload_imaginary = false);
 
 // Statistics of this process's gathers (cumulative, this rank): calls that gathered, balls
-// asked for, grains received, seconds (host clock, collectives included).
+// asked for, grains received, seconds (host clock, collectives included), of which the
+// selection of the grains to send (host loop over the owned grains).
 struct GatherStats {
   long gathers = 0, balls = 0, grains = 0;
-  double seconds = 0;
+  double seconds = 0, select_seconds = 0;
 };
 const GatherStats& gather_stats();
 

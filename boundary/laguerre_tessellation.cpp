@@ -43,6 +43,8 @@ struct CellKernel {
   bool stop_interior;
   IntView side_mask;  // per cell: the container sides of interest (stop_interior); empty: all six
   bool use_side_mask;
+  RealView give_up;   // per cell: known distance (TessellationInput::give_up); empty: none
+  bool use_give_up;
   bool screen;        // stop_interior: the planar pre-test of the sides (side_empty)
   bool seeded;
   IntView seed_offset, seed_count, seed_neighbor;
@@ -245,11 +247,18 @@ struct CellKernel {
       }
       nc = 0;
     };
+    const real known = use_give_up ? give_up(k) : real(0);
+    bool gave_up = false;
     for (int ring = 0;; ++ring) {
       if (cell.empty || cell.overflow || interior) break;
       if (ring >= 1) {
-        const real D = m + (ring - 1) * g.hmin;
-        if (D >= laguerre::search_bound(cell.rho, ri, r_max_all)) break;
+        const real D = m + (ring - 1) * g.hmin;  // every point within D has been clipped
+        const real bound = laguerre::search_bound(cell.rho, ri, r_max_all);
+        if (D >= bound) break;
+        if (known > 0 && D >= known) {  // (bound > D >= known: the certificate leaves it)
+          gave_up = true;
+          break;
+        }
         if (b[0] - ring < 0 && b[1] - ring < 0 && b[2] - ring < 0 && b[0] + ring >= g.nb[0] &&
             b[1] + ring >= g.nb[1] && b[2] + ring >= g.nb[2])
           break;  // every bin visited
@@ -299,7 +308,7 @@ struct CellKernel {
       overflow_list(slot) = k;
       return;
     }
-    int st = cell_ok;
+    int st = gave_up ? cell_gave_up : cell_ok;
     real vol = 0, ar = 0;
     real fa[Cap::max_faces];  // face areas (computed once)
     int mask = 0, nout = 0;
@@ -611,6 +620,8 @@ void LaguerreTessellator::compute(const TessellationInput& in, const Tessellatio
     kernel.stop_interior = opt.stop_when_interior;
     kernel.side_mask = in.side_mask;
     kernel.use_side_mask = in.side_mask.extent(0) > 0;
+    kernel.give_up = in.give_up;
+    kernel.use_give_up = in.give_up.extent(0) > 0;
     kernel.screen = opt.screen_sides;
     kernel.seeded = in.seed_offset.extent(0) > 0;
     kernel.seed_offset = in.seed_offset;

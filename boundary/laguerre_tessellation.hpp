@@ -54,6 +54,17 @@ struct TessellationInput {
   // (bit s: side s = 0..5, xlo..zhi); a cell stops as interior once it has no face on those
   // sides (0: at once). Empty: all six sides.
   IntView side_mask;
+  // A caller that holds only part of the points (MPI): per cell k, the distance from its point
+  // within which it knows every point (<= 0, or an empty view: everything known). A cell whose
+  // search has covered that distance while its certificate bound search_bound(rho, R_i, R_max)
+  // still exceeds it stops there with status cell_gave_up (rho, sides, volume and faces of the
+  // cell clipped so far, which contains the cell of the known points): the caller's certificate
+  // test (grain_gather.hpp: find_uncertified) flags it, as it would the full cell (rho is an
+  // upper bound while a cell is clipped, so now and then a cell gives up whose final certificate
+  // would just have stayed inside: flagged too, safe for callers that recompute or ignore
+  // flagged cells). Saves searching the empty space beyond the known points (the ghosts at the
+  // outer edge of the ghost layer). Cells that do not give up are computed bit for bit as without.
+  RealView give_up;
 };
 
 struct TessellationOptions {
@@ -80,12 +91,14 @@ struct TessellationOptions {
 
 // Per-cell status bits.
 // cell_screened: with cell_interior, decided by the planar side screen (no clipping done).
+// cell_gave_up: the search stopped at TessellationInput::give_up (certificate leaves it).
 enum CellStatus : int {
   cell_ok = 0,
   cell_empty = 1,
   cell_interior = 4,
   cell_outside = 8,
-  cell_screened = 16
+  cell_screened = 16,
+  cell_gave_up = 32
 };
 
 struct Tessellation {
@@ -95,8 +108,8 @@ struct Tessellation {
   IntView n_faces{"kdem::laguerre::n_faces", 0};
   IntView sides{"kdem::laguerre::sides", 0};       // bit s set: touches container side s (0..5)
   IntView status{"kdem::laguerre::status", 0};     // CellStatus bits
-  // Distance of the farthest vertex from the grain centre (complete cells; 0 for interior or
-  // empty ones): no point farther than laguerre::search_bound(rho, R_i, R_max) can cut the cell
+  // Distance of the farthest vertex from the grain centre (complete and gave-up cells; 0 for
+  // interior or empty ones): no point farther than laguerre::search_bound(rho, R_i, R_max) can cut the cell
   // (the certificate of a caller that knows points this tessellation did not see, e.g. MPI).
   RealView rho{"kdem::laguerre::rho", 0};
   // Faces (when asked for): cell k's are [face_offset(k), face_offset(k) + face_count(k)).

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <ctime>
 #include <limits>
 
 #include "boundary/grain_gather.hpp"
@@ -585,15 +586,46 @@ void MembraneStage::update(Simulation& sim) {
   in.side_mask = part_sides;
   in.lo = lo;
   in.hi = hi;
+  // A ghost's first cell only serves for its sides (imaginary grains here); one whose certificate
+  // ball leaves the known region is not used (A' below), so its search stops as soon as that is
+  // sure (TessellationInput::give_up) instead of sweeping the empty space beyond the ghost layer
+  // up to the container (the ghosts at the layer's outer edge: most of the first pass' time on
+  // several ranks before). Owned cells are computed in full (their balls are gathered).
+  const KnownRegion known = known_region(sim);
+  {
+    ensure(give_up_, static_cast<std::size_t>(npart));
+    const auto gu = give_up_;
+    const real inf = std::numeric_limits<real>::infinity(), tiny = std::numeric_limits<real>::min();
+    const real k0 = known.lo[0], k1 = known.lo[1], k2 = known.lo[2];
+    const real m0 = known.hi[0], m1 = known.hi[1], m2 = known.hi[2];
+    int any_limit = 0;
+    Kokkos::parallel_reduce(
+        "kdem::boundary::membrane_give_up", Kokkos::RangePolicy<ExecSpace>(0, npart),
+        KOKKOS_LAMBDA(const int k, int& n) {
+          const int i = part(k);
+          real d = inf;
+          if (i >= nl) {
+            d = math::min(math::min(x(i, 0) - k0, m0 - x(i, 0)),
+                          math::min(math::min(x(i, 1) - k1, m1 - x(i, 1)), math::min(x(i, 2) - k2, m2 - x(i, 2))));
+          }
+          // (inf: everything known; <= 0, a ghost that drifted out of the known region: stop at once)
+          gu(k) = d == inf ? real(0) : math::max(d, tiny);
+          n += d != inf;
+        },
+        any_limit);
+    if (any_limit > 0 && give_up_enabled_) in.give_up = give_up_;
+  }
   // (Certificates against the known region are checked below, with every rank's largest radius.)
   TessellationOptions opt;
   opt.stop_when_interior = true;  // only the touched sides matter here
   const bool fast = fast_second_;
   if (fast) opt.faces = TessellationOptions::Faces::all;  // complete (boundary) cells only: the seeds
   Kokkos::Timer timer;
+  std::clock_t cpu = std::clock();
   tess_.compute(in, opt, first_);
   Kokkos::fence();
   t_first_ += timer.seconds();
+  cpu_first_ += double(std::clock() - cpu) / CLOCKS_PER_SEC;
   cells_first_ += npart;
 
   // A'. Cells whose certificate ball leaves the region where this rank knows every grain (MPI
@@ -602,7 +634,6 @@ void MembraneStage::update(Simulation& sim) {
   // ghost's cell is not, and such a ghost adds no imaginary grains here: the owned second cells
   // that such a ghost's imaginary grains could reach are recomputed from gathered grains below.
   Kokkos::Timer gather_timer;
-  const KnownRegion known = known_region(sim);
   const real r_all = std::max<real>(sim.max_radius(), max_r);
   std::vector<UncertifiedCell> unreliable;
   std::vector<int> fix_k, fix_i;
@@ -620,9 +651,12 @@ void MembraneStage::update(Simulation& sim) {
     const GatheredGrains g = gather_grains_near(sim, balls);  // collective
     ensure(fixed_first_, static_cast<std::size_t>(npart));
     Kokkos::deep_copy(fixed_first_, 0);
+    Kokkos::Timer recompute_timer;
     if (!fix_k.empty())
       recompute_first(gather_tess_, fixed1_, g, fix_k, fix_i, allowed_sides, lo, hi, sim.comm().rank(), first_,
                       fixed_first_);
+    Kokkos::fence();
+    t_recompute_ += recompute_timer.seconds();
     if (!unreliable.empty()) {
       std::vector<int> ks;
       for (const auto& u : unreliable) ks.push_back(u.k);
@@ -633,13 +667,20 @@ void MembraneStage::update(Simulation& sim) {
           KOKKOS_LAMBDA(const int q) { sides1(list(q)) = 0; });
     }
   }
-  // Where the unreliable ghosts' imaginary grains could lie (every membrane side).
+  // Where the unreliable ghosts' imaginary grains could lie: the sides within reach of the ghost
+  // (its owner's sides are among them: same position, container and reach), both sides of a
+  // periodic membrane axis (a periodic image's owner lies one box length away).
   std::vector<real> cand;
+  const auto& box = sim.domain().settings();
   for (const auto& u : unreliable)
     for (int d = 0; d < 3; ++d)
       if (active[d])
-        for (const real sign : {real(-1), real(1)})
+        for (const real sign : {real(-1), real(1)}) {
+          const bool within = sign > 0 ? chi[d] - u.ball.x[d] <= reach[d] : u.ball.x[d] - clo[d] <= reach[d];
+          if (!within && !box.periodic[d] && reduced_candidates_)
+            continue;
           for (int c = 0; c < 3; ++c) cand.push_back(u.ball.x[c] + (c == d ? 2 * sign * u.radius : real(0)));
+        }
   t_gather_ += gather_timer.seconds();
 
   // B. Imaginary grains: one per (boundary grain, touched allowed side).
@@ -721,6 +762,7 @@ void MembraneStage::update(Simulation& sim) {
   if (nb > 0) {
     TessellationInput in2 = in;
     in2.side_mask = IntView();  // (first pass only)
+    in2.give_up = RealView();
     // The container of the second tessellation is grown on membrane axes: the outermost grains'
     // faces with their imaginary grains lie on the first container's sides (x_i + R_i = hi), and
     // must cut the cell rather than coincide with a container face.
@@ -738,6 +780,7 @@ void MembraneStage::update(Simulation& sim) {
     opt2.faces = TessellationOptions::Faces::neighbours_from;
     opt2.face_min_neighbour = nt;
     timer.reset();
+    cpu = std::clock();
     if (fast) {
       // Each cell = its first cell's real planes (exactly the real grains that can cut it, the
       // first cell being certified) clipped by the imaginary grains, the only ones searched.
@@ -766,6 +809,7 @@ void MembraneStage::update(Simulation& sim) {
     last_valid_ = true;
     Kokkos::fence();
     t_second_ += timer.seconds();
+    cpu_second_ += double(std::clock() - cpu) / CLOCKS_PER_SEC;
     cells_second_ += nb;
 
     // B'. Second cells that may lack a grain or an imaginary grain: a first cell recomputed
@@ -809,8 +853,9 @@ void MembraneStage::update(Simulation& sim) {
         },
         nrep);
     if (nrep > 0) {
-      // The cells to recompute, with their balls (second certificate + 2 R: the grains whose
-      // imaginary grains can reach the cell), packed on the device (a short list).
+      // The cells to recompute, with their balls (second certificates: every real or imaginary
+      // grain that can cut the cell lies inside; the gather sends a grain when its centre or
+      // one of its imaginary grains does), packed on the device (a short list).
       Kokkos::View<real* [5], MemSpace> packed("kdem::membrane::redo", static_cast<std::size_t>(nrep));
       IntView rows("kdem::membrane::redo_rows", static_cast<std::size_t>(nrep));
       IntView firsts("kdem::membrane::redo_first", static_cast<std::size_t>(nrep));
@@ -834,7 +879,10 @@ void MembraneStage::update(Simulation& sim) {
       for (int q = 0; q < nrep; ++q) {
         GatherBall ball;
         for (int c = 0; c < 3; ++c) ball.x[c] = hp(q, c);
-        ball.r = (laguerre::search_bound(hp(q, 3), hp(q, 4), r_all) + 2 * r_all) * real(1 + 1e-9);
+        // (Without the shortcuts, as in session 4: the ball grown by 2 R_max instead, so that it
+        // holds the real centres of every grain whose imaginary grain can cut the cell.)
+        const real grow = reduced_candidates_ ? real(0) : 2 * r_all;
+        ball.r = (laguerre::search_bound(hp(q, 3), hp(q, 4), r_all) + grow) * real(1 + 1e-9);
         redo_balls.push_back(ball);
         redo_rows.push_back(hrows(q));
         redo_first.push_back(hfirst(q));
@@ -859,16 +907,18 @@ void MembraneStage::update(Simulation& sim) {
           const int i = part(k);
           if (i < nl) own(i) = sides1(k) & allowed_sides(i);
         });
-    const GatheredGrains g = gather_grains_near(sim, redo_balls, own);
+    const GatheredGrains g = gather_grains_near(sim, redo_balls, own, reduced_candidates_);
     recomputed_ = static_cast<long>(redo_rows.size());
     gathered_ = g.n;
     if (!redo_rows.empty()) {
+      Kokkos::Timer recompute_timer;
       const auto add = recompute_second(gather_tess_, second_g_, g, redo_rows, redo_first, last_in2_.lo, last_in2_.hi,
                                         sim.comm().rank(), first_.volume, aux, col, last_in_g_, g_imag_side_);
       for (int c = 0; c < sums_count; ++c) sums[c] += add[c];
       last_opt_g_ = last_opt2_;
       last_opt_g_.face_min_neighbour = g.n;
       last_gathered_ = true;
+      t_recompute_ += recompute_timer.seconds();
     }
     t_gather_ += gather_timer.seconds();
   }

@@ -123,6 +123,10 @@ class MembraneStage final : public Stage {
   double seconds_first() const { return t_first_; }
   double seconds_second() const { return t_second_; }
   double seconds_gather() const { return t_gather_; }  // certificates, gathers, recomputed cells
+  double seconds_recompute() const { return t_recompute_; }  // (of which: the recomputed cells)
+  // Process CPU seconds of the two passes (wall time on a shared machine includes waits).
+  double cpu_seconds_first() const { return cpu_first_; }
+  double cpu_seconds_second() const { return cpu_second_; }
   long cells_first() const { return cells_first_; }
   long cells_second() const { return cells_second_; }
   // Second tessellation: fast (default: each boundary grain's cell is rebuilt from its first
@@ -131,6 +135,13 @@ class MembraneStage final : public Stage {
   // again among real and imaginary grains). Both give the same faces (tests: 1e-12).
   void set_fast_second(bool on) { fast_second_ = on; }
   long fast_fallbacks() const { return fallbacks_; }
+  // MPI (tests, benchmarks: the same faces either way): ghosts' first cells stop searching once
+  // their certificate ball is sure to leave the known region (TessellationInput::give_up), an
+  // uncertified ghost's possible imaginary grains are only those of the sides within its reach,
+  // and the second cells' gather balls hold the cutting points only (a grain is sent when its
+  // centre or one of its imaginary grains lies inside). Off: the session-4 code paths (every
+  // ghost cell in full, all six candidate sides, balls grown by 2 R_max).
+  void set_mpi_shortcuts(bool on) { give_up_enabled_ = reduced_candidates_ = on; }
   // Force the next apply() to retessellate.
   void request_update() { dirty_ = true; }
   // Retessellate now with the current pressures without adding forces (analysis, benchmarks).
@@ -168,6 +179,7 @@ class MembraneStage final : public Stage {
   long phase_step0_ = 0;
 
   bool fast_second_ = true;
+  bool give_up_enabled_ = true, reduced_candidates_ = true;
   long fallbacks_ = 0;
   LaguerreTessellator tess_;
   // The last second tessellation's inputs (vtk_polygons recomputes it with polygons).
@@ -192,6 +204,7 @@ class MembraneStage final : public Stage {
   IntView fixed_first_{"kdem::membrane::fixed_first", 0};  // per participant: first cell recomputed
   IntView replaced_{"kdem::membrane::replaced", 0};        // per boundary cell: second cell recomputed
   IntView owner_sides_{"kdem::membrane::owner_sides", 0};  // per owned grain: its membrane sides
+  RealView give_up_{"kdem::membrane::give_up", 0};          // per participant: known distance (ghosts)
   LaguerreTessellator gather_tess_;
   Tessellation fixed1_, second_g_;
   TessellationInput last_in_g_;
@@ -199,7 +212,7 @@ class MembraneStage final : public Stage {
   IntView g_imag_side_{"kdem::membrane::gathered_side", 0};
   bool last_gathered_ = false;
   long recomputed_ = 0, gathered_ = 0, gather_updates_ = 0;
-  double t_gather_ = 0;
+  double t_gather_ = 0, t_recompute_ = 0;
 
   std::array<real, 6> side_area_{0, 0, 0, 0, 0, 0};
   std::array<real, 9> axis_moment_{};  // [3 d + c]: sum a t n_c^2 over faces of axis d (last update)
@@ -207,7 +220,7 @@ class MembraneStage final : public Stage {
   long faces_ = 0, boundary_grains_ = 0, uncertified_ = 0, updates_ = 0;
   double sample_volume_ = 0;
   std::array<real, 3> grain_lo_{0, 0, 0}, grain_hi_{0, 0, 0};
-  double t_first_ = 0, t_second_ = 0;
+  double t_first_ = 0, t_second_ = 0, cpu_first_ = 0, cpu_second_ = 0;
   long cells_first_ = 0, cells_second_ = 0;
 };
 

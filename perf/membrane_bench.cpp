@@ -15,6 +15,18 @@
 //     applies it) is compared with a fresh tessellation of the same state (a shadow stage that
 //     applies nothing); reports the rms and max relative error over the run and the final mean
 //     confining stress error relative to k = 1. CSV on stdout (plot: plot_membrane_sweep.py).
+//
+//  mpiexec -n R kdem_bench_membrane ranks [--lattice M] [--calls C] [--jitter J] [--shortcuts 0|1]
+//     The membrane under MPI (docs/performance.md "MPI: cells completed from gathered grains"):
+//     an M^3 jittered cubic lattice (spacing 1 mm, jitter +-J mm, radii 0.49 mm +-3 %, Hooke),
+//     membrane on all six sides at 100 kPa, reach 2.5 mm; after setup, C forced updates. One JSON
+//     line (rank 0): seconds per update (max over ranks) and per rank the update's phases (first
+//     pass, second pass, certificates + gathers + recomputed cells, of which the collective
+//     exchanges of gather_grains_near and the recomputed cells), owned/ghost grains, cells of each
+//     pass, balls sent and grains received; faces, boundary grains, side forces and the counts of
+//     cells completed from gathered grains (all ranks). Same figures on 1 rank (no gather).
+//     --shortcuts 0: MembraneStage::set_mpi_shortcuts(false), the session-4 paths (before/after
+//     in one binary; the faces and forces must not change).
 #include <Kokkos_Core.hpp>
 
 #include <cmath>
@@ -27,9 +39,15 @@
 #include <string>
 #include <vector>
 
+#include "boundary/grain_gather.hpp"
 #include "boundary/membrane_stage.hpp"
 #include "contact/contact_factory.hpp"
+#include "core/kdem_config.hpp"
 #include "core/simulation.hpp"
+
+#if KDEM_HAVE_MPI
+#include <mpi.h>
+#endif
 
 using namespace kdem;
 
@@ -235,9 +253,138 @@ void sweep(int n, int steps, const std::string& list) {
   }
 }
 
+double arg_real(int argc, char** argv, const char* name, double def) {
+  for (int k = 2; k + 1 < argc; ++k)
+    if (!std::strcmp(argv[k], name)) return std::atof(argv[k + 1]);
+  return def;
+}
+
+void ranks(int m, int calls, real jitter, bool shortcuts) {
+  const Comm comm = Comm::world();
+  const real a = 1e-3, r0 = 0.49e-3, spread = 0.03;
+  GrainSet g;
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<real> u(-1, 1);
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j < m; ++j)
+      for (int k = 0; k < m; ++k) {
+        g.x.push_back((i + 0.5) * a + jitter * u(rng));
+        g.y.push_back((j + 0.5) * a + jitter * u(rng));
+        g.z.push_back((k + 0.5) * a + jitter * u(rng));
+        g.radius.push_back(r0 * (1 + spread * u(rng)));
+      }
+  const std::size_t n = g.x.size();
+  for (auto* v : {&g.vx, &g.vy, &g.vz, &g.wx, &g.wy, &g.wz}) v->assign(n, 0);
+  g.material.assign(n, 0);
+  for (std::size_t i = 0; i < n; ++i) g.tag.push_back(static_cast<tag_t>(i));
+  DomainSettings dom;
+  dom.lo = {-3e-3, -3e-3, -3e-3};
+  dom.hi = {m * a + 3e-3, m * a + 3e-3, m * a + 3e-3};
+  dom.gravity = {0, 0, 0};
+  MaterialList mats(1);
+  mats[0].name = "rock";
+  mats[0].density = 2500;
+  mats[0].youngs_modulus = 5e9;
+  mats[0].poisson_ratio = 0.25;
+  mats[0].friction = 0.5;
+  ContactSettings c;
+  c.law = ContactLawKind::hooke;
+  c.kn = 5e4;
+  c.kt = 2e4;
+  RunSettings run;
+  run.dt = 2e-7;
+  Simulation sim(dom, run, comm);
+  load_grains(sim.particles(), g, {2500.0});
+  sim.add_stage(make_pair_stage(c, mats));
+  MembraneSettings s;
+  s.container_auto = true;
+  for (auto& p : s.pressure) {
+    p.kind = MembranePressure::Kind::value;
+    p.value = 100e3;
+  }
+  s.reach = {2.5e-3, 2.5e-3, 2.5e-3};
+  s.update_every = 1000000;
+  auto owner = make_membrane_stage(s);
+  MembraneStage* mem = owner.get();
+  mem->set_mpi_shortcuts(shortcuts);
+  sim.add_stage(std::move(owner));
+  sim.setup();  // (one update)
+  const GatherStats g0 = gather_stats();
+  const double f0 = mem->seconds_first(), s0 = mem->seconds_second(), q0 = mem->seconds_gather();
+  const double r0s = mem->seconds_recompute();
+  const double cf0 = mem->cpu_seconds_first(), cs0 = mem->cpu_seconds_second();
+  const long c0 = mem->cells_first(), d0 = mem->cells_second();
+  comm.barrier();
+  Kokkos::Timer t;
+  const std::clock_t cpu0 = std::clock();
+  long uncert = 0, recomp = 0, gathered = 0;
+  const long fb0 = mem->fast_fallbacks();
+  for (int k = 0; k < calls; ++k) {
+    mem->request_update();
+    mem->apply(sim);
+    uncert += mem->uncertified_cells();
+    recomp += mem->recomputed_cells();
+    gathered += mem->gathered_grains();
+  }
+  Kokkos::fence();
+  const double mine = t.seconds() / calls;
+  const double cpu_update = double(std::clock() - cpu0) / CLOCKS_PER_SEC;
+  const GatherStats& g1 = gather_stats();
+  // Per rank: [update, first, second, gather (all), exchange, recompute, owned, ghosts, cells
+  // first, cells second, balls, grains received, CPU seconds of first, second, update (MPI's
+  // busy waits count as CPU time in the last), the gathers' selection of grains to send].
+  constexpr int per = 16;
+  const int nr = comm.size(), me = comm.rank();
+  std::vector<double> v(static_cast<std::size_t>(per * nr), 0.0);
+  double* o = &v[static_cast<std::size_t>(per * me)];
+  o[0] = mine;
+  o[1] = (mem->seconds_first() - f0) / calls;
+  o[2] = (mem->seconds_second() - s0) / calls;
+  o[3] = (mem->seconds_gather() - q0) / calls;
+  o[4] = (g1.seconds - g0.seconds) / calls;
+  o[5] = (mem->seconds_recompute() - r0s) / calls;
+  o[6] = sim.particles().n_local;
+  o[7] = sim.particles().n_total() - sim.particles().n_local;
+  o[8] = static_cast<double>(mem->cells_first() - c0) / calls;
+  o[9] = static_cast<double>(mem->cells_second() - d0) / calls;
+  o[10] = static_cast<double>(g1.balls - g0.balls) / calls;
+  o[11] = static_cast<double>(g1.grains - g0.grains) / calls;
+  o[12] = (mem->cpu_seconds_first() - cf0) / calls;
+  o[13] = (mem->cpu_seconds_second() - cs0) / calls;
+  o[14] = cpu_update / calls;
+  o[15] = (g1.select_seconds - g0.select_seconds) / calls;
+  comm.sum_in_place(v);
+  if (!comm.is_root()) return;
+  const char* names[per] = {"update_s", "first_s", "second_s", "gather_all_s", "exchange_s", "recompute_s",
+                            "owned", "ghosts", "first_cells", "second_cells", "balls", "grains_received",
+                            "first_cpu_s", "second_cpu_s", "update_cpu_s", "select_s"};
+  double worst = 0;
+  for (int r = 0; r < nr; ++r) worst = std::max(worst, v[static_cast<std::size_t>(per * r)]);
+  std::printf("{\"bench\":\"membrane_ranks\",\"grains\":%zu,\"ranks\":%d,\"threads\":%d,\"calls\":%d,"
+              "\"seconds_per_update\":%.6g,\"faces\":%ld,\"boundary_grains\":%ld,\"uncertified_first_cells\":%ld,"
+              "\"recomputed_second_cells\":%ld,\"grains_gathered\":%ld,\"fast_fallbacks_rank0\":%ld,\"side_force\":[",
+              n, nr, Kokkos::DefaultExecutionSpace().concurrency(), calls, worst, mem->faces(), mem->boundary_grains(),
+              uncert / calls, recomp / calls, gathered / calls, mem->fast_fallbacks() - fb0);
+  for (int q = 0; q < 6; ++q) std::printf("%s%.12g", q ? "," : "", mem->side_force(q));
+  std::printf("],\"per_rank\":{");
+  for (int f = 0; f < per; ++f) {
+    std::printf("%s\"%s\":[", f ? "," : "", names[f]);
+    for (int r = 0; r < nr; ++r) std::printf("%s%.6g", r ? "," : "", v[static_cast<std::size_t>(per * r + f)]);
+    std::printf("]");
+  }
+  std::printf("}}\n");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+#if KDEM_HAVE_MPI
+  const bool mpi = argc > 1 && !std::strcmp(argv[1], "ranks");
+  if (mpi) {
+    int provided = 0;
+    MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
+  }
+#endif
   Kokkos::initialize(argc, argv);
   {
     const std::string mode = argc > 1 ? argv[1] : "cost";
@@ -246,11 +393,17 @@ int main(int argc, char** argv) {
     } else if (mode == "sweep") {
       sweep(arg_int(argc, argv, "--n", 2000), arg_int(argc, argv, "--steps", 200),
             arg_str(argc, argv, "--every", "1,2,5,10,50"));
+    } else if (mode == "ranks") {
+      ranks(arg_int(argc, argv, "--lattice", 27), arg_int(argc, argv, "--calls", 3),
+            arg_real(argc, argv, "--jitter", 0.05) * 1e-3, arg_int(argc, argv, "--shortcuts", 1) != 0);
     } else {
       std::fprintf(stderr, "usage: kdem_bench_membrane cost [--n N] [--calls C] [--full 0|1] | sweep [--n N] [--steps S] "
-                           "[--every 1,2,5,10,50]\n");
+                           "[--every 1,2,5,10,50] | ranks [--lattice M] [--calls C] [--jitter J_mm] [--shortcuts 0|1]\n");
     }
   }
   Kokkos::finalize();
+#if KDEM_HAVE_MPI
+  if (mpi) MPI_Finalize();
+#endif
   return 0;
 }

@@ -16,11 +16,13 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <array>
 #include <random>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "boundary/grain_gather.hpp"
 #include "boundary/membrane_stage.hpp"
 #include "boundary/sample_stress.hpp"
 #include "core/simulation.hpp"
@@ -267,4 +269,185 @@ TEST_CASE("ranks without any membrane grain take part in the membrane's collecti
   if (par->comm().rank() == 0)
     std::printf("membrane on %d ranks with a box 4x the sample: fewest grains on a rank %lld, faces %ld\n",
                 par->comm().size(), static_cast<long long>(fewest), mp->faces());
+}
+
+TEST_CASE("the second cells' gather sends every grain whose centre or imaginary grain lies in a ball",
+          "[mpi][membrane]") {
+  // gather_grains_near(..., payload_imaginary = true) against a brute-force oracle: random grains
+  // (x periodic, so images count too), a side mask per grain from its tag, random balls on every
+  // rank; each rank must receive exactly the grain images whose centre or one of whose imaginary
+  // grains x + 2 R e_s (s in the mask) lies inside one of its balls, each once, with its mask.
+  // Many grains come in through their imaginary grains only (a gather that tests the centres
+  // alone fails: checked).
+  const Comm world = Comm::world();
+  const int n = 600;
+  const real L = 10e-3;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<real> u(0, 1);
+  GrainSet g;
+  g.resize(static_cast<std::size_t>(n));
+  for (int k = 0; k < n; ++k) {
+    g.x[k] = L * u(rng);
+    g.y[k] = L * u(rng);
+    g.z[k] = L * u(rng);
+    g.radius[k] = 0.2e-3 + 0.6e-3 * u(rng);
+    g.vx[k] = g.vy[k] = g.vz[k] = 0;
+    g.tag[k] = k;
+  }
+  auto mask_of = [](long tag) { return static_cast<int>((tag * 37) % 64); };
+  DomainSettings ds;
+  ds.lo = {0, 0, 0};
+  ds.hi = {L, L, L};
+  ds.periodic = {true, false, false};
+  ds.gravity = {0, 0, 0};
+  RunSettings rs;
+  rs.dt = 1e-7;
+  Simulation sim(ds, rs, world);
+  load_grains(sim.particles(), g, {2500.0});
+  sim.setup();
+  const int nl = sim.particles().n_local;
+  IntView payload("payload", static_cast<std::size_t>(std::max(nl, 1)));
+  {
+    const auto tag = sim.particles().tag;
+    Kokkos::parallel_for(
+        "test::gather_payload", Kokkos::RangePolicy<ExecSpace>(0, nl),
+        KOKKOS_LAMBDA(const int i) { payload(i) = static_cast<int>((static_cast<long>(tag(i)) * 37) % 64); });
+  }
+  std::mt19937_64 brng(100 + static_cast<unsigned>(world.rank()));
+  std::vector<GatherBall> balls(12);
+  for (auto& b : balls) {
+    for (int c = 0; c < 3; ++c) b.x[c] = L * (-0.1 + 1.2 * u(brng));
+    b.r = 0.3e-3 + 0.9e-3 * u(brng);
+  }
+  const GatheredGrains got = gather_grains_near(sim, balls, payload, true);
+  // Oracle.
+  using Rec = std::array<double, 4>;  // x, y, z, mask
+  std::vector<Rec> want, have;
+  auto inside = [&](const double* q) {
+    for (const auto& b : balls) {
+      const double dx = q[0] - b.x[0], dy = q[1] - b.x[1], dz = q[2] - b.x[2];
+      if (dx * dx + dy * dy + dz * dz <= b.r * b.r) return true;
+    }
+    return false;
+  };
+  long through_imaginary = 0;
+  for (int k = 0; k < n; ++k)
+    for (const real shift : {real(0), L, -L}) {
+      const double pos[3] = {g.x[k] + shift, g.y[k], g.z[k]};
+      const int m = mask_of(k);
+      bool take = inside(pos);
+      const bool by_centre = take;
+      for (int s = 0; s < 6 && !take; ++s) {
+        if (!((m >> s) & 1)) continue;
+        const int d = s / 2;
+        const real sign = (s % 2) ? real(1) : real(-1);
+        double q[3];
+        for (int c = 0; c < 3; ++c) q[c] = pos[c] + (c == d ? 2 * sign * g.radius[k] : real(0));
+        take = inside(q);
+      }
+      if (take) want.push_back({pos[0], pos[1], pos[2], static_cast<double>(m)});
+      if (take && !by_centre) ++through_imaginary;
+    }
+  for (int q = 0; q < got.n; ++q)
+    have.push_back({got.x[3 * q], got.x[3 * q + 1], got.x[3 * q + 2], static_cast<double>(got.payload[q])});
+  std::sort(want.begin(), want.end());
+  std::sort(have.begin(), have.end());
+  INFO("rank " << world.rank() << ": expected " << want.size() << " grain images (" << through_imaginary
+               << " through their imaginary grains only), received " << have.size());
+  REQUIRE(have == want);
+  REQUIRE(through_imaginary > 0);
+  const long total = world.sum(static_cast<std::int64_t>(through_imaginary));
+  if (world.rank() == 0)
+    std::printf("gather with imaginary grains on %d ranks: = brute force; %ld grain images through their imaginary "
+                "grains only\n",
+                world.size(), total);
+}
+
+TEST_CASE("a cell that gives up at the known distance is flagged as uncertified, the others are unchanged",
+          "[mpi][membrane]") {
+  // TessellationInput::give_up (the membrane's ghost cells): a partial point set (the points of
+  // x < 6.3 out of a polydisperse 10^3 box, known region x <= 6), every cell given up at its
+  // distance to x = 6. The cells that do not give up must equal the full computation bit for bit,
+  // and find_uncertified must flag every cell that gave up and every cell it flags without
+  // give_up (a given-up cell reported with a small rho, e.g. 0, fails: checked). It may flag a
+  // few more (a cell's rho is an upper bound while it is being clipped, so a cell can give up
+  // that its final certificate would just have kept): safe, those cells are only recomputed (the
+  // membrane: a ghost's imaginary grains are treated as unknown). (No communication.)
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<real> u(0, 1);
+  std::vector<real> hx, hr;
+  for (int k = 0; k < 4000; ++k) {
+    const real px = 10 * u(rng), py = 10 * u(rng), pz = 10 * u(rng), r = 0.1 + 0.4 * u(rng);
+    if (px >= 6.3) continue;
+    hx.insert(hx.end(), {px, py, pz});
+    hr.push_back(r);
+  }
+  const int n = static_cast<int>(hr.size());
+  VecView x("x", static_cast<std::size_t>(n));
+  RealView radius("r", static_cast<std::size_t>(n));
+  RealView gu("give_up", static_cast<std::size_t>(n));
+  {
+    auto mx = Kokkos::create_mirror_view(x);
+    auto mr = Kokkos::create_mirror_view(radius);
+    auto mg = Kokkos::create_mirror_view(gu);
+    for (int k = 0; k < n; ++k) {
+      for (int c = 0; c < 3; ++c) mx(k, c) = hx[static_cast<std::size_t>(3 * k + c)];
+      mr(k) = hr[static_cast<std::size_t>(k)];
+      mg(k) = std::max(6.0 - mx(k, 0), std::numeric_limits<double>::min());
+    }
+    Kokkos::deep_copy(x, mx);
+    Kokkos::deep_copy(radius, mr);
+    Kokkos::deep_copy(gu, mg);
+  }
+  TessellationInput in;
+  in.x = x;
+  in.radius = radius;
+  in.n_points = n;
+  in.n_cells = n;
+  in.lo = {0, 0, 0};
+  in.hi = {10, 10, 10};
+  TessellationOptions opt;
+  LaguerreTessellator tess;
+  Tessellation full, limited;
+  tess.compute(in, opt, full);
+  in.give_up = gu;
+  tess.compute(in, opt, limited);
+  const real inf = std::numeric_limits<real>::infinity();
+  const std::array<real, 3> klo{-inf, -inf, -inf}, khi{6, inf, inf};
+  const auto uf = find_uncertified(full, IntView(), n, x, radius, klo, khi, 0.5);
+  const auto ul = find_uncertified(limited, IntView(), n, x, radius, klo, khi, 0.5);
+  auto h = [](const auto& v) { return Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), v); };
+  const auto sf = h(full.status), sl = h(limited.status);
+  const auto vf = h(full.volume), vl = h(limited.volume), rf = h(full.rho), rl = h(limited.rho);
+  const auto df = h(full.sides), dl = h(limited.sides);
+  int gave_up = 0;
+  for (int k = 0; k < n; ++k) {
+    if (sl(k) & cell_gave_up) {
+      ++gave_up;
+      continue;
+    }
+    INFO("cell " << k);
+    REQUIRE(sl(k) == sf(k));
+    REQUIRE(vl(k) == vf(k));
+    REQUIRE(rl(k) == rf(k));
+    REQUIRE(dl(k) == df(k));
+  }
+  std::vector<int> flagged_l(static_cast<std::size_t>(n), 0);
+  for (const auto& c : ul) flagged_l[static_cast<std::size_t>(c.k)] = 1;
+  for (int k = 0; k < n; ++k)
+    if (sl(k) & cell_gave_up) {
+      INFO("cell " << k << " gave up");
+      REQUIRE(flagged_l[static_cast<std::size_t>(k)]);
+    }
+  for (const auto& c : uf) {
+    INFO("cell " << c.k << " is uncertified without give_up");
+    REQUIRE(flagged_l[static_cast<std::size_t>(c.k)]);
+  }
+  const long extra = static_cast<long>(ul.size()) - static_cast<long>(uf.size());
+  INFO(gave_up << " of " << n << " cells gave up; uncertified " << uf.size() << " (full) / " << ul.size() << " (give_up)");
+  REQUIRE(gave_up > 100);
+  REQUIRE(extra * 50 <= gave_up);  // (a few: 1 of 530 here)
+  if (Comm::world().rank() == 0)
+    std::printf("give_up: %d of %d cells stopped early; uncertified %zu (full) / %zu; the others bit-identical\n",
+                gave_up, n, uf.size(), ul.size());
 }
