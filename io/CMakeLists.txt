@@ -20,6 +20,7 @@ add_library(kdem_io
   json_writer.cpp
   output_file.cpp
   grain_sources.cpp
+  grain_hdf5.cpp
   scene_reader.cpp
   build_simulation.cpp
   thermo_log.cpp

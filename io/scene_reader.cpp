@@ -15,6 +15,7 @@
 #include "io/toml.hpp"  // toml++ with the fuzzer-found workarounds
 
 #include "core/error.hpp"
+#include "io/grain_hdf5.hpp"
 #include "io/grain_sources.hpp"
 #include "io/scene_membrane.hpp"
 #include "io/scene_walls.hpp"
@@ -721,15 +722,25 @@ void Reader::read_grains(const Section& sec, Scene& s) {
     const std::string given = string(*file, p + ".file");
     csv_path = resolve(given);
     const std::string ext = std::filesystem::path(given).extension().string();
-    if (ext == ".h5" || ext == ".hdf5")
-      fail(file, p + ".file", "HDF5 grain files are not supported yet by this kdem version; use a CSV file");
-    try {
-      s.grains = read_grain_csv(csv_path, s.materials, material, &csv_lines);
-    } catch (const InputError& e) {
-      throw InputError(std::string(e.what()) + " (" + p + ".file at " + where(file) + ")");
+    if (ext == ".h5" || ext == ".hdf5") {
+      GrainFileHdf5 h;
+      try {
+        h = read_grain_hdf5(csv_path, s.materials, material);
+      } catch (const InputError& e) {
+        throw InputError(std::string(e.what()) + " (" + p + ".file at " + where(file) + ")");
+      }
+      s.grains = std::move(h.grains);
+      s.grains_source = "file " + h.source;
+      where_grain = [csv_path](std::size_t i) { return csv_path + ": row " + std::to_string(i); };
+    } else {
+      try {
+        s.grains = read_grain_csv(csv_path, s.materials, material, &csv_lines);
+      } catch (const InputError& e) {
+        throw InputError(std::string(e.what()) + " (" + p + ".file at " + where(file) + ")");
+      }
+      s.grains_source = "file " + csv_path;
+      where_grain = [&csv_lines, csv_path](std::size_t i) { return csv_path + ":" + std::to_string(csv_lines.at(i)); };
     }
-    s.grains_source = "file " + csv_path;
-    where_grain = [&csv_lines, csv_path](std::size_t i) { return csv_path + ":" + std::to_string(csv_lines.at(i)); };
   } else {
     const toml::array& pa = array(*pos, p + ".positions", "an array of [x, y, z] positions");
     const toml::node* rad = get(sec, "radii");
