@@ -77,6 +77,17 @@ GrainSet fcc_block(int n_target, real a, real r_lo, real r_hi, std::uint64_t see
   return g;
 }
 
+// The benchmarks' one material (sandstone-like grains).
+MaterialList rock_material() {
+  MaterialList mats(1);
+  mats[0].name = "rock";
+  mats[0].density = 2500;
+  mats[0].youngs_modulus = 5e9;
+  mats[0].poisson_ratio = 0.25;
+  mats[0].friction = 0.5;
+  return mats;
+}
+
 struct Built {
   std::unique_ptr<Simulation> sim;
   Stage* pair = nullptr;
@@ -89,12 +100,7 @@ Built build(const GrainSet& g, real L, real a, int update_every, bool damping, b
   DomainSettings dom;
   dom.lo = {-0.5 * L, -0.5 * L, -0.5 * L};
   dom.hi = {1.5 * L, 1.5 * L, 1.5 * L};
-  MaterialList mats(1);
-  mats[0].name = "rock";
-  mats[0].density = 2500;
-  mats[0].youngs_modulus = 5e9;
-  mats[0].poisson_ratio = 0.25;
-  mats[0].friction = 0.5;
+  const MaterialList mats = rock_material();
   ContactSettings c;
   c.law = ContactLawKind::hooke;
   c.kn = 4e7 * a / 0.2;
@@ -281,12 +287,7 @@ void ranks(int m, int calls, real jitter, bool shortcuts) {
   dom.lo = {-3e-3, -3e-3, -3e-3};
   dom.hi = {m * a + 3e-3, m * a + 3e-3, m * a + 3e-3};
   dom.gravity = {0, 0, 0};
-  MaterialList mats(1);
-  mats[0].name = "rock";
-  mats[0].density = 2500;
-  mats[0].youngs_modulus = 5e9;
-  mats[0].poisson_ratio = 0.25;
-  mats[0].friction = 0.5;
+  const MaterialList mats = rock_material();
   ContactSettings c;
   c.law = ContactLawKind::hooke;
   c.kn = 5e4;
