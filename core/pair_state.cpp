@@ -31,17 +31,25 @@ int remap_by_grain(const Values& old_values, const Keys& old_keys, const int n_o
     const std::int64_t s = static_cast<std::int64_t>(t) - tmin;
     return s >= 0 && s < r ? slot_of(static_cast<std::size_t>(s)) : -1;
   };
+  // The owned grains old entry k is filed under (end[1] = -1 when both ends are one grain);
+  // false for an entry with no non-zero value (nothing to carry).
+  auto filed_under = KOKKOS_LAMBDA(const int k, int end[2])->bool {
+    bool active = false;
+    for (int e = 0; e < w; ++e) active = active || old_values(k, e) != real(0);
+    if (!active) return false;
+    const pair_key_t key = old_keys(k);
+    end[0] = owned_index(static_cast<std::uint32_t>(key >> 32));
+    end[1] = owned_index(static_cast<std::uint32_t>(key & 0xffffffffu));
+    if (end[1] == end[0]) end[1] = -1;
+    return true;
+  };
   IntView counts("kdem::pair_state::grain_counts", n_local + 1);
   Kokkos::parallel_for(
       "kdem::core::pair_state_grain_count", Kokkos::RangePolicy<ExecSpace>(0, n_old), KOKKOS_LAMBDA(const int k) {
-        bool active = false;
-        for (int e = 0; e < w; ++e) active = active || old_values(k, e) != real(0);
-        if (!active) return;
-        const pair_key_t key = old_keys(k);
-        const int ia = owned_index(static_cast<std::uint32_t>(key >> 32));
-        const int ib = owned_index(static_cast<std::uint32_t>(key & 0xffffffffu));
-        if (ia >= 0) Kokkos::atomic_add(&counts(ia), 1);
-        if (ib >= 0 && ib != ia) Kokkos::atomic_add(&counts(ib), 1);
+        int end[2];
+        if (!filed_under(k, end)) return;
+        for (const int g : end)
+          if (g >= 0) Kokkos::atomic_add(&counts(g), 1);
       });
   IntView offs(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::pair_state::grain_offsets"), n_local + 1);
   int filed = 0;
@@ -60,20 +68,12 @@ int remap_by_grain(const Values& old_values, const Keys& old_keys, const int n_o
                static_cast<std::size_t>(filed));
   Kokkos::parallel_for(
       "kdem::core::pair_state_grain_fill", Kokkos::RangePolicy<ExecSpace>(0, n_old), KOKKOS_LAMBDA(const int k) {
-        bool active = false;
-        for (int e = 0; e < w; ++e) active = active || old_values(k, e) != real(0);
-        if (!active) return;
-        const pair_key_t key = old_keys(k);
-        const int ia = owned_index(static_cast<std::uint32_t>(key >> 32));
-        const int ib = owned_index(static_cast<std::uint32_t>(key & 0xffffffffu));
-        if (ia >= 0) {
-          const int s = offs(ia) + Kokkos::atomic_fetch_add(&counts(ia), 1);
-          fkeys(s) = key;
-          fidx(s) = k;
-        }
-        if (ib >= 0 && ib != ia) {
-          const int s = offs(ib) + Kokkos::atomic_fetch_add(&counts(ib), 1);
-          fkeys(s) = key;
+        int end[2];
+        if (!filed_under(k, end)) return;
+        for (const int g : end) {
+          if (g < 0) continue;
+          const int s = offs(g) + Kokkos::atomic_fetch_add(&counts(g), 1);
+          fkeys(s) = old_keys(k);
           fidx(s) = k;
         }
       });
