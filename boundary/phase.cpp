@@ -33,8 +33,7 @@ PhaseRunner::PhaseRunner(Simulation& sim, WallStageBase* walls, std::vector<Phas
       if (!sim_.find_stage<BondedStage>())
         throw InputError(p.where + ".install_bonds: the scene has no [bond] section");
       if (!p.bond_group.empty()) {
-        for (const GroupMotion& g : sim_.groups())
-          if (g.name == p.bond_group) mask = 1u << g.bit;
+        mask = sim_.group_bit(p.bond_group);
         if (mask == 0)
           throw InputError(p.where + ".install_bonds: bond.install_group: no [[group]] named \"" + p.bond_group + "\"");
       }

@@ -76,6 +76,12 @@ class Simulation {
   // Groups: mark grains by tag, prescribe motion.
   void add_group(GroupMotion g, const std::vector<tag_t>& tags);
   const std::vector<GroupMotion>& groups() const { return groups_; }
+  // The bit of the group named `name` in Particles::group_mask; 0 when there is no such group.
+  std::uint32_t group_bit(const std::string& name) const {
+    for (const GroupMotion& g : groups_)
+      if (g.name == name) return 1u << g.bit;
+    return 0;
+  }
 
   // Prepare for stepping: builds ghosts, the neighbour list, calls on_rebuild, and computes the
   // initial forces unless the state (forces, histories) was restored from a checkpoint.

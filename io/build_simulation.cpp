@@ -146,8 +146,7 @@ std::unique_ptr<Simulation> build_simulation(const Scene& scene, BuildReport* re
     auto* bonds = sim->find_stage<BondedStage>();
     std::uint32_t mask = 0;
     if (!scene.bond->install_group.empty()) {
-      for (const GroupMotion& g : sim->groups())
-        if (g.name == scene.bond->install_group) mask = 1u << g.bit;
+      mask = sim->group_bit(scene.bond->install_group);
       if (mask == 0)
         throw InputError(location_of(scene, "bond.install_group") + ": bond.install_group: no [[group]] named \"" +
                          scene.bond->install_group + "\"");
