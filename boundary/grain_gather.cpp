@@ -263,10 +263,8 @@ GatheredGrains gather_grains_near(const Simulation& sim, const std::vector<Gathe
       const int mask = hp(i);
       for (int side = 0; side < 6; ++side) {
         if (!((mask >> side) & 1)) continue;
-        const int d = side / 2;
-        const real sign = (side % 2) ? real(1) : real(-1);
         real q[3];
-        for (int c = 0; c < 3; ++c) q[c] = pos[c] + (c == d ? 2 * sign * hr(i) : real(0));
+        for (int c = 0; c < 3; ++c) q[c] = imaginary_coordinate(pos[c], c, hr(i), side);
         visit(q, pos, i, s, serial);
       }
     }

@@ -25,6 +25,15 @@ struct GatherBall {
   real r = 0;
 };
 
+// Coordinate c of the imaginary grain that a grain at coordinate x_c (radius r) gets beyond
+// container side `side` (0..5: xlo, xhi, ylo, yhi, zlo, zhi): x + 2 r e (PHYSICS.md, membrane
+// step B). The membrane makes its imaginary grains with it and gather_grains_near sends the
+// grains whose imaginary grains fall in a ball with it: one definition keeps the two the same.
+KOKKOS_INLINE_FUNCTION real imaginary_coordinate(const real x_c, const int c, const real r, const int side) {
+  const real sign = (side % 2) ? real(1) : real(-1);
+  return x_c + (c == side / 2 ? 2 * sign * r : real(0));
+}
+
 struct KnownRegion {
   std::array<real, 3> lo, hi;
 };

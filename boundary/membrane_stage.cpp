@@ -186,10 +186,8 @@ std::vector<double> recompute_second(LaguerreTessellator& tess, Tessellation& ou
     const int m = g.payload[static_cast<std::size_t>(q)];
     for (int s = 0; s < 6; ++s) {
       if (!((m >> s) & 1)) continue;
-      const int d = s / 2;
-      const real sign = (s % 2) ? real(1) : real(-1);
       const real r = g.r[static_cast<std::size_t>(q)];
-      for (int c = 0; c < 3; ++c) px.push_back(g.x[static_cast<std::size_t>(q) * 3 + c] + (c == d ? 2 * sign * r : real(0)));
+      for (int c = 0; c < 3; ++c) px.push_back(imaginary_coordinate(g.x[static_cast<std::size_t>(q) * 3 + c], c, r, s));
       pr.push_back(r);
       side.push_back(s);
     }
@@ -679,7 +677,8 @@ void MembraneStage::update(Simulation& sim) {
           const bool within = sign > 0 ? chi[d] - u.ball.x[d] <= reach[d] : u.ball.x[d] - clo[d] <= reach[d];
           if (!within && !box.periodic[d] && reduced_candidates_)
             continue;
-          for (int c = 0; c < 3; ++c) cand.push_back(u.ball.x[c] + (c == d ? 2 * sign * u.radius : real(0)));
+          const int side = 2 * d + (sign > 0 ? 1 : 0);
+          for (int c = 0; c < 3; ++c) cand.push_back(imaginary_coordinate(u.ball.x[c], c, u.radius, side));
         }
   t_gather_ += gather_timer.seconds();
 
@@ -717,9 +716,7 @@ void MembraneStage::update(Simulation& sim) {
         int q = nt + ioff(k);
         for (int s = 0; s < 6; ++s) {
           if (!((mask >> s) & 1)) continue;
-          const int d = s / 2;
-          const real sign = (s % 2) ? real(1) : real(-1);
-          for (int c = 0; c < 3; ++c) px(q, c) = x(i, c) + (c == d ? 2 * sign * radius(i) : real(0));
+          for (int c = 0; c < 3; ++c) px(q, c) = imaginary_coordinate(x(i, c), c, radius(i), s);
           pr(q) = radius(i);
           iside(q - nt) = s;
           ++q;
