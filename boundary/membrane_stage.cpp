@@ -124,6 +124,14 @@ Kokkos::View<T*, MemSpace> to_device(const std::vector<T>& v, const char* label)
   return d;
 }
 
+// (n, 3) coordinates held row after row in a host vector, on the device.
+VecView vectors_to_device(const std::vector<real>& xyz, int n, const char* label) {
+  VecView d(std::string(label), static_cast<std::size_t>(n));
+  const Kokkos::View<const real* [3], HostSpace, Kokkos::MemoryTraits<Kokkos::Unmanaged>> h(xyz.data(), n);
+  Kokkos::deep_copy(d, h);
+  return d;
+}
+
 std::vector<int> own_points(const GatheredGrains& g, int rank, const std::vector<int>& rows) {
   auto own = g.find_own(rank, rows);
   for (const int q : own)
@@ -138,12 +146,8 @@ void recompute_first(LaguerreTessellator& tess, Tessellation& out, const Gathere
                      const std::array<real, 3>& hi, int rank, Tessellation& first, const IntView& fixed) {
   const int n = static_cast<int>(ks.size());
   TessellationInput in;
-  in.x = VecView("kdem::membrane::gathered_x", static_cast<std::size_t>(g.n));
+  in.x = vectors_to_device(g.x, g.n, "kdem::membrane::gathered_x");
   in.radius = to_device(g.r, "kdem::membrane::gathered_r");
-  {
-    const Kokkos::View<const real* [3], HostSpace, Kokkos::MemoryTraits<Kokkos::Unmanaged>> h(g.x.data(), g.n);
-    Kokkos::deep_copy(in.x, h);
-  }
   in.n_points = g.n;
   in.cells = to_device(own_points(g, rank, rows), "kdem::membrane::gathered_cells");
   in.n_cells = n;
@@ -194,11 +198,7 @@ std::vector<double> recompute_second(LaguerreTessellator& tess, Tessellation& ou
   }
   const int np = static_cast<int>(pr.size());
   TessellationInput in;
-  in.x = VecView("kdem::membrane::gathered_x2", static_cast<std::size_t>(np));
-  {
-    const Kokkos::View<const real* [3], HostSpace, Kokkos::MemoryTraits<Kokkos::Unmanaged>> h(static_cast<const real*>(px.data()), np);
-    Kokkos::deep_copy(in.x, h);
-  }
+  in.x = vectors_to_device(px, np, "kdem::membrane::gathered_x2");
   in.radius = to_device(pr, "kdem::membrane::gathered_r2");
   in.n_points = np;
   in.cells = to_device(own_points(g, rank, rows), "kdem::membrane::gathered_cells2");
