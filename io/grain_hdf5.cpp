@@ -73,8 +73,12 @@ std::vector<T> read_column(const h5::File& f, hid_t loc, const std::string& wher
   std::vector<T> v;
   try {
     v = h5::read_all<T>(f, loc, name, &dims, 1);
-  } catch (const InputError&) {
-    throw InputError(f.path() + ": " + where + "dataset '" + name + "' must be a 1-D array of " + expected);
+  } catch (const InputError& e) {
+    // With the reader's reason (it names the file first): the dataset may also be unreadable.
+    std::string why = e.what();
+    if (why.rfind(f.path() + ": ", 0) == 0) why.erase(0, f.path().size() + 2);
+    throw InputError(f.path() + ": " + where + "dataset '" + name + "' must be a 1-D array of " + expected + " (" +
+                     why + ")");
   }
   if (v.size() != n)
     throw InputError(f.path() + ": " + where + "dataset '" + name + "' has " + std::to_string(v.size()) +
