@@ -34,6 +34,8 @@ namespace membrane_reader {
 
 inline std::string at(const std::string& file, const toml::node& n) {
   const auto& r = n.source();
+  // A value given with --set carries the override as its source path (io/scene_reader.cpp).
+  if (r.path && r.path->rfind("--set ", 0) == 0) return *r.path;
   if (r.begin.line > 0) return file + ":" + std::to_string(r.begin.line) + ":" + std::to_string(r.begin.column);
   return file;
 }

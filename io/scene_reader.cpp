@@ -168,13 +168,23 @@ class Reader {
     }
     if (segs.empty()) throw InputError(origin + ": empty key");
     // The value, parsed as TOML; a bare word that is not TOML is a string (--set output.dir=run1).
+    // The source path of the parsed value is the override itself ("--set KEY=VALUE"), so the
+    // section readers that locate nodes by their source (io/scene_walls.cpp, scene_membrane.hpp)
+    // name the override, not a line of the scene file.
     toml::table holder;
     try {
       const std::string doc = "v = " + value;
-      holder = toml::parse(std::string_view(doc), std::string_view("--set"));
+      holder = toml::parse(std::string_view(doc), std::string_view(origin));
     } catch (const toml::parse_error&) {
-      holder = toml::table{};
-      holder.insert_or_assign("v", value);
+      std::string quoted = "v = \"";
+      for (char c : value) quoted += (c == '"' || c == '\\') ? std::string("\\") + c : std::string(1, c);
+      quoted += "\"";
+      try {
+        holder = toml::parse(std::string_view(quoted), std::string_view(origin));
+      } catch (const toml::parse_error&) {
+        holder = toml::table{};
+        holder.insert_or_assign("v", value);
+      }
     }
     toml::node* newval = holder.get("v");
     if (!newval) {  // "v = 1 \n w = 2" style injections

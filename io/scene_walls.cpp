@@ -16,6 +16,8 @@ class WallReader {
   WallReader(const std::string& file, Scene& s) : file_(file), s_(s) {}
 
   std::string where(const toml::node* n) const {
+    // A value given with --set carries the override as its source path (io/scene_reader.cpp).
+    if (n && n->source().path && n->source().path->rfind("--set ", 0) == 0) return *n->source().path;
     if (n && n->source().begin.line > 0)
       return file_ + ":" + std::to_string(n->source().begin.line) + ":" + std::to_string(n->source().begin.column);
     return file_;
@@ -246,8 +248,11 @@ class WallReader {
         check_keys(*dt, p + ".damping", {"viscous", "viscous_rotational", "local"});
         DampingSettings ds;
         if (const toml::node* v = dt->get("viscous")) ds.viscous = number(*v, p + ".damping.viscous");
-        if (const toml::node* v = dt->get("viscous_rotational"))
+        if (const toml::node* v = dt->get("viscous_rotational")) {
           ds.viscous_rotational = number(*v, p + ".damping.viscous_rotational");
+          // Given, it must be >= 0 as in [damping] (the default -1 means "= viscous").
+          if (ds.viscous_rotational < 0) fail(v, p + ".damping.viscous_rotational", "expected a number >= 0");
+        }
         if (const toml::node* v = dt->get("local")) {
           ds.local = number(*v, p + ".damping.local");
           if (!(ds.local >= 0 && ds.local < 1)) fail(v, p + ".damping.local", "expected a number in [0, 1)");

@@ -193,6 +193,40 @@ TEST_CASE("scene reader: --set errors name the override", "[io][scene][set]") {
   CHECK_THAT(error_of(base_scene, {"run.steps.x=1"}), ContainsSubstring("cannot set a key inside"));
 }
 
+// QA 2026-12-13: the [[wall]], [[phase]] and [membrane] readers located an overridden value by
+// its own source position, line 1 column 5 of the "v = VALUE" document, and so blamed line 1
+// of the scene file ("test.toml:1:5: wall[0].position: ...") instead of the override.
+TEST_CASE("scene reader: --set errors in walls, phases and the membrane name the override", "[io][scene][set]") {
+  const std::string walls = base_scene + R"(
+[[wall]]
+name = "zlo"
+axis = "z"
+side = "lo"
+position = 0.0
+
+[[phase]]
+name = "one"
+steps = 10
+
+[membrane]
+container = "auto"
+pressure = [1.0e3, 1.0e3, "none"]
+)";
+  REQUIRE(error_of(walls).empty());
+  CHECK_THAT(error_of(walls, {"wall[0].position=0.5"}),
+             StartsWith("--set wall[0].position=0.5: wall[0].position: must lie inside domain.box"));
+  CHECK_THAT(error_of(walls, {"wall[0].axis=q"}), StartsWith("--set wall[0].axis=q: wall[0].axis: expected"));
+  CHECK_THAT(error_of(walls, {"phase[0].steps=-1"}), StartsWith("--set phase[0].steps=-1: phase[0].steps: expected a positive integer"));
+  CHECK_THAT(error_of(walls, {"membrane.update_every=0"}),
+             StartsWith("--set membrane.update_every=0: membrane.update_every: expected an integer >= 1"));
+  // A bare word taken as a string keeps the override as its origin too; file values keep FILE:LINE:COL.
+  CHECK_THAT(error_of(walls, {"wall[0].side=top"}), StartsWith("--set wall[0].side=top: wall[0].side: expected"));
+  CHECK_THAT(error_of(replace(walls, "side = \"lo\"", "side = \"top\"")), StartsWith("test.toml:"));
+  // A phase's damping refuses a negative viscous_rotational, as [damping] does (it was taken as "= viscous").
+  CHECK_THAT(error_of(replace(walls, "steps = 10\n", "steps = 10\ndamping = { viscous_rotational = -1.0 }\n")),
+             ContainsSubstring("phase[0].damping.viscous_rotational: expected a number >= 0"));
+}
+
 TEST_CASE("scene reader: errors name file:line:column and the dotted key", "[io][scene][errors]") {
   struct Case {
     std::string from, to, expected;
