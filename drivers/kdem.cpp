@@ -515,11 +515,18 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
       if (s % every == 0 || s == steps || phase_ended) log.write(sim->thermo_values());
       progress.update(s);
     }
-    for (const PhaseRecord& r : phases.records())
+    // A phase still running when run.steps is reached (no reason yet) ends at the last step.
+    std::vector<PhaseRecord> records = phases.records();
+    for (PhaseRecord& r : records)
+      if (r.reason.empty()) {
+        r.end_step = sim->current_step();
+        r.end_time = sim->time();
+      }
+    for (const PhaseRecord& r : records)
       sum.phases.push_back({r.name, r.start_step, r.end_step, r.start_time, r.end_time,
                             r.reason.empty() ? "run.steps" : r.reason, r.grains_removed});
     if (!o.quiet && root)
-      for (const PhaseRecord& r : phases.records())
+      for (const PhaseRecord& r : records)
         std::cerr << "kdem: phase " << r.name << ": steps " << r.start_step << " to " << r.end_step << " ("
                   << (r.reason.empty() ? "run.steps reached" : "ended by " + r.reason)
                   << (r.grains_removed ? ", " + std::to_string(r.grains_removed) + " grains removed" : "")

@@ -131,6 +131,34 @@ TEST_CASE("kdem run: exit 0, thermo.csv and summary.json", "[io][cli]") {
   CHECK(r.err.empty());  // --quiet: no progress line
 }
 
+// QA 2026-12-13: a [[phase]] still running when run.steps is reached ends at the last step, in
+// summary.json and on the phase line (both said end_step 0, end_time 0 before).
+TEST_CASE("kdem run: a phase cut by run.steps ends at the last step", "[io][cli]") {
+  use_dir("phase_cut");
+  write_scene("two.toml", std::string(scene_text) + R"(
+[[phase]]
+name = "first"
+steps = 100
+
+[[phase]]
+name = "second"
+steps = 1000
+)");
+  const Result r = run_kdem("run scenes/two.toml --set run.steps=250");
+  INFO(r.err);
+  REQUIRE(r.status == 0);
+  CHECK_THAT(r.err, ContainsSubstring("kdem: phase first: steps 0 to 100 (ended by steps)"));
+  CHECK_THAT(r.err, ContainsSubstring("kdem: phase second: steps 100 to 250 (run.steps reached)"));
+  const std::string j = slurp(work / "scenes" / "results" / "summary.json");
+  const auto second = j.find("\"name\": \"second\"");
+  REQUIRE(second != std::string::npos);
+  const std::string rec = j.substr(second, j.find('}', second) - second);
+  CHECK_THAT(rec, ContainsSubstring("\"start_step\": 100"));
+  CHECK_THAT(rec, ContainsSubstring("\"end_step\": 250"));
+  CHECK_THAT(rec, ContainsSubstring("\"ended_by\": \"run.steps\""));
+  CHECK_THAT(rec, !ContainsSubstring("\"end_time\": 0,"));
+}
+
 TEST_CASE("kdem run: --out (relative to the cwd) and --set", "[io][cli]") {
   use_dir("out_set");
   write_scene("two.toml", scene_text);
