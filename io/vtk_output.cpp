@@ -346,6 +346,9 @@ void VtkWriter::write(const Simulation& sim) {
       // No file when no rank has anything this frame (every rank decides the same).
       if (comm_.max(static_cast<std::int64_t>(filled ? 1 : 0)) == 0) continue;
       auto pd = to_polydata(mesh);
+      // VTK's parallel writer writes no piece file for a rank whose part is empty (no points),
+      // e.g. a rank that owns no grains, or no intact bonds: count the pieces to expect.
+      const std::int64_t pieces_expected = comm_.sum(static_cast<std::int64_t>(mesh.point_count() > 0 ? 1 : 0));
       file = l->kind + "_" + step + ".pvtp";
       // Atomic as every output: VTK writes the .pvtp and the pieces (<kind>_<step>_<rank>.vtp,
       // named after the .pvtp, which refers to them by relative name) into a hidden temporary
@@ -380,8 +383,9 @@ void VtkWriter::write(const Simulation& sim) {
         for (const auto& e : std::filesystem::directory_iterator(tmpdir, ec))
           if (e.path().filename().string() != file) pieces.push_back(e.path().filename().string());
         if (ec) err = "cannot list " + tmpdir + ": " + ec.message();
-        if (pieces.size() != static_cast<std::size_t>(comm_.size()) && err.empty())
-          err = tmpdir + ": " + std::to_string(pieces.size()) + " pieces for " + std::to_string(comm_.size()) + " ranks";
+        if (pieces.size() != static_cast<std::size_t>(pieces_expected) && err.empty())
+          err = tmpdir + ": " + std::to_string(pieces.size()) + " pieces for " + std::to_string(pieces_expected) +
+                " ranks with data (of " + std::to_string(comm_.size()) + ")";
         for (const auto& piece : pieces)
           if (err.empty() && std::rename((tmpdir + "/" + piece).c_str(), (dir_ + "/" + piece).c_str()) != 0)
             err = "cannot rename " + tmpdir + "/" + piece + " to " + dir_ + "/" + piece;

@@ -119,6 +119,67 @@ TEST_CASE("VTK grains and bonds on several ranks: every grain and bond once", "[
   CHECK(pvd.find("bonds_120" + ext) != std::string::npos);
 }
 
+// QA 2026-12-13: VTK's parallel writer writes no piece for a rank whose part is empty (a rank
+// that owns no grains, a scene whose bonds are not installed yet), and names none in the .pvtp;
+// the writer counted one piece per rank and stopped the run ("0 pieces for 2 ranks", exit 2).
+// Grains only in the lowest 5 mm of a 40 mm box cut along z: every rank but the first is empty.
+TEST_CASE("VTK on several ranks: ranks without grains, a scene without bonds yet", "[mpi][vtk][bond]") {
+  const Comm world = Comm::world();
+  const fs::path d = fs::path(KDEM_TEST_BINARY_DIR) / ("vtk_empty_ranks_np" + std::to_string(world.size()));
+  if (world.is_root()) {
+    fs::remove_all(d);
+    fs::create_directories(d / "out");
+  }
+  world.barrier();
+  const std::string text = R"([run]
+dt = "auto"
+steps = 10
+[domain]
+box = [[0.0, 0.01], [0.0, 0.01], [0.0, 0.04]]
+grid = [1, 1, 0]
+[[material]]
+name = "rock"
+density = 2600.0
+youngs_modulus = 5.0e10
+poisson_ratio = 0.25
+friction = 0.4
+[contact]
+law = "hooke"
+kn = 1.0e5
+kt = 2.5e4
+[bond]
+normal_stiffness = 1.0e11
+shear_stiffness = 1.0e11
+tensile_strength = 1.0e6
+shear_strength = 1.0e6
+install = "none"
+[grains]
+positions = [[0.003, 0.003, 0.002], [0.005, 0.003, 0.002], [0.003, 0.005, 0.002], [0.005, 0.005, 0.002]]
+radii = [0.001, 0.001, 0.001, 0.001]
+[output]
+dir = "out"
+)";
+  Scene scene = read_scene_text(text, (d / "empty.toml").string());
+  auto sim = build_simulation(scene);
+  sim->setup();
+  VtkWriter vtk(d.string(), *sim);
+  vtk.write(*sim);  // threw InputError on 2 and 4 ranks before
+  sim->run(10);
+  vtk.write(*sim);
+  world.barrier();
+  if (!world.is_root()) return;
+  const std::string ext = world.size() > 1 ? ".pvtp" : ".vtp";
+  const int with_grains = 1;  // the lowest slab's rank; the others own no grain
+  for (long step : {0L, 10L}) {
+    INFO("step " << step << " on " << world.size() << " ranks");
+    auto g = test::read_polydata(d / "vtk" / ("grains_" + std::to_string(step) + ext), world.size() > 1 ? with_grains : -1);
+    CHECK(g->GetNumberOfPoints() == 4);
+    auto b = test::read_polydata(d / "vtk" / ("bonds_" + std::to_string(step) + ext), world.size() > 1 ? 0 : -1);
+    CHECK(b->GetNumberOfLines() == 0);
+  }
+  for (const auto& e : fs::directory_iterator(d / "vtk")) CHECK(e.path().filename().string().rfind(".tmp", 0) != 0);
+}
+
 #if KDEM_HAVE_MPI && KDEM_HAVE_HDF5
 namespace {
 
