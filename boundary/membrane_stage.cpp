@@ -266,13 +266,11 @@ void MembraneStage::compile(const Simulation& sim) {
 
 void MembraneStage::evaluate_pressures(const Simulation& sim) {
   compile(sim);
-  vars_.set("time", sim.time());
-  vars_.set("step", static_cast<double>(sim.current_step()));
-  vars_.set("dt", sim.dt());
-  vars_.set("phase_time", sim.time() - phase_time0_);
-  vars_.set("phase_step", static_cast<double>(sim.current_step() - phase_step0_));
-  // The walls' variables (their phase_time/phase_step follow the phases). The wall stage
-  // refreshes its variables only while a servo runs, so the current wall state is read here.
+  // The walls' variables first. The wall stage refreshes its variables only while a servo runs
+  // (at the end of a step), so the current wall state is read here, and time, step, dt,
+  // phase_time and phase_step are set after them: the walls' copies are a step old, and after a
+  // restart they are those of the set-up (time 0), which broke the bit-for-bit restart of a
+  // pressure expression of time (QA 2026-12-13).
   if (const auto* walls = sim.find_stage<WallStageBase>()) {
     for (const auto& kv : walls->variables().values()) vars_.set(kv.first, kv.second);
     for (int k = 0; k < walls->wall_count(); ++k) {
@@ -285,6 +283,11 @@ void MembraneStage::evaluate_pressures(const Simulation& sim) {
     }
     vars_.set("mean_wall_stress", walls->mean_stress());
   }
+  vars_.set("time", sim.time());
+  vars_.set("step", static_cast<double>(sim.current_step()));
+  vars_.set("dt", sim.dt());
+  vars_.set("phase_time", sim.time() - phase_time0_);
+  vars_.set("phase_step", static_cast<double>(sim.current_step() - phase_step0_));
   for (int d = 0; d < 3; ++d) {
     const MembranePressure& p = settings_.pressure[d];
     if (!settings_.enabled || p.kind == MembranePressure::Kind::none)

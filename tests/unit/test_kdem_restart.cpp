@@ -201,6 +201,35 @@ TEST_CASE("kdem run --restart: servo walls, breaking bonds and a membrane, bit f
   CHECK(faces.back() > 0);
 }
 
+// QA 2026-12-13: a membrane pressure that is an expression of time restarted with the walls'
+// copy of `time` (that of the restart's set-up, 0) at the first step after the restart: the
+// membrane forces of that step were those of p(0), and the rows differed from then on (2 % in a
+// wall force). The walls' variables no longer override the membrane's own time, step, dt,
+// phase_time and phase_step.
+TEST_CASE("kdem run --restart: a membrane pressure expression of time, bit for bit", "[io][restart][membrane]") {
+  if (!kdem::checkpoints_available()) SKIP("built without HDF5");
+  std::string text = bonded_scene(true);
+  const std::string from = "pressure = [2.0e3, 2.0e3, \"none\"]";
+  REQUIRE(text.find(from) != std::string::npos);
+  text.replace(text.find(from), from.size(), "pressure = [\"2.0e3 + 4.0e7 * time\", \"2.0e3 + 10 * phase_step\", \"none\"]");
+  use_dir("membrane_expression", text);
+  REQUIRE(run_kdem("run scene.toml --out straight --set run.steps=220 --set run.thermo_every=1").status == 0);
+  for (long at : {100L, 200L}) {  // in the first phase, in the second (phase_step restarts there)
+    const std::string out = "re" + std::to_string(at);
+    const Result r = run_kdem("run scene.toml --out " + out + " --set run.steps=220 --set run.thermo_every=1 --restart straight/checkpoint-" +
+                              std::to_string(at) + ".h5");
+    INFO(r.err);
+    REQUIRE(r.status == 0);
+    const auto a = rows_from(work / "straight/thermo.csv", at), b = rows_from(work / out / "thermo.csv", at);
+    REQUIRE(a.size() == static_cast<std::size_t>(221 - at));
+    CHECK(a == b);
+  }
+  // The pressure did change with time: the x membrane force at the end is well above 2 kPa's.
+  const auto fx = column(work / "straight/thermo.csv", "membrane_xhi_force");
+  REQUIRE(fx.size() > 2);
+  CHECK(fx.back() > 1.2 * fx[1]);
+}
+
 TEST_CASE("kdem run with vtk_every: one .pvd per layer (grains, walls, bonds, membrane)", "[io][vtk][cli]") {
   use_dir("vtk_layers", bonded_scene(true));
   const Result r = run_kdem("run scene.toml --out v --set run.steps=100 --set phase[0].steps=50 --set phase[1].steps=50"
