@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdint>
 #include <iostream>
 #include <sstream>
 
@@ -31,6 +32,83 @@ bool valid_name(const std::string& n) {
   for (char c : n)
     if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_')) return false;
   return true;
+}
+
+// The walls as a kernel captures them.
+struct WallGeomSet {
+  WallGeom w[max_walls];
+};
+
+// Rebuild c: the owned grains with a wall closer than `margin` beyond their radius
+// (r - R < margin), each with those walls. The histories of the other grain-wall pairs are
+// zeroed here, as the per-step kernel zeroes those of pairs out of contact (none of them can be
+// in contact until the list is next rebuilt, WallStageBase::refresh_candidates).
+void find_wall_candidates(const Particles& p, const WallGeom* geoms, int n_walls, int H, real margin,
+                          WallCandidates& c) {
+  const int n = p.n_local;
+  if (static_cast<int>(c.mask.extent(0)) < n)
+    c.mask = IntView(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::boundary::wall_candidate_mask"),
+                     n + n / 8 + 16);
+  WallGeomSet gs;
+  for (int k = 0; k < n_walls; ++k) gs.w[k] = geoms[k];
+  const auto x = p.x;
+  const auto radius = p.radius;
+  const auto aux = p.aux;
+  const auto mask = c.mask;
+  // Packed count: (candidate grains << 32) + slots (at most max_walls per grain).
+  std::int64_t total = 0;
+  Kokkos::parallel_reduce(
+      "kdem::boundary::wall_candidates_mark", Kokkos::RangePolicy<ExecSpace>(0, n),
+      KOKKOS_LAMBDA(const int i, std::int64_t& t) {
+        const real ri = radius(i);
+        int m = 0, walls = 0;
+        for (int k = 0; k < n_walls; ++k) {
+          const WallGeom& wg = gs.w[k];
+          const real r = wg.sign * (x(i, wg.axis) - wg.position);
+          if (r - ri < margin) {
+            m |= 1 << k;
+            ++walls;
+          } else {
+            for (int e = 0; e < H; ++e)
+              if (aux(i, wg.hist_col + e) != real(0)) aux(i, wg.hist_col + e) = real(0);
+          }
+        }
+        mask(i) = m;
+        if (m != 0) t += (std::int64_t(1) << 32) + walls;
+      },
+      total);
+  const int n_grains = static_cast<int>(total >> 32), n_slots = static_cast<int>(total & 0xffffffffLL);
+  if (static_cast<int>(c.grain.extent(0)) < n_grains) {
+    const int cap = n_grains + n_grains / 4 + 16;
+    c.grain = IntView(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::boundary::wall_candidates"), cap);
+    c.first_slot =
+        IntView(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::boundary::wall_candidate_slots"), cap + 1);
+  }
+  if (static_cast<int>(c.slot_wall.extent(0)) < n_slots)
+    c.slot_wall = IntView(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::boundary::wall_candidate_walls"),
+                          n_slots + n_slots / 4 + 16);
+  const auto grain = c.grain, first_slot = c.first_slot, slot_wall = c.slot_wall;
+  Kokkos::parallel_scan(
+      "kdem::boundary::wall_candidates_fill", Kokkos::RangePolicy<ExecSpace>(0, n),
+      KOKKOS_LAMBDA(const int i, std::int64_t& sum, const bool final) {
+        const int m = mask(i);
+        if (m == 0) return;
+        int walls = 0;
+        for (int k = 0; k < n_walls; ++k)
+          if ((m >> k) & 1) {
+            if (final) slot_wall(static_cast<int>(sum & 0xffffffffLL) + walls) = k;
+            ++walls;
+          }
+        if (final) {
+          grain(static_cast<int>(sum >> 32)) = i;
+          first_slot(static_cast<int>(sum >> 32)) = static_cast<int>(sum & 0xffffffffLL);
+        }
+        sum += (std::int64_t(1) << 32) + walls;
+      });
+  Kokkos::deep_copy(Kokkos::subview(first_slot, n_grains), n_slots);
+  c.n_grains = n_grains;
+  c.n_slots = n_slots;
+  ++c.generation;
 }
 
 const char* const per_wall_fields[] = {"position", "pos",     "velocity", "vel",   "force",     "force_x",
@@ -125,6 +203,7 @@ void WallStageBase::set_position(int k, real position) {
                      axis_name(a));
   w.position = position;
   motion_ready_ = false;
+  cand_valid_ = false;
 }
 
 void WallStageBase::start_phase(const Simulation& sim) {
@@ -153,7 +232,32 @@ void WallStageBase::attach(Simulation& sim) {
   attached_ = true;
 }
 
-void WallStageBase::on_rebuild(Simulation& sim) { attach(sim); }
+void WallStageBase::on_rebuild(Simulation& sim) {
+  attach(sim);
+  cand_valid_ = false;
+}
+
+std::size_t WallStageBase::candidate_bytes() const {
+  return (cand_.grain.span() + cand_.first_slot.span() + cand_.slot_wall.span() + cand_.mask.span()) * sizeof(int);
+}
+
+void WallStageBase::refresh_candidates(Simulation& sim, const WallGeom* geoms) {
+  // Between neighbour rebuilds every grain stays within skin/2 of its position at the rebuild
+  // (Simulation::needs_rebuild), so within skin of where it was when the list was built. A wall
+  // moved by at most skin/4 since: a grain with r - R >= 1.5 skin then keeps r - R >= skin/4 > 0.
+  const real skin = sim.skin();
+  const int n_local = sim.particles().n_local;
+  bool stale = !cand_valid_ || !sim.is_set_up() || n_local != cand_n_local_ ||
+               cand_position_.size() != walls_.size();
+  for (int k = 0; k < wall_count() && !stale; ++k)
+    if (!(std::abs(geoms[k].position - cand_position_[k]) <= 0.25 * skin)) stale = true;
+  if (!stale) return;
+  find_wall_candidates(sim.particles(), geoms, wall_count(), history_size(), 1.5 * skin, cand_);
+  cand_valid_ = true;
+  cand_n_local_ = n_local;
+  cand_position_.resize(walls_.size());
+  for (int k = 0; k < wall_count(); ++k) cand_position_[k] = geoms[k].position;
+}
 
 void WallStageBase::apply(Simulation& sim) {
   attach(sim);
@@ -166,6 +270,7 @@ void WallStageBase::apply(Simulation& sim) {
     geoms[k].velocity = w.velocity;
     geoms[k].hist_col = w.hist_col;
   }
+  refresh_candidates(sim, geoms);
   std::vector<double> sums;
   compute_contacts(sim, geoms, sums);
   reduce_wall_sums_over_ranks(sim, sums);

@@ -5,9 +5,16 @@
 //  - WallStageBase (wall_stage.cpp): host side. Wall state, motion in the drift (p += u dt, hook
 //    Stage::post_drift), the servo update at the end of each step (Stage::end_step), target
 //    expressions, per-wall reductions, face areas, stresses and strains, thermo columns.
-//  - WallStage<Law>: the labelled kernel "kdem::boundary::walls_<law>" over owned grains x walls,
-//    one compiled instantiation per law (the same laws as the pair stage, chosen once in
+//  - WallStage<Law>: the labelled kernel "kdem::boundary::walls_<law>" over the grains near the
+//    walls, one compiled instantiation per law (the same laws as the pair stage, chosen once in
 //    make_wall_stage, boundary/wall_factory.hpp).
+//
+// Candidates: the kernel visits only the grains listed in a WallCandidates (r - R < 1.5 skin from
+// a wall, with those walls), rebuilt after every neighbour rebuild, when the owned grain count
+// changes, and when a wall has moved more than skin/4 since (WallStageBase::refresh_candidates);
+// no other grain can touch a wall before then. Their other wall histories are zeroed when the list
+// is built, as the kernel zeroes those of pairs out of contact. The list is not saved: it holds
+// more than the contacts, and which extra grains it holds changes no result.
 //
 // Contact geometry of grain i and wall w (ContactGeometry with j = the wall):
 //   n = the wall's inward normal (from the wall to the grain), r = distance of the centre from the
@@ -18,8 +25,10 @@
 // "wall:<name>" (so it travels with the grain through rebuilds, ghosts, migration, checkpoints),
 // zeroed when the grain is out of contact.
 //
-// Per wall the kernel reduces (deterministically: a parallel_reduce over a static range):
-//   force on the grains (3 components), the sum K of the normal contact stiffnesses, contacts.
+// Per wall the stage sums force on the grains (3 components), the sum K of the normal contact
+// stiffnesses, contacts and the moment: the kernel writes each candidate slot's contribution,
+// WallSlotSum adds them in ascending grain order (the order of a one-thread reduction over all
+// grains, so the same bits as before on one thread; now also on any thread count).
 // Energy audit (WallStage<Law, true>, [run] energy_audit = true): three more sums after the
 // per-wall ones (stored elastic energy, dashpot and friction dissipation of this step, from
 // contact/energy_audit.hpp), and the work the moving walls do on the grains,
@@ -50,6 +59,18 @@ enum WallSum : int { wall_fx = 0, wall_fy, wall_fz, wall_k, wall_contacts, wall_
 // Every rank then holds the same wall forces and stiffnesses, so every rank's servo computes the
 // same wall velocity and all copies of a wall move identically.
 void reduce_wall_sums_over_ranks(const Simulation& sim, std::vector<double>& sums);
+
+// The grains that may touch a wall before the list is next rebuilt (WallStageBase::apply keeps it
+// current): grain(c), c < n_grains, ascending grain index; the walls grain(c) may touch are
+// slot_wall(s) for first_slot(c) <= s < first_slot(c + 1), ascending wall index.
+struct WallCandidates {
+  IntView grain{"kdem::boundary::wall_candidates", 0};
+  IntView first_slot{"kdem::boundary::wall_candidate_slots", 0};
+  IntView slot_wall{"kdem::boundary::wall_candidate_walls", 0};
+  IntView mask{"kdem::boundary::wall_candidate_mask", 0};  // per owned grain: bit k = wall k (scratch)
+  int n_grains = 0, n_slots = 0;
+  long generation = 0;  // counts the builds
+};
 
 class WallStageBase : public Stage {
  public:
@@ -126,6 +147,9 @@ class WallStageBase : public Stage {
   // Aux column of wall k's history (valid after the first on_rebuild).
   int history_column(int k) const { return walls_[k].hist_col; }
   virtual int history_size() const = 0;
+  // The grains near the walls, current when compute_contacts runs (apply refreshes it).
+  const WallCandidates& candidates() const { return cand_; }
+  std::size_t candidate_bytes() const;
 
  private:
   struct State {
@@ -144,6 +168,10 @@ class WallStageBase : public Stage {
     int hist_col = 0;
   };
   void attach(Simulation& sim);
+  // Rebuild cand_ when it may miss a contact: after a neighbour rebuild (on_rebuild), when the
+  // owned grain count changed, before setup has finished, or when a wall moved more than
+  // skin/4 since the list was built.
+  void refresh_candidates(Simulation& sim, const WallGeom* geoms);
   void compile_motion(State& w, const std::string& where);
   void update_variables(const Simulation& sim);
   void update_servo(const Simulation& sim);
@@ -153,6 +181,10 @@ class WallStageBase : public Stage {
   void warn(const std::string& msg);
 
   std::vector<State> walls_;
+  WallCandidates cand_;
+  bool cand_valid_ = false;
+  int cand_n_local_ = -1;
+  std::vector<real> cand_position_;  // the walls' positions when cand_ was built
   // Energy audit (totals over ranks, replicated): stored now, dissipated and work so far.
   bool audit_ = false;
   double audit_elastic_ = 0, audit_dashpot_ = 0, audit_dashpot_now_ = 0, audit_friction_ = 0, work_walls_ = 0;
@@ -176,33 +208,51 @@ template <class Law, bool Audit = false>
 struct WallKernel {
   using Params = typename Law::PairParams;
   static constexpr int H = Law::history_size;
-  // Array reduction: wall_sum_count values per wall (Kokkos zero-initialises and sums them).
-  using value_type = double[];
-  unsigned value_count;
+  // Values per slot (one candidate grain x one wall): the wall_sum_count sums, then the audit's 3.
+  static constexpr int S = wall_sum_count + (Audit ? 3 : 0);
 
   VecView x, v, w, f, torque;
   RealView radius, mass;
   IntView material;
   Kokkos::View<real**, Kokkos::LayoutRight, MemSpace> aux;
   Kokkos::View<Params**, MemSpace> params;  // (wall, grain material)
+  IntView grain, first_slot, slot_wall;
+  // (slot, S): this step's contribution of the slot's contact; [wall_contacts] = 0 when none.
+  Kokkos::View<double**, Kokkos::LayoutRight, MemSpace> slot_sums;
   WallGeom walls[max_walls];
-  int n_walls;
   real dt;
 
-  KOKKOS_INLINE_FUNCTION void operator()(const int i, value_type sums) const {
-    const Vec3 xi = load(x, i), vi = load(v, i), wi = load(w, i);
-    const real ri = radius(i), mi = mass(i);
-    const int mat = material(i);
-    Vec3 fi, ti;
-    for (int k = 0; k < n_walls; ++k) {
+  // One candidate grain: its walls in ascending order, as the full loop over walls took them,
+  // so f and torque receive the same sums in the same order. Only x and the radius are read
+  // before a contact is found. A slot whose pair was out of contact in the previous step
+  // (slot_sums(slot, wall_contacts) == 0, written by that step; a new list starts at 1) has a
+  // zero history, which the kernel zeroed then: its aux values need no reading.
+  KOKKOS_INLINE_FUNCTION void operator()(const int c) const {
+    const int i = grain(c);
+    const real ri = radius(i);
+    bool touched = false;
+    Vec3 vi, wi, fi, ti;
+    real mi = 0;
+    int mat = 0;
+    for (int slot = first_slot(c); slot < first_slot(c + 1); ++slot) {
+      const int k = slot_wall(slot);
       const WallGeom& wg = walls[k];
-      const real r = wg.sign * (xi[wg.axis] - wg.position);
+      const real r = wg.sign * (x(i, wg.axis) - wg.position);
       const real delta = ri - r;
       if (!(delta > real(0))) {
         if constexpr (H > 0)
-          for (int e = 0; e < H; ++e)
-            if (aux(i, wg.hist_col + e) != real(0)) aux(i, wg.hist_col + e) = real(0);
+          if (slot_sums(slot, wall_contacts) != 0.0)
+            for (int e = 0; e < H; ++e)
+              if (aux(i, wg.hist_col + e) != real(0)) aux(i, wg.hist_col + e) = real(0);
+        slot_sums(slot, wall_contacts) = 0.0;
         continue;
+      }
+      if (!touched) {
+        touched = true;
+        vi = load(v, i);
+        wi = load(w, i);
+        mi = mass(i);
+        mat = material(i);
       }
       ContactGeometry g;
       g.n = Vec3{wg.axis == 0 ? wg.sign : real(0), wg.axis == 1 ? wg.sign : real(0),
@@ -223,25 +273,52 @@ struct WallKernel {
         if constexpr (H > 0)
           for (int e = 0; e < H; ++e) h0[e] = aux(i, wg.hist_col + e);
         const ContactEnergy ce = contact_energy<Law>(params(k, mat), g, dt, h0.v, h.v, cf);
-        double* a = sums + n_walls * wall_sum_count;
-        a[0] += ce.elastic;
-        a[1] += ce.dashpot;
-        a[2] += ce.friction;
+        slot_sums(slot, wall_sum_count + 0) = ce.elastic;
+        slot_sums(slot, wall_sum_count + 1) = ce.dashpot;
+        slot_sums(slot, wall_sum_count + 2) = ce.friction;
       }
       if constexpr (H > 0)
         for (int e = 0; e < H; ++e) aux(i, wg.hist_col + e) = h[e];
       fi += cf.force;
       ti += -ri * cross(g.n, cf.tangential);
-      double* s = sums + k * wall_sum_count;
-      s[wall_fx] += cf.force.x;
-      s[wall_fy] += cf.force.y;
-      s[wall_fz] += cf.force.z;
-      s[wall_k] += cf.normal_stiffness;
-      s[wall_contacts] += 1.0;
-      s[wall_moment] += r * dot(cf.force, g.n);
+      slot_sums(slot, wall_fx) = cf.force.x;
+      slot_sums(slot, wall_fy) = cf.force.y;
+      slot_sums(slot, wall_fz) = cf.force.z;
+      slot_sums(slot, wall_k) = cf.normal_stiffness;
+      slot_sums(slot, wall_contacts) = 1.0;
+      slot_sums(slot, wall_moment) = r * dot(cf.force, g.n);
     }
-    add_to(f, i, fi);
-    add_to(torque, i, ti);
+    // A grain touching no wall keeps f and torque unread: adding zeros would change nothing but
+    // the sign of a zero (-0.0 + 0.0 = +0.0), and a force component can be -0.0 only when a
+    // gravity component is given as -0.0 (the torque is reset to +0.0).
+    if (touched) {
+      add_to(f, i, fi);
+      add_to(torque, i, ti);
+    }
+  }
+};
+
+// The per-wall sums of one step from the slots, in one fixed order (slots ascending: grains in
+// ascending index, each grain's walls ascending), the order in which a one-thread reduction over
+// all grains added them: the same bits on one thread, and on any number of threads.
+template <bool Audit>
+struct WallSlotSum {
+  static constexpr int S = wall_sum_count + (Audit ? 3 : 0);
+  IntView slot_wall;
+  Kokkos::View<double**, Kokkos::LayoutRight, MemSpace> slot_sums;
+  Kokkos::View<double*, MemSpace> out;  // n_walls * wall_sum_count (+ 3 audit)
+  int n_slots, n_walls;
+
+  KOKKOS_INLINE_FUNCTION void operator()(const int) const {
+    const int n_out = n_walls * wall_sum_count + (Audit ? 3 : 0);
+    for (int q = 0; q < n_out; ++q) out(q) = 0.0;
+    for (int slot = 0; slot < n_slots; ++slot) {
+      if (!(slot_sums(slot, wall_contacts) != 0.0)) continue;
+      const int k = slot_wall(slot);
+      for (int q = 0; q < wall_sum_count; ++q) out(k * wall_sum_count + q) += slot_sums(slot, q);
+      if constexpr (Audit)
+        for (int e = 0; e < 3; ++e) out(n_walls * wall_sum_count + e) += slot_sums(slot, wall_sum_count + e);
+    }
   }
 };
 
@@ -256,15 +333,32 @@ class WallStage final : public WallStageBase {
       : WallStageBase(std::move(walls), Audit), params_(params) {}
 
   std::string name() const override { return std::string("walls:") + Law::name; }
-  std::size_t memory_bytes() const override { return params_.span() * sizeof(Params); }
+  std::size_t memory_bytes() const override {
+    return params_.span() * sizeof(Params) + slot_sums_.span() * sizeof(double) + candidate_bytes();
+  }
 
  protected:
   int history_size() const override { return Law::history_size; }
 
   void compute_contacts(Simulation& sim, const WallGeom* geoms, std::vector<double>& sums) override {
     auto& p = sim.particles();
-    WallKernel<Law, Audit> kernel;
-    kernel.value_count = static_cast<unsigned>(wall_count() * wall_sum_count + (Audit ? 3 : 0));
+    const WallCandidates& cand = candidates();
+    using Kernel = WallKernel<Law, Audit>;
+    const int n_out = wall_count() * wall_sum_count + (Audit ? 3 : 0);
+    if (static_cast<int>(slot_sums_.extent(0)) < cand.n_slots)
+      slot_sums_ = Kokkos::View<double**, Kokkos::LayoutRight, MemSpace>(
+          Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::boundary::wall_slot_sums"),
+          cand.n_slots + cand.n_slots / 4 + 16, Kernel::S);
+    if (cand.generation != slots_generation_) {
+      // A new list: no slot's history is known to be zero yet.
+      Kokkos::deep_copy(Kokkos::subview(slot_sums_, std::make_pair(0, cand.n_slots), int(wall_contacts)), 1.0);
+      slots_generation_ = cand.generation;
+    }
+    if (static_cast<int>(out_.extent(0)) != n_out) {
+      out_ = Kokkos::View<double*, MemSpace>("kdem::boundary::wall_sums", n_out);
+      out_host_ = Kokkos::create_mirror_view(out_);
+    }
+    Kernel kernel;
     kernel.x = p.x;
     kernel.v = p.v;
     kernel.w = p.w;
@@ -275,18 +369,38 @@ class WallStage final : public WallStageBase {
     kernel.material = p.material;
     kernel.aux = p.aux;
     kernel.params = params_;
+    kernel.grain = cand.grain;
+    kernel.first_slot = cand.first_slot;
+    kernel.slot_wall = cand.slot_wall;
+    kernel.slot_sums = slot_sums_;
     for (int k = 0; k < wall_count(); ++k) kernel.walls[k] = geoms[k];
-    kernel.n_walls = wall_count();
     kernel.dt = sim.increment_dt();
-    Kokkos::View<double*, HostSpace> result("kdem::boundary::wall_sums", kernel.value_count);
-    const std::string label = std::string("kdem::boundary::walls_") + Law::name;
-    Kokkos::parallel_reduce(label, Kokkos::RangePolicy<ExecSpace>(0, p.n_local), kernel, result);
-    Kokkos::fence();
-    sums.assign(result.data(), result.data() + kernel.value_count);
+    const std::string law = Law::name;
+    Kokkos::parallel_for("kdem::boundary::walls_" + law, Kokkos::RangePolicy<ExecSpace>(0, cand.n_grains), kernel);
+    WallSlotSum<Audit> sum;
+    sum.slot_wall = cand.slot_wall;
+    sum.slot_sums = slot_sums_;
+    sum.out = out_;
+    sum.n_slots = cand.n_slots;
+    sum.n_walls = wall_count();
+    if constexpr (Kokkos::SpaceAccessibility<HostSpace, MemSpace>::accessible) {
+      // Host memory (OpenMP/Serial): the sequential sum runs here, without a launch.
+      Kokkos::fence();
+      sum(0);
+      sums.assign(out_.data(), out_.data() + n_out);
+    } else {
+      Kokkos::parallel_for("kdem::boundary::wall_sums_" + law, Kokkos::RangePolicy<ExecSpace>(0, 1), sum);
+      Kokkos::deep_copy(out_host_, out_);
+      sums.assign(out_host_.data(), out_host_.data() + n_out);
+    }
   }
 
  private:
   ParamTable params_;
+  Kokkos::View<double**, Kokkos::LayoutRight, MemSpace> slot_sums_;
+  long slots_generation_ = -1;  // the WallCandidates::generation slot_sums_ belongs to
+  Kokkos::View<double*, MemSpace> out_;
+  HostCopy<Kokkos::View<double*, MemSpace>> out_host_;
 };
 
 }  // namespace kdem

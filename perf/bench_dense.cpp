@@ -124,6 +124,7 @@ std::string group_of(const std::string& label) {
   if (starts_with(label, "kdem::contact::pair_stats")) return "thermo";
   if (starts_with(label, "kdem::contact::pair_")) return "pair_force";
   if (starts_with(label, "kdem::contact::damping")) return "damping";
+  if (starts_with(label, "kdem::boundary::wall")) return "walls";
   if (starts_with(label, "kdem::core::half_kick") || label == "kdem::core::drift" ||
       label == "kdem::core::kick_drift" || label == "kdem::core::zero_forces" || label == "kdem::core::group_motion")
     return "integrate";
