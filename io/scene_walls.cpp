@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "io/number_format.hpp"
 #include "io/scene_membrane.hpp"  // [[phase]] membrane = { ... } (membrane engineer)
 
 namespace kdem {
@@ -25,12 +26,37 @@ class WallReader {
   [[noreturn]] void fail(const toml::node* n, const std::string& key, const std::string& msg) const {
     throw InputError(where(n) + ": " + key + ": " + msg);
   }
-  static std::string describe(const toml::node& n) {
-    std::ostringstream os;
-    n.visit([&](auto&& v) { os << v; });
-    std::string s = os.str();
+  // The value as written in the scene file when it sits on one line there (docs/scenes.md:
+  // "values in messages are shown as written"), else toml++'s rendering (e.g. a --set value).
+  std::string describe(const toml::node& n) const {
+    const auto& src = n.source();
+    if (src.path && *src.path == file_ && src.begin.line > 0 && src.begin.line == src.end.line) {
+      std::istringstream in(s_.source_text);
+      std::string l;
+      for (std::size_t k = 0; k < src.begin.line && std::getline(in, l); ++k) {
+      }
+      const std::size_t a = src.begin.column - 1, b = src.end.column - 1;
+      if (in && a < b && b <= l.size()) {
+        const std::string t = l.substr(a, b - a);
+        return t.size() > 60 ? t.substr(0, 57) + "..." : t;
+      }
+    }
+    std::string s = render(n);
     std::replace(s.begin(), s.end(), '\n', ' ');
     return s.size() > 60 ? s.substr(0, 57) + "..." : s;
+  }
+  // Numbers in their shortest exact form (0.05, not 0.050000000000000003), as the main reader.
+  static std::string render(const toml::node& n) {
+    if (auto* f = n.as_floating_point()) return format_double(f->get());
+    if (auto* str = n.as_string()) return "\"" + str->get() + "\"";
+    if (auto* a = n.as_array()) {
+      std::string r = "[";
+      for (std::size_t k = 0; k < a->size(); ++k) r += (k ? ", " : "") + render(*a->get(k));
+      return r + "]";
+    }
+    std::ostringstream os;
+    n.visit([&](auto&& v) { os << v; });
+    return os.str();
   }
 
   void check_keys(const toml::table& t, const std::string& path, std::initializer_list<const char*> allowed,

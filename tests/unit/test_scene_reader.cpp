@@ -222,6 +222,12 @@ pressure = [1.0e3, 1.0e3, "none"]
   // A bare word taken as a string keeps the override as its origin too; file values keep FILE:LINE:COL.
   CHECK_THAT(error_of(walls, {"wall[0].side=top"}), StartsWith("--set wall[0].side=top: wall[0].side: expected"));
   CHECK_THAT(error_of(replace(walls, "side = \"lo\"", "side = \"top\"")), StartsWith("test.toml:"));
+  // Values as written in the file (docs/scenes.md), not toml++'s 17 digits ("-0.050000000000000003").
+  CHECK_THAT(error_of(replace(walls, "position = 0.0\n", "position = 0.0\ntranslate = [0.0, -0.05]\n")),
+             ContainsSubstring("wall[0].translate: expected an array of 3 numbers, got [0.0, -0.05]"));
+  CHECK_THAT(error_of(replace(walls, "steps = 10\n", "steps = 10\ndt = -1.0e-5\n")),
+             ContainsSubstring("phase[0].dt: expected a positive number, got -1.0e-5"));
+  CHECK_THAT(error_of(walls, {"phase[0].dt=-1e-5"}), ContainsSubstring("got -1e-05"));
   // A phase's damping refuses a negative viscous_rotational, as [damping] does (it was taken as "= viscous").
   CHECK_THAT(error_of(replace(walls, "steps = 10\n", "steps = 10\ndamping = { viscous_rotational = -1.0 }\n")),
              ContainsSubstring("phase[0].damping.viscous_rotational: expected a number >= 0"));
