@@ -205,3 +205,89 @@ TEST_CASE("per-grain-per-wall history survives neighbour rebuilds bit for bit", 
     CHECK(nonzero_history > 0);  // the comparison covers live wall history
   }
 }
+
+// The wall kernel visits only the grains its candidate list holds (boundary/wall_stage.hpp),
+// rebuilt at neighbour rebuilds and when a wall has moved more than skin/4. Oracle: after every
+// step, each wall's contact count equals a brute-force count over all grains (R - r > 0 at the
+// positions and wall positions the step's forces used).
+namespace {
+std::vector<int> brute_force_contacts(const Simulation& sim, const WallStageBase& walls) {
+  const Particles& p = sim.particles();
+  auto x = Kokkos::create_mirror_view_and_copy(HostSpace(), p.x);
+  auto r = Kokkos::create_mirror_view_and_copy(HostSpace(), p.radius);
+  std::vector<int> n(static_cast<std::size_t>(walls.wall_count()), 0);
+  for (int k = 0; k < walls.wall_count(); ++k) {
+    const WallSpec& s = walls.spec(k);
+    const real sign = s.side == WallSide::lo ? 1 : -1;
+    for (int i = 0; i < p.n_local; ++i) n[k] += r(i) - sign * (x(i, s.axis) - walls.position(k)) > 0;
+  }
+  return n;
+}
+}  // namespace
+
+TEST_CASE("the wall kernel's grain list misses no contact with moving walls and resting or fast grains", "[verification][walls]") {
+  MaterialList mats = {material("glass", 5e7, 0.25, 2500, 0.4)};
+  ContactSettings c;
+  c.law = ContactLawKind::hooke;
+  c.kn = 2e3;
+  c.kt = 2.0 / 7.0 * 2e3;
+  c.gamma_n = 50;
+  const real R = 1e-3;
+  SECTION("a lid moving onto a resting grain: no neighbour rebuild, the wall's own refresh finds it") {
+    DomainSettings dom;
+    dom.lo = {0, 0, 0};
+    dom.hi = {0.01, 0.01, 0.01};
+    const real skin = 0.1 * R, zg = 0.004, u = 0.05, dt = 2e-4;  // the lid moves skin/10 per step
+    auto walls = std::vector<WallSpec>{wall("lid", 2, WallSide::hi, zg + R + 20 * skin)};
+    walls[0].motion.mode = WallMode::translate;
+    walls[0].motion.velocity = Vec3{0, 0, -u};
+    auto ws = make_wall_sim(dom, dt, single_grain({0.005, 0.005, zg}, R), c, mats, walls, std::nullopt, skin);
+    ws.sim->setup();
+    const long rebuilds0 = ws.sim->rebuild_count();
+    long first = -1;
+    for (long s = 1; s <= 260 && first < 0; ++s) {
+      ws.sim->step();
+      const auto n = brute_force_contacts(*ws.sim, *ws.walls);
+      REQUIRE(ws.walls->contacts(0) == n[0]);
+      if (n[0] > 0) first = s;
+    }
+    // The face reaches the grain after 20 skins = 200 steps (201: rounding of the position).
+    CHECK(first >= 200);
+    CHECK(first <= 201);
+    CHECK(ws.sim->rebuild_count() == rebuilds0);  // the list was refreshed by the wall's motion alone
+    CHECK(ws.walls->normal_force(0) > 0);
+  }
+  SECTION("27 fast grains in a box whose lid and side close in") {
+    const real L = 6e-3;
+    DomainSettings dom;
+    dom.lo = {0, 0, 0};
+    dom.hi = {L, L, 3 * L};
+    dom.gravity = Vec3{0, 0, -9.81};
+    GrainSet g = lattice(3, 2e-3, R * 0.9, 1e-4, 11);
+    std::mt19937_64 rng(5);
+    std::uniform_real_distribution<real> v(-0.3, 0.3);
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      g.vx[i] = v(rng);
+      g.vy[i] = v(rng);
+      g.vz[i] = v(rng);
+    }
+    auto walls = box_walls(dom.lo, {L, L, 2.5 * L});
+    walls[1].motion.mode = WallMode::translate;  // xhi closes in
+    walls[1].motion.velocity = Vec3{-0.02, 0, 0};
+    walls[5].motion.mode = WallMode::translate;  // the lid comes down
+    walls[5].motion.velocity = Vec3{0, 0, -0.2};
+    auto ws = make_wall_sim(dom, 2e-6, g, c, mats, walls);
+    long contacts = 0;
+    for (int s = 0; s < 20000; ++s) {
+      ws.sim->step();
+      const auto n = brute_force_contacts(*ws.sim, *ws.walls);
+      for (int k = 0; k < ws.walls->wall_count(); ++k) {
+        INFO("step " << s + 1 << " wall " << ws.walls->spec(k).name);
+        REQUIRE(ws.walls->contacts(k) == n[k]);
+        contacts += n[k];
+      }
+    }
+    CHECK(contacts > 1000);  // the comparison covers many wall contacts
+    CHECK(ws.sim->rebuild_count() > 5);
+  }
+}
