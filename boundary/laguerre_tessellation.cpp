@@ -28,7 +28,11 @@ struct Grid {
 // One cell per work item. Cap: buffer capacities (laguerre::Capacity).
 template <class Cap>
 struct CellKernel {
-  static constexpr int max_candidates = 64;
+  // Candidates waiting for their turn (more for the larger capacities; a cell that needs more
+  // goes to the next capacity).
+  static constexpr int max_candidates = Cap::max_faces >= 256 ? 256 : 128;
+  static constexpr int cache_max = 128;  // cached candidates per point (reuse); more: not cached
+  static constexpr real no_limit = real(1e300);
 
   VecView x;
   RealView radius;
@@ -85,6 +89,116 @@ struct CellKernel {
   RealView load_rbuf;
   VecView load_centre;
   int grown_sides;  // container sides that differ from the tight box (loaded cells: outside)
+  // Reuse between computes (TessellationOptions::reuse_skin): per point i < reuse_n, the points
+  // within cache_len(i) of it at the reference positions ref_x (cache_pool[cache_off(i), +
+  // cache_cnt(i)), cache_cnt(i) < 0: none); every point has moved at most delta_max since.
+  bool reuse;
+  int reuse_n;
+  VecView ref_x;
+  IntView cache_off, cache_cnt, cache_pool;
+  RealView cache_len;
+  int pool_cap;
+  Kokkos::View<int, MemSpace> pool_counter;
+  real delta_max, skin;
+  IntView reuse_stats;  // [0] cells computed from their cache, [1] caches that did not suffice
+
+  // Distance from xi within which every point lies in the bins of rings < ring (ring >= 1)
+  // around bin b: the nearest face of that block of bins that has bins beyond it (no_limit:
+  // the block is the whole grid).
+  KOKKOS_INLINE_FUNCTION real covered(const Vec3& xi, const int b[3], const int ring) const {
+    real D = no_limit;
+    for (int d = 0; d < 3; ++d) {
+      if (b[d] - ring + 1 > 0) D = math::min(D, xi[d] - (g.lo[d] + (b[d] - ring + 1) * g.cell[d]));
+      if (b[d] + ring < g.nb[d]) D = math::min(D, g.lo[d] + (b[d] + ring) * g.cell[d] - xi[d]);
+    }
+    return math::max(D, real(0));
+  }
+
+  // A t below that of every point at distance >= D (t >= f(D), f increasing: header of
+  // laguerre_cell.hpp), with a margin for the rounding of the bins' faces and of t.
+  KOKKOS_INLINE_FUNCTION real t_floor(const real D, const real ri) const {
+    if (!(D > 0)) return -no_limit;
+    if (D >= real(1e299)) return no_limit;
+    const real De = D * real(1 - 1e-9);
+    return (De * De + ri * ri - r_max_all * r_max_all) / (2 * De) - real(1e-9) * (D + ri + r_max_all);
+  }
+
+  // Calls f(j) for the points of the bins at Chebyshev distance `ring` from bin b (bins in
+  // increasing index, points in increasing index), while f returns true.
+  template <class F>
+  KOKKOS_INLINE_FUNCTION void visit_ring(const int b[3], const int ring, F&& f) const {
+    for (int dz = -ring; dz <= ring; ++dz) {
+      const int cz = b[2] + dz;
+      if (cz < 0 || cz >= g.nb[2]) continue;
+      const bool zface = dz == -ring || dz == ring;
+      for (int dy = -ring; dy <= ring; ++dy) {
+        const int cy = b[1] + dy;
+        if (cy < 0 || cy >= g.nb[1]) continue;
+        const bool full = zface || dy == -ring || dy == ring || ring == 0;
+        const int step = full ? 1 : 2 * ring;
+        for (int dx = -ring; dx <= ring; dx += step) {
+          const int cx = b[0] + dx;
+          if (cx < 0 || cx >= g.nb[0]) continue;
+          const int bin = (cz * g.nb[1] + cy) * g.nb[0] + cx;
+          for (int s = bin_offsets(bin); s < bin_offsets(bin + 1); ++s)
+            if (!f(bin_items(s))) return;
+        }
+      }
+    }
+  }
+
+  // |x_j - xi|^2, the one expression both the search and the reuse path use (same rounding).
+  KOKKOS_INLINE_FUNCTION real dist2(const int j, const Vec3& xi) const {
+    const real rx = x(j, 0) - xi.x, ry = x(j, 1) - xi.y, rz = x(j, 2) - xi.z;
+    return rx * rx + ry * ry + rz * rz;
+  }
+
+  KOKKOS_INLINE_FUNCTION bool all_bins(const int b[3], const int ring) const {
+    return b[0] - ring < 0 && b[1] - ring < 0 && b[2] - ring < 0 && b[0] + ring >= g.nb[0] && b[1] + ring >= g.nb[1] &&
+           b[2] + ring >= g.nb[2];
+  }
+
+  // Caches, for point i (cell certified with rho_eps = rho + eps), the points within
+  // len = search_bound(rho_eps) + skin of it at the reference positions (a superset of those
+  // that can cut its cell while the grains stay within the skin).
+  KOKKOS_INLINE_FUNCTION void build_cache(const int i, const Vec3& xi, const int b[3], const real rho_eps,
+                                          const real ri) const {
+    const real len = laguerre::search_bound(rho_eps, ri, r_max_all) * real(1 + 1e-9) + skin;
+    const Vec3 ci = load(ref_x, i);
+    const real reach = (len + norm(xi - ci) + delta_max) * real(1 + 1e-9);  // (current positions)
+    const real len2 = len * len;
+    int list[cache_max];
+    int n = 0;
+    bool full = false;
+    for (int ring = 0;; ++ring) {
+      if (ring >= 1 && (covered(xi, b, ring) >= reach || all_bins(b, ring))) break;
+      visit_ring(b, ring, [&](const int j) {
+        if (j == i || j >= reuse_n) return true;
+        const real rx = ref_x(j, 0) - ci.x, ry = ref_x(j, 1) - ci.y, rz = ref_x(j, 2) - ci.z;
+        if (!(rx * rx + ry * ry + rz * rz < len2)) return true;
+        if (n == cache_max) {
+          full = true;
+          return false;
+        }
+        list[n++] = j;
+        return true;
+      });
+      if (full) break;
+    }
+    if (full) {
+      cache_cnt(i) = -1;
+      return;
+    }
+    const int off = Kokkos::atomic_fetch_add(&pool_counter(), n);
+    if (off + n > pool_cap) {  // (the host grows the pool for the next compute)
+      cache_cnt(i) = -1;
+      return;
+    }
+    for (int q = 0; q < n; ++q) cache_pool(off + q) = list[q];
+    cache_off(i) = off;
+    cache_len(i) = len;
+    cache_cnt(i) = n;
+  }
 
   KOKKOS_INLINE_FUNCTION int bin_coord(int d, real v) const {
     const int b = static_cast<int>(math::floor((v - g.lo[d]) * g.inv[d]));
@@ -174,14 +288,16 @@ struct CellKernel {
     cell.init_box(Vec3{lo[0] - xi.x, lo[1] - xi.y, lo[2] - xi.z}, Vec3{hi[0] - xi.x, hi[1] - xi.y, hi[2] - xi.z});
 
     const int b[3] = {bin_coord(0, xi.x), bin_coord(1, xi.y), bin_coord(2, xi.z)};
-    real m = g.hmin;
-    for (int d = 0; d < 3; ++d) {
-      const real blo = g.lo[d] + b[d] * g.cell[d];
-      m = math::min(m, math::max(real(0), math::min(xi[d] - blo, blo + g.cell[d] - xi[d])));
-    }
+    // Candidates waiting to be clipped: every cell is clipped by its neighbours in one global
+    // order, increasing (t, j), whatever the search saw first (the nearest-first search below
+    // only decides when a candidate's turn has come: once no unseen point can have a smaller t).
+    // The clips that cut are then the same, in the same order, for any superset of the points
+    // the search would find (a clip that does not cut changes nothing), which is what lets a
+    // cell computed from its cached candidates (reuse) equal the searched one bit for bit.
     real cand_t[max_candidates];
     int cand_j[max_candidates];
     int nc = 0;
+    bool cand_full = false;
     bool interior = false;  // stop_interior: no container face (on a side of interest) is left
     const int want = use_side_mask ? side_mask(k) : 63;
     bool screened = false;
@@ -223,8 +339,20 @@ struct CellKernel {
         cell.clip(r * (real(1) / dd), (d2 + ri * ri - rj * rj) / (2 * dd), j);
       }
     }
-    auto flush = [&]() {
-      for (int a = 1; a < nc; ++a) {  // sort by plane distance, ties by index (deterministic)
+    auto stopped = [&]() { return cell.empty || cell.overflow || interior || cand_full; };
+    // Clips, in increasing (t, j), the waiting candidates with t < below; drops the others that
+    // can no longer cut (t >= rho + eps: rho only shrinks).
+    auto settle = [&](const real below) {
+      int p = 0;
+      for (int a = 0; a < nc; ++a)
+        if (cand_t[a] < below) {
+          const real t = cand_t[a];
+          const int j = cand_j[a];
+          cand_t[a] = cand_t[p], cand_j[a] = cand_j[p];
+          cand_t[p] = t, cand_j[p] = j;
+          ++p;
+        }
+      for (int a = 1; a < p; ++a) {  // sort by plane distance, ties by index (deterministic)
         const real t = cand_t[a];
         const int j = cand_j[a];
         int c = a - 1;
@@ -236,7 +364,7 @@ struct CellKernel {
         cand_t[c + 1] = t;
         cand_j[c + 1] = j;
       }
-      for (int a = 0; a < nc && !cell.empty && !cell.overflow && !interior; ++a) {
+      for (int a = 0; a < p && !stopped(); ++a) {
         const int j = cand_j[a];
         const Vec3 r = load(x, j) - xi;
         const real dd = norm(r);
@@ -245,63 +373,145 @@ struct CellKernel {
         if (!cut && loaded) cell.take_over_side(nj, cand_t[a], j);
         if (cut && stop_interior) interior = !cell.empty && !cell.has_side(want);
       }
-      nc = 0;
+      int q = 0;
+      const real keep = cell.rho + cell.eps;
+      for (int a = p; a < nc; ++a)
+        if (cand_t[a] < keep) cand_t[q] = cand_t[a], cand_j[q] = cand_j[a], ++q;
+      nc = q;
+    };
+    // Appends point j as a candidate if its plane can cut the current cell. Only t in the
+    // window [t_lo, t_hi) is taken (the search's sweep, below); a candidate beyond it is noted.
+    real t_lo = -no_limit, t_hi = no_limit;
+    bool beyond = false;
+    auto consider = [&](const int j, const real d2) {
+      if (!(d2 > 0)) return;  // coincident centres: no plane (both grains share the cell)
+      const real rj = radius(j);
+      const real dd = math::sqrt(d2);
+      const real t = (d2 + ri * ri - rj * rj) / (2 * dd);
+      if (!(t < cell.rho + cell.eps)) return;  // cannot cut the current cell
+      if (t < t_lo) return;                     // clipped in an earlier sweep
+      if (!(t < t_hi)) {
+        beyond = true;
+        return;
+      }
+      if (nc == max_candidates) {
+        int q = 0;  // drop the ones that can no longer cut
+        const real keep = cell.rho + cell.eps;
+        for (int a = 0; a < nc; ++a)
+          if (cand_t[a] < keep) cand_t[q] = cand_t[a], cand_j[q] = cand_j[a], ++q;
+        nc = q;
+      }
+      if (nc == max_candidates) {
+        // Still full: this sweep keeps the smaller half (t below the median); the others come
+        // in a later sweep (the search is repeated for t >= the new t_hi).
+        for (int a = 1; a < nc; ++a) {
+          const real ta = cand_t[a];
+          const int ja = cand_j[a];
+          int c = a - 1;
+          while (c >= 0 && (cand_t[c] > ta || (cand_t[c] == ta && cand_j[c] > ja))) {
+            cand_t[c + 1] = cand_t[c];
+            cand_j[c + 1] = cand_j[c];
+            --c;
+          }
+          cand_t[c + 1] = ta;
+          cand_j[c + 1] = ja;
+        }
+        const real h = cand_t[max_candidates / 2];
+        if (!(h > t_lo) || !(h > cand_t[0])) {  // (all equal: no split; the next capacity)
+          cand_full = true;
+          return;
+        }
+        int q = 0;
+        while (q < nc && cand_t[q] < h) ++q;
+        nc = q;
+        t_hi = h;
+        beyond = true;
+        if (!(t < t_hi)) return;
+      }
+      cand_t[nc] = t;
+      cand_j[nc] = j;
+      ++nc;
     };
     const real known = use_give_up ? give_up(k) : real(0);
     bool gave_up = false;
-    for (int ring = 0;; ++ring) {
-      if (cell.empty || cell.overflow || interior) break;
-      if (ring >= 1) {
-        const real D = m + (ring - 1) * g.hmin;  // every point within D has been clipped
-        const real bound = laguerre::search_bound(cell.rho, ri, r_max_all);
-        if (D >= bound) break;
-        if (known > 0 && D >= known) {  // (bound > D >= known: the certificate leaves it)
-          gave_up = true;
-          break;
+    // Reuse: the points within cache_len(i) of point i at the epoch's reference positions, so
+    // every other point is now at least R_now away; below t_floor(R_now) the cached candidates
+    // are in their global order, and once the cell's certificate search_bound(rho + eps) lies
+    // within R_now no other point can cut it: the cell is the searched one (same clips). Else
+    // (the grains moved too far for this cell) it is searched as without reuse.
+    const bool may_reuse = reuse && !seeded && !interior && !(known > 0) && i < reuse_n;
+    bool reused = false;
+    if (may_reuse && cache_cnt(i) >= 0) {
+      const Vec3 di = xi - load(ref_x, i);
+      const real r_now = (cache_len(i) - norm(di) - delta_max) * real(1 - 1e-9);
+      if (r_now > 0) {
+        const int co = cache_off(i), cn = cache_cnt(i);
+        for (int q = 0; q < cn && !cand_full; ++q) {
+          const int j = cache_pool(co + q);
+          consider(j, dist2(j, xi));
         }
-        if (b[0] - ring < 0 && b[1] - ring < 0 && b[2] - ring < 0 && b[0] + ring >= g.nb[0] &&
-            b[1] + ring >= g.nb[1] && b[2] + ring >= g.nb[2])
-          break;  // every bin visited
-      }
-      // A point at distance >= search_bound(rho + eps) has t >= rho + eps (header of
-      // laguerre_cell.hpp) and would be skipped below: reject it before the square root (the
-      // margin covers rounding; rho only shrinks, so the bound stays valid within the ring).
-      const real dcut = laguerre::search_bound(cell.rho + cell.eps, ri, r_max_all) * real(1 + 1e-9);
-      const real dcut2 = dcut * dcut;
-      for (int dz = -ring; dz <= ring; ++dz) {
-        const int cz = b[2] + dz;
-        if (cz < 0 || cz >= g.nb[2]) continue;
-        const bool zface = dz == -ring || dz == ring;
-        for (int dy = -ring; dy <= ring; ++dy) {
-          const int cy = b[1] + dy;
-          if (cy < 0 || cy >= g.nb[1]) continue;
-          const bool full = zface || dy == -ring || dy == ring || ring == 0;
-          const int step = full ? 1 : 2 * ring;
-          for (int dx = -ring; dx <= ring; dx += step) {
-            const int cx = b[0] + dx;
-            if (cx < 0 || cx >= g.nb[0]) continue;
-            const int bin = (cz * g.nb[1] + cy) * g.nb[0] + cx;
-            for (int s = bin_offsets(bin); s < bin_offsets(bin + 1); ++s) {
-              const int j = bin_items(s);
-              if (j == i) continue;
-              const real rx = x(j, 0) - xi.x, ry = x(j, 1) - xi.y, rz = x(j, 2) - xi.z;
-              const real d2 = rx * rx + ry * ry + rz * rz;
-              if (!(d2 > 0)) continue;  // coincident centres: no plane (both grains share the cell)
-              if (!(d2 < dcut2)) continue;
-              const real rj = radius(j);
-              const real dd = math::sqrt(d2);
-              const real t = (d2 + ri * ri - rj * rj) / (2 * dd);
-              if (!(t < cell.rho + cell.eps)) continue;  // cannot cut the current cell
-              if (nc == max_candidates) flush();
-              cand_t[nc] = t;
-              cand_j[nc] = j;
-              ++nc;
-            }
+        if (!cand_full) {
+          settle(t_floor(r_now, ri));
+          if (stopped() || laguerre::search_bound(cell.rho + cell.eps, ri, r_max_all) * real(1 + 1e-9) <= r_now) {
+            settle(no_limit);
+            reused = true;
           }
         }
+        if (!reused) {  // start again with the search
+          cell.init_box(Vec3{lo[0] - xi.x, lo[1] - xi.y, lo[2] - xi.z}, Vec3{hi[0] - xi.x, hi[1] - xi.y, hi[2] - xi.z});
+          nc = 0;
+          cand_full = false;
+          interior = false;
+          Kokkos::atomic_add(&reuse_stats(1), 1);
+        } else {
+          Kokkos::atomic_add(&reuse_stats(0), 1);
+        }
       }
-      flush();
     }
+    // Sweeps of the search: each clips the candidates with t in [t_lo, t_hi) in order; a sweep
+    // whose buffer filled up lowered t_hi, and the next one searches again for t >= it (rare:
+    // cells that reach far through empty space, with many candidates waiting).
+    for (int sweep = 0; !reused && !stopped() && !gave_up; ++sweep) {
+      if (sweep > 0) {
+        if (!beyond) break;
+        t_lo = t_hi;
+        t_hi = no_limit;
+        beyond = false;
+        nc = 0;
+      }
+      for (int ring = 0;; ++ring) {
+        if (stopped()) break;
+        if (ring >= 1) {
+          const real D = covered(xi, b, ring);  // every point within D has been seen
+          const real tf = t_floor(D, ri);
+          settle(tf);                           // their turn has come
+          if (stopped()) break;
+          if (beyond && tf >= t_hi) break;      // this sweep's window is done
+          const real bound = laguerre::search_bound(cell.rho, ri, r_max_all);
+          if (D >= bound) break;
+          if (known > 0 && D >= known) {  // (bound > D >= known: the certificate leaves it)
+            gave_up = true;
+            break;
+          }
+          if (all_bins(b, ring)) break;  // every bin visited
+        }
+        // A point at distance >= search_bound(rho + eps) has t >= rho + eps (header of
+        // laguerre_cell.hpp) and would be skipped below: reject it before the square root (the
+        // margin covers rounding; rho only shrinks, so the bound stays valid within the ring).
+        const real dcut = laguerre::search_bound(cell.rho + cell.eps, ri, r_max_all) * real(1 + 1e-9);
+        const real dcut2 = dcut * dcut;
+        visit_ring(b, ring, [&](const int j) {
+          if (j == i) return true;
+          const real d2 = dist2(j, xi);
+          if (d2 < dcut2) consider(j, d2);
+          return !cand_full;
+        });
+      }
+      // The certified cell: the rest in order (a given-up cell keeps its rho: it stays flagged).
+      if (!gave_up && !stopped()) settle(no_limit);
+    }
+    if (cand_full) cell.overflow = true;  // (the next capacity holds more candidates)
+    if (may_reuse && !reused && !gave_up && !cell.overflow) build_cache(i, xi, b, cell.rho + cell.eps, ri);
     if (!interior) cell.finalize();  // lists the faces (may overflow)
     if (cell.overflow) {
       const int slot = Kokkos::atomic_fetch_add(&overflow_count(), 1);
@@ -429,9 +639,10 @@ std::size_t Tessellation::memory_bytes() const {
 std::size_t LaguerreTessellator::memory_bytes() const {
   return (bin_offsets_.span() + bin_items_.span() + bin_counts_.span() + bin_of_.span() + retry_.span() +
           retry_next_.span() + store_ioff_.span() + store_roff_.span() + store_point_.span() +
-          store_first_face_.span() + store_ibuf_.span() + face_cell_.span()) *
+          store_first_face_.span() + store_ibuf_.span() + face_cell_.span() + cache_off_.span() + cache_cnt_.span() +
+          cache_pool_.span()) *
              sizeof(int) +
-         (store_rbuf_.span() + store_centre_.span()) * sizeof(real);
+         (store_rbuf_.span() + store_centre_.span() + ref_x_.span() + cache_len_.span()) * sizeof(real);
 }
 
 void LaguerreTessellator::compute(const TessellationInput& in, const TessellationOptions& opt, Tessellation& out) {
@@ -595,6 +806,54 @@ void LaguerreTessellator::compute(const TessellationInput& in, const Tessellatio
       ensure(store_rbuf_, static_cast<std::size_t>(160) * ncell + 256);
     }
   }
+  // Reuse (TessellationOptions::reuse_skin): a new epoch (reference positions = these, no
+  // cache) when the points are not those of the last epoch (another count, or any point moved
+  // more than reuse_restart x the skin: an index now naming another grain moves it far), or the pool
+  // of cached candidates ran out (reuse_restart: the fraction of the skin).
+  const bool reuse = opt.reuse_skin > 0 && sb == 0 && !seeded && np > 0;
+  real delta_max = 0;
+  IntView reuse_stats("kdem::laguerre::reuse_stats", 2);
+  out.reuse_reset = false;
+  if (reuse) {
+    bool reset = !ref_valid_ || ref_n_ != np || pool_short_;
+    if (!reset) {
+      const auto rx = ref_x_;
+      Kokkos::parallel_reduce(
+          "kdem::boundary::laguerre_moved", Kokkos::RangePolicy<ExecSpace>(0, np),
+          KOKKOS_LAMBDA(const int j, real& mx) {
+            const real a = x(j, 0) - rx(j, 0), b = x(j, 1) - rx(j, 1), c = x(j, 2) - rx(j, 2);
+            const real d = math::sqrt(a * a + b * b + c * c);
+            if (!(d <= mx)) mx = d;  // (NaN: reset)
+          },
+          Kokkos::Max<real>(delta_max));
+      reset = !(delta_max <= opt.reuse_restart * ref_skin_);
+    }
+    if (reset) {
+      const std::size_t want_pool = static_cast<std::size_t>(pool_short_ ? 2 * cache_pool_.extent(0) : 0) +
+                                    static_cast<std::size_t>(40) * ncell + 1024;
+      ensure(ref_x_, np);
+      ensure(cache_off_, np);
+      ensure(cache_cnt_, np);
+      ensure(cache_len_, np);
+      if (cache_pool_.extent(0) < want_pool)
+        cache_pool_ = IntView(Kokkos::view_alloc(Kokkos::WithoutInitializing, cache_pool_.label()), want_pool);
+      const auto rx = ref_x_;
+      const auto cc = cache_cnt_;
+      Kokkos::parallel_for(
+          "kdem::boundary::laguerre_reference", Kokkos::RangePolicy<ExecSpace>(0, np), KOKKOS_LAMBDA(const int j) {
+            for (int d = 0; d < 3; ++d) rx(j, d) = x(j, d);
+            cc(j) = -1;
+          });
+      Kokkos::deep_copy(pool_counter_, 0);
+      ref_valid_ = true;
+      ref_n_ = np;
+      ref_skin_ = opt.reuse_skin * r_max_all;
+      pool_short_ = false;
+      delta_max = 0;
+      out.reuse_reset = true;
+    }
+  }
+
   const bool polygons = face_mode != 0 && opt.polygons;
   Kokkos::View<int, MemSpace> vertex_counter("kdem::laguerre::vertex_counter");
   if (polygons && out.face_vertex.extent(0) == 0) ensure(out.face_vertex, static_cast<std::size_t>(6) * out.face_neighbor.extent(0) + 64);
@@ -679,6 +938,18 @@ void LaguerreTessellator::compute(const TessellationInput& in, const Tessellatio
     kernel.load_centre = store_centre_;
     kernel.load_face_cell = face_cell_;
     kernel.grown_sides = grown_sides;
+    kernel.reuse = reuse;
+    kernel.reuse_n = reuse ? np : 0;
+    kernel.ref_x = ref_x_;
+    kernel.cache_off = cache_off_;
+    kernel.cache_cnt = cache_cnt_;
+    kernel.cache_len = cache_len_;
+    kernel.cache_pool = cache_pool_;
+    kernel.pool_cap = static_cast<int>(cache_pool_.extent(0));
+    kernel.pool_counter = pool_counter_;
+    kernel.delta_max = delta_max;
+    kernel.skin = ref_skin_;
+    kernel.reuse_stats = reuse_stats;
   };
 
   out.face_passes = 0;
@@ -782,6 +1053,16 @@ void LaguerreTessellator::compute(const TessellationInput& in, const Tessellatio
     stored_faces_ = out.total_faces;
     stored_lo_ = in.lo;
     stored_hi_ = in.hi;
+  }
+
+  out.reused = out.reuse_fallbacks = 0;
+  if (reuse) {
+    auto hs = Kokkos::create_mirror_view_and_copy(HostSpace(), reuse_stats);
+    out.reused = hs(0);
+    out.reuse_fallbacks = hs(1);
+    int used = 0;
+    Kokkos::deep_copy(used, pool_counter_);
+    if (used > static_cast<int>(cache_pool_.extent(0))) pool_short_ = true;
   }
 
   // Statistics.

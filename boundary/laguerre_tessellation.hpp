@@ -6,12 +6,19 @@
 // Neighbour search: the points (all of them: owned, ghosts, imaginary grains) are binned on a
 // grid of about one point per bin over the container box and the points' bounding box (bins
 // sorted by point index, so the result does not depend on thread timing). Cell i visits rings of
-// bins around its own (Chebyshev distance k = 0, 1, 2, ...); the candidates of a ring are sorted
-// by the distance t of their radical plane from x_i (nearest cuts first, so the cell shrinks
-// fast) and clipped. Before ring k >= 1 the search stops when the ring's nearest possible point,
-// D_k = m + (k - 1) h_min (m = distance of x_i to its own bin's faces), is beyond
-// laguerre::search_bound(rho, R_i, R_max): the cell is then certified closed. The search radius
-// thus grows per cell until the cell is certified, or the grid is exhausted (all points seen).
+// bins around its own (Chebyshev distance k = 0, 1, 2, ...). Every cell is clipped in one global
+// order of its candidates, increasing t (the distance of the radical plane from x_i) then index,
+// whatever the order the search finds them in: after ring k - 1 every point within D_k (the
+// distance from x_i to the nearest face of the visited block of bins that has bins beyond it) has
+// been seen, and no unseen point has t below f(D_k) (laguerre_cell.hpp), so the waiting
+// candidates with t < f(D_k) are clipped, in order. Before ring k >= 1 the search stops when
+// D_k >= laguerre::search_bound(rho, R_i, R_max): the cell is then certified closed and the
+// rest is clipped. The search radius thus grows per cell until the cell is certified, or the grid
+// is exhausted (all points seen). Since a clip that does not cut changes nothing, the cell
+// depends only on the point set, not on which superset of the cutting points was offered
+// (the reuse between computes, TessellationOptions::reuse_skin, rests on that). A cell with more
+// waiting candidates than its buffer holds keeps the smaller half and searches again for the
+// others (sweeps over windows of t; rare: cells that reach far through empty space).
 //
 // Capacity: every cell is first computed with laguerre::CapacitySmall; cells that overflow are
 // listed (atomically) and recomputed with CapacityLarge, then CapacityHuge; a cell that
@@ -87,6 +94,23 @@ struct TessellationOptions {
   // With faces: also each returned face's polygon (absolute coordinates, in order,
   // counter-clockwise seen from outside the cell), e.g. for VTK output. Off: no cost.
   bool polygons = false;
+  // Reuse between computes (> 0: on; the skin as a fraction of the largest radius; for a caller
+  // that tessellates nearly the same points again and again, e.g. the membrane's first pass at
+  // every step). Each cell computed by the search caches the points within its certificate
+  // distance + skin (at reference positions kept by the tessellator); the next computes clip it
+  // by those only, as long as that provably holds every point that can cut it (the grains moved
+  // less than the skin allows: else that cell is searched again). The cells are bit for bit the
+  // same as without reuse (every cell is clipped in the same global order, increasing plane
+  // distance t then index, whatever the points searched: see the cell kernel), so results do not
+  // depend on what was reused (restarts, ranks). A new epoch (reference = the current points,
+  // caches dropped) starts when the point count changes or any point moved more than
+  // reuse_restart x the skin. Only unseeded computes of all points (search_begin = 0) with no give_up distance
+  // use it; the others are computed as without.
+  real reuse_skin = 0;
+  // With reuse_skin: the move, as a fraction of the skin, beyond which a new epoch starts. Small
+  // values keep nearly every cache sufficient; up to 1, more cells find their cache short and
+  // are searched again (tests use that).
+  real reuse_restart = 0.2;
 };
 
 // Per-cell status bits.
@@ -132,6 +156,9 @@ struct Tessellation {
   int face_passes = 0;                  // 2 when the face buffer had to grow
   int outside = 0;                      // cells with status cell_outside (tight_check)
   int screened = 0;                     // cells with status cell_screened (screen_sides)
+  int reused = 0;                       // cells computed from their cached candidates (reuse_skin)
+  int reuse_fallbacks = 0;              // cells whose cache did not suffice (searched again)
+  bool reuse_reset = false;             // this compute started a new reuse epoch
 
   std::size_t memory_bytes() const;
 };
@@ -160,6 +187,16 @@ class LaguerreTessellator {
   const int* stored_faces_ptr_ = nullptr;
   int stored_cells_ = 0, stored_faces_ = 0;
   std::array<real, 3> stored_lo_{0, 0, 0}, stored_hi_{0, 0, 0};
+  // Reuse (TessellationOptions::reuse_skin): reference positions, per point its cached
+  // candidates (cache_pool_[cache_off_, + cache_cnt_), cache_cnt_ < 0: none) and their radius.
+  VecView ref_x_{"kdem::laguerre::ref_x", 0};
+  IntView cache_off_{"kdem::laguerre::cache_off", 0}, cache_cnt_{"kdem::laguerre::cache_cnt", 0};
+  IntView cache_pool_{"kdem::laguerre::cache_pool", 0};
+  RealView cache_len_{"kdem::laguerre::cache_len", 0};
+  Kokkos::View<int, MemSpace> pool_counter_{"kdem::laguerre::pool_counter"};
+  bool ref_valid_ = false, pool_short_ = false;
+  int ref_n_ = 0;
+  real ref_skin_ = 0;
 };
 
 }  // namespace kdem

@@ -621,9 +621,13 @@ void MembraneStage::update(Simulation& sim) {
   opt.stop_when_interior = true;  // only the touched sides matter here
   const bool fast = fast_second_;
   if (fast) opt.faces = TessellationOptions::Faces::all;  // complete (boundary) cells only: the seeds
+  if (reuse_) opt.reuse_skin = real(0.2);                // (same cells; ghosts that give up: searched)
   Kokkos::Timer timer;
   std::clock_t cpu = std::clock();
   tess_.compute(in, opt, first_);
+  cells_reused_ += first_.reused;
+  reuse_fallbacks_ += first_.reuse_fallbacks;
+  reuse_resets_ += first_.reuse_reset ? 1 : 0;
   Kokkos::fence();
   t_first_ += timer.seconds();
   cpu_first_ += double(std::clock() - cpu) / CLOCKS_PER_SEC;

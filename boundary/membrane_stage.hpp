@@ -142,6 +142,13 @@ class MembraneStage final : public Stage {
   // centre or one of its imaginary grains lies inside). Off: the session-4 code paths (every
   // ghost cell in full, all six candidate sides, balls grown by 2 R_max).
   void set_mpi_shortcuts(bool on) { give_up_enabled_ = reduced_candidates_ = on; }
+  // First pass: each participant's cell is clipped by the candidates cached at an earlier
+  // update while the grains stay within a skin of 0.2 R_max (TessellationOptions::reuse_skin):
+  // the same cells bit for bit, without the neighbour search. Off: searched at every update.
+  void set_reuse(bool on) { reuse_ = on; }
+  long cells_reused() const { return cells_reused_; }       // first cells from their cache
+  long reuse_fallbacks() const { return reuse_fallbacks_; }  // caches that did not suffice
+  long reuse_resets() const { return reuse_resets_; }        // updates that dropped every cache
   // Force the next apply() to retessellate.
   void request_update() { dirty_ = true; }
   // Retessellate now with the current pressures without adding forces (analysis, benchmarks).
@@ -181,6 +188,8 @@ class MembraneStage final : public Stage {
   bool fast_second_ = true;
   bool give_up_enabled_ = true, reduced_candidates_ = true;
   long fallbacks_ = 0;
+  bool reuse_ = true;
+  long cells_reused_ = 0, reuse_fallbacks_ = 0, reuse_resets_ = 0;
   LaguerreTessellator tess_;
   // The last second tessellation's inputs (vtk_polygons recomputes it with polygons).
   TessellationInput last_in2_, last_in3_;

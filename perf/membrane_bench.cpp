@@ -1,12 +1,16 @@
 // Membrane benchmark (issue 8, docs/performance.md "Membrane"):
 //
-//  kdem_bench_membrane cost [--n N] [--calls C] [--full 0|1]
+//  kdem_bench_membrane cost [--n N] [--calls C] [--full 0|1] [--move M] [--reuse 0|1]
 //     An FCC block of about N grains (Hooke contacts, membrane on all six sides, reach = 2.5 grain
 //     layers). After setup, times C calls of the pair stage and C forced membrane updates on the
 //     same state: seconds per call of each, microseconds per tessellated cell in the first and
 //     the second tessellation, the membrane's share of (pair + membrane); then the same updates
 //     with the full second tessellation (full_second_*, the path before the fast one; skipped
 //     with --full 0, e.g. for instruction counts of the default path under callgrind). JSON.
+//     --move M: before each membrane update every grain is displaced by a random vector of
+//     length <= M x the lattice radius (update_every = 1 in a run: positions change a little
+//     between updates; 0, the default: the same state every update). --reuse 0: the first pass
+//     searches every cell at every update (MembraneStage::set_reuse; the same cells either way).
 //
 //  kdem_bench_membrane sweep [--n N] [--steps S] [--every 1,2,5,10,50]
 //     A loose block (gaps between grains) compacting under 100 kPa membranes; for each
@@ -157,11 +161,24 @@ double total_side_force(const MembraneStage& m) {
   return f;
 }
 
-void cost(int n, int calls, bool with_full) {
+// Displaces every owned grain by a random vector of length <= amount (the benchmark's --move).
+void jiggle(Simulation& sim, real amount, std::mt19937_64& rng) {
+  if (!(amount > 0)) return;
+  auto& p = sim.particles();
+  auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p.x);
+  std::uniform_real_distribution<real> u(-1, 1);
+  for (int i = 0; i < p.n_local; ++i)
+    for (int d = 0; d < 3; ++d) h(i, d) += amount * u(rng) / std::sqrt(real(3));
+  Kokkos::deep_copy(p.x, h);
+}
+
+void cost(int n, int calls, bool with_full, real move, bool reuse) {
+  std::mt19937_64 move_rng(7);
   real L = 0;
   const real a = 0.2;
   const GrainSet g = fcc_block(n, a, 1.0, 1.03, 1, &L);  // touching, ~12 contacts each
   Built b = build(g, L, a, 1, false, false);
+  b.membrane->set_reuse(reuse);
   b.sim->setup();
   Simulation& sim = *b.sim;
   // Wall time (Kokkos::Timer) and process CPU time (std::clock, all threads): on a shared,
@@ -174,15 +191,18 @@ void cost(int n, int calls, bool with_full) {
   const double pair_cpu = double(std::clock() - cpu) / CLOCKS_PER_SEC / calls;
   const double f0 = b.membrane->seconds_first(), s0 = b.membrane->seconds_second();
   const long c0 = b.membrane->cells_first(), d0 = b.membrane->cells_second();
-  t.reset();
-  cpu = std::clock();
+  double mem_s = 0, mem_cpu = 0;  // (the displacements are not timed)
   for (int c = 0; c < calls; ++c) {
+    jiggle(sim, move * a, move_rng);
+    Kokkos::fence();
+    t.reset();
+    cpu = std::clock();
     b.membrane->request_update();
     b.membrane->apply(sim);
+    Kokkos::fence();
+    mem_s += t.seconds() / calls;
+    mem_cpu += double(std::clock() - cpu) / CLOCKS_PER_SEC / calls;
   }
-  Kokkos::fence();
-  const double mem_s = t.seconds() / calls;
-  const double mem_cpu = double(std::clock() - cpu) / CLOCKS_PER_SEC / calls;
   const double first = b.membrane->seconds_first() - f0, second = b.membrane->seconds_second() - s0;
   const long cf = b.membrane->cells_first() - c0, cs = b.membrane->cells_second() - d0;
   // The same updates with the full second tessellation (the path before the fast one), in the
@@ -206,12 +226,14 @@ void cost(int n, int calls, bool with_full) {
               "\"boundary_grains\":%ld,\"membrane_memory_bytes\":%zu,\"pair_cpu_seconds_per_call\":%.6g,"
               "\"membrane_cpu_seconds_per_update\":%.6g,\"contacts_per_grain\":%.3f,"
               "\"full_second_membrane_seconds_per_update\":%.6g,\"full_second_membrane_cpu_seconds_per_update\":%.6g,"
-              "\"full_second_us_per_cell\":%.4g,\"fast_fallbacks\":%ld}\n",
+              "\"full_second_us_per_cell\":%.4g,\"fast_fallbacks\":%ld,\"first_cells_reused\":%ld,"
+              "\"reuse_fallbacks\":%ld,\"reuse_resets\":%ld,\"side_force_xhi\":%.17g}\n",
               g.size(), Kokkos::DefaultExecutionSpace().concurrency(), pair_s, mem_s, mem_s / (pair_s + mem_s), cf / calls,
               1e6 * first / std::max(cf, 1L), cs / calls, 1e6 * second / std::max(cs, 1L), b.membrane->faces(),
               b.membrane->boundary_grains(), b.membrane->memory_bytes(), pair_cpu, mem_cpu,
               2.0 * sim.neighbors().n_pairs / static_cast<double>(g.size()), full_s, full_cpu,
-              1e6 * second_full / std::max(cs, 1L), b.membrane->fast_fallbacks());
+              1e6 * second_full / std::max(cs, 1L), b.membrane->fast_fallbacks(), b.membrane->cells_reused(),
+              b.membrane->reuse_fallbacks(), b.membrane->reuse_resets(), b.membrane->side_force(1));
 }
 
 void sweep(int n, int steps, const std::string& list) {
@@ -390,7 +412,8 @@ int main(int argc, char** argv) {
   {
     const std::string mode = argc > 1 ? argv[1] : "cost";
     if (mode == "cost") {
-      cost(arg_int(argc, argv, "--n", 4000), arg_int(argc, argv, "--calls", 3), arg_int(argc, argv, "--full", 1) != 0);
+      cost(arg_int(argc, argv, "--n", 4000), arg_int(argc, argv, "--calls", 3), arg_int(argc, argv, "--full", 1) != 0,
+           arg_real(argc, argv, "--move", 0), arg_int(argc, argv, "--reuse", 1) != 0);
     } else if (mode == "sweep") {
       sweep(arg_int(argc, argv, "--n", 2000), arg_int(argc, argv, "--steps", 200),
             arg_str(argc, argv, "--every", "1,2,5,10,50"));
@@ -398,7 +421,7 @@ int main(int argc, char** argv) {
       ranks(arg_int(argc, argv, "--lattice", 27), arg_int(argc, argv, "--calls", 3),
             arg_real(argc, argv, "--jitter", 0.05) * 1e-3, arg_int(argc, argv, "--shortcuts", 1) != 0);
     } else {
-      std::fprintf(stderr, "usage: kdem_bench_membrane cost [--n N] [--calls C] [--full 0|1] | sweep [--n N] [--steps S] "
+      std::fprintf(stderr, "usage: kdem_bench_membrane cost [--n N] [--calls C] [--full 0|1] [--move M] [--reuse 0|1] | sweep [--n N] [--steps S] "
                            "[--every 1,2,5,10,50] | ranks [--lattice M] [--calls C] [--jitter J_mm] [--shortcuts 0|1]\n");
     }
   }

@@ -428,6 +428,102 @@ TEST_CASE("the planar side screen and per-cell side masks keep every cell that t
   }
 }
 
+TEST_CASE("reuse between computes (TessellationOptions::reuse_skin) gives the searched cells bit for bit") {
+  // The membrane's first pass at update_every = 1: the same points again and again, moved a
+  // little. Each compute with reuse is compared with a fresh tessellator (no reuse, so every cell
+  // searched) on the same points: every per-cell output and face must be identical, not close
+  // (restarts and rank counts must not see what was reused). Moves: tiny ones (reused), larger
+  // ones (per-cell fallbacks with a small skin), one beyond the skin and a permutation of the
+  // points (both a new epoch).
+  const real L = 13;
+  const Points p0 = random_packing(1200, L, 0.3, 1.0, 33);
+  const std::array<real, 3> lo{-0.5, 0, 0}, hi{L, L + 0.5, L};
+  auto host = [](auto v, int n) {
+    auto h = Kokkos::create_mirror_view_and_copy(HostSpace(), v);
+    return std::vector<typename decltype(v)::value_type>(h.data(), h.data() + n);
+  };
+  for (const real skin : {real(0.2), real(0.004)}) {  // (the second: epochs last until a move of one skin)
+    for (const bool first_pass : {false, true}) {
+      Points p = p0;
+      std::mt19937_64 rng(5);
+      std::uniform_real_distribution<real> u(-1, 1);
+      LaguerreTessellator reuse_tess;
+      Tessellation a;
+      long reused = 0, fallbacks = 0, resets = 0, cells = 0;
+      const real moves[] = {0, 1e-4, 1e-4, 1e-3, 1e-3, 3e-3, 3e-3, 0.01, 0.5, 1e-4, -1, 1e-4, 1e-4};
+      for (const real move : moves) {
+        if (move < 0) {  // a permutation: same positions, other indices
+          std::vector<int> perm(p.size());
+          for (std::size_t i = 0; i < perm.size(); ++i) perm[i] = static_cast<int>(i);
+          std::shuffle(perm.begin(), perm.end(), rng);
+          Points q;
+          for (int i : perm) q.push(p.x[i], p.y[i], p.z[i], p.r[i]);
+          p = q;
+        } else {
+          for (std::size_t i = 0; i < p.size(); ++i) {
+            p.x[i] += move * u(rng);
+            p.y[i] += move * u(rng);
+            p.z[i] += move * u(rng);
+          }
+        }
+        TessellationInput in;
+        to_device(p, in.x, in.radius);
+        in.n_points = in.n_cells = static_cast<int>(p.size());
+        in.lo = lo;
+        in.hi = hi;
+        TessellationOptions opt;
+        opt.faces = TessellationOptions::Faces::all;
+        opt.stop_when_interior = first_pass;
+        Tessellation b;
+        LaguerreTessellator fresh;
+        fresh.compute(in, opt, b);
+        opt.reuse_skin = skin;
+        if (skin < 0.1) opt.reuse_restart = 1;
+        reuse_tess.compute(in, opt, a);
+        reused += a.reused;
+        fallbacks += a.reuse_fallbacks;
+        resets += a.reuse_reset ? 1 : 0;
+        const int n = in.n_cells;
+        cells += n;
+        CHECK(host(a.volume, n) == host(b.volume, n));
+        CHECK(host(a.area, n) == host(b.area, n));
+        CHECK(host(a.rho, n) == host(b.rho, n));
+        CHECK(host(a.n_faces, n) == host(b.n_faces, n));
+        CHECK(host(a.sides, n) == host(b.sides, n));
+        CHECK(host(a.status, n) == host(b.status, n));
+        REQUIRE(a.total_faces == b.total_faces);
+        const auto ao = host(a.face_offset, n), bo = host(b.face_offset, n), ac = host(a.face_count, n),
+                   bc = host(b.face_count, n);
+        const auto an = host(a.face_neighbor, a.total_faces), bn = host(b.face_neighbor, b.total_faces);
+        const auto aa = host(a.face_area, a.total_faces), ba = host(b.face_area, b.total_faces);
+        auto anv = Kokkos::create_mirror_view_and_copy(HostSpace(), a.face_normal);
+        auto bnv = Kokkos::create_mirror_view_and_copy(HostSpace(), b.face_normal);
+        int bad = 0;
+        for (int k = 0; k < n; ++k) {
+          if (ac[k] != bc[k]) {
+            ++bad;
+            continue;
+          }
+          for (int q = 0; q < ac[k]; ++q) {
+            const int qa = ao[k] + q, qb = bo[k] + q;
+            if (an[qa] != bn[qb] || aa[qa] != ba[qb] || anv(qa, 0) != bnv(qb, 0) || anv(qa, 1) != bnv(qb, 1) ||
+                anv(qa, 2) != bnv(qb, 2))
+              ++bad;
+          }
+        }
+        CHECK(bad == 0);
+      }
+      std::printf("reuse, skin %.3g R_max, %s: %ld cells, %ld from their cache, %ld caches that did not suffice, "
+                  "%ld new epochs\n",
+                  skin, first_pass ? "boundary cells (stop when interior)" : "complete cells", cells, reused, fallbacks,
+                  resets);
+      CHECK(reused > cells / 8);
+      CHECK(resets >= 3);  // the first compute, the move beyond the skin, the permutation
+      if (skin < 0.1) CHECK(fallbacks > 0);
+    }
+  }
+}
+
 #ifdef KDEM_EXE
 TEST_CASE("kdem voronoi: per-grain volume, faces, surface area and boundary flag match Voro++") {
   // The command-line tool (drivers/voronoi_tool.cpp) on a grain file, column by column against
