@@ -209,14 +209,14 @@ TEST_CASE("wall stress divides by the current contact area: moving side walls, m
 
 namespace {
 
-// A shaken cubic block of 125 grains under a membrane on all sides, update_every = 7.
-Scene membrane_scene(const std::string& extra = "", const std::string& membrane_keys = "") {
+// A shaken cubic block of 125 grains under a membrane on all sides, update_every = 7 (or as given).
+Scene membrane_scene(const std::string& extra = "", const std::string& membrane_keys = "", int update_every = 7) {
   std::vector<std::array<double, 3>> x;
   std::vector<double> r;
   cubic(5, 1.98e-3, 1e-3, 0.01, x, r, 5e-5, 3);
   for (std::size_t i = 0; i < r.size(); ++i) r[i] *= 1.0 - 0.05 * ((i * 7) % 5) / 5.0;
   const std::string mem = "[membrane]\ncontainer = \"auto\"\npressure = [2000.0, \"1500.0 + 1e6 * time\", 1000.0]\n"
-                          "update_every = 7\n" +
+                          "update_every = " + std::to_string(update_every) + "\n" +
                           membrane_keys;
   return read_scene_text(scene_text(x, r, "[[-0.01, 0.04], [-0.01, 0.04], [-0.01, 0.04]]", mem + extra, 20.0),
                          "membrane_state.toml");
@@ -300,6 +300,33 @@ TEST_CASE("checkpoint restart between two membrane updates continues bit-for-bit
   }
   CHECK(b->find_stage<MembraneStage>()->updates() == a->find_stage<MembraneStage>()->updates());
   std::remove(path.c_str());
+}
+
+TEST_CASE("membrane at update_every = 1: reusing the first cells' candidates changes nothing (bit for bit)", "[membrane]") {
+  // MembraneStage::set_reuse (TessellationOptions::reuse_skin): the same run with every first
+  // cell searched at every update must give the same grains and side forces, bit for bit.
+  const Scene scene = membrane_scene("", "", 1);
+  auto a = build_simulation(scene);
+  auto b = build_simulation(scene);
+  auto* ma = a->find_stage<MembraneStage>();
+  auto* mb = b->find_stage<MembraneStage>();
+  REQUIRE(ma != nullptr);
+  REQUIRE(mb != nullptr);
+  mb->set_reuse(false);
+  a->setup();
+  b->setup();
+  for (int s = 0; s < 60; ++s) {
+    a->step();
+    b->step();
+  }
+  CHECK(grain_state(*a) == grain_state(*b));
+  for (int side = 0; side < 6; ++side) CHECK(ma->side_force(side) == mb->side_force(side));
+  CHECK(ma->faces() == mb->faces());
+  CHECK(ma->updates() == mb->updates());
+  std::printf("update_every = 1, 60 steps: %ld first cells from their cache, %ld caches short, %ld new epochs\n",
+              ma->cells_reused(), ma->reuse_fallbacks(), ma->reuse_resets());
+  CHECK(ma->cells_reused() > 0);
+  CHECK(mb->cells_reused() == 0);
 }
 
 TEST_CASE("[[phase]] membrane keys: pressures change between phases and follow expressions", "[membrane][phase]") {
