@@ -298,26 +298,31 @@ struct WallKernel {
   }
 };
 
-// The per-wall sums of one step from the slots, in one fixed order (slots ascending: grains in
-// ascending index, each grain's walls ascending), the order in which a one-thread reduction over
-// all grains added them: the same bits on one thread, and on any number of threads.
+// The per-wall sums of one step from the slots, in one fixed order that no thread count or
+// backend changes: blocks of wall_sum_block consecutive slots (grains in ascending index, each
+// grain's walls ascending) are summed in slot order, one work item per block, and the host adds
+// the block sums in block order. Parallel on every backend (a one-thread sum over all slots would
+// serialise a GPU), and the same bits on any number of threads.
+constexpr int wall_sum_block = 512;
+
 template <bool Audit>
 struct WallSlotSum {
   static constexpr int S = wall_sum_count + (Audit ? 3 : 0);
   IntView slot_wall;
   Kokkos::View<double**, Kokkos::LayoutRight, MemSpace> slot_sums;
-  Kokkos::View<double*, MemSpace> out;  // n_walls * wall_sum_count (+ 3 audit)
+  Kokkos::View<double**, Kokkos::LayoutRight, MemSpace> block_sums;  // (block, n_out)
   int n_slots, n_walls;
 
-  KOKKOS_INLINE_FUNCTION void operator()(const int) const {
+  KOKKOS_INLINE_FUNCTION void operator()(const int b) const {
     const int n_out = n_walls * wall_sum_count + (Audit ? 3 : 0);
-    for (int q = 0; q < n_out; ++q) out(q) = 0.0;
-    for (int slot = 0; slot < n_slots; ++slot) {
+    for (int q = 0; q < n_out; ++q) block_sums(b, q) = 0.0;
+    const int end = (b + 1) * wall_sum_block < n_slots ? (b + 1) * wall_sum_block : n_slots;
+    for (int slot = b * wall_sum_block; slot < end; ++slot) {
       if (!(slot_sums(slot, wall_contacts) != 0.0)) continue;
       const int k = slot_wall(slot);
-      for (int q = 0; q < wall_sum_count; ++q) out(k * wall_sum_count + q) += slot_sums(slot, q);
+      for (int q = 0; q < wall_sum_count; ++q) block_sums(b, k * wall_sum_count + q) += slot_sums(slot, q);
       if constexpr (Audit)
-        for (int e = 0; e < 3; ++e) out(n_walls * wall_sum_count + e) += slot_sums(slot, wall_sum_count + e);
+        for (int e = 0; e < 3; ++e) block_sums(b, n_walls * wall_sum_count + e) += slot_sums(slot, wall_sum_count + e);
     }
   }
 };
@@ -334,7 +339,7 @@ class WallStage final : public WallStageBase {
 
   std::string name() const override { return std::string("walls:") + Law::name; }
   std::size_t memory_bytes() const override {
-    return params_.span() * sizeof(Params) + slot_sums_.span() * sizeof(double) + candidate_bytes();
+    return params_.span() * sizeof(Params) + (slot_sums_.span() + block_sums_.span()) * sizeof(double) + candidate_bytes();
   }
 
  protected:
@@ -353,10 +358,6 @@ class WallStage final : public WallStageBase {
       // A new list: no slot's history is known to be zero yet.
       Kokkos::deep_copy(Kokkos::subview(slot_sums_, std::make_pair(0, cand.n_slots), int(wall_contacts)), 1.0);
       slots_generation_ = cand.generation;
-    }
-    if (static_cast<int>(out_.extent(0)) != n_out) {
-      out_ = Kokkos::View<double*, MemSpace>("kdem::boundary::wall_sums", n_out);
-      out_host_ = Kokkos::create_mirror_view(out_);
     }
     Kernel kernel;
     kernel.x = p.x;
@@ -377,30 +378,35 @@ class WallStage final : public WallStageBase {
     kernel.dt = sim.increment_dt();
     const std::string law = Law::name;
     Kokkos::parallel_for("kdem::boundary::walls_" + law, Kokkos::RangePolicy<ExecSpace>(0, cand.n_grains), kernel);
+    const int n_blocks = (cand.n_slots + wall_sum_block - 1) / wall_sum_block;
+    if (static_cast<int>(block_sums_.extent(0)) < n_blocks || static_cast<int>(block_sums_.extent(1)) != n_out) {
+      block_sums_ = Kokkos::View<double**, Kokkos::LayoutRight, MemSpace>(
+          Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::boundary::wall_block_sums"), n_blocks + n_blocks / 4 + 4,
+          n_out);
+      block_sums_host_ = Kokkos::create_mirror_view(block_sums_);
+    }
     WallSlotSum<Audit> sum;
     sum.slot_wall = cand.slot_wall;
     sum.slot_sums = slot_sums_;
-    sum.out = out_;
+    sum.block_sums = block_sums_;
     sum.n_slots = cand.n_slots;
     sum.n_walls = wall_count();
-    if constexpr (Kokkos::SpaceAccessibility<HostSpace, MemSpace>::accessible) {
-      // Host memory (OpenMP/Serial): the sequential sum runs here, without a launch.
-      Kokkos::fence();
-      sum(0);
-      sums.assign(out_.data(), out_.data() + n_out);
-    } else {
-      Kokkos::parallel_for("kdem::boundary::wall_sums_" + law, Kokkos::RangePolicy<ExecSpace>(0, 1), sum);
-      Kokkos::deep_copy(out_host_, out_);
-      sums.assign(out_host_.data(), out_host_.data() + n_out);
-    }
+    Kokkos::parallel_for("kdem::boundary::wall_sums_" + law, Kokkos::RangePolicy<ExecSpace>(0, n_blocks), sum);
+    if (n_blocks > 0)
+      Kokkos::deep_copy(Kokkos::subview(block_sums_host_, std::make_pair(0, n_blocks), Kokkos::ALL),
+                        Kokkos::subview(block_sums_, std::make_pair(0, n_blocks), Kokkos::ALL));
+    Kokkos::fence();  // on host backends the mirror is the same memory: no copy, so wait here
+    sums.assign(n_out, 0.0);
+    for (int b = 0; b < n_blocks; ++b)
+      for (int q = 0; q < n_out; ++q) sums[q] += block_sums_host_(b, q);
   }
 
  private:
   ParamTable params_;
   Kokkos::View<double**, Kokkos::LayoutRight, MemSpace> slot_sums_;
   long slots_generation_ = -1;  // the WallCandidates::generation slot_sums_ belongs to
-  Kokkos::View<double*, MemSpace> out_;
-  HostCopy<Kokkos::View<double*, MemSpace>> out_host_;
+  Kokkos::View<double**, Kokkos::LayoutRight, MemSpace> block_sums_;
+  HostCopy<Kokkos::View<double**, Kokkos::LayoutRight, MemSpace>> block_sums_host_;
 };
 
 }  // namespace kdem
