@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <unordered_map>
 
 #include "boundary/membrane_stage.hpp"
 #include "boundary/sample_stress.hpp"
@@ -113,7 +114,29 @@ std::unique_ptr<Simulation> build_simulation(const Scene& scene, BuildReport* re
 
   std::vector<real> densities;
   for (const auto& m : scene.materials) densities.push_back(m.density);
-  load_grains(sim->particles(), scene.grains, densities);
+  // A [[group]]'s prescribed velocity and spin hold from the start (SCENES.md: "held fixed each
+  // step"): the grains get them before the initial forces, so the step-0 thermo row and those
+  // forces (dashpots) see them, not the grain source's values. Later groups win, as in the steps.
+  if (scene.groups.empty()) {
+    load_grains(sim->particles(), scene.grains, densities);
+  } else {
+    GrainSet g = scene.grains;
+    std::unordered_map<tag_t, std::size_t> row;
+    for (std::size_t i = 0; i < g.size(); ++i) row[g.tag[i]] = i;
+    for (const GroupSpec& gs : scene.groups) {
+      const bool sv = gs.fixed || gs.velocity.has_value(), sw = gs.fixed || gs.angular_velocity.has_value();
+      const Vec3 v = gs.velocity ? *gs.velocity : Vec3{0, 0, 0};
+      const Vec3 w = gs.angular_velocity ? *gs.angular_velocity : Vec3{0, 0, 0};
+      for (const tag_t t : gs.ids) {
+        const auto it = row.find(t);
+        if (it == row.end()) continue;  // the reader has checked the tags
+        const std::size_t i = it->second;
+        if (sv) g.vx[i] = v.x, g.vy[i] = v.y, g.vz[i] = v.z;
+        if (sw) g.wx[i] = w.x, g.wy[i] = w.y, g.wz[i] = w.z;
+      }
+    }
+    load_grains(sim->particles(), g, densities);
+  }
 
   for (const GroupSpec& gs : scene.groups) {
     GroupMotion gm;

@@ -159,6 +159,34 @@ steps = 1000
   CHECK_THAT(rec, !ContainsSubstring("\"end_time\": 0,"));
 }
 
+// QA 2026-12-13: a [[group]]'s velocity holds from the start: the step-0 row (after the initial
+// forces) showed the grain source's velocity of a "fixed" grain (kinetic energy of both grains),
+// the rows from step 1 on the prescribed one.
+TEST_CASE("kdem run: a group's prescribed velocity holds in the step-0 row", "[io][cli]") {
+  use_dir("group_step0");
+  write_scene("two.toml", std::string(scene_text) + R"(
+[[group]]
+name = "held"
+ids = [1]
+velocity = "fixed"
+)");
+  const Result r = run_kdem("run scenes/two.toml -q --set run.steps=2 --set run.thermo_every=1");
+  INFO(r.err);
+  REQUIRE(r.status == 0);
+  const auto rows = lines(slurp(work / "scenes" / "results" / "thermo.csv"));
+  REQUIRE(rows.size() == 4);
+  auto ke = [&](int k) {
+    std::stringstream ls(rows[k]);
+    std::string v;
+    for (int c = 0; c < 3; ++c) std::getline(ls, v, ',');
+    return std::stod(v);
+  };
+  // Grain 0 alone moves (1 m/s, m = 2500 x 4/3 pi 0.01^3), in every row from step 0 on.
+  const double m = 2500.0 * 4.0 / 3.0 * M_PI * 1e-6;
+  CHECK(ke(1) == Catch::Approx(0.5 * m).epsilon(1e-12));
+  CHECK(ke(2) == Catch::Approx(0.5 * m).epsilon(1e-9));
+}
+
 TEST_CASE("kdem run: --out (relative to the cwd) and --set", "[io][cli]") {
   use_dir("out_set");
   write_scene("two.toml", scene_text);
