@@ -28,6 +28,14 @@ target_link_libraries(kdem_core PUBLIC Kokkos::kokkos)
 # a*b+c differently, and their bit-identity (test_pair_block_kernel) would be lost.
 target_compile_options(kdem_core PUBLIC
   $<$<AND:$<COMPILE_LANGUAGE:CXX>,$<CXX_COMPILER_ID:GNU,Clang>>:-fno-math-errno -fno-trapping-math -ffp-contract=off>)
+# The same for device code: nvcc fuses a*b+c into an FMA by default (--fmad=true), which the host
+# flag above does not reach, and it may fuse two inlined copies of one expression differently.
+# kdem's bit-for-bit claims on the device rest on every copy rounding alike (the membrane's reused
+# and searched cells, restarts), so a CUDA build turns contraction off there too (nvcc_wrapper
+# passes --fmad to nvcc; every kdem target goes through it).
+if("CUDA" IN_LIST Kokkos_DEVICES)
+  target_compile_options(kdem_core PUBLIC $<$<COMPILE_LANGUAGE:CXX>:--fmad=false>)
+endif()
 if(KDEM_ENABLE_MPI)
   target_link_libraries(kdem_core PUBLIC MPI::MPI_CXX)
 endif()
