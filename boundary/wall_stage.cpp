@@ -78,7 +78,7 @@ void find_wall_candidates(const Particles& p, const WallGeom* geoms, int n_walls
       },
       total);
   const int n_grains = static_cast<int>(total >> 32), n_slots = static_cast<int>(total & 0xffffffffLL);
-  if (static_cast<int>(c.grain.extent(0)) < n_grains) {
+  if (static_cast<int>(c.first_slot.extent(0)) < n_grains + 1) {  // (also with no candidate: first_slot(0) is set)
     const int cap = n_grains + n_grains / 4 + 16;
     c.grain = IntView(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::boundary::wall_candidates"), cap);
     c.first_slot =

@@ -350,7 +350,7 @@ class WallStage final : public WallStageBase {
     const WallCandidates& cand = candidates();
     using Kernel = WallKernel<Law, Audit>;
     const int n_out = wall_count() * wall_sum_count + (Audit ? 3 : 0);
-    if (static_cast<int>(slot_sums_.extent(0)) < cand.n_slots)
+    if (static_cast<int>(slot_sums_.extent(0)) < cand.n_slots || slot_sums_.extent(1) != Kernel::S)  // (never empty: subviews below)
       slot_sums_ = Kokkos::View<double**, Kokkos::LayoutRight, MemSpace>(
           Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::boundary::wall_slot_sums"),
           cand.n_slots + cand.n_slots / 4 + 16, Kernel::S);
