@@ -285,7 +285,8 @@ struct CellKernel {
     const Vec3 xi = load(x, i);
     const real ri = radius(i);
     laguerre::Cell<Cap> cell;
-    cell.init_box(Vec3{lo[0] - xi.x, lo[1] - xi.y, lo[2] - xi.z}, Vec3{hi[0] - xi.x, hi[1] - xi.y, hi[2] - xi.z});
+    const Vec3 box_lo{lo[0] - xi.x, lo[1] - xi.y, lo[2] - xi.z}, box_hi{hi[0] - xi.x, hi[1] - xi.y, hi[2] - xi.z};
+    cell.init_box(box_lo, box_hi);
 
     const int b[3] = {bin_coord(0, xi.x), bin_coord(1, xi.y), bin_coord(2, xi.z)};
     // Candidates waiting to be clipped: every cell is clipped by its neighbours in one global
@@ -340,6 +341,30 @@ struct CellKernel {
       }
     }
     auto stopped = [&]() { return cell.empty || cell.overflow || interior || cand_full; };
+    // Sorts the first n waiting candidates by plane distance, ties by index (deterministic).
+    auto sort_candidates = [&](const int n) {
+      for (int a = 1; a < n; ++a) {
+        const real t = cand_t[a];
+        const int j = cand_j[a];
+        int c = a - 1;
+        while (c >= 0 && (cand_t[c] > t || (cand_t[c] == t && cand_j[c] > j))) {
+          cand_t[c + 1] = cand_t[c];
+          cand_j[c + 1] = cand_j[c];
+          --c;
+        }
+        cand_t[c + 1] = t;
+        cand_j[c + 1] = j;
+      }
+    };
+    // Keeps, of the waiting candidates from `first` on, those that can still cut (t < rho + eps:
+    // rho only shrinks), moved to the front.
+    auto keep_cutting = [&](const int first) {
+      int q = 0;
+      const real keep = cell.rho + cell.eps;
+      for (int a = first; a < nc; ++a)
+        if (cand_t[a] < keep) cand_t[q] = cand_t[a], cand_j[q] = cand_j[a], ++q;
+      nc = q;
+    };
     // Clips, in increasing (t, j), the waiting candidates with t < below; drops the others that
     // can no longer cut (t >= rho + eps: rho only shrinks).
     auto settle = [&](const real below) {
@@ -352,18 +377,7 @@ struct CellKernel {
           cand_t[p] = t, cand_j[p] = j;
           ++p;
         }
-      for (int a = 1; a < p; ++a) {  // sort by plane distance, ties by index (deterministic)
-        const real t = cand_t[a];
-        const int j = cand_j[a];
-        int c = a - 1;
-        while (c >= 0 && (cand_t[c] > t || (cand_t[c] == t && cand_j[c] > j))) {
-          cand_t[c + 1] = cand_t[c];
-          cand_j[c + 1] = cand_j[c];
-          --c;
-        }
-        cand_t[c + 1] = t;
-        cand_j[c + 1] = j;
-      }
+      sort_candidates(p);
       for (int a = 0; a < p && !stopped(); ++a) {
         const int j = cand_j[a];
         const Vec3 r = load(x, j) - xi;
@@ -373,11 +387,7 @@ struct CellKernel {
         if (!cut && loaded) cell.take_over_side(nj, cand_t[a], j);
         if (cut && stop_interior) interior = !cell.empty && !cell.has_side(want);
       }
-      int q = 0;
-      const real keep = cell.rho + cell.eps;
-      for (int a = p; a < nc; ++a)
-        if (cand_t[a] < keep) cand_t[q] = cand_t[a], cand_j[q] = cand_j[a], ++q;
-      nc = q;
+      keep_cutting(p);
     };
     // Appends point j as a candidate if its plane can cut the current cell. Only t in the
     // window [t_lo, t_hi) is taken (the search's sweep, below); a candidate beyond it is noted.
@@ -394,28 +404,11 @@ struct CellKernel {
         beyond = true;
         return;
       }
-      if (nc == max_candidates) {
-        int q = 0;  // drop the ones that can no longer cut
-        const real keep = cell.rho + cell.eps;
-        for (int a = 0; a < nc; ++a)
-          if (cand_t[a] < keep) cand_t[q] = cand_t[a], cand_j[q] = cand_j[a], ++q;
-        nc = q;
-      }
+      if (nc == max_candidates) keep_cutting(0);
       if (nc == max_candidates) {
         // Still full: this sweep keeps the smaller half (t below the median); the others come
         // in a later sweep (the search is repeated for t >= the new t_hi).
-        for (int a = 1; a < nc; ++a) {
-          const real ta = cand_t[a];
-          const int ja = cand_j[a];
-          int c = a - 1;
-          while (c >= 0 && (cand_t[c] > ta || (cand_t[c] == ta && cand_j[c] > ja))) {
-            cand_t[c + 1] = cand_t[c];
-            cand_j[c + 1] = cand_j[c];
-            --c;
-          }
-          cand_t[c + 1] = ta;
-          cand_j[c + 1] = ja;
-        }
+        sort_candidates(nc);
         const real h = cand_t[max_candidates / 2];
         if (!(h > t_lo) || !(h > cand_t[0])) {  // (all equal: no split; the next capacity)
           cand_full = true;
@@ -458,7 +451,7 @@ struct CellKernel {
           }
         }
         if (!reused) {  // start again with the search
-          cell.init_box(Vec3{lo[0] - xi.x, lo[1] - xi.y, lo[2] - xi.z}, Vec3{hi[0] - xi.x, hi[1] - xi.y, hi[2] - xi.z});
+          cell.init_box(box_lo, box_hi);
           nc = 0;
           cand_full = false;
           interior = false;
