@@ -27,8 +27,8 @@
 //
 // Per wall the stage sums force on the grains (3 components), the sum K of the normal contact
 // stiffnesses, contacts and the moment: the kernel writes each candidate slot's contribution,
-// WallSlotSum adds them in ascending grain order (the order of a one-thread reduction over all
-// grains, so the same bits as before on one thread; now also on any thread count).
+// WallSlotSum adds them in slot order within fixed blocks and the host adds the blocks in order
+// (the same bits on any thread count and backend).
 // Energy audit (WallStage<Law, true>, [run] energy_audit = true): three more sums after the
 // per-wall ones (stored elastic energy, dashpot and friction dissipation of this step, from
 // contact/energy_audit.hpp), and the work the moving walls do on the grains,
@@ -307,7 +307,6 @@ constexpr int wall_sum_block = 512;
 
 template <bool Audit>
 struct WallSlotSum {
-  static constexpr int S = wall_sum_count + (Audit ? 3 : 0);
   IntView slot_wall;
   Kokkos::View<double**, Kokkos::LayoutRight, MemSpace> slot_sums;
   Kokkos::View<double**, Kokkos::LayoutRight, MemSpace> block_sums;  // (block, n_out)

@@ -16,13 +16,7 @@ class WallReader {
  public:
   WallReader(const std::string& file, Scene& s) : file_(file), s_(s) {}
 
-  std::string where(const toml::node* n) const {
-    // A value given with --set carries the override as its source path (io/scene_reader.cpp).
-    if (n && n->source().path && n->source().path->rfind("--set ", 0) == 0) return *n->source().path;
-    if (n && n->source().begin.line > 0)
-      return file_ + ":" + std::to_string(n->source().begin.line) + ":" + std::to_string(n->source().begin.column);
-    return file_;
-  }
+  std::string where(const toml::node* n) const { return n ? membrane_reader::at(file_, *n) : file_; }
   [[noreturn]] void fail(const toml::node* n, const std::string& key, const std::string& msg) const {
     throw InputError(where(n) + ": " + key + ": " + msg);
   }
