@@ -15,7 +15,8 @@
 # Environment: KDEM_PEERS (default <repo>/../shared/peers), KDEM_PEER_DATA (default
 # ~/.cache/kdem/peers; the data files are made there with make_data.sh when missing).
 # Needs the Debian packages lammps and liggghts (NOT installed by this script or CI):
-#   apt-get install -y -o DPkg::Lock::Timeout=600 lammps liggghts
+#   apt-get install -y --no-install-recommends -o DPkg::Lock::Timeout=600 lammps liggghts
+# (without --no-install-recommends apt pulls in paraview, which removes libvtk9-dev)
 # The machine should be otherwise idle: every sample records the load average before it.
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/.." && pwd)
@@ -44,9 +45,9 @@ data_dir=${KDEM_PEER_DATA:-$HOME/.cache/kdem/peers}
 bench=$build/perf/kdem_bench_dense
 [ -x "$bench" ] || { echo "compare_lammps.sh: $bench not built (ninja -C $build kdem_bench_dense)" >&2; exit 2; }
 [ -x "$peers/run.sh" ] || { echo "compare_lammps.sh: no $peers/run.sh (set KDEM_PEERS)" >&2; exit 2; }
-command -v lmp >/dev/null || { echo "compare_lammps.sh: lmp not found: apt-get install -y -o DPkg::Lock::Timeout=600 lammps liggghts" >&2; exit 2; }
+command -v lmp >/dev/null || { echo "compare_lammps.sh: lmp not found: apt-get install -y --no-install-recommends -o DPkg::Lock::Timeout=600 lammps liggghts" >&2; exit 2; }
 if [ $liggghts = 1 ] && ! command -v liggghts >/dev/null; then
-  echo "compare_lammps.sh: liggghts not found, skipping it (apt-get install -y liggghts)" >&2; liggghts=0
+  echo "compare_lammps.sh: liggghts not found, skipping it (apt-get install -y --no-install-recommends liggghts)" >&2; liggghts=0
 fi
 case $newton in both) newtons="off on" ;; on|off) newtons=$newton ;; *) echo "--newton on|off|both" >&2; exit 2 ;; esac
 for scene in $scenes; do

@@ -8,7 +8,9 @@
 #   1. apt: the Debian packages below, plus Catch2 v3 from bookworm-backports. The backports
 #      entry is derived from the machine's own Debian apt source (same archive URI).
 #   2. Kokkos 3.4.01 (Serial+OpenMP, static, PIC, C++17) built from the pykokkos-base 0.0.7
-#      sdist on PyPI (fetched with pip, sha256-checked) into a cached prefix outside the tree:
+#      sdist on PyPI (fetched with `pip download` from a venv of Debian's python3 that holds
+#      exactly the hash-pinned tools of scripts/kokkos-fetch-requirements.txt; the sdist itself
+#      is sha256-checked) into a cached prefix outside the tree:
 #      ${KDEM_KOKKOS_PREFIX:-$HOME/.cache/kdem/kokkos-3.4.01-openmp}, reused while its stamp
 #      matches. A Kokkos of your own wins: --kokkos PATH or Kokkos_ROOT=PATH in the environment.
 #   3. kdem: `cmake --preset release` + `cmake --build --preset release` (build/).
@@ -24,6 +26,9 @@
 #      ccache when it is installed (cache in $KDEM_CACHE/ccache unless CCACHE_DIR is set;
 #      scripts/lib/ccache-nvcc/nvcc): a rebuild of unchanged units costs ~1 CPU s each instead
 #      of ~12. KDEM_CCACHE=0 turns that off, KDEM_CCACHE=1 makes a missing ccache an error.
+#
+# A failing step prints its name, the command, the end of its output, its log (under
+# $KDEM_CACHE/logs/) and what to do, and the script exits 1.
 #
 # Environment: KDEM_CACHE (default ~/.cache/kdem), KDEM_KOKKOS_PREFIX, Kokkos_ROOT,
 # KDEM_JOBS, KDEM_CCACHE, KDEM_DEBIAN_URI (archive URI when the machine's apt sources cannot
@@ -68,6 +73,27 @@ APT_LOCK_TIMEOUT=600
 
 log() { echo "[setup] $*"; }
 die() { echo "[setup] error: $*" >&2; exit 1; }
+
+# run_step STEP LOG ADVICE COMMAND...: runs COMMAND with its output in LOG (appended). On failure
+# prints one block: the step, the command, its exit status, the last lines of its output, where
+# the whole log is and what to do, then exits 1. Output of a step that passes stays in LOG.
+run_step() {
+  local step=$1 logfile=$2 advice=$3 rc=0
+  shift 3
+  mkdir -p "$(dirname "$logfile")"
+  echo "+ $*" >> "$logfile"
+  "$@" >> "$logfile" 2>&1 || rc=$?
+  [[ $rc -ne 0 ]] || return 0
+  {
+    echo "[setup] error: step '$step' failed (exit $rc)"
+    echo "[setup]   command: $*"
+    echo "[setup]   last lines of its output:"
+    tail -n 15 "$logfile" | sed 's/^/[setup]     | /'
+    echo "[setup]   whole log: $logfile"
+    echo "[setup]   what to do: $advice"
+  } >&2
+  exit 1
+}
 
 usage() {
   awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "${BASH_SOURCE[0]}"
@@ -135,9 +161,24 @@ catch2_v3_installed() {
 }
 
 apt_get() {
-  log "+ apt-get $*"
-  "${SUDO[@]}" env DEBIAN_FRONTEND=noninteractive \
+  log "+ apt-get $* (log: $CACHE/logs/apt.log)"
+  run_step "apt: apt-get $1" "$CACHE/logs/apt.log" \
+    "check the apt sources and the network (apt-get update by hand shows the reason); to install the packages yourself, see the list at the top of scripts/setup.sh and rerun with --no-apt" \
+    "${SUDO[@]}" env DEBIAN_FRONTEND=noninteractive \
     apt-get -o DPkg::Lock::Timeout="$APT_LOCK_TIMEOUT" "$@"
+}
+
+# paraview's python3-paraview conflicts with python3-vtk9, which libvtk9-dev needs: with it
+# installed (e.g. by `apt-get install liggghts` without --no-install-recommends, which pulls in
+# paraview) apt would have to remove paraview to install libvtk9-dev, or it has already removed
+# libvtk9-dev to install paraview. Stops with what to do instead of letting apt decide.
+check_paraview_conflict() {
+  pkg_installed python3-paraview || return 0
+  pkg_installed libvtk9-dev && return 0
+  die "python3-paraview is installed and conflicts with python3-vtk9, which libvtk9-dev (kdem's VTK output) needs.
+[setup]   It usually comes from 'apt-get install lammps liggghts' without --no-install-recommends (liggghts recommends paraview).
+[setup]   Either: apt-get remove python3-paraview paraview && scripts/setup.sh   (then install the peers with: apt-get install --no-install-recommends lammps liggghts)
+[setup]   or:     keep paraview and build kdem without VTK output: scripts/setup.sh --no-apt after installing the other packages listed at the top of scripts/setup.sh by hand (CMake then turns VTK off)."
 }
 
 # Writes $KDEM_APT_ETC/sources.list.d/kdem-backports.sources unless an apt source already
@@ -181,6 +222,7 @@ step_apt() {
     die "need root (or sudo) to install: ${missing[*]} ${BACKPORTS_PACKAGES[*]}"
   fi
   if [[ ${#missing[@]} -gt 0 ]]; then log "apt: missing: ${missing[*]}"; fi
+  check_paraview_conflict
   if [[ $need_catch2 -eq 1 ]]; then
     log "apt: Catch2 v3 missing (from backports)"
     ensure_backports
@@ -213,6 +255,35 @@ kokkos_stamp() {
   fi
 }
 
+# The Python that makes the fetch venv: Debian's own python3 (python3-venv is installed by step
+# 1), not whatever python3 comes first on PATH (pyenv, conda), whose venv module or version may
+# differ from the one the pinned tools were chosen for.
+fetch_python() {
+  if [[ -x /usr/bin/python3 ]]; then echo /usr/bin/python3; else command -v python3; fi
+}
+
+# A venv holding exactly the hash-pinned tools of scripts/kokkos-fetch-requirements.txt; remade
+# when that file or the Python changes (stamp .kdem-requirements in the venv).
+ensure_fetch_venv() {
+  local venv=$1 req="$ROOT/scripts/kokkos-fetch-requirements.txt" py stamp logfile="$CACHE/logs/fetch.log"
+  py=$(fetch_python) || die "no python3 found (needed to fetch the Kokkos source with pip)"
+  stamp="python=$("$py" -c 'import sys; print(sys.version.split()[0])') requirements=$(sha256sum "$req" | cut -d' ' -f1)"
+  if [[ -x "$venv/bin/pip" && "$(cat "$venv/.kdem-requirements" 2>/dev/null)" == "$stamp" ]]; then
+    return 0
+  fi
+  rm -rf "$venv"
+  log "kokkos: creating a venv for pip in $venv ($py)" >&2
+  run_step "kokkos: create the fetch venv" "$logfile" \
+    "install python3-venv (apt-get install python3-venv), or run without --no-apt" \
+    "$py" -m venv "$venv"
+  log "kokkos: + pip install --require-hashes -r scripts/kokkos-fetch-requirements.txt (venv)" >&2
+  run_step "kokkos: install the pinned fetch tools" "$logfile" \
+    "check that PyPI is reachable (pip config, proxy); a hash mismatch means the registry served another file than the one pinned: do not edit the hash, report it" \
+    "$venv/bin/pip" install --disable-pip-version-check --no-cache-dir --no-input --require-hashes \
+    --no-deps --only-binary :all: -r "$req"
+  echo "$stamp" > "$venv/.kdem-requirements"
+}
+
 fetch_kokkos_source() {
   # Prints the path of the verified sdist.
   local dl="$CACHE/downloads" venv="$CACHE/venv-fetch"
@@ -224,23 +295,20 @@ fetch_kokkos_source() {
     return 0
   fi
   rm -f "$tarball"
-  if [[ ! -x "$venv/bin/pip" ]]; then
-    log "kokkos: creating a venv for pip in $venv" >&2
-    python3 -m venv "$venv" >&2
-  fi
-  if ! "$venv/bin/python" -c 'import skbuild, setuptools_scm' 2>/dev/null; then
-    log "kokkos: + pip install scikit-build setuptools_scm (venv)" >&2
-    "$venv/bin/pip" install --quiet --disable-pip-version-check scikit-build setuptools_scm >&2
-  fi
+  ensure_fetch_venv "$venv"
   log "kokkos: + pip download pykokkos-base==$PYKOKKOS_VERSION (sdist)" >&2
-  "$venv/bin/pip" download --quiet --disable-pip-version-check --no-deps --no-binary :all: \
-    --no-build-isolation "pykokkos-base==$PYKOKKOS_VERSION" -d "$dl" >&2
-  [[ -f "$tarball" ]] || die "pip did not produce $tarball"
+  # --no-build-isolation: the sdist's metadata is prepared with the venv's pinned tools, not
+  # with whatever versions its pyproject.toml would let pip fetch.
+  run_step "kokkos: download the pykokkos-base $PYKOKKOS_VERSION sdist" "$CACHE/logs/fetch.log" \
+    "check that PyPI is reachable; or download pykokkos-base-$PYKOKKOS_VERSION.tar.gz yourself into $dl (it is sha256-checked), or pass --kokkos PATH to a Kokkos of your own" \
+    "$venv/bin/pip" download --disable-pip-version-check --no-cache-dir --no-input --no-deps \
+    --no-binary :all: --no-build-isolation "pykokkos-base==$PYKOKKOS_VERSION" -d "$dl"
+  [[ -f "$tarball" ]] || die "pip did not produce $tarball (see $CACHE/logs/fetch.log)"
   if ! echo "$PYKOKKOS_SHA256  $tarball" | sha256sum -c --status; then
     local got
     got=$(sha256sum "$tarball" | cut -d' ' -f1)
     rm -f "$tarball"
-    die "sha256 mismatch for pykokkos-base-$PYKOKKOS_VERSION.tar.gz: got $got, want $PYKOKKOS_SHA256"
+    die "sha256 mismatch for pykokkos-base-$PYKOKKOS_VERSION.tar.gz: got $got, want $PYKOKKOS_SHA256 (the registry served another file: do not change the hash, report it)"
   fi
   log "kokkos: sha256 ok" >&2
   echo "$tarball"
@@ -264,17 +332,21 @@ build_kokkos() {
     patch -d "$src" -p1 --quiet < "$KOKKOS_PATCH" || die "the Kokkos patch does not apply"
     extra=(-DCMAKE_CXX_COMPILER="$src/bin/nvcc_wrapper")
   fi
-  log "kokkos: configuring ${KOKKOS_OPTIONS[*]}"
-  cmake -S "$src" -B "$build" -G Ninja "${KOKKOS_OPTIONS[@]}" "${extra[@]}" \
-    -DCMAKE_INSTALL_PREFIX="$prefix" > "$work/configure.log" 2>&1 ||
-    { tail -40 "$work/configure.log"; die "Kokkos configure failed"; }
+  local klog="$CACHE/logs/kokkos-$KOKKOS_FLAVOR.log"
+  : > "$klog"
+  log "kokkos: configuring ${KOKKOS_OPTIONS[*]} (log: $klog)"
+  run_step "kokkos: configure" "$klog" \
+    "check that cmake, ninja and a C++17 compiler are installed (run without --no-apt)" \
+    cmake -S "$src" -B "$build" -G Ninja "${KOKKOS_OPTIONS[@]}" "${extra[@]}" \
+    -DCMAKE_INSTALL_PREFIX="$prefix"
   log "kokkos: building with $JOBS jobs"
-  cmake --build "$build" -j "$JOBS" > "$work/build.log" 2>&1 ||
-    { tail -40 "$work/build.log"; die "Kokkos build failed"; }
+  run_step "kokkos: build" "$klog" \
+    "a compiler error here is a toolchain problem (see the log); if the machine ran out of memory, rerun with --jobs 1" \
+    cmake --build "$build" -j "$JOBS"
   # Install into a staging copy, then swap it in, so that a build that is using the old prefix
   # never sees a half-written one.
-  DESTDIR="$stage" cmake --install "$build" > "$work/install.log" 2>&1 ||
-    { tail -40 "$work/install.log"; die "Kokkos install failed"; }
+  run_step "kokkos: install" "$klog" "check the free space under $CACHE" \
+    env DESTDIR="$stage" cmake --install "$build"
   mkdir -p "$(dirname "$prefix")"
   if [[ -d "$prefix" ]] && diff -rq --exclude=.kdem-stamp "$stage$prefix" "$prefix" >/dev/null 2>&1; then
     # Byte-identical to what is there (e.g. an unstamped prefix built by hand the same way):
@@ -366,13 +438,15 @@ step_build() {
   fi
   log "kdem: + Kokkos_ROOT=$KOKKOS_PREFIX cmake --preset $PRESET"
   (cd "$ROOT" && Kokkos_ROOT="$KOKKOS_PREFIX" cmake --preset "$PRESET") ||
-    die "kdem configure failed"
+    die "step 'kdem: configure' failed: Kokkos_ROOT=$KOKKOS_PREFIX cmake --preset $PRESET (CMake's message above names what is missing; rerun without --no-apt to install the packages, or remove ${bdir#"$ROOT"/}/ and rerun)"
   if [[ "$PRESET" == cuda ]]; then use_ccache_for_nvcc; fi
   log "kdem: + cmake --build --preset $PRESET -j $JOBS"
   if [[ "$PRESET" == cuda && "${KDEM_CUDA_TARGETS:-}" != all ]]; then
-    (cd "$ROOT" && cmake --build --preset "$PRESET" -j "$JOBS" --target kdem) || die "kdem CUDA build failed"
+    (cd "$ROOT" && cmake --build --preset "$PRESET" -j "$JOBS" --target kdem) ||
+      die "step 'kdem: CUDA build' failed: cmake --build --preset $PRESET --target kdem (the first compiler error above is the cause)"
   else
-    (cd "$ROOT" && cmake --build --preset "$PRESET" -j "$JOBS") || die "kdem build failed"
+    (cd "$ROOT" && cmake --build --preset "$PRESET" -j "$JOBS") ||
+      die "step 'kdem: build' failed: cmake --build --preset $PRESET -j $JOBS (the first compiler error above is the cause; out of memory: rerun with --jobs 1)"
   fi
   if [[ -x "$bdir/drivers/kdem" ]]; then
     log "kdem: built ${bdir#"$ROOT"/}/drivers/kdem"
