@@ -23,6 +23,7 @@
 #include <thread>
 #include <vector>
 
+#include "drivers/thread_choice.hpp"
 #include "drivers/voronoi_tool.hpp"
 #include "core/error.hpp"
 #include "core/kdem_config.hpp"
@@ -429,15 +430,17 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
 
   const long steps = scene.run.steps;
   const long every = scene.run.thermo_every;
-  if (!o.quiet && root) {
-    std::cerr << "kdem: " << rep.grains << " grains, " << steps << " steps of " << format_double(rep.dt) << " s ("
-              << format_double(std::round(rep.dt / rep.critical.critical_dt * 1e4) / 1e4) << " x critical), " << ExecSpace::name() << " x"
-              << ExecSpace().concurrency();
+  if (!o.quiet && root) {  // one line, written with one call (other ranks' output cannot split it)
+    std::ostringstream head;
+    head << "kdem: " << rep.grains << " grains, " << steps << " steps of " << format_double(rep.dt) << " s ("
+         << format_double(std::round(rep.dt / rep.critical.critical_dt * 1e4) / 1e4) << " x critical), " << ExecSpace::name() << " x"
+         << ExecSpace().concurrency();
     if (comm.parallel()) {
       const auto& dims = sim->domain().decomposition().dims;
-      std::cerr << " threads, " << comm.size() << " ranks (" << dims[0] << " x " << dims[1] << " x " << dims[2] << ")";
+      head << " threads, " << comm.size() << " ranks (" << dims[0] << " x " << dims[1] << " x " << dims[2] << ")";
     }
-    std::cerr << ", output " << dir << "/\n";
+    head << ", output " << dir << "/\n";
+    std::fputs(head.str().c_str(), stderr);
   }
 
   RunSummary sum;
@@ -447,6 +450,7 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
   sum.backend = ExecSpace::name();
   sum.threads = ExecSpace().concurrency();  // per rank
   sum.ranks = comm.size();
+  for (int a = 0; a < 3; ++a) sum.grid[a] = sim->domain().decomposition().dims[a];
   sum.grains = rep.grains;
   sum.steps_requested = steps;
   sum.dt = rep.dt;
@@ -604,33 +608,25 @@ int main(int argc, char** argv) {
     if (rc != 0) return rc;
   }
 
-  // Kokkos gets only its own arguments (it would also answer --help). Threads: --threads, else
-  // --kokkos-(num-)threads, else OMP_NUM_THREADS (read by the OpenMP runtime), else the cores
-  // of the node shared by its ranks, but at most one per 1000 grains of the rank (a thread per
-  // core costs more than it gives on tiny scenes, and much more on a loaded machine).
-  // OMP_PROC_BIND unset means no binding for libgomp (it reads the environment at load time);
-  // say so to Kokkos too, which otherwise prints a warning on every run.
+  // Kokkos gets only its own arguments (it would also answer --help) and the thread count of
+  // choose_threads (drivers/thread_choice.hpp): --threads, else --kokkos-(num-)threads, else
+  // OMP_NUM_THREADS (read by the OpenMP runtime), else the node's cores shared by its ranks, at
+  // most one per 1000 grains of the rank. OMP_PROC_BIND unset means no binding for libgomp (it
+  // reads the environment at load time); say so to Kokkos too, which otherwise warns every run.
   if (!std::getenv("OMP_PROC_BIND")) setenv("OMP_PROC_BIND", "false", 0);
+  ThreadRequest treq;
+  treq.cli_threads = opts.threads;
+  treq.kokkos_args = opts.kokkos_args;
+  treq.omp_num_threads = std::getenv("OMP_NUM_THREADS");
+  treq.grains = static_cast<long>(scene.grains.size());
+  treq.ranks = mpi.size();
+  treq.node_ranks = mpi.node_size();
+  treq.cores = static_cast<long>(std::thread::hardware_concurrency());
+  treq.root = mpi.root();
+  const ThreadChoice tchoice = choose_threads(treq);
+  if (mpi.root() && !opts.quiet && !tchoice.line.empty()) std::fputs((tchoice.line + "\n").c_str(), stderr);
   std::vector<std::string> kargs_s = {argv[0]};
-  bool threads_given = opts.threads > 0 || std::getenv("OMP_NUM_THREADS") != nullptr;
-  for (const auto& a : opts.kokkos_args) {
-    kargs_s.push_back(a);
-    threads_given = threads_given || a.find("threads") != std::string::npos;
-  }
-  if (!threads_given) {
-    const long hw = static_cast<long>(std::thread::hardware_concurrency());
-    const long share = std::max(1L, hw / std::max(1, mpi.node_size()));
-    const long by_size = std::max(1L, static_cast<long>(scene.grains.size()) / mpi.size() / 1000);
-    const long n = std::min(share, by_size);
-    if (hw > 0 && n < hw) opts.threads = static_cast<int>(n);
-  }
-  if (opts.threads > 0) {
-#if KOKKOS_VERSION >= 40000
-    kargs_s.push_back("--kokkos-num-threads=" + std::to_string(opts.threads));
-#else
-    kargs_s.push_back("--kokkos-threads=" + std::to_string(opts.threads));
-#endif
-  }
+  kargs_s.insert(kargs_s.end(), tchoice.kokkos_args.begin(), tchoice.kokkos_args.end());
   std::vector<char*> kargv;
   for (auto& s : kargs_s) kargv.push_back(s.data());
   kargv.push_back(nullptr);

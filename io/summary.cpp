@@ -24,6 +24,9 @@ std::string summary_json(const RunSummary& s) {
   w.key("backend").value(s.backend);
   w.key("threads").value(s.threads);
   w.key("ranks").value(s.ranks);
+  w.key("grid").begin_array();
+  for (int g : s.grid) w.value(g);
+  w.end_array();
   w.key("grains").value(s.grains);
   w.key("steps").value(s.steps);
   w.key("steps_requested").value(s.steps_requested);

@@ -1,6 +1,7 @@
 #pragma once
 // DIR/summary.json: what ran, on what, how fast, and the final thermo figures.
 // Written to summary.json.tmp and renamed (see io/output_file.hpp).
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -28,6 +29,7 @@ struct RunSummary {
   std::string backend;  // Kokkos::DefaultExecutionSpace::name()
   int threads = 1;      // ExecSpace().concurrency()
   int ranks = 1;
+  std::array<int, 3> grid{1, 1, 1};  // rank grid of the domain decomposition
   std::int64_t grains = 0;
   long steps = 0;                     // steps actually taken
   long steps_requested = 0;

@@ -91,6 +91,24 @@ def compare_thermo(ref_path, path, label, first_step=None):
     return h0, r0
 
 
+def check_console(p, np):
+    """Rank 0 alone prints, in whole lines: one summary line on stdout, one start-up line and,
+    on several ranks, one thread-choice line on stderr; no Kokkos oversubscription warning
+    (kdem's thread line replaces it, also where 4 ranks share 2 cores)."""
+    out_lines = [l for l in p.stdout.splitlines() if l.strip()]
+    err_lines = p.stderr.splitlines()
+    if len(out_lines) != 1 or not out_lines[0].startswith("kdem: "):
+        fail("np%d: expected one whole line from rank 0 on stdout, got:\n%s" % (np, p.stdout))
+    starts = [l for l in err_lines if "grains, 200 steps" in l]
+    if len(starts) != 1 or not starts[0].startswith("kdem: "):
+        fail("np%d: expected one whole start-up line (rank 0), got:\n%s" % (np, p.stderr))
+    threads = [l for l in err_lines if " per rank" in l]
+    if len(threads) != (1 if np > 1 else 0) or (threads and not threads[0].startswith("kdem: ")):
+        fail("np%d: expected %d whole thread-choice line(s), got:\n%s" % (np, 1 if np > 1 else 0, p.stderr))
+    if "oversubscribing" in p.stdout + p.stderr:
+        fail("np%d: Kokkos' oversubscription warning was printed:\n%s%s" % (np, p.stdout, p.stderr))
+
+
 def run_case(args, case):
     scene = os.path.join(HERE, "scenes", case + ".toml")
     outs = {}
@@ -103,12 +121,11 @@ def run_case(args, case):
             # servo's contacts are spread over all four ranks.
             extra = ["--set", "domain.grid=[2, 2, 1]"]
         p = mpirun(args, np, ["run", scene, "--out", out] + extra)
-        if p.stdout.count("kdem: ") != 1:
-            fail("np%d: expected one line from rank 0 on stdout, got:\n%s" % (np, p.stdout))
-        if p.stderr.count("grains, 200 steps") != 1:
-            fail("np%d: expected one start-up line (rank 0), got:\n%s" % (np, p.stderr))
-        if extra and "4 ranks (2 x 2 x 1)" not in p.stderr:
-            fail("np4: [domain] grid not used:\n%s" % p.stderr)
+        check_console(p, np)
+        if extra:
+            grid = json.load(open(os.path.join(out, "summary.json"))).get("grid")
+            if grid != [2, 2, 1]:
+                fail("np4: [domain] grid not used: summary.json grid = %r" % grid)
         outs[np] = out
     files = {np: sorted(os.listdir(outs[np])) for np in outs}
     for np in (2, 4):
