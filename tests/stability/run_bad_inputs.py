@@ -46,8 +46,8 @@ def doc_text(cases):
         out.append(f"| {i} | {desc} | `kdem {a}` | {code} | `{m}` |")
     out += ["", "Accepted by design (not errors): a `[membrane] container` smaller than the sample (the",
             "membrane grows the container to enclose every grain at each update, see",
-            "boundary/membrane_settings.hpp); HDF5 grain files are refused with the message of row",
-            "`corrupt hdf5 grains` whatever their content (not supported yet)."]
+            "boundary/membrane_settings.hpp). HDF5 grain files (`.h5` / `.hdf5`, docs/scenes.md \"HDF5",
+            "grain files\") are read; row `corrupt hdf5 grains` is a file that is not HDF5 at all."]
     return "\n".join(out) + "\n"
 
 
