@@ -27,6 +27,7 @@ add_library(kdem_boundary
   membrane_stage.cpp
   grain_gather.cpp           # completing Laguerre cells over MPI (membrane, io/cell_volume)
   sample_stress.cpp          # average stress (thermo)
+  stress_invariants.cpp      # principal stresses, p, q (Eigen, host only)
 )
 add_library(kdem::boundary ALIAS kdem_boundary)
 target_include_directories(kdem_boundary PUBLIC
@@ -38,3 +39,8 @@ if(NOT KDEM_MUPARSER_INCLUDE_DIR IN_LIST CMAKE_CXX_IMPLICIT_INCLUDE_DIRECTORIES)
 endif()
 target_compile_features(kdem_boundary PUBLIC cxx_std_17)
 target_link_libraries(kdem_boundary PUBLIC kdem::contact PRIVATE ${KDEM_MUPARSER_LIBRARY})
+# Eigen (Debian libeigen3-dev, header only): the self-adjoint 3 x 3 eigensolver of
+# stress_invariants.cpp; private (no kdem header includes it), so nothing links it.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+set_package_properties(Eigen3 PROPERTIES TYPE REQUIRED PURPOSE "Principal stresses (host-side 3 x 3 eigensolver)")
+target_link_libraries(kdem_boundary PRIVATE $<BUILD_INTERFACE:Eigen3::Eigen>)

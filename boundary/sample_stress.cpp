@@ -3,13 +3,18 @@
 #include <vector>
 
 #include "boundary/membrane_stage.hpp"
+#include "boundary/stress_invariants.hpp"
 #include "boundary/wall_stage.hpp"
 #include "contact/contact_moment.hpp"
 
 namespace kdem {
 
 std::vector<std::string> SampleStressStage::thermo_columns() const {
-  return {"stress_xx", "stress_yy", "stress_zz", "mean_stress", "sample_volume"};
+  return {"stress_xx",          "stress_yy",          "stress_zz",          "stress_xy",
+          "stress_xz",          "stress_yz",          "mean_stress",        "deviator_stress",
+          "stress_ratio",       "b_value",            "principal_stress_1", "principal_stress_2",
+          "principal_stress_3", "principal_direction_1_x", "principal_direction_1_y",
+          "principal_direction_1_z", "sample_volume"};
 }
 
 double SampleStressStage::sample_volume(const Simulation& sim) {
@@ -43,10 +48,24 @@ std::array<double, 9> SampleStressStage::stress(const Simulation& sim, double* v
 void SampleStressStage::thermo_values(Simulation& sim, ThermoValues& row) {
   double v = 0;
   const std::array<double, 9> s = stress(sim, &v);
+  const StressInvariants inv = stress_invariants(s);
   row.emplace_back("stress_xx", s[0]);
   row.emplace_back("stress_yy", s[4]);
   row.emplace_back("stress_zz", s[8]);
+  // The symmetric part of the off-diagonal entries.
+  row.emplace_back("stress_xy", 0.5 * (s[1] + s[3]));
+  row.emplace_back("stress_xz", 0.5 * (s[2] + s[6]));
+  row.emplace_back("stress_yz", 0.5 * (s[5] + s[7]));
   row.emplace_back("mean_stress", (s[0] + s[4] + s[8]) / 3.0);
+  row.emplace_back("deviator_stress", inv.q);
+  row.emplace_back("stress_ratio", inv.eta);
+  row.emplace_back("b_value", inv.b);
+  row.emplace_back("principal_stress_1", inv.principal[0]);
+  row.emplace_back("principal_stress_2", inv.principal[1]);
+  row.emplace_back("principal_stress_3", inv.principal[2]);
+  row.emplace_back("principal_direction_1_x", inv.direction_1[0]);
+  row.emplace_back("principal_direction_1_y", inv.direction_1[1]);
+  row.emplace_back("principal_direction_1_z", inv.direction_1[2]);
   row.emplace_back("sample_volume", v);
 }
 

@@ -1,7 +1,9 @@
 #pragma once
 // Average stress of the sample (PHYSICS.md "Stresses and strains"): thermo columns
-//   stress_xx, stress_yy, stress_zz  = M_aa / V,   mean_stress = (M_xx + M_yy + M_zz) / (3 V),
-//   sample_volume = V,
+//   stress_xx, stress_yy, stress_zz  = M_aa / V,   stress_xy, stress_xz, stress_yz = the
+//   symmetric part (M_ab + M_ba) / (2 V),   mean_stress = (M_xx + M_yy + M_zz) / (3 V),
+//   the invariants of boundary/stress_invariants.hpp (deviator_stress q, stress_ratio q/p,
+//   b_value, principal_stress_1..3, principal_direction_1_x..z), sample_volume = V,
 // M = sum over contacts of f (x) l, compression positive, every contact counted once over all
 // ranks: grain-grain contacts with f the force on grain j from i and l = x_j - x_i (the branch
 // vector; contact/contact_moment.hpp, evaluated from the state at the thermo row), and the

@@ -35,6 +35,9 @@ INTEGRAL = ("contacts", "bonds_intact", "bonds_broken", "bonds_broken_tension", 
             "bonds_broken_shear", "bonds_broken_torsion", "step")
 
 
+TENSOR = ("stress_xx", "stress_yy", "stress_zz", "stress_xy", "stress_xz", "stress_yz")
+
+
 def fail(msg):
     print("FAIL: " + msg, flush=True)
     sys.exit(1)
@@ -69,10 +72,15 @@ def compare_thermo(ref_path, path, label, first_step=None):
         fail("%s: thermo steps differ: %s vs %s" % (label, [r[0] for r in r0], [r[0] for r in r1]))
     # A vector's components (NAME_force_x/_y/_z) are compared relative to the vector's size:
     # a tangential component far below the normal one carries the normal one's round-off.
+    # Likewise the stress tensor's components (stress_xx .. stress_yz) relative to the tensor's
+    # size: a shear component near zero carries the diagonal's round-off.
     group = {}
+    tensor = [h0.index(n) for n in TENSOR if n in h0]
     for k, name in enumerate(h0):
         if name[-2:] in ("_x", "_y", "_z") and name[:-2] + "_y" in h0:
             group[k] = [h0.index(name[:-2] + s) for s in ("_x", "_y", "_z")]
+        if name in TENSOR:
+            group[k] = tensor
     worst = 0.0
     for a, b in zip(r0, r1):
         for k, (name, x, y) in enumerate(zip(h0, a, b)):
@@ -148,6 +156,8 @@ def run_case(args, case):
             parts = [k]
             if k[-2:] in ("_x", "_y", "_z") and all(k[:-2] + s in f1 for s in ("_x", "_y", "_z")):
                 parts = [k[:-2] + s for s in ("_x", "_y", "_z")]
+            if k in TENSOR:
+                parts = [q for q in TENSOR if q in f1]
             scale = max([abs(f1[q]) for q in parts] + [abs(fn[q]) for q in parts])
             if v is None or fn[k] is None or abs(v - fn[k]) > REL * scale:
                 fail("np%d: summary.json final %s = %r, np1 %r" % (np, k, fn[k], v))

@@ -21,6 +21,7 @@ kdem_add_test(test_wall_scene SOURCES test_wall_scene.cpp LABELS walls io cli)
 target_compile_definitions(test_wall_scene PRIVATE "KDEM_EXE=\"$<TARGET_FILE:kdem>\"" "KDEM_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
 add_dependencies(test_wall_scene kdem)
 kdem_add_test(test_guard SOURCES test_guard.cpp)
+kdem_add_test(test_stress_invariants SOURCES test_stress_invariants.cpp LABELS stress)
 # The kdem driver's thread choice per rank (compiled from drivers/).
 kdem_add_test(test_thread_choice SOURCES test_thread_choice.cpp ${PROJECT_SOURCE_DIR}/drivers/thread_choice.cpp LABELS cli)
 # Checkpoints, time series, VTK, plots (data-I/O engineer)
