@@ -35,7 +35,7 @@ if("CUDA" IN_LIST Kokkos_DEVICES)
   set(KDEM_DEVICE_TESTS ON)
 endif()
 set(KDEM_TEST_LAUNCHER "")
-set(KDEM_TESTS_WITHOUT_DEVICE plot_script)  # python only, no kdem program
+set(KDEM_TESTS_WITHOUT_DEVICE plot_script plot_series)  # python only, no kdem program
 if(KDEM_DEVICE_TESTS)
   if(CMAKE_VERSION VERSION_LESS 3.19)
     message(FATAL_ERROR "the tests of a GPU build need CMake 3.19 (cmake_language(DEFER))")

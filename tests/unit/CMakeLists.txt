@@ -58,6 +58,17 @@ foreach(_py IN ITEMS /usr/bin/python3 ${KDEM_PATH_PYTHON3})
 endforeach()
 target_compile_definitions(test_checkpoint PRIVATE "KDEM_PYTHON3=\"${KDEM_TEST_PYTHON3}\"")
 target_compile_definitions(test_kdem_restart PRIVATE "KDEM_PYTHON3=\"${KDEM_TEST_PYTHON3}\"")
+# Tests that need only the standard library run with either python3.
+set(KDEM_ANY_PYTHON3 "${KDEM_TEST_PYTHON3}")
+if(NOT KDEM_ANY_PYTHON3)
+  set(KDEM_ANY_PYTHON3 "${KDEM_PATH_PYTHON3}")
+endif()
+if(KDEM_ANY_PYTHON3)
+  # The series plot.py and plot_walls.py draw (no matplotlib needed), and their start-up.
+  add_test(NAME "plot_series" COMMAND "${KDEM_ANY_PYTHON3}" "${CMAKE_CURRENT_SOURCE_DIR}/test_plot_series.py"
+           "${PROJECT_SOURCE_DIR}/scripts" "${CMAKE_CURRENT_BINARY_DIR}/plot_series")
+  set_tests_properties("plot_series" PROPERTIES LABELS "unit;io;python" TIMEOUT 120)
+endif()
 if(KDEM_TEST_PYTHON3)
   add_test(NAME "plot_script" COMMAND "${KDEM_TEST_PYTHON3}" "${CMAKE_CURRENT_SOURCE_DIR}/test_plot_script.py"
            "${PROJECT_SOURCE_DIR}/scripts/plot.py" "${CMAKE_CURRENT_BINARY_DIR}/plot_script")
