@@ -34,6 +34,8 @@
 #include "io/number_format.hpp"
 #include "io/output_file.hpp"
 #include "io/progress.hpp"
+#include "io/progress_columns.hpp"
+#include "io/run_report.hpp"
 #include "io/run_outputs.hpp"
 #include "io/scene_reader.hpp"
 #include "io/summary.hpp"
@@ -203,7 +205,7 @@ const char* help_text =
     "  --set KEY=VALUE    override a scene key by its dotted path, e.g. --set run.steps=100,\n"
     "                     --set contact.kn=1e6, --set material[0].density=2600;\n"
     "                     VALUE is a TOML value (a bare word is a string); repeatable\n"
-    "  --quiet, -q        no progress line on stderr\n"
+    "  --quiet, -q        no progress or phase lines on stderr\n"
     "  --threads N        host threads (default: OMP_NUM_THREADS, else all cores but at\n"
     "                     most one per 1000 grains)\n"
     "  --restart FILE     continue from a checkpoint (FILE, or a directory: its newest\n"
@@ -368,6 +370,7 @@ int cmd_check(const Options& o, Scene& scene) {
   sim->setup();  // ghosts, neighbour list, first forces: what the run allocates
   // [[phase]] until expressions are checked against the thermo columns here, as by kdem run.
   const PhaseRunner phases(*sim, sim->find_stage<WallStageBase>(), scene.phases);
+  const ProgressColumns progress_columns(scene.output, sim->thermo_columns(), sim->find_stage<WallStageBase>());
   // Under MPI every rank builds and sets up its part; rank 0 prints (memory: summed over ranks).
   const Comm& comm = sim->comm();
   const double memory = comm.sum(static_cast<double>(sim->memory_bytes()));
@@ -413,6 +416,8 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
   if (!o.out.empty()) scene.output.dir = o.out;
   BuildReport rep;
   auto sim = build_simulation(scene, &rep);
+  // Checked before any output is touched: a wrong column name is bad input (exit 2).
+  ProgressColumns progress_columns(scene.output, sim->thermo_columns(), sim->find_stage<WallStageBase>());
   // Under MPI: every rank runs this function (all collectives in the same order); rank 0 alone
   // writes thermo.csv and summary.json and prints. Thermo figures are already totals over ranks
   // (Simulation::thermo_values reduces them).
@@ -478,11 +483,15 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
       sum.peak_memory_bytes = comm.sum(sum.peak_memory_bytes);
       sum.simulation_memory_bytes = comm.sum(sum.simulation_memory_bytes);
     }
-    sum.particle_steps_per_second =
-        sum.wall_seconds > 0 ? static_cast<double>(sum.steps) * static_cast<double>(rep.grains) / sum.wall_seconds : 0.0;
+    // Grains at the end: a collective count (on the error path only without other ranks).
+    if (collective || !comm.parallel()) sum.grains_final = sim->grain_count();
+    const double gs = grain_steps(first_step, sim->current_step(), sum.grains, sum.phases);
+    sum.particle_steps_per_second = sum.wall_seconds > 0 ? gs / sum.wall_seconds : 0.0;
     sum.rebuilds = sim->rebuild_count();  // the same on every rank (a collective decision)
     sum.final_thermo = log.last_row();
   };
+  std::unique_ptr<Progress> progress;
+  std::vector<std::string> checkpoints;  // written by this run (the oldest may have been pruned)
   try {
     // Restart (io/run_outputs.hpp): the checkpoint replaces grains and states, no forces are
     // recomputed; else the usual setup. Checkpoints, series and VTK frames: RunOutputs.
@@ -507,17 +516,27 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
     for (const auto& [name, holder] : extras) outputs.add_state(name, holder);
     outputs.start(*sim);
     first_step = sim->current_step();
-    log.write(sim->thermo_values());
+    sum.grains = sim->grain_count();  // a restart: the checkpoint's grains
+    // The progress line shows the latest thermo row (rows are collective, the line is rank 0's).
+    progress = std::make_unique<Progress>(first_step, steps, sum.grains, !o.quiet && root, 2.0, stderr,
+                                          scene.output.progress_interval);
+    progress->set_phases(scene.phases, sim->thermo_columns(), phases.records());
+    progress->set_columns(std::move(progress_columns));
+    auto thermo_row = [&] {
+      const ThermoValues row = sim->thermo_values();
+      log.write(row);
+      progress->row(row);
+    };
+    thermo_row();
     sum.setup_seconds = comm.max(seconds_since(t_start));  // the slowest rank's set-up
-    Progress progress(first_step, steps, rep.grains, !o.quiet && root);
     t_loop = clock_type::now();
     while (sim->current_step() < steps && (phases.empty() || phases.before_step())) {
       sim->step();
       const bool phase_ended = !phases.empty() && phases.after_step();
       outputs.after_step(*sim);  // before the thermo row: a checkpoint step rebuilds first
       const long s = sim->current_step();
-      if (s % every == 0 || s == steps || phase_ended) log.write(sim->thermo_values());
-      progress.update(s);
+      if (s % every == 0 || s == steps || phase_ended) thermo_row();
+      progress->update(s, phases.records());
     }
     // A phase still running when run.steps is reached (no reason yet) ends at the last step.
     std::vector<PhaseRecord> records = phases.records();
@@ -529,15 +548,10 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
     for (const PhaseRecord& r : records)
       sum.phases.push_back({r.name, r.start_step, r.end_step, r.start_time, r.end_time,
                             r.reason.empty() ? "run.steps" : r.reason, r.grains_removed});
-    if (!o.quiet && root)
-      for (const PhaseRecord& r : records)
-        std::cerr << "kdem: phase " << r.name << ": steps " << r.start_step << " to " << r.end_step << " ("
-                  << (r.reason.empty() ? "run.steps reached" : "ended by " + r.reason)
-                  << (r.grains_removed ? ", " + std::to_string(r.grains_removed) + " grains removed" : "")
-                  << (r.bonds_installed ? ", " + std::to_string(r.bonds_installed) + " bonds installed" : "") << ")\n";
+    progress->finish(sim->current_step(), records);
     outputs.finish(*sim);
+    checkpoints = outputs.checkpoints();
     Kokkos::fence();
-    progress.finish(sim->current_step());
   } catch (const NumericalError& e) {
     // Keep the rows up to the failure and say what happened in the summary (docs/scenes.md).
     fill_summary(false);
@@ -545,19 +559,21 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
     sum.error = e.what();
     log.finish();
     if (root) write_summary(dir + "/summary.json", sum);
-    if (!o.quiet && root) std::cerr << "\n";
-    throw;
+    throw;  // ~Progress erases a progress line on a terminal: the error starts a line
   } catch (const InputError&) {
     log.abandon();  // the run never started (e.g. the box is too small for the grains)
     throw;
   }
   fill_summary(true);
+  sum.end_reason = end_reason(scene.phases, sum.phases, steps);
   log.finish();
-  on_root(comm, [&] { write_summary(dir + "/summary.json", sum); });
-  if (root)
-    std::printf("kdem: %ld grains x %ld steps in %.3g s (%.3g grain-steps/s); wrote %s/thermo.csv (%ld rows), %s/summary.json\n",
-                static_cast<long>(rep.grains), sum.steps, sum.wall_seconds, sum.particle_steps_per_second, dir.c_str(),
-                log.rows(), dir.c_str());
+  on_root(comm, [&] {
+    sum.files = run_output_files(dir, checkpoints);  // summary.json is not there yet
+    write_summary(dir + "/summary.json", sum);
+    const std::string report = run_report(sum, dir, log.rows(), run_output_files(dir, checkpoints));
+    std::fputs(report.c_str(), stdout);
+    std::fflush(stdout);
+  });
   return 0;
 }
 

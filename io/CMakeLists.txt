@@ -26,6 +26,8 @@ add_library(kdem_io
   thermo_log.cpp
   summary.cpp
   progress.cpp
+  progress_columns.cpp
+  until_display.cpp
   scene_walls.cpp
   bond_events.cpp
   hdf5_io.cpp
@@ -34,6 +36,7 @@ add_library(kdem_io
   series.cpp
   vtk_output.cpp
   run_outputs.cpp
+  run_report.cpp
 )
 add_library(kdem::io ALIAS kdem_io)
 target_include_directories(kdem_io PUBLIC

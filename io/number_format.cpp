@@ -21,6 +21,16 @@ std::string format_double(double v) {
 
 std::string format_int(std::int64_t v) { return std::to_string(v); }
 
+std::string format_short(double v) {
+  char buf[48];
+  if (v == 0) v = 0;  // no "-0"
+  if (std::isfinite(v) && v == std::floor(v) && std::fabs(v) < 1e5)
+    std::snprintf(buf, sizeof buf, "%.0f", v);
+  else
+    std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
+
 std::string format_bytes(double bytes) {
   const char* units[] = {"B", "KiB", "MiB", "GiB", "TiB"};
   int u = 0;

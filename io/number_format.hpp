@@ -11,6 +11,10 @@ namespace kdem {
 std::string format_double(double v);
 std::string format_int(std::int64_t v);
 
+// A number for terminal lines (progress, phase lines): an integral value below 1e5 in full
+// ("30000"), else 3 significant digits ("0.043", "2.1e+05"); "nan", "inf" as printf says.
+std::string format_short(double v);
+
 // Human-readable byte count ("12.3 MiB") for terminal output only.
 std::string format_bytes(double bytes);
 

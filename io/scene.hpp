@@ -34,6 +34,13 @@ struct OutputSettings {
   long series_every = 0;
   std::vector<std::string> series_fields;  // empty: io/series.hpp's default set
   long vtk_every = 0;
+  // The progress line on stderr (io/progress.hpp): the thermo columns it shows (given = the
+  // scene set the key, possibly to []; else the default set), where each was given
+  // ("file:line:col" for messages), and the seconds between lines when stderr is not a terminal.
+  std::vector<std::string> progress_columns;
+  bool progress_columns_given = false;
+  std::vector<std::string> progress_columns_where;
+  double progress_interval = 10.0;
 };
 
 struct Scene {

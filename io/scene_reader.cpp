@@ -843,7 +843,8 @@ void Reader::read_groups(const toml::node& n, Scene& s) {
 }
 
 void Reader::read_output(const Section& sec, Scene& s) {
-  check_keys(sec, {"dir", "vtk_every", "series_every", "series_fields", "checkpoint_every", "checkpoint_keep"});
+  check_keys(sec, {"dir", "vtk_every", "series_every", "series_fields", "checkpoint_every", "checkpoint_keep",
+                   "progress_columns", "progress_interval"});
   if (const toml::node* d = get(sec, "dir")) {
     const std::string dir = string(*d, "output.dir");
     if (dir.empty()) fail(d, "output.dir", "must not be empty");
@@ -877,6 +878,17 @@ void Reader::read_output(const Section& sec, Scene& s) {
       s.output.series_fields.push_back(f);
     }
   }
+  // Progress columns are thermo column names, checked against the stages when the simulation
+  // is built (ProgressColumns): here their type and where they were given.
+  if (const toml::node* n = get(sec, "progress_columns")) {
+    const toml::array& a = array(*n, "output.progress_columns", "an array of thermo column names");
+    s.output.progress_columns_given = true;
+    for (std::size_t k = 0; k < a.size(); ++k) {
+      s.output.progress_columns.push_back(string(*a.get(k), "output.progress_columns[" + std::to_string(k) + "]"));
+      s.output.progress_columns_where.push_back(where(a.get(k)));
+    }
+  }
+  if (const toml::node* n = get(sec, "progress_interval")) s.output.progress_interval = positive(*n, "output.progress_interval");
 }
 
 }  // namespace

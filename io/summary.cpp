@@ -28,6 +28,7 @@ std::string summary_json(const RunSummary& s) {
   for (int g : s.grid) w.value(g);
   w.end_array();
   w.key("grains").value(s.grains);
+  if (s.grains_final >= 0) w.key("grains_final").value(s.grains_final);
   w.key("steps").value(s.steps);
   w.key("steps_requested").value(s.steps_requested);
   w.key("dt").value(s.dt);
@@ -42,6 +43,15 @@ std::string summary_json(const RunSummary& s) {
   w.key("memory_bytes_per_grain")
       .value(s.grains > 0 ? static_cast<double>(s.simulation_memory_bytes) / static_cast<double>(s.grains) : 0.0);
   w.key("rebuilds").value(s.rebuilds);
+  if (!s.end_reason.empty()) w.key("end_reason").value(s.end_reason);
+  w.key("files").begin_array();
+  for (const auto& f : s.files) {
+    w.begin_object();
+    w.key("path").value(f.path);
+    w.key("bytes").value(f.bytes);
+    w.end_object();
+  }
+  w.end_array();
   w.key("stages").begin_array();
   for (const auto& st : s.stages) w.value(st);
   w.end_array();

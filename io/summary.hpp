@@ -20,6 +20,13 @@ struct PhaseSummary {
   int grains_removed = 0;
 };
 
+// One file the run wrote (path relative to the output directory) and its size in bytes.
+struct OutputFileEntry {
+  std::string path;
+  std::int64_t bytes = 0;
+  std::string note;  // e.g. "54 files" for the vtk/ folder
+};
+
 struct RunSummary {
   std::string status = "completed";  // "completed" | "numerical_error"
   std::string error;                 // the NumericalError message when status says so
@@ -30,7 +37,10 @@ struct RunSummary {
   int threads = 1;      // ExecSpace().concurrency()
   int ranks = 1;
   std::array<int, 3> grid{1, 1, 1};  // rank grid of the domain decomposition
-  std::int64_t grains = 0;
+  std::int64_t grains = 0;            // at the run's first step (a restart: the checkpoint's)
+  std::int64_t grains_final = -1;     // at the end (-1: unknown, e.g. a failure under MPI)
+  std::string end_reason;             // io/run_report.hpp end_reason()
+  std::vector<OutputFileEntry> files;  // every file written except summary.json itself
   long steps = 0;                     // steps actually taken
   long steps_requested = 0;
   double dt = 0;

@@ -100,13 +100,15 @@ def compare_thermo(ref_path, path, label, first_step=None):
 
 
 def check_console(p, np):
-    """Rank 0 alone prints, in whole lines: one summary line on stdout, one start-up line and,
+    """Rank 0 alone prints, in whole lines: one final summary on stdout (its "kdem: ended: ..."
+    line, two more "kdem: " lines and the files, indented), one start-up line and,
     on several ranks, one thread-choice line on stderr; no Kokkos oversubscription warning
     (kdem's thread line replaces it, also where 4 ranks share 2 cores)."""
     out_lines = [l for l in p.stdout.splitlines() if l.strip()]
     err_lines = p.stderr.splitlines()
-    if len(out_lines) != 1 or not out_lines[0].startswith("kdem: "):
-        fail("np%d: expected one whole line from rank 0 on stdout, got:\n%s" % (np, p.stdout))
+    if (sum(l.startswith("kdem: ended: ") for l in out_lines) != 1 or sum(l.startswith("kdem: ") for l in out_lines) != 3
+            or not all(l.startswith("kdem: ") or l.startswith("  ") for l in out_lines)):
+        fail("np%d: expected one whole final summary from rank 0 on stdout, got:\n%s" % (np, p.stdout))
     starts = [l for l in err_lines if "grains, 200 steps" in l]
     if len(starts) != 1 or not starts[0].startswith("kdem: "):
         fail("np%d: expected one whole start-up line (rank 0), got:\n%s" % (np, p.stderr))

@@ -64,6 +64,10 @@ if(NOT KDEM_ANY_PYTHON3)
   set(KDEM_ANY_PYTHON3 "${KDEM_PATH_PYTHON3}")
 endif()
 if(KDEM_ANY_PYTHON3)
+  # The progress and phase lines on a pseudo-terminal and on a pipe, and the final summary.
+  add_test(NAME "progress_output" COMMAND "${KDEM_ANY_PYTHON3}" "${CMAKE_CURRENT_SOURCE_DIR}/test_progress_output.py"
+           "$<TARGET_FILE:kdem>" "${CMAKE_CURRENT_BINARY_DIR}/progress_output")
+  set_tests_properties("progress_output" PROPERTIES LABELS "unit;io;cli;python" TIMEOUT 300)
   # The series plot.py and plot_walls.py draw (no matplotlib needed), and their start-up.
   add_test(NAME "plot_series" COMMAND "${KDEM_ANY_PYTHON3}" "${CMAKE_CURRENT_SOURCE_DIR}/test_plot_series.py"
            "${PROJECT_SOURCE_DIR}/scripts" "${CMAKE_CURRENT_BINARY_DIR}/plot_series")

@@ -18,12 +18,14 @@
 #include "io/number_format.hpp"
 #include "io/output_file.hpp"
 #include "io/progress.hpp"
+#include "io/until_display.hpp"
 #include "io/summary.hpp"
 #include "io/thermo_log.hpp"
 #include "tests/support/scratch.hpp"
 
 using namespace kdem;
 using Catch::Matchers::ContainsSubstring;
+using Catch::Matchers::StartsWith;
 
 namespace {
 std::string slurp(const std::filesystem::path& p) {
@@ -153,10 +155,33 @@ TEST_CASE("progress: line text and durations", "[io][progress]") {
   CHECK(Progress::format_duration(7) == "0:07");
   CHECK(Progress::format_duration(245) == "4:05");
   CHECK(Progress::format_duration(3723) == "1:02:03");
-  const std::string l = Progress::line(250, 0, 1000, 100, 5.0);
-  CHECK_THAT(l, ContainsSubstring("step 250/1000 (25.0%)"));
-  CHECK_THAT(l, ContainsSubstring("5e+03 grain-steps/s"));
-  CHECK_THAT(l, ContainsSubstring("ETA 0:15"));
+  Progress::LineInput in;
+  in.step = 250;
+  in.last = 1000;
+  in.grains = 100;
+  in.elapsed = 5.0;
+  const std::string l = Progress::line(in);
+  CHECK_THAT(l, StartsWith("kdem: step 250/1000 (25.0%), ETA 0:15"));
+  CHECK_THAT(l, ContainsSubstring("5000 grain-steps/s"));
+  // A phase that ends after its steps: its own progress and ETA (its rate since it was seen,
+  // not the run's), the run's step and elapsed time, then the physics.
+  in.step = 1300;
+  in.elapsed = 20.0;
+  in.phase = 1;
+  in.phase_count = 2;
+  in.phase_name = "press";
+  in.phase_taken = 300;
+  in.phase_steps = 1200;
+  in.phase_done = 300;
+  in.phase_elapsed = 3.0;
+  in.physics = "contacts 12";
+  CHECK(Progress::line(in) ==
+        "kdem: phase 2/2 press: 300/1200 steps (25.0%), ETA 0:09 | step 1300, elapsed 0:20, 10000 grain-steps/s | contacts 12");
+  // A phase that ends by `until`: no ETA (its step count is only a cap), the condition's values.
+  in.phase_until = true;
+  in.until_text = "time 0.5 / 1";
+  CHECK_THAT(Progress::line(in), StartsWith("kdem: phase 2/2 press: 300 steps (<= 1200), until time 0.5 / 1 | step 1300"));
+  CHECK_THAT(Progress::line(in), !ContainsSubstring("ETA"));
   // Disabled or short runs print nothing.
   std::FILE* f = std::tmpfile();
   {
@@ -172,6 +197,27 @@ TEST_CASE("progress: line text and durations", "[io][progress]") {
   }
   CHECK(std::ftell(f) > 0);
   std::fclose(f);
+}
+
+TEST_CASE("progress: until conditions shown as value / threshold", "[io][progress]") {
+  using P = std::vector<std::pair<std::string, std::string>>;
+  CHECK(UntilDisplay::split_comparisons("axial_strain >= 0.10") == P{{"axial_strain", "0.10"}});
+  CHECK(UntilDisplay::split_comparisons("time > 1.5 && (kinetic_energy < 2.0)") ==
+        P{{"time", "1.5"}, {"kinetic_energy", "2.0"}});
+  CHECK(UntilDisplay::split_comparisons("(a - b) * 2 <= max(c, 1) || d != 0") == P{{"(a - b) * 2", "max(c, 1)"}, {"d", "0"}});
+  CHECK(UntilDisplay::split_comparisons("a > 1 ? b : c").empty());  // not a chain of comparisons
+  CHECK(UntilDisplay::split_comparisons("a").empty());
+  CHECK(UntilDisplay::split_comparisons("a < b < c").empty());
+  const std::vector<std::string> cols = {"step", "time", "kinetic_energy", "mean_wall_stress"};
+  const ThermoValues row = {{"step", 300}, {"time", 0.75}, {"kinetic_energy", 5.25}, {"mean_wall_stress", 2e5}};
+  CHECK(UntilDisplay("time > 1.5 && kinetic_energy < 2.0", cols).format(row, 0.25, 100) ==
+        "time 0.75 / 1.5, kinetic_energy 5.25 / 2");
+  CHECK(UntilDisplay("mean_wall_stress >= 2 * 5e5", cols).format(row, 0.25, 100) == "mean_wall_stress 2e+05 / 1e+06");
+  CHECK(UntilDisplay("phase_step >= 1000", cols).format(row, 0.25, 100) == "phase_step 100 / 1000");
+  // Not a chain of comparisons: no values (the progress line shows the text).
+  const UntilDisplay ternary("time > 1 ? 1 : 0", cols);
+  CHECK_FALSE(ternary.has_values());
+  CHECK(ternary.format(row, 0, 0).empty());
 }
 
 TEST_CASE("output files: atomic write and directory creation", "[io][files]") {

@@ -237,6 +237,51 @@ TEST_CASE("kdem: exit 2 for bad input and usage, with kdem: error: on stderr", "
   CHECK_THAT(r.err, ContainsSubstring("[--restart FILE]"));
 }
 
+TEST_CASE("kdem run / check: output.progress_columns names thermo columns", "[io][cli][progress]") {
+  use_dir("progress_columns");
+  std::string bad = scene_text;
+  bad.replace(bad.find("dir = \"results\""), 15, "dir = \"results\"\nprogress_columns = [\"kinetic_energy\", \"max_overlap_ratios\"]");
+  write_scene("bad.toml", bad);
+  for (const char* cmd : {"run", "check"}) {
+    const Result r = run_kdem(std::string(cmd) + " scenes/bad.toml");
+    INFO(cmd << ": " << r.err);
+    CHECK(r.status == 2);
+    CHECK_THAT(r.err, StartsWith("kdem: error: scenes/bad.toml:28:39: output.progress_columns[1]: unknown thermo column "
+                                 "\"max_overlap_ratios\"; columns: step, time, kinetic_energy, contacts,"));
+    CHECK_FALSE(fs::exists(work / "scenes" / "results"));  // bad input: nothing written
+  }
+  write_scene("two.toml", scene_text);
+  Result r = run_kdem("run scenes/two.toml --set output.progress_columns=[1]");
+  CHECK(r.status == 2);
+  CHECK_THAT(r.err, ContainsSubstring("output.progress_columns[0]: expected a string, got 1"));
+  r = run_kdem("run scenes/two.toml --set output.progress_interval=0");
+  CHECK(r.status == 2);
+  CHECK_THAT(r.err, ContainsSubstring("output.progress_interval: expected a positive number, got 0"));
+  r = run_kdem("run scenes/two.toml --set 'output.progress_columns=[\"contacts\", \"max_overlap\"]' --set output.progress_interval=0.5");
+  INFO(r.err);
+  CHECK(r.status == 0);
+}
+
+TEST_CASE("kdem run: the summary names the exit reason, the grains at the end and every file", "[io][cli]") {
+  use_dir("report");
+  write_scene("two.toml", scene_text);
+  const Result r = run_kdem("run scenes/two.toml --quiet");
+  REQUIRE(r.status == 0);
+  CHECK_THAT(r.out, StartsWith("kdem: ended: run.steps reached (300 steps)\nkdem: 2 grains at the end; 300 steps in "));
+  const fs::path out = work / "scenes" / "results";
+  CHECK_THAT(r.out, ContainsSubstring("kdem: wrote scenes/results/\n"));
+  CHECK_THAT(r.out, ContainsSubstring("  thermo.csv               9 rows, " + std::to_string(fs::file_size(out / "thermo.csv")) + " B\n"));
+  CHECK_THAT(r.out, ContainsSubstring(" KiB (" + std::to_string(fs::file_size(out / "summary.json")) + " bytes)\n"));
+  CHECK_THAT(r.out, ContainsSubstring("  summary.json             "));
+  const std::string j = slurp(out / "summary.json");
+  CHECK_THAT(j, ContainsSubstring("\"grains_final\": 2"));
+  CHECK_THAT(j, ContainsSubstring("\"end_reason\": \"run.steps reached (300 steps)\""));
+  // The files written before summary.json (it cannot list itself).
+  const std::string files = j.substr(j.find("\"files\": ["), j.find(']', j.find("\"files\": [")) - j.find("\"files\": ["));
+  CHECK_THAT(files, ContainsSubstring("\"path\": \"thermo.csv\",\n      \"bytes\": " + std::to_string(fs::file_size(out / "thermo.csv")) + "\n"));
+  CHECK_THAT(files, !ContainsSubstring("summary.json"));
+}
+
 TEST_CASE("kdem run: exit 3 on a numerical failure keeps the rows before it", "[io][cli]") {
   use_dir("exit3");
   std::string text = scene_text;
