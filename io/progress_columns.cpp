@@ -43,7 +43,13 @@ std::vector<std::string> ProgressColumns::default_columns() const {
     }
     if (!servo && has(columns_, "mean_wall_stress")) cols.push_back("mean_wall_stress");
   }
-  if (has(columns_, "membrane_faces") && has(columns_, "mean_stress")) cols.push_back("mean_stress");
+  // The sample's p and q where the scene has both, else a membrane's mean stress.
+  if (has(columns_, "mean_stress") && has(columns_, "deviator_stress")) {
+    cols.push_back("mean_stress");
+    cols.push_back("deviator_stress");
+  } else if (has(columns_, "membrane_faces") && has(columns_, "mean_stress")) {
+    cols.push_back("mean_stress");
+  }
   if (has(columns_, "bonds_broken")) cols.push_back("bonds_broken");
   return cols;
 }

@@ -6,7 +6,8 @@
 //
 // Default (no progress_columns key): kinetic_energy, contacts, max_overlap_ratio, then
 // `NAME_stress` (or `NAME_force`) of every wall that is servo-controlled at that row, else
-// mean_wall_stress in scenes with walls; mean_stress with a membrane; bonds_broken with bonds.
+// mean_wall_stress in scenes with walls; the sample's mean_stress and deviator_stress (p, q)
+// where both are thermo columns, else mean_stress with a membrane; bonds_broken with bonds.
 //
 // Rows are computed collectively on every rank at the same steps; capture() only reads the row
 // and the walls' replicated state, so rank 0 may call it alone.

@@ -18,6 +18,7 @@
 #include "io/number_format.hpp"
 #include "io/output_file.hpp"
 #include "io/progress.hpp"
+#include "io/progress_columns.hpp"
 #include "io/until_display.hpp"
 #include "io/summary.hpp"
 #include "io/thermo_log.hpp"
@@ -218,6 +219,37 @@ TEST_CASE("progress: until conditions shown as value / threshold", "[io][progres
   const UntilDisplay ternary("time > 1 ? 1 : 0", cols);
   CHECK_FALSE(ternary.has_values());
   CHECK(ternary.format(row, 0, 0).empty());
+}
+
+TEST_CASE("progress: physics columns, default and chosen", "[io][progress]") {
+  std::vector<std::string> cols = {"step", "time", "kinetic_energy", "contacts", "coordination_number",
+                                   "max_overlap", "max_overlap_ratio", "membrane_faces", "mean_stress"};
+  ThermoValues row;
+  for (std::size_t k = 0; k < cols.size(); ++k) row.emplace_back(cols[k], k == 2 ? 0.0125 : double(k));
+  OutputSettings out;
+  ProgressColumns membrane(out, cols, nullptr);
+  membrane.capture(row);
+  CHECK(membrane.text() == "kinetic_energy 0.0125  contacts 3  max_overlap_ratio 6  mean_stress 8");
+  // With the sample's q: p and q.
+  cols.push_back("deviator_stress");
+  row.emplace_back("deviator_stress", -0.0);
+  ProgressColumns pq(out, cols, nullptr);
+  pq.capture(row);
+  CHECK(pq.text() == "kinetic_energy 0.0125  contacts 3  max_overlap_ratio 6  mean_stress 8  deviator_stress 0");
+  // Chosen by the scene, in its order; [] shows none; a name that is no column is bad input.
+  out.progress_columns_given = true;
+  out.progress_columns = {"time", "max_overlap"};
+  ProgressColumns chosen(out, cols, nullptr);
+  chosen.capture(row);
+  CHECK(chosen.text() == "time 1  max_overlap 5");
+  out.progress_columns.clear();
+  ProgressColumns none(out, cols, nullptr);
+  none.capture(row);
+  CHECK(none.text().empty());
+  out.progress_columns = {"contacts", "kinetic"};
+  out.progress_columns_where = {"s.toml:3:21", "s.toml:3:33"};
+  CHECK_THROWS_WITH(ProgressColumns(out, cols, nullptr),
+                    StartsWith("s.toml:3:33: output.progress_columns[1]: unknown thermo column \"kinetic\"; columns: step, time,"));
 }
 
 TEST_CASE("output files: atomic write and directory creation", "[io][files]") {
