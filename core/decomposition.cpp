@@ -1,5 +1,6 @@
 #include "core/decomposition.hpp"
 
+#include <algorithm>
 #include <limits>
 #include <sstream>
 
@@ -12,6 +13,8 @@ std::array<int, 3> choose_grid(int ranks, const std::array<real, 3>& L, const st
   // with the smallest sub-domain surface wins (ties: the first in a, b order).
   std::array<int, 3> best{0, 0, 0};
   double best_cost = std::numeric_limits<double>::max();
+  // Lengths relative to the longest, so that the surface stays finite for any finite box.
+  const double scale = std::max({L[0], L[1], L[2]});
   for (int a = 1; a <= ranks; ++a) {
     if (ranks % a != 0) continue;
     for (int b = 1; a * b <= ranks; ++b) {
@@ -20,7 +23,7 @@ std::array<int, 3> choose_grid(int ranks, const std::array<real, 3>& L, const st
       bool matches = true;
       for (int d = 0; d < 3; ++d) matches = matches && (requested[d] <= 0 || requested[d] == g[d]);
       if (!matches) continue;
-      const double sx = L[0] / g[0], sy = L[1] / g[1], sz = L[2] / g[2];
+      const double sx = L[0] / scale / g[0], sy = L[1] / scale / g[1], sz = L[2] / scale / g[2];
       const double cost = sx * sy + sy * sz + sx * sz;
       if (cost < best_cost * (1 - 1e-12)) {
         best_cost = cost;

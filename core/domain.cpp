@@ -131,10 +131,16 @@ void Domain::migrate(Particles& p, const std::vector<PairState*>& pair_states, l
           }
           if (wrap_here[d]) {
             const real L = s.hi[d] - s.lo[d];
-            // Between rebuilds a grain moves less than the skin: one shift suffices; the loop
-            // guards against a grain given far outside the box at the start.
-            while (xd < s.lo[d]) xd += L;
-            while (xd >= s.hi[d]) xd -= L;
+            // Between rebuilds a grain moves less than the skin, and grains given outside the
+            // box are wrapped by the readers: a grain more than a box length outside ran away
+            // (a blown-up run), reported below. Else one shift, in O(1).
+            if (xd < s.lo[d] - L || xd >= s.hi[d] + L) {
+              if (i < bad) bad = i;
+              return;
+            }
+            if (xd < s.lo[d]) xd += L;
+            else if (xd >= s.hi[d]) xd -= L;
+            if (xd < s.lo[d] || xd >= s.hi[d]) xd = s.lo[d];  // rounding of the shift
             x(i, d) = xd;
           } else if (!s.periodic[d] && (xd < s.lo[d] || xd > s.hi[d])) {
             if (i < bad) bad = i;
@@ -166,7 +172,14 @@ void Domain::migrate(Particles& p, const std::vector<PairState*>& pair_states, l
             << "): the simulation became unstable (time step too large, or a force was NaN)";
       } else {
         for (int d = 0; d < 3; ++d) {
-          if (s.periodic[d]) continue;
+          if (s.periodic[d]) {
+            const real L = s.hi[d] - s.lo[d];
+            if (where[d] < s.lo[d] - L || where[d] >= s.hi[d] + L)
+              msg << " ran away along periodic " << axis_name(d) << " (" << axis_name(d) << " = " << where[d]
+                  << ", more than a box length outside [" << s.lo[d] << ", " << s.hi[d]
+                  << "]): the simulation became unstable (time step too large, or a force or velocity far too large)";
+            continue;
+          }
           if (where[d] < s.lo[d])
             msg << " left the domain through " << axis_name(d) << "-lo (" << axis_name(d) << " = " << where[d]
                 << " < " << s.lo[d] << ")";

@@ -19,6 +19,7 @@ add_library(kdem_io
   number_format.cpp
   json_writer.cpp
   output_file.cpp
+  input_limits.cpp
   grain_sources.cpp
   grain_hdf5.cpp
   scene_reader.cpp

@@ -7,6 +7,7 @@
 #include "core/error.hpp"
 #include "core/kdem_config.hpp"
 #include "io/hdf5_io.hpp"
+#include "io/input_limits.hpp"
 
 namespace kdem {
 
@@ -123,6 +124,7 @@ GrainSet read_grains_at(const h5::File& f, hid_t loc, const std::string& where, 
 }  // namespace
 
 GrainFileHdf5 read_grain_hdf5(const std::string& path, const MaterialList& materials, int default_material) {
+  refuse_directory(path, "grain file");
   h5::File f = h5::File::open_read(path);
   const hid_t root = f.id();
   GrainFileHdf5 out;

@@ -1,4 +1,5 @@
 #include "io/grain_sources.hpp"
+#include "io/input_limits.hpp"
 
 #include <algorithm>
 #include <cerrno>
@@ -343,6 +344,7 @@ bool parse_int(const std::string& s, long long& v) {
 
 GrainSet read_grain_csv(const std::string& path, const MaterialList& materials, int default_material,
                         std::vector<int>* line_of_grain) {
+  refuse_directory(path, "grain file");
   std::ifstream in(path);
   if (!in) throw InputError(path + ": cannot open grain file: " + std::strerror(errno));
   static const std::vector<std::string> known = {"x",  "y",  "z",  "radius", "vx",       "vy",
@@ -353,6 +355,8 @@ GrainSet read_grain_csv(const std::string& path, const MaterialList& materials, 
   while (std::getline(in, line)) {
     ++lineno;
     if (!line.empty() && line.back() == '\r') line.pop_back();
+    // A UTF-8 byte-order mark (what spreadsheets write first) is not part of the header.
+    if (lineno == 1 && line.compare(0, 3, "\xEF\xBB\xBF") == 0) line.erase(0, 3);
     const std::string t = trim(line);
     if (t.empty() || t[0] == '#') continue;
     header = split_csv(t);

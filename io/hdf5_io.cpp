@@ -2,15 +2,22 @@
 
 #if KDEM_HAVE_HDF5
 #include <algorithm>
+#include <cerrno>
 #include <cstring>
 
 #include "core/error.hpp"
+#include "io/input_limits.hpp"
+#include "io/output_file.hpp"
 
 namespace kdem::h5 {
 
 void quiet() {
   static bool done = false;
   if (done) return;
+  // No clean-up at exit: a file whose close failed (disk full) stays half open in the library,
+  // and HDF5's exit handler crashes on it (H5F__close_cb). kdem closes every file it writes
+  // (File::close) before the process ends; the operating system reclaims the rest.
+  H5dont_atexit();
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   done = true;
 }
@@ -51,8 +58,11 @@ std::string last_error() {
 }
 
 void File::fail(const std::string& what) const {
+  const int err = errno;
   const std::string e = last_error();
   H5Eclear2(H5E_DEFAULT);
+  // A full disk or a file size limit: say so, not HDF5's description of the failed write.
+  if (err == ENOSPC || err == EDQUOT || err == EFBIG) throw InputError(path_ + ": " + what + ": " + write_error_text(err));
   throw InputError(path_ + ": " + what + (e.empty() ? "" : " (HDF5: " + e + ")"));
 }
 
@@ -105,7 +115,7 @@ void File::close() {
   const hid_t id = file_.get();
   if (H5Fflush(id, H5F_SCOPE_GLOBAL) < 0) {
     file_.reset();
-    fail("cannot write (flush failed; disk full?)");
+    fail("cannot write (flush failed)");
   }
   // Released first, so that a failing close is not retried by the destructor.
   if (H5Fclose(file_.release()) < 0) fail("cannot close (write failed)");
@@ -261,6 +271,8 @@ std::vector<T> read_all(const File& f, hid_t loc, const std::string& name, std::
     n *= static_cast<std::size_t>(dims[d]);
     if (dims_out) dims_out->push_back(static_cast<std::int64_t>(dims[d]));
   }
+  // A dataset may declare more rows than the file holds (sparse, unallocated chunks).
+  check_memory(static_cast<double>(n) * sizeof(T), f.path() + ": dataset '" + name + "'");
   std::vector<T> out(n);
   if (n > 0)
     check_ok(H5Dread(dset, Type<T>::mem(), H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()), f,
@@ -274,6 +286,7 @@ std::vector<unsigned char> read_raw(const File& f, hid_t loc, const std::string&
   Id type = check(H5Dget_type(dset), H5Tclose, f, "type of " + name);
   Id space = check(H5Dget_space(dset), H5Sclose, f, "dataspace of " + name);
   const hssize_t n = H5Sget_simple_extent_npoints(space);
+  check_memory(static_cast<double>(n) * static_cast<double>(H5Tget_size(type)), f.path() + ": dataset '" + name + "'");
   std::vector<unsigned char> out(static_cast<std::size_t>(n) * H5Tget_size(type));
   if (n > 0) check_ok(H5Dread(dset, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()), f, "cannot read " + name);
   return out;

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -17,6 +18,7 @@
 #include "core/error.hpp"
 #include "io/grain_hdf5.hpp"
 #include "io/grain_sources.hpp"
+#include "io/input_limits.hpp"
 #include "io/scene_membrane.hpp"
 #include "io/scene_walls.hpp"
 #include "io/number_format.hpp"
@@ -136,6 +138,10 @@ class Reader {
       long index = -1;
     };
     std::vector<Seg> segs;
+    // An index of all digits; one too large for a long is out of range of any array.
+    auto index_of = [](const std::string& digits) {
+      return digits.size() > 18 ? std::numeric_limits<long>::max() : std::stol(digits);
+    };
     {
       std::string cur;
       auto flush = [&](bool required) {
@@ -144,7 +150,7 @@ class Reader {
           return;
         }
         const bool digits = std::all_of(cur.begin(), cur.end(), [](char c) { return c >= '0' && c <= '9'; });
-        segs.push_back(digits ? Seg{cur, std::stol(cur)} : Seg{cur, -1});
+        segs.push_back(digits ? Seg{cur, index_of(cur)} : Seg{cur, -1});
         cur.clear();
       };
       for (std::size_t i = 0; i < key.size(); ++i) {
@@ -158,7 +164,7 @@ class Reader {
           const std::string idx = key.substr(i + 1, close - i - 1);
           if (idx.empty() || !std::all_of(idx.begin(), idx.end(), [](char d) { return d >= '0' && d <= '9'; }))
             throw InputError(origin + ": malformed index in key '" + key + "'");
-          segs.push_back(Seg{idx, std::stol(idx)});
+          segs.push_back(Seg{idx, index_of(idx)});
           i = close;
         } else {
           cur += c;
@@ -438,6 +444,10 @@ void Reader::read_domain(const Section& sec, Scene& s) {
     d.hi[k] = number(*r->get(1), key + "[1]");
     if (!(d.hi[k] > d.lo[k]))
       fail(r, key, "the upper bound must be above the lower bound, got " + describe(*r));
+    // Bins, sub-domains and the solid fraction divide the box: its lengths and volume must be
+    // finite numbers.
+    if (!std::isfinite(d.hi[k] - d.lo[k]) || std::fabs(d.lo[k]) > 1e100 || std::fabs(d.hi[k]) > 1e100)
+      fail(r, key, "the box bounds must lie within +-1e100 m, got " + describe(*r));
   }
   if (const toml::node* n = get(sec, "periodic")) {
     if (n->is_boolean()) {
@@ -912,11 +922,9 @@ Scene read_scene_text(const std::string& text, const std::string& path, const st
 }
 
 Scene read_scene(const std::string& path, const std::vector<std::string>& overrides) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open scene file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return read_scene_text(ss.str(), path, overrides);
+  // Grains of any number belong in a grain file: a scene above this size is not a scene.
+  constexpr std::int64_t max_scene_bytes = 64LL << 20;
+  return read_scene_text(read_text_file(path, "scene file", max_scene_bytes), path, overrides);
 }
 
 }  // namespace kdem

@@ -242,6 +242,18 @@ TEST_CASE("CSV reader: errors name the file, the line and the column", "[io][csv
                     StartsWith("/nonexistent/kdem.csv: cannot open grain file"));
 }
 
+TEST_CASE("CSV reader: a UTF-8 byte-order mark is accepted, a directory is named as one", "[io][csv]") {
+  const auto p = test::scratch_path("kdem_test_grains_bom.csv");
+  std::ofstream(p, std::ios::binary) << "\xEF\xBB\xBFx,y,z,radius\r\n0,0,0,0.5\r\n2,0,0,0.5\r\n";
+  const GrainSet g = read_grain_csv(p.string(), MaterialList(1), 0);
+  REQUIRE(g.size() == 2);
+  CHECK(g.x[1] == 2.0);
+  const auto dir = test::scratch_path("kdem_test_grains_dir");
+  std::filesystem::create_directories(dir);
+  CHECK_THROWS_WITH(read_grain_csv(dir.string(), MaterialList(1), 0),
+                    dir.string() + ": grain file is a directory, not a file");
+}
+
 TEST_CASE("grain checks: box, tags, overlaps (with periodic images)", "[io][validate]") {
   auto where = [](std::size_t i) { return "src[" + std::to_string(i) + "]"; };
   auto two = [](real x0, real x1) {
