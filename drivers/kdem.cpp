@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -414,6 +415,9 @@ int cmd_check(const Options& o, Scene& scene) {
 
 int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
   if (!o.out.empty()) scene.output.dir = o.out;
+  // A file size limit (ulimit -f) makes writes fail with EFBIG, reported like a full disk,
+  // instead of killing the process with SIGXFSZ.
+  std::signal(SIGXFSZ, SIG_IGN);
   BuildReport rep;
   auto sim = build_simulation(scene, &rep);
   // Checked before any output is touched: a wrong column name is bad input (exit 2).
@@ -424,14 +428,36 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
   const Comm& comm = sim->comm();
   const bool root = comm.is_root();
   const std::string dir = scene.output.dir;
-  // A previous run's outputs must not pass for this run's if this one fails.
+  // The folder is this run's from here on: a second run into it stops before touching it.
+  OutputLock lock;
   on_root(comm, [&] {
     make_output_dir(dir);
+    lock = OutputLock(dir);
+  });
+  // Everything that may refuse the run (restart checkpoint, set-up, [[phase]] expressions)
+  // comes before any output is touched. Restart (io/run_outputs.hpp): the checkpoint replaces
+  // grains and states, no forces are recomputed; else the usual setup. [[phase]]s
+  // (boundary/phase.hpp): each starts before its first step and ends after its steps or when
+  // its `until` holds (a thermo row is written then); run.steps caps the whole run. Made
+  // before the restart: its state is in checkpoints (/extras/phases).
+  PhaseRunner phases(*sim, sim->find_stage<WallStageBase>(), scene.phases);
+  const StateHolders extras = {{"phases", &phases}};
+  const RunStart restart = start_simulation(o.restart, scene, *sim, extras);
+  // A previous run's outputs must not pass for this run's if this one fails; a restart into
+  // its own folder keeps the rows before the checkpoint's step.
+  ContinuedThermo earlier;
+  on_root(comm, [&] {
+    earlier = continued_thermo(restart, dir, sim->thermo_columns());
     std::remove((dir + "/thermo.csv").c_str());
     std::remove((dir + "/summary.json").c_str());
   });
   if (root)
     for (const auto& n : rep.notes) std::cerr << "kdem: warning: " << n << "\n";
+  if (root)
+    for (const auto& n : restart.info.notes) std::cerr << "kdem: warning: " << n << "\n";
+  if (!o.quiet && root && restart.step >= 0)
+    std::cerr << "kdem: restarting from " << restart.info.path << " at step " << restart.step << " (written on "
+              << restart.info.ranks << (restart.info.ranks == 1 ? " rank)\n" : " ranks)\n");
 
   const long steps = scene.run.steps;
   const long every = scene.run.thermo_every;
@@ -465,7 +491,10 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
 
   // Rank 0 writes the file; the other ranks keep the rows (last_row, rows) without a file.
   std::unique_ptr<ThermoLog> log_ptr;
-  on_root(comm, [&] { log_ptr = std::make_unique<ThermoLog>(dir, sim->thermo_columns()); });
+  on_root(comm, [&] {
+    log_ptr = std::make_unique<ThermoLog>(dir, sim->thermo_columns());
+    log_ptr->keep_rows(earlier.rows);
+  });
   if (!log_ptr) log_ptr = std::make_unique<ThermoLog>(dir, sim->thermo_columns(), false);
   ThermoLog& log = *log_ptr;
   clock_type::time_point t_loop = clock_type::now();
@@ -493,27 +522,11 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
   std::unique_ptr<Progress> progress;
   std::vector<std::string> checkpoints;  // written by this run (the oldest may have been pruned)
   try {
-    // Restart (io/run_outputs.hpp): the checkpoint replaces grains and states, no forces are
-    // recomputed; else the usual setup. Checkpoints, series and VTK frames: RunOutputs.
-    // [[phase]]s (boundary/phase.hpp): each starts before its first step and ends after its steps
-    // or when its `until` holds (a thermo row is written then); run.steps caps the whole run.
-    // Made before the restart: its state is in checkpoints (/extras/phases).
-    PhaseRunner phases(*sim, sim->find_stage<WallStageBase>(), scene.phases);
-    const StateHolders extras = {{"phases", &phases}};
-    long restart_step = -1;
-    if (!o.restart.empty()) {
-      const CheckpointInfo info = restart_simulation(o.restart, scene, *sim, extras);
-      if (root)
-        for (const auto& n : info.notes) std::cerr << "kdem: warning: " << n << "\n";
-      restart_step = info.step;
-      if (!o.quiet && root)
-        std::cerr << "kdem: restarting from " << info.path << " at step " << info.step << " (written on " << info.ranks
-                  << (info.ranks == 1 ? " rank)\n" : " ranks)\n");
-    } else {
-      sim->setup();
-    }
-    RunOutputs outputs(scene, *sim, restart_step);
+    // Checkpoints, series and VTK frames: RunOutputs.
+    RunOutputs outputs(scene, *sim, restart.step);
     for (const auto& [name, holder] : extras) outputs.add_state(name, holder);
+    if (root)
+      for (const auto& n : outputs.notes()) std::cerr << "kdem: warning: " << n << "\n";
     outputs.start(*sim);
     first_step = sim->current_step();
     sum.grains = sim->grain_count();  // a restart: the checkpoint's grains
@@ -527,7 +540,11 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
       log.write(row);
       progress->row(row);
     };
-    thermo_row();
+    // The first row; a continued thermo.csv had it already unless the run was killed before
+    // it was written (it is then due: a thermo step).
+    const ThermoValues first_row = sim->thermo_values();
+    if (!earlier.continued || earlier.has_step || first_step % every == 0 || first_step == steps) log.write(first_row);
+    progress->row(first_row);
     sum.setup_seconds = comm.max(seconds_since(t_start));  // the slowest rank's set-up
     t_loop = clock_type::now();
     while (sim->current_step() < steps && (phases.empty() || phases.before_step())) {
@@ -560,8 +577,19 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
     log.finish();
     if (root) write_summary(dir + "/summary.json", sum);
     throw;  // ~Progress erases a progress line on a terminal: the error starts a line
-  } catch (const InputError&) {
-    log.abandon();  // the run never started (e.g. the box is too small for the grains)
+  } catch (const InputError& e) {
+    // An output could not be written (disk full, ...): keep every row written so far under the
+    // final name, and say so in the summary when there is room for it.
+    fill_summary(false);
+    sum.status = "output_error";
+    sum.error = e.what();
+    if (root) {
+      try {
+        log.finish();
+        write_summary(dir + "/summary.json", sum);
+      } catch (const std::exception&) {
+      }
+    }
     throw;
   }
   fill_summary(true);

@@ -1,6 +1,7 @@
 #include "io/checkpoint.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <sstream>
@@ -12,6 +13,8 @@
 #include "core/kdem_git_hash.hpp"
 #include "core/pair_state.hpp"
 #include "io/hdf5_io.hpp"
+#include "io/input_limits.hpp"
+#include "io/number_format.hpp"
 
 namespace kdem {
 
@@ -322,9 +325,11 @@ CheckpointInfo read_header(const h5::File& f) {
   info.ranks = static_cast<int>(h5::read_attribute_int(f, root, "ranks"));
   h5::Id grains = h5::open_group(f, root, "grains");
   info.grains = h5::read_attribute_int(f, grains, "count");
-  if (info.step < 0 || info.grains < 0 || !(info.dt > 0))
+  if (info.step < 0 || info.grains < 0 || !(info.dt > 0) || !std::isfinite(info.dt) || !std::isfinite(info.time) ||
+      info.time < 0)
     throw InputError(f.path() + ": inconsistent header (step " + std::to_string(info.step) + ", grains " +
-                     std::to_string(info.grains) + ")");
+                     std::to_string(info.grains) + ", time " + format_double(info.time) + ", dt " +
+                     format_double(info.dt) + ")");
   const auto text = h5::read_all<std::uint8_t>(f, root, "scene_text", nullptr, 1);
   info.scene_text.assign(text.begin(), text.end());
   const std::int64_t ns = h5::read_attribute_int(f, root, "stage_count");
@@ -333,6 +338,34 @@ CheckpointInfo read_header(const h5::File& f) {
     info.stages.push_back(h5::read_attribute_string(f, g, "name"));
   }
   return info;
+}
+
+// The checks of every other grain source (io/grain_sources.cpp validate_grains): unique,
+// non-negative tags; finite positions and velocities; centres inside the box along closed
+// axes and within a box length of it along periodic ones (a checkpoint is written after the
+// periodic wrap).
+void check_grains(const std::string& path, const DomainSettings& ds, const std::vector<double>& x,
+                  const std::vector<double>& v, const std::vector<double>& w, const std::vector<std::int64_t>& tag) {
+  std::unordered_map<std::int64_t, std::size_t> seen;
+  seen.reserve(tag.size());
+  const char* axis = "xyz";
+  for (std::size_t i = 0; i < tag.size(); ++i) {
+    const std::string gi = path + ": grain " + std::to_string(i) + " (tag " + std::to_string(tag[i]) + ")";
+    if (tag[i] < 0) throw InputError(gi + ": tag must be non-negative");
+    const auto ins = seen.emplace(tag[i], i);
+    if (!ins.second)
+      throw InputError(gi + ": tag " + std::to_string(tag[i]) + " is already used by grain " +
+                       std::to_string(ins.first->second));
+    for (int d = 0; d < 3; ++d) {
+      const double xd = x[i * 3 + d], L = ds.hi[d] - ds.lo[d];
+      if (!std::isfinite(xd) || !std::isfinite(v[i * 3 + d]) || !std::isfinite(w[i * 3 + d]))
+        throw InputError(gi + ": position or velocity is not finite");
+      const double margin = ds.periodic[d] ? L : 0.0;
+      if (xd < ds.lo[d] - margin || xd > ds.hi[d] + margin)
+        throw InputError(gi + ": centre " + std::string(1, axis[d]) + " = " + format_double(xd) + " is outside the box [" +
+                         format_double(ds.lo[d]) + ", " + format_double(ds.hi[d]) + "]");
+    }
+  }
 }
 
 template <class T>
@@ -413,6 +446,9 @@ CheckpointInfo read_checkpoint(const std::string& path, Simulation& sim, const S
   // Grains: every rank reads all of them and keeps its sub-domain's (as from a scene).
   const std::int64_t n = info.grains;
   if (n > 2000000000LL) throw InputError(path + ": too many grains for one rank to read");
+  // Every rank reads every grain: 5 vectors, 3 scalars, material, tag and group mask each.
+  check_memory(static_cast<double>(n) * (15 * sizeof(double) + 3 * sizeof(double) + 16),
+               path + ": the checkpoint's " + std::to_string(n) + " grains");
   const auto x = read_grain_field<double>(f, "x", n, 3);
   const auto v = read_grain_field<double>(f, "v", n, 3);
   const auto w = read_grain_field<double>(f, "w", n, 3);
@@ -424,6 +460,7 @@ CheckpointInfo read_checkpoint(const std::string& path, Simulation& sim, const S
   const auto mat = read_grain_field<std::int32_t>(f, "material", n, 0);
   const auto tag = read_grain_field<std::int64_t>(f, "tag", n, 0);
   const auto gm = read_grain_field<std::uint32_t>(f, "group_mask", n, 0);
+  check_grains(path, ds, x, v, w, tag);
   const int n_mat = static_cast<int>(scene.materials.size());
   for (std::int64_t i = 0; i < n; ++i) {
     if (mat[i] < 0 || (n_mat > 0 && mat[i] >= n_mat))
@@ -479,11 +516,24 @@ CheckpointInfo read_checkpoint(const std::string& path, Simulation& sim, const S
   }
   p.n_local = ni;
   sim.set_step_and_time(info.step, info.time);
+  // The time step and gravity continue the checkpoint's. The scene (with its --set overrides
+  // and the [[phase]]s begun so far, re-applied above) must give the same: a different one
+  // would be ignored or would skip the critical-step check of the scene's, so it is refused.
+  if (static_cast<double>(sim.dt()) != info.dt)
+    throw InputError(path + ": the checkpoint was written with dt = " + format_double(info.dt) +
+                     " s, the scene with its --set overrides gives dt = " + format_double(sim.dt()) +
+                     " s; a restart continues the checkpoint's time step (change run.dt, or a setting the "
+                     "automatic dt follows, in a new run instead)");
   sim.run_settings().dt = info.dt;
   {
     const auto g = h5::read_all<double>(f, root, "domain/gravity");
     if (g.size() != 3) throw InputError(path + ": malformed domain/gravity");
-    sim.domain().settings().gravity = Vec3{g[0], g[1], g[2]};
+    const Vec3 scene_g = sim.domain().settings().gravity;
+    if (scene_g.x != g[0] || scene_g.y != g[1] || scene_g.z != g[2])
+      throw InputError(path + ": the checkpoint was written with gravity [" + format_double(g[0]) + ", " +
+                       format_double(g[1]) + ", " + format_double(g[2]) + "], the scene with its --set overrides gives [" +
+                       format_double(scene_g.x) + ", " + format_double(scene_g.y) + ", " + format_double(scene_g.z) +
+                       "]; a restart continues the checkpoint's gravity");
   }
   // Own the sub-domain's grains now (setup repeats it: a no-op then), to pick the pair entries.
   sim.domain().keep_owned(p);

@@ -15,7 +15,29 @@ void write_file_atomic(const std::string& path, const std::string& content);
 // Rename temporary_name(path) onto path. Throws InputError on failure.
 void commit_temporary(const std::string& path);
 
+// Why a write failed, for messages: "no space left on the device (strerror)" for ENOSPC,
+// EDQUOT and EFBIG (file size limit), else strerror(err).
+std::string write_error_text(int err);
+
 // Create the output directory (and parents). Throws InputError naming it on failure.
 void make_output_dir(const std::string& dir);
+
+// An exclusive lock on an output folder, held for the lifetime of the object: flock() on
+// DIR/.kdem.lock, which then holds "pid <pid> on <host>". The kernel releases it when the
+// process ends, however it ends (a killed run leaves no stale lock). The file itself stays.
+// Throws InputError naming the folder and the holder when another process holds the lock.
+class OutputLock {
+ public:
+  OutputLock() = default;
+  explicit OutputLock(const std::string& dir);
+  ~OutputLock();
+  OutputLock(OutputLock&& o) noexcept : fd_(o.fd_) { o.fd_ = -1; }
+  OutputLock& operator=(OutputLock&& o) noexcept;
+  OutputLock(const OutputLock&) = delete;
+  OutputLock& operator=(const OutputLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
 
 }  // namespace kdem

@@ -6,6 +6,7 @@
 #include "io/cell_volume.hpp"
 #include "io/output_file.hpp"
 #include "io/series.hpp"
+#include "io/thermo_log.hpp"
 #include "io/vtk_output.hpp"
 
 namespace kdem {
@@ -21,6 +22,27 @@ CheckpointInfo restart_simulation(const std::string& file, const Scene& scene, S
     throw InputError("--restart " + file + ": no such file");
   }
   return read_checkpoint(path, sim, scene, extras);
+}
+
+RunStart start_simulation(const std::string& restart, const Scene& scene, Simulation& sim, const StateHolders& extras) {
+  RunStart start;
+  if (restart.empty()) {
+    sim.setup();
+    return start;
+  }
+  start.info = restart_simulation(restart, scene, sim, extras);
+  start.step = start.info.step;
+  return start;
+}
+
+ContinuedThermo continued_thermo(const RunStart& start, const std::string& dir, const std::vector<std::string>& columns) {
+  ContinuedThermo c;
+  if (start.step < 0) return c;
+  std::error_code ec;
+  const std::filesystem::path from = std::filesystem::path(start.info.path).parent_path();
+  if (!std::filesystem::equivalent(from.empty() ? std::filesystem::path(".") : from, dir, ec)) return c;
+  c.continued = ThermoLog::earlier_rows(dir, columns, start.step, c.rows, c.has_step);
+  return c;
 }
 
 RunOutputs::RunOutputs(const Scene& scene, Simulation& sim, long restart_step)
@@ -56,9 +78,17 @@ RunOutputs::RunOutputs(const Scene& scene, Simulation& sim, long restart_step)
 RunOutputs::~RunOutputs() = default;
 
 void RunOutputs::start(Simulation& sim) {
-  if (restart_step_ >= 0) return;  // the run being continued wrote the frames of this step
-  if (series_) series_->write(sim);
-  if (vtk_) vtk_->write(sim);
+  // A fresh run writes the frames of step 0. A restart writes those of its step when due: the
+  // run it continues may have been killed between the checkpoint and the frames of that step
+  // (a frame of the same step is replaced, by the same data).
+  const long s = sim.current_step();
+  const bool fresh = restart_step_ < 0;
+  if (series_ && (fresh || s % out_.series_every == 0)) series_->write(sim);
+  if (vtk_ && (fresh || s % out_.vtk_every == 0)) vtk_->write(sim);
+}
+
+std::vector<std::string> RunOutputs::notes() const {
+  return series_ ? series_->notes() : std::vector<std::string>{};
 }
 
 void RunOutputs::after_step(Simulation& sim) {

@@ -10,7 +10,8 @@
 // after_step() runs BEFORE the step's thermo row: a checkpoint step first rebuilds
 // (Simulation::rebuild_now), and the row must see the same state that a restarted run sees
 // right after restoring. Series and VTK frames are written at step 0 of a fresh run and every
-// N steps; a restarted run continues DIR/series.h5 and the .pvd collections from its step.
+// N steps; a restarted run continues DIR/series.h5 and the .pvd collections from its step
+// (and writes the frames of that step again when due).
 // When series_fields names "cell_volume", the VTK grains carry it too (one tessellation per
 // step shared by both; io/cell_volume.hpp), so it costs nothing when it is not asked for.
 #include <memory>
@@ -31,6 +32,26 @@ class CellVolumes;
 CheckpointInfo restart_simulation(const std::string& file, const Scene& scene, Simulation& sim,
                                   const StateHolders& extras = {});
 
+// How a run starts: from a checkpoint (step >= 0, info: the checkpoint read) or set up anew.
+struct RunStart {
+  long step = -1;
+  CheckpointInfo info;
+};
+// `restart` empty: sim.setup(); else restart_simulation(restart, ...). Validates everything
+// before the run touches an output. Collective.
+RunStart start_simulation(const std::string& restart, const Scene& scene, Simulation& sim,
+                          const StateHolders& extras = {});
+
+// The thermo rows a restart keeps: a restart from a checkpoint of the output folder itself
+// continues that folder's thermo.csv (or the thermo.csv.tmp of a killed run), keeping its rows
+// before the restart step (ThermoLog::earlier_rows); has_step: it holds the restart step's row.
+struct ContinuedThermo {
+  bool continued = false;
+  bool has_step = false;
+  std::vector<std::string> rows;
+};
+ContinuedThermo continued_thermo(const RunStart& start, const std::string& dir, const std::vector<std::string>& columns);
+
 class RunOutputs {
  public:
   RunOutputs(const Scene& scene, Simulation& sim, long restart_step = -1);
@@ -40,11 +61,13 @@ class RunOutputs {
 
   // State outside the stages that checkpoints must hold (the phase runner): /extras/<name>.
   void add_state(const std::string& name, Checkpointable* holder) { extras_.emplace_back(name, holder); }
-  void start(Simulation& sim);       // frames of the first step (fresh runs only)
+  void start(Simulation& sim);       // frames of the first step (a restart: when due)
   void after_step(Simulation& sim);  // checkpoint, series and VTK frames when due
   void finish(Simulation& sim);      // close the series (rename to series.h5)
 
   const std::vector<std::string>& checkpoints() const { return checkpoints_; }
+  // Warnings for the user (a damaged series of the run being continued, set aside).
+  std::vector<std::string> notes() const;
   // The VTK writer ([output] vtk_every > 0; else nullptr): more layers with add_layer().
   VtkWriter* vtk() { return vtk_.get(); }
 

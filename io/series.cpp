@@ -1,5 +1,8 @@
 #include "io/series.hpp"
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <cstdio>
 #include <filesystem>
 
@@ -34,6 +37,7 @@ SeriesWriter::SeriesWriter(const std::string& dir, std::vector<std::string>, con
 SeriesWriter::~SeriesWriter() = default;
 void SeriesWriter::write(const Simulation&) {}
 void SeriesWriter::finish() {}
+bool SeriesWriter::keep_frames_up_to(const std::string&, long, std::vector<std::string>*) { return false; }
 
 #else
 
@@ -48,7 +52,58 @@ std::string frame_name(long step) {
   std::snprintf(buf, sizeof buf, "%012ld", step);
   return buf;
 }
+
+// Drops the frames after `step` from the series file at `path`. Returns false when the file is
+// not a usable series. Throws InputError when HDF5 reports a failure.
+bool drop_frames_after(const std::string& path, long step) {
+  h5::File f = h5::File::open_write(path, Comm::self());
+  if (!h5::has_attribute(f.id(), "format") || h5::read_attribute_string(f, f.id(), "format") != "kdem-series" ||
+      !h5::exists(f.id(), "frames"))
+    return false;
+  h5::Id frames = h5::open_group(f, f.id(), "frames");
+  for (const auto& name : h5::list(f, frames)) {
+    if (name.empty() || name.size() > 18 || name.find_first_not_of("0123456789") != std::string::npos) return false;
+    if (std::stol(name) > step) h5::remove(f, frames, name);
+  }
+  frames.reset();
+  f.close();
+  return true;
+}
 }  // namespace
+
+bool SeriesWriter::keep_frames_up_to(const std::string& path, long step, std::vector<std::string>* notes) {
+  // A series left by a killed run may be damaged in ways that crash HDF5 itself (not an error
+  // it reports): the frames are dropped in a child process, and a file the child could not
+  // handle is set aside, so that the restart goes on with a new series.
+  std::fflush(nullptr);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    int rc = 2;
+    try {
+      rc = drop_frames_after(path, step) ? 0 : 2;
+    } catch (...) {
+      rc = 2;
+    }
+    _exit(rc);  // no atexit handlers: the parent's HDF5 and MPI state are not the child's
+  }
+  int status = 0;
+  bool ok = false;
+  if (pid > 0 && waitpid(pid, &status, 0) == pid) ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+  if (pid < 0) {  // no child process: do it here
+    try {
+      ok = drop_frames_after(path, step);
+    } catch (const InputError&) {
+      ok = false;
+    }
+  }
+  if (ok) return true;
+  const std::string aside = path + ".damaged";
+  std::rename(path.c_str(), aside.c_str());
+  if (notes)
+    notes->push_back(path + ": the series of the run being continued cannot be read (damaged by a kill?); set aside as " +
+                     aside + ", a new series starts at step " + std::to_string(step));
+  return false;
+}
 
 SeriesWriter::SeriesWriter(const std::string& dir, std::vector<std::string> fields, const Comm& comm, long resume_step,
                            std::shared_ptr<CellVolumes> cells)
@@ -59,28 +114,23 @@ SeriesWriter::SeriesWriter(const std::string& dir, std::vector<std::string> fiel
   const std::string tmp = path_ + ".tmp";
   bool resume = false;
   if (resume_step >= 0) {
-    // Continue the series of the run being restarted (rank 0 moves the file; all agree).
-    std::int64_t moved = 0;
+    // Continue the series of the run being restarted (rank 0 moves and repairs the file; all
+    // agree).
+    std::int64_t usable = 0;
     if (comm.is_root()) {
       std::error_code ec;
-      if (std::filesystem::exists(path_, ec)) moved = std::rename(path_.c_str(), tmp.c_str()) == 0;
-      else if (std::filesystem::exists(tmp, ec)) moved = 1;  // a run that was killed
+      bool found = true;
+      if (std::filesystem::exists(path_, ec)) found = std::rename(path_.c_str(), tmp.c_str()) == 0;
+      else found = std::filesystem::exists(tmp, ec);  // a run that was killed
+      usable = found && keep_frames_up_to(tmp, resume_step, &notes_);
     }
-    resume = comm.max(moved) > 0;
+    resume = comm.max(usable) > 0;
   }
   if (resume) {
-    try {
-      impl_ = std::make_unique<Impl>(h5::File::open_write(tmp, comm));
-    } catch (const InputError&) {
-      impl_.reset();  // unreadable (the previous run was killed while writing): start anew
-    }
-    if (impl_) {
-      h5::Id frames = h5::open_group(impl_->file, impl_->file.id(), "frames");
-      for (const auto& name : h5::list(impl_->file, frames))
-        if (std::stol(name) > resume_step) h5::remove(impl_->file, frames, name);
-      frames_ = static_cast<long>(h5::list(impl_->file, frames).size());
-      return;
-    }
+    impl_ = std::make_unique<Impl>(h5::File::open_write(tmp, comm));
+    h5::Id frames = h5::open_group(impl_->file, impl_->file.id(), "frames");
+    frames_ = static_cast<long>(h5::list(impl_->file, frames).size());
+    return;
   }
   impl_ = std::make_unique<Impl>(h5::File::create(tmp, comm));
   h5::File& f = impl_->file;
@@ -173,7 +223,7 @@ void SeriesWriter::write(const Simulation& sim) {
   h5::write_attribute(f, g, "grains", total);
   g.reset();
   // Each frame reaches the disk before the run goes on (a killed run keeps its frames).
-  if (H5Fflush(f.id(), H5F_SCOPE_GLOBAL) < 0) f.fail("cannot write frame (disk full?)");
+  if (H5Fflush(f.id(), H5F_SCOPE_GLOBAL) < 0) f.fail("cannot write frame " + name);
   ++frames_;
 }
 

@@ -32,8 +32,9 @@ const std::vector<std::string>& default_series_fields();
 
 class SeriesWriter {
  public:
-  // Creates DIR/series.h5.tmp. With resume_step >= 0 (a restart) an existing DIR/series.h5 is
-  // continued: its frames after resume_step are dropped. Collective.
+  // Creates DIR/series.h5.tmp. With resume_step >= 0 (a restart) an existing DIR/series.h5 (or
+  // the DIR/series.h5.tmp of a killed run) is continued: its frames after resume_step are
+  // dropped (keep_frames_up_to). Collective.
   // `cells`: the cell-volume computation to use for "cell_volume" (shared with the VTK grains,
   // io/run_outputs.cpp); null: the writer makes its own when the field is asked for.
   SeriesWriter(const std::string& dir, std::vector<std::string> fields, const Comm& comm, long resume_step = -1,
@@ -47,6 +48,13 @@ class SeriesWriter {
   // Close and rename to DIR/series.h5. Collective.
   void finish();
   long frames() const { return frames_; }
+  // Warnings for the user (a damaged series set aside at a restart).
+  const std::vector<std::string>& notes() const { return notes_; }
+
+  // Drops the frames after `step` from a series file (a restart), in a child process: false
+  // (the file renamed to PATH.damaged, a note added) when it is not a usable series, or HDF5
+  // fails or crashes on it.
+  static bool keep_frames_up_to(const std::string& path, long step, std::vector<std::string>* notes);
   const std::string& path() const { return path_; }
 
  private:
@@ -56,6 +64,7 @@ class SeriesWriter {
   std::vector<std::string> fields_;
   std::shared_ptr<CellVolumes> cells_;
   long frames_ = 0;
+  std::vector<std::string> notes_;
 };
 
 }  // namespace kdem
