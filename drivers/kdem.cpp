@@ -443,6 +443,8 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
   PhaseRunner phases(*sim, sim->find_stage<WallStageBase>(), scene.phases);
   const StateHolders extras = {{"phases", &phases}};
   const RunStart restart = start_simulation(o.restart, scene, *sim, extras);
+  // The run's identity (checkpoints, series, the folder lock's note): a restart keeps its own.
+  const std::string run_id = run_identity(restart, scene, o.sets, comm);
   // A previous run's outputs must not pass for this run's if this one fails; a restart into
   // its own folder keeps the rows before the checkpoint's step.
   ContinuedThermo earlier;
@@ -455,6 +457,10 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
     for (const auto& n : rep.notes) std::cerr << "kdem: warning: " << n << "\n";
   if (root)
     for (const auto& n : restart.info.notes) std::cerr << "kdem: warning: " << n << "\n";
+  if (root && restart.step >= 0 && !lock.previous_run().empty() && lock.previous_run() != run_id)
+    std::cerr << "kdem: warning: " << dir << " was last written by run " << lock.previous_run()
+              << "; the checkpoint continues run " << run_id << "\n";
+  if (root) lock.record(run_id);
   if (!o.quiet && root && restart.step >= 0)
     std::cerr << "kdem: restarting from " << restart.info.path << " at step " << restart.step << " (written on "
               << restart.info.ranks << (restart.info.ranks == 1 ? " rank)\n" : " ranks)\n");
@@ -523,7 +529,7 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
   std::vector<std::string> checkpoints;  // written by this run (the oldest may have been pruned)
   try {
     // Checkpoints, series and VTK frames: RunOutputs.
-    RunOutputs outputs(scene, *sim, restart.step);
+    RunOutputs outputs(scene, *sim, restart.step, run_id);
     for (const auto& [name, holder] : extras) outputs.add_state(name, holder);
     if (root)
       for (const auto& n : outputs.notes()) std::cerr << "kdem: warning: " << n << "\n";

@@ -81,7 +81,9 @@ namespace {
   throw InputError(what + ": checkpoints need HDF5, and this kdem was built without it (KDEM_ENABLE_HDF5=OFF)");
 }
 }  // namespace
-void write_checkpoint(const std::string& path, const Simulation&, const Scene&, const StateHolders&) { no_hdf5(path); }
+void write_checkpoint(const std::string& path, const Simulation&, const Scene&, const StateHolders&, const std::string&) {
+  no_hdf5(path);
+}
 CheckpointInfo read_checkpoint(const std::string& path, Simulation&, const Scene&, const StateHolders&) { no_hdf5(path); }
 CheckpointInfo inspect_checkpoint(const std::string& path) { no_hdf5(path); }
 std::vector<std::pair<std::string, std::vector<unsigned char>>> hdf5_dataset_bytes(const std::string& path) {
@@ -163,7 +165,8 @@ std::string join(const std::vector<std::string>& v) {
 
 }  // namespace
 
-void write_checkpoint(const std::string& path, const Simulation& sim, const Scene& scene, const StateHolders& extras) {
+void write_checkpoint(const std::string& path, const Simulation& sim, const Scene& scene, const StateHolders& extras,
+                      const std::string& run_id) {
   const Particles& p = sim.particles();
   const int n = p.n_local;
   const Comm& comm = sim.comm();
@@ -181,6 +184,7 @@ void write_checkpoint(const std::string& path, const Simulation& sim, const Scen
     h5::write_attribute(f, root, "ranks", static_cast<std::int64_t>(comm.size()));
     h5::write_attribute(f, root, "rebuilds", static_cast<std::int64_t>(sim.rebuild_count()));
     h5::write_attribute(f, root, "scene_path", scene.source_path);
+    if (!run_id.empty()) h5::write_attribute(f, root, "run_id", run_id);
     const auto& ds = sim.domain().settings();
     std::vector<double> box = {ds.lo[0], ds.lo[1], ds.lo[2], ds.hi[0], ds.hi[1], ds.hi[2]};
     h5::write_replicated(f, root, "domain/box", box, 3);
@@ -323,6 +327,7 @@ CheckpointInfo read_header(const h5::File& f) {
   info.time = h5::read_attribute_double(f, root, "time");
   info.dt = h5::read_attribute_double(f, root, "dt");
   info.ranks = static_cast<int>(h5::read_attribute_int(f, root, "ranks"));
+  if (h5::has_attribute(root, "run_id")) info.run_id = h5::read_attribute_string(f, root, "run_id");
   h5::Id grains = h5::open_group(f, root, "grains");
   info.grains = h5::read_attribute_int(f, grains, "count");
   if (info.step < 0 || info.grains < 0 || !(info.dt > 0) || !std::isfinite(info.dt) || !std::isfinite(info.time) ||
@@ -652,7 +657,7 @@ CheckpointInfo read_checkpoint(const std::string& path, Simulation& sim, const S
 std::string CheckpointSchedule::write(Simulation& sim, const Scene& scene, const StateHolders& extras) {
   prepare_checkpoint(sim);
   const std::string path = checkpoint_path(dir_, sim.current_step());
-  write_checkpoint(path, sim, scene, extras);
+  write_checkpoint(path, sim, scene, extras, run_id_);
   if (sim.comm().is_root()) prune_checkpoints(dir_, keep_, sim.current_step());
   sim.comm().barrier();  // no rank goes on while rank 0 may still delete files it could open
   return path;

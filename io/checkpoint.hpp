@@ -46,6 +46,7 @@ struct CheckpointInfo {
   double dt = 0;
   std::int64_t grains = 0;
   int ranks = 0;  // rank count of the run that wrote it
+  std::string run_id;  // identity of the run that wrote it ("" when written without one)
   std::string scene_text;
   std::vector<std::string> stages;
   std::vector<std::string> notes;  // warnings for the user (e.g. the scene text changed)
@@ -61,8 +62,9 @@ void prepare_checkpoint(Simulation& sim);
 
 // Write the simulation's state to `path` (via path.tmp). Collective. Call after
 // prepare_checkpoint() (at least rebuild_now()).
+// run_id: the identity of the run (new_run_id), stored as the attribute run_id when not empty.
 void write_checkpoint(const std::string& path, const Simulation& sim, const Scene& scene,
-                      const StateHolders& extras = {});
+                      const StateHolders& extras = {}, const std::string& run_id = "");
 
 // Restore a checkpoint into `sim`, freshly built from `scene` and not yet set up. Collective.
 // Order: the extras' load_state (phase runner: may re-add phase stages), checks against the
@@ -93,11 +95,13 @@ class CheckpointSchedule {
   bool due(long step) const { return every_ > 0 && step > 0 && step % every_ == 0; }
   // prepare_checkpoint + write + prune (rank 0 deletes; collective). Returns the file written.
   std::string write(Simulation& sim, const Scene& scene, const StateHolders& extras = {});
+  void set_run_id(std::string id) { run_id_ = std::move(id); }
 
  private:
   std::string dir_;
   long every_;
   int keep_;
+  std::string run_id_;
 };
 
 }  // namespace kdem

@@ -57,7 +57,7 @@ OutputLock::OutputLock(const std::string& dir) {
     char buf[256] = {0};
     const ssize_t got = ::pread(fd_, buf, sizeof buf - 1, 0);
     std::string holder = got > 0 ? std::string(buf, static_cast<std::size_t>(got)) : std::string();
-    while (!holder.empty() && (holder.back() == '\n' || holder.back() == '\0')) holder.pop_back();
+    holder = holder.substr(0, holder.find('\n'));
     ::close(fd_);
     fd_ = -1;
     if (err == EWOULDBLOCK)
@@ -66,11 +66,24 @@ OutputLock::OutputLock(const std::string& dir) {
                        "; wait for it to end or choose another --out");
     throw InputError("cannot lock " + path + ": " + std::strerror(err));
   }
+  {
+    char buf[512] = {0};
+    const ssize_t got = ::pread(fd_, buf, sizeof buf - 1, 0);
+    const std::string before = got > 0 ? std::string(buf, static_cast<std::size_t>(got)) : std::string();
+    const auto at = before.find("\nrun ");
+    if (at != std::string::npos) previous_run_ = before.substr(at + 5, before.find('\n', at + 5) - at - 5);
+  }
   char host[256] = {0};
   if (::gethostname(host, sizeof host - 1) != 0) host[0] = '\0';
-  const std::string who = "pid " + std::to_string(::getpid()) + " on " + host + "\n";
+  note_ = "pid " + std::to_string(::getpid()) + " on " + host + "\n";
+  record("");
+}
+
+void OutputLock::record(const std::string& run_id) {
+  if (fd_ < 0) return;
+  const std::string text = note_ + (run_id.empty() ? "" : "run " + run_id + "\n");
   // Best effort: the lock is held whether or not its note reaches the disk.
-  const bool noted = ::ftruncate(fd_, 0) == 0 && ::pwrite(fd_, who.data(), who.size(), 0) == static_cast<ssize_t>(who.size());
+  const bool noted = ::ftruncate(fd_, 0) == 0 && ::pwrite(fd_, text.data(), text.size(), 0) == static_cast<ssize_t>(text.size());
   (void)noted;
 }
 
@@ -83,6 +96,8 @@ OutputLock& OutputLock::operator=(OutputLock&& o) noexcept {
     if (fd_ >= 0) ::close(fd_);
     fd_ = o.fd_;
     o.fd_ = -1;
+    note_ = std::move(o.note_);
+    previous_run_ = std::move(o.previous_run_);
   }
   return *this;
 }

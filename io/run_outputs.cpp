@@ -1,5 +1,10 @@
 #include "io/run_outputs.hpp"
 
+#include <unistd.h>
+
+#include <cstdint>
+#include <cstdio>
+#include <ctime>
 #include <filesystem>
 
 #include "core/error.hpp"
@@ -35,6 +40,35 @@ RunStart start_simulation(const std::string& restart, const Scene& scene, Simula
   return start;
 }
 
+std::string new_run_id(const std::string& scene_text, const std::vector<std::string>& overrides, std::int64_t start,
+                       std::int64_t pid) {
+  // FNV-1a, 64 bits: the same scene and overrides give the same first part on every machine.
+  std::uint64_t h = 1469598103934665603ULL;
+  auto mix = [&](const std::string& s) {
+    for (unsigned char c : s) h = (h ^ c) * 1099511628211ULL;
+    h = (h ^ 0xffu) * 1099511628211ULL;  // separator
+  };
+  mix(scene_text);
+  for (const auto& o : overrides) mix(o);
+  char buf[96];
+  const std::time_t now = static_cast<std::time_t>(start);
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char when[32];
+  std::strftime(when, sizeof when, "%Y%m%dT%H%M%SZ", &utc);
+  std::snprintf(buf, sizeof buf, "%016llx-%s-%ld", static_cast<unsigned long long>(h), when,
+                static_cast<long>(pid));
+  return buf;
+}
+
+std::string run_identity(const RunStart& start, const Scene& scene, const std::vector<std::string>& overrides,
+                         const Comm& comm) {
+  if (start.step >= 0 && !start.info.run_id.empty()) return start.info.run_id;
+  const std::int64_t t = comm.max(static_cast<std::int64_t>(std::time(nullptr)));
+  const std::int64_t pid = comm.sum(comm.is_root() ? static_cast<std::int64_t>(getpid()) : std::int64_t{0});
+  return new_run_id(scene.source_text, overrides, t, pid);
+}
+
 ContinuedThermo continued_thermo(const RunStart& start, const std::string& dir, const std::vector<std::string>& columns) {
   ContinuedThermo c;
   if (start.step < 0) return c;
@@ -45,11 +79,12 @@ ContinuedThermo continued_thermo(const RunStart& start, const std::string& dir, 
   return c;
 }
 
-RunOutputs::RunOutputs(const Scene& scene, Simulation& sim, long restart_step)
+RunOutputs::RunOutputs(const Scene& scene, Simulation& sim, long restart_step, const std::string& run_id)
     : scene_(scene),
       out_(scene.output),
       restart_step_(restart_step),
       schedule_(scene.output.dir, scene.output.checkpoint_every, scene.output.checkpoint_keep) {
+  schedule_.set_run_id(run_id);
   if (sim.comm().is_root()) make_output_dir(out_.dir);
   sim.comm().barrier();  // the directory exists before any rank writes into it
   if (out_.checkpoint_every > 0 && !checkpoints_available())
@@ -57,7 +92,7 @@ RunOutputs::RunOutputs(const Scene& scene, Simulation& sim, long restart_step)
   for (const auto& field : out_.series_fields)
     if (field == "cell_volume") cells_ = std::make_shared<CellVolumes>();
   if (out_.series_every > 0)
-    series_ = std::make_unique<SeriesWriter>(out_.dir, out_.series_fields, sim.comm(), restart_step, cells_);
+    series_ = std::make_unique<SeriesWriter>(out_.dir, out_.series_fields, sim.comm(), restart_step, cells_, run_id);
   if (out_.vtk_every > 0) {
     vtk_ = std::make_unique<VtkWriter>(out_.dir, sim, restart_step);
     if (cells_) {

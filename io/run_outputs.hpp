@@ -50,11 +50,23 @@ struct ContinuedThermo {
   bool has_step = false;
   std::vector<std::string> rows;
 };
+// A new run's identity, stored in its checkpoints and series (attribute run_id) and kept by
+// its restarts: "<scene>-<start>-<pid>", scene = 16 hex digits of a hash of the scene text and
+// the --set overrides, start = the UTC start time (YYYYMMDDThhmmssZ, seconds since the epoch
+// `start`), pid = the process id of rank 0.
+std::string new_run_id(const std::string& scene_text, const std::vector<std::string>& overrides, std::int64_t start,
+                       std::int64_t pid);
+// The run identity of a run that starts as `start` says: the checkpoint's (a restart; a new one
+// when the checkpoint holds none) or a new one, the same on every rank. Collective.
+std::string run_identity(const RunStart& start, const Scene& scene, const std::vector<std::string>& overrides,
+                         const Comm& comm);
+
 ContinuedThermo continued_thermo(const RunStart& start, const std::string& dir, const std::vector<std::string>& columns);
 
 class RunOutputs {
  public:
-  RunOutputs(const Scene& scene, Simulation& sim, long restart_step = -1);
+  // run_id: stored in the checkpoints and the series (run_identity); "" = none.
+  RunOutputs(const Scene& scene, Simulation& sim, long restart_step = -1, const std::string& run_id = "");
   ~RunOutputs();
   RunOutputs(const RunOutputs&) = delete;
   RunOutputs& operator=(const RunOutputs&) = delete;

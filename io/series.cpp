@@ -31,13 +31,15 @@ const std::vector<std::string>& default_series_fields() {
 
 struct SeriesWriter::Impl {};
 SeriesWriter::SeriesWriter(const std::string& dir, std::vector<std::string>, const Comm&, long,
-                           std::shared_ptr<CellVolumes>) {
+                           std::shared_ptr<CellVolumes>, const std::string&) {
   throw InputError(dir + "/series.h5: [output] series_every needs HDF5, and this kdem was built without it");
 }
 SeriesWriter::~SeriesWriter() = default;
 void SeriesWriter::write(const Simulation&) {}
 void SeriesWriter::finish() {}
-bool SeriesWriter::keep_frames_up_to(const std::string&, long, std::vector<std::string>*) { return false; }
+bool SeriesWriter::keep_frames_up_to(const std::string&, long, std::vector<std::string>*, const std::string&) {
+  return false;
+}
 
 #else
 
@@ -53,25 +55,29 @@ std::string frame_name(long step) {
   return buf;
 }
 
-// Drops the frames after `step` from the series file at `path`. Returns false when the file is
-// not a usable series. Throws InputError when HDF5 reports a failure.
-bool drop_frames_after(const std::string& path, long step) {
+// Drops the frames after `step` from the series file at `path`: 0; 2 when the file is not a
+// usable series, 3 when it holds another run_id than `run_id` (not empty). Throws InputError
+// when HDF5 reports a failure.
+int drop_frames_after(const std::string& path, long step, const std::string& run_id) {
   h5::File f = h5::File::open_write(path, Comm::self());
   if (!h5::has_attribute(f.id(), "format") || h5::read_attribute_string(f, f.id(), "format") != "kdem-series" ||
       !h5::exists(f.id(), "frames"))
-    return false;
+    return 2;
+  if (!run_id.empty() && h5::has_attribute(f.id(), "run_id") && h5::read_attribute_string(f, f.id(), "run_id") != run_id)
+    return 3;
   h5::Id frames = h5::open_group(f, f.id(), "frames");
   for (const auto& name : h5::list(f, frames)) {
-    if (name.empty() || name.size() > 18 || name.find_first_not_of("0123456789") != std::string::npos) return false;
+    if (name.empty() || name.size() > 18 || name.find_first_not_of("0123456789") != std::string::npos) return 2;
     if (std::stol(name) > step) h5::remove(f, frames, name);
   }
   frames.reset();
   f.close();
-  return true;
+  return 0;
 }
 }  // namespace
 
-bool SeriesWriter::keep_frames_up_to(const std::string& path, long step, std::vector<std::string>* notes) {
+bool SeriesWriter::keep_frames_up_to(const std::string& path, long step, std::vector<std::string>* notes,
+                                     const std::string& run_id) {
   // A series left by a killed run may be damaged in ways that crash HDF5 itself (not an error
   // it reports): the frames are dropped in a child process, and a file the child could not
   // handle is set aside, so that the restart goes on with a new series.
@@ -80,33 +86,34 @@ bool SeriesWriter::keep_frames_up_to(const std::string& path, long step, std::ve
   if (pid == 0) {
     int rc = 2;
     try {
-      rc = drop_frames_after(path, step) ? 0 : 2;
+      rc = drop_frames_after(path, step, run_id);
     } catch (...) {
       rc = 2;
     }
     _exit(rc);  // no atexit handlers: the parent's HDF5 and MPI state are not the child's
   }
-  int status = 0;
-  bool ok = false;
-  if (pid > 0 && waitpid(pid, &status, 0) == pid) ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+  int status = 0, rc = 2;
+  if (pid > 0 && waitpid(pid, &status, 0) == pid && WIFEXITED(status)) rc = WEXITSTATUS(status);
   if (pid < 0) {  // no child process: do it here
     try {
-      ok = drop_frames_after(path, step);
+      rc = drop_frames_after(path, step, run_id);
     } catch (const InputError&) {
-      ok = false;
+      rc = 2;
     }
   }
-  if (ok) return true;
-  const std::string aside = path + ".damaged";
+  if (rc == 0) return true;
+  const bool other = rc == 3;
+  const std::string aside = path + (other ? ".other-run" : ".damaged");
   std::rename(path.c_str(), aside.c_str());
   if (notes)
-    notes->push_back(path + ": the series of the run being continued cannot be read (damaged by a kill?); set aside as " +
-                     aside + ", a new series starts at step " + std::to_string(step));
+    notes->push_back(path + (other ? ": the series was written by another run than the checkpoint's (run_id differs)"
+                                   : ": the series of the run being continued cannot be read (damaged by a kill?)") +
+                     "; set aside as " + aside + ", a new series starts at step " + std::to_string(step));
   return false;
 }
 
 SeriesWriter::SeriesWriter(const std::string& dir, std::vector<std::string> fields, const Comm& comm, long resume_step,
-                           std::shared_ptr<CellVolumes> cells)
+                           std::shared_ptr<CellVolumes> cells, const std::string& run_id)
     : path_(dir + "/series.h5"), fields_(std::move(fields)), cells_(std::move(cells)) {
   if (fields_.empty()) fields_ = default_series_fields();
   for (const auto& field : fields_)
@@ -122,7 +129,7 @@ SeriesWriter::SeriesWriter(const std::string& dir, std::vector<std::string> fiel
       bool found = true;
       if (std::filesystem::exists(path_, ec)) found = std::rename(path_.c_str(), tmp.c_str()) == 0;
       else found = std::filesystem::exists(tmp, ec);  // a run that was killed
-      usable = found && keep_frames_up_to(tmp, resume_step, &notes_);
+      usable = found && keep_frames_up_to(tmp, resume_step, &notes_, run_id);
     }
     resume = comm.max(usable) > 0;
   }
@@ -137,6 +144,7 @@ SeriesWriter::SeriesWriter(const std::string& dir, std::vector<std::string> fiel
   h5::write_attribute(f, f.id(), "format", std::string("kdem-series"));
   h5::write_attribute(f, f.id(), "format_version", static_cast<std::int64_t>(1));
   h5::write_attribute(f, f.id(), "kdem_version", std::string(KDEM_VERSION));
+  if (!run_id.empty()) h5::write_attribute(f, f.id(), "run_id", run_id);
   std::string list;
   for (const auto& s : fields_) list += (list.empty() ? "" : ",") + s;
   h5::write_attribute(f, f.id(), "fields", list);

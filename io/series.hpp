@@ -37,8 +37,10 @@ class SeriesWriter {
   // dropped (keep_frames_up_to). Collective.
   // `cells`: the cell-volume computation to use for "cell_volume" (shared with the VTK grains,
   // io/run_outputs.cpp); null: the writer makes its own when the field is asked for.
+  // run_id: the identity of the run (new_run_id): the root attribute run_id of a new series; a
+  // series to be continued that holds another is set aside (PATH.tmp.other-run, a note).
   SeriesWriter(const std::string& dir, std::vector<std::string> fields, const Comm& comm, long resume_step = -1,
-               std::shared_ptr<CellVolumes> cells = nullptr);
+               std::shared_ptr<CellVolumes> cells = nullptr, const std::string& run_id = "");
   ~SeriesWriter();
   SeriesWriter(const SeriesWriter&) = delete;
   SeriesWriter& operator=(const SeriesWriter&) = delete;
@@ -54,7 +56,9 @@ class SeriesWriter {
   // Drops the frames after `step` from a series file (a restart), in a child process: false
   // (the file renamed to PATH.damaged, a note added) when it is not a usable series, or HDF5
   // fails or crashes on it.
-  static bool keep_frames_up_to(const std::string& path, long step, std::vector<std::string>* notes);
+  // run_id not empty: a file holding another run_id is set aside too (PATH.other-run).
+  static bool keep_frames_up_to(const std::string& path, long step, std::vector<std::string>* notes,
+                                const std::string& run_id = "");
   const std::string& path() const { return path_; }
 
  private:

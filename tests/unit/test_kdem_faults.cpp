@@ -232,6 +232,26 @@ TEST_CASE("a restart into the run's own folder leaves it as one uninterrupted ru
   test::require_same_datasets(work / "straight/checkpoint-240.h5", work / "out/checkpoint-240.h5");
 }
 
+TEST_CASE("a restart from another run's checkpoint is announced and does not mix the series", "[faults][restart]") {
+  if (!kdem::checkpoints_available()) SKIP("built without HDF5");
+  use_dir("identity", gas_scene(60));
+  REQUIRE(run_kdem({"run", "scene.toml", "--out", "out"}).status == 0);  // run A: checkpoints 30, 60
+  // Run B, same scene text, into the same folder: no checkpoint of its own.
+  REQUIRE(run_kdem({"run", "scene.toml", "--out", "out", "--set", "run.steps=20", "--set", "output.checkpoint_every=0"})
+              .status == 0);
+  const Run r = run_kdem({"run", "scene.toml", "--out", "out", "--restart", "out/checkpoint-30.h5"});
+  INFO(r.err);
+  CHECK(r.status == 0);
+  CHECK_THAT(r.err, ContainsSubstring("out was last written by run "));
+  CHECK_THAT(r.err, ContainsSubstring("the series was written by another run than the checkpoint's"));
+  // The series holds run A's frames from the restart step on, none of run B's.
+  for (const auto& [path, bytes] : test::hdf5_datasets(work / "out/series.h5")) {
+    INFO(path);
+    CHECK(std::stol(path.substr(path.find('/') + 1, 12)) >= 30);
+  }
+  CHECK(fs::exists(work / "out/series.h5.tmp.other-run"));
+}
+
 TEST_CASE("a runaway grain in a periodic box stops the run with exit 3, no hang", "[faults][numerics]") {
   // Gravity of 1e250 m/s^2: positions of ~1e240 m after a step (finite, far outside the box).
   std::string text = test::periodic_gas({50, 5, "0.0065", "-1.0e250", 30});
