@@ -9,6 +9,7 @@
 #include "boundary/sample_stress.hpp"
 #include "boundary/wall_factory.hpp"
 #include "core/error.hpp"
+#include "io/input_limits.hpp"
 #include "contact/bond_stage.hpp"
 #include "contact/energy_audit_stage.hpp"
 #include "core/math.hpp"
@@ -107,6 +108,10 @@ BuildReport time_step_report(const Scene& scene) {
 }
 
 std::unique_ptr<Simulation> build_simulation(const Scene& scene, BuildReport* report) {
+  // The simulation state of every grain must fit before any of it is allocated (every rank
+  // loads the whole grain set, then keeps its own).
+  check_memory(static_cast<double>(scene.grains.size()) * state_bytes_per_grain,
+               std::to_string(scene.grains.size()) + " grains (" + scene.grains_source + "): their simulation state");
   BuildReport rep = time_step_report(scene);
   RunSettings run = scene.run;
   run.dt = rep.dt;

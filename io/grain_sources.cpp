@@ -131,6 +131,9 @@ void HostCellGrid::for_near(real x, real y, real z, const std::function<bool(int
 GrainSet generate_grains(const GenerateSpec& spec, const DomainSettings& domain) {
   if (spec.count <= 0) throw InputError("count must be positive, got " + std::to_string(spec.count));
   if (spec.count > 500000000L) throw InputError("count " + std::to_string(spec.count) + " is too large");
+  // The grains, then their simulation state: both must fit before the first is made.
+  check_memory(static_cast<double>(spec.count) * (grain_set_bytes_per_grain + state_bytes_per_grain),
+               "count = " + std::to_string(spec.count) + ": the grains and their simulation state");
   const RadiusSpec& rs = spec.radius;
   if (!(rs.min > 0) || !(rs.max >= rs.min) || !std::isfinite(rs.max))
     throw InputError("radius range must satisfy 0 < min <= max, got min = " + num(rs.min) + ", max = " + num(rs.max));

@@ -26,4 +26,11 @@ std::int64_t available_memory_bytes();
 // available_memory_bytes().
 void check_memory(double bytes, const std::string& what);
 
+// Memory models for the checks before grains are made or loaded: the host grain set (ten
+// doubles, material and tag per grain) and a lower bound of the simulation state after setup
+// (grain fields, ghosts, neighbour list and pair states: `kdem check` measures 250-550 bytes
+// per grain on dense and dilute scenes).
+constexpr double grain_set_bytes_per_grain = 10 * 8 + 4 + 8;
+constexpr double state_bytes_per_grain = 250;
+
 }  // namespace kdem

@@ -102,6 +102,28 @@ Run finish(pid_t pid) {
 
 Run run_kdem(const std::vector<std::string>& args, long file_limit = 0) { return finish(spawn(args, file_limit)); }
 
+// kdem check scene.toml ARGS in `work` under an address-space limit of 2500 MiB (the same
+// memory figure on any machine).
+Run check_under_2500_mib(const std::vector<std::string>& args) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    struct rlimit rl{2500ULL << 20, 2500ULL << 20};
+    setrlimit(RLIMIT_AS, &rl);
+    if (chdir(work.c_str()) != 0) _exit(126);
+    setenv("OMP_NUM_THREADS", "1", 1);
+    const int err = ::open("stderr.txt", O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (err >= 0) dup2(err, 2);
+    std::vector<std::string> all = {KDEM_EXE, "check", "scene.toml"};
+    all.insert(all.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (auto& a : all) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(KDEM_EXE, argv.data());
+    _exit(127);
+  }
+  return finish(pid);
+}
+
 std::vector<std::string> lines(const fs::path& p) {
   std::vector<std::string> out;
   std::ifstream in(p);
@@ -357,23 +379,23 @@ TEST_CASE("an HDF5 grain file declaring 2e9 rows (sparse) exits 2 with the memor
   text = text.substr(0, text.find("[unused]"));
   text = text.substr(0, text.find("[grains]")) + "[grains]\nmaterial = \"glass\"\nfile = \"sparse.h5\"\n";
   std::ofstream(work / "scene.toml") << text;
-  // An address-space limit makes the figure the same on any machine.
-  const pid_t pid = fork();
-  if (pid == 0) {
-    struct rlimit rl{2500ULL << 20, 2500ULL << 20};
-    setrlimit(RLIMIT_AS, &rl);
-    if (chdir(work.c_str()) != 0) _exit(126);
-    const int err = ::open("stderr.txt", O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(err, 2);
-    execl(KDEM_EXE, KDEM_EXE, "check", "scene.toml", static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  const Run r = finish(pid);
+  const Run r = check_under_2500_mib({});
   INFO(r.err);
   CHECK(r.status == 2);
   CHECK_THAT(r.err, ContainsSubstring("sparse.h5: dataset 'position' needs about 44.7 GiB of memory, only"));
 }
 #endif
+
+TEST_CASE("ten million grains under a 2.5 GB memory limit exit 2 with both figures", "[faults][memory]") {
+  use_dir("ten_million", gas_scene(10));
+  const Run r = check_under_2500_mib({"--set", "grains.generate.count=10000000", "--set",
+                                      "domain.box=[[0.0, 0.2], [0.0, 0.2], [0.0, 0.2]]"});
+  INFO(r.err);
+  CHECK(r.status == 2);
+  CHECK_THAT(r.err, ContainsSubstring("count = 10000000: the grains and their simulation state needs about 3.2 GiB of "
+                                      "memory, only"));
+  CHECK_THAT(r.err, ContainsSubstring("is available"));
+}
 
 TEST_CASE("kill -9 at random moments, then restarts: every run ends as the uninterrupted one", "[faults][kill]") {
   if (!kdem::checkpoints_available()) SKIP("built without HDF5");
