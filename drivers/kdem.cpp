@@ -505,6 +505,7 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
   ThermoLog& log = *log_ptr;
   clock_type::time_point t_loop = clock_type::now();
   long first_step = 0;
+  bool started = false;  // the first thermo row is written
   // collective = false on the error path: no reduction there (the failure may not be every
   // rank's), so memory figures are rank 0's own.
   auto fill_summary = [&](bool collective) {
@@ -551,6 +552,7 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
     const ThermoValues first_row = sim->thermo_values();
     if (!earlier.continued || earlier.has_step || first_step % every == 0 || first_step == steps) log.write(first_row);
     progress->row(first_row);
+    started = true;
     sum.setup_seconds = comm.max(seconds_since(t_start));  // the slowest rank's set-up
     t_loop = clock_type::now();
     while (sim->current_step() < steps && (phases.empty() || phases.before_step())) {
@@ -584,6 +586,10 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
     if (root) write_summary(dir + "/summary.json", sum);
     throw;  // ~Progress erases a progress line on a terminal: the error starts a line
   } catch (const InputError& e) {
+    if (!started && !earlier.continued) {
+      log.abandon();  // the run never started (e.g. checkpoints asked of a build without HDF5)
+      throw;
+    }
     // An output could not be written (disk full, ...): keep every row written so far under the
     // final name, and say so in the summary when there is room for it.
     fill_summary(false);

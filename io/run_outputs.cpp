@@ -114,8 +114,8 @@ RunOutputs::~RunOutputs() = default;
 
 void RunOutputs::start(Simulation& sim) {
   // A fresh run writes the frames of step 0. A restart writes those of its step when due: the
-  // run it continues may have been killed between the checkpoint and the frames of that step
-  // (a frame of the same step is replaced, by the same data).
+  // run it continues may have been killed between the checkpoint and the frames of that step,
+  // or while writing them (the series writer dropped that frame; a VTK frame is replaced).
   const long s = sim.current_step();
   const bool fresh = restart_step_ < 0;
   if (series_ && (fresh || s % out_.series_every == 0)) series_->write(sim);

@@ -55,7 +55,7 @@ std::string frame_name(long step) {
   return buf;
 }
 
-// Drops the frames after `step` from the series file at `path`: 0; 2 when the file is not a
+// Drops the frames from `step` on from the series file at `path`: 0; 2 when the file is not a
 // usable series, 3 when it holds another run_id than `run_id` (not empty). Throws InputError
 // when HDF5 reports a failure.
 int drop_frames_after(const std::string& path, long step, const std::string& run_id) {
@@ -68,7 +68,7 @@ int drop_frames_after(const std::string& path, long step, const std::string& run
   h5::Id frames = h5::open_group(f, f.id(), "frames");
   for (const auto& name : h5::list(f, frames)) {
     if (name.empty() || name.size() > 18 || name.find_first_not_of("0123456789") != std::string::npos) return 2;
-    if (std::stol(name) > step) h5::remove(f, frames, name);
+    if (std::stol(name) >= step) h5::remove(f, frames, name);
   }
   frames.reset();
   f.close();

@@ -33,8 +33,8 @@ const std::vector<std::string>& default_series_fields();
 class SeriesWriter {
  public:
   // Creates DIR/series.h5.tmp. With resume_step >= 0 (a restart) an existing DIR/series.h5 (or
-  // the DIR/series.h5.tmp of a killed run) is continued: its frames after resume_step are
-  // dropped (keep_frames_up_to). Collective.
+  // the DIR/series.h5.tmp of a killed run) is continued: its frames from resume_step on are
+  // dropped (keep_frames_up_to; the restart writes the frame of its step again). Collective.
   // `cells`: the cell-volume computation to use for "cell_volume" (shared with the VTK grains,
   // io/run_outputs.cpp); null: the writer makes its own when the field is asked for.
   // run_id: the identity of the run (new_run_id): the root attribute run_id of a new series; a
@@ -53,7 +53,7 @@ class SeriesWriter {
   // Warnings for the user (a damaged series set aside at a restart).
   const std::vector<std::string>& notes() const { return notes_; }
 
-  // Drops the frames after `step` from a series file (a restart), in a child process: false
+  // Drops the frames from `step` on from a series file (a restart), in a child process: false
   // (the file renamed to PATH.damaged, a note added) when it is not a usable series, or HDF5
   // fails or crashes on it.
   // run_id not empty: a file holding another run_id is set aside too (PATH.other-run).

@@ -427,12 +427,13 @@ TEST_CASE("kill -9 at random moments, then restarts: every run ends as the unint
         series_from = 0;
         ++fresh;
       } else {
+        const long from = kdem::inspect_checkpoint(latest).step;  // (the run prunes old checkpoints)
         r = run_kdem({"run", "scene.toml", "--out", out, "--restart", out});
         ++restarts;
         // A kill while a frame was being written can leave the series unreadable: it is set
         // aside (with a warning) and the series starts anew at the restart step.
         if (r.err.find("set aside as") != std::string::npos) {
-          series_from = kdem::inspect_checkpoint(latest).step;
+          series_from = from;
           ++set_aside;
         }
       }
