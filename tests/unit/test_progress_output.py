@@ -275,6 +275,8 @@ def check(kind, chunks, stdout, out):
         listed[m.group(1)] = int(size.group(1) or size.group(2)) if size else None
     on_disk = {}
     for name in os.listdir(out):
+        if name == ".kdem.lock":
+            continue  # the folder lock (docs/output.md), not an output of the run
         path = os.path.join(out, name)
         if os.path.isdir(path):
             on_disk[name + "/"] = sum(os.path.getsize(os.path.join(path, f)) for f in os.listdir(path))
