@@ -23,7 +23,12 @@ void write_file_atomic(const std::string& path, const std::string& content) {
     if (!out) throw InputError("cannot write " + tmp + ": " + std::strerror(errno));
     out << content;
     out.flush();
-    if (!out) throw InputError("cannot write " + tmp + ": " + write_error_text(errno));
+    if (!out) {
+      const int err = errno;
+      out.close();
+      std::remove(tmp.c_str());  // no empty or partial NAME.tmp is left behind
+      throw InputError("cannot write " + tmp + ": " + write_error_text(err));
+    }
   }
   commit_temporary(path);
 }

@@ -180,6 +180,28 @@ TEST_CASE("a full disk (file size limit): exit 2 naming the file, every row writ
   CHECK(kept.front() == header);
 }
 
+TEST_CASE("a full tmpfs as the output folder: exit 2, rows kept, no partial summary", "[faults][disk]") {
+  if (!kdem::checkpoints_available()) SKIP("built without HDF5");
+  use_dir("tmpfs", gas_scene(600));
+  fs::create_directories(work / "small");
+  const std::string mount = "mount -t tmpfs -o size=1m tmpfs " + (work / "small").string() + " 2>/dev/null";
+  if (geteuid() != 0 || std::system(mount.c_str()) != 0) SKIP("cannot mount a tmpfs here (needs root): not injected");
+  REQUIRE(run_kdem({"run", "scene.toml", "--out", "ref"}).status == 0);
+  const Run r = run_kdem({"run", "scene.toml", "--out", "small/out"});
+  const auto kept = lines(work / "small/out/thermo.csv");
+  const bool partial_summary = fs::exists(work / "small/out/summary.json.tmp");
+  const std::string umount = "umount " + (work / "small").string();
+  REQUIRE(std::system(umount.c_str()) == 0);
+  INFO(r.err);
+  CHECK(r.status == 2);
+  CHECK_THAT(r.err, ContainsSubstring("no space left for the output (No space left on device)"));
+  const auto reference = lines(work / "ref/thermo.csv");
+  CHECK(kept.size() >= 3);
+  REQUIRE(kept.size() < reference.size());
+  for (std::size_t k = 0; k < kept.size(); ++k) CHECK(kept[k] == reference[k]);
+  CHECK_FALSE(partial_summary);
+}
+
 TEST_CASE("two runs into one output folder: the second exits 2 naming the first and changes nothing", "[faults][lock]") {
   use_dir("lock", gas_scene(4000, 120) + "\n");
   const pid_t first = spawn({"run", "scene.toml", "--out", "out", "--set", "output.series_every=0", "--set",
