@@ -618,7 +618,7 @@ int run_all(const Options& o) {
       std::ifstream probe(path);
       if (!probe)
         throw kdem::InputError(path + ": no such peer data file; make it with "
-                               "../shared/peers/make_data.sh " + o.data_dir + " (needs LAMMPS: apt-get install lammps)");
+                               "../shared/peers/make_data.sh " + o.data_dir + " (needs LAMMPS: apt-get install --no-install-recommends lammps)");
     }
     Grains g = path.empty() ? dense_lattice(static_cast<int>(n_lattice)) : dense_from_lammps(path, o.scene);
     if (o.shuffle > 0) shuffle_grains(g.grains, static_cast<std::uint64_t>(o.shuffle));
