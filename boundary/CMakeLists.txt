@@ -20,6 +20,7 @@ message(STATUS "muparser: ${KDEM_MUPARSER_LIBRARY}")
 add_library(kdem_boundary
   expression.cpp
   wall_stage.cpp
+  wall_overlap.cpp           # grain-wall overlap limit (Stage::check_overlap)
   wall_factory.cpp
   grain_removal.cpp
   phase.cpp

@@ -221,6 +221,10 @@ void WallStageBase::attach(Simulation& sim) {
   for (auto& w : walls_) {
     w.hist_col = H > 0 ? sim.particles().add_aux("wall:" + w.spec.name, H) : 0;
     const int a = w.spec.axis;
+    if (ds.periodic[a])
+      throw InputError(w.spec.where + " '" + w.spec.name + "': axis = \"" + axis_name(a) +
+                       "\", but domain.periodic makes that axis periodic: a wall normal to a periodic axis would "
+                       "cut the periodic images (drop the wall or make the axis non-periodic)");
     // A wall outside the box would never meet a grain (and grains leaving the box are an error).
     if (w.position < box_lo_[a] || w.position > box_hi_[a])
       throw InputError(w.spec.where + ".position: " + fmt(w.position) + " lies outside domain.box along " +
@@ -235,6 +239,7 @@ void WallStageBase::attach(Simulation& sim) {
 void WallStageBase::on_rebuild(Simulation& sim) {
   attach(sim);
   cand_valid_ = false;
+  if (!sim.is_set_up()) check_overlap(sim, sim.run_settings().overlap_limit, true);
 }
 
 std::size_t WallStageBase::candidate_bytes() const {
@@ -305,6 +310,10 @@ void WallStageBase::post_drift(Simulation& sim) {
 }
 
 void WallStageBase::end_step(Simulation& sim) {
+  // The grain-wall side of the overlap limit, on the steps the grain pairs are checked.
+  const RunSettings& rs = sim.run_settings();
+  if (rs.overlap_limit > 0 && rs.overlap_check_every > 0 && sim.current_step() % rs.overlap_check_every == 0)
+    check_overlap(sim, rs.overlap_limit, false);
   update_servo(sim);
   // Other stages read the wall variables (membrane pressure expressions): always current.
   update_variables(sim);

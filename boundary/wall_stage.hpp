@@ -127,6 +127,11 @@ class WallStageBase : public Stage {
   void end_step(Simulation& sim) override;
   std::vector<std::string> thermo_columns() const override;
   void thermo_values(Simulation& sim, ThermoValues& row) override;
+  // A grain overlapping a wall by more than `limit` x its radius (a centre on or beyond the
+  // wall included): InputError at set-up, NumericalError during a run, naming the grain's tag
+  // and the wall (boundary/wall_overlap.cpp). Run with run.overlap_limit at the set-up's
+  // neighbour build and, as the grain pairs' check, every run.overlap_check_every steps.
+  void check_overlap(const Simulation& sim, double limit, bool at_setup) const;
   // Checkpoints: positions, velocities, last reduced forces/stiffnesses, servo targets and the
   // feed-forward memory, warning flags, V0 and the phase clock (replicated state). The walls'
   // motions are the scene's, changed by phases: PhaseRunner::load_state re-applies them, and

@@ -158,14 +158,11 @@ class PairStage final : public Stage,
     return compute_contact_moment<Law>(params_, history_, sim);
   }
   const PairState& history() const { return history_; }
-  long coincident_pairs() const { return coincident_total_; }
 
  private:
   ParamTable params_;
   PairState history_;
   BufferView buffer_{"kdem::pair::buffer", 0};
-  Kokkos::View<int, MemSpace> coincident_{"kdem::pair::coincident"};
-  long coincident_total_ = 0;
   // Energy audit sums (AuditSlot), this rank's share; empty unless Audit.
   Kokkos::View<double*, MemSpace> audit_{"kdem::pair::energy_audit", Audit ? audit_slot_count : 0};
   std::vector<double> audit_host() const {
@@ -198,7 +195,6 @@ struct PairKernel {
   IntView offsets, neighbors;
   Kokkos::View<real**, Kokkos::LayoutRight, MemSpace> hist;
   Kokkos::View<Params**, MemSpace> params;
-  Kokkos::View<int, MemSpace> coincident;
   int n_local;
   real dt;
   std::conditional_t<Bonded, BondKernelData, NoBondKernelData> bond;
@@ -234,10 +230,10 @@ struct PairKernel {
       real r = math::sqrt(r2);
       if (!row_is_a) d = -d;  // d = x_a - x_b
       if (r == real(0)) {
-        // Coincident centres: a deterministic normal (+z from b to a) instead of NaN.
+        // Coincident centres: a deterministic normal (+z from b to a) instead of NaN (the
+        // overlap limit, Simulation::check_overlap, stops such a run unless it is off).
         d = Vec3{0, 0, 1};
         r = 0;
-        Kokkos::atomic_add(&coincident(), 1);
       }
       const real ra = row_is_a ? ri : rj, rb = row_is_a ? rj : ri;
       const Vec3 vj = load(v, j), wj = load(w, j);
@@ -448,7 +444,6 @@ struct PairBlockKernel {
         continue;
       }
       // sqrt(r2) == 0: PairKernel's coincident centres (pass 2 takes its +z normal)
-      if (r2 == real(0)) Kokkos::atomic_add(&row.coincident(), 1);
       const int c = nc++;
       s.dx[c] = d.x;
       s.dy[c] = d.y;
@@ -572,7 +567,7 @@ void PairStage<Law, Bonded, Audit>::apply(Simulation& sim) {
   const auto& list = sim.neighbors();
   PairKernel<Law, Bonded, Audit> kernel{p.x, p.v, p.w, p.f, p.torque, buffer_, p.radius, p.mass,
                                  p.material, p.tag, list.offsets, list.neighbors, history_.values, params_,
-                                 coincident_, p.n_local, sim.increment_dt(), {}, {}};
+                                 p.n_local, sim.increment_dt(), {}, {}};
   if constexpr (Bonded) kernel.bond = this->kernel_data(sim);
   if constexpr (Audit) {
     // The stored energies are those of this evaluation; the dissipated ones accumulate.

@@ -503,6 +503,9 @@ void validate_grains(GrainSet& g, const DomainSettings& domain, int n_materials,
     if (g.material[i] < 0 || g.material[i] >= n_materials)
       throw InputError(where(i) + ": " + gi + ": material index " + std::to_string(g.material[i]) + " out of range");
     if (g.tag[i] < 0) throw InputError(where(i) + ": " + gi + ": tag must be non-negative");
+    if (g.tag[i] > max_tag)
+      throw InputError(where(i) + ": " + gi + ": tag " + std::to_string(g.tag[i]) + " is above the largest tag " +
+                       std::to_string(max_tag) + " (2^32 - 1: contact and bond histories key a pair by 32 bits of each tag)");
     auto ins = seen.emplace(g.tag[i], i);
     if (!ins.second)
       throw InputError(where(i) + ": " + gi + ": tag " + std::to_string(g.tag[i]) + " is already used by grain " +

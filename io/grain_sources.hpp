@@ -57,6 +57,11 @@ struct OverlapReport {
 };
 OverlapReport largest_overlap(const GrainSet& g, const DomainSettings& domain);
 
+// The largest grain tag: pair keys (core/pair_state.hpp make_pair_key) keep 32 bits of each tag,
+// so validate_grains refuses tags above 2^32 - 1 (two such tags could share a key and swap
+// contact or bond histories).
+constexpr tag_t max_tag = 4294967295;
+
 // Checks for any grain set: finite values, radius > 0, centres inside the box on
 // non-periodic axes (wrapped into the box on periodic ones), unique non-negative tags,
 // valid material indices, no overlap beyond max_overlap_ratio x the smaller radius.

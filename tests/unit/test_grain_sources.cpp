@@ -288,6 +288,13 @@ TEST_CASE("grain checks: box, tags, overlaps (with periodic images)", "[io][vali
   g = two(0.3, 0.6);
   g.tag = {4, 4};
   CHECK_THROWS_WITH(validate_grains(g, d, 1, 0.5, where), ContainsSubstring("tag 4 is already used by grain 0"));
+  // Tags key pairs by 32 bits each: 2^32 - 1 is the largest (2^32 would share keys with tag 0).
+  g = two(0.3, 0.6);
+  g.tag = {0, 4294967295};
+  CHECK_NOTHROW(validate_grains(g, d, 1, 0.5, where));
+  g.tag = {0, 4294967296};
+  CHECK_THROWS_WITH(validate_grains(g, d, 1, 0.5, where),
+                    StartsWith("src[1]: grain 1 (tag 4294967296): tag 4294967296 is above the largest tag 4294967295"));
   g = two(0.3, 0.6);
   g.material = {0, 3};
   CHECK_THROWS_WITH(validate_grains(g, d, 1, 0.5, where), ContainsSubstring("material index 3 out of range"));
