@@ -31,9 +31,10 @@ void validate_bond(const BondSettings& b);
 // every intact bond listed; the skin covers one step's motion beyond that.
 real bond_reach(const BondSettings& b);
 
-// Stable time step of the bond springs: 2 sqrt(m_min / k_b) with k_b = 3.5 max(kb_n, kb_s) A,
-// A = pi (lambda R_min)^2. The 3.5 covers the rotational modes of a bonded grain: the shear
-// spring acting at the arm R on I = 0.4 m R^2 (factor 2.5) plus bending (1.25 kb_n A).
+// Stable time step of the bond springs: 2 / omega of the fastest mode of two of the lightest
+// grains joined by one bond: omega^2 = (A / m_min) max(2 kb_n, 7 kb_s, 1.25 lambda^2 kb_n,
+// 2.5 lambda^2 kb_s) (normal, shear with rotation, bending, twisting), A = pi (lambda R_min)^2;
+// basis names the mode.
 struct BondTimeStep {
   real critical_dt = 0;
   std::string basis;

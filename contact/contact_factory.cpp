@@ -43,7 +43,26 @@ constexpr real hertz_reference_overlap = 0.05;
 // Spring laws: velocity Verlet is stable for a contact of stiffness k between masses m_i, m_j
 // while dt < 2 / omega, omega = sqrt(k / m*), m* = m_i m_j / (m_i + m_j). The stiffest case is two
 // of the lightest grains, m* = m_min / 2 (a grain on a wall has m* = m_i, a limit sqrt(2) longer).
-// (Until this change the limit used m_min itself, sqrt(2) above the two-grain limit.)
+// The tangential spring moves the contact point through translation and rotation: for two solid
+// spheres (I = 0.4 m R^2) 1 / m_t = 2 / m + 2 R^2 / I = 7 / m, m_t = m_min / 7 (for one grain,
+// m I / (I + m R^2) = 2 m / 7), so k_t governs when k_t > 2 k_n / 7.
+namespace {
+
+// The smaller of the normal and tangential limits, with its basis.
+void spring_limit(TimeStepEstimate& est, real mass_min, real kn, real kt, const char* normal_basis,
+                  const char* tangential_basis) {
+  est.critical_dt = 2 * std::sqrt(0.5 * mass_min / kn);
+  est.basis = normal_basis;
+  if (kt > 0) {
+    const real t = 2 * std::sqrt(mass_min / (7 * kt));
+    if (t < est.critical_dt) {
+      est.critical_dt = t;
+      est.basis = tangential_basis;
+    }
+  }
+}
+
+}  // namespace
 
 TimeStepEstimate critical_time_step(const ContactSettings& contact, const MaterialList& materials,
                                     real radius_min, real mass_min) {
@@ -53,16 +72,19 @@ TimeStepEstimate critical_time_step(const ContactSettings& contact, const Materi
   TimeStepEstimate est;
   switch (contact.law) {
     case ContactLawKind::hooke:
-    case ContactLawKind::hooke_no_history:
-      est.critical_dt = 2 * std::sqrt(0.5 * mass_min / contact.kn);
-      est.basis = "spring: 2 sqrt(m* / k_n), m* = m_min / 2";
+    case ContactLawKind::hooke_no_history:  // (no tangential spring: kt is not used)
+      spring_limit(est, mass_min, contact.kn, contact.law == ContactLawKind::hooke ? contact.kt : 0,
+                   "spring: 2 sqrt(m* / k_n), m* = m_min / 2",
+                   "tangential spring: 2 sqrt(m_t / k_t), m_t = m_min / 7 (translation and rotation)");
       break;
     case ContactLawKind::hertz: {
       const real delta = hertz_reference_overlap * radius_min;
-      const real k = 1.5 * contact.kn * std::sqrt(delta * 0.5 * radius_min);
-      est.critical_dt = 2 * std::sqrt(0.5 * mass_min / k);
-      est.basis = "spring: 2 sqrt(m* / k_ref), m* = m_min / 2, k_ref = 1.5 k_n sqrt(delta R*) at "
-                  "delta = 0.05 R_min, R* = R_min / 2";
+      const real a = std::sqrt(delta * 0.5 * radius_min);
+      spring_limit(est, mass_min, 1.5 * contact.kn * a, contact.kt * a,
+                   "spring: 2 sqrt(m* / k_ref), m* = m_min / 2, k_ref = 1.5 k_n sqrt(delta R*) at "
+                   "delta = 0.05 R_min, R* = R_min / 2",
+                   "tangential spring: 2 sqrt(m_t / k_t,ref), m_t = m_min / 7, k_t,ref = k_t sqrt(delta R*) at "
+                   "delta = 0.05 R_min, R* = R_min / 2");
       break;
     }
     case ContactLawKind::hertz_mindlin: {

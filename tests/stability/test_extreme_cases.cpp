@@ -147,8 +147,9 @@ shear_strength = 1.0e9
   const BuildReport rb = time_step_report(bonded);
   // Contact: 2 sqrt(m* / k_n), m* = m / 2.
   CHECK(rp.critical.critical_dt == Approx(2 * std::sqrt(0.5 * grain_mass() / 1e4)));
-  // Bond: 2 sqrt(m_min / k_b), k_b = 3.5 kb pi R^2 = 1.1e9 N/m: ~ 200 x shorter.
-  const double kb = 3.5 * 1e14 * M_PI * 1e-6;
+  // Bond (kb_n = kb_s, lambda = 1): the shear mode with rotation governs, omega^2 = 7 kb_s A / m
+  // (7 kb_s pi R^2 = 2.2e9 N/m): ~ 300 x shorter.
+  const double kb = 7 * 1e14 * M_PI * 1e-6;
   CHECK(rb.critical.critical_dt == Approx(2 * std::sqrt(grain_mass() / kb)));
   CHECK(rb.critical.critical_dt < 0.01 * rp.critical.critical_dt);
   CHECK_THAT(rb.critical.basis, ContainsSubstring("bond"));
@@ -159,7 +160,7 @@ shear_strength = 1.0e9
     FAIL("no NumericalError");
   } catch (const NumericalError& e) {
     CHECK_THAT(std::string(e.what()), ContainsSubstring("is above the critical time step"));
-    CHECK_THAT(std::string(e.what()), ContainsSubstring("bond: 2 sqrt(m_min / k_b)"));
+    CHECK_THAT(std::string(e.what()), ContainsSubstring("bond shear with rotation: 2 sqrt(m_min / (7 kb_s A))"));
   }
   // At 0.9 x the bond limit the stiff bonded pair vibrates stably (bounded energy) ...
   auto run_at = [&](double frac, long steps) {

@@ -417,6 +417,60 @@ TEST_CASE("critical time step: spring and Rayleigh figures", "[contact][unit][ti
   CHECK(e3.critical_dt == Approx(2 * std::sqrt(0.5e-3 / k)));
 }
 
+TEST_CASE("critical time step: the tangential spring with rotation governs above k_t = 2 k_n / 7",
+          "[contact][unit][timestep]") {
+  MaterialList mats{material("glass", 48e9, 0.20, 2800, 0.3)};
+  ContactSettings c;
+  c.law = ContactLawKind::hooke;
+  c.kn = 1e5;
+  c.kt = 0.28 * c.kn;  // below 2/7: the normal spring governs
+  auto e = critical_time_step(c, mats, 0.001, 1e-5);
+  CHECK(e.critical_dt == Approx(2 * std::sqrt(0.5e-5 / 1e5)));
+  CHECK(e.basis.rfind("spring: ", 0) == 0);
+  // k_t = k_n: tangential mode of two solid spheres, m_t = m I / (I + m R^2) / 2 = m / 7.
+  c.kt = c.kn;
+  e = critical_time_step(c, mats, 0.001, 1e-5);
+  CHECK(e.critical_dt == Approx(2 * std::sqrt(1e-5 / 7 / 1e5)));
+  CHECK(e.basis.rfind("tangential spring: ", 0) == 0);
+  // hooke-no-history has no tangential spring: k_t is not a mode.
+  c.law = ContactLawKind::hooke_no_history;
+  CHECK(critical_time_step(c, mats, 0.001, 1e-5).critical_dt == Approx(2 * std::sqrt(0.5e-5 / 1e5)));
+  // hertz: both springs at the reference overlap, k_t a against 1.5 k_n a.
+  c.law = ContactLawKind::hertz;
+  const real a = std::sqrt(0.05 * 0.01 * 0.005);
+  e = critical_time_step(c, mats, 0.01, 1e-3);
+  CHECK(e.critical_dt == Approx(2 * std::sqrt(1e-3 / 7 / (1e5 * a))));
+  CHECK(e.basis.rfind("tangential spring: ", 0) == 0);
+
+  // Velocity Verlet on the tangential mode itself (two grains, spring k_t with rotation): the
+  // step 0.95 x this limit stays bounded, 1.05 x grows.
+  auto grows = [&](real frac) {
+    HookeLaw::PairParams p = hooke_params(1e5, 1e5, 0, 0, 100);
+    const real R = 0.001, m = 1e-5, I = 0.4 * m * R * R;
+    const real dt = frac * 2 * std::sqrt(m / 7 / p.kt);
+    // Grain i at +x, j at -x, centres held (the pure tangential mode): y velocities, z spins.
+    real vi = 1e-3, vj = -1e-3, wi = 0, wj = 0;
+    real h[3] = {0, 0, 0};
+    real e0 = 0, emax = 0;
+    for (int k = 0; k < 500; ++k) {
+      const ContactGeometry g = make_pair_geometry(Vec3{1.99 * R, 0, 0}, 1.99 * R, R, R, m, m,
+                                                   Vec3{0, vi, 0}, Vec3{0, vj, 0}, Vec3{0, 0, wi}, Vec3{0, 0, wj});
+      const auto f = HookeLaw::compute(p, g, dt, h);
+      const real tz = -R * cross(g.n, f.tangential).z;  // torque on each grain
+      vi += dt * f.tangential.y / m;
+      vj -= dt * f.tangential.y / m;
+      wi += dt * tz / I;
+      wj += dt * tz / I;
+      const real en = 0.5 * m * (vi * vi + vj * vj) + 0.5 * I * (wi * wi + wj * wj) + 0.5 * p.kt * norm2(Vec3{h[0], h[1], h[2]});
+      if (k == 0) e0 = en;
+      emax = std::max(emax, en);
+    }
+    return emax / e0;
+  };
+  CHECK(grows(0.95) < 10);
+  CHECK(grows(1.05) > 1e3);
+}
+
 TEST_CASE("hertz-mindlin-damped: restitution dashpots (LIGGGHTS hertz form)",
           "[contact][unit][mindlin]") {
   static_assert(HertzMindlinDampedLaw::history_size == 3, "elastic shear force history");
