@@ -269,6 +269,7 @@ struct WallKernel {
       g.v_rel = (vi - wg.velocity) - cross(ri * wi, g.n);
       g.v_n = dot(g.v_rel, g.n);
       g.v_t = g.v_rel - g.v_n * g.n;
+      g.spin_n = real(0.5) * dot(wi, g.n);  // the wall does not spin
       History<H> h;
       if constexpr (H > 0)
         for (int e = 0; e < H; ++e) h[e] = aux(i, wg.hist_col + e);

@@ -4,6 +4,16 @@
 // tag (for walls: i is the grain), n points from j to i, the returned force acts on i.
 #include "core/vec3.hpp"
 
+// The contact laws' functions: inline, and on host GCC/Clang builds always inlined, since the
+// host pair kernel vectorises the law across contacts only when all of it is inlined into its
+// force pass (contact/pair_stage.hpp PairBlockKernel; GCC's size heuristics may otherwise keep
+// a law with a Coulomb limit out of line and the pass scalar).
+#if (defined(__GNUC__) || defined(__clang__)) && !defined(__CUDACC__) && !defined(__HIPCC__)
+#define KDEM_LAW_INLINE KOKKOS_INLINE_FUNCTION __attribute__((always_inline))
+#else
+#define KDEM_LAW_INLINE KOKKOS_INLINE_FUNCTION
+#endif
+
 namespace kdem {
 
 struct ContactGeometry {
@@ -15,6 +25,7 @@ struct ContactGeometry {
   Vec3 v_rel;       // velocity of i relative to j at the contact point
   real v_n = 0;     // v_rel . n  (< 0 approaching)
   Vec3 v_t;         // tangential part of v_rel
+  real spin_n = 0;  // the pair's common spin about n, (w_i + w_j) . n / 2 (rad/s); walls: w_i . n / 2
 };
 
 // What a law returns. force acts on i (j gets -force); tangential is its tangential part,
@@ -27,7 +38,7 @@ struct ContactForce {
 
 // Build the geometry from the two grains' state. d = x_i - x_j, r = |d| > 0.
 // Relative velocity uses the full radii to the contact point (PHYSICS.md, LAMMPS' choice).
-KOKKOS_INLINE_FUNCTION ContactGeometry make_pair_geometry(const Vec3& d, real r, real Ri, real Rj,
+KDEM_LAW_INLINE ContactGeometry make_pair_geometry(const Vec3& d, real r, real Ri, real Rj,
                                                           real mi, real mj, const Vec3& vi,
                                                           const Vec3& vj, const Vec3& wi,
                                                           const Vec3& wj) {
@@ -44,6 +55,7 @@ KOKKOS_INLINE_FUNCTION ContactGeometry make_pair_geometry(const Vec3& d, real r,
   g.v_rel = (vi - vj) - cross(Ri * wi + Rj * wj, g.n);
   g.v_n = dot(g.v_rel, g.n);
   g.v_t = g.v_rel - g.v_n * g.n;
+  g.spin_n = real(0.5) * dot(wi + wj, g.n);
   return g;
 }
 
@@ -55,12 +67,18 @@ struct History {
   KOKKOS_INLINE_FUNCTION real operator[](int k) const { return v[k]; }
 };
 
-// Rotate a tangential vector s (kept from the last step) onto the plane normal to n,
-// keeping its magnitude (PHYSICS.md: "project out n each step, rescale to keep |s|").
-KOKKOS_INLINE_FUNCTION Vec3 rotate_onto_plane(const Vec3& s, const Vec3& n) {
+// Carry a tangential history vector s (kept from the last step) to this step's contact: turned
+// with the pair about n by the angle `twist` (rad; dt x the pair's common spin about n,
+// ContactGeometry::spin_n: the rigid-body rotation of a vector fixed in the co-rotating frame,
+// as YADE ScGeom and geoLAMMPS gran/shm/history), projected onto the plane normal to n and
+// rescaled to keep |s| (PHYSICS.md: "project out n each step, rescale to keep |s|"). With the
+// projection p, p + twist n x p rescaled is the rotation by atan(twist) (|twist| << 1 at any
+// stable step); twist = 0 is the plain projection, bit for bit.
+KDEM_LAW_INLINE Vec3 rotate_with_pair(const Vec3& s, const Vec3& n, real twist) {
   const real s2 = norm2(s);
   if (s2 == real(0)) return s;
   Vec3 p = s - dot(s, n) * n;
+  p += twist * cross(n, p);
   const real p2 = norm2(p);
   if (p2 == real(0)) return Vec3{0, 0, 0};
   return math::sqrt(s2 / p2) * p;

@@ -7,7 +7,7 @@
 // keeps the interface the pair kernel expects of every law:
 //   static constexpr int history_size;        // sum of the parts' history sizes
 //   struct PairParams;                         // the parts' parameter structs + mu, flat
-//   KOKKOS_INLINE_FUNCTION static ContactForce compute(const PairParams&,
+//   KDEM_LAW_INLINE static ContactForce compute(const PairParams&,
 //                                                      const ContactGeometry&, real dt, real* hist);
 //   static PairParams mix(settings, material_a, material_b, mu);   // host only
 // A part that is switched off (NoDamping, NoTangential) has no parameters, no history and no
@@ -50,7 +50,7 @@ struct HookeNormal {
   struct Params {
     real kn = 0;  // N/m
   };
-  KOKKOS_INLINE_FUNCTION static NormalState evaluate(const Params& p, const ContactGeometry& g) {
+  KDEM_LAW_INLINE static NormalState evaluate(const Params& p, const ContactGeometry& g) {
     NormalState s;
     s.elastic = p.kn * g.delta;
     s.stiffness = p.kn;
@@ -70,7 +70,7 @@ struct HertzNormal {
   struct Params {
     real kn = 0;  // N/m^2 (LAMMPS' Kn for hertz: F = Kn delta sqrt(delta R*))
   };
-  KOKKOS_INLINE_FUNCTION static NormalState evaluate(const Params& p, const ContactGeometry& g) {
+  KDEM_LAW_INLINE static NormalState evaluate(const Params& p, const ContactGeometry& g) {
     NormalState s;
     const real a = math::sqrt(math::max(g.delta, real(0)) * g.R_star);
     s.elastic = p.kn * g.delta * a;
@@ -91,7 +91,7 @@ struct HertzMaterialNormal {
   struct Params {
     real E_star = 0;  // Pa
   };
-  KOKKOS_INLINE_FUNCTION static NormalState evaluate(const Params& p, const ContactGeometry& g) {
+  KDEM_LAW_INLINE static NormalState evaluate(const Params& p, const ContactGeometry& g) {
     NormalState s;
     const real a = math::sqrt(math::max(g.delta, real(0)) * g.R_star);  // contact radius
     s.elastic = real(4) / real(3) * p.E_star * a * g.delta;
@@ -117,7 +117,7 @@ struct MassVelocityDamping {
   struct Params {
     real gamma_n = 0;  // 1/s
   };
-  KOKKOS_INLINE_FUNCTION static real normal(const Params& p, const ContactGeometry& g,
+  KDEM_LAW_INLINE static real normal(const Params& p, const ContactGeometry& g,
                                             const NormalState& s) {
     return -s.scale * g.m_star * p.gamma_n * g.v_n;
   }
@@ -138,13 +138,67 @@ struct RestitutionDamping {
   struct Params {
     real beta = 0;  // -ln e / sqrt(ln^2 e + pi^2)
   };
-  KOKKOS_INLINE_FUNCTION static real normal(const Params& p, const ContactGeometry& g,
+  KDEM_LAW_INLINE static real normal(const Params& p, const ContactGeometry& g,
                                             const NormalState& s) {
     const real gamma_n = real(2) * sqrt_five_sixths * p.beta * math::sqrt(s.stiffness * g.m_star);
     return -gamma_n * g.v_n;
   }
   static void mix(Params& out, const ContactSettings&, const Material& a, const Material& b);
 };
+
+// ---------------------------------------------------------------------------------------------
+// The Coulomb limit of a spring-dashpot tangential force (tangential_limit, [contact]).
+//
+// passive (default): the trial force is T = S + D, S the elastic spring's trial force, D the
+// dashpot's; when |T| > L = mu |F_n| the contact slides and
+//   |S| >  L:  F_t = (L / |S|) S, along the trial spring force, the spring (stored displacement
+//              or force) scaled by L / |S| so that it carries F_t, no dashpot;
+//   |S| <= L:  F_t = S + lambda D with 0 <= lambda < 1 such that |F_t| = L, the spring kept.
+// Either way |F_t| = L, the stored spring energy never exceeds what the work on the contact
+// paid for, and the dashpot only dissipates (its share lambda >= 0): the limit adds no energy.
+// lammps: LAMMPS gran/*/history's legacy rescaling: F_t = (L / |T|) T and the spring stored so
+// that spring + dashpot give exactly F_t (it can then hold more energy than was put in: up to
+// (m* gamma_t |v_t|)^2 / (2 k_t) per contact; docs/verification.md). The same option also keeps
+// the history from turning with the pair's spin (pair_turn), as LAMMPS: a LAMMPS-identical
+// tangential law for side-by-side runs.
+struct PassiveLimit {
+  Vec3 force;                // the limited tangential force, |force| = L
+  real spring_scale = 1;     // factor on the stored spring
+};
+KDEM_LAW_INLINE PassiveLimit passive_limit(const Vec3& S, const Vec3& D, real L) {
+  // For |S| <= L: |S + lambda D|^2 = L^2, a lambda^2 + 2 b lambda + c = 0 with c <= 0 < a
+  // (|S + D| > L >= |S|); its positive root in the form without cancellation (den > 0 unless
+  // c = 0, where lambda = 0). Straight-line code with selects (no branch): the host pair kernel
+  // vectorises the law across contacts only without control flow; the values a case does not
+  // select may be inf or NaN.
+  const real s2 = norm2(S);
+  const real a = norm2(D), b = dot(S, D), c = s2 - L * L;
+  const real q = math::sqrt(math::max(b * b - a * c, real(0)));
+  const bool b_up = b >= real(0);
+  const real den = b_up ? b + q : a;
+  const real root = (b_up ? -c : q - b) / den;
+  const real lambda = den > real(0) ? root : real(0);
+  const bool spring_slides = c > real(0);  // |S| > L
+  const real r = L / math::sqrt(s2);
+  PassiveLimit out;
+  out.spring_scale = spring_slides ? r : real(1);
+  const real on_d = spring_slides ? real(0) : lambda;
+  out.force = out.spring_scale * S + on_d * D;
+  return out;
+}
+
+// a where c, else b, component by component (scalar selects, which GCC if-converts).
+KDEM_LAW_INLINE Vec3 select_vec(bool c, const Vec3& a, const Vec3& b) {
+  return Vec3{c ? a.x : b.x, c ? a.y : b.y, c ? a.z : b.z};
+}
+
+// The angle the stored tangential history turns by in a step: dt x the pair's common spin about
+// n (rotate_with_pair), or 0 with tangential_limit = "lammps" (LAMMPS' history only follows the
+// contact plane).
+template <class P>
+KDEM_LAW_INLINE real pair_turn(const P& p, const ContactGeometry& g, real dt) {
+  return p.lammps != real(0) ? real(0) : dt * g.spin_n;
+}
 
 // ---------------------------------------------------------------------------------------------
 // Tangential parts. Each receives the total normal force magnitude fn (damping included, as
@@ -164,7 +218,7 @@ struct ViscousTangential {
   struct Params {
     real gamma_t = 0;  // 1/s
   };
-  KOKKOS_INLINE_FUNCTION static Vec3 evaluate(const Params& p, const ContactGeometry& g,
+  KDEM_LAW_INLINE static Vec3 evaluate(const Params& p, const ContactGeometry& g,
                                               const NormalState& s, real fn, real mu, real,
                                               real*) {
     const real vt = norm(g.v_t);
@@ -179,33 +233,39 @@ struct ViscousTangential {
   }
 };
 
-// LAMMPS gran/*/history: shear displacement s (3 values) rotated onto the current tangent
-// plane (magnitude kept), s += v_t dt, F_t = -scale (k_t s + m* gamma_t v_t); when
-// |F_t| > mu |F_n| the force is scaled to the limit and s is reset so that the spring-dashpot
-// gives exactly the limited force (LAMMPS' rescaling).
+// LAMMPS gran/*/history: shear displacement s (3 values) turned with the pair and rotated onto
+// the current tangent plane (magnitude kept, rotate_with_pair), s += v_t dt,
+// F_t = -scale (k_t s + m* gamma_t v_t); when |F_t| > mu |F_n| the Coulomb limit above
+// (passive_limit, or with lammps LAMMPS' rescaling: s reset so that the spring-dashpot
+// gives exactly the limited force).
 struct LinearHistoryTangential {
   static constexpr bool needs_contact_radius = false;
   static constexpr int history_size = 3;
   struct Params {
     real kt = 0;       // N/m (hertz: times sqrt(delta R*))
     real gamma_t = 0;  // 1/s
+    real lammps = 0;  // 1: LAMMPS-identical (tangential_limit = "lammps"), 0: passive, spin-turned
   };
-  KOKKOS_INLINE_FUNCTION static Vec3 evaluate(const Params& p, const ContactGeometry& g,
+  KDEM_LAW_INLINE static Vec3 evaluate(const Params& p, const ContactGeometry& g,
                                               const NormalState& st, real fn, real mu, real dt,
                                               real* hist) {
-    Vec3 s = rotate_onto_plane(Vec3{hist[0], hist[1], hist[2]}, g.n);
+    Vec3 s = rotate_with_pair(Vec3{hist[0], hist[1], hist[2]}, g.n, pair_turn(p, g, dt));
     s += dt * g.v_t;
     const Vec3 damp = (g.m_star * p.gamma_t) * g.v_t;
     Vec3 ft = (-st.scale) * (p.kt * s + damp);
     const real limit = mu * math::abs(fn);
     const real ft2 = norm2(ft);
-    if (ft2 > limit * limit) {  // sliding (ft2 > 0); the sqrt only when it is needed
-      ft = (limit / math::sqrt(ft2)) * ft;
-      // kt s = -(ft / scale) - m* gamma_t v_t  (scale > 0 whenever ft != 0)
-      if (p.kt > real(0) && st.scale > real(0))
-        s = (real(-1) / p.kt) * ((real(1) / st.scale) * ft + damp);
-      else
-        s = Vec3{0, 0, 0};
+    if (ft2 > limit * limit) {  // sliding (ft2 > 0)
+      // lammps: ft scaled to the limit, kt s = -(ft / scale) - m* gamma_t v_t (scale > 0
+      // whenever ft != 0). Both limits are computed and one is selected (no control flow).
+      const Vec3 ft_lammps = (limit / math::sqrt(ft2)) * ft;
+      const bool spring = (p.kt > real(0)) & (st.scale > real(0));
+      const Vec3 s_lammps = select_vec(spring, (real(-1) / p.kt) * ((real(1) / st.scale) * ft_lammps + damp), Vec3{0, 0, 0});
+      const PassiveLimit lim = passive_limit((-st.scale) * (p.kt * s), (-st.scale) * damp, limit);
+      const Vec3 s_passive = select_vec(p.kt > real(0), lim.spring_scale * s, Vec3{0, 0, 0});
+      const bool lammps = p.lammps != real(0);
+      ft = select_vec(lammps, ft_lammps, lim.force);
+      s = select_vec(lammps, s_lammps, s_passive);
     }
     hist[0] = s.x;
     hist[1] = s.y;
@@ -215,11 +275,12 @@ struct LinearHistoryTangential {
   static void mix(Params& out, const ContactSettings& c, const Material&, const Material&) {
     out.kt = c.kt;
     out.gamma_t = c.gamma_t;
+    out.lammps = c.tangential_limit == TangentialLimit::lammps ? real(1) : real(0);
   }
 };
 
 // Mindlin (no-slip) incremental shear force, the seed's gran/shm/history: the history is the
-// shear FORCE F_s (3 values): F_s <- rotate(F_s onto the new tangent plane) - k_s v_t dt with
+// shear FORCE F_s (3 values): F_s <- rotate_with_pair(F_s onto the new tangent plane) - k_s v_t dt with
 // k_s = 8 G* sqrt(R* delta), then |F_s| <= mu |F_n| (the stored force is the limited one).
 // 1/G* = (2-nu_i)/G_i + (2-nu_j)/G_j.
 struct MindlinTangential {
@@ -227,12 +288,13 @@ struct MindlinTangential {
   static constexpr int history_size = 3;
   struct Params {
     real G_star = 0;  // Pa
+    real lammps = 0;  // 1: LAMMPS-identical (tangential_limit = "lammps"): no turning with the spin
   };
-  KOKKOS_INLINE_FUNCTION static Vec3 evaluate(const Params& p, const ContactGeometry& g,
+  KDEM_LAW_INLINE static Vec3 evaluate(const Params& p, const ContactGeometry& g,
                                               const NormalState& st, real fn, real mu, real dt,
                                               real* hist) {
     const real ks = real(8) * p.G_star * st.scale;  // st.scale = a = sqrt(R* delta)
-    Vec3 fs = rotate_onto_plane(Vec3{hist[0], hist[1], hist[2]}, g.n);
+    Vec3 fs = rotate_with_pair(Vec3{hist[0], hist[1], hist[2]}, g.n, pair_turn(p, g, dt));
     fs -= (ks * dt) * g.v_t;
     const real limit = mu * math::abs(fn);
     const real fs2 = norm2(fs);
@@ -249,8 +311,9 @@ struct MindlinTangential {
 // LAMMPS granular mindlin with damping): the history is the elastic shear force F_s,
 //   F_s <- rotate(F_s) - k_s v_t dt,  F_t = F_s - gamma_t v_t,
 //   gamma_t = 2 sqrt(5/6) beta sqrt(k_s m*),
-// and when |F_t| > mu |F_n| the total is scaled to the limit and F_s = F_t + gamma_t v_t is
-// stored, so the spring carries exactly the limited force less the dashpot (as LAMMPS).
+// and when |F_t| > mu |F_n| the Coulomb limit above: passive_limit (default), or with
+// lammps the total scaled to the limit and F_s = F_t + gamma_t v_t stored, so the spring
+// carries exactly the limited force less the dashpot (as LAMMPS).
 // With the Hertz material normal (S_n = 2 E* a, k_s = 8 G* a) k_s / S_n = 4 G* / E* is a pair
 // constant, so sqrt(k_s m*) = sqrt(4 G* / E*) sqrt(S_n m*): the square root sqrt(S_n m*) is the
 // one RestitutionDamping takes (the same expression, computed once after inlining), and the
@@ -263,23 +326,27 @@ struct MindlinDampedTangential {
     real G_star = 0;  // Pa
     real beta_t = 0;  // as RestitutionDamping::beta (same pair restitution)
     real root_ks_sn = 0;  // sqrt(k_s / S_n) = sqrt(4 G* / E*) (Hertz material normal only)
+    real lammps = 0;  // 1: LAMMPS-identical (tangential_limit = "lammps"), 0: passive, spin-turned
   };
-  KOKKOS_INLINE_FUNCTION static real gamma_t(const Params& p, const ContactGeometry& g, const NormalState& st) {
+  KDEM_LAW_INLINE static real gamma_t(const Params& p, const ContactGeometry& g, const NormalState& st) {
     return real(2) * sqrt_five_sixths * p.beta_t * p.root_ks_sn * math::sqrt(st.stiffness * g.m_star);
   }
-  KOKKOS_INLINE_FUNCTION static Vec3 evaluate(const Params& p, const ContactGeometry& g,
+  KDEM_LAW_INLINE static Vec3 evaluate(const Params& p, const ContactGeometry& g,
                                               const NormalState& st, real fn, real mu, real dt,
                                               real* hist) {
     const real ks = real(8) * p.G_star * st.scale;  // st.scale = a = sqrt(R* delta)
-    Vec3 fs = rotate_onto_plane(Vec3{hist[0], hist[1], hist[2]}, g.n);
+    Vec3 fs = rotate_with_pair(Vec3{hist[0], hist[1], hist[2]}, g.n, pair_turn(p, g, dt));
     fs -= (ks * dt) * g.v_t;
     const Vec3 damp = gamma_t(p, g, st) * g.v_t;
     Vec3 ft = fs - damp;
     const real limit = mu * math::abs(fn);
     const real ft2 = norm2(ft);
-    if (ft2 > limit * limit) {
-      ft = (limit / math::sqrt(ft2)) * ft;
-      fs = ft + damp;
+    if (ft2 > limit * limit) {  // both limits computed, one selected (no control flow)
+      const Vec3 ft_lammps = (limit / math::sqrt(ft2)) * ft;
+      const PassiveLimit lim = passive_limit(fs, -damp, limit);
+      const bool lammps = p.lammps != real(0);
+      fs = select_vec(lammps, ft_lammps + damp, lim.spring_scale * fs);
+      ft = select_vec(lammps, ft_lammps, lim.force);
     }
     hist[0] = fs.x;
     hist[1] = fs.y;
@@ -315,7 +382,7 @@ struct ContactLaw {
     real mu = 0;  // Coulomb friction coefficient of the pair (mixing rule or override)
   };
 
-  KOKKOS_INLINE_FUNCTION static ContactForce compute(const PairParams& p, const ContactGeometry& g,
+  KDEM_LAW_INLINE static ContactForce compute(const PairParams& p, const ContactGeometry& g,
                                                      real dt, real* hist) {
     // Plain locals, the result struct filled once at the end: GCC then keeps every value in
     // registers (scalar replacement), which the SIMD contact pass needs to vectorise the law.

@@ -12,6 +12,10 @@ namespace kdem {
 // only, no per-pair history); hertz: gran/hertz/history; hertz_mindlin: the seed's shm.
 enum class ContactLawKind { hooke, hertz, hertz_mindlin, hooke_no_history };
 
+// The Coulomb limit of the spring-dashpot tangential laws (contact/contact_law.hpp,
+// passive_limit): passive (default, adds no energy) or LAMMPS' legacy rescaling.
+enum class TangentialLimit { passive, lammps };
+
 struct FrictionOverride {
   int material_a = 0, material_b = 0;
   real friction = 0;
@@ -23,6 +27,7 @@ struct ContactSettings {
   real kn = 0, kt = 0;            // N/m (hertz: multiplied by sqrt(delta R*))
   real gamma_n = 0, gamma_t = 0;  // 1/s
   std::vector<FrictionOverride> friction_overrides;
+  TangentialLimit tangential_limit = TangentialLimit::passive;
 };
 
 struct DampingSettings {

@@ -17,15 +17,15 @@
 //   friction  energy taken by Coulomb slip in this step. A step within the limit takes none.
 //             A step at the limit takes the rest of the limited force's work on the relative
 //             motion: -F_t . v_t dt - (E_spring after - E_spring before, rotated) - the dashpot's
-//             share r (dashpot coefficient) |v_t|^2 dt, r = |F_t limited| / |F_t trial|: every
-//             step at the limit closes exactly. (The laws of the LAMMPS gran/*/history family
-//             scale spring + dashpot and store the spring consistent with the limited total;
-//             the rest can then be < 0 and is reported as it is.) Counting instead the trial
-//             spring energy less the stored one, and the whole dashpot, as the audit did first,
+//             share, which is the work of the part of F_t that the stored spring does not carry,
+//             -(F_t - F_spring after) . v_t dt: every step at the limit closes exactly. With the
+//             passive limit (the default, contact/contact_law.hpp passive_limit) both shares are
+//             >= 0. With tangential_limit = "lammps" (spring + dashpot scaled together, the spring
+//             stored so that both give F_t) the dashpot's share is the whole dashpot and the
+//             slip share can be < 0: the energy that limit creates, reported as it is. Counting
+//             instead the trial spring energy less the stored one, as the audit did first,
 //             over-counts by ~ k_t |v_t dt|^2 / 2 per step at the limit (friction 0: 53 % of the
-//             energy in 20k steps of scenes/extreme/periodic_gas.toml) and by the dashpot's
-//             unlimited part. (What is left of the balance error of a sliding impact with
-//             gamma_t > 0 is the law's own: docs/robustness.md, "Known open issue".)
+//             energy in 20k steps of scenes/extreme/periodic_gas.toml).
 // Exact energy conservation of the tangential spring needs a constant stiffness: Hooke laws are
 // exact up to the time discretisation; for Hertzian laws (stiffness ~ sqrt(delta)) the spring
 // energy is the usual estimate, and the balance closes only approximately while a contact is
@@ -122,7 +122,7 @@ struct TangentialEnergy<LinearHistoryTangential> {
   template <class P>
   KOKKOS_INLINE_FUNCTION static void add(const P& p, const ContactGeometry& g, const NormalState& st, real dt,
                                          const real* before, const real* after, const Vec3& ft, ContactEnergy& e) {
-    const Vec3 rotated = rotate_onto_plane(Vec3{before[0], before[1], before[2]}, g.n);
+    const Vec3 rotated = rotate_with_pair(Vec3{before[0], before[1], before[2]}, g.n, pair_turn(p, g, dt));
     const Vec3 trial = rotated + dt * g.v_t;
     const Vec3 s{after[0], after[1], after[2]};
     const real k = real(0.5) * st.scale * p.kt;
@@ -131,8 +131,9 @@ struct TangentialEnergy<LinearHistoryTangential> {
     const real unlimited = norm(st.scale * p.kt * trial + c * g.v_t);
     const real limited = norm(ft);
     if (limited < unlimited * (real(1) - real(1e-12))) {
-      // At the Coulomb limit (LAMMPS rescaling of spring + dashpot): see the header comment.
-      const real dash = (limited / unlimited) * c * norm2(g.v_t) * dt;
+      // At the Coulomb limit: see the header comment.
+      const Vec3 spring = (-st.scale * p.kt) * s;
+      const real dash = -dot(ft - spring, g.v_t) * dt;
       e.dashpot += dash;
       e.friction += -dot(ft, g.v_t) * dt - k * (norm2(s) - norm2(rotated)) - dash;
     } else {
@@ -148,7 +149,7 @@ struct TangentialEnergy<MindlinTangential> {
                                          const real* before, const real* after, const Vec3& ft, ContactEnergy& e) {
     const real ks = real(8) * p.G_star * st.scale;
     if (!(ks > real(0))) return;
-    const Vec3 rotated = rotate_onto_plane(Vec3{before[0], before[1], before[2]}, g.n);
+    const Vec3 rotated = rotate_with_pair(Vec3{before[0], before[1], before[2]}, g.n, pair_turn(p, g, dt));
     const Vec3 trial = rotated - (ks * dt) * g.v_t;
     const Vec3 fs{after[0], after[1], after[2]};
     const real inv2k = real(1) / (real(2) * ks);
@@ -164,7 +165,7 @@ struct TangentialEnergy<MindlinDampedTangential> {
                                          const real* before, const real* after, const Vec3& ft, ContactEnergy& e) {
     const real ks = real(8) * p.G_star * st.scale;
     if (!(ks > real(0))) return;
-    const Vec3 rotated = rotate_onto_plane(Vec3{before[0], before[1], before[2]}, g.n);
+    const Vec3 rotated = rotate_with_pair(Vec3{before[0], before[1], before[2]}, g.n, pair_turn(p, g, dt));
     const Vec3 trial = rotated - (ks * dt) * g.v_t;
     const Vec3 fs{after[0], after[1], after[2]};
     const real inv2k = real(1) / (real(2) * ks);
@@ -174,9 +175,9 @@ struct TangentialEnergy<MindlinDampedTangential> {
     const real unlimited = norm(trial - gamma_t * g.v_t);
     const real limited = norm(ft);
     if (limited < unlimited * (real(1) - real(1e-12))) {
-      // Coulomb limit on spring + dashpot, F_s stored as the limited total + dashpot (as
-      // LinearHistoryTangential): the dashpot's share, slip the rest of the work.
-      const real dash = (limited / unlimited) * gamma_t * norm2(g.v_t) * dt;
+      // At the Coulomb limit (as LinearHistoryTangential): the dashpot's share is the work of
+      // the part of F_t the stored spring force F_s does not carry, slip the rest.
+      const real dash = -dot(ft - fs, g.v_t) * dt;
       e.dashpot += dash;
       e.friction += -dot(ft, g.v_t) * dt - (norm2(fs) - norm2(rotated)) * inv2k - dash;
     } else {

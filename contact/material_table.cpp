@@ -155,18 +155,20 @@ void RestitutionDamping::mix(Params& out, const ContactSettings&, const Material
   out.beta = restitution_beta(mixed_restitution(a, b));
 }
 
-void MindlinDampedTangential::mix(Params& out, const ContactSettings&, const Material& a,
+void MindlinDampedTangential::mix(Params& out, const ContactSettings& c, const Material& a,
                                   const Material& b) {
   out.G_star = effective_shear_modulus(a, b);
+  out.lammps = c.tangential_limit == TangentialLimit::lammps ? real(1) : real(0);
   out.beta_t = restitution_beta(mixed_restitution(a, b));
   // k_s / S_n = 8 G* a / (2 E* a) for the Hertz material normal (contact/contact_law.hpp).
   const real E_star = effective_youngs_modulus(a, b);
   out.root_ks_sn = E_star > real(0) ? std::sqrt(real(4) * out.G_star / E_star) : real(0);
 }
 
-void MindlinTangential::mix(Params& out, const ContactSettings&, const Material& a,
+void MindlinTangential::mix(Params& out, const ContactSettings& c, const Material& a,
                             const Material& b) {
   out.G_star = effective_shear_modulus(a, b);
+  out.lammps = c.tangential_limit == TangentialLimit::lammps ? real(1) : real(0);
 }
 
 }  // namespace kdem

@@ -104,9 +104,11 @@ struct ParallelBond {
     const Vec3 w_t = w_rel - w_n * n;
 
     const real Fn = p.kn * A * (s[r0] - r);  // > 0: compression
-    const Vec3 Fs = rotate_onto_plane(Vec3{s[fs], s[fs + 1], s[fs + 2]}, n) - (p.ks * A * dt) * v_t;
+    // The stored shear force and bending moment turn with the pair's common spin about n.
+    const real turn = real(0.5) * dt * dot(wa + wb, n);
+    const Vec3 Fs = rotate_with_pair(Vec3{s[fs], s[fs + 1], s[fs + 2]}, n, turn) - (p.ks * A * dt) * v_t;
     const real Mn = s[mn] - p.ks * J * w_n * dt;
-    const Vec3 Ms = rotate_onto_plane(Vec3{s[ms], s[ms + 1], s[ms + 2]}, n) - (p.kn * I * dt) * w_t;
+    const Vec3 Ms = rotate_with_pair(Vec3{s[ms], s[ms + 1], s[ms + 2]}, n, turn) - (p.kn * I * dt) * w_t;
 
     BondResult res;
     const real bend = real(4) * q * norm(Ms);

@@ -533,7 +533,7 @@ int Reader::material_index(const Scene& s, const toml::node& n, const std::strin
 }
 
 void Reader::read_contact(const Section& sec, Scene& s) {
-  check_keys(sec, {"law", "kn", "kt", "gamma_n", "gamma_t", "friction"});
+  check_keys(sec, {"law", "kn", "kt", "gamma_n", "gamma_t", "friction", "tangential_limit"});
   ContactSettings& c = s.contact;
   const toml::node* law = get(sec, "law");
   if (!law) fail_missing(sec, "law", "required key missing: hooke, hertz or hertz-mindlin");
@@ -564,6 +564,10 @@ void Reader::read_contact(const Section& sec, Scene& s) {
     if (std::string(k) == "gamma_n") c.gamma_n = v;
     if (std::string(k) == "gamma_t") c.gamma_t = v;
   }
+  if (const toml::node* n = get(sec, "tangential_limit"))
+    c.tangential_limit = choice(*n, "contact.tangential_limit", {"passive", "lammps"}) == "lammps"
+                             ? TangentialLimit::lammps
+                             : TangentialLimit::passive;
   if (c.law == ContactLawKind::hertz_mindlin) {
     for (std::size_t i = 0; i < s.materials.size(); ++i)
       if (!(s.materials[i].shear_modulus > 0))

@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <cmath>
 #include <map>
+#include <sstream>
 #include <string>
 
 #include "contact/hooke.hpp"
@@ -268,39 +269,108 @@ angular_velocities = [[0.0, 0.0, 5.0], [3.0, 0.0, 0.0]]
   CHECK(a.worst < 0.01 * e0);
 }
 
-// KNOWN OPEN ISSUE (reported, [!mayfail]: it reports and does not fail the suite). The Coulomb
-// limit of LAMMPS gran/hooke/history, which HookeLaw reproduces exactly (test_peer_lammps),
-// scales spring + dashpot and stores the spring consistent with the limited total:
-// k_t s = -(F_t + m* gamma_t v_t). At a contact's first steps mu |F_n| ~ 0 while the dashpot
-// m* gamma_t |v_t| is not, so the stored spring points against the motion with the energy
-// (m* gamma_t |v_t|)^2 / (2 k_t): created in one step (here 0.99 E_kin0; the audit, which now
-// closes every limited step exactly, shows it as slip "dissipation" of -1.02 E_kin0), dissipated
-// by the dashpot during the contact, and what is left when the contact ends (0.18 E_kin0) is
-// dropped with the history, uncounted. A passive limit (LIGGGHTS: the limit on the spring
-// force alone, no dashpot while sliding) would leave LAMMPS' law: a decision for the law's owner.
-TEST_CASE("energy audit: Hooke tangential dashpot at the Coulomb limit (sliding impact)", "[!mayfail]") {
+// A tangential dashpot at the Coulomb limit. With the passive limit (the default) the force
+// sits at mu |F_n| along the trial force, the stored spring never holds more than the work put
+// into it and the dashpot only dissipates: the audit closes and the dashpot dissipates no more
+// than the grains lost. tangential_limit = "lammps" (LAMMPS gran/hooke/history's legacy
+// rescaling, k_t s = -(F_t + m* gamma_t v_t)) stores a spring against the motion with up to
+// (m* gamma_t |v_t|)^2 / (2 k_t) at a contact's first steps: the audit shows it as a negative
+// slip share (about -1 E_kin0 here), and the energy left in that spring when the contact ends is
+// dropped with the history, so its balance does not close.
+TEST_CASE("energy audit: Hooke tangential dashpot at the Coulomb limit (sliding impact)") {
   std::string text = two_grains;
   const std::string key = "gamma_t = 0.0 ";
   text.replace(text.find(key), key.size(), "gamma_t = 4.0e4 ");
-  const AuditRun a = run_audit(text, 7500, 20);
-  const double e0 = a.first.at("kinetic_energy");
-  REQUIRE(e0 > 0);
-  INFO("balance error " << a.worst / e0 << ", dashpot " << a.last.at("energy_dissipated_dashpot") / e0
-                        << ", friction " << a.last.at("energy_dissipated_friction") / e0 << ", kinetic "
-                        << a.last.at("kinetic_energy") / e0);
-  CHECK(a.last.at("contacts") == 0);
-  // The dashpot cannot dissipate more than the grains lost (measured: 1.20 E_kin0 of dashpot for
-  // 0.31 E_kin0 lost, the difference being the spring the limit created).
-  CHECK(a.last.at("energy_dissipated_dashpot") < 1.01 * (e0 - a.last.at("kinetic_energy")));
-  CHECK(a.last.at("energy_dissipated_dashpot") > 0.05 * e0);
-  CHECK(a.worst < 0.01 * e0);
-  CHECK(std::abs(a.last.at("energy_balance_error")) < 0.01);
+  SECTION("passive (default)") {
+    const AuditRun a = run_audit(text, 7500, 20);
+    const double e0 = a.first.at("kinetic_energy");
+    REQUIRE(e0 > 0);
+    INFO("balance error " << a.worst / e0 << ", dashpot " << a.last.at("energy_dissipated_dashpot") / e0
+                          << ", friction " << a.last.at("energy_dissipated_friction") / e0 << ", kinetic "
+                          << a.last.at("kinetic_energy") / e0);
+    CHECK(a.last.at("contacts") == 0);
+    CHECK(a.last.at("energy_dissipated_dashpot") < 1.01 * (e0 - a.last.at("kinetic_energy")));
+    CHECK(a.last.at("energy_dissipated_dashpot") > 0.05 * e0);
+    CHECK(a.last.at("energy_dissipated_friction") > 0.05 * e0);
+    CHECK(a.worst < 0.01 * e0);
+    CHECK(std::abs(a.last.at("energy_balance_error")) < 0.01);
+  }
+  SECTION("tangential_limit = lammps: the legacy limit creates energy, the audit shows it") {
+    const std::string law = "law = \"hooke\"\n";
+    text.replace(text.find(law), law.size(), law + "tangential_limit = \"lammps\"\n");
+    const AuditRun a = run_audit(text, 7500, 20);
+    const double e0 = a.first.at("kinetic_energy");
+    INFO("balance error " << a.worst / e0 << ", friction " << a.last.at("energy_dissipated_friction") / e0);
+    CHECK(a.last.at("energy_dissipated_friction") < -0.5 * e0);
+    CHECK(a.worst > 0.05 * e0);
+  }
+}
+
+// Oblique impacts at 5 .. 85 degrees from the normal (grains starting 0.1 um apart along the
+// normal, the relative velocity 1 m/s at that angle to it), with dashpots and sliding, for every
+// law with a tangential dashpot (passive limit), grain on grain and grain on a wall: no impact
+// ends with more energy than it started with, and the audit closes within 1 % (hertz: 4 %).
+TEST_CASE("energy audit: oblique impacts 5-85 degrees never gain energy, every damped law") {
+  struct Law {
+    const char* name;
+    const char* contact;
+    const char* restitution;
+    double balance;  // bound on the audit's balance error / E_kin0
+  };
+  // hertz (gran/hertz/history) stores a shear displacement whose spring k_t sqrt(delta R*)
+  // changes with the overlap: the stored energy changes without work while a sheared contact is
+  // loaded or unloaded, which the audit does not attribute (measured up to 3.2 % at 35 degrees).
+  const Law laws[] = {
+      {"hooke", "law = \"hooke\"\nkn = 1.0e4\nkt = 8000.0\ngamma_n = 6000.0\ngamma_t = 4.0e4\n", "", 0.01},
+      {"hertz", "law = \"hertz\"\nkn = 1.4e8\nkt = 1.0e8\ngamma_n = 8.0e7\ngamma_t = 5.0e8\n", "", 0.04},
+      {"hertz-mindlin", "law = \"hertz-mindlin\"\n", "restitution = 0.5\n", 0.01}};
+  for (const Law& law : laws)
+    for (bool wall : {false, true})
+      for (int deg = 5; deg <= 85; deg += 10) {
+        const double th = deg * M_PI / 180, v = 1.0;
+        const double vn = v * std::cos(th), vt = v * std::sin(th);
+        std::ostringstream t;
+        t.precision(17);
+        t << "[run]\ndt = \"auto\"\ndt_safety = 0.05\nsteps = 1\nenergy_audit = true\n"
+          << "[domain]\nbox = [[-0.01, 0.01], [-0.01, 0.01], [-0.01, 0.01]]\ngravity = [0.0, 0.0, 0.0]\n"
+          << "periodic = [false, true, true]\n"
+          << "[[material]]\nname = \"m\"\ndensity = 2500.0\nyoungs_modulus = 7.0e8\npoisson_ratio = 0.25\n"
+          << "friction = 0.3\n" << law.restitution << "[contact]\n" << law.contact << "[grains]\nmaterial = \"m\"\n";
+        if (wall)
+          t << "positions = [[-0.0089998, 0.0, 0.0]]\nradii = [0.001]\nvelocities = [[" << -vn << ", " << vt
+            << ", 0.0]]\n[[wall]]\nname = \"w\"\naxis = \"x\"\nside = \"lo\"\nposition = -0.01\n";
+        else
+          t << "positions = [[-0.0010001, 0.0, 0.0], [0.0010001, 0.0, 0.0]]\nradii = [0.001, 0.001]\n"
+            << "velocities = [[" << vn / 2 << ", " << vt / 2 << ", 0.0], [" << -vn / 2 << ", " << -vt / 2 << ", 0.0]]\n";
+        const Scene scene = read_scene_text(t.str(), scene_path());
+        auto sim = build_simulation(scene);
+        const Row first = row_of(*sim);
+        const double e0 = first.at("kinetic_energy");
+        const std::string contacts = wall ? "w_contacts" : "contacts";
+        double worst = 0;
+        bool touched = false, released = false;
+        for (long s = 0; s < 400000 && !released; ++s) {
+          sim->step();
+          if ((s + 1) % 5 != 0) continue;
+          const Row r = row_of(*sim);
+          worst = std::max(worst, std::abs(r.at("energy_balance") - first.at("energy_balance")));
+          if (r.at(contacts) > 0) touched = true;
+          if (touched && r.at(contacts) == 0) {
+            released = true;
+            INFO(law.name << (wall ? " on a wall" : " grain-grain") << ", " << deg << " degrees: kinetic after "
+                          << r.at("kinetic_energy") / e0 << ", balance error " << worst / e0);
+            CHECK(r.at("kinetic_energy") <= e0);
+            CHECK(worst < law.balance * e0);
+          }
+        }
+        INFO(law.name << (wall ? " on a wall" : " grain-grain") << ", " << deg << " degrees");
+        CHECK(released);
+      }
 }
 
 // Walls use the grain pairs' law (contact/law_dispatch.hpp): hertz-mindlin with restitution
 // coefficients is the damped law against a wall too (walls were undamped: e = 1). Normal
-// impact: an oblique one meets the open issue above (the damped Mindlin limit stores
-// F_s = F_t + gamma_t v_t the same way: slip "dissipation" -0.13 E_kin0, balance 4.9 %).
+// impact (oblique ones: the case above).
 TEST_CASE("energy audit: hertz-mindlin restitution against a wall (damped law, balance)") {
   const std::string text = R"(
 [run]

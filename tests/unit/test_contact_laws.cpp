@@ -3,6 +3,7 @@
 #include <catch2/catch_approx.hpp>
 #include <catch2/catch_test_macros.hpp>
 
+#include <array>
 #include <cmath>
 #include <functional>
 #include <string>
@@ -12,6 +13,7 @@
 #include "contact/hooke.hpp"
 #include "contact/law_dispatch.hpp"
 #include "contact/material_table.hpp"
+#include "contact/parallel_bond.hpp"
 #include "core/error.hpp"
 
 using namespace kdem;
@@ -100,21 +102,42 @@ TEST_CASE("hooke: tangential spring-dashpot with shear history", "[contact][unit
 
 TEST_CASE("hooke: Coulomb limit and history consistent with the limited force",
           "[contact][unit][hooke]") {
-  const auto p = hooke_params(1000, 800, 10, 5, 0.005);
-  real h[3] = {0, 0, 0};
+  auto p = hooke_params(1000, 800, 10, 5, 0.005);
   const auto g = geometry(1.9, Vec3{-0.5, 0.2, 0});
-  const auto f = HookeLaw::compute(p, g, 1e-3, h);
-  // |F_t| = mu |F_n| = 0.005 * 105, along -v_t
-  CHECK(f.tangential.y == Approx(-0.525));
-  CHECK(std::abs(f.tangential.x) < 1e-15);
-  // kt s = -(F_t + m* gamma_t v_t) = -(-0.525 + 1.0)
-  CHECK(h[1] == Approx(-0.475 / 800));
-  // The stored s reproduces the limited force exactly.
-  CHECK(-(p.kt * h[1] + 1.0 * p.gamma_t * 0.2) == Approx(f.tangential.y));
-  // Keep sliding: the force stays at the limit.
-  for (int k = 0; k < 10; ++k) {
-    const auto fk = HookeLaw::compute(p, g, 1e-3, h);
-    CHECK(norm(fk.tangential) == Approx(0.525));
+  SECTION("passive (default): the dashpot shrinks to the limit, then the spring alone slides") {
+    REQUIRE(p.lammps == 0);
+    real h[3] = {0, 0, 0};
+    const auto f = HookeLaw::compute(p, g, 1e-3, h);
+    // Trial: spring -kt v dt = -0.16, dashpot -m* gamma_t v_t = -1.0, limit mu |F_n| = 0.525:
+    // |spring| < limit, so F_t = spring + lambda dashpot at the limit and the spring is kept.
+    CHECK(f.tangential.y == Approx(-0.525));
+    CHECK(std::abs(f.tangential.x) < 1e-15);
+    CHECK(h[1] == Approx(2e-4));
+    // Keep sliding: the force stays at the limit; once the spring alone exceeds it, the stored
+    // displacement carries exactly the limited force (kt |s| = 0.525) and the dashpot is off.
+    for (int k = 0; k < 10; ++k) {
+      const auto fk = HookeLaw::compute(p, g, 1e-3, h);
+      CHECK(norm(fk.tangential) == Approx(0.525));
+    }
+    CHECK(h[1] == Approx(0.525 / 800));
+    CHECK(-p.kt * h[1] == Approx(HookeLaw::compute(p, g, 1e-3, h).tangential.y));
+  }
+  SECTION("lammps: spring + dashpot scaled, the spring stored consistent with the total") {
+    p.lammps = 1;
+    real h[3] = {0, 0, 0};
+    const auto f = HookeLaw::compute(p, g, 1e-3, h);
+    // |F_t| = mu |F_n| = 0.005 * 105, along -v_t
+    CHECK(f.tangential.y == Approx(-0.525));
+    CHECK(std::abs(f.tangential.x) < 1e-15);
+    // kt s = -(F_t + m* gamma_t v_t) = -(-0.525 + 1.0)
+    CHECK(h[1] == Approx(-0.475 / 800));
+    // The stored s reproduces the limited force exactly.
+    CHECK(-(p.kt * h[1] + 1.0 * p.gamma_t * 0.2) == Approx(f.tangential.y));
+    // Keep sliding: the force stays at the limit.
+    for (int k = 0; k < 10; ++k) {
+      const auto fk = HookeLaw::compute(p, g, 1e-3, h);
+      CHECK(norm(fk.tangential) == Approx(0.525));
+    }
   }
 }
 
@@ -168,12 +191,19 @@ TEST_CASE("hertz (gran/hertz/history): every coefficient scaled by sqrt(delta R*
   CHECK(f.force.x == Approx(a * (1000 * 0.1 + 10 * 0.5)));
   CHECK(f.tangential.y == Approx(-a * (800 * 2e-4 + 5 * 0.2)));
   CHECK(f.normal_stiffness == Approx(1.5 * 1000 * a));
-  // Coulomb limit with the scaled coefficients, history consistent with the limit.
+  // Coulomb limit with the scaled coefficients. Passive (default): the spring (a k_t v dt =
+  // 0.16 a) is below the limit (0.525 a), so it is kept and the dashpot shrinks.
   p.mu = 0.005;
   real h2[3] = {0, 0, 0};
   const auto f2 = HertzLaw::compute(p, g, 1e-3, h2);
   CHECK(norm(f2.tangential) == Approx(0.005 * a * 105));
-  CHECK(-a * (p.kt * h2[1] + p.gamma_t * 0.2) == Approx(f2.tangential.y));
+  CHECK(h2[1] == Approx(2e-4));
+  // lammps: the history consistent with the limited spring + dashpot.
+  p.lammps = 1;
+  real h3[3] = {0, 0, 0};
+  const auto f3 = HertzLaw::compute(p, g, 1e-3, h3);
+  CHECK(norm(f3.tangential) == Approx(0.005 * a * 105));
+  CHECK(-a * (p.kt * h3[1] + p.gamma_t * 0.2) == Approx(f3.tangential.y));
 }
 
 TEST_CASE("hertz-mindlin: Hertz normal force and incremental Mindlin shear force",
@@ -500,13 +530,21 @@ TEST_CASE("hertz-mindlin-damped: restitution dashpots (LIGGGHTS hertz form)",
   CHECK(f.tangential.y == Approx(-St * 0.05 * dt - gt * 0.05));
   CHECK(h[1] == Approx(-St * 0.05 * dt));  // the history keeps the elastic part only
 
-  // Sliding: the total force sits at mu |F_n| and the history keeps F_t + gamma_t v_t.
+  // Sliding, passive limit (default): the total force sits at mu |F_n|; the elastic part is
+  // below the limit, so it is kept and the dashpot shrinks.
   auto ps = p;
   ps.mu = 1e-3;
+  REQUIRE(ps.lammps == 0);
   real hs[3] = {0, 0, 0};
   const auto fsl = HertzMindlinDampedLaw::compute(ps, g, dt, hs);
   CHECK(norm(fsl.tangential) == Approx(1e-3 * f.force.x));
-  CHECK(hs[1] == Approx(fsl.tangential.y + gt * 0.05));
+  CHECK(hs[1] == Approx(-St * 0.05 * dt));
+  // tangential_limit = "lammps": the history keeps F_t + gamma_t v_t.
+  ps.lammps = 1;
+  real hl[3] = {0, 0, 0};
+  const auto fl = HertzMindlinDampedLaw::compute(ps, g, dt, hl);
+  CHECK(norm(fl.tangential) == Approx(1e-3 * f.force.x));
+  CHECK(hl[1] == Approx(fl.tangential.y + gt * 0.05));
 
   // Some materials with, some without restitution: an InputError naming the key.
   mats[1].restitution = -1;
@@ -534,4 +572,73 @@ TEST_CASE("law dispatch: one closed list of laws for every factory", "[contact][
   CHECK(picked() == "hertz-mindlin-damped");
   mats.push_back(material("steel", 210e9, 0.3, 7800, 0.4));  // no restitution: some but not all
   CHECK(throws_naming([&] { picked(); }, "restitution"));
+}
+
+// Two grains spun together rigidly about their contact normal (w_i = w_j = Omega n, no relative
+// motion): the stored tangential history turns with them, so it is constant in the co-rotating
+// frame and its energy is constant. Rotation about +x by theta takes (0, s, 0) to
+// (0, s cos theta, s sin theta).
+TEST_CASE("tangential history turns with the pair's common spin about the normal",
+          "[contact][unit][spin]") {
+  const real R = 0.5, m = 2, Omega = 10, dt = 1e-4;  // Omega dt = 1e-3 rad per step
+  const Vec3 n{1, 0, 0}, w = Omega * n;
+  const int steps = 1000;                           // 1 rad in all
+  const real th = steps * Omega * dt;
+  auto spun = [&](real delta) {
+    const ContactGeometry g = make_pair_geometry((2 * R - delta) * n, 2 * R - delta, R, R, m, m, Vec3{0, 0, 0},
+                                                 Vec3{0, 0, 0}, w, w);
+    REQUIRE(norm(g.v_t) == 0);
+    CHECK(g.spin_n == Approx(Omega));
+    return g;
+  };
+  auto check_turned = [&](const real* h, real s0) {
+    CHECK(std::abs(h[0]) < 1e-12 * s0);
+    CHECK(h[1] == Approx(s0 * std::cos(th)).margin(1e-6 * s0));
+    CHECK(h[2] == Approx(s0 * std::sin(th)).margin(1e-6 * s0));
+    CHECK(std::hypot(h[1], h[2]) == Approx(s0).epsilon(1e-12));  // elastic energy kept
+  };
+  SECTION("hooke contact: shear displacement") {
+    const auto p = hooke_params(1000, 800, 10, 5, 10.0);
+    const auto g = spun(0.01);
+    const real s0 = 1e-4;
+    real h[3] = {0, s0, 0};
+    for (int k = 0; k < steps; ++k) {
+      const auto f = HookeLaw::compute(p, g, dt, h);
+      CHECK(norm(f.tangential) == Approx(800 * s0).epsilon(1e-12));
+    }
+    check_turned(h, s0);
+  }
+  SECTION("hertz-mindlin-damped contact: elastic shear force") {
+    MaterialList mats{material("a", 48e9, 0.20, 2800, 0.3)};
+    mats[0].restitution = 0.5;
+    ContactSettings c;
+    c.law = ContactLawKind::hertz_mindlin;
+    const auto p = pair_params<HertzMindlinDampedLaw>(c, mats, 0, 0);
+    const auto g = spun(1e-4);
+    const real f0 = 1e-3 * HertzMindlinDampedLaw::compute(p, g, dt, std::array<real, 3>{}.data()).force.x;
+    real h[3] = {0, f0, 0};
+    for (int k = 0; k < steps; ++k) HertzMindlinDampedLaw::compute(p, g, dt, h);
+    check_turned(h, f0);
+  }
+  SECTION("parallel bond: shear force and bending moment") {
+    BondParams bp;
+    bp.kn = 1e9;
+    bp.ks = 4e8;
+    bp.sigma_c = 1e20;
+    bp.tau_c = 1e20;
+    real st[ParallelBond::state_size];
+    const real r = 2 * R;
+    ParallelBond::install(r, st);
+    const real F0 = 3.0, M0 = 0.2, Mn0 = 0.05;
+    st[ParallelBond::fs + 1] = F0;
+    st[ParallelBond::ms + 1] = M0;
+    st[ParallelBond::mn] = Mn0;
+    for (int k = 0; k < steps; ++k) {
+      const BondResult br = ParallelBond::compute(bp, n, r, R, R, Vec3{0, 0, 0}, Vec3{0, 0, 0}, w, w, dt, st);
+      REQUIRE(br.mode == bond_intact);
+    }
+    check_turned(st + ParallelBond::fs, F0);
+    check_turned(st + ParallelBond::ms, M0);
+    CHECK(st[ParallelBond::mn] == Mn0);  // no relative twist
+  }
 }

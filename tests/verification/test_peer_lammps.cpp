@@ -102,6 +102,7 @@ TEST_CASE("peer LAMMPS: gran/hooke/history two-grain oblique collision with spin
           "[verification][peer][hooke]") {
   ContactSettings c;
   c.law = ContactLawKind::hooke;
+  c.tangential_limit = TangentialLimit::lammps;  // LAMMPS-identical tangential history
   c.kn = 1.0e5;
   c.kt = 2.857142857142857e4;
   c.gamma_n = 800;
@@ -113,6 +114,7 @@ TEST_CASE("peer LAMMPS: gran/hertz/history two-grain oblique collision with spin
           "[verification][peer][hertz]") {
   ContactSettings c;
   c.law = ContactLawKind::hertz;
+  c.tangential_limit = TangentialLimit::lammps;  // LAMMPS-identical tangential history
   c.kn = 1.4e8;
   c.kt = 4.0e7;
   c.gamma_n = 1.0e6;
@@ -124,6 +126,7 @@ TEST_CASE("peer LAMMPS: gran/hooke/history, grains overlapped at the start (setu
           "[verification][peer][hooke]") {
   ContactSettings c;
   c.law = ContactLawKind::hooke;
+  c.tangential_limit = TangentialLimit::lammps;  // LAMMPS-identical tangential history
   c.kn = 1.0e5;
   c.kt = 2.857142857142857e4;
   c.gamma_n = 800;
