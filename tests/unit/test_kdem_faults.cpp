@@ -102,6 +102,16 @@ Run finish(pid_t pid) {
 
 Run run_kdem(const std::vector<std::string>& args, long file_limit = 0) { return finish(spawn(args, file_limit)); }
 
+// AddressSanitizer reserves terabytes of address space at start-up: a kdem built with it cannot
+// run under an address-space limit at all (scripts/sanitize.sh builds the tests and kdem so).
+#if defined(__SANITIZE_ADDRESS__)
+#define KDEM_TEST_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define KDEM_TEST_ASAN 1
+#endif
+#endif
+
 // kdem check scene.toml ARGS in `work` under an address-space limit of 2500 MiB (the same
 // memory figure on any machine).
 Run check_under_2500_mib(const std::vector<std::string>& args) {
@@ -378,6 +388,9 @@ TEST_CASE("crafted checkpoints are refused like any other grain source", "[fault
 }
 
 TEST_CASE("an HDF5 grain file declaring 2e9 rows (sparse) exits 2 with the memory it would need", "[faults][memory]") {
+#ifdef KDEM_TEST_ASAN
+  SKIP("built with AddressSanitizer: an address-space limit cannot be injected");
+#endif
   use_dir("sparse", "");
   {
     const kdem::Comm self = kdem::Comm::self();
@@ -409,6 +422,9 @@ TEST_CASE("an HDF5 grain file declaring 2e9 rows (sparse) exits 2 with the memor
 #endif
 
 TEST_CASE("ten million grains under a 2.5 GB memory limit exit 2 with both figures", "[faults][memory]") {
+#ifdef KDEM_TEST_ASAN
+  SKIP("built with AddressSanitizer: an address-space limit cannot be injected");
+#endif
   use_dir("ten_million", gas_scene(10));
   const Run r = check_under_2500_mib({"--set", "grains.generate.count=10000000", "--set",
                                       "domain.box=[[0.0, 0.2], [0.0, 0.2], [0.0, 0.2]]"});
