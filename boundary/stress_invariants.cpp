@@ -1,5 +1,8 @@
 #include "boundary/stress_invariants.hpp"
 
+// Host code only: in a CUDA build this file still goes through nvcc (every kdem unit does), where
+// Eigen would mark its functions __host__ __device__ and warn about its constexpr helpers.
+#define EIGEN_NO_CUDA
 #include <Eigen/Eigenvalues>
 
 #include <cmath>
