@@ -38,6 +38,20 @@ INTEGRAL = ("contacts", "bonds_intact", "bonds_broken", "bonds_broken_tension", 
 TENSOR = ("stress_xx", "stress_yy", "stress_zz", "stress_xy", "stress_xz", "stress_yz")
 
 
+def scale_group(name, names):
+    """The columns whose size sets the round-off scale of column `name`: a vector's components
+    (NAME_x/_y/_z) are compared relative to the vector's size (a tangential component far below
+    the normal one carries the normal one's round-off), the stress tensor's components relative
+    to the tensor's (a shear component near zero carries the diagonal's), anything else to
+    itself."""
+    if name in TENSOR:
+        return [q for q in TENSOR if q in names]
+    xyz = [name[:-2] + s for s in ("_x", "_y", "_z")]
+    if name[-2:] in ("_x", "_y", "_z") and all(q in names for q in xyz):
+        return xyz
+    return [name]
+
+
 def fail(msg):
     print("FAIL: " + msg, flush=True)
     sys.exit(1)
@@ -70,17 +84,7 @@ def compare_thermo(ref_path, path, label, first_step=None):
         r0 = [r for r in r0 if r[0] >= first_step]
     if [r[0] for r in r0] != [r[0] for r in r1]:
         fail("%s: thermo steps differ: %s vs %s" % (label, [r[0] for r in r0], [r[0] for r in r1]))
-    # A vector's components (NAME_force_x/_y/_z) are compared relative to the vector's size:
-    # a tangential component far below the normal one carries the normal one's round-off.
-    # Likewise the stress tensor's components (stress_xx .. stress_yz) relative to the tensor's
-    # size: a shear component near zero carries the diagonal's round-off.
-    group = {}
-    tensor = [h0.index(n) for n in TENSOR if n in h0]
-    for k, name in enumerate(h0):
-        if name[-2:] in ("_x", "_y", "_z") and name[:-2] + "_y" in h0:
-            group[k] = [h0.index(name[:-2] + s) for s in ("_x", "_y", "_z")]
-        if name in TENSOR:
-            group[k] = tensor
+    group = {k: [h0.index(q) for q in scale_group(name, h0)] for k, name in enumerate(h0)}
     worst = 0.0
     for a, b in zip(r0, r1):
         for k, (name, x, y) in enumerate(zip(h0, a, b)):
@@ -88,8 +92,7 @@ def compare_thermo(ref_path, path, label, first_step=None):
             if integral and x != y:
                 fail("%s: %s differs at step %d: %r vs %r (must be identical)" % (label, name, a[0], x, y))
             scale = max(abs(x), abs(y))
-            if k in group:
-                scale = max([scale] + [abs(a[j]) for j in group[k]] + [abs(b[j]) for j in group[k]])
+            scale = max([scale] + [abs(a[j]) for j in group[k]] + [abs(b[j]) for j in group[k]])
             if math.isnan(x) or math.isnan(y) or abs(x - y) > REL * scale:
                 fail("%s: %s differs at step %d: %r vs %r (relative %.3g > %g)"
                      % (label, name, a[0], x, y, abs(x - y) / scale, REL))
@@ -148,18 +151,13 @@ def run_case(args, case):
         for key in ("grains", "steps", "rebuilds", "status"):
             if sums[np][key] != sums[1][key]:
                 fail("np%d: summary.json %s = %r, np1 %r" % (np, key, sums[np][key], sums[1][key]))
-        # The final row is the last thermo row: compared as there, a vector's components
-        # (NAME_force_x/_y/_z) relative to the vector's size (a small tangential component carries
-        # the normal one's round-off: walls np2 ylo_force_x differs by 4e-10 of itself at step 170).
+        # The final row is the last thermo row: compared as there, with scale_group (walls np2
+        # ylo_force_x differs by 4e-10 of itself at step 170).
         f1, fn = sums[1]["final"], sums[np]["final"]
         if sorted(f1) != sorted(fn):
             fail("np%d: summary.json final keys differ: %s vs %s" % (np, sorted(fn), sorted(f1)))
         for k, v in f1.items():
-            parts = [k]
-            if k[-2:] in ("_x", "_y", "_z") and all(k[:-2] + s in f1 for s in ("_x", "_y", "_z")):
-                parts = [k[:-2] + s for s in ("_x", "_y", "_z")]
-            if k in TENSOR:
-                parts = [q for q in TENSOR if q in f1]
+            parts = scale_group(k, f1)
             scale = max([abs(f1[q]) for q in parts] + [abs(fn[q]) for q in parts])
             if v is None or fn[k] is None or abs(v - fn[k]) > REL * scale:
                 fail("np%d: summary.json final %s = %r, np1 %r" % (np, k, fn[k], v))
