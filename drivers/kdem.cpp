@@ -528,9 +528,11 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
   };
   std::unique_ptr<Progress> progress;
   std::vector<std::string> checkpoints;  // written by this run (the oldest may have been pruned)
+  std::unique_ptr<RunOutputs> outputs_ptr;
   try {
     // Checkpoints, series and VTK frames: RunOutputs.
-    RunOutputs outputs(scene, *sim, restart.step, run_id);
+    outputs_ptr = std::make_unique<RunOutputs>(scene, *sim, restart.step, run_id);
+    RunOutputs& outputs = *outputs_ptr;
     for (const auto& [name, holder] : extras) outputs.add_state(name, holder);
     if (root)
       for (const auto& n : outputs.notes()) std::cerr << "kdem: warning: " << n << "\n";
@@ -583,6 +585,7 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
     sum.status = "numerical_error";
     sum.error = e.what();
     log.finish();
+    if (outputs_ptr) outputs_ptr->finish_after_failure();  // series.h5 of the frames written
     if (root) write_summary(dir + "/summary.json", sum);
     throw;  // ~Progress erases a progress line on a terminal: the error starts a line
   } catch (const InputError& e) {

@@ -32,9 +32,11 @@ add_library(kdem_io
   scene_walls.cpp
   bond_events.cpp
   hdf5_io.cpp
+  hdf5_digest.cpp
   checkpoint.cpp
   cell_volume.cpp
   series.cpp
+  series_frames.cpp
   vtk_output.cpp
   run_outputs.cpp
   run_report.cpp

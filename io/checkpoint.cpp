@@ -98,6 +98,7 @@ bool checkpoints_available() { return true; }
 namespace {
 
 const char* const format_name = "kdem-checkpoint";
+const char* const digest_attribute = "content_digest";
 
 // Stage state as named datasets and attributes of one HDF5 group (core/state_io.hpp).
 class H5StateWriter final : public StateWriter {
@@ -173,6 +174,7 @@ void write_checkpoint(const std::string& path, const Simulation& sim, const Scen
   const std::string tmp = path + ".tmp";
   {
     h5::File f = h5::File::create(tmp, comm);
+    f.record_content();  // every dataset and attribute below enters the content digest
     const hid_t root = f.id();
     h5::write_attribute(f, root, "format", std::string(format_name));
     h5::write_attribute(f, root, "format_version", static_cast<std::int64_t>(checkpoint_format_version));
@@ -292,6 +294,9 @@ void write_checkpoint(const std::string& path, const Simulation& sim, const Scen
     }
     // Written last: a file that has it went through every write above.
     h5::write_attribute(f, root, "complete", static_cast<std::int64_t>(1));
+    // The digest of all of the above (read back and compared before a restart goes on).
+    const std::uint64_t digest = f.recorded_digest();
+    h5::write_attribute(f, root, digest_attribute, static_cast<std::int64_t>(digest));
     grains.reset();
     auxg.reset();
     xg.reset();
@@ -371,6 +376,16 @@ void check_grains(const std::string& path, const DomainSettings& ds, const std::
                          format_double(ds.lo[d]) + ", " + format_double(ds.hi[d]) + "]");
     }
   }
+}
+
+// The content digest of the file, read back, against the one it was written with.
+void verify_content(const h5::File& f) {
+  if (!h5::has_attribute(f.id(), digest_attribute))
+    throw InputError(f.path() + ": no content checksum (attribute " + digest_attribute + ")");
+  const auto stored = static_cast<std::uint64_t>(h5::read_attribute_int(f, f.id(), digest_attribute));
+  if (h5::content_digest(f, digest_attribute) != stored)
+    throw InputError(f.path() + ": corrupted checkpoint: its content checksum does not match what was written "
+                     "(a dataset or attribute changed or is missing)");
 }
 
 template <class T>
@@ -651,6 +666,10 @@ CheckpointInfo read_checkpoint(const std::string& path, Simulation& sim, const S
     H5StateReader sr(f, g, names[s]);
     stages[s]->load_state(sr);
   }
+  // Before the run uses any of it: everything read above (every dataset and attribute of the
+  // file, read back once more) is what the writer wrote. The specific checks above come first,
+  // so that a crafted file gets their message.
+  verify_content(f);
   return info;
 }
 

@@ -18,6 +18,8 @@
 // every rank reads the whole grain set and keeps its sub-domain's grains (Domain::keep_owned)
 // and the pair entries that touch them (fine for moderate grain counts; docs/output.md).
 //
+// Integrity: the root attribute content_digest (io/hdf5_digest.hpp) covers every dataset and
+// attribute written; read_checkpoint reads the whole file back and compares before it returns.
 // A truncated, corrupted or mismatched checkpoint (not HDF5, checksum failure, wrong format
 // or kdem version, missing dataset, inconsistent grain counts, stages or aux columns the
 // scene does not build, another box) is a kdem::InputError naming the file and the problem.
@@ -32,7 +34,7 @@
 
 namespace kdem {
 
-constexpr int checkpoint_format_version = 1;
+constexpr int checkpoint_format_version = 2;
 
 // Named state outside the stages (e.g. the phase runner), stored under /extras/<name>.
 using StateHolders = std::vector<std::pair<std::string, Checkpointable*>>;

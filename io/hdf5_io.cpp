@@ -110,6 +110,15 @@ File File::open_write(const std::string& path, const Comm& comm) {
   return f;
 }
 
+std::uint64_t File::recorded_digest() {
+  const std::uint64_t mine = digest_ ? digest_->value() : 0;
+  digest_.reset();
+  // Summed in two 32-bit halves (no overflow of the signed reduction), then modulo 2^64.
+  const auto lo = static_cast<std::uint64_t>(comm_.sum(static_cast<std::int64_t>(mine & 0xffffffffu)));
+  const auto hi = static_cast<std::uint64_t>(comm_.sum(static_cast<std::int64_t>(mine >> 32)));
+  return lo + (hi << 32);
+}
+
 void File::close() {
   if (!file_.valid()) return;
   const hid_t id = file_.get();
@@ -172,6 +181,91 @@ std::vector<std::string> list(const File& f, hid_t group) {
 
 void remove(const File& f, hid_t loc, const std::string& name) {
   check_ok(H5Ldelete(loc, name.c_str(), H5P_DEFAULT), f, "cannot delete " + name);
+}
+
+namespace {
+
+herr_t attribute_name(hid_t, const char* name, const H5A_info_t*, void* data) {
+  static_cast<std::vector<std::string>*>(data)->push_back(name);
+  return 0;
+}
+
+// Every attribute of `from` onto `to`, with its type and bytes.
+void copy_attributes(const File& src, hid_t from, const File& dst, hid_t to) {
+  std::vector<std::string> names;
+  hsize_t idx = 0;
+  check_ok(H5Aiterate2(from, H5_INDEX_NAME, H5_ITER_INC, &idx, attribute_name, &names), src, "cannot list attributes");
+  for (const auto& name : names) {
+    Id a = check(H5Aopen(from, name.c_str(), H5P_DEFAULT), H5Aclose, src, "cannot open attribute " + name);
+    Id type = check(H5Aget_type(a), H5Tclose, src, "type of attribute " + name);
+    Id space = check(H5Aget_space(a), H5Sclose, src, "space of attribute " + name);
+    const hssize_t n = H5Sget_simple_extent_npoints(space);
+    std::vector<unsigned char> bytes(static_cast<std::size_t>(n < 0 ? 0 : n) * H5Tget_size(type));
+    check_ok(H5Aread(a, type, bytes.data()), src, "cannot read attribute " + name);
+    Id b = check(H5Acreate2(to, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose, dst,
+                 "cannot create attribute " + name);
+    check_ok(H5Awrite(b, type, bytes.data()), dst, "cannot write attribute " + name);
+  }
+}
+
+// A dataset with its creation properties (chunks, filters), its chunks as stored (no
+// decompression) and its attributes.
+void copy_dataset(const File& src, hid_t from, const std::string& name, const File& dst, hid_t to_loc) {
+  Id d = check(H5Dopen2(from, name.c_str(), H5P_DEFAULT), H5Dclose, src, "cannot open dataset " + name);
+  Id type = check(H5Dget_type(d), H5Tclose, src, "type of " + name);
+  Id space = check(H5Dget_space(d), H5Sclose, src, "dataspace of " + name);
+  Id dcpl = check(H5Dget_create_plist(d), H5Pclose, src, "creation properties of " + name);
+  // Chunks are allocated as they are written (a parallel writer allocates them all up front).
+  if (H5Pget_layout(dcpl) == H5D_CHUNKED) H5Pset_alloc_time(dcpl, H5D_ALLOC_TIME_INCR);
+  Id out = check(H5Dcreate2(to_loc, name.c_str(), type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), H5Dclose, dst,
+                 "cannot create dataset " + name);
+  if (H5Pget_layout(dcpl) == H5D_CHUNKED) {
+    hsize_t chunks = 0;
+    check_ok(H5Dget_num_chunks(d, space, &chunks), src, "chunks of " + name);
+    std::vector<unsigned char> buf;
+    for (hsize_t k = 0; k < chunks; ++k) {
+      hsize_t offset[8] = {0};
+      unsigned mask = 0;
+      haddr_t addr = 0;
+      hsize_t size = 0;
+      check_ok(H5Dget_chunk_info(d, space, k, offset, &mask, &addr, &size), src, "chunk of " + name);
+      buf.resize(static_cast<std::size_t>(size));
+      check_ok(H5Dread_chunk(d, H5P_DEFAULT, offset, &mask, buf.data()), src, "cannot read a chunk of " + name);
+      check_ok(H5Dwrite_chunk(out, H5P_DEFAULT, mask, offset, static_cast<std::size_t>(size), buf.data()), dst,
+               "cannot write dataset " + name);
+    }
+  } else if (H5Sget_simple_extent_npoints(space) > 0) {
+    std::vector<unsigned char> buf(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)) * H5Tget_size(type));
+    check_ok(H5Dread(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()), src, "cannot read dataset " + name);
+    check_ok(H5Dwrite(out, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()), dst, "cannot write dataset " + name);
+  }
+  copy_attributes(src, d, dst, out);
+}
+
+void copy_group(const File& src, hid_t from, const File& dst, hid_t to, int depth) {
+  if (depth > 32) throw InputError(src.path() + ": groups nested too deeply");
+  copy_attributes(src, from, dst, to);
+  for (const auto& name : list(src, from)) {
+    Id obj = check(H5Oopen(from, name.c_str(), H5P_DEFAULT), H5Oclose, src, "cannot open " + name);
+    if (H5Iget_type(obj) == H5I_GROUP) {
+      Id g = check(H5Gcreate2(to, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose, dst,
+                   "cannot create group " + name);
+      copy_group(src, obj, dst, g, depth + 1);
+    } else if (H5Iget_type(obj) == H5I_DATASET) {
+      copy_dataset(src, from, name, dst, to);
+    } else {
+      throw InputError(src.path() + ": unexpected object " + name);
+    }
+  }
+}
+
+}  // namespace
+
+void copy(const File& src, hid_t src_loc, const std::string& name, const File& dst, hid_t dst_loc,
+          const std::string& dst_name) {
+  Id from = open_group(src, src_loc, name);
+  Id to = create_group(dst, dst_loc, dst_name);
+  copy_group(src, from, dst, to, 0);
 }
 
 void scan_counts(const Comm& comm, std::int64_t n, std::int64_t& offset, std::int64_t& total) {
@@ -238,6 +332,11 @@ std::int64_t write_rows(const File& f, hid_t loc, const std::string& name, const
     Id dxpl = dxpl_for(f);
     check_ok(H5Dwrite(dset, Type<T>::mem(), mspace, fspace, dxpl, rows > 0 ? data : nullptr), f,
              "cannot write dataset " + name);
+  }
+  if (ContentDigest* d = f.digest()) {
+    const std::string path = object_path(dset);
+    if (f.comm().is_root()) d->dataset(path, Type<T>::file(), std::vector<std::uint64_t>(dims, dims + rank));
+    d->elements(path, data, sizeof(T), static_cast<std::size_t>(rows * dims[1]), static_cast<std::uint64_t>(offset) * dims[1]);
   }
   return total;
 }
@@ -311,6 +410,9 @@ void write_attr(const File& f, hid_t obj, const std::string& name, hid_t file_ty
   Id a = check(H5Acreate2(obj, name.c_str(), file_type, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose, f,
                "cannot create attribute " + name);
   check_ok(H5Awrite(a, mem_type, v), f, "cannot write attribute " + name);
+  // Attributes hold the same value on every rank: rank 0's enters the digest.
+  if (ContentDigest* d = f.digest(); d && f.comm().is_root())
+    d->attribute(object_path(obj), name, file_type, v, H5Tget_size(file_type));
 }
 
 Id open_attr(const File& f, hid_t obj, const std::string& name, H5T_class_t cls) {

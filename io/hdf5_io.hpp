@@ -16,10 +16,12 @@
 #include <hdf5.h>
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "core/comm.hpp"
+#include "io/hdf5_digest.hpp"
 
 namespace kdem::h5 {
 
@@ -85,12 +87,21 @@ class File {
   // Errors name the file: "<path>: <what> (HDF5: <message>)".
   [[noreturn]] void fail(const std::string& what) const;
 
+  // From now on every dataset and attribute written through this File enters its content
+  // digest (io/hdf5_digest.hpp).
+  void record_content() { digest_ = std::make_shared<ContentDigest>(); }
+  ContentDigest* digest() const { return digest_.get(); }
+  // The digest of everything written since record_content(), the sum over the ranks; stops
+  // recording. Collective.
+  std::uint64_t recorded_digest();
+
  private:
   File(std::string path, const Comm& comm) : path_(std::move(path)), comm_(comm) {}
   std::string path_;
   Comm comm_;
   bool parallel_ = false;
   Id file_;
+  std::shared_ptr<ContentDigest> digest_;
 };
 
 // Element types kdem stores.
@@ -112,6 +123,12 @@ bool exists(hid_t loc, const std::string& path);
 // Names of the links directly under a group, in creation-independent (name) order.
 std::vector<std::string> list(const File& f, hid_t group);
 void remove(const File& f, hid_t loc, const std::string& name);
+// Copies the group `name` under src_loc of `src` to `dst_name` under dst_loc of `dst`, with
+// its attributes and everything below it; datasets with their creation properties and their
+// chunks as stored (compressed chunks are not decoded). Not H5Ocopy: that crashes inside HDF5
+// 1.10 when a write fails (a full disk).
+void copy(const File& src, hid_t src_loc, const std::string& name, const File& dst, hid_t dst_loc,
+          const std::string& dst_name);
 
 // Row-block dataset (rows x cols, cols = 0: 1-D): this rank's `rows` rows at the offset of the
 // exclusive scan over ranks. Collective when the file is parallel. Returns the total rows.

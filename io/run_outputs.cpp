@@ -137,4 +137,8 @@ void RunOutputs::finish(Simulation&) {
   if (series_) series_->finish();
 }
 
+void RunOutputs::finish_after_failure() {
+  if (series_) series_->finish_after_failure();
+}
+
 }  // namespace kdem

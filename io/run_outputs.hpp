@@ -75,7 +75,10 @@ class RunOutputs {
   void add_state(const std::string& name, Checkpointable* holder) { extras_.emplace_back(name, holder); }
   void start(Simulation& sim);       // frames of the first step (a restart: when due)
   void after_step(Simulation& sim);  // checkpoint, series and VTK frames when due
-  void finish(Simulation& sim);      // close the series (rename to series.h5)
+  void finish(Simulation& sim);      // assemble the series (series.h5). Collective
+  // After a numerical failure (perhaps one rank's): the series of the frames written so far,
+  // assembled by rank 0 with no collective (io/series.hpp finish_after_failure).
+  void finish_after_failure();
 
   const std::vector<std::string>& checkpoints() const { return checkpoints_; }
   // Warnings for the user (a damaged series of the run being continued, set aside).

@@ -1,8 +1,5 @@
 #include "io/series.hpp"
 
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <cstdio>
 #include <filesystem>
 
@@ -12,6 +9,7 @@
 #include "io/bond_events.hpp"
 #include "io/cell_volume.hpp"
 #include "io/hdf5_io.hpp"
+#include "io/series_frames.hpp"
 
 namespace kdem {
 
@@ -29,137 +27,103 @@ const std::vector<std::string>& default_series_fields() {
 
 #if !KDEM_HAVE_HDF5
 
-struct SeriesWriter::Impl {};
-SeriesWriter::SeriesWriter(const std::string& dir, std::vector<std::string>, const Comm&, long,
-                           std::shared_ptr<CellVolumes>, const std::string&) {
+SeriesWriter::SeriesWriter(const std::string& dir, std::vector<std::string>, const Comm& comm, long,
+                           std::shared_ptr<CellVolumes>, const std::string&)
+    : comm_(comm) {
   throw InputError(dir + "/series.h5: [output] series_every needs HDF5, and this kdem was built without it");
 }
 SeriesWriter::~SeriesWriter() = default;
 void SeriesWriter::write(const Simulation&) {}
 void SeriesWriter::finish() {}
-bool SeriesWriter::keep_frames_up_to(const std::string&, long, std::vector<std::string>*, const std::string&) {
-  return false;
-}
+bool SeriesWriter::finish_after_failure() { return false; }
 
 #else
 
-struct SeriesWriter::Impl {
-  h5::File file;
-  explicit Impl(h5::File f) : file(std::move(f)) {}
-};
-
 namespace {
-std::string frame_name(long step) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%012ld", step);
-  return buf;
+
+// Runs fn on rank 0; its InputError is thrown on every rank (the others with a short message),
+// so that no rank goes on alone into the next collective.
+template <class F>
+void on_rank0(const Comm& comm, F&& fn) {
+  std::string what;
+  std::int64_t failed = 0;
+  if (comm.is_root()) {
+    try {
+      fn();
+    } catch (const InputError& e) {
+      what = e.what();
+      failed = 1;
+    }
+  }
+  if (comm.max(failed) > 0) throw InputError(comm.is_root() ? what : "rank 0 could not write the series");
 }
 
-// Drops the frames from `step` on from the series file at `path`: 0; 2 when the file is not a
-// usable series, 3 when it holds another run_id than `run_id` (not empty). Throws InputError
-// when HDF5 reports a failure.
-int drop_frames_after(const std::string& path, long step, const std::string& run_id) {
-  h5::File f = h5::File::open_write(path, Comm::self());
-  if (!h5::has_attribute(f.id(), "format") || h5::read_attribute_string(f, f.id(), "format") != "kdem-series" ||
-      !h5::exists(f.id(), "frames"))
-    return 2;
-  if (!run_id.empty() && h5::has_attribute(f.id(), "run_id") && h5::read_attribute_string(f, f.id(), "run_id") != run_id)
-    return 3;
-  h5::Id frames = h5::open_group(f, f.id(), "frames");
-  for (const auto& name : h5::list(f, frames)) {
-    if (name.empty() || name.size() > 18 || name.find_first_not_of("0123456789") != std::string::npos) return 2;
-    if (std::stol(name) >= step) h5::remove(f, frames, name);
-  }
-  frames.reset();
-  f.close();
-  return 0;
+SeriesHeader series_header(const std::vector<std::string>& fields, const std::string& run_id) {
+  SeriesHeader h;
+  for (const auto& s : fields) h.fields += (h.fields.empty() ? "" : ",") + s;
+  h.run_id = run_id;
+  return h;
 }
+
 }  // namespace
-
-bool SeriesWriter::keep_frames_up_to(const std::string& path, long step, std::vector<std::string>* notes,
-                                     const std::string& run_id) {
-  // A series left by a killed run may be damaged in ways that crash HDF5 itself (not an error
-  // it reports): the frames are dropped in a child process, and a file the child could not
-  // handle is set aside, so that the restart goes on with a new series.
-  std::fflush(nullptr);
-  const pid_t pid = fork();
-  if (pid == 0) {
-    int rc = 2;
-    try {
-      rc = drop_frames_after(path, step, run_id);
-    } catch (...) {
-      rc = 2;
-    }
-    _exit(rc);  // no atexit handlers: the parent's HDF5 and MPI state are not the child's
-  }
-  int status = 0, rc = 2;
-  if (pid > 0 && waitpid(pid, &status, 0) == pid && WIFEXITED(status)) rc = WEXITSTATUS(status);
-  if (pid < 0) {  // no child process: do it here
-    try {
-      rc = drop_frames_after(path, step, run_id);
-    } catch (const InputError&) {
-      rc = 2;
-    }
-  }
-  if (rc == 0) return true;
-  const bool other = rc == 3;
-  const std::string aside = path + (other ? ".other-run" : ".damaged");
-  std::rename(path.c_str(), aside.c_str());
-  if (notes)
-    notes->push_back(path + (other ? ": the series was written by another run than the checkpoint's (run_id differs)"
-                                   : ": the series of the run being continued cannot be read (damaged by a kill?)") +
-                     "; set aside as " + aside + ", a new series starts at step " + std::to_string(step));
-  return false;
-}
 
 SeriesWriter::SeriesWriter(const std::string& dir, std::vector<std::string> fields, const Comm& comm, long resume_step,
                            std::shared_ptr<CellVolumes> cells, const std::string& run_id)
-    : path_(dir + "/series.h5"), fields_(std::move(fields)), cells_(std::move(cells)) {
+    : path_(dir + "/series.h5"),
+      frames_dir_(dir + "/series.h5.frames"),
+      run_id_(run_id),
+      comm_(comm),
+      fields_(std::move(fields)),
+      cells_(std::move(cells)) {
   if (fields_.empty()) fields_ = default_series_fields();
   for (const auto& field : fields_)
     if (field == "cell_volume" && !cells_) cells_ = std::make_shared<CellVolumes>();
-  const std::string tmp = path_ + ".tmp";
-  bool resume = false;
-  if (resume_step >= 0) {
-    // Continue the series of the run being restarted (rank 0 moves and repairs the file; all
-    // agree).
-    std::int64_t usable = 0;
-    if (comm.is_root()) {
-      std::error_code ec;
-      bool found = true;
-      if (std::filesystem::exists(path_, ec)) found = std::rename(path_.c_str(), tmp.c_str()) == 0;
-      else found = std::filesystem::exists(tmp, ec);  // a run that was killed
-      usable = found && keep_frames_up_to(tmp, resume_step, &notes_, run_id);
+  std::int64_t kept = 0;
+  on_rank0(comm_, [&] {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    fs::remove_all(frames_dir_ + ".tmp", ec);  // a split cut short by a kill
+    fs::remove(path_ + ".tmp", ec);            // an assembly cut short by a kill
+    SeriesResume r = SeriesResume::unusable;
+    std::string from;
+    if (resume_step >= 0 && fs::is_directory(frames_dir_, ec)) {
+      // A killed run's frames (a series.h5 beside them is older: replaced when this run ends).
+      from = frames_dir_;
+      r = trim_series_frames(frames_dir_, resume_step, run_id_);
+    } else if (resume_step >= 0 && fs::exists(path_, ec)) {
+      // A finished run's series: its frames before the restart step go into a frames folder.
+      from = path_;
+      r = split_series(path_, frames_dir_, resume_step, run_id_);
+      if (r == SeriesResume::kept) fs::remove(path_, ec);
     }
-    resume = comm.max(usable) > 0;
-  }
-  if (resume) {
-    impl_ = std::make_unique<Impl>(h5::File::open_write(tmp, comm));
-    h5::Id frames = h5::open_group(impl_->file, impl_->file.id(), "frames");
-    frames_ = static_cast<long>(h5::list(impl_->file, frames).size());
-    return;
-  }
-  impl_ = std::make_unique<Impl>(h5::File::create(tmp, comm));
-  h5::File& f = impl_->file;
-  h5::write_attribute(f, f.id(), "format", std::string("kdem-series"));
-  h5::write_attribute(f, f.id(), "format_version", static_cast<std::int64_t>(1));
-  h5::write_attribute(f, f.id(), "kdem_version", std::string(KDEM_VERSION));
-  if (!run_id.empty()) h5::write_attribute(f, f.id(), "run_id", run_id);
-  std::string list;
-  for (const auto& s : fields_) list += (list.empty() ? "" : ",") + s;
-  h5::write_attribute(f, f.id(), "fields", list);
-  h5::create_group(f, f.id(), "frames");
+    if (!from.empty() && r != SeriesResume::kept) {
+      const bool other = r == SeriesResume::other_run;
+      const std::string aside = from + (other ? ".other-run" : ".damaged");
+      fs::remove_all(aside, ec);
+      fs::rename(from, aside, ec);
+      notes_.push_back(from + (other ? ": the series was written by another run than the checkpoint's (run_id differs)"
+                                     : ": the series of the run being continued cannot be read (damaged?)") +
+                       "; set aside as " + aside + ", a new series starts at step " + std::to_string(resume_step));
+    }
+    if (r != SeriesResume::kept) fs::remove_all(frames_dir_, ec);  // a fresh run: no stale frames
+    fs::create_directories(frames_dir_, ec);
+    if (!fs::is_directory(frames_dir_, ec)) throw InputError(frames_dir_ + ": cannot create the series' frames folder");
+    kept = static_cast<std::int64_t>(series_frame_files(frames_dir_).size());
+  });
+  frames_ = static_cast<long>(comm_.max(kept));
 }
 
-SeriesWriter::~SeriesWriter() = default;  // an unfinished series stays DIR/series.h5.tmp
+SeriesWriter::~SeriesWriter() = default;  // an unfinished series stays DIR/series.h5.frames
 
 void SeriesWriter::write(const Simulation& sim) {
-  if (!impl_) throw std::logic_error("SeriesWriter::write after finish");
-  h5::File& f = impl_->file;
+  if (finished_) throw std::logic_error("SeriesWriter::write after finish");
+  const std::string frame = series_frame_name(sim.current_step());
+  const std::string file = frames_dir_ + "/" + frame + ".h5";
+  h5::File f = h5::File::create(file + ".tmp", comm_);
+  write_series_header(f, series_header(fields_, run_id_));
   const Particles& p = sim.particles();
   const int n = p.n_local;
-  const std::string name = "frames/" + frame_name(sim.current_step());
-  if (h5::exists(f.id(), name)) h5::remove(f, f.id(), name);
+  const std::string name = "frames/" + frame;
   h5::Id g = h5::create_group(f, f.id(), name);
   const auto sub = std::make_pair(0, n);
   std::vector<double> buf;
@@ -230,22 +194,38 @@ void SeriesWriter::write(const Simulation& sim) {
   h5::write_attribute(f, g, "time", sim.time());
   h5::write_attribute(f, g, "grains", total);
   g.reset();
-  // Each frame reaches the disk before the run goes on (a killed run keeps its frames).
-  if (H5Fflush(f.id(), H5F_SCOPE_GLOBAL) < 0) f.fail("cannot write frame " + name);
+  f.close();
+  // The frame gets its name only when whole (every rank has closed the file: H5Fclose is
+  // collective); a frame of the same step (a restart writing it again) is replaced.
+  on_rank0(comm_, [&] {
+    if (std::rename((file + ".tmp").c_str(), file.c_str()) != 0)
+      throw InputError("cannot rename " + file + ".tmp to " + file);
+  });
   ++frames_;
 }
 
 void SeriesWriter::finish() {
-  if (!impl_) return;
-  const Comm comm = impl_->file.comm();
-  impl_->file.close();
-  impl_.reset();
-  comm.barrier();  // every rank has closed the file before rank 0 renames it
-  std::string err;
-  if (comm.is_root() && std::rename((path_ + ".tmp").c_str(), path_.c_str()) != 0)
-    err = "cannot rename " + path_ + ".tmp to " + path_;
-  comm.barrier();
-  if (!err.empty()) throw InputError(err);
+  if (finished_) return;
+  finished_ = true;
+  on_rank0(comm_, [&] {
+    assemble_series(frames_dir_, path_, series_header(fields_, run_id_));
+    std::error_code ec;
+    std::filesystem::remove_all(frames_dir_, ec);
+  });
+}
+
+bool SeriesWriter::finish_after_failure() {
+  if (finished_) return true;
+  finished_ = true;
+  if (!comm_.is_root()) return true;
+  try {
+    assemble_series(frames_dir_, path_, series_header(fields_, run_id_));
+  } catch (const InputError&) {
+    return false;
+  }
+  std::error_code ec;
+  std::filesystem::remove_all(frames_dir_, ec);
+  return true;
 }
 
 #endif

@@ -12,8 +12,14 @@
 // One group per frame (rather than extendible datasets) because the grain count may change
 // between frames (grain removal, later insertion), and a frame is self-describing.
 // Under MPI the rows are the ranks' owned grains, rank after rank: match grains by "tag".
-// While the run goes on the file is DIR/series.h5.tmp (flushed after every frame);
-// finish() renames it to DIR/series.h5.
+//
+// Kill safety: while the run goes on, every frame is a file of its own,
+// DIR/series.h5.frames/<step>.h5 (a series of that one frame, the same layout), written as
+// <step>.h5.tmp and renamed when complete; no file is ever modified once it has its name, so a
+// kill (SIGKILL at any instant) damages nothing but the frame being written, which is a .tmp.
+// finish() assembles DIR/series.h5 from the frame files (via series.h5.tmp, renamed), then
+// removes the frames folder. A restart continues the frames folder of a killed run, or splits
+// the DIR/series.h5 of a finished one into a new frames folder.
 #include <memory>
 #include <string>
 #include <vector>
@@ -32,13 +38,15 @@ const std::vector<std::string>& default_series_fields();
 
 class SeriesWriter {
  public:
-  // Creates DIR/series.h5.tmp. With resume_step >= 0 (a restart) an existing DIR/series.h5 (or
-  // the DIR/series.h5.tmp of a killed run) is continued: its frames from resume_step on are
-  // dropped (keep_frames_up_to; the restart writes the frame of its step again). Collective.
+  // Starts the frames folder DIR/series.h5.frames (a fresh run: anew, removing what a killed
+  // earlier run left there). With resume_step >= 0 (a restart) the series of the run being
+  // continued is kept up to resume_step: its frames folder (a killed run), else the frames of
+  // DIR/series.h5 (a finished run, split into a frames folder in a child process); frames from
+  // resume_step on are dropped (the restart writes the frame of its step again). Collective.
   // `cells`: the cell-volume computation to use for "cell_volume" (shared with the VTK grains,
   // io/run_outputs.cpp); null: the writer makes its own when the field is asked for.
   // run_id: the identity of the run (new_run_id): the root attribute run_id of a new series; a
-  // series to be continued that holds another is set aside (PATH.tmp.other-run, a note).
+  // series to be continued that holds another is set aside (PATH.other-run, a note).
   SeriesWriter(const std::string& dir, std::vector<std::string> fields, const Comm& comm, long resume_step = -1,
                std::shared_ptr<CellVolumes> cells = nullptr, const std::string& run_id = "");
   ~SeriesWriter();
@@ -46,25 +54,27 @@ class SeriesWriter {
   SeriesWriter& operator=(const SeriesWriter&) = delete;
 
   // Write the frame of the simulation's current step (replaces a frame of the same step).
+  // Collective.
   void write(const Simulation& sim);
-  // Close and rename to DIR/series.h5. Collective.
+  // Assemble DIR/series.h5 from the frames (rank 0; the others wait) and remove the frames
+  // folder. Collective; InputError (on every rank) when rank 0 could not.
   void finish();
+  // After a failure that may be one rank's alone (a numerical error): rank 0 assembles
+  // DIR/series.h5 from the frames written so far, with no collective; false (the frames folder
+  // stays) when it could not.
+  bool finish_after_failure();
   long frames() const { return frames_; }
   // Warnings for the user (a damaged series set aside at a restart).
   const std::vector<std::string>& notes() const { return notes_; }
 
-  // Drops the frames from `step` on from a series file (a restart), in a child process: false
-  // (the file renamed to PATH.damaged, a note added) when it is not a usable series, or HDF5
-  // fails or crashes on it.
-  // run_id not empty: a file holding another run_id is set aside too (PATH.other-run).
-  static bool keep_frames_up_to(const std::string& path, long step, std::vector<std::string>* notes,
-                                const std::string& run_id = "");
   const std::string& path() const { return path_; }
 
  private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
-  std::string path_;
+  bool finished_ = false;
+  std::string path_;        // DIR/series.h5
+  std::string frames_dir_;  // DIR/series.h5.frames
+  std::string run_id_;
+  Comm comm_;
   std::vector<std::string> fields_;
   std::shared_ptr<CellVolumes> cells_;
   long frames_ = 0;

@@ -357,40 +357,55 @@ TEST_CASE("unusable checkpoints are InputErrors with a clear message", "[io][che
     }
   }
   SECTION("corrupted bytes anywhere") {
-    // Overwrite 16 bytes at many offsets: metadata is checksummed (superblock v2+, v2 object
-    // headers), every dataset carries Fletcher32, so a corruption is either detected
-    // (InputError) or harmless (free space, padding: the restored state is exactly the good
-    // one). An undetected change of the state fails the test; a crash fails it too.
-    const std::string ref = (d / "ref_rewritten.h5").string();
-    {
-      auto sim = build_simulation(scene);
-      read_checkpoint(good, *sim, scene);
-      write_checkpoint(ref, *sim, scene);
-    }
-    const auto ref_data = hdf5_dataset_bytes(ref);
-    int detected = 0, harmless = 0, tries = 0;
-    for (std::uintmax_t off = 0; off + 16 < size; off += size / 41 + 1) {
-      const std::string p = copy("corrupt.h5");
+    // One byte changed at offsets spread over the whole file, for two stage lists (the gas, and
+    // the gas with one more stage): metadata is checksummed (superblock v2+, v2 object headers)
+    // except what HDF5 1.8-format files leave unprotected (v1 B-tree chunk indexes, ...), every
+    // dataset carries Fletcher32, and the content digest covers every value and attribute the
+    // restart reads. So a corruption is either detected (InputError) or harmless (free space,
+    // padding: the restored state is exactly the good one). An undetected change of the state
+    // fails the test; a crash fails it too.
+    for (const bool damping : {false, true}) {
+      const Scene sc = damping ? read_scene_text(scene_text + "\n[damping]\nlocal = 0.1\n", "gas.toml") : scene;
+      const std::string base = (d / (damping ? "good_damping.h5" : "good_gas.h5")).string();
       {
-        std::fstream f(p, std::ios::in | std::ios::out | std::ios::binary);
-        f.seekp(static_cast<std::streamoff>(off));
-        for (int k = 0; k < 16; ++k) f.put(static_cast<char>(0x5a ^ (k * 37)));
+        auto sim = build_simulation(sc);
+        sim->setup();
+        sim->run(30);
+        sim->rebuild_now();
+        write_checkpoint(base, *sim, sc);
       }
-      ++tries;
-      try {
-        auto sim = build_simulation(scene);
-        read_checkpoint(p, *sim, scene);
-        const std::string again = (d / "corrupt_rewritten.h5").string();
-        write_checkpoint(again, *sim, scene);
-        INFO("corruption at byte " << off << " of " << size << " went undetected");
-        REQUIRE(hdf5_dataset_bytes(again) == ref_data);
-        ++harmless;
-      } catch (const InputError&) {
-        ++detected;
+      const std::string ref = (d / "ref_rewritten.h5").string();
+      {
+        auto sim = build_simulation(sc);
+        read_checkpoint(base, *sim, sc);
+        write_checkpoint(ref, *sim, sc);
       }
+      const auto ref_data = hdf5_dataset_bytes(ref);
+      const std::string bytes = test::slurp(base);
+      const std::size_t n = bytes.size();
+      int detected = 0, harmless = 0, tries = 0;
+      const std::string p = (d / "corrupt.h5").string();
+      for (std::size_t off = 0; off < n; off += n / 500 + 1) {
+        std::string bad = bytes;
+        bad[off] = static_cast<char>(bad[off] ^ (off % 2 ? 0x01 : 0xa5));  // one bit, or several
+        std::ofstream(p, std::ios::binary | std::ios::trunc) << bad;
+        ++tries;
+        try {
+          auto sim = build_simulation(sc);
+          read_checkpoint(p, *sim, sc);
+          const std::string again = (d / "corrupt_rewritten.h5").string();
+          write_checkpoint(again, *sim, sc);
+          INFO((damping ? "damping" : "gas") << ": corruption at byte " << off << " of " << n << " went undetected");
+          REQUIRE(hdf5_dataset_bytes(again) == ref_data);
+          ++harmless;
+        } catch (const InputError&) {
+          ++detected;
+        }
+      }
+      INFO(detected << " detected, " << harmless << " harmless, of " << tries);
+      CHECK(tries >= 490);
+      CHECK(detected >= tries / 3);  // about half the file is headers and data; the rest is padding
     }
-    INFO(detected << " detected, " << harmless << " harmless, of " << tries);
-    CHECK(detected >= tries / 3);  // about half the file is headers and data; the rest is padding
   }
   SECTION("wrong format version") {
     const std::string p = copy("version.h5");

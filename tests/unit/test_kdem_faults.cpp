@@ -303,7 +303,7 @@ TEST_CASE("a restart from another run's checkpoint is announced and does not mix
     INFO(path);
     CHECK(std::stol(path.substr(path.find('/') + 1, 12)) >= 30);
   }
-  CHECK(fs::exists(work / "out/series.h5.tmp.other-run"));
+  CHECK(fs::exists(work / "out/series.h5.other-run"));
 }
 
 TEST_CASE("a runaway grain in a periodic box stops the run with exit 3, no hang", "[faults][numerics]") {
@@ -435,20 +435,29 @@ TEST_CASE("ten million grains under a 2.5 GB memory limit exit 2 with both figur
   CHECK_THAT(r.err, ContainsSubstring("is available"));
 }
 
+// Every file under dir/vtk with its bytes (the VTK frames and .pvd collections).
+std::map<std::string, std::string> vtk_files(const fs::path& dir) {
+  return fs::is_directory(dir / "vtk") ? snapshot(dir / "vtk") : std::map<std::string, std::string>{};
+}
+
 TEST_CASE("kill -9 at random moments, then restarts: every run ends as the uninterrupted one", "[faults][kill]") {
   if (!kdem::checkpoints_available()) SKIP("built without HDF5");
   const char* env = std::getenv("KDEM_KILL_TRIALS");
   const int trials = env ? std::atoi(env) : 50;
-  use_dir("kill_loop", gas_scene(900, 40));
+  // VTK frames too (when built with VTK), on steps that are not checkpoint steps.
+  use_dir("kill_loop", gas_scene(900, 40) + (KDEM_HAVE_VTK ? "vtk_every = 100\n" : ""));
   const auto t0 = std::chrono::steady_clock::now();
   REQUIRE(run_kdem({"run", "scene.toml", "--out", "ref"}).status == 0);
   const long run_ms = static_cast<long>(
       std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - t0).count());
   const auto ref_thermo = lines(work / "ref/thermo.csv");
   REQUIRE(ref_thermo.size() == 92);
+  const auto ref_frames = test::hdf5_datasets(work / "ref/series.h5");
+  REQUIRE(ref_frames.size() == 91 * 4);  // frames 0, 10, ..., 900 of 4 fields
+  const auto ref_vtk = vtk_files(work / "ref");
   std::mt19937 rng(2612);
   std::uniform_int_distribution<long> delay_ms(1, std::max<long>(20, run_ms));
-  int killed = 0, restarts = 0, fresh = 0, set_aside = 0;
+  int killed = 0, restarts = 0, fresh = 0;
   for (int trial = 0; trial < trials; ++trial) {
     const std::string out = "k" + std::to_string(trial);
     const pid_t pid = spawn({"run", "scene.toml", "--out", out});
@@ -457,35 +466,24 @@ TEST_CASE("kill -9 at random moments, then restarts: every run ends as the unint
     Run r = finish(pid);
     if (r.status == 128 + SIGKILL) ++killed;
     // Continue as a user would: from the folder's newest checkpoint, or anew without one.
-    long series_from = 0;  // the first series frame the folder must hold as the reference does
     for (int attempt = 0; r.status != 0 && attempt < 3; ++attempt) {
-      const std::string latest = kdem::latest_checkpoint((work / out).string());
-      if (latest.empty()) {
+      if (kdem::latest_checkpoint((work / out).string()).empty()) {
         r = run_kdem({"run", "scene.toml", "--out", out});
-        series_from = 0;
         ++fresh;
       } else {
-        const long from = kdem::inspect_checkpoint(latest).step;  // (the run prunes old checkpoints)
         r = run_kdem({"run", "scene.toml", "--out", out, "--restart", out});
         ++restarts;
-        // A kill while a frame was being written can leave the series unreadable: it is set
-        // aside (with a warning) and the series starts anew at the restart step.
-        if (r.err.find("set aside as") != std::string::npos) {
-          series_from = from;
-          ++set_aside;
-        }
       }
     }
     INFO("trial " << trial << ": " << r.err);
     REQUIRE(r.status == 0);
+    CHECK(r.err.find("set aside") == std::string::npos);  // nothing of the killed run is lost
     CHECK(lines(work / out / "thermo.csv") == ref_thermo);
-    auto ref_frames = test::hdf5_datasets(work / "ref/series.h5");
-    for (auto it = ref_frames.begin(); it != ref_frames.end();)
-      it = std::stol(it->first.substr(it->first.find('/') + 1, 12)) < series_from ? ref_frames.erase(it) : std::next(it);
     CHECK(test::hdf5_datasets(work / out / "series.h5") == ref_frames);
+    CHECK(vtk_files(work / out) == ref_vtk);
+    CHECK_FALSE(fs::exists(work / out / "series.h5.frames"));
     test::require_same_datasets(work / "ref/checkpoint-900.h5", work / out / "checkpoint-900.h5");
   }
   WARN(trials << " trials: " << killed << " killed while running, " << restarts << " restarts, " << fresh
-              << " fresh reruns (no checkpoint yet), " << set_aside << " damaged series set aside; uninterrupted run "
-              << run_ms << " ms");
+              << " fresh reruns (no checkpoint yet); uninterrupted run " << run_ms << " ms");
 }
