@@ -536,7 +536,8 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
     for (const auto& [name, holder] : extras) outputs.add_state(name, holder);
     if (root)
       for (const auto& n : outputs.notes()) std::cerr << "kdem: warning: " << n << "\n";
-    outputs.start(*sim);
+    // A restart at the run's last step (killed after its checkpoint) writes that step's frames.
+    outputs.start(*sim, restart.step >= 0 && (restart.step >= steps || (!phases.empty() && phases.finished())));
     first_step = sim->current_step();
     sum.grains = sim->grain_count();  // a restart: the checkpoint's grains
     // The progress line shows the latest thermo row (rows are collective, the line is rank 0's).
@@ -549,10 +550,15 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
       log.write(row);
       progress->row(row);
     };
-    // The first row; a continued thermo.csv had it already unless the run was killed before
-    // it was written (it is then due: a thermo step).
+    // The first row. A continued thermo.csv keeps its rows before the restart step; the row of
+    // that step is written again when an uninterrupted run has it: a thermo step, the run's
+    // end, or (when the continued run had it) the end of a phase. The row of an earlier run's
+    // last step off the thermo interval is not one of them (the run goes on past it).
     const ThermoValues first_row = sim->thermo_values();
-    if (!earlier.continued || earlier.has_step || first_step % every == 0 || first_step == steps) log.write(first_row);
+    bool phase_row = false;
+    for (const PhaseRecord& r : phases.records()) phase_row = phase_row || (!r.reason.empty() && r.end_step == first_step);
+    if (!earlier.continued || first_step % every == 0 || first_step == steps || (earlier.has_step && phase_row))
+      log.write(first_row);
     progress->row(first_row);
     started = true;
     sum.setup_seconds = comm.max(seconds_since(t_start));  // the slowest rank's set-up
@@ -560,8 +566,9 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
     while (sim->current_step() < steps && (phases.empty() || phases.before_step())) {
       sim->step();
       const bool phase_ended = !phases.empty() && phases.after_step();
-      outputs.after_step(*sim);  // before the thermo row: a checkpoint step rebuilds first
       const long s = sim->current_step();
+      const bool last = s >= steps || (!phases.empty() && phases.finished());
+      outputs.after_step(*sim, last);  // before the thermo row: a checkpoint step rebuilds first
       if (s % every == 0 || s == steps || phase_ended) thermo_row();
       progress->update(s, phases.records());
     }

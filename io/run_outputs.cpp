@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <cctype>
 #include <cstdint>
 #include <cstdio>
 #include <ctime>
@@ -79,6 +80,38 @@ ContinuedThermo continued_thermo(const RunStart& start, const std::string& dir, 
   return c;
 }
 
+namespace {
+// The step of a VTK frame file "<kind>_<step>.vtp", "<kind>_<step>.pvtp" or a piece
+// "<kind>_<step>_<rank>.vtp" (kind: letters), -1 for any other name.
+long vtk_frame_step(const std::string& name) {
+  std::size_t i = 0;
+  while (i < name.size() && std::isalpha(static_cast<unsigned char>(name[i]))) ++i;
+  if (i == 0 || i >= name.size() || name[i] != '_') return -1;
+  const std::size_t digits = ++i;
+  while (i < name.size() && std::isdigit(static_cast<unsigned char>(name[i]))) ++i;
+  if (i == digits || i - digits > 18) return -1;
+  const long step = std::stol(name.substr(digits, i - digits));
+  std::string rest = name.substr(i);
+  if (rest.size() > 1 && rest[0] == '_') {
+    std::size_t k = 1;
+    while (k < rest.size() && std::isdigit(static_cast<unsigned char>(rest[k]))) ++k;
+    if (k == 1) return -1;
+    rest = rest.substr(k);
+  }
+  return rest == ".vtp" || rest == ".pvtp" ? step : -1;
+}
+
+// Removes the VTK files of step `step` from vtk_dir: the frames of a restart step that the
+// continued run does not write again (off its interval).
+void remove_vtk_frame(const std::string& vtk_dir, long step) {
+  std::error_code ec;
+  std::vector<std::filesystem::path> doomed;
+  for (const auto& e : std::filesystem::directory_iterator(vtk_dir, ec))
+    if (vtk_frame_step(e.path().filename().string()) == step) doomed.push_back(e.path());
+  for (const auto& p : doomed) std::filesystem::remove(p, ec);
+}
+}  // namespace
+
 RunOutputs::RunOutputs(const Scene& scene, Simulation& sim, long restart_step, const std::string& run_id)
     : scene_(scene),
       out_(scene.output),
@@ -94,7 +127,11 @@ RunOutputs::RunOutputs(const Scene& scene, Simulation& sim, long restart_step, c
   if (out_.series_every > 0)
     series_ = std::make_unique<SeriesWriter>(out_.dir, out_.series_fields, sim.comm(), restart_step, cells_, run_id);
   if (out_.vtk_every > 0) {
-    vtk_ = std::make_unique<VtkWriter>(out_.dir, sim, restart_step);
+    // A restart keeps the collections' frames before its step; start() writes that step's again
+    // when due (or the run's last), else its files go.
+    if (restart_step > 0 && restart_step % out_.vtk_every != 0 && sim.comm().is_root())
+      remove_vtk_frame(out_.dir + "/vtk", restart_step);
+    vtk_ = std::make_unique<VtkWriter>(out_.dir, sim, restart_step > 0 ? restart_step - 1 : restart_step);
     if (cells_) {
       std::shared_ptr<CellVolumes> cells = cells_;
       vtk_->add_layer(
@@ -112,25 +149,29 @@ RunOutputs::RunOutputs(const Scene& scene, Simulation& sim, long restart_step, c
 
 RunOutputs::~RunOutputs() = default;
 
-void RunOutputs::start(Simulation& sim) {
-  // A fresh run writes the frames of step 0. A restart writes those of its step when due: the
-  // run it continues may have been killed between the checkpoint and the frames of that step,
-  // or while writing them (the series writer dropped that frame; a VTK frame is replaced).
+void RunOutputs::start(Simulation& sim, bool last) {
+  // A fresh run writes the frames of step 0. A restart writes those of its step when due or
+  // when it is the run's last step: the run it continues may have been killed between the
+  // checkpoint and the frames of that step, or while writing them (both writers dropped the
+  // frames from the restart step on).
   const long s = sim.current_step();
   const bool fresh = restart_step_ < 0;
-  if (series_ && (fresh || s % out_.series_every == 0)) series_->write(sim);
-  if (vtk_ && (fresh || s % out_.vtk_every == 0)) vtk_->write(sim);
+  if (series_ && (fresh || last || s % out_.series_every == 0)) series_->write(sim);
+  if (vtk_ && (fresh || last || s % out_.vtk_every == 0)) vtk_->write(sim);
 }
+
 
 std::vector<std::string> RunOutputs::notes() const {
   return series_ ? series_->notes() : std::vector<std::string>{};
 }
 
-void RunOutputs::after_step(Simulation& sim) {
+void RunOutputs::after_step(Simulation& sim, bool last) {
   const long s = sim.current_step();
-  if (schedule_.due(s)) checkpoints_.push_back(schedule_.write(sim, scene_, extras_));
-  if (series_ && s % out_.series_every == 0) series_->write(sim);
-  if (vtk_ && s % out_.vtk_every == 0) vtk_->write(sim);
+  // The run's last step gets every output that is on, once, whether on its interval or not.
+  if (schedule_.due(s) || (last && out_.checkpoint_every > 0 && s > 0))
+    checkpoints_.push_back(schedule_.write(sim, scene_, extras_));
+  if (series_ && (s % out_.series_every == 0 || last)) series_->write(sim);
+  if (vtk_ && (s % out_.vtk_every == 0 || last)) vtk_->write(sim);
 }
 
 void RunOutputs::finish(Simulation&) {

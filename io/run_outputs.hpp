@@ -12,6 +12,10 @@
 // right after restoring. Series and VTK frames are written at step 0 of a fresh run and every
 // N steps; a restarted run continues DIR/series.h5 and the .pvd collections from its step
 // (and writes the frames of that step again when due).
+// The run's last step always gets a checkpoint (checkpoint_every > 0), a series frame and a VTK
+// frame (when on), also off their intervals (after_step's `last`). A run continued from that
+// checkpoint drops a series or VTK frame of its restart step that is not on its interval (the
+// frames before it are kept), so its folder ends as that of one uninterrupted longer run.
 // When series_fields names "cell_volume", the VTK grains carry it too (one tessellation per
 // step shared by both; io/cell_volume.hpp), so it costs nothing when it is not asked for.
 #include <memory>
@@ -73,8 +77,11 @@ class RunOutputs {
 
   // State outside the stages that checkpoints must hold (the phase runner): /extras/<name>.
   void add_state(const std::string& name, Checkpointable* holder) { extras_.emplace_back(name, holder); }
-  void start(Simulation& sim);       // frames of the first step (a restart: when due)
-  void after_step(Simulation& sim);  // checkpoint, series and VTK frames when due
+  // Frames of the first step (a restart: when due, or when it is the run's last step).
+  void start(Simulation& sim, bool last = false);
+  // Checkpoint, series and VTK frames when due; last = the run's last step (run.steps reached,
+  // or the last phase ended): then each output that is on is written at this step too.
+  void after_step(Simulation& sim, bool last = false);
   void finish(Simulation& sim);      // assemble the series (series.h5). Collective
   // After a numerical failure (perhaps one rank's): the series of the frames written so far,
   // assembled by rank 0 with no collective (io/series.hpp finish_after_failure).

@@ -440,6 +440,57 @@ std::map<std::string, std::string> vtk_files(const fs::path& dir) {
   return fs::is_directory(dir / "vtk") ? snapshot(dir / "vtk") : std::map<std::string, std::string>{};
 }
 
+// The steps of the frames of a series file, in order.
+std::vector<long> series_steps(const fs::path& file) {
+  std::vector<long> out;
+  for (const auto& [path, bytes] : test::hdf5_datasets(file))
+    if (path.size() > 19 && path.compare(path.size() - 4, 4, "/tag") == 0) out.push_back(std::stol(path.substr(7, 12)));
+  return out;
+}
+
+TEST_CASE("the last step gets every output, once; a run continued from it ends as a longer one", "[faults][restart]") {
+  if (!kdem::checkpoints_available()) SKIP("built without HDF5");
+  // A closed box (walls, bonds) and the periodic gas; VTK frames every 20 steps when built with VTK.
+  const std::string walls = test::bonded_block(150, 5, "-9.81", "3.0e3") + R"(
+[[wall]]
+name = "zlo"
+axis = "z"
+side = "lo"
+position = 0.0
+[output]
+dir = "out"
+checkpoint_every = 30
+checkpoint_keep = 20
+series_every = 10
+)";
+  for (const bool periodic : {false, true}) {
+    INFO((periodic ? "periodic gas" : "closed box"));
+    use_dir(periodic ? "last_step_gas" : "last_step_walls",
+            (periodic ? gas_scene(150) : walls) + (KDEM_HAVE_VTK ? "vtk_every = 20\n" : ""));
+    REQUIRE(run_kdem({"run", "scene.toml", "--out", "straight"}).status == 0);
+    // Ends off every interval (95): its last frames and checkpoint are written at 95.
+    REQUIRE(run_kdem({"run", "scene.toml", "--out", "out", "--set", "run.steps=95"}).status == 0);
+    CHECK(fs::exists(work / "out/checkpoint-95.h5"));
+    CHECK(series_steps(work / "out/series.h5") == std::vector<long>{0, 10, 20, 30, 40, 50, 60, 70, 80, 90, 95});
+    if (KDEM_HAVE_VTK) {
+      CHECK(fs::exists(work / "out/vtk/grains_95.vtp"));
+      CHECK_THAT(test::slurp(work / "out/vtk/grains.pvd"), ContainsSubstring("grains_95.vtp"));
+    }
+    // Ends on the intervals (90): each output once.
+    REQUIRE(run_kdem({"run", "scene.toml", "--out", "on", "--set", "run.steps=90"}).status == 0);
+    CHECK(series_steps(work / "on/series.h5") == std::vector<long>{0, 10, 20, 30, 40, 50, 60, 70, 80, 90});
+    // Continued from the last checkpoint (95) to 150 in its own folder: the frame of step 95 is
+    // off the intervals and dropped; everything else as the uninterrupted run.
+    const Run r = run_kdem({"run", "scene.toml", "--out", "out", "--restart", "out"});
+    INFO(r.err);
+    REQUIRE(r.status == 0);
+    CHECK(lines(work / "out/thermo.csv") == lines(work / "straight/thermo.csv"));
+    CHECK(test::hdf5_datasets(work / "out/series.h5") == test::hdf5_datasets(work / "straight/series.h5"));
+    CHECK(vtk_files(work / "out") == vtk_files(work / "straight"));
+    test::require_same_datasets(work / "straight/checkpoint-150.h5", work / "out/checkpoint-150.h5");
+  }
+}
+
 TEST_CASE("kill -9 at random moments, then restarts: every run ends as the uninterrupted one", "[faults][kill]") {
   if (!kdem::checkpoints_available()) SKIP("built without HDF5");
   const char* env = std::getenv("KDEM_KILL_TRIALS");
