@@ -57,8 +57,15 @@ std::string last_error() {
   return msg;
 }
 
+namespace {
+bool parallel_failure = false;
+}  // namespace
+
+bool parallel_write_failed() { return parallel_failure; }
+
 void File::fail(const std::string& what) const {
   const int err = errno;
+  if (parallel_) parallel_failure = true;
   const std::string e = last_error();
   H5Eclear2(H5E_DEFAULT);
   // A full disk or a file size limit: say so, not HDF5's description of the failed write.

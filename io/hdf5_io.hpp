@@ -30,6 +30,13 @@ void quiet();
 // HDF5's innermost error description of the current thread's stack ("" when none).
 std::string last_error();
 
+// True once a write to a parallel file failed on this rank (File::fail): from then on no HDF5
+// identifier is closed (Id::reset releases it unclosed). Closing a parallel file or dataset
+// is collective, and the other ranks may be waiting in another collective of the failed write
+// (a full disk seen by one rank): a close would wait for them for ever, while the failing rank
+// must reach the exit agreement (drivers/kdem.cpp), which ends the job.
+bool parallel_write_failed();
+
 // A closable HDF5 identifier (file, group, dataset, dataspace, property list, type).
 class Id {
  public:
@@ -54,7 +61,7 @@ class Id {
     return r;
   }
   void reset() {
-    if (id_ >= 0 && close_) close_(id_);
+    if (id_ >= 0 && close_ && !parallel_write_failed()) close_(id_);
     id_ = -1;
   }
   hid_t get() const { return id_; }

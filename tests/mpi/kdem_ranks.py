@@ -255,6 +255,35 @@ def run_errors(args):
     if p.returncode != 2 or "bond events file" not in p.stderr or "aborting the job" not in p.stderr:
         fail("error of rank 0 alone: exit %d, stderr:\n%s" % (p.returncode, p.stderr))
     print("error of rank 0 alone on 2 ranks: aborted after the grace period, exit 2")
+    # 5. A full disk (a 1 MiB tmpfs as the output folder; root only) under a collective HDF5
+    #    write: the rank whose write fails leaves its HDF5 files unclosed (a close is collective
+    #    and would wait for ever for the other rank, still inside the write) and reaches the exit
+    #    agreement: exit 2 within the grace period naming the file, no hang; summary.json is
+    #    absent or whole.
+    out = os.path.join(args.work, "errors_disk_full")
+    if os.path.ismount(out):
+        subprocess.run(["umount", out])
+    shutil.rmtree(out, ignore_errors=True)
+    os.makedirs(out)
+    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", out]).returncode != 0:
+        print("full disk on 2 ranks: skipped (mounting a tmpfs needs root)")
+        return
+    try:
+        os.environ["KDEM_MPI_ERROR_GRACE"] = "2"
+        p = mpirun(args, 2, ["run", scene, "--out", out, "--quiet", "--set", "output.series_every=5", "--set",
+                             "output.checkpoint_every=50", "--set", "run.steps=400"], check=False, timeout=60)
+        del os.environ["KDEM_MPI_ERROR_GRACE"]
+        if p.returncode != 2 or out + "/" not in p.stderr:
+            fail("full disk: exit %d, stderr:\n%s" % (p.returncode, p.stderr))
+        if os.path.exists(os.path.join(out, "summary.json.tmp")):
+            fail("full disk: a partial summary.json.tmp is left")
+        if os.path.exists(os.path.join(out, "summary.json")):
+            s = json.load(open(os.path.join(out, "summary.json")))
+            if s["status"] != "output_error":
+                fail("full disk: summary.json %s" % s)
+    finally:
+        subprocess.run(["umount", out])
+    print("full disk on 2 ranks: exit 2, no hang, no partial summary")
 
 
 def main():
