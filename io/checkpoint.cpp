@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <sstream>
 #include <unordered_map>
@@ -172,6 +173,15 @@ void write_checkpoint(const std::string& path, const Simulation& sim, const Scen
   const int n = p.n_local;
   const Comm& comm = sim.comm();
   const std::string tmp = path + ".tmp";
+  // A write that fails (a full disk) leaves no PATH.tmp behind: rank 0 removes it (a rank
+  // failing alone cannot tell the others; the exit agreement ends the job then).
+  struct RemoveOnFailure {
+    const std::string& tmp;
+    bool mine;
+    ~RemoveOnFailure() {
+      if (mine && std::uncaught_exceptions() > 0) std::remove(tmp.c_str());
+    }
+  } remove_on_failure{tmp, comm.is_root()};
   {
     h5::File f = h5::File::create(tmp, comm);
     f.record_content();  // every dataset and attribute below enters the content digest

@@ -1,6 +1,7 @@
 #include "io/series.hpp"
 
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 
 #include "core/error.hpp"
@@ -119,6 +120,14 @@ void SeriesWriter::write(const Simulation& sim) {
   if (finished_) throw std::logic_error("SeriesWriter::write after finish");
   const std::string frame = series_frame_name(sim.current_step());
   const std::string file = frames_dir_ + "/" + frame + ".h5";
+  // A frame that cannot be written (a full disk) leaves no .tmp behind (rank 0 removes it).
+  struct RemoveOnFailure {
+    std::string tmp;
+    bool mine;
+    ~RemoveOnFailure() {
+      if (mine && std::uncaught_exceptions() > 0) std::remove(tmp.c_str());
+    }
+  } remove_on_failure{file + ".tmp", comm_.is_root()};
   h5::File f = h5::File::create(file + ".tmp", comm_);
   write_series_header(f, series_header(fields_, run_id_));
   const Particles& p = sim.particles();

@@ -1,6 +1,10 @@
 #include "io/series_frames.hpp"
 
 #include <sys/wait.h>
+#ifdef __linux__
+#include <sys/prctl.h>
+#endif
+#include <csignal>
 #include <unistd.h>
 
 #include <algorithm>
@@ -109,8 +113,16 @@ int in_child(F&& fn, std::string* message) {
   std::fflush(nullptr);
   int fds[2] = {-1, -1};
   const bool piped = pipe(fds) == 0;
+  const pid_t parent = getpid();
   const pid_t pid = piped ? fork() : -1;
   if (pid == 0) {
+    // The child holds the output folder's lock with the parent (a shared open file): it must
+    // not outlive a killed parent, or a restart right after the kill would find the folder in
+    // use.
+#ifdef __linux__
+    prctl(PR_SET_PDEATHSIG, SIGKILL);
+#endif
+    if (getppid() != parent) _exit(2);
     close(fds[0]);
     int rc = 2;
     try {

@@ -173,6 +173,11 @@ TEST_CASE("a full disk (file size limit): exit 2 naming the file, every row writ
     for (std::size_t k = 0; k < kept.size(); ++k) CHECK(kept[k] == reference[k]);
     const std::string summary = test::slurp(work / out / "summary.json");
     CHECK_THAT(summary, ContainsSubstring("\"status\": \"output_error\""));
+    // The file that did not fit is not left half written (checkpoint or series frame .tmp).
+    for (const auto& e : fs::recursive_directory_iterator(work / out)) {
+      INFO(e.path());
+      CHECK(e.path().extension() != ".tmp");
+    }
   }
   // thermo.csv itself reaches the limit (a row every step): the file ends with a whole row.
   const Run r = run_kdem({"run", "scene.toml", "--out", "rows", "--set", "run.thermo_every=1", "--set",
@@ -509,6 +514,7 @@ TEST_CASE("kill -9 at random moments, then restarts: every run ends as the unint
   std::mt19937 rng(2612);
   std::uniform_int_distribution<long> delay_ms(1, std::max<long>(20, run_ms));
   int killed = 0, restarts = 0, fresh = 0;
+  std::vector<std::string> failed_reruns;  // a rerun that did not end with exit 0
   for (int trial = 0; trial < trials; ++trial) {
     const std::string out = "k" + std::to_string(trial);
     const pid_t pid = spawn({"run", "scene.toml", "--out", out});
@@ -518,6 +524,7 @@ TEST_CASE("kill -9 at random moments, then restarts: every run ends as the unint
     if (r.status == 128 + SIGKILL) ++killed;
     // Continue as a user would: from the folder's newest checkpoint, or anew without one.
     for (int attempt = 0; r.status != 0 && attempt < 3; ++attempt) {
+      if (attempt > 0) failed_reruns.push_back("trial " + std::to_string(trial) + ": exit " + std::to_string(r.status) + ": " + r.err);
       if (kdem::latest_checkpoint((work / out).string()).empty()) {
         r = run_kdem({"run", "scene.toml", "--out", out});
         ++fresh;
@@ -537,4 +544,6 @@ TEST_CASE("kill -9 at random moments, then restarts: every run ends as the unint
   }
   WARN(trials << " trials: " << killed << " killed while running, " << restarts << " restarts, " << fresh
               << " fresh reruns (no checkpoint yet); uninterrupted run " << run_ms << " ms");
+  for (const auto& f : failed_reruns) WARN(f);
+  CHECK(failed_reruns.empty());  // one rerun after a kill is enough
 }
