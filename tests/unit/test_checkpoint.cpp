@@ -226,6 +226,7 @@ TEST_CASE("time series: every field reads back with the simulation's values", "[
     series.finish();
   }
   CHECK_FALSE(fs::exists(d / "series.h5.tmp"));
+  CHECK_FALSE(fs::exists(d / "series.h5.frames"));
   std::map<std::string, std::vector<unsigned char>> data;
   for (auto& [n, bytes] : hdf5_dataset_bytes((d / "series.h5").string())) data[n] = bytes;
   std::string all;
