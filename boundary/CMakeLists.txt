@@ -29,6 +29,9 @@ add_library(kdem_boundary
   grain_gather.cpp           # completing Laguerre cells over MPI (membrane, io/cell_volume)
   sample_stress.cpp          # average stress (thermo)
   stress_invariants.cpp      # principal stresses, p, q (Eigen, host only)
+  sample_strain.cpp          # strain of the sample extent (thermo, expressions)
+  packing_measures.cpp       # void ratio, coordination, fabric, unbalanced force (thermo)
+  sample_variables.cpp       # the sample measures in wall target expressions
 )
 add_library(kdem::boundary ALIAS kdem_boundary)
 target_include_directories(kdem_boundary PUBLIC

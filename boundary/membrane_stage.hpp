@@ -109,6 +109,8 @@ class MembraneStage final : public Stage {
   real grain_extent(int axis) const { return grain_hi_[axis] - grain_lo_[axis]; }
   // True when the last update tessellated (some axis active with a non-zero pressure).
   bool has_surface() const { return sample_volume_ > 0; }
+  // True when the membrane held `axis` at its last update (it tessellated, the axis active).
+  bool holds_axis(int axis) const { return active_at_update_[axis] && sample_volume_ > 0; }
   // The membrane's share of the sample's average-stress moment, diagonal entry c (N m): sum over
   // faces of p a t n_c^2 (t: distance of the face plane from the grain centre, R_i for a face
   // with the grain's own imaginary grain), with the current pressures.

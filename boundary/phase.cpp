@@ -4,6 +4,7 @@
 
 #include "boundary/grain_removal.hpp"
 #include "boundary/membrane_stage.hpp"
+#include "boundary/sample_strain.hpp"
 #include "boundary/wall_stage.hpp"
 #include "contact/bond_stage.hpp"
 #include "contact/contact_factory.hpp"
@@ -13,8 +14,31 @@
 
 namespace kdem {
 
+namespace {
+// The thermo column `phase` (boundary/phase.hpp): the runner sets the shared value.
+class PhaseColumn final : public Stage {
+ public:
+  PhaseColumn() : index(std::make_shared<double>(0.0)) {}
+  std::string name() const override { return "phase"; }
+  void apply(Simulation&) override {}
+  std::vector<std::string> thermo_columns() const override { return {"phase"}; }
+  void thermo_values(Simulation&, ThermoValues& row) override { row.emplace_back("phase", *index); }
+  std::shared_ptr<double> index;
+};
+}  // namespace
+
 PhaseRunner::PhaseRunner(Simulation& sim, WallStageBase* walls, std::vector<PhaseSpec> phases)
     : sim_(sim), walls_(walls), phases_(std::move(phases)) {
+  if (!phases_.empty()) {
+    PhaseColumn* col = sim_.find_measure<PhaseColumn>();
+    if (!col) {
+      auto c = std::make_unique<PhaseColumn>();
+      col = c.get();
+      sim_.add_measure(std::move(c));
+    }
+    phase_column_ = col->index;
+    *phase_column_ = 0;
+  }
   // `until` may read every thermo column (docs/scenes.md).
   for (const auto& c : sim_.thermo_columns()) vars_.define(c);
   // ... and the phase clock (time and steps since the phase began).
@@ -93,8 +117,10 @@ void PhaseRunner::begin(std::size_t k) {
     walls_->start_phase(sim_);
   }
   if (MembraneStage* m = sim_.find_stage<MembraneStage>()) m->start_phase(sim_);
+  if (SampleStrain* s = sim_.find_measure<SampleStrain>()) s->start_phase(sim_, p.reset_strain);
   records_.push_back(rec);
   current_ = k;
+  if (phase_column_) *phase_column_ = static_cast<double>(k);
   running_ = true;
   phase_start_step_ = sim_.current_step();
 }
@@ -148,6 +174,7 @@ void PhaseRunner::save_state(StateWriter& w) const {
   }
   w.write("records_int", ints);
   w.write("records_real", reals);
+  if (const SampleStrain* s = sim_.find_measure<SampleStrain>()) s->save_references(w);
 }
 
 void PhaseRunner::load_state(StateReader& r) {
@@ -173,6 +200,8 @@ void PhaseRunner::load_state(StateReader& r) {
     records_.push_back(rec);
   }
   for (std::size_t k = 0; k < next_; ++k) apply_settings(phases_[k]);
+  if (SampleStrain* s = sim_.find_measure<SampleStrain>()) s->load_references(r);
+  if (phase_column_) *phase_column_ = static_cast<double>(current_);
 }
 
 }  // namespace kdem

@@ -3,8 +3,14 @@
 // dt and the membrane, delete the grains in a box, install bonds, and ends after `steps` steps or,
 // earlier, when its `until` expression holds. The driver calls before_step() / after_step()
 // around Simulation::step().
+//
+// With phases the thermo rows get a column `phase` (a measure, Simulation::add_measure): the
+// index k of phase[k] whose steps led to the row's state, 0-based; the row written at the step
+// a phase ends carries that phase's index (the next phase begins before the next step), and the
+// row at the run's first step that of the first phase.
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -107,6 +113,7 @@ class PhaseRunner : public Checkpointable {
   std::size_t current_ = 0;
   long phase_start_step_ = 0;
   std::vector<PhaseRecord> records_;
+  std::shared_ptr<double> phase_column_;  // the thermo column `phase` (shared with its measure)
 };
 
 }  // namespace kdem

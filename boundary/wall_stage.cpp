@@ -7,6 +7,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "boundary/sample_variables.hpp"
 #include "core/error.hpp"
 
 namespace kdem {
@@ -123,6 +124,7 @@ WallStageBase::WallStageBase(std::vector<WallSpec> walls, bool energy_audit) : a
   // Every variable exists before any expression is compiled, so targets may read any wall.
   for (const char* g : {"time", "step", "dt", "phase_time", "phase_step", "mean_wall_stress", "volumetric_strain"})
     global_vars_.push_back(vars_.define(g));
+  for (const std::string& n : sample_variable_names()) vars_.define(n);
   walls_.resize(walls.size());
   for (std::size_t k = 0; k < walls.size(); ++k) {
     const WallSpec& s = walls[k];
@@ -156,6 +158,7 @@ void WallStageBase::compile_motion(State& w, const std::string& where) {
   w.area_expr = Expression();
   w.has_target_prev = false;
   w.warned_overshoot = w.warned_unstable = false;
+  refresh_reads_sample();
   if (m.mode != WallMode::servo) return;
   const ServoSpec& s = m.servo;
   const std::string key = where + ".servo";
@@ -176,6 +179,17 @@ void WallStageBase::compile_motion(State& w, const std::string& where) {
   if (has_force) w.force_expr = Expression(s.force, at(s.force_at, ".force"), vars_);
   if (has_stress) w.stress_expr = Expression(s.stress, at(s.stress_at, ".stress"), vars_);
   if (!s.area.empty()) w.area_expr = Expression(s.area, at(s.area_at, ".area"), vars_);
+  refresh_reads_sample();
+}
+
+void WallStageBase::refresh_reads_sample() {
+  const auto& names = sample_variable_names();
+  reads_sample_ = false;
+  for (const State& w : walls_)
+    for (const Expression* e : {&w.force_expr, &w.stress_expr, &w.area_expr})
+      if (!e->empty())
+        for (const std::string& v : e->used_variables())
+          if (std::find(names.begin(), names.end(), v) != names.end()) reads_sample_ = true;
 }
 
 void WallStageBase::set_motion(int k, const WallMotion& m, const std::string& where) {
@@ -373,6 +387,7 @@ void WallStageBase::update_variables(const Simulation& sim) {
   const double globals[] = {sim.time(), static_cast<double>(sim.current_step()), sim.dt(), sim.time() - phase_time0_,
                             static_cast<double>(sim.current_step() - phase_step0_), mean_stress(), volumetric_strain()};
   for (std::size_t g = 0; g < global_vars_.size(); ++g) *global_vars_[g] = globals[g];
+  if (reads_sample_ && sample_fill_) sample_fill_(sim, vars_);
   for (int k = 0; k < wall_count(); ++k) {
     const State& w = walls_[k];
     const real vel = w.velocity[w.spec.axis];

@@ -143,6 +143,9 @@ class WallStageBase : public Stage {
   // phase_step, mean_wall_stress, volumetric_strain and per wall W: W_position (W_pos),
   // W_velocity (W_vel), W_force, W_force_x/_y/_z, W_stress, W_area, W_stiffness, W_contacts.
   const ExpressionVariables& variables() const { return vars_; }
+  // The sample measures' variables (boundary/sample_variables.hpp) are defined from the start;
+  // `fill` sets them at each update while some target expression reads one of them.
+  void read_sample_variables(void (*fill)(const Simulation&, ExpressionVariables&)) { sample_fill_ = fill; }
   // Warnings printed so far (tests).
   const std::vector<std::string>& warnings() const { return warnings_; }
 
@@ -205,6 +208,9 @@ class WallStageBase : public Stage {
   // Storage of the expression variables (stable addresses in vars_): globals, then per wall.
   std::vector<double*> global_vars_;
   std::vector<std::vector<double*>> wall_vars_;
+  void (*sample_fill_)(const Simulation&, ExpressionVariables&) = nullptr;
+  bool reads_sample_ = false;  // some compiled expression reads a sample variable
+  void refresh_reads_sample();
 };
 
 // -----------------------------------------------------------------------------------------------

@@ -11,6 +11,7 @@
 // Parallel-bond forces are not included (the moment is that of the contact law's forces).
 #include <array>
 
+#include "contact/contact_fabric.hpp"
 #include "contact/contact_geometry.hpp"
 #include "core/pair_state.hpp"
 #include "core/simulation.hpp"
@@ -23,6 +24,9 @@ class ContactMomentSource {
   virtual ~ContactMomentSource() = default;
   // This rank's share of M (row-major: M[3 a + b]); not reduced over ranks.
   virtual std::array<double, 9> contact_moment(const Simulation& sim) const = 0;
+  // This rank's contact-network sums and its owned grains' contact counts
+  // (contact/contact_fabric.hpp); not reduced over ranks.
+  virtual ContactFabric contact_fabric(const Simulation& sim, const Kokkos::View<int*, MemSpace>& grain_contacts) const = 0;
 };
 
 template <class Law>

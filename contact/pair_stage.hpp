@@ -157,6 +157,9 @@ class PairStage final : public Stage,
   std::array<double, 9> contact_moment(const Simulation& sim) const override {
     return compute_contact_moment<Law>(params_, history_, sim);
   }
+  ContactFabric contact_fabric(const Simulation& sim, const Kokkos::View<int*, MemSpace>& grain_contacts) const override {
+    return compute_contact_fabric<Law>(params_, history_, sim, grain_contacts);
+  }
   const PairState& history() const { return history_; }
 
  private:

@@ -311,6 +311,8 @@ std::vector<std::string> Simulation::thermo_columns() const {
   std::vector<std::string> cols = {"step", "time", "kinetic_energy"};
   for (auto& s : stages_)
     for (auto& c : s->thermo_columns()) cols.push_back(c);
+  for (auto& m : measures_)
+    for (auto& c : m->thermo_columns()) cols.push_back(c);
   return cols;
 }
 
@@ -328,12 +330,14 @@ ThermoValues Simulation::thermo_values() {
   domain_.update_ghosts(particles_);
   check_overlap();
   for (auto& s : stages_) s->thermo_values(*this, row);
+  for (auto& m : measures_) m->thermo_values(*this, row);
   return row;
 }
 
 std::size_t Simulation::memory_bytes() const {
   std::size_t b = particles_.memory_bytes() + neighbors_.memory_bytes();
   for (auto& s : stages_) b += s->memory_bytes();
+  for (auto& m : measures_) b += m->memory_bytes();
   return b;
 }
 

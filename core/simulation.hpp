@@ -72,6 +72,17 @@ class Simulation {
       if (auto* t = dynamic_cast<T*>(s.get())) return t;
     return nullptr;
   }
+  // Measures: thermo-only objects (their thermo_columns / thermo_values, after every stage's).
+  // They take no part in a step and are not in the checkpoint's stage list (their state, if
+  // any, is saved by whoever owns it); memory_bytes counts them.
+  void add_measure(std::unique_ptr<Stage> m) { measures_.push_back(std::move(m)); }
+  const std::vector<std::unique_ptr<Stage>>& measures() const { return measures_; }
+  template <class T>
+  T* find_measure() const {
+    for (auto& s : measures_)
+      if (auto* t = dynamic_cast<T*>(s.get())) return t;
+    return nullptr;
+  }
 
   // Groups: mark grains by tag, prescribe motion.
   void add_group(GroupMotion g, const std::vector<tag_t>& tags);
@@ -112,7 +123,8 @@ class Simulation {
   real skin() const { return skin_; }
   real interaction_width() const;
 
-  // Thermo row (all columns, in order): step, time, kinetic_energy, then each stage's.
+  // Thermo row (all columns, in order): step, time, kinetic_energy, then each stage's, then
+  // each measure's.
   std::vector<std::string> thermo_columns() const;
   ThermoValues thermo_values();
   // Throws NumericalError when a pair's overlap ratio exceeds run_settings().overlap_limit
@@ -152,6 +164,7 @@ class Simulation {
   RunSettings run_;
   NeighborList neighbors_;
   std::vector<std::unique_ptr<Stage>> stages_;
+  std::vector<std::unique_ptr<Stage>> measures_;
   std::vector<GroupMotion> groups_;
   long step_ = 0;
   double time_ = 0.0;

@@ -6,7 +6,10 @@
 #include <unordered_map>
 
 #include "boundary/membrane_stage.hpp"
+#include "boundary/packing_measures.hpp"
+#include "boundary/sample_strain.hpp"
 #include "boundary/sample_stress.hpp"
+#include "boundary/sample_variables.hpp"
 #include "boundary/wall_factory.hpp"
 #include "core/error.hpp"
 #include "io/input_limits.hpp"
@@ -107,6 +110,32 @@ BuildReport time_step_report(const Scene& scene) {
   return rep;
 }
 
+namespace {
+
+// A sample (walls, a membrane or a periodic axis) gets the lab-test measures: its strain, its
+// packing and contact network, and in a periodic cell without walls or membrane the average
+// stress over the cell. Measures are not stages: the checkpoint's stage list is unchanged.
+void add_sample_measures(const Scene& scene, Simulation& sim) {
+  const bool bounded = !scene.walls.empty() || scene.membrane.has_value();
+  const bool periodic = scene.domain.periodic[0] || scene.domain.periodic[1] || scene.domain.periodic[2];
+  if (!bounded && !periodic) return;
+  if (!bounded) sim.add_measure(make_sample_stress_stage());
+  std::vector<int> translating;
+  for (const WallSpec& w : scene.walls)
+    if (w.motion.mode == WallMode::translate) translating.push_back(w.axis);
+  if (translating.empty())
+    for (const PhaseSpec& ph : scene.phases)
+      for (const WallChange& wc : ph.walls)
+        if (wc.set_motion && wc.motion.mode == WallMode::translate)
+          for (const WallSpec& w : scene.walls)
+            if (w.name == wc.wall) translating.push_back(w.axis);
+  sim.add_measure(std::make_unique<SampleStrain>(choose_axial_axis(scene.sample_axial_axis, translating)));
+  sim.add_measure(std::make_unique<PackingMeasures>());
+  if (auto* walls = sim.find_stage<WallStageBase>()) walls->read_sample_variables(fill_sample_variables);
+}
+
+}  // namespace
+
 std::unique_ptr<Simulation> build_simulation(const Scene& scene, BuildReport* report) {
   // The simulation state of every grain must fit before any of it is allocated (every rank
   // loads the whole grain set, then keeps its own).
@@ -203,6 +232,7 @@ std::unique_ptr<Simulation> build_simulation(const Scene& scene, BuildReport* re
   }
   // Energy audit: last, so that its thermo columns sum those of every stage before it.
   if (scene.run.energy_audit) sim->add_stage(std::make_unique<EnergyAuditStage>());
+  add_sample_measures(scene, *sim);
   if (report) *report = rep;
   return sim;
 }

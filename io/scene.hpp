@@ -61,6 +61,9 @@ struct Scene {
   std::vector<GroupSpec> groups;
   std::vector<WallSpec> walls;    // [[wall]] (io/scene_walls.cpp)
   std::vector<PhaseSpec> phases;  // [[phase]] (io/scene_walls.cpp); empty = one run of run.steps
+  // [sample] axial_axis = "x" | "y" | "z": the axis of axial_strain (-1: not given; the rule of
+  // boundary/sample_strain.hpp then picks it).
+  int sample_axial_axis = -1;
   OutputSettings output;
   // Where keys were given (dotted key -> "file:line:col" or "--set key=value"), for errors
   // found after reading (build_simulation's dt check). Filled by the reader; may be empty.

@@ -338,6 +338,7 @@ class Reader {
   void read_generate(const toml::node& n, const std::string& key, Scene& s, int material);
   void read_groups(const toml::node& n, Scene& s);
   void read_output(const Section& sec, Scene& s);
+  void read_sample(const Section& sec, Scene& s);
   int material_index(const Scene& s, const toml::node& n, const std::string& key) const;
 
   std::string file_;
@@ -353,7 +354,7 @@ class Reader {
 void Reader::read(const toml::table& root, Scene& s) {
   const Section top{&root, ""};
   check_keys(top, {"run", "domain", "material", "contact", "damping", "bond", "grains", "group", "output",
-              "wall", "phase", "membrane"});
+              "wall", "phase", "membrane", "sample"});
   read_run(table(top, "run", true), s);
   read_domain(table(top, "domain", true), s);
   const toml::node* mats = root.get("material");
@@ -368,6 +369,16 @@ void Reader::read(const toml::table& root, Scene& s) {
   read_membrane(root, s, file_);          // [membrane] (io/scene_membrane.hpp)
   s.output.dir = resolve("out");
   if (const Section o = table(top, "output", false); o.tbl) read_output(o, s);
+  if (const Section m = table(top, "sample", false); m.tbl) read_sample(m, s);
+}
+
+void Reader::read_sample(const Section& sec, Scene& s) {
+  check_keys(sec, {"axial_axis"});
+  if (const toml::node* n = get(sec, "axial_axis")) {
+    const std::string a = string(*n, "sample.axial_axis");
+    if (a != "x" && a != "y" && a != "z") fail(n, "sample.axial_axis", "expected \"x\", \"y\" or \"z\", got \"" + a + "\"");
+    s.sample_axial_axis = a[0] - 'x';
+  }
 }
 
 void Reader::read_run(const Section& sec, Scene& s) {

@@ -25,6 +25,7 @@ endif()
 kdem_add_test(test_membrane_pressure SOURCES test_membrane_pressure.cpp LABELS membrane)
 kdem_add_test(test_membrane_state SOURCES test_membrane_state.cpp LABELS membrane)
 kdem_add_test(test_sample_stress SOURCES test_sample_stress.cpp LABELS stress)
+kdem_add_test(test_lab_measures SOURCES test_lab_measures.cpp LABELS stress)
 # The seed's test and the bulging compression on scenes/membrane (each ~20-40 s on one busy core).
 kdem_add_test(test_membrane_seed SOURCES test_membrane_seed.cpp LABELS membrane TIMEOUT 300)
 target_compile_definitions(test_membrane_seed PRIVATE "KDEM_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
