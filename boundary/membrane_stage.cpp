@@ -7,6 +7,7 @@
 
 #include "boundary/grain_gather.hpp"
 #include "boundary/laguerre_cell.hpp"
+#include "boundary/sample_variables.hpp"
 #include "boundary/wall_stage.hpp"
 #include "core/error.hpp"
 #include "core/grain_extent.hpp"
@@ -282,6 +283,15 @@ void MembraneStage::evaluate_pressures(const Simulation& sim) {
       vars_.set(n + "_contacts", walls->contacts(k));
     }
     vars_.set("mean_wall_stress", walls->mean_stress());
+    // The sample's strain and volume figures (copied from the walls' variables), computed now
+    // when a pressure expression reads one.
+    const auto& names = sample_variable_names();
+    bool reads_sample = false;
+    for (int d = 0; d < 3; ++d)
+      if (!expr_[d].empty())
+        for (const std::string& v : expr_[d].used_variables())
+          reads_sample = reads_sample || std::find(names.begin(), names.end(), v) != names.end();
+    if (reads_sample) fill_sample_variables(sim, vars_);
   }
   vars_.set("time", sim.time());
   vars_.set("step", static_cast<double>(sim.current_step()));

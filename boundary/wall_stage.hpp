@@ -140,8 +140,9 @@ class WallStageBase : public Stage {
   void load_state(StateReader& r) override;
 
   // The variables servo expressions see (docs/walls.md), refreshed at the end of every step: time, step, dt, phase_time,
-  // phase_step, mean_wall_stress, volumetric_strain and per wall W: W_position (W_pos),
-  // W_velocity (W_vel), W_force, W_force_x/_y/_z, W_stress, W_area, W_stiffness, W_contacts.
+  // phase_step, mean_wall_stress, volumetric_strain, the sample's strain and volume figures
+  // (boundary/sample_variables.hpp) and per wall W: W_position (W_pos), W_velocity (W_vel),
+  // W_force, W_force_x/_y/_z, W_stress, W_area, W_stiffness, W_contacts.
   const ExpressionVariables& variables() const { return vars_; }
   // The sample measures' variables (boundary/sample_variables.hpp) are defined from the start;
   // `fill` sets them at each update while some target expression reads one of them.

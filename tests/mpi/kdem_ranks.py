@@ -32,20 +32,22 @@ import sys
 HERE = os.path.dirname(os.path.abspath(__file__))
 REL = 1e-10
 INTEGRAL = ("contacts", "bonds_intact", "bonds_broken", "bonds_broken_tension", "bonds_broken_compression",
-            "bonds_broken_shear", "bonds_broken_torsion", "step")
+            "bonds_broken_shear", "bonds_broken_torsion", "step", "rattlers", "phase")
 
 
 TENSOR = ("stress_xx", "stress_yy", "stress_zz", "stress_xy", "stress_xz", "stress_yz")
+FABRIC = ("fabric_xx", "fabric_yy", "fabric_zz", "fabric_xy", "fabric_xz", "fabric_yz")
 
 
 def scale_group(name, names):
     """The columns whose size sets the round-off scale of column `name`: a vector's components
     (NAME_x/_y/_z) are compared relative to the vector's size (a tangential component far below
-    the normal one carries the normal one's round-off), the stress tensor's components relative
+    the normal one carries the normal one's round-off), the stress and fabric tensors' components relative
     to the tensor's (a shear component near zero carries the diagonal's), anything else to
     itself."""
-    if name in TENSOR:
-        return [q for q in TENSOR if q in names]
+    for tensor in (TENSOR, FABRIC):
+        if name in tensor:
+            return [q for q in tensor if q in names]
     xyz = [name[:-2] + s for s in ("_x", "_y", "_z")]
     if name[-2:] in ("_x", "_y", "_z") and all(q in names for q in xyz):
         return xyz
