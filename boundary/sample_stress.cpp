@@ -5,6 +5,7 @@
 #include "boundary/membrane_stage.hpp"
 #include "boundary/stress_invariants.hpp"
 #include "boundary/wall_stage.hpp"
+#include "contact/bond_moment.hpp"
 #include "contact/contact_moment.hpp"
 
 namespace kdem {
@@ -30,6 +31,10 @@ std::array<double, 9> SampleStressStage::stress(const Simulation& sim, double* v
   if (const auto* src = sim.find_stage<ContactMomentSource>()) {
     const std::array<double, 9> local = src->contact_moment(sim);
     m.assign(local.begin(), local.end());
+  }
+  if (const auto* bonds = sim.find_stage<BondBook>()) {
+    const std::array<double, 9> local = bond_moment(*bonds, sim);
+    for (int c = 0; c < 9; ++c) m[c] += local[c];
   }
   sim.comm().sum_in_place(m);
   // Boundary contacts (already totals over ranks): walls r F_n along their axis, membrane faces

@@ -6,7 +6,8 @@
 //   b_value, principal_stress_1..3, principal_direction_1_x..z), sample_volume = V,
 // M = sum over contacts of f (x) l, compression positive, every contact counted once over all
 // ranks: grain-grain contacts with f the force on grain j from i and l = x_j - x_i (the branch
-// vector; contact/contact_moment.hpp, evaluated from the state at the thermo row), and the
+// vector; contact/contact_moment.hpp, evaluated from the state at the thermo row), the intact
+// parallel bonds alike (contact/bond_moment.hpp), and the
 // boundary contacts, l from the grain centre to the contact point: a wall contact adds r F_n to
 // its axis' diagonal entry (r the centre's distance from the wall; the step's forces,
 // WallStageBase::contact_moment), a membrane face p a t n_a^2 to entry a (t the distance of the face
@@ -17,7 +18,8 @@
 // only (tests and the API; the thermo columns are the diagonal). V: the volume inside the membrane (MembraneStage::sample_volume, its last
 // update) while a membrane holds the sample, else the walls' box (WallStageBase::volume: wall
 // to wall on axes with two walls, the domain box elsewhere), else the domain box.
-// Built when the scene has walls or a membrane (io/build_simulation).
+// A stage when the scene has walls or a membrane; a measure (Simulation::add_measure) in a scene
+// with a periodic axis and neither, V then the domain box (io/build_simulation).
 #include <array>
 #include <memory>
 

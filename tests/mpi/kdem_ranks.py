@@ -36,16 +36,17 @@ INTEGRAL = ("contacts", "bonds_intact", "bonds_broken", "bonds_broken_tension", 
 
 
 TENSOR = ("stress_xx", "stress_yy", "stress_zz", "stress_xy", "stress_xz", "stress_yz")
+PRINCIPAL = ("principal_stress_1", "principal_stress_2", "principal_stress_3")
 FABRIC = ("fabric_xx", "fabric_yy", "fabric_zz", "fabric_xy", "fabric_xz", "fabric_yz")
 
 
 def scale_group(name, names):
     """The columns whose size sets the round-off scale of column `name`: a vector's components
     (NAME_x/_y/_z) are compared relative to the vector's size (a tangential component far below
-    the normal one carries the normal one's round-off), the stress and fabric tensors' components relative
-    to the tensor's (a shear component near zero carries the diagonal's), anything else to
-    itself."""
-    for tensor in (TENSOR, FABRIC):
+    the normal one carries the normal one's round-off), the stress tensor's components and principal values and the fabric
+    tensor's components relative to the tensor's (a shear component or principal value near zero
+    carries the largest one's), anything else to itself."""
+    for tensor in (TENSOR + PRINCIPAL, FABRIC):
         if name in tensor:
             return [q for q in tensor if q in names]
     xyz = [name[:-2] + s for s in ("_x", "_y", "_z")]

@@ -4,7 +4,7 @@
 // diag(1/3), rattlers counted out of the mechanical coordination number, the unbalanced-force
 // ratio falling to ~0 at rest, the strains of an isotropic compression between translating
 // walls (from the run and from the phase start), an `until` on axial_strain, a wall target
-// reading a strain, and the `phase` column.
+// reading a strain, the `phase` column, and a parallel bond's share of the periodic cell's stress.
 #include <catch2/catch_approx.hpp>
 #include <catch2/catch_test_macros.hpp>
 
@@ -19,6 +19,7 @@
 #include "core/simulation.hpp"
 #include "io/build_simulation.hpp"
 #include "io/scene_reader.hpp"
+#include "tests/support/scratch.hpp"
 
 using namespace kdem;
 using Catch::Approx;
@@ -309,4 +310,29 @@ TEST_CASE("a servo target may read the sample's strain and void ratio; scenes wi
   CHECK_FALSE(has_column(row, "strain_x"));
   CHECK_FALSE(has_column(row, "mean_stress"));
   CHECK_FALSE(has_column(row, "phase"));
+}
+
+TEST_CASE("periodic cell: a stretched parallel bond gives sigma_xx = F_n r / V", "[verification][lab]") {
+  const double r = 1e-3, gap = 1e-4, L = 0.02, stretch = 1e-6, kn = 1.0e10;
+  std::vector<Grain> g = {{{0.005, 0.01, 0.01}, r}, {{0.005 + 2 * r + gap, 0.01, 0.01}, r}};
+  const std::string bond =
+      "[bond]\nlaw = \"parallel\"\nnormal_stiffness = 1.0e10\nshear_stiffness = 4.0e9\ntensile_strength = 1.0e5\n"
+      "shear_strength = 1.0e5\ninstall_gap = -2.0e-4\ninstall = \"start\"\n[output]\ndir = \"" +
+      kdem::test::fresh_dir("bond").string() + "\"\n";
+  auto sim = build_simulation(read_scene_text(scene(g, {L, L, L}, true, bond), "bond.toml"));
+  sim->setup();
+  CHECK(column(sim->thermo_values(), "bonds_intact") == 1);
+  CHECK(column(sim->thermo_values(), "stress_xx") == 0);
+  // Stretch the bond along x (the list stays valid: the move is far below the skin).
+  auto& p = sim->particles();
+  auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p.x);
+  auto ht = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p.tag);
+  for (int i = 0; i < p.n_local; ++i)
+    if (ht(i) == 1) hx(i, 0) += stretch;
+  Kokkos::deep_copy(p.x, hx);
+  const ThermoValues row = sim->thermo_values();
+  const double dist = 2 * r + gap + stretch, fn = -kn * pi * r * r * stretch;  // tension
+  CHECK(column(row, "stress_xx") == Approx(fn * dist / (L * L * L)).epsilon(1e-6));
+  CHECK(std::fabs(column(row, "stress_yy")) < 1e-12 * std::fabs(column(row, "stress_xx")));
+  CHECK(column(row, "contacts") == 0);
 }
