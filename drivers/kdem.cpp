@@ -420,6 +420,10 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
   std::signal(SIGXFSZ, SIG_IGN);
   BuildReport rep;
   auto sim = build_simulation(scene, &rep);
+  // [[phase]]s (boundary/phase.hpp): each starts before its first step and ends after its
+  // steps or when its `until` holds (a thermo row is written then); run.steps caps the whole
+  // run. Made first: its expressions may refuse the run, and it adds the `phase` column.
+  PhaseRunner phases(*sim, sim->find_stage<WallStageBase>(), scene.phases);
   // Checked before any output is touched: a wrong column name is bad input (exit 2).
   ProgressColumns progress_columns(scene.output, sim->thermo_columns(), sim->find_stage<WallStageBase>());
   // Under MPI: every rank runs this function (all collectives in the same order); rank 0 alone
@@ -436,11 +440,8 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
   });
   // Everything that may refuse the run (restart checkpoint, set-up, [[phase]] expressions)
   // comes before any output is touched. Restart (io/run_outputs.hpp): the checkpoint replaces
-  // grains and states, no forces are recomputed; else the usual setup. [[phase]]s
-  // (boundary/phase.hpp): each starts before its first step and ends after its steps or when
-  // its `until` holds (a thermo row is written then); run.steps caps the whole run. Made
-  // before the restart: its state is in checkpoints (/extras/phases).
-  PhaseRunner phases(*sim, sim->find_stage<WallStageBase>(), scene.phases);
+  // grains and states, no forces are recomputed; else the usual setup. The phase runner's
+  // state is in checkpoints (/extras/phases).
   const StateHolders extras = {{"phases", &phases}};
   const RunStart restart = start_simulation(o.restart, scene, *sim, extras);
   // The run's identity (checkpoints, series, the folder lock's note): a restart keeps its own.

@@ -25,6 +25,7 @@
 
 using Catch::Matchers::ContainsSubstring;
 using Catch::Matchers::StartsWith;
+using Catch::Matchers::EndsWith;
 namespace fs = std::filesystem;
 
 namespace {
@@ -260,6 +261,15 @@ TEST_CASE("kdem run / check: output.progress_columns names thermo columns", "[io
   r = run_kdem("run scenes/two.toml --set 'output.progress_columns=[\"contacts\", \"max_overlap\"]' --set output.progress_interval=0.5");
   INFO(r.err);
   CHECK(r.status == 0);
+  // With [[phase]] the phase runner's `phase` column is a thermo column too.
+  write_scene("phases.toml", std::string(scene_text) + "\n[[phase]]\nname = \"only\"\nsteps = 20\n");
+  r = run_kdem("run scenes/phases.toml --quiet --set 'output.progress_columns=[\"phase\"]'");
+  INFO(r.err);
+  CHECK(r.status == 0);
+  std::ifstream thermo(work / "scenes" / "results" / "thermo.csv");
+  std::string header;
+  std::getline(thermo, header);
+  CHECK_THAT(header, EndsWith(",phase"));
 }
 
 TEST_CASE("kdem run: the summary names the exit reason, the grains at the end and every file", "[io][cli]") {
