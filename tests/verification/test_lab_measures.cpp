@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "boundary/membrane_stage.hpp"
 #include "boundary/phase.hpp"
 #include "boundary/wall_stage.hpp"
 #include "core/simulation.hpp"
@@ -335,4 +336,57 @@ TEST_CASE("periodic cell: a stretched parallel bond gives sigma_xx = F_n r / V",
   CHECK(column(row, "stress_xx") == Approx(fn * dist / (L * L * L)).epsilon(1e-6));
   CHECK(std::fabs(column(row, "stress_yy")) < 1e-12 * std::fabs(column(row, "stress_xx")));
   CHECK(column(row, "contacts") == 0);
+}
+
+TEST_CASE("a membrane pressure expression reads the sample's strain", "[verification][lab]") {
+  const std::string text = R"TOML(
+[run]
+dt = 1e-5
+steps = 20
+[domain]
+box = [[-1.0, 2.0], [-1.0, 2.0], [-1.0, 2.0]]
+[[material]]
+name = "m"
+density = 2500.0
+youngs_modulus = 1e9
+poisson_ratio = 0.25
+friction = 0.5
+[contact]
+law = "hooke"
+kn = 1e5
+kt = 2e4
+[grains]
+material = "m"
+[grains.generate]
+count = 27
+radius = 0.05
+region = [[0.0, 0.6], [0.0, 0.6], [0.0, 0.6]]
+method = "lattice"
+spacing = 0.2
+[membrane]
+container = [[0.0, 0.6], [0.0, 0.6], [0.0, 0.6]]
+pressure = ["1e3 * (1 + 100 * strain_z)", 1e3, "none"]
+update_every = 1
+[[wall]]
+name = "zlo"
+axis = "z"
+side = "lo"
+position = -0.1
+translate = [0.0, 0.0, 0.1]
+[[wall]]
+name = "zhi"
+axis = "z"
+side = "hi"
+position = 0.7
+translate = [0.0, 0.0, -0.1]
+)TOML";
+  auto sim = build_simulation(read_scene_text(text, "membrane_strain.toml"));
+  sim->setup();
+  sim->run(20);
+  const ThermoValues row = sim->thermo_values();
+  const double strain_z = column(row, "strain_z");
+  CHECK(strain_z == Approx(2 * 0.1 * 20 * 1e-5 / 0.8).epsilon(1e-9));
+  const auto* membrane = sim->find_stage<MembraneStage>();
+  REQUIRE(membrane != nullptr);
+  CHECK(membrane->pressure(0) == Approx(1e3 * (1 + 100 * strain_z)).epsilon(1e-12));
 }
