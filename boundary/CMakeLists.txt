@@ -1,5 +1,5 @@
 # Walls (fixed, translating, servo-controlled), their expressions (muparser), multi-phase runs
-# and grain removal. Owned by the boundary engineer.
+# and grain removal.
 #
 # muparser (Debian libmuparser-dev) is used only inside expression.cpp; kdem_boundary links it
 # PRIVATE (a static kdem_boundary exports it as a link-only dependency).
@@ -24,7 +24,7 @@ add_library(kdem_boundary
   wall_factory.cpp
   grain_removal.cpp
   phase.cpp
-  laguerre_tessellation.cpp  # membrane engineer: Laguerre cells, membrane
+  laguerre_tessellation.cpp  # Laguerre cells, membrane
   membrane_stage.cpp
   grain_gather.cpp           # completing Laguerre cells over MPI (membrane, io/cell_volume)
   sample_stress.cpp          # average stress (thermo)

@@ -57,7 +57,7 @@ if(TARGET kdem_boundary)
 endif()
 target_link_libraries(kdem_io PUBLIC kdem::contact)
 
-# HDF5 (checkpoints, time series) and VTK (XML output): data-I/O engineer. Both are optional
+# HDF5 (checkpoints, time series) and VTK (XML output). Both are optional
 # (KDEM_HAVE_HDF5 / KDEM_HAVE_VTK in core/kdem_config.hpp); without them the sources compile
 # to stubs that report the missing feature as an InputError. PRIVATE: no kdem header
 # includes hdf5.h or VTK headers (kdemConfig.cmake finds both for the link-only dependency).

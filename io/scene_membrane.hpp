@@ -1,8 +1,7 @@
 #pragma once
-// [membrane] section of a scene (docs/scenes.md; SCENES.md): owned by the membrane engineer,
-// called by the main reader (io/scene_reader.cpp) after [grains], and by the [[phase]] reader
+// [membrane] section of a scene (docs/scenes.md; SCENES.md): called by the main reader (io/scene_reader.cpp) after [grains], and by the [[phase]] reader
 // (io/scene_walls.cpp, read_phase_membrane). Header-only (inline; toml++ is header-only and
-// private to the io sources that include it), so it needs no build-file change.
+// private to the io sources that include it).
 //
 //   [membrane]
 //   container = [[0.0, 0.01], [0.0, 0.01], [0.0, 0.02]]   # or "auto" (the grains' bounding box)

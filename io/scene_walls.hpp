@@ -1,6 +1,6 @@
 #pragma once
 // [[wall]] and [[phase]] sections of a scene (docs/scenes.md "Walls and the stress servo",
-// "Multi-phase runs"). Owned by the boundary engineer; called by the main reader
+// "Multi-phase runs"), read by the main reader
 // (io/scene_reader.cpp) after [[material]] and [grains] are read. toml++ is header-only and
 // private to the io sources that include this header.
 #include <string>

@@ -30,13 +30,13 @@ if(BUILD_TESTING)
     ENVIRONMENT "OMP_NUM_THREADS=1;OMP_PROC_BIND=false")
 endif()
 
-# Error against run time of Hertzian impacts (contact laws; issue 3). Plot with
+# Error against run time of Hertzian impacts (contact laws). Plot with
 # perf/plot_error_vs_runtime.py; results in docs/verification.md.
 add_executable(error_vs_runtime error_vs_runtime.cpp)
 target_link_libraries(error_vs_runtime PRIVATE kdem::kdem)
 target_include_directories(error_vs_runtime PRIVATE ${PROJECT_SOURCE_DIR}/tests/verification)
 
-# Membrane (issue 8; membrane engineer): cost per tessellated cell and share of a step, and the
+# Membrane: cost per tessellated cell and share of a step, and the
 # update_every sweep (plot with perf/plot_membrane_sweep.py). Smoke test: a tiny block.
 add_executable(kdem_bench_membrane membrane_bench.cpp)
 target_link_libraries(kdem_bench_membrane PRIVATE kdem::kdem)
@@ -69,7 +69,7 @@ if(BUILD_TESTING)
     ENVIRONMENT "OMP_NUM_THREADS=1;OMP_PROC_BIND=false")
 endif()
 
-# Strong scaling over MPI ranks x threads (issue 6; docs/performance.md "MPI"): one point per
+# Strong scaling over MPI ranks x threads (docs/performance.md "MPI"): one point per
 # mpiexec run; perf/strong_scaling.py runs the 1x1, 1x2, 2x1 grid and computes efficiencies.
 add_executable(kdem_strong_scaling strong_scaling.cpp dense_scene.cpp lammps_data.cpp)
 target_link_libraries(kdem_strong_scaling PRIVATE kdem::core kdem::contact)

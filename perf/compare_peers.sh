@@ -1,5 +1,5 @@
 #!/bin/bash
-# kdem vs LAMMPS vs LIGGGHTS on the shared peer scenes (../shared/peers), in ONE run (issue 10):
+# kdem vs LAMMPS vs LIGGGHTS on the shared peer scenes (../shared/peers), in ONE run:
 # scenes dense and settle, 32,768 and 262,144 grains, 1 and 2 cores, Hooke and Hertz-Mindlin for
 # kdem, both LAMMPS newton settings, cases interleaved and repeated. Prints a JSON document (every
 # sample, medians, ratios kdem/LAMMPS and kdem/LIGGGHTS) and a markdown table; --out keeps the JSON.

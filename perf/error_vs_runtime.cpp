@@ -1,4 +1,4 @@
-// Error against run time for Hertzian impacts (issue 3): sweeps the time step of undamped
+// Error against run time for Hertzian impacts: sweeps the time step of undamped
 // head-on impacts with the hertz-mindlin law and prints one CSV row per run:
 //   case, dt, dt_over_rayleigh, steps_per_contact, err_force, err_overlap, err_duration,
 //   wall_seconds, steps

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Servo gain sweep (issue 4): run scenes/walls/gain_sweep.toml with gain = "auto" and with fixed
+"""Servo gain sweep: run scenes/walls/gain_sweep.toml with gain = "auto" and with fixed
 gains G (speed cap 1 m/s) chosen as K G dt = x for several x (K = the walls' normal stiffness sum measured in the
 auto run), and show tracking error and oscillation against K G dt. Instability is predicted at
 K G dt = 2 (PHYSICS.md: e <- (1 - K G dt) e), overshoot above 1, lag below.

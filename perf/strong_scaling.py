@@ -7,7 +7,7 @@
 Runs `mpiexec -n R kdem_strong_scaling ... --kokkos-threads=T` for every R x T and prints one
 JSON object: each configuration's throughput (particle-steps/s), its parallel efficiency
 E = (throughput / throughput of 1x1) / (R T), and the time shares of its loop (comm, pair,
-neighbour, rest) from Simulation::step_times(). The issue's target: 2x1 >= 85 %.
+neighbour, rest) from Simulation::step_times(). The target: 2x1 >= 85 %.
 On a loaded machine the efficiencies say little: run it on a quiet one.
 """
 import argparse

@@ -10,7 +10,7 @@
 #      pass: no test that starts Kokkos can run without a device); with a GPU they run and must
 #      pass.
 # Each step prints its wall time and its CPU time (user + system of every process it ran, from
-# the shell's reaped-children counters), and a table at the end (docs/performance.md, "CI").
+# the shell's reaped-children counters), and a table at the end (docs/performance.md, "CI budget").
 #   KDEM_JOBS: parallel jobs (default: nproc).
 set -euo pipefail
 shopt -s inherit_errexit

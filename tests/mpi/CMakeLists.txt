@@ -3,12 +3,12 @@
 # See tests/CMakeLists.txt for all options.
 kdem_add_test(test_ranks_agree SOURCES test_ranks_agree.cpp MPI_RANKS 1 2 4 TIMEOUT 600)
 kdem_add_test(test_bond_ranks SOURCES test_bond_ranks.cpp MPI_RANKS 1 2 4 LABELS bond TIMEOUT 600)
-# Grains exactly on sub-domain faces and the periodic seam (stability engineer).
+# Grains exactly on sub-domain faces and the periodic seam.
 kdem_add_test(test_subdomain_boundaries SOURCES test_subdomain_boundaries.cpp MPI_RANKS 1 2 4 LABELS stability TIMEOUT 300)
-# The membrane on 1, 2, 4 ranks (membrane engineer): agrees with the one-rank run since migration keeps
+# The membrane on 1, 2, 4 ranks: agrees with the one-rank run because migration keeps
 # contact history for pairs that straddle ranks after a move (core/pair_state.cpp).
 kdem_add_test(test_membrane_ranks SOURCES test_membrane_ranks.cpp MPI_RANKS 1 2 4 LABELS membrane TIMEOUT 300)
-# Checkpoints across rank counts (data-I/O engineer): np2 writes, np1 and np4 restart from it.
+# Checkpoints across rank counts: np2 writes, np1 and np4 restart from it.
 kdem_add_test(test_checkpoint_ranks SOURCES test_checkpoint_ranks.cpp MPI_RANKS 2 1 4 LABELS io checkpoint TIMEOUT 300)
 if(TARGET test_checkpoint_ranks AND KDEM_ENABLE_MPI)
   target_compile_definitions(test_checkpoint_ranks PRIVATE
@@ -17,7 +17,7 @@ if(TARGET test_checkpoint_ranks AND KDEM_ENABLE_MPI)
   set_tests_properties(test_checkpoint_ranks_np1 test_checkpoint_ranks_np4
                        PROPERTIES FIXTURES_REQUIRED kdem_checkpoint_np2)
 endif()
-# VTK under MPI (data-I/O engineer): .pvtp of grains and bonds read back whole on 1, 2, 4 ranks.
+# VTK under MPI: .pvtp of grains and bonds read back whole on 1, 2, 4 ranks.
 if(KDEM_ENABLE_VTK)
   kdem_add_test(test_vtk_ranks SOURCES test_vtk_ranks.cpp MPI_RANKS 1 2 4 LABELS io vtk bond TIMEOUT 300
                 LIBS VTK::IOXML VTK::CommonDataModel)

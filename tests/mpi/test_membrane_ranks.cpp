@@ -1,4 +1,4 @@
-// The membrane over MPI (issue 8): the same membrane-confined sample on this run's ranks and on
+// The membrane over MPI: the same membrane-confined sample on this run's ranks and on
 // one rank (every rank also runs the serial reference with Comm::self()) gives the same thermo
 // row to round-off: membrane force per side, faces, boundary grains, and the average stress
 // (stress_xx .. mean_stress, sample_volume). ctest runs this program on 1, 2 and 4 ranks; the

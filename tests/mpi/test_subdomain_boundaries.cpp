@@ -103,9 +103,9 @@ TEST_CASE("grains exactly on sub-domain boundaries, periodic box: each owned onc
   run_case(true);
 }
 
-// This case found the migration history loss of 2026-12-12 (an owned pair's history stayed only
-// in the smaller-tag row, so the partner's rank lost it when that grain moved): the 2- and 4-rank
-// runs left the one-rank run at the first rebuild with migration.
+// Fails when migration keeps an owned pair's history only in the smaller-tag row (the partner's
+// rank then loses it when that grain moves): the 2- and 4-rank runs would leave the one-rank run
+// at the first rebuild with migration.
 TEST_CASE("grains exactly on sub-domain boundaries, closed box: same run as one rank", "[mpi]") {
   run_case(false);
 }

@@ -119,9 +119,9 @@ TEST_CASE("VTK grains and bonds on several ranks: every grain and bond once", "[
   CHECK(pvd.find("bonds_120" + ext) != std::string::npos);
 }
 
-// QA 2026-12-13: VTK's parallel writer writes no piece for a rank whose part is empty (a rank
-// that owns no grains, a scene whose bonds are not installed yet), and names none in the .pvtp;
-// the writer counted one piece per rank and stopped the run ("0 pieces for 2 ranks", exit 2).
+// VTK's parallel writer writes no piece for a rank whose part is empty (a rank that owns no
+// grains, a scene whose bonds are not installed yet) and names none in the .pvtp; kdem's writer
+// must not count one piece per rank (that stops the run: "0 pieces for 2 ranks", exit 2).
 // Grains only in the lowest 5 mm of a 40 mm box cut along z: every rank but the first is empty.
 TEST_CASE("VTK on several ranks: ranks without grains, a scene without bonds yet", "[mpi][vtk][bond]") {
   const Comm world = Comm::world();

@@ -8,7 +8,7 @@ kdem_add_test(test_binning SOURCES test_binning.cpp)
 kdem_add_test(test_pipeline SOURCES test_pipeline.cpp THREADS 2 LABELS threads)
 kdem_add_test(test_contact_laws SOURCES test_contact_laws.cpp LABELS contact)
 kdem_add_test(test_pair_block_kernel SOURCES test_pair_block_kernel.cpp LABELS contact)
-# io/ and the kdem command (io/driver helper)
+# io/ and the kdem command
 kdem_add_test(test_scene_reader SOURCES test_scene_reader.cpp LABELS io)
 kdem_add_test(test_grain_sources SOURCES test_grain_sources.cpp LABELS io)
 kdem_add_test(test_io_writers SOURCES test_io_writers.cpp LABELS io)
@@ -24,7 +24,7 @@ kdem_add_test(test_guard SOURCES test_guard.cpp)
 kdem_add_test(test_stress_invariants SOURCES test_stress_invariants.cpp LABELS stress)
 # The kdem driver's thread choice per rank (compiled from drivers/).
 kdem_add_test(test_thread_choice SOURCES test_thread_choice.cpp ${PROJECT_SOURCE_DIR}/drivers/thread_choice.cpp LABELS cli)
-# Checkpoints, time series, VTK, plots (data-I/O engineer)
+# Checkpoints, time series, VTK, plots
 kdem_add_test(test_checkpoint SOURCES test_checkpoint.cpp LABELS io checkpoint TIMEOUT 600)
 # HDF5 grain files ([grains] file = "*.h5"); the test writes its files with io/hdf5_io.hpp.
 if(KDEM_ENABLE_HDF5)

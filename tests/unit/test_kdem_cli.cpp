@@ -132,8 +132,8 @@ TEST_CASE("kdem run: exit 0, thermo.csv and summary.json", "[io][cli]") {
   CHECK(r.err.empty());  // --quiet: no progress line
 }
 
-// QA 2026-12-13: a [[phase]] still running when run.steps is reached ends at the last step, in
-// summary.json and on the phase line (both said end_step 0, end_time 0 before).
+// A [[phase]] still running when run.steps is reached ends at the last step, in summary.json and
+// on the phase line (not at end_step 0, end_time 0).
 TEST_CASE("kdem run: a phase cut by run.steps ends at the last step", "[io][cli]") {
   use_dir("phase_cut");
   write_scene("two.toml", std::string(scene_text) + R"(
@@ -160,9 +160,8 @@ steps = 1000
   CHECK_THAT(rec, !ContainsSubstring("\"end_time\": 0,"));
 }
 
-// QA 2026-12-13: a [[group]]'s velocity holds from the start: the step-0 row (after the initial
-// forces) showed the grain source's velocity of a "fixed" grain (kinetic energy of both grains),
-// the rows from step 1 on the prescribed one.
+// A [[group]]'s velocity holds from the start: the step-0 row (after the initial forces) shows
+// the prescribed velocity of a "fixed" grain, not the grain source's, as the rows from step 1 on.
 TEST_CASE("kdem run: a group's prescribed velocity holds in the step-0 row", "[io][cli]") {
   use_dir("group_step0");
   write_scene("two.toml", std::string(scene_text) + R"(
@@ -230,8 +229,8 @@ TEST_CASE("kdem: exit 2 for bad input and usage, with kdem: error: on stderr", "
     CHECK(r.status == 2);
     CHECK_THAT(r.err, StartsWith("kdem: error: "));
   }
-  // The usage and the unknown-command message name every command and option (QA: voronoi and
-  // --restart were missing from them).
+  // The usage and the unknown-command message name every command and option (voronoi and
+  // --restart included).
   r = run_kdem("frobnicate x.toml");
   CHECK_THAT(r.err, ContainsSubstring("(commands: run, check, voronoi)"));
   CHECK_THAT(r.err, ContainsSubstring("kdem voronoi GRAINS.csv"));
@@ -317,7 +316,7 @@ TEST_CASE("kdem check, --help, --version", "[io][cli]") {
   for (const char* what : {"grains:              2", "critical time step:", "dt:", "estimated memory:", "stages:", "scene OK"})
     CHECK_THAT(r.out, ContainsSubstring(what));
   CHECK_THAT(r.out, ContainsSubstring("/ (thermo.csv, summary.json)\n"));
-  // The output line names every file the run will write (QA: it named thermo.csv and summary.json only).
+  // The output line names every file the run will write, not only thermo.csv and summary.json.
   r = run_kdem("check scenes/two.toml --set output.checkpoint_every=5 --set output.series_every=2");
   CHECK_THAT(r.out, ContainsSubstring("/ (thermo.csv, summary.json, checkpoint-<step>.h5 every 5 steps (newest 3 kept), "
                                       "series.h5 every 2 steps)\n"));

@@ -201,11 +201,10 @@ TEST_CASE("kdem run --restart: servo walls, breaking bonds and a membrane, bit f
   CHECK(faces.back() > 0);
 }
 
-// QA 2026-12-13: a membrane pressure that is an expression of time restarted with the walls'
-// copy of `time` (that of the restart's set-up, 0) at the first step after the restart: the
-// membrane forces of that step were those of p(0), and the rows differed from then on (2 % in a
-// wall force). The walls' variables no longer override the membrane's own time, step, dt,
-// phase_time and phase_step.
+// A membrane pressure that is an expression of time restarts bit for bit: the walls' variables
+// (whose `time` after a restart is that of the restart's set-up, 0) do not override the
+// membrane's own time, step, dt, phase_time and phase_step (if they did, the first step after
+// the restart would apply p(0) and the rows would differ from then on, 2 % in a wall force).
 TEST_CASE("kdem run --restart: a membrane pressure expression of time, bit for bit", "[io][restart][membrane]") {
   if (!kdem::checkpoints_available()) SKIP("built without HDF5");
   std::string text = bonded_scene(true);

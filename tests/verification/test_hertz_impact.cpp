@@ -1,4 +1,4 @@
-// Hertz normal impact (issue 3): peak force, peak overlap and contact duration of undamped
+// Hertz normal impact: peak force, peak overlap and contact duration of undamped
 // head-on collisions against the closed forms
 //   delta_max = (15 m* v0^2 / (16 E* sqrt(R*)))^(2/5),  F_max = (4/3) E* sqrt(R*) delta_max^1.5,
 //   t_c = 2.868 (m*^2 / (R* E*^2 v0))^(1/5),

@@ -1,5 +1,5 @@
 // Two-grain Hooke (gran/hooke/history) head-on collisions against the damped-oscillator closed
-// forms (issue 2). With F_n = k_n delta - m* gamma_n v_n (LAMMPS: gamma_n is a rate, times m*)
+// forms. With F_n = k_n delta - m* gamma_n v_n (LAMMPS: gamma_n is a rate, times m*)
 // the overlap obeys delta'' + gamma_n delta' + (k_n/m*) delta = 0, so with
 //   omega_0^2 = k_n / m*,  omega_d = sqrt(omega_0^2 - gamma_n^2 / 4):
 //   contact duration t_c = pi / omega_d   (the law does not clip the tensile end of the dashpot

@@ -1,4 +1,4 @@
-// "Leave it out" (issue 3): a scene with a history-free law and no damping allocates no per-pair
+// "Leave it out": a scene with a history-free law and no damping allocates no per-pair
 // history, builds no damping stage and launches no history-remap or damping kernel; asking for
 // history or damping adds exactly those. Kernels are observed with the Kokkos Tools callbacks
 // (every kdem kernel is labelled), allocations through the stages' memory_bytes().

@@ -1,4 +1,4 @@
-// Membrane and sample-stress features around the membrane stage (issue 8):
+// Membrane and sample-stress features around the membrane stage:
 //  - average stress (boundary/sample_stress.hpp): a simple cubic lattice of overlapping grains
 //    gives sigma_aa = (contacts along a) k_n delta s / V (closed form), no shear, and the thermo
 //    columns stress_xx.. mean_stress, sample_volume;

@@ -1,4 +1,4 @@
-// Membrane faces as VTK polygons (issue 8, the seed's Fig. 2): the "membrane" layer that
+// Membrane faces as VTK polygons (the seed's Fig. 2): the "membrane" layer that
 // io/vtk_output adds for MembraneStage::vtk_polygons parses back with vtkXMLPolyDataReader, and
 // each polygon's area and normal computed from its corners equal the face's area and normal;
 // summed per side, a (n . e_s) from the corners equals the projected membrane area that the

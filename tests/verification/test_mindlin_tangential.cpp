@@ -1,4 +1,4 @@
-// Mindlin tangential behaviour of the hertz-mindlin law in full simulations (issue 3):
+// Mindlin tangential behaviour of the hertz-mindlin law in full simulations:
 //  - a sphere dragged tangentially over a fixed larger sphere at constant overlap: the shear
 //    force grows as k_s u t, then slides at exactly mu F_n; torques are -R (n x F_t);
 //  - oblique impact on a fixed sphere (Chung & Ooi 2011 Test 4 style, alumina): for

@@ -1,4 +1,4 @@
-// Grain-wall contact (issue 4) against closed forms: a wall is a grain of infinite radius and
+// Grain-wall contact against closed forms: a wall is a grain of infinite radius and
 // mass (R* = R, m* = m), so the single-sphere-on-a-wall cases below are the two-grain closed
 // forms with those substitutions.
 //  - Hertz-Mindlin (undamped): restitution 1 and contact time t_c = 2.868 (m^2/(R E*^2 v0))^(1/5)

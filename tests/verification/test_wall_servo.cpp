@@ -1,4 +1,4 @@
-// Wall motion and the stress servo (issue 4, PHYSICS.md "Planar walls and the stress servo").
+// Wall motion and the stress servo (PHYSICS.md "Planar walls and the stress servo").
 //  - a translating wall produces the prescribed strain exactly; "off" (fixed) stops it
 //  - single linear contact: the servo's force error obeys e <- (1 - K G dt) e exactly, so
 //    K G dt < 1 converges monotonically, 1 < K G dt < 2 overshoots, K G dt > 2 diverges; the
