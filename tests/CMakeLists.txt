@@ -194,6 +194,9 @@ function(kdem_add_test name)
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${_script}")
 endfunction()
 
+# Tests of minutes (label long) are registered only with -DKDEM_LONG_TESTS=ON; run them with
+# ctest -L long.
+option(KDEM_LONG_TESTS "register the long tests (label long)" OFF)
 add_subdirectory(unit)
 add_subdirectory(verification)
 add_subdirectory(mpi)

@@ -16,7 +16,6 @@ endif()
 # (energy_*) and 27 grains with many contacts, audited (gas_*): 20k steps; 10^6 steps: label long.
 # The 10^6-step runs (~1 and ~3 min) are registered only with -DKDEM_LONG_TESTS=ON (scripts/test.sh
 # runs every registered test); run them with: ctest -L long.
-option(KDEM_LONG_TESTS "register the long stability tests (label long)" OFF)
 if(Python3_FOUND AND TARGET kdem)
   set(_cases stiff soft hooke_dt_one impact_100 impact_speeds friction restitution energy_short gas_short)
   if(KDEM_LONG_TESTS)

@@ -1,4 +1,4 @@
-// The seed's membrane checks (issue 8), on the scenes users run (scenes/membrane/):
+// The seed's membrane checks, on the scenes users run (scenes/membrane/):
 //  - walls_to_membrane.toml: a sample consolidated between six servo walls at 100 kPa; at rest its
 //    average stress (mean_stress, contacts and boundary forces) equals the walls' stress; the
 //    walls are then replaced by a membrane at 100 kPa and the mean stress stays within 2 % of
@@ -96,8 +96,8 @@ TEST_CASE("seed's test: walls replaced by a membrane at 100 kPa keep the mean st
   CHECK(std::fabs(last.mean_stress / s0 - 1) < 0.02);
 }
 
-// Hidden ([.]: not run by ctest): too slow on the shared build machine so far (not yet measured
-// to completion); run with  test_membrane_seed "[bulge]".
+// Hidden from test discovery ([.]): a few minutes on one core. ctest runs it as
+// test_membrane_seed:bulge (label long, -DKDEM_LONG_TESTS=ON); by hand: test_membrane_seed "[bulge]".
 TEST_CASE("membrane-confined compression to 10 % axial strain: the sample bulges", "[.][bulge][membrane]") {
   const Scene scene = read_scene(std::string(KDEM_SOURCE_DIR) + "/scenes/membrane/triaxial_small.toml");
   auto sim = build_simulation(scene);
