@@ -34,7 +34,6 @@ struct RunSettings {
   // Energy audit ([run] energy_audit): the factories build the audited stage instantiations
   // (energy_* and work_* thermo columns, docs/output.md); off, no audit code runs.
   bool energy_audit = false;
-  std::uint64_t seed = 42;
 };
 
 // A named set of grains with prescribed motion (held every step).

@@ -13,14 +13,8 @@ using real = double;
 using ExecSpace = Kokkos::DefaultExecutionSpace;
 using MemSpace = ExecSpace::memory_space;
 using HostSpace = Kokkos::HostSpace;
-using DefaultHostExec = Kokkos::DefaultHostExecutionSpace;
 
 using tag_t = std::int64_t;
-
-template <class T>
-using View1 = Kokkos::View<T*, MemSpace>;
-template <class T>
-using View2 = Kokkos::View<T**, MemSpace>;
 
 using RealView = Kokkos::View<real*, MemSpace>;
 using VecView = Kokkos::View<real* [3], MemSpace>;

@@ -1,6 +1,7 @@
 #pragma once
 // A scene: everything a run needs, as plain data. Filled by the TOML reader (io/scene_reader)
 // or by code, consumed by build_simulation (io/build_simulation).
+#include <cstdint>
 #include <map>
 #include <optional>
 #include <string>
@@ -47,6 +48,7 @@ struct Scene {
   std::string source_path;  // the scene file ("" when built in code)
   std::string source_text;  // its text, for checkpoints
   RunSettings run;
+  std::uint64_t seed = 42;     // [run] seed: the grain generator's random seed
   bool dt_auto = false;       // dt = "auto": safety x critical time step
   real dt_safety = 0.2;
   bool force_dt = false;      // accept a dt above the critical step

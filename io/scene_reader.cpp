@@ -239,15 +239,12 @@ class Reader {
   // ---- typed access -----------------------------------------------------------------------
   const toml::node* get(const Section& s, const char* key) const { return s.tbl->get(key); }
 
-  void check_keys(const Section& s, std::initializer_list<const char*> allowed,
-                  std::initializer_list<const char*> later = {}) const {
+  void check_keys(const Section& s, std::initializer_list<const char*> allowed) const {
     for (auto&& kv : *s.tbl) {
       const std::string k(kv.first.str());
       if (std::find_if(allowed.begin(), allowed.end(), [&](const char* a) { return k == a; }) != allowed.end())
         continue;
       const std::string dotted = join_key(s.path, k);
-      if (std::find_if(later.begin(), later.end(), [&](const char* a) { return k == a; }) != later.end())
-        fail(&kv.second, dotted, "not supported yet by this kdem version (planned); remove it to run");
       if (s.path.empty())
         fail(&kv.second, dotted, "unknown section; allowed: " + list_names(allowed), &kv.first.source());
       fail(&kv.second, dotted, "unknown key; allowed: " + list_names(allowed), &kv.first.source());
@@ -416,7 +413,7 @@ void Reader::read_run(const Section& sec, Scene& s) {
   if (const toml::node* n = get(sec, "seed")) {
     const long long v = integer(*n, p + ".seed");
     if (v < 0) fail(n, p + ".seed", "expected an integer >= 0, got " + describe(*n));
-    r.seed = static_cast<std::uint64_t>(v);
+    s.seed = static_cast<std::uint64_t>(v);
   }
   if (const toml::node* n = get(sec, "skin")) r.skin = positive(*n, p + ".skin");
   if (const toml::node* n = get(sec, "dt_safety")) {
@@ -631,7 +628,7 @@ void Reader::read_generate(const toml::node& n, const std::string& key, Scene& s
   const Section sec{n.as_table(), key};
   check_keys(sec, {"count", "radius", "region", "method", "lattice", "spacing", "velocity_rms", "max_attempts"});
   GenerateSpec g;
-  g.seed = s.run.seed;
+  g.seed = s.seed;
   g.material = material;
   const toml::node* c = get(sec, "count");
   if (!c) fail_missing(sec, "count", "required key missing (number of grains)");
@@ -875,7 +872,7 @@ void Reader::read_output(const Section& sec, Scene& s) {
     if (dir.empty()) fail(d, "output.dir", "must not be empty");
     s.output.dir = resolve(dir);
   }
-  // Output intervals (data-I/O engineer: io/checkpoint, io/series, io/vtk_output).
+  // Output intervals (io/checkpoint, io/series, io/vtk_output).
   auto every = [&](const char* key, long& out, long min) {
     if (const toml::node* n = get(sec, key)) {
       const long long v = integer(*n, std::string("output.") + key);

@@ -6,7 +6,7 @@
 
 #include "core/error.hpp"
 #include "io/number_format.hpp"
-#include "io/scene_membrane.hpp"  // [[phase]] membrane = { ... } (membrane engineer)
+#include "io/scene_membrane.hpp"  // [[phase]] membrane = { ... }
 
 namespace kdem {
 
@@ -53,16 +53,11 @@ class WallReader {
     return os.str();
   }
 
-  void check_keys(const toml::table& t, const std::string& path, std::initializer_list<const char*> allowed,
-                  std::initializer_list<const char*> later = {}) const {
+  void check_keys(const toml::table& t, const std::string& path, std::initializer_list<const char*> allowed) const {
     for (auto&& kv : t) {
       const std::string k(kv.first.str());
-      auto in = [&](std::initializer_list<const char*> l) {
-        return std::find_if(l.begin(), l.end(), [&](const char* a) { return k == a; }) != l.end();
-      };
-      if (in(allowed)) continue;
-      if (in(later))
-        fail(&kv.second, path + "." + k, "not supported yet by this kdem version (planned); remove it to run");
+      if (std::find_if(allowed.begin(), allowed.end(), [&](const char* a) { return k == a; }) != allowed.end())
+        continue;
       std::string list;
       for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
       fail(&kv.second, path + "." + k, "unknown key; allowed: " + list);
@@ -241,8 +236,7 @@ class WallReader {
       const toml::table& t = *arr->get(k)->as_table();
       const std::string p = "phase[" + std::to_string(k) + "]";
       check_keys(t, p, {"name", "steps", "until", "check_every", "gravity", "dt", "damping", "remove_grains", "wall",
-                        "reset_strain", "membrane", "install_bonds"},
-                 {"bond"});
+                        "reset_strain", "membrane", "install_bonds"});
       PhaseSpec ph;
       ph.where = where(&t) + ": " + p;
       ph.name = "phase" + std::to_string(k);

@@ -302,15 +302,14 @@ TEST_CASE("materials: mixing rules give the hand-computed pair values", "[contac
   ContactSettings c;
   c.law = ContactLawKind::hertz_mindlin;
   // Hand values: G_glass = 48e9 / 2.4 = 2.0e10, G_steel = 210e9 / 2.6 = 8.0769230769e10.
-  const real E_gs = 1.0 / (0.96 / 48e9 + 0.91 / 210e9);       // 4.10958904e10
-  const real G_gs = 1.0 / (1.8 / 2.0e10 + 1.7 / 8.0769230769e10);  // 9.0051457976e9
+  // E* = 1 / (0.96 / 48e9 + 0.91 / 210e9), G* = 1 / (1.8 / 2.0e10 + 1.7 / 8.0769230769e10).
+  const real E_gs = 4.10958904e10;
+  const real G_gs = 9.0051457976e9;
   const real E_gg = 48e9 / (2 * 0.96);                        // 2.5e10
   const real G_gg = 2.0e10 / (2 * 1.8);
   CHECK(shear_modulus_of(mats[0]) == Approx(2.0e10));
   CHECK(effective_youngs_modulus(mats[0], mats[1]) == Approx(E_gs));
   CHECK(effective_shear_modulus(mats[0], mats[1]) == Approx(G_gs));
-  CHECK(E_gs == Approx(4.10958904e10));
-  CHECK(G_gs == Approx(9.0051457976e9));
 
   const auto pgs = pair_params<HertzMindlinLaw>(c, mats, 0, 1);
   const auto psg = pair_params<HertzMindlinLaw>(c, mats, 1, 0);

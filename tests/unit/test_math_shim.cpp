@@ -6,12 +6,17 @@
 
 #include <Kokkos_Core.hpp>
 
-#include <cstring>
+#include <cstdio>
+#include <string>
 
 #include "core/kdem_config.hpp"
 #include "core/kdem_git_hash.hpp"
 #include "core/math.hpp"
 #include "core/vec3.hpp"
+#include "io/checkpoint.hpp"
+#if KDEM_HAVE_MPI
+#include <mpi.h>
+#endif
 
 using namespace kdem;
 
@@ -89,11 +94,22 @@ TEST_CASE("Vec3 cross and dot on the device", "[vec3]") {
   CHECK(norm(Vec3(3, 4, 12)) == 13);
 }
 
-TEST_CASE("generated config header", "[config]") {
-  CHECK(std::strlen(KDEM_VERSION) > 0);
-  CHECK(KDEM_VERSION_MAJOR >= 0);
-  CHECK((KDEM_HAVE_MPI == 0 || KDEM_HAVE_MPI == 1));
-  CHECK((KDEM_HAVE_HDF5 == 0 || KDEM_HAVE_HDF5 == 1));
-  CHECK((KDEM_HAVE_VTK == 0 || KDEM_HAVE_VTK == 1));
-  CHECK(std::strlen(KDEM_GIT_HASH) > 0);
+TEST_CASE("generated config header agrees with what was built", "[config]") {
+  // The version string is the three numbers.
+  CHECK(std::string(KDEM_VERSION) == std::to_string(KDEM_VERSION_MAJOR) + "." + std::to_string(KDEM_VERSION_MINOR) +
+                                         "." + std::to_string(KDEM_VERSION_PATCH));
+  // The Kokkos version recorded at configure time is the one whose headers this unit compiles
+  // against (KOKKOS_VERSION = major * 10000 + minor * 100 + patch).
+  int major = -1, minor = -1, patch = -1;
+  REQUIRE(std::sscanf(KDEM_KOKKOS_VERSION_BUILT, "%d.%d.%d", &major, &minor, &patch) == 3);
+  CHECK(major * 10000 + minor * 100 + patch == KOKKOS_VERSION);
+  // HDF5 compiled in <=> checkpoints can be written.
+  CHECK(static_cast<bool>(KDEM_HAVE_HDF5) == kdem::checkpoints_available());
+#if KDEM_HAVE_MPI
+  // MPI compiled in: its header is reachable and a standard version.
+  CHECK(MPI_VERSION >= 2);
+#endif
+  // The hash: git's 12-digit short form, or "unknown" outside a checkout.
+  const std::string hash = KDEM_GIT_HASH;
+  CHECK((hash == "unknown" || (hash.size() == 12 && hash.find_first_not_of("0123456789abcdef") == std::string::npos)));
 }

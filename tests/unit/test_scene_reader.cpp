@@ -100,7 +100,7 @@ dir = "results"
   CHECK_FALSE(s.dt_auto);
   CHECK(s.run.steps == 100);
   CHECK(s.run.thermo_every == 10);
-  CHECK(s.run.seed == 7);
+  CHECK(s.seed == 7);
   CHECK(s.domain.hi[0] == 0.1);
   CHECK(s.domain.gravity.z == -9.81);
   CHECK_FALSE(s.domain.periodic[2]);
@@ -193,9 +193,9 @@ TEST_CASE("scene reader: --set errors name the override", "[io][scene][set]") {
   CHECK_THAT(error_of(base_scene, {"run.steps.x=1"}), ContainsSubstring("cannot set a key inside"));
 }
 
-// QA 2026-12-13: the [[wall]], [[phase]] and [membrane] readers located an overridden value by
-// its own source position, line 1 column 5 of the "v = VALUE" document, and so blamed line 1
-// of the scene file ("test.toml:1:5: wall[0].position: ...") instead of the override.
+// The [[wall]], [[phase]] and [membrane] readers name the --set override in their errors, not
+// the override's own source position (line 1 column 5 of the "v = VALUE" document, which would
+// blame line 1 of the scene file: "test.toml:1:5: wall[0].position: ...").
 TEST_CASE("scene reader: --set errors in walls, phases and the membrane name the override", "[io][scene][set]") {
   const std::string walls = base_scene + R"(
 [[wall]]

@@ -126,7 +126,7 @@ TEST_CASE("scene wall and phase errors name the file, line and key", "[unit][wal
         "alpha: only with gain = \"auto\"");
   fails("[[phase]]\nsteps = 10\ninstall_bonds = true\n", "phase[0].install_bonds: the scene has no [bond] section");
   fails("[[phase]]\nsteps = 10\ninstall_bonds = 1\n", "phase[0].install_bonds");
-  fails("[[phase]]\nsteps = 10\nbond = { install = true }\n", "phase[0].bond: not supported yet");
+  fails("[[phase]]\nsteps = 10\nbond = { install = true }\n", "phase[0].bond: unknown key; allowed: name, steps");
   fails("[[phase]]\nsteps = 10\n[[phase.wall]]\nname = \"nope\"\nfixed = true\n", "no [[wall]] is named \"nope\"");
   fails("[[phase]]\nsteps = 0\n", "phase[0].steps");
 }
