@@ -270,8 +270,8 @@ void MembraneStage::evaluate_pressures(const Simulation& sim) {
   // The walls' variables first. The wall stage refreshes its variables only while a servo runs
   // (at the end of a step), so the current wall state is read here, and time, step, dt,
   // phase_time and phase_step are set after them: the walls' copies are a step old, and after a
-  // restart they are those of the set-up (time 0), which broke the bit-for-bit restart of a
-  // pressure expression of time (QA 2026-12-13).
+  // restart they are those of the set-up (time 0), which would break the bit-for-bit restart of
+  // a pressure expression of time.
   if (const auto* walls = sim.find_stage<WallStageBase>()) {
     for (const auto& kv : walls->variables().values()) vars_.set(kv.first, kv.second);
     for (int k = 0; k < walls->wall_count(); ++k) {
@@ -475,27 +475,93 @@ void MembraneStage::refresh(Simulation& sim) {
   update(sim);
 }
 
+// The state one update() passes from phase to phase (grain views, container, participants, the
+// first and second passes' inputs and the cells to complete from gathered grains).
+struct MembraneStage::UpdateFrame {
+  int nl = 0, nt = 0;
+  VecView x;
+  RealView radius;
+  Kokkos::View<real**, Kokkos::LayoutRight, MemSpace> aux;
+  int col = -1;
+  std::array<bool, 3> active{};
+  std::array<real, 3> lo{}, hi{};  // the effective container (every rank the same)
+  real max_r = 0;                  // largest radius of this rank's owned and ghost grains
+  real r_all = 0;                  // largest radius on any rank
+  real reach[3] = {0, 0, 0}, clo[3] = {0, 0, 0}, chi[3] = {0, 0, 0};
+  AllowedSides allowed_sides;
+  IntView part;  // participants (grains within reach of a side of a membrane axis)
+  int npart = 0;
+  TessellationInput in;  // first pass
+  KnownRegion known;
+  bool fast = true;
+  std::vector<UncertifiedCell> unreliable;  // ghosts whose first cell is not certified
+  std::vector<int> fix_k;                   // owned first cells recomputed from gathered grains
+  std::vector<real> cand;                   // possible imaginary grains of unreliable ghosts
+  int nim = 0;                              // imaginary grains
+  VecView px;                               // real then imaginary points
+  RealView pr;
+  IntView iside, bcells, bfirst, soff, scnt, ioff;
+  int nb = 0;  // owned boundary grains (second cells)
+  std::vector<double> sums;
+  std::vector<GatherBall> redo_balls;  // B': second cells recomputed from gathered grains
+  std::vector<int> redo_rows, redo_first;
+};
+
 void MembraneStage::update(Simulation& sim) {
   dirty_ = false;
   last_update_step_ = sim.current_step();
   last_update_in_setup_ = !sim.is_set_up();
   ++updates_;
   auto& p = sim.particles();
-  const int nl = p.n_local, nt = p.n_total();
-  const auto x = p.x;
-  const auto radius = p.radius;
-  const auto aux = p.aux;
-  const int col = aux_col_;
-  std::array<bool, 3> active;
+  UpdateFrame f;
+  f.nl = p.n_local;
+  f.nt = p.n_total();
+  f.x = p.x;
+  f.radius = p.radius;
+  f.aux = p.aux;
+  f.col = aux_col_;
   bool any = false;
   for (int d = 0; d < 3; ++d) {
-    active[d] = settings_.enabled && settings_.pressure[d].kind != MembranePressure::Kind::none;
-    any = any || active[d];
+    f.active[d] = settings_.enabled && settings_.pressure[d].kind != MembranePressure::Kind::none;
+    any = any || f.active[d];
   }
-  active_at_update_ = active;
+  active_at_update_ = f.active;
+  clear_update_results(f);
+  struct ShareOnExit {  // every return below: the walls see this update's extents
+    const MembraneStage* m;
+    Simulation& sim;
+    ~ShareOnExit() { m->share_extents(sim); }
+  } share_on_exit{this, sim};
+  if (!any) return;
+  if (!update_container(sim, f)) return;  // no grains anywhere
+  select_participants(f);
+  if (f.npart == 0) {
+    // No membrane cell on this rank; the other ranks' collectives still need it (the gathers of
+    // A' and B', then the totals).
+    gather_grains_near(sim, {});
+    gather_grains_near(sim, {});
+    finish_update(sim, std::vector<double>(sums_count, 0.0), 0);
+    return;
+  }
+  first_pass(sim, f);
+  complete_first_cells(sim, f);
+  make_imaginary_grains(f);
+  f.sums.assign(sums_count, 0.0);
+  last_gathered_ = false;
+  if (f.nb > 0) {
+    second_pass(f);
+    flag_second_cells(f);
+  }
+  complete_second_cells(sim, f);
+  finish_update(sim, std::move(f.sums), f.nb);
+}
+
+void MembraneStage::clear_update_results(const UpdateFrame& f) {
   // Zero the stored areas of every owned grain (grains that left the boundary keep none).
+  const auto aux = f.aux;
+  const int col = f.col;
   Kokkos::parallel_for(
-      "kdem::boundary::membrane_zero", Kokkos::RangePolicy<ExecSpace>(0, nl), KOKKOS_LAMBDA(const int i) {
+      "kdem::boundary::membrane_zero", Kokkos::RangePolicy<ExecSpace>(0, f.nl), KOKKOS_LAMBDA(const int i) {
         for (int c = 0; c < 9; ++c) aux(i, col + c) = 0;
       });
   side_area_.fill(0);
@@ -504,16 +570,12 @@ void MembraneStage::update(Simulation& sim) {
   faces_ = boundary_grains_ = uncertified_ = recomputed_ = gathered_ = 0;
   last_valid_ = false;
   sample_volume_ = 0;
-  struct ShareOnExit {  // every return below: the walls see this update's extents
-    const MembraneStage* m;
-    Simulation& sim;
-    ~ShareOnExit() { m->share_extents(sim); }
-  } share_on_exit{this, sim};
-  if (!any) return;
+}
 
+bool MembraneStage::update_container(Simulation& sim, UpdateFrame& f) {
   // 0. Effective container: the scene's box grown to enclose every grain sphere (all ranks).
   // Every rank must use the same container (the membrane is one surface): a collective.
-  std::array<real, 3> lo, hi, sphere_lo, sphere_hi;
+  std::array<real, 3> sphere_lo, sphere_hi;
   global_grain_extent(sim.particles(), sim.comm(), 1, sphere_lo, sphere_hi);
   for (int d = 0; d < 3; ++d) {
     real a = sphere_lo[d];
@@ -521,16 +583,21 @@ void MembraneStage::update(Simulation& sim) {
     grain_lo_[d] = a;
     grain_hi_[d] = b;
     // The scene's box only on membrane axes (elsewhere rigid walls hold the grains' extent).
-    if (!settings_.container_auto && active[d]) {
+    if (!settings_.container_auto && f.active[d]) {
       a = std::min(a, settings_.lo[d]);
       b = std::max(b, settings_.hi[d]);
     }
-    if (!(b > a)) return;  // no grains anywhere
-    lo[d] = a;
-    hi[d] = b;
+    if (!(b > a)) return false;  // no grains anywhere
+    f.lo[d] = a;
+    f.hi[d] = b;
   }
-  sample_volume_ = (hi[0] - lo[0]) * (hi[1] - lo[1]) * (hi[2] - lo[2]);
+  sample_volume_ = (f.hi[0] - f.lo[0]) * (f.hi[1] - f.lo[1]) * (f.hi[2] - f.lo[2]);
+  return true;
+}
 
+void MembraneStage::select_participants(UpdateFrame& f) {
+  const int nt = f.nt;
+  const auto radius = f.radius;
   real max_r = 0;
   if (nt > 0)
     Kokkos::parallel_reduce(
@@ -539,34 +606,31 @@ void MembraneStage::update(Simulation& sim) {
           if (radius(i) > m) m = radius(i);
         },
         Kokkos::Max<real>(max_r));
+  f.max_r = max_r;
 
   // Participants: grains within reach of a side of a membrane axis.
-  real reach[3], clo[3], chi[3];
-  int act[3];
-  for (int d = 0; d < 3; ++d) {
-    reach[d] = settings_.reach[d];
-    clo[d] = lo[d];
-    chi[d] = hi[d];
-    act[d] = active[d] ? 1 : 0;
-  }
   // Sides a grain may be a boundary grain of: active axis and within reach of that side.
-  AllowedSides allowed_sides;
-  allowed_sides.x = x;
+  AllowedSides& allowed_sides = f.allowed_sides;
+  allowed_sides.x = f.x;
   for (int d = 0; d < 3; ++d) {
-    allowed_sides.clo[d] = clo[d];
-    allowed_sides.chi[d] = chi[d];
-    allowed_sides.reach[d] = reach[d];
-    allowed_sides.act[d] = act[d];
+    f.reach[d] = settings_.reach[d];
+    f.clo[d] = f.lo[d];
+    f.chi[d] = f.hi[d];
+    allowed_sides.clo[d] = f.clo[d];
+    allowed_sides.chi[d] = f.chi[d];
+    allowed_sides.reach[d] = f.reach[d];
+    allowed_sides.act[d] = f.active[d] ? 1 : 0;
   }
   ensure(participants_, nt);
   ensure(participant_sides_, nt);
   const auto part = participants_;
   const auto part_sides = participant_sides_;
+  const AllowedSides allowed = allowed_sides;
   int npart = 0;
   Kokkos::parallel_scan(
       "kdem::boundary::membrane_participants", Kokkos::RangePolicy<ExecSpace>(0, nt),
       KOKKOS_LAMBDA(const int i, int& sum, const bool final) {
-        const int mask = allowed_sides(i);
+        const int mask = allowed(i);
         if (mask != 0) {
           if (final) {
             part(sum) = i;
@@ -576,33 +640,33 @@ void MembraneStage::update(Simulation& sim) {
         }
       },
       npart);
-  if (npart == 0) {
-    // No membrane cell on this rank; the other ranks' collectives still need it (the gathers of
-    // A' and B', then the totals).
-    gather_grains_near(sim, {});
-    gather_grains_near(sim, {});
-    finish_update(sim, std::vector<double>(sums_count, 0.0), 0);
-    return;
-  }
+  f.part = part;
+  f.npart = npart;
+}
 
+void MembraneStage::first_pass(Simulation& sim, UpdateFrame& f) {
   // A. First tessellation (participants' cells, every grain a neighbour).
-  TessellationInput in;
+  const int nl = f.nl, npart = f.npart;
+  const auto x = f.x;
+  const auto part = f.part;
+  TessellationInput& in = f.in;
   in.x = x;
-  in.radius = radius;
-  in.n_points = nt;
+  in.radius = f.radius;
+  in.n_points = f.nt;
   in.cells = part;
   in.n_cells = npart;
   // Only the allowed sides decide (a cell with no face left on them stops as interior; the
   // tessellation's planar screen skips most such cells without clipping).
-  in.side_mask = part_sides;
-  in.lo = lo;
-  in.hi = hi;
+  in.side_mask = participant_sides_;
+  in.lo = f.lo;
+  in.hi = f.hi;
   // A ghost's first cell only serves for its sides (imaginary grains here); one whose certificate
   // ball leaves the known region is not used (A' below), so its search stops as soon as that is
   // sure (TessellationInput::give_up) instead of sweeping the empty space beyond the ghost layer
-  // up to the container (the ghosts at the layer's outer edge: most of the first pass' time on
-  // several ranks before). Owned cells are computed in full (their balls are gathered).
-  const KnownRegion known = known_region(sim);
+  // up to the container (the ghosts at the layer's outer edge). Owned cells are computed in full
+  // (their balls are gathered).
+  f.known = known_region(sim);
+  const KnownRegion& known = f.known;
   {
     ensure(give_up_, static_cast<std::size_t>(npart));
     const auto gu = give_up_;
@@ -624,14 +688,14 @@ void MembraneStage::update(Simulation& sim) {
           n += d != inf;
         },
         any_limit);
-    if (any_limit > 0 && give_up_enabled_) in.give_up = give_up_;
+    if (any_limit > 0) in.give_up = give_up_;
   }
   // (Certificates against the known region are checked below, with every rank's largest radius.)
   TessellationOptions opt;
   opt.stop_when_interior = true;  // only the touched sides matter here
-  const bool fast = fast_second_;
-  if (fast) opt.faces = TessellationOptions::Faces::all;  // complete (boundary) cells only: the seeds
-  if (reuse_) opt.reuse_skin = real(0.2);                // (same cells; ghosts that give up: searched)
+  f.fast = fast_second_;
+  if (f.fast) opt.faces = TessellationOptions::Faces::all;  // complete (boundary) cells only: the seeds
+  if (reuse_) opt.reuse_skin = real(0.2);                  // (same cells; ghosts that give up: searched)
   Kokkos::Timer timer;
   std::clock_t cpu = std::clock();
   tess_.compute(in, opt, first_);
@@ -642,19 +706,23 @@ void MembraneStage::update(Simulation& sim) {
   t_first_ += timer.seconds();
   cpu_first_ += double(std::clock() - cpu) / CLOCKS_PER_SEC;
   cells_first_ += npart;
+  f.r_all = std::max<real>(sim.max_radius(), f.max_r);
+}
 
+void MembraneStage::complete_first_cells(Simulation& sim, UpdateFrame& f) {
   // A'. Cells whose certificate ball leaves the region where this rank knows every grain (MPI
   // sub-domain faces, periodic seams: boundary/grain_gather.hpp). Owned ones are recomputed from
   // the grains gathered inside their balls (so every owner knows its grains' exact sides); a
   // ghost's cell is not, and such a ghost adds no imaginary grains here: the owned second cells
   // that such a ghost's imaginary grains could reach are recomputed from gathered grains below.
   Kokkos::Timer gather_timer;
-  const real r_all = std::max<real>(sim.max_radius(), max_r);
-  std::vector<UncertifiedCell> unreliable;
-  std::vector<int> fix_k, fix_i;
+  const int nl = f.nl, npart = f.npart;
+  std::vector<UncertifiedCell>& unreliable = f.unreliable;
+  std::vector<int>& fix_k = f.fix_k;
   {
     std::vector<GatherBall> balls;
-    for (const auto& u : find_uncertified(first_, part, npart, x, radius, known.lo, known.hi, r_all)) {
+    std::vector<int> fix_i;
+    for (const auto& u : find_uncertified(first_, f.part, npart, f.x, f.radius, f.known.lo, f.known.hi, f.r_all)) {
       if (u.i < nl) {
         balls.push_back(u.ball);
         fix_k.push_back(u.k);
@@ -668,7 +736,7 @@ void MembraneStage::update(Simulation& sim) {
     Kokkos::deep_copy(fixed_first_, 0);
     Kokkos::Timer recompute_timer;
     if (!fix_k.empty())
-      recompute_first(gather_tess_, fixed1_, g, fix_k, fix_i, allowed_sides, lo, hi, sim.comm().rank(), first_,
+      recompute_first(gather_tess_, fixed1_, g, fix_k, fix_i, f.allowed_sides, f.lo, f.hi, sim.comm().rank(), first_,
                       fixed_first_);
     Kokkos::fence();
     t_recompute_ += recompute_timer.seconds();
@@ -685,21 +753,27 @@ void MembraneStage::update(Simulation& sim) {
   // Where the unreliable ghosts' imaginary grains could lie: the sides within reach of the ghost
   // (its owner's sides are among them: same position, container and reach), both sides of a
   // periodic membrane axis (a periodic image's owner lies one box length away).
-  std::vector<real> cand;
   const auto& box = sim.domain().settings();
   for (const auto& u : unreliable)
     for (int d = 0; d < 3; ++d)
-      if (active[d])
+      if (f.active[d])
         for (const real sign : {real(-1), real(1)}) {
-          const bool within = sign > 0 ? chi[d] - u.ball.x[d] <= reach[d] : u.ball.x[d] - clo[d] <= reach[d];
-          if (!within && !box.periodic[d] && reduced_candidates_)
-            continue;
+          const bool within = sign > 0 ? f.chi[d] - u.ball.x[d] <= f.reach[d] : u.ball.x[d] - f.clo[d] <= f.reach[d];
+          if (!within && !box.periodic[d]) continue;
           const int side = 2 * d + (sign > 0 ? 1 : 0);
-          for (int c = 0; c < 3; ++c) cand.push_back(imaginary_coordinate(u.ball.x[c], c, u.radius, side));
+          for (int c = 0; c < 3; ++c) f.cand.push_back(imaginary_coordinate(u.ball.x[c], c, u.radius, side));
         }
   t_gather_ += gather_timer.seconds();
+  uncertified_ = static_cast<long>(fix_k.size());
+}
 
+void MembraneStage::make_imaginary_grains(UpdateFrame& f) {
   // B. Imaginary grains: one per (boundary grain, touched allowed side).
+  const int nl = f.nl, nt = f.nt, npart = f.npart;
+  const auto x = f.x;
+  const auto radius = f.radius;
+  const auto part = f.part;
+  const AllowedSides allowed_sides = f.allowed_sides;
   ensure(imag_offset_, static_cast<std::size_t>(npart) + 1);
   const auto ioff = imag_offset_;
   const auto sides = first_.sides;
@@ -748,6 +822,7 @@ void MembraneStage::update(Simulation& sim) {
   const auto bfirst = boundary_first_;
   const auto soff = seed_offset_, scnt = seed_count_;
   const auto foff = first_.face_offset, fcnt = first_.face_count;
+  const bool fast = f.fast;
   int nb = 0;
   Kokkos::parallel_scan(
       "kdem::boundary::membrane_boundary_cells", Kokkos::RangePolicy<ExecSpace>(0, npart),
@@ -766,177 +841,193 @@ void MembraneStage::update(Simulation& sim) {
         }
       },
       nb);
-  uncertified_ = static_cast<long>(fix_k.size());
+  f.nim = nim;
+  f.px = px;
+  f.pr = pr;
+  f.iside = iside;
+  f.ioff = ioff;
+  f.bcells = bcells;
+  f.bfirst = bfirst;
+  f.soff = soff;
+  f.scnt = scnt;
+  f.nb = nb;
+}
 
+void MembraneStage::second_pass(UpdateFrame& f) {
   // Second tessellation: owned boundary grains with the imaginary grains added.
-  std::vector<double> sums(sums_count, 0.0);
-  std::vector<GatherBall> redo_balls;  // B': second cells recomputed from gathered grains
-  std::vector<int> redo_rows, redo_first;
-  last_gathered_ = false;
-  if (nb > 0) {
-    TessellationInput in2 = in;
-    in2.side_mask = IntView();  // (first pass only)
-    in2.give_up = RealView();
-    // The container of the second tessellation is grown on membrane axes: the outermost grains'
-    // faces with their imaginary grains lie on the first container's sides (x_i + R_i = hi), and
-    // must cut the cell rather than coincide with a container face.
-    for (int d = 0; d < 3; ++d)
-      if (active[d]) {
-        in2.lo[d] -= 4 * max_r;
-        in2.hi[d] += 4 * max_r;
-      }
-    in2.x = px;
-    in2.radius = pr;
-    in2.n_points = nt + nim;
-    in2.cells = bcells;
-    in2.n_cells = nb;
-    TessellationOptions opt2;
-    opt2.faces = TessellationOptions::Faces::neighbours_from;
-    opt2.face_min_neighbour = nt;
-    timer.reset();
-    cpu = std::clock();
-    if (fast) {
-      // Each cell = its first cell's real planes (exactly the real grains that can cut it, the
-      // first cell being certified) clipped by the imaginary grains, the only ones searched.
-      // Within the first container this is the second tessellation's cell; a cell reaching out
-      // of it (a side it touches but is beyond reach of) makes the whole pass fall back.
-      TessellationInput in3 = in2;
-      in3.search_begin = nt;
-      in3.seed_offset = soff;
-      in3.seed_count = scnt;
-      in3.seed_neighbor = first_.face_neighbor;
-      in3.tight_check = true;
-      in3.tight_lo = lo;
-      in3.tight_hi = hi;
-      tess_.compute(in3, opt2, second_);
-      last_in3_ = in3;
-      if (second_.outside > 0) {
-        ++fallbacks_;
-        tess_.compute(in2, opt2, second_);
-      }
-    } else {
+  const int nt = f.nt;
+  TessellationInput in2 = f.in;
+  in2.side_mask = IntView();  // (first pass only)
+  in2.give_up = RealView();
+  // The container of the second tessellation is grown on membrane axes: the outermost grains'
+  // faces with their imaginary grains lie on the first container's sides (x_i + R_i = hi), and
+  // must cut the cell rather than coincide with a container face.
+  for (int d = 0; d < 3; ++d)
+    if (f.active[d]) {
+      in2.lo[d] -= 4 * f.max_r;
+      in2.hi[d] += 4 * f.max_r;
+    }
+  in2.x = f.px;
+  in2.radius = f.pr;
+  in2.n_points = nt + f.nim;
+  in2.cells = f.bcells;
+  in2.n_cells = f.nb;
+  TessellationOptions opt2;
+  opt2.faces = TessellationOptions::Faces::neighbours_from;
+  opt2.face_min_neighbour = nt;
+  Kokkos::Timer timer;
+  std::clock_t cpu = std::clock();
+  if (f.fast) {
+    // Each cell = its first cell's real planes (exactly the real grains that can cut it, the
+    // first cell being certified) clipped by the imaginary grains, the only ones searched.
+    // Within the first container this is the second tessellation's cell; a cell reaching out
+    // of it (a side it touches but is beyond reach of) makes the whole pass fall back.
+    TessellationInput in3 = in2;
+    in3.search_begin = nt;
+    in3.seed_offset = f.soff;
+    in3.seed_count = f.scnt;
+    in3.seed_neighbor = first_.face_neighbor;
+    in3.tight_check = true;
+    in3.tight_lo = f.lo;
+    in3.tight_hi = f.hi;
+    tess_.compute(in3, opt2, second_);
+    last_in3_ = in3;
+    if (second_.outside > 0) {
+      ++fallbacks_;
       tess_.compute(in2, opt2, second_);
     }
-    last_in2_ = in2;
-    last_opt2_ = opt2;
-    last_fast_ = fast;
-    last_valid_ = true;
-    Kokkos::fence();
-    t_second_ += timer.seconds();
-    cpu_second_ += double(std::clock() - cpu) / CLOCKS_PER_SEC;
-    cells_second_ += nb;
+  } else {
+    tess_.compute(in2, opt2, second_);
+  }
+  last_in2_ = in2;
+  last_opt2_ = opt2;
+  last_fast_ = f.fast;
+  last_valid_ = true;
+  Kokkos::fence();
+  t_second_ += timer.seconds();
+  cpu_second_ += double(std::clock() - cpu) / CLOCKS_PER_SEC;
+  cells_second_ += f.nb;
+}
 
-    // B'. Second cells that may lack a grain or an imaginary grain: a first cell recomputed
-    // above, or a certificate ball (second cell) that leaves the region where the imaginary grains
-    // are known too (an unknown grain's imaginary grain lies 2 R inside the known region, when an
-    // unknown grain can lie within reach of that side), or that holds a possible imaginary grain
-    // of an unreliable ghost. Their cells come from gathered grains, with the owners' sides.
-    gather_timer.reset();
-    std::array<real, 3> klo = known.lo, khi = known.hi;
-    for (int d = 0; d < 3; ++d) {
-      if (!active[d]) continue;
-      if (chi[d] - reach[d] < klo[d]) klo[d] += 2 * r_all;
-      if (clo[d] + reach[d] > khi[d]) khi[d] -= 2 * r_all;
-    }
-    const auto cand_d = to_device(cand, "kdem::membrane::unreliable_imaginary");
-    const int ncand = static_cast<int>(cand.size() / 3);
-    ensure(replaced_, static_cast<std::size_t>(nb));
-    const auto repl = replaced_;
-    const auto fixed = fixed_first_;
-    const auto rho2 = second_.rho;
-    const auto status2 = second_.status;
-    const real l0 = klo[0], l1 = klo[1], l2 = klo[2], h0 = khi[0], h1 = khi[1], h2 = khi[2];
-    int nrep = 0;
-    Kokkos::parallel_reduce(
-        "kdem::boundary::membrane_second_certificates", Kokkos::RangePolicy<ExecSpace>(0, nb),
-        KOKKOS_LAMBDA(const int b, int& n) {
-          const int i = bcells(b);
-          int flag = fixed(bfirst(b));
-          if (!flag && !(status2(b) & (cell_empty | cell_interior))) {
-            const real r = laguerre::search_bound(rho2(b), radius(i), r_all) * real(1 + 1e-9);
-            flag = x(i, 0) - r < l0 || x(i, 0) + r > h0 || x(i, 1) - r < l1 || x(i, 1) + r > h1 ||
-                   x(i, 2) - r < l2 || x(i, 2) + r > h2;
-            for (int c = 0; c < ncand && !flag; ++c) {
-              real d2 = 0;
-              for (int e = 0; e < 3; ++e) d2 += (cand_d(3 * c + e) - x(i, e)) * (cand_d(3 * c + e) - x(i, e));
-              flag = d2 <= r * r;
-            }
+void MembraneStage::flag_second_cells(UpdateFrame& f) {
+  // B'. Second cells that may lack a grain or an imaginary grain: a first cell recomputed
+  // above, or a certificate ball (second cell) that leaves the region where the imaginary grains
+  // are known too (an unknown grain's imaginary grain lies 2 R inside the known region, when an
+  // unknown grain can lie within reach of that side), or that holds a possible imaginary grain
+  // of an unreliable ghost. Their cells come from gathered grains, with the owners' sides.
+  Kokkos::Timer gather_timer;
+  const int nb = f.nb;
+  const real r_all = f.r_all;
+  const auto x = f.x;
+  const auto radius = f.radius;
+  const auto bcells = f.bcells;
+  const auto bfirst = f.bfirst;
+  std::array<real, 3> klo = f.known.lo, khi = f.known.hi;
+  for (int d = 0; d < 3; ++d) {
+    if (!f.active[d]) continue;
+    if (f.chi[d] - f.reach[d] < klo[d]) klo[d] += 2 * r_all;
+    if (f.clo[d] + f.reach[d] > khi[d]) khi[d] -= 2 * r_all;
+  }
+  const auto cand_d = to_device(f.cand, "kdem::membrane::unreliable_imaginary");
+  const int ncand = static_cast<int>(f.cand.size() / 3);
+  ensure(replaced_, static_cast<std::size_t>(nb));
+  const auto repl = replaced_;
+  const auto fixed = fixed_first_;
+  const auto rho2 = second_.rho;
+  const auto status2 = second_.status;
+  const real l0 = klo[0], l1 = klo[1], l2 = klo[2], h0 = khi[0], h1 = khi[1], h2 = khi[2];
+  int nrep = 0;
+  Kokkos::parallel_reduce(
+      "kdem::boundary::membrane_second_certificates", Kokkos::RangePolicy<ExecSpace>(0, nb),
+      KOKKOS_LAMBDA(const int b, int& n) {
+        const int i = bcells(b);
+        int flag = fixed(bfirst(b));
+        if (!flag && !(status2(b) & (cell_empty | cell_interior))) {
+          const real r = laguerre::search_bound(rho2(b), radius(i), r_all) * real(1 + 1e-9);
+          flag = x(i, 0) - r < l0 || x(i, 0) + r > h0 || x(i, 1) - r < l1 || x(i, 1) + r > h1 || x(i, 2) - r < l2 ||
+                 x(i, 2) + r > h2;
+          for (int c = 0; c < ncand && !flag; ++c) {
+            real d2 = 0;
+            for (int e = 0; e < 3; ++e) d2 += (cand_d(3 * c + e) - x(i, e)) * (cand_d(3 * c + e) - x(i, e));
+            flag = d2 <= r * r;
           }
-          repl(b) = flag;
-          n += flag;
-        },
-        nrep);
-    if (nrep > 0) {
-      // The cells to recompute, with their balls (second certificates: every real or imaginary
-      // grain that can cut the cell lies inside; the gather sends a grain when its centre or
-      // one of its imaginary grains does), packed on the device (a short list).
-      Kokkos::View<real* [5], MemSpace> packed("kdem::membrane::redo", static_cast<std::size_t>(nrep));
-      IntView rows("kdem::membrane::redo_rows", static_cast<std::size_t>(nrep));
-      IntView firsts("kdem::membrane::redo_first", static_cast<std::size_t>(nrep));
-      Kokkos::parallel_scan(
-          "kdem::boundary::membrane_redo_list", Kokkos::RangePolicy<ExecSpace>(0, nb),
-          KOKKOS_LAMBDA(const int b, int& sum, const bool final) {
-            if (!repl(b)) return;
-            if (final) {
-              const int i = bcells(b);
-              rows(sum) = i;
-              firsts(sum) = bfirst(b);
-              for (int c = 0; c < 3; ++c) packed(sum, c) = x(i, c);
-              packed(sum, 3) = rho2(b);
-              packed(sum, 4) = radius(i);
-            }
-            ++sum;
-          });
-      const auto hp = Kokkos::create_mirror_view_and_copy(HostSpace(), packed);
-      const auto hrows = Kokkos::create_mirror_view_and_copy(HostSpace(), rows);
-      const auto hfirst = Kokkos::create_mirror_view_and_copy(HostSpace(), firsts);
-      for (int q = 0; q < nrep; ++q) {
-        GatherBall ball;
-        for (int c = 0; c < 3; ++c) ball.x[c] = hp(q, c);
-        // (Without the shortcuts, as in session 4: the ball grown by 2 R_max instead, so that it
-        // holds the real centres of every grain whose imaginary grain can cut the cell.)
-        const real grow = reduced_candidates_ ? real(0) : 2 * r_all;
-        ball.r = (laguerre::search_bound(hp(q, 3), hp(q, 4), r_all) + grow) * real(1 + 1e-9);
-        redo_balls.push_back(ball);
-        redo_rows.push_back(hrows(q));
-        redo_first.push_back(hfirst(q));
-      }
-    }
-    t_gather_ += gather_timer.seconds();
-
-    // C. Per-grain area vectors and per-side sums.
-    FaceForceKernel k(bcells, bfirst, first_.volume, second_, px, pr, iside, aux, col, nt);
-    if (nrep > 0) k.skip = repl;
-    sums = k.sum(nb, "kdem::boundary::membrane_face_areas");
-  }
-  // The second cells of B' from the grains gathered inside their balls (collective).
-  {
-    gather_timer.reset();
-    ensure(owner_sides_, static_cast<std::size_t>(std::max(nl, 1)));
-    const auto own = owner_sides_;
-    const auto sides1 = first_.sides;
-    Kokkos::deep_copy(own, 0);
-    Kokkos::parallel_for(
-        "kdem::boundary::membrane_owner_sides", Kokkos::RangePolicy<ExecSpace>(0, npart), KOKKOS_LAMBDA(const int k) {
-          const int i = part(k);
-          if (i < nl) own(i) = sides1(k) & allowed_sides(i);
+        }
+        repl(b) = flag;
+        n += flag;
+      },
+      nrep);
+  if (nrep > 0) {
+    // The cells to recompute, with their balls (second certificates: every real or imaginary
+    // grain that can cut the cell lies inside; the gather sends a grain when its centre or
+    // one of its imaginary grains does), packed on the device (a short list).
+    Kokkos::View<real* [5], MemSpace> packed("kdem::membrane::redo", static_cast<std::size_t>(nrep));
+    IntView rows("kdem::membrane::redo_rows", static_cast<std::size_t>(nrep));
+    IntView firsts("kdem::membrane::redo_first", static_cast<std::size_t>(nrep));
+    Kokkos::parallel_scan(
+        "kdem::boundary::membrane_redo_list", Kokkos::RangePolicy<ExecSpace>(0, nb),
+        KOKKOS_LAMBDA(const int b, int& sum, const bool final) {
+          if (!repl(b)) return;
+          if (final) {
+            const int i = bcells(b);
+            rows(sum) = i;
+            firsts(sum) = bfirst(b);
+            for (int c = 0; c < 3; ++c) packed(sum, c) = x(i, c);
+            packed(sum, 3) = rho2(b);
+            packed(sum, 4) = radius(i);
+          }
+          ++sum;
         });
-    const GatheredGrains g = gather_grains_near(sim, redo_balls, own, reduced_candidates_);
-    recomputed_ = static_cast<long>(redo_rows.size());
-    gathered_ = g.n;
-    if (!redo_rows.empty()) {
-      Kokkos::Timer recompute_timer;
-      const auto add = recompute_second(gather_tess_, second_g_, g, redo_rows, redo_first, last_in2_.lo, last_in2_.hi,
-                                        sim.comm().rank(), first_.volume, aux, col, last_in_g_, g_imag_side_);
-      for (int c = 0; c < sums_count; ++c) sums[c] += add[c];
-      last_opt_g_ = last_opt2_;
-      last_opt_g_.face_min_neighbour = g.n;
-      last_gathered_ = true;
-      t_recompute_ += recompute_timer.seconds();
+    const auto hp = Kokkos::create_mirror_view_and_copy(HostSpace(), packed);
+    const auto hrows = Kokkos::create_mirror_view_and_copy(HostSpace(), rows);
+    const auto hfirst = Kokkos::create_mirror_view_and_copy(HostSpace(), firsts);
+    for (int q = 0; q < nrep; ++q) {
+      GatherBall ball;
+      for (int c = 0; c < 3; ++c) ball.x[c] = hp(q, c);
+      // The ball holds the points that can cut the cell; the gather below also sends a grain
+      // whose imaginary grain (from its owner's sides) lies inside.
+      ball.r = laguerre::search_bound(hp(q, 3), hp(q, 4), r_all) * real(1 + 1e-9);
+      f.redo_balls.push_back(ball);
+      f.redo_rows.push_back(hrows(q));
+      f.redo_first.push_back(hfirst(q));
     }
-    t_gather_ += gather_timer.seconds();
   }
-  finish_update(sim, std::move(sums), nb);
+  t_gather_ += gather_timer.seconds();
+
+  // C. Per-grain area vectors and per-side sums.
+  FaceForceKernel k(bcells, bfirst, first_.volume, second_, f.px, f.pr, f.iside, f.aux, f.col, f.nt);
+  if (nrep > 0) k.skip = repl;
+  f.sums = k.sum(nb, "kdem::boundary::membrane_face_areas");
+}
+
+void MembraneStage::complete_second_cells(Simulation& sim, UpdateFrame& f) {
+  // The second cells of B' from the grains gathered inside their balls (collective).
+  Kokkos::Timer gather_timer;
+  const int nl = f.nl;
+  ensure(owner_sides_, static_cast<std::size_t>(std::max(nl, 1)));
+  const auto own = owner_sides_;
+  const auto sides1 = first_.sides;
+  const auto part = f.part;
+  const AllowedSides allowed_sides = f.allowed_sides;
+  Kokkos::deep_copy(own, 0);
+  Kokkos::parallel_for(
+      "kdem::boundary::membrane_owner_sides", Kokkos::RangePolicy<ExecSpace>(0, f.npart), KOKKOS_LAMBDA(const int k) {
+        const int i = part(k);
+        if (i < nl) own(i) = sides1(k) & allowed_sides(i);
+      });
+  const GatheredGrains g = gather_grains_near(sim, f.redo_balls, own, /*payload_imaginary=*/true);
+  recomputed_ = static_cast<long>(f.redo_rows.size());
+  gathered_ = g.n;
+  if (!f.redo_rows.empty()) {
+    Kokkos::Timer recompute_timer;
+    const auto add = recompute_second(gather_tess_, second_g_, g, f.redo_rows, f.redo_first, last_in2_.lo, last_in2_.hi,
+                                      sim.comm().rank(), first_.volume, f.aux, f.col, last_in_g_, g_imag_side_);
+    for (int c = 0; c < sums_count; ++c) f.sums[c] += add[c];
+    last_opt_g_ = last_opt2_;
+    last_opt_g_.face_min_neighbour = g.n;
+    last_gathered_ = true;
+    t_recompute_ += recompute_timer.seconds();
+  }
+  t_gather_ += gather_timer.seconds();
 }
 
 void MembraneStage::finish_update(Simulation& sim, std::vector<double> sums, int nb) {

@@ -137,13 +137,6 @@ class MembraneStage final : public Stage {
   // again among real and imaginary grains). Both give the same faces (tests: 1e-12).
   void set_fast_second(bool on) { fast_second_ = on; }
   long fast_fallbacks() const { return fallbacks_; }
-  // MPI (tests, benchmarks: the same faces either way): ghosts' first cells stop searching once
-  // their certificate ball is sure to leave the known region (TessellationInput::give_up), an
-  // uncertified ghost's possible imaginary grains are only those of the sides within its reach,
-  // and the second cells' gather balls hold the cutting points only (a grain is sent when its
-  // centre or one of its imaginary grains lies inside). Off: the session-4 code paths (every
-  // ghost cell in full, all six candidate sides, balls grown by 2 R_max).
-  void set_mpi_shortcuts(bool on) { give_up_enabled_ = reduced_candidates_ = on; }
   // First pass: each participant's cell is clipped by the candidates cached at an earlier
   // update while the grains stay within a skin of 0.2 R_max (TessellationOptions::reuse_skin):
   // the same cells bit for bit, without the neighbour search. Off: searched at every update.
@@ -157,6 +150,21 @@ class MembraneStage final : public Stage {
   void refresh(Simulation& sim);
   // The update itself (public: CUDA forbids extended lambdas in private member functions).
   void update(Simulation& sim);
+  // The phases of update(), in order (public for the same reason; update() is their only caller):
+  // zero this update's results, the effective container (a collective; false when there are no
+  // grains), the participants, the first pass, the first cells completed from gathered grains
+  // (a collective), the imaginary grains and boundary cells, the second pass, the second cells to
+  // complete and the face sums, and those second cells from gathered grains (a collective).
+  struct UpdateFrame;
+  void clear_update_results(const UpdateFrame& f);
+  bool update_container(Simulation& sim, UpdateFrame& f);
+  void select_participants(UpdateFrame& f);
+  void first_pass(Simulation& sim, UpdateFrame& f);
+  void complete_first_cells(Simulation& sim, UpdateFrame& f);
+  void make_imaginary_grains(UpdateFrame& f);
+  void second_pass(UpdateFrame& f);
+  void flag_second_cells(UpdateFrame& f);
+  void complete_second_cells(Simulation& sim, UpdateFrame& f);
   // The membrane faces of the last update as polygons, for the VTK "membrane" layer
   // (io/vtk_output.hpp finds this member): this rank's faces, corners in order (counter-clockwise
   // seen from the grain), cell fields normal (3, from the grain to its imaginary grain), area,
@@ -188,7 +196,6 @@ class MembraneStage final : public Stage {
   long phase_step0_ = 0;
 
   bool fast_second_ = true;
-  bool give_up_enabled_ = true, reduced_candidates_ = true;
   long fallbacks_ = 0;
   bool reuse_ = true;
   long cells_reused_ = 0, reuse_fallbacks_ = 0, reuse_resets_ = 0;

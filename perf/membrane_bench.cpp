@@ -1,4 +1,4 @@
-// Membrane benchmark (issue 8, docs/performance.md "Membrane"):
+// Membrane benchmark (docs/performance.md "Membrane"):
 //
 //  kdem_bench_membrane cost [--n N] [--calls C] [--full 0|1] [--move M] [--reuse 0|1]
 //     An FCC block of about N grains (Hooke contacts, membrane on all six sides, reach = 2.5 grain
@@ -20,8 +20,8 @@
 //     applies nothing); reports the rms and max relative error over the run and the final mean
 //     confining stress error relative to k = 1. CSV on stdout (plot: plot_membrane_sweep.py).
 //
-//  mpiexec -n R kdem_bench_membrane ranks [--lattice M] [--calls C] [--jitter J] [--shortcuts 0|1]
-//     The membrane under MPI (docs/performance.md "MPI: cells completed from gathered grains"):
+//  mpiexec -n R kdem_bench_membrane ranks [--lattice M] [--calls C] [--jitter J]
+//     The membrane under MPI (docs/performance.md "Membrane", under MPI):
 //     an M^3 jittered cubic lattice (spacing 1 mm, jitter +-J mm, radii 0.49 mm +-3 %, Hooke),
 //     membrane on all six sides at 100 kPa, reach 2.5 mm; after setup, C forced updates. One JSON
 //     line (rank 0): seconds per update (max over ranks) and per rank the update's phases (first
@@ -29,8 +29,6 @@
 //     exchanges of gather_grains_near and the recomputed cells), owned/ghost grains, cells of each
 //     pass, balls sent and grains received; faces, boundary grains, side forces and the counts of
 //     cells completed from gathered grains (all ranks). Same figures on 1 rank (no gather).
-//     --shortcuts 0: MembraneStage::set_mpi_shortcuts(false), the session-4 paths (before/after
-//     in one binary; the faces and forces must not change).
 #include <Kokkos_Core.hpp>
 
 #include <cmath>
@@ -287,7 +285,7 @@ double arg_real(int argc, char** argv, const char* name, double def) {
   return def;
 }
 
-void ranks(int m, int calls, real jitter, bool shortcuts) {
+void ranks(int m, int calls, real jitter) {
   const Comm comm = Comm::world();
   const real a = 1e-3, r0 = 0.49e-3, spread = 0.03;
   GrainSet g;
@@ -329,7 +327,6 @@ void ranks(int m, int calls, real jitter, bool shortcuts) {
   s.update_every = 1000000;
   auto owner = make_membrane_stage(s);
   MembraneStage* mem = owner.get();
-  mem->set_mpi_shortcuts(shortcuts);
   sim.add_stage(std::move(owner));
   sim.setup();  // (one update)
   const GatherStats g0 = gather_stats();
@@ -419,10 +416,10 @@ int main(int argc, char** argv) {
             arg_str(argc, argv, "--every", "1,2,5,10,50"));
     } else if (mode == "ranks") {
       ranks(arg_int(argc, argv, "--lattice", 27), arg_int(argc, argv, "--calls", 3),
-            arg_real(argc, argv, "--jitter", 0.05) * 1e-3, arg_int(argc, argv, "--shortcuts", 1) != 0);
+            arg_real(argc, argv, "--jitter", 0.05) * 1e-3);
     } else {
       std::fprintf(stderr, "usage: kdem_bench_membrane cost [--n N] [--calls C] [--full 0|1] [--move M] [--reuse 0|1] | sweep [--n N] [--steps S] "
-                           "[--every 1,2,5,10,50] | ranks [--lattice M] [--calls C] [--jitter J_mm] [--shortcuts 0|1]\n");
+                           "[--every 1,2,5,10,50] | ranks [--lattice M] [--calls C] [--jitter J_mm]\n");
     }
   }
   Kokkos::finalize();
