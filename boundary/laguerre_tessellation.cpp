@@ -279,6 +279,154 @@ struct CellKernel {
     return false;
   }
 
+  // The planar side screen (stop_interior): true when cell i has no face on any side of `want`
+  // (a superset of each face is empty), so it is interior without any 3D clipping. A grain whose
+  // sphere comes within R_i / 2 of a side of interest nearly always touches it: the screen would
+  // only visit all its bins to find so, and such a cell is computed in full.
+  KOKKOS_INLINE_FUNCTION bool screened_out(const int i, const Vec3& xi, const real ri, const int* b, const int want) const {
+    bool screened = true;
+    for (int s = 0; s < 6 && screened; ++s)
+      if ((want >> s) & 1) screened = ((s % 2) ? hi[s / 2] - xi[s / 2] : xi[s / 2] - lo[s / 2]) > real(1.5) * ri;
+    for (int s = 0; s < 6 && screened; ++s)
+      if ((want >> s) & 1) screened = side_empty(i, xi, ri, b, s);
+    return screened;
+  }
+
+  // Restores into `cell` the stored cell whose faces are cell k's seeds (validated: same point,
+  // same centre); false when there is none or it does not fit (cell.overflow set then).
+  KOKKOS_INLINE_FUNCTION bool restore_stored(const int k, const int i, const Vec3& xi, laguerre::Cell<Cap>& cell) const {
+    const int so = seed_offset(k);
+    const int c = (so >= 0 && so < load_face_cells) ? load_face_cell(so) : -1;
+    if (c >= 0 && c < load_ncells && load_first_face(c) == so && load_point(c) == i && load_ioff(c) >= 0 &&
+        load_centre(c, 0) == xi.x && load_centre(c, 1) == xi.y && load_centre(c, 2) == xi.z)
+      return cell.unpack(&load_ibuf(load_ioff(c)), &load_rbuf(load_roff(c)));
+    return false;
+  }
+
+  // Clips `cell` by the planes of cell k's seed points, in their listed order.
+  KOKKOS_INLINE_FUNCTION void clip_by_seeds(const int k, const Vec3& xi, const real ri, laguerre::Cell<Cap>& cell) const {
+    const int sb = seed_offset(k), se = sb + seed_count(k);
+    for (int q = sb; q < se && !cell.empty && !cell.overflow; ++q) {
+      const int j = seed_neighbor(q);
+      if (j < 0) continue;
+      const Vec3 r = load(x, j) - xi;
+      const real d2 = dot(r, r);
+      if (!(d2 > 0)) continue;
+      const real dd = math::sqrt(d2);
+      const real rj = radius(j);
+      cell.clip(r * (real(1) / dd), (d2 + ri * ri - rj * rj) / (2 * dd), j);
+    }
+  }
+
+  // The finished cell's status, volume, area, rho, face count and sides into the outputs, then
+  // its faces.
+  KOKKOS_INLINE_FUNCTION void write_cell(const int k, const int i, const Vec3& xi, laguerre::Cell<Cap>& cell,
+                                         const bool interior, const bool screened, const bool loaded,
+                                         const bool gave_up) const {
+    int st = gave_up ? cell_gave_up : cell_ok;
+    real vol = 0, ar = 0;
+    real fa[Cap::max_faces];  // face areas (computed once)
+    int mask = 0, nout = 0;
+    if (interior) {
+      st |= cell_interior | (screened ? cell_screened : 0);
+    } else if (cell.empty) {
+      st |= cell_empty;
+    } else {
+      vol = cell.volume(fa);
+      for (int f = 0; f < cell.nf; ++f) {
+        ar += fa[f];
+        if (cell.ftag[f] < 0) mask |= 1 << laguerre::side_index(cell.ftag[f]);
+        if (face_mode == 1 || (face_mode == 2 && cell.ftag[f] >= face_min)) ++nout;
+      }
+      if (tight_check && loaded) {
+        // A restored cell lies inside the first container: it reaches out of it exactly when a
+        // face on a side where the containers differ is left.
+        bool out = false;
+        for (int f = 0; f < cell.nf && !out; ++f)
+          out = cell.ftag[f] < 0 && ((grown_sides >> laguerre::side_index(cell.ftag[f])) & 1);
+        if (out) st |= cell_outside;
+      } else if (tight_check) {
+        bool out = false;
+        for (int v = 0; v < cell.nv && !out; ++v)
+          out = cell.alive(v) && (xi.x + cell.vx[v] < tight_lo[0] - cell.eps || xi.x + cell.vx[v] > tight_hi[0] + cell.eps ||
+                xi.y + cell.vy[v] < tight_lo[1] - cell.eps || xi.y + cell.vy[v] > tight_hi[1] + cell.eps ||
+                xi.z + cell.vz[v] < tight_lo[2] - cell.eps || xi.z + cell.vz[v] > tight_hi[2] + cell.eps);
+        if (out) st |= cell_outside;
+      }
+    }
+    volume(k) = vol;
+    area(k) = ar;
+    cell_rho(k) = (interior || cell.empty) ? real(0) : cell.rho;
+    n_faces(k) = interior ? 0 : cell.nf;
+    sides(k) = mask;
+    status(k) = st;
+    if (face_mode != 0) write_faces(k, i, xi, cell, interior, fa, nout);
+  }
+
+  // The cell's faces (those face_mode lists), their polygons and the packed cell (store) into
+  // the outputs, at slots reserved with one atomic per cell.
+  KOKKOS_INLINE_FUNCTION void write_faces(const int k, const int i, const Vec3& xi, laguerre::Cell<Cap>& cell,
+                                          const bool interior, const real* fa, const int nout) const {
+    const int pos = nout > 0 ? Kokkos::atomic_fetch_add(&face_counter(), nout) : 0;
+    face_offset(k) = pos;
+    face_count(k) = nout;
+    if (nout > 0 && pos + nout <= face_capacity) {
+      int q = pos;
+      for (int f = 0; f < cell.nf; ++f) {
+        if (!(face_mode == 1 || (face_mode == 2 && cell.ftag[f] >= face_min))) continue;
+        face_neighbor(q) = cell.ftag[f];
+        face_area(q) = fa[f];
+        face_normal(q, 0) = cell.fnx[f];
+        face_normal(q, 1) = cell.fny[f];
+        face_normal(q, 2) = cell.fnz[f];
+        ++q;
+      }
+    }
+    if (polygons && nout > 0) {
+      int nvo = 0;
+      for (int f = 0; f < cell.nf; ++f)
+        if (face_mode == 1 || (face_mode == 2 && cell.ftag[f] >= face_min)) nvo += cell.face_size(f);
+      const int vpos = Kokkos::atomic_fetch_add(&vertex_counter(), nvo);
+      if (pos + nout <= face_capacity && vpos + nvo <= vertex_capacity) {
+        int q = pos, c = vpos;
+        for (int f = 0; f < cell.nf; ++f) {
+          if (!(face_mode == 1 || (face_mode == 2 && cell.ftag[f] >= face_min))) continue;
+          const int m = cell.face_size(f);
+          face_vertex_offset(q) = c;
+          face_vertex_count(q) = m;
+          for (int a = 0; a < m; ++a, ++c) {
+            const int v = cell.face_vertex(f, a);
+            face_vertex(c, 0) = xi.x + cell.vx[v];
+            face_vertex(c, 1) = xi.y + cell.vy[v];
+            face_vertex(c, 2) = xi.z + cell.vz[v];
+          }
+          ++q;
+        }
+      }
+    }
+    if (store) {
+      int io = -1, ro = -1;
+      if (!interior && !cell.empty && nout > 0) {
+        const int ni = cell.packed_ints(), nr = cell.packed_reals();
+        io = Kokkos::atomic_fetch_add(&store_icounter(), ni);
+        ro = Kokkos::atomic_fetch_add(&store_rcounter(), nr);
+        if (io + ni <= store_icap && ro + nr <= store_rcap) {
+          cell.pack(&store_ibuf(io), &store_rbuf(ro));
+          if (pos < face_capacity) face_cell(pos) = k;
+        } else {
+          io = ro = -1;
+        }
+      }
+      store_ioff(k) = io;
+      store_roff(k) = ro;
+      store_point(k) = i;
+      store_first_face(k) = nout > 0 ? pos : -1;
+      store_centre(k, 0) = xi.x;
+      store_centre(k, 1) = xi.y;
+      store_centre(k, 2) = xi.z;
+    }
+  }
+
   KOKKOS_INLINE_FUNCTION void operator()(const int w) const {
     const int k = use_todo ? todo(w) : w;
     const int i = use_cells ? cells(k) : k;
@@ -301,45 +449,15 @@ struct CellKernel {
     bool cand_full = false;
     bool interior = false;  // stop_interior: no container face (on a side of interest) is left
     const int want = use_side_mask ? side_mask(k) : 63;
-    bool screened = false;
-    if (stop_interior && screen) {
-      // A grain whose sphere comes within R_i / 2 of a side of interest nearly always touches
-      // it: the screen would only visit all its bins to find so (the cell is computed in full).
-      screened = true;
-      for (int s = 0; s < 6 && screened; ++s)
-        if ((want >> s) & 1) screened = ((s % 2) ? hi[s / 2] - xi[s / 2] : xi[s / 2] - lo[s / 2]) > real(1.5) * ri;
-      for (int s = 0; s < 6 && screened; ++s)
-        if ((want >> s) & 1) screened = side_empty(i, xi, ri, b, s);
-      interior = screened;
+    const bool screened = stop_interior && screen && screened_out(i, xi, ri, b, want);
+    interior = screened;
+    const bool loaded = from_store && !interior && restore_stored(k, i, xi, cell);
+    if (!loaded && cell.overflow) {
+      const int slot = Kokkos::atomic_fetch_add(&overflow_count(), 1);
+      overflow_list(slot) = k;
+      return;
     }
-    bool loaded = false;
-    if (from_store && !interior) {
-      // The stored cell whose faces are this cell's seeds (validated: same point, same centre).
-      const int so = seed_offset(k);
-      const int c = (so >= 0 && so < load_face_cells) ? load_face_cell(so) : -1;
-      if (c >= 0 && c < load_ncells && load_first_face(c) == so && load_point(c) == i && load_ioff(c) >= 0 &&
-          load_centre(c, 0) == xi.x && load_centre(c, 1) == xi.y && load_centre(c, 2) == xi.z) {
-        loaded = cell.unpack(&load_ibuf(load_ioff(c)), &load_rbuf(load_roff(c)));
-        if (!loaded && cell.overflow) {
-          const int slot = Kokkos::atomic_fetch_add(&overflow_count(), 1);
-          overflow_list(slot) = k;
-          return;
-        }
-      }
-    }
-    if (seeded && !loaded && !interior) {
-      const int sb = seed_offset(k), se = sb + seed_count(k);
-      for (int q = sb; q < se && !cell.empty && !cell.overflow; ++q) {
-        const int j = seed_neighbor(q);
-        if (j < 0) continue;
-        const Vec3 r = load(x, j) - xi;
-        const real d2 = dot(r, r);
-        if (!(d2 > 0)) continue;
-        const real dd = math::sqrt(d2);
-        const real rj = radius(j);
-        cell.clip(r * (real(1) / dd), (d2 + ri * ri - rj * rj) / (2 * dd), j);
-      }
-    }
+    if (seeded && !loaded && !interior) clip_by_seeds(k, xi, ri, cell);
     auto stopped = [&]() { return cell.empty || cell.overflow || interior || cand_full; };
     // Sorts the first n waiting candidates by plane distance, ties by index (deterministic).
     auto sort_candidates = [&](const int n) {
@@ -511,103 +629,7 @@ struct CellKernel {
       overflow_list(slot) = k;
       return;
     }
-    int st = gave_up ? cell_gave_up : cell_ok;
-    real vol = 0, ar = 0;
-    real fa[Cap::max_faces];  // face areas (computed once)
-    int mask = 0, nout = 0;
-    if (interior) {
-      st |= cell_interior | (screened ? cell_screened : 0);
-    } else if (cell.empty) {
-      st |= cell_empty;
-    } else {
-      vol = cell.volume(fa);
-      for (int f = 0; f < cell.nf; ++f) {
-        ar += fa[f];
-        if (cell.ftag[f] < 0) mask |= 1 << laguerre::side_index(cell.ftag[f]);
-        if (face_mode == 1 || (face_mode == 2 && cell.ftag[f] >= face_min)) ++nout;
-      }
-      if (tight_check && loaded) {
-        // A restored cell lies inside the first container: it reaches out of it exactly when a
-        // face on a side where the containers differ is left.
-        bool out = false;
-        for (int f = 0; f < cell.nf && !out; ++f)
-          out = cell.ftag[f] < 0 && ((grown_sides >> laguerre::side_index(cell.ftag[f])) & 1);
-        if (out) st |= cell_outside;
-      } else if (tight_check) {
-        bool out = false;
-        for (int v = 0; v < cell.nv && !out; ++v)
-          out = cell.alive(v) && (xi.x + cell.vx[v] < tight_lo[0] - cell.eps || xi.x + cell.vx[v] > tight_hi[0] + cell.eps ||
-                xi.y + cell.vy[v] < tight_lo[1] - cell.eps || xi.y + cell.vy[v] > tight_hi[1] + cell.eps ||
-                xi.z + cell.vz[v] < tight_lo[2] - cell.eps || xi.z + cell.vz[v] > tight_hi[2] + cell.eps);
-        if (out) st |= cell_outside;
-      }
-    }
-    volume(k) = vol;
-    area(k) = ar;
-    cell_rho(k) = (interior || cell.empty) ? real(0) : cell.rho;
-    n_faces(k) = interior ? 0 : cell.nf;
-    sides(k) = mask;
-    status(k) = st;
-    if (face_mode != 0) {
-      const int pos = nout > 0 ? Kokkos::atomic_fetch_add(&face_counter(), nout) : 0;
-      face_offset(k) = pos;
-      face_count(k) = nout;
-      if (nout > 0 && pos + nout <= face_capacity) {
-        int q = pos;
-        for (int f = 0; f < cell.nf; ++f) {
-          if (!(face_mode == 1 || (face_mode == 2 && cell.ftag[f] >= face_min))) continue;
-          face_neighbor(q) = cell.ftag[f];
-          face_area(q) = fa[f];
-          face_normal(q, 0) = cell.fnx[f];
-          face_normal(q, 1) = cell.fny[f];
-          face_normal(q, 2) = cell.fnz[f];
-          ++q;
-        }
-      }
-      if (polygons && nout > 0) {
-        int nvo = 0;
-        for (int f = 0; f < cell.nf; ++f)
-          if (face_mode == 1 || (face_mode == 2 && cell.ftag[f] >= face_min)) nvo += cell.face_size(f);
-        const int vpos = Kokkos::atomic_fetch_add(&vertex_counter(), nvo);
-        if (pos + nout <= face_capacity && vpos + nvo <= vertex_capacity) {
-          int q = pos, c = vpos;
-          for (int f = 0; f < cell.nf; ++f) {
-            if (!(face_mode == 1 || (face_mode == 2 && cell.ftag[f] >= face_min))) continue;
-            const int m = cell.face_size(f);
-            face_vertex_offset(q) = c;
-            face_vertex_count(q) = m;
-            for (int a = 0; a < m; ++a, ++c) {
-              const int v = cell.face_vertex(f, a);
-              face_vertex(c, 0) = xi.x + cell.vx[v];
-              face_vertex(c, 1) = xi.y + cell.vy[v];
-              face_vertex(c, 2) = xi.z + cell.vz[v];
-            }
-            ++q;
-          }
-        }
-      }
-      if (store) {
-        int io = -1, ro = -1;
-        if (!interior && !cell.empty && nout > 0) {
-          const int ni = cell.packed_ints(), nr = cell.packed_reals();
-          io = Kokkos::atomic_fetch_add(&store_icounter(), ni);
-          ro = Kokkos::atomic_fetch_add(&store_rcounter(), nr);
-          if (io + ni <= store_icap && ro + nr <= store_rcap) {
-            cell.pack(&store_ibuf(io), &store_rbuf(ro));
-            if (pos < face_capacity) face_cell(pos) = k;
-          } else {
-            io = ro = -1;
-          }
-        }
-        store_ioff(k) = io;
-        store_roff(k) = ro;
-        store_point(k) = i;
-        store_first_face(k) = nout > 0 ? pos : -1;
-        store_centre(k, 0) = xi.x;
-        store_centre(k, 1) = xi.y;
-        store_centre(k, 2) = xi.z;
-      }
-    }
+    write_cell(k, i, xi, cell, interior, screened, loaded, gave_up);
   }
 };
 
@@ -638,20 +660,16 @@ std::size_t LaguerreTessellator::memory_bytes() const {
          (store_rbuf_.span() + store_centre_.span() + ref_x_.span() + cache_len_.span()) * sizeof(real);
 }
 
-void LaguerreTessellator::compute(const TessellationInput& in, const TessellationOptions& opt, Tessellation& out) {
+namespace {
+
+// The bin grid over the container and the points' bounding box (about one binned point per bin,
+// at most 2 per point), and the largest radius of all points.
+Grid make_grid(const TessellationInput& in, const TessellationOptions& opt, int nbin_points, real& r_max_all) {
   const int np = in.n_points;
-  const int ncell = in.n_cells;
-  const int sb = std::max(0, std::min(in.search_begin, np));  // binned points: [sb, np)
-  const int nbin_points = np - sb;
   const auto x = in.x;
   const auto radius = in.radius;
-  for (int d = 0; d < 3; ++d)
-    if (!(in.hi[d] > in.lo[d]))
-      throw InputError("membrane/voronoi: the container box is empty along axis " + std::to_string(d));
-
-  // Grid over the container and the points' bounding box.
   Grid g;
-  real r_max_all = 0;
+  r_max_all = 0;
   {
     Kokkos::MinMaxScalar<real> mm[3];
     for (int d = 0; d < 3; ++d) {
@@ -698,14 +716,19 @@ void LaguerreTessellator::compute(const TessellationInput& in, const Tessellatio
       g.hmin = std::min(g.hmin, g.cell[d]);
     }
   }
-  const int n_bins = g.nb[0] * g.nb[1] * g.nb[2];
+  return g;
+}
 
-  // Bin the points (counting sort, then each bin sorted by index).
-  ensure(bin_counts_, n_bins);
-  ensure(bin_offsets_, static_cast<std::size_t>(n_bins) + 1);
-  ensure(bin_of_, np);
-  ensure(bin_items_, np);
-  const auto counts = bin_counts_, offsets = bin_offsets_, bin_of = bin_of_, items = bin_items_;
+// Points [sb, np) into the grid's bins: bin_items lists each bin's points in ascending index,
+// bin_offsets(b) .. bin_offsets(b + 1) (a counting sort, then each bin sorted by index).
+void bin_points(const VecView& x, const Grid& g, int sb, int np, IntView& bin_counts, IntView& bin_offsets,
+                IntView& bin_of_point, IntView& bin_items) {
+  const int n_bins = g.nb[0] * g.nb[1] * g.nb[2];
+  ensure(bin_counts, n_bins);
+  ensure(bin_offsets, static_cast<std::size_t>(n_bins) + 1);
+  ensure(bin_of_point, np);
+  ensure(bin_items, np);
+  const auto counts = bin_counts, offsets = bin_offsets, bin_of = bin_of_point, items = bin_items;
   Kokkos::deep_copy(Kokkos::subview(counts, std::make_pair(0, n_bins)), 0);
   Kokkos::parallel_for(
       "kdem::boundary::laguerre_bin", Kokkos::RangePolicy<ExecSpace>(sb, np), KOKKOS_LAMBDA(const int i) {
@@ -746,17 +769,96 @@ void LaguerreTessellator::compute(const TessellationInput& in, const Tessellatio
           items(c + 1) = item;
         }
       });
+}
 
-  // Outputs.
+// The cell counts of `out` by status (empty, screened, outside the tight container).
+void count_cell_statuses(const TessellationInput& in, const TessellationOptions& opt, Tessellation& out) {
+  const int ncell = in.n_cells;
+  const auto status = out.status;
+  int emp = 0;
+  Kokkos::parallel_reduce(
+      "kdem::boundary::laguerre_empty", Kokkos::RangePolicy<ExecSpace>(0, ncell),
+      KOKKOS_LAMBDA(const int k, int& e) {
+        if (status(k) & cell_empty) ++e;
+      },
+      emp);
+  out.empty = emp;
+  int scr = 0;
+  if (opt.stop_when_interior && opt.screen_sides)
+    Kokkos::parallel_reduce(
+        "kdem::boundary::laguerre_screened", Kokkos::RangePolicy<ExecSpace>(0, ncell),
+        KOKKOS_LAMBDA(const int k, int& c) {
+          if (status(k) & cell_screened) ++c;
+        },
+        scr);
+  out.screened = scr;
+  int outs = 0;
+  if (in.tight_check)
+    Kokkos::parallel_reduce(
+        "kdem::boundary::laguerre_outside", Kokkos::RangePolicy<ExecSpace>(0, ncell),
+        KOKKOS_LAMBDA(const int k, int& o) {
+          if (status(k) & cell_outside) ++o;
+        },
+        outs);
+  out.outside = outs;
+}
+
+}  // namespace
+
+// The state one compute() passes from phase to phase.
+struct LaguerreTessellator::ComputeFrame {
+  int np = 0, ncell = 0;
+  int sb = 0;  // binned points: [sb, np)
+  Grid g;
+  real r_max_all = 0;
+  int face_mode = 0;  // 0: no faces, 1: every face, 2: faces to neighbours from face_min_neighbour
+  bool store = false, seeded = false, load = false;
+  int grown_sides = 0;
+  bool reuse = false;
+  real delta_max = 0;
+  IntView reuse_stats;
+  bool polygons = false;
+  Kokkos::View<int, MemSpace> vertex_counter{"kdem::laguerre::vertex_counter"};
+  Kokkos::View<int, MemSpace> store_icounter{"kdem::laguerre::store_icounter"};
+  Kokkos::View<int, MemSpace> store_rcounter{"kdem::laguerre::store_rcounter"};
+  Kokkos::View<int, MemSpace> overflow_count{"kdem::laguerre::overflow_count"};
+  Kokkos::View<int, MemSpace> face_counter{"kdem::laguerre::face_counter"};
+};
+
+void LaguerreTessellator::compute(const TessellationInput& in, const TessellationOptions& opt, Tessellation& out) {
+  ComputeFrame f;
+  f.np = in.n_points;
+  f.ncell = in.n_cells;
+  f.sb = std::max(0, std::min(in.search_begin, f.np));
+  for (int d = 0; d < 3; ++d)
+    if (!(in.hi[d] > in.lo[d]))
+      throw InputError("membrane/voronoi: the container box is empty along axis " + std::to_string(d));
+  f.g = make_grid(in, opt, f.np - f.sb, f.r_max_all);
+  bin_points(in.x, f.g, f.sb, f.np, bin_counts_, bin_offsets_, bin_of_, bin_items_);
+  prepare_outputs(in, opt, out, f);
+  begin_reuse(opt, out, f, in.x);
+  f.polygons = f.face_mode != 0 && opt.polygons;
+  if (f.polygons && out.face_vertex.extent(0) == 0) ensure(out.face_vertex, static_cast<std::size_t>(6) * out.face_neighbor.extent(0) + 64);
+  run_cell_passes(in, opt, out, f);
+  finish_compute(in, out, f);
+  count_cell_statuses(in, opt, out);
+}
+
+// The output views sized for this compute, the face mode, and whether the cells are stored (a
+// Faces::all compute) or restored (a seeded compute of the stored face lists).
+void LaguerreTessellator::prepare_outputs(const TessellationInput& in, const TessellationOptions& opt, Tessellation& out,
+                                          ComputeFrame& f) {
+  const int ncell = f.ncell;
   ensure(out.volume, ncell);
   ensure(out.area, ncell);
   ensure(out.n_faces, ncell);
   ensure(out.sides, ncell);
   ensure(out.status, ncell);
   ensure(out.rho, ncell);
-  const int face_mode = opt.faces == TessellationOptions::Faces::none ? 0
+  f.face_mode = opt.faces == TessellationOptions::Faces::none ? 0
                         : opt.faces == TessellationOptions::Faces::all ? 1
                                                                        : 2;
+  const int face_mode = f.face_mode;
   if (face_mode != 0) {
     ensure(out.face_offset, ncell);
     ensure(out.face_count, ncell);
@@ -777,12 +879,13 @@ void LaguerreTessellator::compute(const TessellationInput& in, const Tessellatio
   // Within the first container this is the cell that clipping the (grown) container by the
   // seeds and the searched points gives; a cell left with a face on a side where the two
   // containers differ reaches out of the first one (cell_outside, as the vertex test says).
-  const bool store = face_mode == 1;
-  const bool seeded = in.seed_offset.extent(0) > 0;
+  f.store = face_mode == 1;
+  f.seeded = in.seed_offset.extent(0) > 0;
+  const bool store = f.store, seeded = f.seeded;
   if (!store && stored_valid_ && out.face_neighbor.data() == stored_faces_ptr_) stored_valid_ = false;
-  const bool load = seeded && in.tight_check && stored_valid_ && in.seed_neighbor.data() == stored_faces_ptr_ &&
+  f.load = seeded && in.tight_check && stored_valid_ && in.seed_neighbor.data() == stored_faces_ptr_ &&
                     in.tight_lo == stored_lo_ && in.tight_hi == stored_hi_;
-  int grown_sides = 0;
+  int& grown_sides = f.grown_sides;
   for (int d = 0; d < 3; ++d) {
     if (in.lo[d] != in.tight_lo[d]) grown_sides |= 1 << (2 * d);
     if (in.hi[d] != in.tight_hi[d]) grown_sides |= 1 << (2 * d + 1);
@@ -799,13 +902,19 @@ void LaguerreTessellator::compute(const TessellationInput& in, const Tessellatio
       ensure(store_rbuf_, static_cast<std::size_t>(160) * ncell + 256);
     }
   }
+}
+
+void LaguerreTessellator::begin_reuse(const TessellationOptions& opt, Tessellation& out, ComputeFrame& f, const VecView& x) {
   // Reuse (TessellationOptions::reuse_skin): a new epoch (reference positions = these, no
   // cache) when the points are not those of the last epoch (another count, or any point moved
   // more than reuse_restart x the skin: an index now naming another grain moves it far), or the pool
   // of cached candidates ran out (reuse_restart: the fraction of the skin).
-  const bool reuse = opt.reuse_skin > 0 && sb == 0 && !seeded && np > 0;
-  real delta_max = 0;
-  IntView reuse_stats("kdem::laguerre::reuse_stats", 2);
+  const int np = f.np, ncell = f.ncell;
+  f.reuse = opt.reuse_skin > 0 && f.sb == 0 && !f.seeded && np > 0;
+  const bool reuse = f.reuse;
+  real& delta_max = f.delta_max;
+  delta_max = 0;
+  f.reuse_stats = IntView("kdem::laguerre::reuse_stats", 2);
   out.reuse_reset = false;
   if (reuse) {
     bool reset = !ref_valid_ || ref_n_ != np || pool_short_;
@@ -840,252 +949,236 @@ void LaguerreTessellator::compute(const TessellationInput& in, const Tessellatio
       Kokkos::deep_copy(pool_counter_, 0);
       ref_valid_ = true;
       ref_n_ = np;
-      ref_skin_ = opt.reuse_skin * r_max_all;
+      ref_skin_ = opt.reuse_skin * f.r_max_all;
       pool_short_ = false;
       delta_max = 0;
       out.reuse_reset = true;
     }
   }
+}
 
-  const bool polygons = face_mode != 0 && opt.polygons;
-  Kokkos::View<int, MemSpace> vertex_counter("kdem::laguerre::vertex_counter");
-  if (polygons && out.face_vertex.extent(0) == 0) ensure(out.face_vertex, static_cast<std::size_t>(6) * out.face_neighbor.extent(0) + 64);
-  Kokkos::View<int, MemSpace> store_icounter("kdem::laguerre::store_icounter");
-  Kokkos::View<int, MemSpace> store_rcounter("kdem::laguerre::store_rcounter");
+// Every input, option, output and buffer of this compute into a cell kernel of any capacity.
+template <class Kernel>
+void LaguerreTessellator::configure(Kernel& kernel, const TessellationInput& in, const TessellationOptions& opt,
+                                    const Tessellation& out, const ComputeFrame& f) const {
+  kernel.x = in.x;
+  kernel.radius = in.radius;
+  kernel.cells = in.cells;
+  kernel.use_cells = in.cells.extent(0) > 0;
+  kernel.bin_offsets = bin_offsets_;
+  kernel.bin_items = bin_items_;
+  kernel.g = f.g;
+  for (int d = 0; d < 3; ++d) {
+    kernel.lo[d] = in.lo[d];
+    kernel.hi[d] = in.hi[d];
+}
+kernel.r_max_all = f.r_max_all;
+kernel.stop_interior = opt.stop_when_interior;
+kernel.side_mask = in.side_mask;
+kernel.use_side_mask = in.side_mask.extent(0) > 0;
+kernel.give_up = in.give_up;
+kernel.use_give_up = in.give_up.extent(0) > 0;
+kernel.screen = opt.screen_sides;
+kernel.seeded = in.seed_offset.extent(0) > 0;
+kernel.seed_offset = in.seed_offset;
+kernel.seed_count = in.seed_count;
+kernel.seed_neighbor = in.seed_neighbor;
+kernel.tight_check = in.tight_check;
+for (int d = 0; d < 3; ++d) {
+  kernel.tight_lo[d] = in.tight_lo[d];
+  kernel.tight_hi[d] = in.tight_hi[d];
+}
+kernel.volume = out.volume;
+kernel.area = out.area;
+kernel.cell_rho = out.rho;
+kernel.n_faces = out.n_faces;
+kernel.sides = out.sides;
+kernel.status = out.status;
+kernel.overflow_count = f.overflow_count;
+kernel.face_mode = f.face_mode;
+kernel.face_min = opt.face_min_neighbour;
+kernel.face_counter = f.face_counter;
+kernel.face_capacity = static_cast<int>(out.face_neighbor.extent(0));
+kernel.face_offset = out.face_offset;
+kernel.face_count = out.face_count;
+kernel.face_neighbor = out.face_neighbor;
+kernel.face_area = out.face_area;
+kernel.face_normal = out.face_normal;
+kernel.polygons = f.polygons;
+kernel.vertex_counter = f.vertex_counter;
+kernel.vertex_capacity = static_cast<int>(out.face_vertex.extent(0));
+kernel.face_vertex_offset = out.face_vertex_offset;
+kernel.face_vertex_count = out.face_vertex_count;
+kernel.face_vertex = out.face_vertex;
+kernel.store = f.store;
+kernel.store_icounter = f.store_icounter;
+kernel.store_rcounter = f.store_rcounter;
+kernel.store_icap = static_cast<int>(store_ibuf_.extent(0));
+kernel.store_rcap = static_cast<int>(store_rbuf_.extent(0));
+kernel.store_ioff = store_ioff_;
+kernel.store_roff = store_roff_;
+kernel.store_point = store_point_;
+kernel.store_first_face = store_first_face_;
+kernel.store_ibuf = store_ibuf_;
+kernel.store_rbuf = store_rbuf_;
+kernel.store_centre = store_centre_;
+kernel.face_cell = face_cell_;
+kernel.from_store = f.load;
+kernel.load_ncells = stored_cells_;
+kernel.load_face_cells = std::min(stored_faces_, static_cast<int>(face_cell_.extent(0)));
+kernel.load_ioff = store_ioff_;
+kernel.load_roff = store_roff_;
+kernel.load_point = store_point_;
+kernel.load_first_face = store_first_face_;
+kernel.load_ibuf = store_ibuf_;
+kernel.load_rbuf = store_rbuf_;
+kernel.load_centre = store_centre_;
+kernel.load_face_cell = face_cell_;
+kernel.grown_sides = f.grown_sides;
+kernel.reuse = f.reuse;
+kernel.reuse_n = f.reuse ? f.np : 0;
+kernel.ref_x = ref_x_;
+kernel.cache_off = cache_off_;
+kernel.cache_cnt = cache_cnt_;
+kernel.cache_len = cache_len_;
+kernel.cache_pool = cache_pool_;
+kernel.pool_cap = static_cast<int>(cache_pool_.extent(0));
+kernel.pool_counter = pool_counter_;
+kernel.delta_max = f.delta_max;
+kernel.skin = ref_skin_;
+kernel.reuse_stats = f.reuse_stats;
+}
 
-  Kokkos::View<int, MemSpace> overflow_count("kdem::laguerre::overflow_count");
-  Kokkos::View<int, MemSpace> face_counter("kdem::laguerre::face_counter");
-
-  auto fill = [&](auto& kernel) {
-    kernel.x = x;
-    kernel.radius = radius;
-    kernel.cells = in.cells;
-    kernel.use_cells = in.cells.extent(0) > 0;
-    kernel.bin_offsets = offsets;
-    kernel.bin_items = items;
-    kernel.g = g;
-    for (int d = 0; d < 3; ++d) {
-      kernel.lo[d] = in.lo[d];
-      kernel.hi[d] = in.hi[d];
+// One pass over the cells: every cell with the small buffers, those that overflow them with the
+// large, then the huge ones (a cell that overflows even those is a NumericalError).
+void LaguerreTessellator::run_cell_levels(const TessellationInput& in, const TessellationOptions& opt, Tessellation& out,
+                                          const ComputeFrame& f) {
+  CellKernel<laguerre::CapacitySmall> k0;
+  configure(k0, in, opt, out, f);
+  k0.use_todo = false;
+  k0.overflow_list = retry_;
+  int n1 = run_level("kdem::boundary::laguerre_cells", k0, f.ncell);
+  out.cells_large = n1;
+  out.cells_huge = 0;
+  if (n1 > 0) {
+    // Sort the retry list so that the face order does not depend on the first pass' timing.
+    auto r = retry_;
+    auto h = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(r, std::make_pair(0, n1)));
+    std::sort(h.data(), h.data() + n1);
+    Kokkos::deep_copy(Kokkos::subview(r, std::make_pair(0, n1)), h);
+    CellKernel<laguerre::CapacityLarge> k1;
+    configure(k1, in, opt, out, f);
+    k1.use_todo = true;
+    k1.todo = retry_;
+    k1.overflow_list = retry_next_;
+    const int n2 = run_level("kdem::boundary::laguerre_cells_large", k1, n1);
+    out.cells_huge = n2;
+    if (n2 > 0) {
+      CellKernel<laguerre::CapacityHuge> k2;
+      configure(k2, in, opt, out, f);
+      k2.use_todo = true;
+      k2.todo = retry_next_;
+      k2.overflow_list = retry_;
+      const int n3 = run_level("kdem::boundary::laguerre_cells_huge", k2, n2);
+      if (n3 > 0) {
+        auto hr = Kokkos::create_mirror_view_and_copy(HostSpace(), retry_);
+        const int k = hr(0);
+        int point = k;
+        if (in.cells.extent(0) > 0) {
+          auto hc = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(in.cells, std::make_pair(k, k + 1)));
+          point = hc(0);
+        }
+        std::ostringstream msg;
+        msg << "Laguerre cell of point " << point << " needs more than " << laguerre::CapacityHuge::max_vertices
+            << " vertices / " << laguerre::CapacityHuge::max_faces << " faces / "
+            << laguerre::CapacityHuge::max_degree << " edges per vertex, or a cut whose classification stayed"
+            << " inconsistent at every tolerance band (" << n3
+            << " such cells): the packing is far more polydisperse than the cell buffers allow";
+        throw NumericalError(msg.str());
+      }
     }
-    kernel.r_max_all = r_max_all;
-    kernel.stop_interior = opt.stop_when_interior;
-    kernel.side_mask = in.side_mask;
-    kernel.use_side_mask = in.side_mask.extent(0) > 0;
-    kernel.give_up = in.give_up;
-    kernel.use_give_up = in.give_up.extent(0) > 0;
-    kernel.screen = opt.screen_sides;
-    kernel.seeded = in.seed_offset.extent(0) > 0;
-    kernel.seed_offset = in.seed_offset;
-    kernel.seed_count = in.seed_count;
-    kernel.seed_neighbor = in.seed_neighbor;
-    kernel.tight_check = in.tight_check;
-    for (int d = 0; d < 3; ++d) {
-      kernel.tight_lo[d] = in.tight_lo[d];
-      kernel.tight_hi[d] = in.tight_hi[d];
-    }
-    kernel.volume = out.volume;
-    kernel.area = out.area;
-    kernel.cell_rho = out.rho;
-    kernel.n_faces = out.n_faces;
-    kernel.sides = out.sides;
-    kernel.status = out.status;
-    kernel.overflow_count = overflow_count;
-    kernel.face_mode = face_mode;
-    kernel.face_min = opt.face_min_neighbour;
-    kernel.face_counter = face_counter;
-    kernel.face_capacity = static_cast<int>(out.face_neighbor.extent(0));
-    kernel.face_offset = out.face_offset;
-    kernel.face_count = out.face_count;
-    kernel.face_neighbor = out.face_neighbor;
-    kernel.face_area = out.face_area;
-    kernel.face_normal = out.face_normal;
-    kernel.polygons = polygons;
-    kernel.vertex_counter = vertex_counter;
-    kernel.vertex_capacity = static_cast<int>(out.face_vertex.extent(0));
-    kernel.face_vertex_offset = out.face_vertex_offset;
-    kernel.face_vertex_count = out.face_vertex_count;
-    kernel.face_vertex = out.face_vertex;
-    kernel.store = store;
-    kernel.store_icounter = store_icounter;
-    kernel.store_rcounter = store_rcounter;
-    kernel.store_icap = static_cast<int>(store_ibuf_.extent(0));
-    kernel.store_rcap = static_cast<int>(store_rbuf_.extent(0));
-    kernel.store_ioff = store_ioff_;
-    kernel.store_roff = store_roff_;
-    kernel.store_point = store_point_;
-    kernel.store_first_face = store_first_face_;
-    kernel.store_ibuf = store_ibuf_;
-    kernel.store_rbuf = store_rbuf_;
-    kernel.store_centre = store_centre_;
-    kernel.face_cell = face_cell_;
-    kernel.from_store = load;
-    kernel.load_ncells = stored_cells_;
-    kernel.load_face_cells = std::min(stored_faces_, static_cast<int>(face_cell_.extent(0)));
-    kernel.load_ioff = store_ioff_;
-    kernel.load_roff = store_roff_;
-    kernel.load_point = store_point_;
-    kernel.load_first_face = store_first_face_;
-    kernel.load_ibuf = store_ibuf_;
-    kernel.load_rbuf = store_rbuf_;
-    kernel.load_centre = store_centre_;
-    kernel.load_face_cell = face_cell_;
-    kernel.grown_sides = grown_sides;
-    kernel.reuse = reuse;
-    kernel.reuse_n = reuse ? np : 0;
-    kernel.ref_x = ref_x_;
-    kernel.cache_off = cache_off_;
-    kernel.cache_cnt = cache_cnt_;
-    kernel.cache_len = cache_len_;
-    kernel.cache_pool = cache_pool_;
-    kernel.pool_cap = static_cast<int>(cache_pool_.extent(0));
-    kernel.pool_counter = pool_counter_;
-    kernel.delta_max = delta_max;
-    kernel.skin = ref_skin_;
-    kernel.reuse_stats = reuse_stats;
-  };
+  }
+}
 
+// After a pass: true when every face (and packed cell, polygon vertex) fitted its buffer; else
+// the buffers are grown to the counted need and the pass must run again.
+bool LaguerreTessellator::buffers_held_everything(Tessellation& out, const ComputeFrame& f) {
+  int used = 0;
+  Kokkos::deep_copy(used, f.face_counter);
+  out.total_faces = used;
+  bool rest_fits = true;
+  if (f.store) {
+    int ui = 0, ur = 0;
+    Kokkos::deep_copy(ui, f.store_icounter);
+    Kokkos::deep_copy(ur, f.store_rcounter);
+    rest_fits = ui <= static_cast<int>(store_ibuf_.extent(0)) && ur <= static_cast<int>(store_rbuf_.extent(0));
+    if (!rest_fits) {
+      store_ibuf_ = IntView(Kokkos::view_alloc(Kokkos::WithoutInitializing, store_ibuf_.label()), ui + ui / 8 + 16);
+      store_rbuf_ = RealView(Kokkos::view_alloc(Kokkos::WithoutInitializing, store_rbuf_.label()), ur + ur / 8 + 16);
+    }
+  }
+  if (f.polygons) {
+    int uv = 0;
+    Kokkos::deep_copy(uv, f.vertex_counter);
+    out.total_face_vertices = uv;
+    if (uv > static_cast<int>(out.face_vertex.extent(0))) {
+      rest_fits = false;
+      out.face_vertex = VecView(Kokkos::view_alloc(Kokkos::WithoutInitializing, out.face_vertex.label()), uv + uv / 8 + 16);
+    }
+  }
+  if (used <= static_cast<int>(out.face_neighbor.extent(0))) return rest_fits;
+  // Too small: grow to the exact need (plus head room) and repeat the pass.
+  out.face_neighbor = IntView(Kokkos::view_alloc(Kokkos::WithoutInitializing, out.face_neighbor.label()), used + used / 8);
+  out.face_area = RealView(Kokkos::view_alloc(Kokkos::WithoutInitializing, out.face_area.label()), used + used / 8);
+  out.face_normal = VecView(Kokkos::view_alloc(Kokkos::WithoutInitializing, out.face_normal.label()), used + used / 8);
+  return false;
+}
+
+// The cell passes: a second one only when the first overflowed the face, packed-cell or polygon
+// buffers (grown to the exact need in between).
+void LaguerreTessellator::run_cell_passes(const TessellationInput& in, const TessellationOptions& opt, Tessellation& out,
+                                          ComputeFrame& f) {
   out.face_passes = 0;
   for (int pass = 0; pass < 2; ++pass) {
     ++out.face_passes;
-    Kokkos::deep_copy(face_counter, 0);
-    if (polygons) {
-      Kokkos::deep_copy(vertex_counter, 0);
+    Kokkos::deep_copy(f.face_counter, 0);
+    if (f.polygons) {
+      Kokkos::deep_copy(f.vertex_counter, 0);
       ensure(out.face_vertex_offset, out.face_neighbor.extent(0));
       ensure(out.face_vertex_count, out.face_neighbor.extent(0));
     }
-    if (store) {
-      Kokkos::deep_copy(store_icounter, 0);
-      Kokkos::deep_copy(store_rcounter, 0);
+    if (f.store) {
+      Kokkos::deep_copy(f.store_icounter, 0);
+      Kokkos::deep_copy(f.store_rcounter, 0);
       ensure(face_cell_, out.face_neighbor.extent(0));
     }
-    CellKernel<laguerre::CapacitySmall> k0;
-    fill(k0);
-    k0.use_todo = false;
-    k0.overflow_list = retry_;
-    int n1 = run_level("kdem::boundary::laguerre_cells", k0, ncell);
-    out.cells_large = n1;
-    out.cells_huge = 0;
-    if (n1 > 0) {
-      // Sort the retry list so that the face order does not depend on the first pass' timing.
-      auto r = retry_;
-      auto h = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(r, std::make_pair(0, n1)));
-      std::sort(h.data(), h.data() + n1);
-      Kokkos::deep_copy(Kokkos::subview(r, std::make_pair(0, n1)), h);
-      CellKernel<laguerre::CapacityLarge> k1;
-      fill(k1);
-      k1.use_todo = true;
-      k1.todo = retry_;
-      k1.overflow_list = retry_next_;
-      const int n2 = run_level("kdem::boundary::laguerre_cells_large", k1, n1);
-      out.cells_huge = n2;
-      if (n2 > 0) {
-        CellKernel<laguerre::CapacityHuge> k2;
-        fill(k2);
-        k2.use_todo = true;
-        k2.todo = retry_next_;
-        k2.overflow_list = retry_;
-        const int n3 = run_level("kdem::boundary::laguerre_cells_huge", k2, n2);
-        if (n3 > 0) {
-          auto hr = Kokkos::create_mirror_view_and_copy(HostSpace(), retry_);
-          const int k = hr(0);
-          int point = k;
-          if (in.cells.extent(0) > 0) {
-            auto hc = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(in.cells, std::make_pair(k, k + 1)));
-            point = hc(0);
-          }
-          std::ostringstream msg;
-          msg << "Laguerre cell of point " << point << " needs more than " << laguerre::CapacityHuge::max_vertices
-              << " vertices / " << laguerre::CapacityHuge::max_faces << " faces / "
-              << laguerre::CapacityHuge::max_degree << " edges per vertex, or a cut whose classification stayed"
-              << " inconsistent at every tolerance band (" << n3
-              << " such cells): the packing is far more polydisperse than the cell buffers allow";
-          throw NumericalError(msg.str());
-        }
-      }
-    }
-    if (face_mode == 0) break;
-    int used = 0;
-    Kokkos::deep_copy(used, face_counter);
-    out.total_faces = used;
-    bool rest_fits = true;
-    if (store) {
-      int ui = 0, ur = 0;
-      Kokkos::deep_copy(ui, store_icounter);
-      Kokkos::deep_copy(ur, store_rcounter);
-      rest_fits = ui <= static_cast<int>(store_ibuf_.extent(0)) && ur <= static_cast<int>(store_rbuf_.extent(0));
-      if (!rest_fits) {
-        store_ibuf_ = IntView(Kokkos::view_alloc(Kokkos::WithoutInitializing, store_ibuf_.label()), ui + ui / 8 + 16);
-        store_rbuf_ = RealView(Kokkos::view_alloc(Kokkos::WithoutInitializing, store_rbuf_.label()), ur + ur / 8 + 16);
-      }
-    }
-    if (polygons) {
-      int uv = 0;
-      Kokkos::deep_copy(uv, vertex_counter);
-      out.total_face_vertices = uv;
-      if (uv > static_cast<int>(out.face_vertex.extent(0))) {
-        rest_fits = false;
-        out.face_vertex = VecView(Kokkos::view_alloc(Kokkos::WithoutInitializing, out.face_vertex.label()), uv + uv / 8 + 16);
-      }
-    }
-    if (used <= static_cast<int>(out.face_neighbor.extent(0))) {
-      if (rest_fits) break;
-      continue;
-    }
-    // Too small: grow to the exact need (plus head room) and repeat the pass.
-    out.face_neighbor = IntView(Kokkos::view_alloc(Kokkos::WithoutInitializing, out.face_neighbor.label()), used + used / 8);
-    out.face_area = RealView(Kokkos::view_alloc(Kokkos::WithoutInitializing, out.face_area.label()), used + used / 8);
-    out.face_normal = VecView(Kokkos::view_alloc(Kokkos::WithoutInitializing, out.face_normal.label()), used + used / 8);
+    run_cell_levels(in, opt, out, f);
+    if (f.face_mode == 0) break;
+    if (buffers_held_everything(out, f)) break;
   }
-  if (face_mode == 0) out.total_faces = 0;
-  if (!polygons) out.total_face_vertices = 0;
-  if (store) {
+  if (f.face_mode == 0) out.total_faces = 0;
+  if (!f.polygons) out.total_face_vertices = 0;
+}
+
+// The stored cells' bookkeeping (a Faces::all compute) and the reuse counters.
+void LaguerreTessellator::finish_compute(const TessellationInput& in, Tessellation& out, const ComputeFrame& f) {
+  if (f.store) {
     stored_valid_ = true;
     stored_faces_ptr_ = out.face_neighbor.data();
-    stored_cells_ = ncell;
+    stored_cells_ = f.ncell;
     stored_faces_ = out.total_faces;
     stored_lo_ = in.lo;
     stored_hi_ = in.hi;
   }
-
   out.reused = out.reuse_fallbacks = 0;
-  if (reuse) {
-    auto hs = Kokkos::create_mirror_view_and_copy(HostSpace(), reuse_stats);
+  if (f.reuse) {
+    auto hs = Kokkos::create_mirror_view_and_copy(HostSpace(), f.reuse_stats);
     out.reused = hs(0);
     out.reuse_fallbacks = hs(1);
     int used = 0;
     Kokkos::deep_copy(used, pool_counter_);
     if (used > static_cast<int>(cache_pool_.extent(0))) pool_short_ = true;
   }
-
-  // Statistics.
-  const auto status = out.status;
-  int emp = 0;
-  Kokkos::parallel_reduce(
-      "kdem::boundary::laguerre_empty", Kokkos::RangePolicy<ExecSpace>(0, ncell),
-      KOKKOS_LAMBDA(const int k, int& e) {
-        if (status(k) & cell_empty) ++e;
-      },
-      emp);
-  out.empty = emp;
-  int scr = 0;
-  if (opt.stop_when_interior && opt.screen_sides)
-    Kokkos::parallel_reduce(
-        "kdem::boundary::laguerre_screened", Kokkos::RangePolicy<ExecSpace>(0, ncell),
-        KOKKOS_LAMBDA(const int k, int& c) {
-          if (status(k) & cell_screened) ++c;
-        },
-        scr);
-  out.screened = scr;
-  int outs = 0;
-  if (in.tight_check)
-    Kokkos::parallel_reduce(
-        "kdem::boundary::laguerre_outside", Kokkos::RangePolicy<ExecSpace>(0, ncell),
-        KOKKOS_LAMBDA(const int k, int& o) {
-          if (status(k) & cell_outside) ++o;
-        },
-        outs);
-  out.outside = outs;
 }
 
 }  // namespace kdem

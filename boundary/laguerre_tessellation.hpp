@@ -169,7 +169,23 @@ class LaguerreTessellator {
   void compute(const TessellationInput& in, const TessellationOptions& opt, Tessellation& out);
   std::size_t memory_bytes() const;
 
+  // Phases of compute() (defined with it). begin_reuse is public only because CUDA forbids
+  // extended lambdas in private member functions; compute() is its only caller. It starts a new
+  // reuse epoch when the points are not those of the last one (TessellationOptions::reuse_skin).
+  struct ComputeFrame;
+  void begin_reuse(const TessellationOptions& opt, Tessellation& out, ComputeFrame& f, const VecView& x);
+
  private:
+  void prepare_outputs(const TessellationInput& in, const TessellationOptions& opt, Tessellation& out, ComputeFrame& f);
+  template <class Kernel>
+  void configure(Kernel& kernel, const TessellationInput& in, const TessellationOptions& opt, const Tessellation& out,
+                 const ComputeFrame& f) const;
+  void run_cell_levels(const TessellationInput& in, const TessellationOptions& opt, Tessellation& out,
+                       const ComputeFrame& f);
+  bool buffers_held_everything(Tessellation& out, const ComputeFrame& f);
+  void run_cell_passes(const TessellationInput& in, const TessellationOptions& opt, Tessellation& out, ComputeFrame& f);
+  void finish_compute(const TessellationInput& in, Tessellation& out, const ComputeFrame& f);
+
   IntView bin_offsets_{"kdem::laguerre::bin_offsets", 0};
   IntView bin_items_{"kdem::laguerre::bin_items", 0};
   IntView bin_counts_{"kdem::laguerre::bin_counts", 0};
