@@ -135,23 +135,16 @@ std::vector<int> GatheredGrains::find_own(int my_rank, const std::vector<int>& o
   return out;
 }
 
-GatheredGrains gather_grains_near(const Simulation& sim, const std::vector<GatherBall>& balls, const IntView& payload,
-                                  bool payload_imaginary) {
-  GatheredGrains g;
-  const Comm& comm = sim.comm();
-  const std::int64_t total_balls = comm.sum(static_cast<std::int64_t>(balls.size()));
-  if (total_balls == 0) return g;
-  Kokkos::Timer timer;
-  const int nranks = comm.size(), me = comm.rank();
+namespace {
 
-  // 1. Every rank's balls (x, y, z, r) and their owners.
+// 1. Every rank's balls (x, y, z, r, four doubles each) and the rank each came from (a collective).
+void allgather_balls(const Comm& comm, const std::vector<GatherBall>& balls, std::vector<double>& all_balls,
+                     std::vector<int>& ball_rank) {
   std::vector<double> mine;
   for (const auto& b : balls) mine.insert(mine.end(), {b.x[0], b.x[1], b.x[2], b.r});
-  std::vector<double> all_balls;
-  std::vector<int> ball_rank;
   if (comm.parallel()) {
 #if KDEM_HAVE_MPI
-    std::vector<int> counts(nranks);
+    std::vector<int> counts(comm.size());
     const int mine_count = static_cast<int>(mine.size());
     MPI_Allgather(&mine_count, 1, MPI_INT, counts.data(), 1, MPI_INT, comm.handle());
     ReceiveLayout layout = receive_layout(counts, 4, "certificate balls");
@@ -164,12 +157,27 @@ GatheredGrains gather_grains_near(const Simulation& sim, const std::vector<Gathe
     all_balls = mine;
     ball_rank.assign(balls.size(), 0);
   }
-  const int nb = static_cast<int>(ball_rank.size());
+}
 
-  // 2. A hash grid over the balls (cell size = the largest ball radius): a point is tested
-  // against the balls of its cell and the 26 around it.
+// 2. A hash grid over the balls (cell size = the largest ball radius): a point is tested
+// against the balls of its cell and the 26 around it.
+struct BallGrid {
   real h = 0;
   std::array<real, 3> blo, bhi;
+  std::array<std::int64_t, 3> nc;
+  std::vector<std::pair<std::int64_t, int>> keyed;  // (cell key, ball), sorted
+  void cell_of(const real* p, std::int64_t* c) const {
+    for (int d = 0; d < 3; ++d) c[d] = static_cast<std::int64_t>(std::floor((p[d] - blo[d]) / h));
+  }
+};
+
+BallGrid make_ball_grid(const std::vector<double>& all_balls, int nb) {
+  BallGrid grid;
+  real& h = grid.h;
+  auto& blo = grid.blo;
+  auto& bhi = grid.bhi;
+  auto& nc = grid.nc;
+  h = 0;
   blo.fill(std::numeric_limits<real>::infinity());
   bhi.fill(-std::numeric_limits<real>::infinity());
   for (int q = 0; q < nb; ++q) {
@@ -181,7 +189,6 @@ GatheredGrains gather_grains_near(const Simulation& sim, const std::vector<Gathe
     }
   }
   if (!(h > 0)) h = 1;  // balls of radius 0 (hold their centres only): any cell size
-  std::array<std::int64_t, 3> nc;
   for (;;) {
     double cells = 1;
     for (int d = 0; d < 3; ++d) {
@@ -191,19 +198,23 @@ GatheredGrains gather_grains_near(const Simulation& sim, const std::vector<Gathe
     if (cells < 1e15) break;
     h *= 2;
   }
-  auto cell_of = [&](const real* p, std::int64_t* c) {
-    for (int d = 0; d < 3; ++d) c[d] = static_cast<std::int64_t>(std::floor((p[d] - blo[d]) / h));
-  };
-  std::vector<std::pair<std::int64_t, int>> keyed(static_cast<std::size_t>(nb));
+  auto& keyed = grid.keyed;
+  keyed.resize(static_cast<std::size_t>(nb));
   for (int q = 0; q < nb; ++q) {
     std::int64_t c[3];
-    cell_of(&all_balls[static_cast<std::size_t>(q) * 4], c);
+    grid.cell_of(&all_balls[static_cast<std::size_t>(q) * 4], c);
     keyed[static_cast<std::size_t>(q)] = {(c[2] * nc[1] + c[1]) * nc[0] + c[0], q};
   }
   std::sort(keyed.begin(), keyed.end());
+  return grid;
+}
 
-  // 3. This rank's owned grains (and periodic images) inside some rank's ball.
-  Kokkos::Timer select_timer;
+// 3. This rank's owned grains (and periodic images; with payload_imaginary also their imaginary
+// grains) inside some rank's ball: per destination rank, one record of `fields` doubles per grain
+// image, once per rank.
+std::vector<std::vector<double>> select_grains(const Simulation& sim, const BallGrid& grid,
+                                               const std::vector<double>& all_balls, const std::vector<int>& ball_rank,
+                                               const IntView& payload, bool payload_imaginary) {
   const Particles& p = sim.particles();
   const int nl = p.n_local;
   const auto sub = std::make_pair(0, nl);
@@ -215,15 +226,20 @@ GatheredGrains gather_grains_near(const Simulation& sim, const std::vector<Gathe
   int shifts = 1;
   for (int d = 0; d < 3; ++d)
     if (box.periodic[d]) shifts *= 3;
+  const int nranks = sim.comm().size();
   std::vector<std::vector<double>> send(static_cast<std::size_t>(nranks));
   std::vector<int> stamp(static_cast<std::size_t>(nranks), -1);
+  const auto& blo = grid.blo;
+  const auto& bhi = grid.bhi;
+  const auto& nc = grid.nc;
+  const auto& keyed = grid.keyed;
   // The balls (of any rank) holding the point q: the grain (image `s`, centre pos) goes to
   // their ranks, once per rank.
   auto visit = [&](const real* q, const real* pos, int i, int s, int serial) {
     for (int d = 0; d < 3; ++d)
       if (!(q[d] >= blo[d] && q[d] <= bhi[d])) return;
     std::int64_t c[3];
-    cell_of(q, c);
+    grid.cell_of(q, c);
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
@@ -268,14 +284,16 @@ GatheredGrains gather_grains_near(const Simulation& sim, const std::vector<Gathe
         visit(q, pos, i, s, serial);
       }
     }
+  return send;
+}
 
-  stats_.select_seconds += select_timer.seconds();
-
-  // 4. Exchange (each rank receives what lies in its balls).
-  std::vector<double> recv;
-  std::vector<int> recv_rank;
+// 4. Exchange (each rank receives what lies in its balls, a collective): the records and the
+// rank each came from.
+void exchange_grains(const Comm& comm, std::vector<std::vector<double>>& send, std::vector<double>& recv,
+                     std::vector<int>& recv_rank) {
   if (comm.parallel()) {
 #if KDEM_HAVE_MPI
+    const int nranks = comm.size();
     std::vector<int> scount(nranks), rcount(nranks), sdispl(nranks, 0);
     std::vector<double> sbuf;
     for (int r = 0; r < nranks; ++r) {
@@ -296,6 +314,11 @@ GatheredGrains gather_grains_near(const Simulation& sim, const std::vector<Gathe
     recv = std::move(send[0]);
     recv_rank.assign(recv.size() / fields, 0);
   }
+}
+
+// The received records as GatheredGrains.
+GatheredGrains unpack_grains(const std::vector<double>& recv, std::vector<int> recv_rank) {
+  GatheredGrains g;
   g.n = static_cast<int>(recv_rank.size());
   g.x.resize(static_cast<std::size_t>(g.n) * 3);
   g.r.resize(static_cast<std::size_t>(g.n));
@@ -312,12 +335,32 @@ GatheredGrains gather_grains_near(const Simulation& sim, const std::vector<Gathe
     g.index[u] = static_cast<int>(v[5]);
     g.image[u] = static_cast<int>(v[6]);
   }
+  return g;
+}
+
+}  // namespace
+
+GatheredGrains gather_grains_near(const Simulation& sim, const std::vector<GatherBall>& balls, const IntView& payload,
+                                  bool payload_imaginary) {
+  const Comm& comm = sim.comm();
+  const std::int64_t total_balls = comm.sum(static_cast<std::int64_t>(balls.size()));
+  if (total_balls == 0) return GatheredGrains();
+  Kokkos::Timer timer;
+  std::vector<double> all_balls;
+  std::vector<int> ball_rank;
+  allgather_balls(comm, balls, all_balls, ball_rank);
+  const BallGrid grid = make_ball_grid(all_balls, static_cast<int>(ball_rank.size()));
+  Kokkos::Timer select_timer;
+  auto send = select_grains(sim, grid, all_balls, ball_rank, payload, payload_imaginary);
+  stats_.select_seconds += select_timer.seconds();
+  std::vector<double> recv;
+  std::vector<int> recv_rank;
+  exchange_grains(comm, send, recv, recv_rank);
+  GatheredGrains g = unpack_grains(recv, std::move(recv_rank));
   ++stats_.gathers;
   stats_.balls += static_cast<long>(balls.size());
   stats_.grains += g.n;
   stats_.seconds += timer.seconds();
-  (void)me;
   return g;
 }
-
 }  // namespace kdem

@@ -70,6 +70,145 @@ struct PairVisitor {
   }
 };
 
+// The scratch row length for the search: the previous build's longest row with head room
+// (old_offsets still hold that list), or on the first build the longest row counted exactly
+// (a second search pass, this once; row_counts then hold the counts).
+int scratch_capacity(const PairVisitor& visit, const IntView& old_offsets, int n_rows_before, int n_local,
+                     const IntView& row_counts) {
+  int cap = 0;
+  if (n_rows_before > 0 && old_offsets.extent(0) > static_cast<std::size_t>(n_rows_before)) {
+    const auto old_offs = old_offsets;
+    int prev = 0;
+    Kokkos::parallel_reduce(
+        "kdem::core::nlist_prev_row_max", Kokkos::RangePolicy<ExecSpace>(0, n_rows_before),
+        KOKKOS_LAMBDA(const int i, int& m) {
+          const int len = old_offs(i + 1) - old_offs(i);
+          if (len > m) m = len;
+        },
+        Kokkos::Max<int>(prev));
+    if (prev > 0) cap = prev + prev / 4 + 4;
+  }
+  if (cap == 0) {
+    // First build: count the rows exactly (a second search pass, this once).
+    Kokkos::parallel_for(
+        "kdem::core::nlist_count", Kokkos::RangePolicy<ExecSpace>(0, n_local), KOKKOS_LAMBDA(const int i) {
+          int c = 0;
+          visit(i, [&](int) { ++c; });
+          row_counts(i) = c;
+        });
+    int mx = 0;
+    Kokkos::parallel_reduce(
+        "kdem::core::nlist_row_max", Kokkos::RangePolicy<ExecSpace>(0, n_local),
+        KOKKOS_LAMBDA(const int i, int& m) {
+          if (row_counts(i) > m) m = row_counts(i);
+        },
+        Kokkos::Max<int>(mx));
+    cap = math::imax(mx, 1);
+  }
+  return cap;
+}
+
+// Every row's partners into a scratch row of `cap` slots, row_counts(i) = row i's length. A row
+// longer than cap makes the search run again with cap = the longest row (updated), so no
+// row is truncated. Returns the scratch rows.
+IntView search_rows(const PairVisitor& visit, int n_local, const IntView& row_counts, int& cap) {
+  IntView scratch;
+  int longest = 0;
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    scratch = IntView(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::nlist::scratch"),
+                      static_cast<std::size_t>(n_local) * static_cast<std::size_t>(cap));
+    const int c_cap = cap;
+    longest = 0;
+    Kokkos::parallel_reduce(
+        "kdem::core::nlist_search", Kokkos::RangePolicy<ExecSpace>(0, n_local),
+        KOKKOS_LAMBDA(const int i, int& m) {
+          const std::size_t base = static_cast<std::size_t>(i) * static_cast<std::size_t>(c_cap);
+          int c = 0;
+          visit(i, [&](int j) {
+            if (c < c_cap) scratch(base + c) = j;
+            ++c;
+          });
+          row_counts(i) = c;
+          if (c > m) m = c;
+        },
+        Kokkos::Max<int>(longest));
+    if (n_local == 0) longest = 0;
+    if (longest <= cap) break;
+    // A row outgrew the head room: search again with every row fitting (the counts are exact).
+    if (attempt == 1) Kokkos::abort("kdem::NeighborList::build: a row outgrew its counted length");
+    cap = longest;
+  }
+  return scratch;
+}
+
+// The CSR rows from the scratch rows, each sorted by partner tag; pair_row(k) = the row of pair k.
+void fill_rows(const IntView& scratch, int cap, int n_local, const TagView& tag, const IntView& offs,
+               const IntView& nbrs, const IntView& prow) {
+  const int c_cap = cap;
+  Kokkos::parallel_for(
+      "kdem::core::nlist_fill", Kokkos::RangePolicy<ExecSpace>(0, n_local), KOKKOS_LAMBDA(const int i) {
+        const int begin = offs(i), end = offs(i + 1);
+        const std::size_t base = static_cast<std::size_t>(i) * static_cast<std::size_t>(c_cap);
+        for (int k = begin; k < end; ++k) {
+          nbrs(k) = scratch(base + (k - begin));
+          prow(k) = i;
+        }
+        // Sort the row by partner tag (rows are short: insertion sort).
+        for (int a = begin + 1; a < end; ++a) {
+          const int item = nbrs(a);
+          const tag_t key = tag(item);
+          int b = a - 1;
+          while (b >= begin && tag(nbrs(b)) > key) {
+            nbrs(b + 1) = nbrs(b);
+            --b;
+          }
+          nbrs(b + 1) = item;
+        }
+      });
+
+}
+
+// The transpose over owned columns: col_pairs lists, per owned grain j, the pairs k whose
+// partner is j, sorted by the tag of their row grain.
+void build_transpose(const IntView& nbrs, const IntView& prow, const TagView& tag, int n_local, int np,
+                     IntView& col_offsets, IntView& col_pairs) {
+  ensure(col_offsets, static_cast<std::size_t>(n_local) + 1);
+  IntView col_counts("kdem::nlist::col_counts", n_local);
+  Kokkos::parallel_for(
+      "kdem::core::nlist_col_count", Kokkos::RangePolicy<ExecSpace>(0, np), KOKKOS_LAMBDA(const int k) {
+        const int j = nbrs(k);
+        if (j < n_local) Kokkos::atomic_add(&col_counts(j), 1);
+      });
+  const int n_col = exclusive_scan(col_counts, col_offsets, n_local);
+  if (n_local == 0) Kokkos::deep_copy(col_offsets, 0);
+  ensure(col_pairs, static_cast<std::size_t>(n_col));
+  Kokkos::deep_copy(col_counts, 0);
+  const auto coffs = col_offsets;
+  const auto cpairs = col_pairs;
+  Kokkos::parallel_for(
+      "kdem::core::nlist_col_fill", Kokkos::RangePolicy<ExecSpace>(0, np), KOKKOS_LAMBDA(const int k) {
+        const int j = nbrs(k);
+        if (j < n_local) {
+          const int slot = Kokkos::atomic_fetch_add(&col_counts(j), 1);
+          cpairs(coffs(j) + slot) = k;
+        }
+      });
+  Kokkos::parallel_for(
+      "kdem::core::nlist_col_sort", Kokkos::RangePolicy<ExecSpace>(0, n_local), KOKKOS_LAMBDA(const int j) {
+        const int begin = coffs(j), end = coffs(j + 1);
+        for (int a = begin + 1; a < end; ++a) {
+          const int item = cpairs(a);
+          const tag_t key = tag(prow(item));
+          int b = a - 1;
+          while (b >= begin && tag(prow(cpairs(b))) > key) {
+            cpairs(b + 1) = cpairs(b);
+            --b;
+          }
+          cpairs(b + 1) = item;
+        }
+      });
+}
+
 }  // namespace
 
 void NeighborList::build(const Particles& p, const Domain&, real reach, real bin_size) {
@@ -106,132 +245,17 @@ void NeighborList::build(const Particles& p, const Domain&, real reach, real bin
   // the pass run again with cap = the longest row seen, so the list is never truncated. Visit
   // order and the in-row sort are those of a count + fill build: the list is the same.
   IntView row_counts(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::nlist::row_counts"), n_local);
-  // cap from the previous build's longest row (offsets still hold that list).
-  int cap = 0;
-  if (n_rows_before > 0 && offsets.extent(0) > static_cast<std::size_t>(n_rows_before)) {
-    const auto old_offs = offsets;
-    int prev = 0;
-    Kokkos::parallel_reduce(
-        "kdem::core::nlist_prev_row_max", Kokkos::RangePolicy<ExecSpace>(0, n_rows_before),
-        KOKKOS_LAMBDA(const int i, int& m) {
-          const int len = old_offs(i + 1) - old_offs(i);
-          if (len > m) m = len;
-        },
-        Kokkos::Max<int>(prev));
-    if (prev > 0) cap = prev + prev / 4 + 4;
-  }
-  if (cap == 0) {
-    // First build: count the rows exactly (a second search pass, this once).
-    Kokkos::parallel_for(
-        "kdem::core::nlist_count", Kokkos::RangePolicy<ExecSpace>(0, n_local), KOKKOS_LAMBDA(const int i) {
-          int c = 0;
-          visit(i, [&](int) { ++c; });
-          row_counts(i) = c;
-        });
-    int mx = 0;
-    Kokkos::parallel_reduce(
-        "kdem::core::nlist_row_max", Kokkos::RangePolicy<ExecSpace>(0, n_local),
-        KOKKOS_LAMBDA(const int i, int& m) {
-          if (row_counts(i) > m) m = row_counts(i);
-        },
-        Kokkos::Max<int>(mx));
-    cap = math::imax(mx, 1);
-  }
+  int cap = scratch_capacity(visit, offsets, n_rows_before, n_local, row_counts);
   // The scratch rows live only during the build (freed on return: no lasting memory per grain).
-  IntView scratch;
-  int longest = 0;
-  for (int attempt = 0; attempt < 2; ++attempt) {
-    scratch = IntView(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::nlist::scratch"),
-                      static_cast<std::size_t>(n_local) * static_cast<std::size_t>(cap));
-    const int c_cap = cap;
-    longest = 0;
-    Kokkos::parallel_reduce(
-        "kdem::core::nlist_search", Kokkos::RangePolicy<ExecSpace>(0, n_local),
-        KOKKOS_LAMBDA(const int i, int& m) {
-          const std::size_t base = static_cast<std::size_t>(i) * static_cast<std::size_t>(c_cap);
-          int c = 0;
-          visit(i, [&](int j) {
-            if (c < c_cap) scratch(base + c) = j;
-            ++c;
-          });
-          row_counts(i) = c;
-          if (c > m) m = c;
-        },
-        Kokkos::Max<int>(longest));
-    if (n_local == 0) longest = 0;
-    if (longest <= cap) break;
-    // A row outgrew the head room: search again with every row fitting (the counts are exact).
-    if (attempt == 1) Kokkos::abort("kdem::NeighborList::build: a row outgrew its counted length");
-    cap = longest;
-  }
+  const IntView scratch = search_rows(visit, n_local, row_counts, cap);
   // Counted (or searched) first, then allocated exactly: the list is never truncated.
   ensure(offsets, static_cast<std::size_t>(n_local) + 1);
   n_pairs = exclusive_scan(row_counts, offsets, n_local);
   if (n_local == 0) Kokkos::deep_copy(offsets, 0);
   ensure(neighbors, static_cast<std::size_t>(n_pairs));
   ensure(pair_row, static_cast<std::size_t>(n_pairs));
-  const auto offs = offsets;
-  const auto nbrs = neighbors;
-  const auto prow = pair_row;
-  const int c_cap = cap;
-  Kokkos::parallel_for(
-      "kdem::core::nlist_fill", Kokkos::RangePolicy<ExecSpace>(0, n_local), KOKKOS_LAMBDA(const int i) {
-        const int begin = offs(i), end = offs(i + 1);
-        const std::size_t base = static_cast<std::size_t>(i) * static_cast<std::size_t>(c_cap);
-        for (int k = begin; k < end; ++k) {
-          nbrs(k) = scratch(base + (k - begin));
-          prow(k) = i;
-        }
-        // Sort the row by partner tag (rows are short: insertion sort).
-        for (int a = begin + 1; a < end; ++a) {
-          const int item = nbrs(a);
-          const tag_t key = tag(item);
-          int b = a - 1;
-          while (b >= begin && tag(nbrs(b)) > key) {
-            nbrs(b + 1) = nbrs(b);
-            --b;
-          }
-          nbrs(b + 1) = item;
-        }
-      });
-
-  // Transpose over owned columns.
-  ensure(col_offsets, static_cast<std::size_t>(n_local) + 1);
-  IntView col_counts("kdem::nlist::col_counts", n_local);
-  const int np = n_pairs;
-  Kokkos::parallel_for(
-      "kdem::core::nlist_col_count", Kokkos::RangePolicy<ExecSpace>(0, np), KOKKOS_LAMBDA(const int k) {
-        const int j = nbrs(k);
-        if (j < n_local) Kokkos::atomic_add(&col_counts(j), 1);
-      });
-  const int n_col = exclusive_scan(col_counts, col_offsets, n_local);
-  if (n_local == 0) Kokkos::deep_copy(col_offsets, 0);
-  ensure(col_pairs, static_cast<std::size_t>(n_col));
-  Kokkos::deep_copy(col_counts, 0);
-  const auto coffs = col_offsets;
-  const auto cpairs = col_pairs;
-  Kokkos::parallel_for(
-      "kdem::core::nlist_col_fill", Kokkos::RangePolicy<ExecSpace>(0, np), KOKKOS_LAMBDA(const int k) {
-        const int j = nbrs(k);
-        if (j < n_local) {
-          const int slot = Kokkos::atomic_fetch_add(&col_counts(j), 1);
-          cpairs(coffs(j) + slot) = k;
-        }
-      });
-  Kokkos::parallel_for(
-      "kdem::core::nlist_col_sort", Kokkos::RangePolicy<ExecSpace>(0, n_local), KOKKOS_LAMBDA(const int j) {
-        const int begin = coffs(j), end = coffs(j + 1);
-        for (int a = begin + 1; a < end; ++a) {
-          const int item = cpairs(a);
-          const tag_t key = tag(prow(item));
-          int b = a - 1;
-          while (b >= begin && tag(prow(cpairs(b))) > key) {
-            cpairs(b + 1) = cpairs(b);
-            --b;
-          }
-          cpairs(b + 1) = item;
-        }
-      });
+  fill_rows(scratch, cap, n_local, tag, offsets, neighbors, pair_row);
+  build_transpose(neighbors, pair_row, tag, n_local, n_pairs, col_offsets, col_pairs);
 }
 
 std::size_t NeighborList::memory_bytes() const {

@@ -128,7 +128,11 @@ void HostCellGrid::for_near(real x, real y, real z, const std::function<bool(int
 // ---------------------------------------------------------------------------------------------
 // Generator
 
-GrainSet generate_grains(const GenerateSpec& spec, const DomainSettings& domain) {
+namespace {
+
+// The spec's count, memory, radii and region checked (InputError naming what is wrong); returns
+// the axes along which placement wraps (the region spans a periodic axis).
+std::array<bool, 3> checked_wrap(const GenerateSpec& spec, const DomainSettings& domain) {
   if (spec.count <= 0) throw InputError("count must be positive, got " + std::to_string(spec.count));
   if (spec.count > 500000000L) throw InputError("count " + std::to_string(spec.count) + " is too large");
   // The grains, then their simulation state: both must fit before the first is made.
@@ -148,24 +152,28 @@ GrainSet generate_grains(const GenerateSpec& spec, const DomainSettings& domain)
     if (!wrap[d] && spec.hi[d] - spec.lo[d] < 2 * rs.min)
       throw InputError("region is thinner than a grain along axis " + std::string(1, "xyz"[d]));
   }
+  return wrap;
+}
 
-  const std::size_t n = static_cast<std::size_t>(spec.count);
-  Rng rng(spec.seed);
-  GrainSet g;
-  g.resize(n);
-  // Radii first, in tag order.
-  for (std::size_t i = 0; i < n; ++i)
-    g.radius[i] = rs.kind == RadiusSpec::Kind::constant ? rs.min : rng.uniform(rs.min, rs.max);
-  for (std::size_t i = 0; i < n; ++i) {
-    g.tag[i] = static_cast<tag_t>(i);
-    g.material[i] = spec.material;
-  }
-
-  const real rmax = rs.max;
-  HostCellGrid grid(spec.lo, spec.hi, wrap, 2 * rmax, n);
-  // Lattice sites at exactly one diameter touch: accept a round-off overlap (1e-9 relative).
-  const real touch = spec.method == GenerateSpec::Method::lattice ? 1 - 1e-9 : 1;
-  auto fits = [&](real x, real y, real z, real r) {
+// Placement of generated grains without overlap: a cell grid of the placed ones.
+struct Placer {
+  const GenerateSpec& spec;
+  std::array<bool, 3> wrap;
+  GrainSet& g;
+  real rmax;
+  HostCellGrid grid;
+  real touch;  // lattice sites at exactly one diameter touch: accept a round-off overlap (1e-9 relative)
+  real slack;  // bounded axes: the whole grain inside the region (lattice sites: up to round-off)
+  Placer(const GenerateSpec& s, const std::array<bool, 3>& w, GrainSet& grains)
+      : spec(s),
+        wrap(w),
+        g(grains),
+        rmax(s.radius.max),
+        grid(s.lo, s.hi, w, 2 * s.radius.max, grains.radius.size()),
+        touch(s.method == GenerateSpec::Method::lattice ? 1 - 1e-9 : 1),
+        slack(s.method == GenerateSpec::Method::lattice ? 1e-9 * 2 * s.radius.max : 0) {}
+  // No placed grain overlaps a grain of radius r at (x, y, z).
+  bool fits(real x, real y, real z, real r) {
     bool ok = true;
     grid.for_near(x, y, z, [&](int j) {
       const real dx = grid.delta(0, x, g.x[j]), dy = grid.delta(1, y, g.y[j]), dz = grid.delta(2, z, g.z[j]);
@@ -177,122 +185,163 @@ GrainSet generate_grains(const GenerateSpec& spec, const DomainSettings& domain)
       return true;
     });
     return ok;
-  };
-  // Bounded axes: the whole grain inside the region (lattice sites: up to round-off).
-  const real slack = spec.method == GenerateSpec::Method::lattice ? 1e-9 * 2 * rmax : 0;
-  auto inside = [&](int d, real v, real r) {
+  }
+  bool inside(int d, real v, real r) const {
     return wrap[d] ? (v >= spec.lo[d] && v < spec.hi[d])
                    : (v >= spec.lo[d] + r - slack && v <= spec.hi[d] - r + slack);
-  };
-  const double region_volume = (spec.hi[0] - spec.lo[0]) * (spec.hi[1] - spec.lo[1]) * (spec.hi[2] - spec.lo[2]);
-  auto solid_fraction = [&](std::size_t upto_sorted, const std::vector<std::size_t>& order) {
+  }
+  void place(std::size_t i, const real* p) {
+    g.x[i] = p[0]; g.y[i] = p[1]; g.z[i] = p[2];
+    grid.insert(static_cast<int>(i), p[0], p[1], p[2]);
+  }
+  // Solid fraction of the first `upto` grains of `order` in the region.
+  double solid_fraction(std::size_t upto, const std::vector<std::size_t>& order) const {
+    const double region_volume = (spec.hi[0] - spec.lo[0]) * (spec.hi[1] - spec.lo[1]) * (spec.hi[2] - spec.lo[2]);
     double v = 0;
-    for (std::size_t k = 0; k < upto_sorted; ++k) v += std::pow(g.radius[order[k]], 3);
+    for (std::size_t k = 0; k < upto; ++k) v += std::pow(g.radius[order[k]], 3);
     return v * 4.0 / 3.0 * math::pi / region_volume;
-  };
+  }
+};
 
+// Random loose placement, largest grains first (stable, so ties keep tag order): each grain at
+// the first of max_attempts uniform positions where it fits.
+void place_random_loose(Placer& pl, Rng& rng) {
+  const GenerateSpec& spec = pl.spec;
+  const auto& wrap = pl.wrap;
+  const GrainSet& g = pl.g;
+  const std::size_t n = g.radius.size();
   std::vector<std::size_t> order(n);
   std::iota(order.begin(), order.end(), std::size_t{0});
-
-  if (spec.method == GenerateSpec::Method::random_loose) {
-    // Largest grains first (they are the hardest to fit); stable, so ties keep tag order.
-    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return g.radius[a] > g.radius[b]; });
-    for (std::size_t k = 0; k < n; ++k) {
-      const std::size_t i = order[k];
-      const real r = g.radius[i];
-      bool placed = false;
-      for (int attempt = 0; attempt < spec.max_attempts && !placed; ++attempt) {
-        real p[3];
-        for (int d = 0; d < 3; ++d)
-          p[d] = wrap[d] ? rng.uniform(spec.lo[d], spec.hi[d]) : rng.uniform(spec.lo[d] + r, spec.hi[d] - r);
-        if (fits(p[0], p[1], p[2], r)) {
-          g.x[i] = p[0]; g.y[i] = p[1]; g.z[i] = p[2];
-          grid.insert(static_cast<int>(i), p[0], p[1], p[2]);
-          placed = true;
-        }
-      }
-      if (!placed) {
-        std::vector<std::size_t> all(order);
-        const double want = solid_fraction(n, all);
-        const double got = solid_fraction(k, all);
-        throw InputError("random-loose placement fitted only " + std::to_string(k) + " of " + std::to_string(n) +
-                         " grains (solid fraction " + num(std::round(got * 1000) / 1000) + " of the requested " +
-                         num(std::round(want * 1000) / 1000) + ") after " + std::to_string(spec.max_attempts) +
-                         " attempts for the next grain; random loose packing stops near 0.3-0.35: use a larger "
-                         "region, fewer or smaller grains, or method = \"lattice\"");
+  // Largest grains first (they are the hardest to fit); stable, so ties keep tag order.
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return g.radius[a] > g.radius[b]; });
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = order[k];
+    const real r = g.radius[i];
+    bool placed = false;
+    for (int attempt = 0; attempt < spec.max_attempts && !placed; ++attempt) {
+      real p[3];
+      for (int d = 0; d < 3; ++d)
+        p[d] = wrap[d] ? rng.uniform(spec.lo[d], spec.hi[d]) : rng.uniform(spec.lo[d] + r, spec.hi[d] - r);
+      if (pl.fits(p[0], p[1], p[2], r)) {
+        pl.place(i, p);
+        placed = true;
       }
     }
-  } else {
-    const real a = spec.spacing > 0 ? spec.spacing : 2 * rmax;
-    if (a < 2 * rmax)
-      throw InputError("lattice spacing " + num(a) + " is below the largest diameter " + num(2 * rmax));
-    // Lattice basis: simple cubic, or hcp (ABAB layers of hexagonal rows).
-    const bool hcp = spec.lattice == GenerateSpec::Lattice::hcp;
-    const real dx = a, dy = hcp ? a * std::sqrt(3.0) / 2 : a, dz = hcp ? a * std::sqrt(2.0 / 3.0) : a;
-    // Start half a spacing (wrapping axes) or one max radius (bounded axes) in from the face.
-    real start[3], step[3] = {dx, dy, dz};
-    long count_axis[3];
-    for (int d = 0; d < 3; ++d) {
-      const real len = spec.hi[d] - spec.lo[d];
-      if (wrap[d]) {
-        // Fit a whole number of spacings into the period so that images keep their distance.
-        count_axis[d] = std::max(1L, static_cast<long>(std::floor(len / step[d] + 1e-9)));
-        step[d] = len / count_axis[d];
-        start[d] = spec.lo[d] + 0.5 * step[d];
-      } else {
-        start[d] = spec.lo[d] + rmax;
-        count_axis[d] = static_cast<long>(std::floor((len - 2 * rmax) / step[d] + 1e-9)) + 1;
-      }
-    }
-    std::size_t placed = 0;
-    for (long kz = 0; kz < count_axis[2] && placed < n; ++kz)
-      for (long ky = 0; ky < count_axis[1] && placed < n; ++ky)
-        for (long kx = 0; kx < count_axis[0] && placed < n; ++kx) {
-          real p[3] = {start[0] + kx * step[0], start[1] + ky * step[1], start[2] + kz * step[2]};
-          if (hcp) {
-            p[0] += (ky % 2) * 0.5 * step[0] + (kz % 2) * 0.5 * step[0];
-            p[1] += (kz % 2) * step[1] / 3.0;
-          }
-          const std::size_t i = placed;
-          const real r = g.radius[i];
-          bool ok = true;
-          for (int d = 0; d < 3; ++d) {
-            if (wrap[d] && p[d] >= spec.hi[d]) p[d] -= (spec.hi[d] - spec.lo[d]);
-            ok = ok && inside(d, p[d], r);
-          }
-          // Offsets of hcp rows can bring images too close: check against placed grains.
-          if (!ok || !fits(p[0], p[1], p[2], r)) continue;
-          g.x[i] = p[0]; g.y[i] = p[1]; g.z[i] = p[2];
-          grid.insert(static_cast<int>(i), p[0], p[1], p[2]);
-          ++placed;
-        }
-    if (placed < n)
-      throw InputError(std::string(hcp ? "hcp" : "simple cubic") + " lattice with spacing " + num(a) +
-                       " holds only " + std::to_string(placed) + " of the " + std::to_string(n) +
-                       " grains in the region: use a larger region, fewer or smaller grains");
-  }
-
-  if (spec.velocity_rms > 0) {
-    // Gaussian components, then zero total momentum, then scale to the requested rms speed.
-    double p[3] = {0, 0, 0}, mtot = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      g.vx[i] = rng.normal();
-      g.vy[i] = rng.normal();
-      g.vz[i] = rng.normal();
-      const double m = std::pow(g.radius[i], 3);
-      p[0] += m * g.vx[i]; p[1] += m * g.vy[i]; p[2] += m * g.vz[i];
-      mtot += m;
-    }
-    double s2 = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      g.vx[i] -= p[0] / mtot; g.vy[i] -= p[1] / mtot; g.vz[i] -= p[2] / mtot;
-      s2 += g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i];
-    }
-    const double scale = s2 > 0 ? spec.velocity_rms / std::sqrt(s2 / static_cast<double>(n)) : 0.0;
-    for (std::size_t i = 0; i < n; ++i) {
-      g.vx[i] *= scale; g.vy[i] *= scale; g.vz[i] *= scale;
+    if (!placed) {
+      std::vector<std::size_t> all(order);
+      const double want = pl.solid_fraction(n, all);
+      const double got = pl.solid_fraction(k, all);
+      throw InputError("random-loose placement fitted only " + std::to_string(k) + " of " + std::to_string(n) +
+                       " grains (solid fraction " + num(std::round(got * 1000) / 1000) + " of the requested " +
+                       num(std::round(want * 1000) / 1000) + ") after " + std::to_string(spec.max_attempts) +
+                       " attempts for the next grain; random loose packing stops near 0.3-0.35: use a larger "
+                       "region, fewer or smaller grains, or method = \"lattice\"");
     }
   }
+}
+
+// Lattice placement (simple cubic or hcp) in tag order; a site where the grain does not fit is
+// skipped.
+void place_lattice(Placer& pl) {
+  const GenerateSpec& spec = pl.spec;
+  const auto& wrap = pl.wrap;
+  const GrainSet& g = pl.g;
+  const std::size_t n = g.radius.size();
+  const real rmax = pl.rmax;
+  const real a = spec.spacing > 0 ? spec.spacing : 2 * rmax;
+  if (a < 2 * rmax)
+    throw InputError("lattice spacing " + num(a) + " is below the largest diameter " + num(2 * rmax));
+  // Lattice basis: simple cubic, or hcp (ABAB layers of hexagonal rows).
+  const bool hcp = spec.lattice == GenerateSpec::Lattice::hcp;
+  const real dx = a, dy = hcp ? a * std::sqrt(3.0) / 2 : a, dz = hcp ? a * std::sqrt(2.0 / 3.0) : a;
+  // Start half a spacing (wrapping axes) or one max radius (bounded axes) in from the face.
+  real start[3], step[3] = {dx, dy, dz};
+  long count_axis[3];
+  for (int d = 0; d < 3; ++d) {
+    const real len = spec.hi[d] - spec.lo[d];
+    if (wrap[d]) {
+      // Fit a whole number of spacings into the period so that images keep their distance.
+      count_axis[d] = std::max(1L, static_cast<long>(std::floor(len / step[d] + 1e-9)));
+      step[d] = len / count_axis[d];
+      start[d] = spec.lo[d] + 0.5 * step[d];
+    } else {
+      start[d] = spec.lo[d] + rmax;
+      count_axis[d] = static_cast<long>(std::floor((len - 2 * rmax) / step[d] + 1e-9)) + 1;
+    }
+  }
+  std::size_t placed = 0;
+  for (long kz = 0; kz < count_axis[2] && placed < n; ++kz)
+    for (long ky = 0; ky < count_axis[1] && placed < n; ++ky)
+      for (long kx = 0; kx < count_axis[0] && placed < n; ++kx) {
+        real p[3] = {start[0] + kx * step[0], start[1] + ky * step[1], start[2] + kz * step[2]};
+        if (hcp) {
+          p[0] += (ky % 2) * 0.5 * step[0] + (kz % 2) * 0.5 * step[0];
+          p[1] += (kz % 2) * step[1] / 3.0;
+        }
+        const std::size_t i = placed;
+        const real r = g.radius[i];
+        bool ok = true;
+        for (int d = 0; d < 3; ++d) {
+          if (wrap[d] && p[d] >= spec.hi[d]) p[d] -= (spec.hi[d] - spec.lo[d]);
+          ok = ok && pl.inside(d, p[d], r);
+        }
+        // Offsets of hcp rows can bring images too close: check against placed grains.
+        if (!ok || !pl.fits(p[0], p[1], p[2], r)) continue;
+        pl.place(i, p);
+        ++placed;
+      }
+  if (placed < n)
+    throw InputError(std::string(hcp ? "hcp" : "simple cubic") + " lattice with spacing " + num(a) +
+                     " holds only " + std::to_string(placed) + " of the " + std::to_string(n) +
+                     " grains in the region: use a larger region, fewer or smaller grains");
+}
+
+// Velocities for velocity_rms > 0: Gaussian components, zero total momentum (grain mass ~ r^3),
+// scaled to the requested rms speed.
+void assign_velocities(const GenerateSpec& spec, GrainSet& g, Rng& rng) {
+  const std::size_t n = g.radius.size();
+  double p[3] = {0, 0, 0}, mtot = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    g.vx[i] = rng.normal();
+    g.vy[i] = rng.normal();
+    g.vz[i] = rng.normal();
+    const double m = std::pow(g.radius[i], 3);
+    p[0] += m * g.vx[i]; p[1] += m * g.vy[i]; p[2] += m * g.vz[i];
+    mtot += m;
+  }
+  double s2 = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    g.vx[i] -= p[0] / mtot; g.vy[i] -= p[1] / mtot; g.vz[i] -= p[2] / mtot;
+    s2 += g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i];
+  }
+  const double scale = s2 > 0 ? spec.velocity_rms / std::sqrt(s2 / static_cast<double>(n)) : 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    g.vx[i] *= scale; g.vy[i] *= scale; g.vz[i] *= scale;
+  }
+}
+
+}  // namespace
+
+GrainSet generate_grains(const GenerateSpec& spec, const DomainSettings& domain) {
+  const std::array<bool, 3> wrap = checked_wrap(spec, domain);
+  const RadiusSpec& rs = spec.radius;
+  const std::size_t n = static_cast<std::size_t>(spec.count);
+  Rng rng(spec.seed);
+  GrainSet g;
+  g.resize(n);
+  // Radii first, in tag order.
+  for (std::size_t i = 0; i < n; ++i)
+    g.radius[i] = rs.kind == RadiusSpec::Kind::constant ? rs.min : rng.uniform(rs.min, rs.max);
+  for (std::size_t i = 0; i < n; ++i) {
+    g.tag[i] = static_cast<tag_t>(i);
+    g.material[i] = spec.material;
+  }
+  Placer placer(spec, wrap, g);
+  if (spec.method == GenerateSpec::Method::random_loose)
+    place_random_loose(placer, rng);
+  else
+    place_lattice(placer);
+  if (spec.velocity_rms > 0) assign_velocities(spec, g, rng);
   return g;
 }
 

@@ -418,21 +418,14 @@ struct CaseResult {
   std::string json;
 };
 
-std::string run_case(const Grains& g, const std::string& law, const Options& o, long warm, long steps,
-                     int repeat_index) {
+// The benchmark's Simulation: the grains, the pair stage of `law` (bonded with --bonded), for
+// the settle scene six fixed walls, and the damping options.
+std::unique_ptr<kdem::Simulation> make_case_simulation(const Grains& g, const LawSetup& ls, const Options& o,
+                                                      const kdem::RunSettings& run, kdem::real radius) {
   using namespace kdem;
-  const long rss0 = current_rss_bytes();
-  kdem::RunSettings run;
-  run.dt = kDt;
-  run.skin = kSkin;
-  run.steps = warm + steps;
-  run.thermo_every = 0;
-  const real radius = g.grains.size() ? g.grains.radius[0] : 5e-4;
-  const LawSetup ls = make_law(law, o, radius, g.density);
-
   auto sim = std::make_unique<Simulation>(g.domain, run);
   load_grains(sim->particles(), g.grains, {g.density});
-  // --bonded (bonded-materials engineer): every touching pair bonded at setup, the bond as stiff
+  // --bonded: every touching pair bonded at setup, the bond as stiff
   // as the Hooke-equivalent contact (kb_n A = (4/3) E* sqrt(R* delta_ref)), strengths so high
   // that nothing breaks, and a bond reach (sigma_c / kb_n) of half the skin.
   BondSettings bond;
@@ -468,6 +461,52 @@ std::string run_case(const Grains& g, const std::string& law, const Options& o, 
   damp.viscous = o.damping_viscous;
   damp.local = o.damping_local;
   if (auto ds = make_damping_stage(damp)) sim->add_stage(std::move(ds));
+  return sim;
+}
+
+// The kernel-time breakdown of the timed steps as JSON members: breakdown_seconds (grouped by
+// label, the rest of the wall time as host_and_copies) and kernels (per label).
+std::string breakdown_json(double wall) {
+  std::ostringstream js;
+  bool first = true;
+  std::map<std::string, double> groups;
+  double kernels = 0;
+  for (std::size_t k = 0; k < g_times.labels.size(); ++k) {
+    if (g_times.calls[k] == 0) continue;
+    groups[group_of(g_times.labels[k])] += g_times.seconds[k];
+    kernels += g_times.seconds[k];
+  }
+  groups["host_and_copies"] = wall - kernels;  // host code, deep copies, allocations
+  js << ",\"breakdown_seconds\":{";
+  for (auto& [k, v] : groups) {
+    js << (first ? "" : ",") << jstr(k) << ":" << jnum(v);
+    first = false;
+  }
+  js << "},\"kernels\":{";
+  first = true;
+  for (std::size_t k = 0; k < g_times.labels.size(); ++k) {
+    if (g_times.calls[k] == 0) continue;
+    js << (first ? "" : ",") << jstr(g_times.labels[k]) << ":{\"seconds\":" << jnum(g_times.seconds[k])
+       << ",\"calls\":" << g_times.calls[k] << "}";
+    first = false;
+  }
+  js << "}";
+  return js.str();
+}
+
+std::string run_case(const Grains& g, const std::string& law, const Options& o, long warm, long steps,
+                     int repeat_index) {
+  using namespace kdem;
+  const long rss0 = current_rss_bytes();
+  kdem::RunSettings run;
+  run.dt = kDt;
+  run.skin = kSkin;
+  run.steps = warm + steps;
+  run.thermo_every = 0;
+  const real radius = g.grains.size() ? g.grains.radius[0] : 5e-4;
+  const LawSetup ls = make_law(law, o, radius, g.density);
+
+  auto sim = make_case_simulation(g, ls, o, run, radius);
   const int n = sim->particles().n_local;
   std::string stages;
   for (auto& st : sim->stages()) stages += (stages.empty() ? "" : ",") + jstr(st->name());
@@ -559,31 +598,7 @@ std::string run_case(const Grains& g, const std::string& law, const Options& o, 
   if (o.damping_viscous > 0 || o.damping_local > 0)
     js << ",\"damping_viscous\":" << jnum(o.damping_viscous) << ",\"damping_local\":" << jnum(o.damping_local);
   js << "}";
-  if (o.breakdown) {
-    std::map<std::string, double> groups;
-    double kernels = 0;
-    for (std::size_t k = 0; k < g_times.labels.size(); ++k) {
-      if (g_times.calls[k] == 0) continue;
-      groups[group_of(g_times.labels[k])] += g_times.seconds[k];
-      kernels += g_times.seconds[k];
-    }
-    groups["host_and_copies"] = wall - kernels;  // host code, deep copies, allocations
-    js << ",\"breakdown_seconds\":{";
-    first = true;
-    for (auto& [k, v] : groups) {
-      js << (first ? "" : ",") << jstr(k) << ":" << jnum(v);
-      first = false;
-    }
-    js << "},\"kernels\":{";
-    first = true;
-    for (std::size_t k = 0; k < g_times.labels.size(); ++k) {
-      if (g_times.calls[k] == 0) continue;
-      js << (first ? "" : ",") << jstr(g_times.labels[k]) << ":{\"seconds\":" << jnum(g_times.seconds[k])
-         << ",\"calls\":" << g_times.calls[k] << "}";
-      first = false;
-    }
-    js << "}";
-  }
+  if (o.breakdown) js << breakdown_json(wall);
   js << "}";
 
   std::fprintf(stderr,
