@@ -104,6 +104,7 @@ add_library(kdem::kdem ALIAS kdem_library)
 target_link_libraries(kdem_library INTERFACE kdem_core kdem_contact kdem_boundary kdem_io)
 add_subdirectory(drivers)
 include(kdemInstall)
+include(kdemHeaderCheck)
 
 include(CTest)
 if(BUILD_TESTING)
