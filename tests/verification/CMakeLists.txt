@@ -27,7 +27,7 @@ kdem_add_test(test_membrane_state SOURCES test_membrane_state.cpp LABELS membran
 kdem_add_test(test_sample_stress SOURCES test_sample_stress.cpp LABELS stress)
 kdem_add_test(test_lab_measures SOURCES test_lab_measures.cpp LABELS stress)
 # The seed's test on scenes/membrane (~20-40 s on one busy core). Its bulging compression to 10 %
-# axial strain (Catch2 tag [bulge], hidden from discovery: a few minutes on one quiet core) is
+# axial strain (Catch2 tag [bulge], hidden from discovery: ~7 CPU s, 6,540 steps) is
 # the ctest test_membrane_seed:bulge, label long, registered with -DKDEM_LONG_TESTS=ON.
 kdem_add_test(test_membrane_seed SOURCES test_membrane_seed.cpp LABELS membrane TIMEOUT 300)
 target_compile_definitions(test_membrane_seed PRIVATE "KDEM_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")

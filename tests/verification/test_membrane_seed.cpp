@@ -96,7 +96,7 @@ TEST_CASE("seed's test: walls replaced by a membrane at 100 kPa keep the mean st
   CHECK(std::fabs(last.mean_stress / s0 - 1) < 0.02);
 }
 
-// Hidden from test discovery ([.]): a few minutes on one core. ctest runs it as
+// Hidden from test discovery ([.]): ~7 CPU s (6,540 steps). ctest runs it as
 // test_membrane_seed:bulge (label long, -DKDEM_LONG_TESTS=ON); by hand: test_membrane_seed "[bulge]".
 TEST_CASE("membrane-confined compression to 10 % axial strain: the sample bulges", "[.][bulge][membrane]") {
   const Scene scene = read_scene(std::string(KDEM_SOURCE_DIR) + "/scenes/membrane/triaxial_small.toml");
