@@ -427,40 +427,34 @@ struct CellKernel {
     }
   }
 
-  KOKKOS_INLINE_FUNCTION void operator()(const int w) const {
-    const int k = use_todo ? todo(w) : w;
-    const int i = use_cells ? cells(k) : k;
-    const Vec3 xi = load(x, i);
-    const real ri = radius(i);
-    laguerre::Cell<Cap> cell;
-    const Vec3 box_lo{lo[0] - xi.x, lo[1] - xi.y, lo[2] - xi.z}, box_hi{hi[0] - xi.x, hi[1] - xi.y, hi[2] - xi.z};
-    cell.init_box(box_lo, box_hi);
-
-    const int b[3] = {bin_coord(0, xi.x), bin_coord(1, xi.y), bin_coord(2, xi.z)};
-    // Candidates waiting to be clipped: every cell is clipped by its neighbours in one global
-    // order, increasing (t, j), whatever the search saw first (the nearest-first search below
-    // only decides when a candidate's turn has come: once no unseen point can have a smaller t).
-    // The clips that cut are then the same, in the same order, for any superset of the points
-    // the search would find (a clip that does not cut changes nothing), which is what lets a
-    // cell computed from its cached candidates (reuse) equal the searched one bit for bit.
-    real cand_t[max_candidates];
+  // One cell's clipping: every cell is clipped by its neighbours in one global order, increasing
+  // (t, j), whatever the search saw first (the nearest-first search only decides when a
+  // candidate's turn has come: once no unseen point can have a smaller t). The clips that cut are
+  // then the same, in the same order, for any superset of the points the search would find (a
+  // clip that does not cut changes nothing), which is what lets a cell computed from its cached
+  // candidates (reuse) equal the searched one bit for bit.
+  struct Clipper {
+    const CellKernel& kern;
+    laguerre::Cell<Cap>& cell;
+    const Vec3 xi;
+    const real ri;
+    const bool loaded;
+    const int want;
+    bool& interior;  // stop_interior: no container face (on a side of interest) is left
+    real cand_t[max_candidates];  // candidates waiting for their turn
     int cand_j[max_candidates];
     int nc = 0;
     bool cand_full = false;
-    bool interior = false;  // stop_interior: no container face (on a side of interest) is left
-    const int want = use_side_mask ? side_mask(k) : 63;
-    const bool screened = stop_interior && screen && screened_out(i, xi, ri, b, want);
-    interior = screened;
-    const bool loaded = from_store && !interior && restore_stored(k, i, xi, cell);
-    if (!loaded && cell.overflow) {
-      const int slot = Kokkos::atomic_fetch_add(&overflow_count(), 1);
-      overflow_list(slot) = k;
-      return;
-    }
-    if (seeded && !loaded && !interior) clip_by_seeds(k, xi, ri, cell);
-    auto stopped = [&]() { return cell.empty || cell.overflow || interior || cand_full; };
+    // Only t in the window [t_lo, t_hi) is taken (the search's sweep); a candidate beyond it is noted.
+    real t_lo = -no_limit, t_hi = no_limit;
+    bool beyond = false;
+
+    KOKKOS_INLINE_FUNCTION Clipper(const CellKernel& k, laguerre::Cell<Cap>& c, const Vec3& x_i, const real r_i,
+                                   const bool was_loaded, const int sides_wanted, bool& is_interior)
+        : kern(k), cell(c), xi(x_i), ri(r_i), loaded(was_loaded), want(sides_wanted), interior(is_interior) {}
+    KOKKOS_INLINE_FUNCTION bool stopped() const { return cell.empty || cell.overflow || interior || cand_full; }
     // Sorts the first n waiting candidates by plane distance, ties by index (deterministic).
-    auto sort_candidates = [&](const int n) {
+    KOKKOS_INLINE_FUNCTION void sort_candidates(const int n) {
       for (int a = 1; a < n; ++a) {
         const real t = cand_t[a];
         const int j = cand_j[a];
@@ -473,19 +467,19 @@ struct CellKernel {
         cand_t[c + 1] = t;
         cand_j[c + 1] = j;
       }
-    };
+    }
     // Keeps, of the waiting candidates from `first` on, those that can still cut (t < rho + eps:
     // rho only shrinks), moved to the front.
-    auto keep_cutting = [&](const int first) {
+    KOKKOS_INLINE_FUNCTION void keep_cutting(const int first) {
       int q = 0;
       const real keep = cell.rho + cell.eps;
       for (int a = first; a < nc; ++a)
         if (cand_t[a] < keep) cand_t[q] = cand_t[a], cand_j[q] = cand_j[a], ++q;
       nc = q;
-    };
+    }
     // Clips, in increasing (t, j), the waiting candidates with t < below; drops the others that
     // can no longer cut (t >= rho + eps: rho only shrinks).
-    auto settle = [&](const real below) {
+    KOKKOS_INLINE_FUNCTION void settle(const real below) {
       int p = 0;
       for (int a = 0; a < nc; ++a)
         if (cand_t[a] < below) {
@@ -498,22 +492,19 @@ struct CellKernel {
       sort_candidates(p);
       for (int a = 0; a < p && !stopped(); ++a) {
         const int j = cand_j[a];
-        const Vec3 r = load(x, j) - xi;
+        const Vec3 r = load(kern.x, j) - xi;
         const real dd = norm(r);
         const Vec3 nj = r * (real(1) / dd);
         const bool cut = cell.clip(nj, cand_t[a], j);
         if (!cut && loaded) cell.take_over_side(nj, cand_t[a], j);
-        if (cut && stop_interior) interior = !cell.empty && !cell.has_side(want);
+        if (cut && kern.stop_interior) interior = !cell.empty && !cell.has_side(want);
       }
       keep_cutting(p);
-    };
-    // Appends point j as a candidate if its plane can cut the current cell. Only t in the
-    // window [t_lo, t_hi) is taken (the search's sweep, below); a candidate beyond it is noted.
-    real t_lo = -no_limit, t_hi = no_limit;
-    bool beyond = false;
-    auto consider = [&](const int j, const real d2) {
+    }
+    // Appends point j as a candidate if its plane can cut the current cell (within the window).
+    KOKKOS_INLINE_FUNCTION void consider(const int j, const real d2) {
       if (!(d2 > 0)) return;  // coincident centres: no plane (both grains share the cell)
-      const real rj = radius(j);
+      const real rj = kern.radius(j);
       const real dd = math::sqrt(d2);
       const real t = (d2 + ri * ri - rj * rj) / (2 * dd);
       if (!(t < cell.rho + cell.eps)) return;  // cannot cut the current cell
@@ -542,63 +533,70 @@ struct CellKernel {
       cand_t[nc] = t;
       cand_j[nc] = j;
       ++nc;
-    };
-    const real known = use_give_up ? give_up(k) : real(0);
-    bool gave_up = false;
-    // Reuse: the points within cache_len(i) of point i at the epoch's reference positions, so
-    // every other point is now at least R_now away; below t_floor(R_now) the cached candidates
-    // are in their global order, and once the cell's certificate search_bound(rho + eps) lies
-    // within R_now no other point can cut it: the cell is the searched one (same clips). Else
-    // (the grains moved too far for this cell) it is searched as without reuse.
-    const bool may_reuse = reuse && !seeded && !interior && !(known > 0) && i < reuse_n;
+    }
+  };
+
+  // Reuse: the points within cache_len(i) of point i at the epoch's reference positions, so
+  // every other point is now at least R_now away; below t_floor(R_now) the cached candidates
+  // are in their global order, and once the cell's certificate search_bound(rho + eps) lies
+  // within R_now no other point can cut it: the cell is the searched one (same clips). Else
+  // (the grains moved too far for this cell) the cell is reset to the box, to be searched.
+  KOKKOS_INLINE_FUNCTION bool clip_by_cache(Clipper& c, const int i, const Vec3& box_lo, const Vec3& box_hi) const {
+    laguerre::Cell<Cap>& cell = c.cell;
+    const Vec3& xi = c.xi;
     bool reused = false;
-    if (may_reuse && cache_cnt(i) >= 0) {
-      const Vec3 di = xi - load(ref_x, i);
-      const real r_now = (cache_len(i) - norm(di) - delta_max) * real(1 - 1e-9);
-      if (r_now > 0) {
-        const int co = cache_off(i), cn = cache_cnt(i);
-        for (int q = 0; q < cn && !cand_full; ++q) {
-          const int j = cache_pool(co + q);
-          consider(j, dist2(j, xi));
+    const Vec3 di = xi - load(ref_x, i);
+    const real r_now = (cache_len(i) - norm(di) - delta_max) * real(1 - 1e-9);
+    if (r_now > 0) {
+      const int co = cache_off(i), cn = cache_cnt(i);
+      for (int q = 0; q < cn && !c.cand_full; ++q) {
+        const int j = cache_pool(co + q);
+        c.consider(j, dist2(j, xi));
+      }
+      if (!c.cand_full) {
+        c.settle(t_floor(r_now, c.ri));
+        if (c.stopped() || laguerre::search_bound(cell.rho + cell.eps, c.ri, r_max_all) * real(1 + 1e-9) <= r_now) {
+          c.settle(no_limit);
+          reused = true;
         }
-        if (!cand_full) {
-          settle(t_floor(r_now, ri));
-          if (stopped() || laguerre::search_bound(cell.rho + cell.eps, ri, r_max_all) * real(1 + 1e-9) <= r_now) {
-            settle(no_limit);
-            reused = true;
-          }
-        }
-        if (!reused) {  // start again with the search
-          cell.init_box(box_lo, box_hi);
-          nc = 0;
-          cand_full = false;
-          interior = false;
-          Kokkos::atomic_add(&reuse_stats(1), 1);
-        } else {
-          Kokkos::atomic_add(&reuse_stats(0), 1);
-        }
+      }
+      if (!reused) {  // start again with the search
+        cell.init_box(box_lo, box_hi);
+        c.nc = 0;
+        c.cand_full = false;
+        c.interior = false;
+        Kokkos::atomic_add(&reuse_stats(1), 1);
+      } else {
+        Kokkos::atomic_add(&reuse_stats(0), 1);
       }
     }
-    // Sweeps of the search: each clips the candidates with t in [t_lo, t_hi) in order; a sweep
-    // whose buffer filled up lowered t_hi, and the next one searches again for t >= it (rare:
-    // cells that reach far through empty space, with many candidates waiting).
-    for (int sweep = 0; !reused && !stopped() && !gave_up; ++sweep) {
+    return reused;
+  }
+
+  // Sweeps of the search: each clips the candidates with t in [t_lo, t_hi) in order; a sweep
+  // whose buffer filled up lowered t_hi, and the next one searches again for t >= it (rare:
+  // cells that reach far through empty space, with many candidates waiting). Returns true when
+  // the cell gave up at the known distance (its rho stays that of the cell clipped so far).
+  KOKKOS_INLINE_FUNCTION bool clip_by_search(Clipper& c, const int i, const int* b, const real known) const {
+    const Vec3& xi = c.xi;
+    bool gave_up = false;
+    for (int sweep = 0; !c.stopped() && !gave_up; ++sweep) {
       if (sweep > 0) {
-        if (!beyond) break;
-        t_lo = t_hi;
-        t_hi = no_limit;
-        beyond = false;
-        nc = 0;
+        if (!c.beyond) break;
+        c.t_lo = c.t_hi;
+        c.t_hi = no_limit;
+        c.beyond = false;
+        c.nc = 0;
       }
       for (int ring = 0;; ++ring) {
-        if (stopped()) break;
+        if (c.stopped()) break;
         if (ring >= 1) {
           const real D = covered(xi, b, ring);  // every point within D has been seen
-          const real tf = t_floor(D, ri);
-          settle(tf);                           // their turn has come
-          if (stopped()) break;
-          if (beyond && tf >= t_hi) break;      // this sweep's window is done
-          const real bound = laguerre::search_bound(cell.rho, ri, r_max_all);
+          const real tf = t_floor(D, c.ri);
+          c.settle(tf);  // their turn has come
+          if (c.stopped()) break;
+          if (c.beyond && tf >= c.t_hi) break;  // this sweep's window is done
+          const real bound = laguerre::search_bound(c.cell.rho, c.ri, r_max_all);
           if (D >= bound) break;
           if (known > 0 && D >= known) {  // (bound > D >= known: the certificate leaves it)
             gave_up = true;
@@ -609,19 +607,48 @@ struct CellKernel {
         // A point at distance >= search_bound(rho + eps) has t >= rho + eps (header of
         // laguerre_cell.hpp) and would be skipped below: reject it before the square root (the
         // margin covers rounding; rho only shrinks, so the bound stays valid within the ring).
-        const real dcut = laguerre::search_bound(cell.rho + cell.eps, ri, r_max_all) * real(1 + 1e-9);
+        const real dcut = laguerre::search_bound(c.cell.rho + c.cell.eps, c.ri, r_max_all) * real(1 + 1e-9);
         const real dcut2 = dcut * dcut;
         visit_ring(b, ring, [&](const int j) {
           if (j == i) return true;
           const real d2 = dist2(j, xi);
-          if (d2 < dcut2) consider(j, d2);
-          return !cand_full;
+          if (d2 < dcut2) c.consider(j, d2);
+          return !c.cand_full;
         });
       }
       // The certified cell: the rest in order (a given-up cell keeps its rho: it stays flagged).
-      if (!gave_up && !stopped()) settle(no_limit);
+      if (!gave_up && !c.stopped()) c.settle(no_limit);
     }
-    if (cand_full) cell.overflow = true;  // (the next capacity holds more candidates)
+    return gave_up;
+  }
+
+  KOKKOS_INLINE_FUNCTION void operator()(const int w) const {
+    const int k = use_todo ? todo(w) : w;
+    const int i = use_cells ? cells(k) : k;
+    const Vec3 xi = load(x, i);
+    const real ri = radius(i);
+    laguerre::Cell<Cap> cell;
+    const Vec3 box_lo{lo[0] - xi.x, lo[1] - xi.y, lo[2] - xi.z}, box_hi{hi[0] - xi.x, hi[1] - xi.y, hi[2] - xi.z};
+    cell.init_box(box_lo, box_hi);
+
+    const int b[3] = {bin_coord(0, xi.x), bin_coord(1, xi.y), bin_coord(2, xi.z)};
+    bool interior = false;  // stop_interior: no container face (on a side of interest) is left
+    const int want = use_side_mask ? side_mask(k) : 63;
+    const bool screened = stop_interior && screen && screened_out(i, xi, ri, b, want);
+    interior = screened;
+    const bool loaded = from_store && !interior && restore_stored(k, i, xi, cell);
+    if (!loaded && cell.overflow) {
+      const int slot = Kokkos::atomic_fetch_add(&overflow_count(), 1);
+      overflow_list(slot) = k;
+      return;
+    }
+    if (seeded && !loaded && !interior) clip_by_seeds(k, xi, ri, cell);
+    Clipper c(*this, cell, xi, ri, loaded, want, interior);
+    const real known = use_give_up ? give_up(k) : real(0);
+    const bool may_reuse = reuse && !seeded && !interior && !(known > 0) && i < reuse_n;
+    const bool reused = may_reuse && cache_cnt(i) >= 0 && clip_by_cache(c, i, box_lo, box_hi);
+    const bool gave_up = !reused && clip_by_search(c, i, b, known);
+    if (c.cand_full) cell.overflow = true;  // (the next capacity holds more candidates)
     if (may_reuse && !reused && !gave_up && !cell.overflow) build_cache(i, xi, b, cell.rho + cell.eps, ri);
     if (!interior) cell.finalize();  // lists the faces (may overflow)
     if (cell.overflow) {
