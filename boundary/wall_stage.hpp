@@ -20,7 +20,8 @@
 //   n = the wall's inward normal (from the wall to the grain), r = distance of the centre from the
 //   plane on the inner side, delta = R_i - r, R* = R_i, m* = m_i,
 //   v_rel = v_i - u_wall - R_i w_i x n   (full radius to the contact point, as the pair kernel).
-// The law's force acts on the grain; torque tau_i = -R_i n x F_t.
+// The law's force acts on the grain; torque tau_i = -R_i n x F_t (plus the rolling and twisting
+// torque of a law with a rolling part, the wall as a partner of infinite inertia).
 // History: Law::history_size values per grain per wall in Particles::aux columns named
 // "wall:<name>" (so it travels with the grain through rebuilds, ghosts, migration, checkpoints),
 // zeroed when the grain is out of contact.
@@ -277,6 +278,7 @@ struct WallKernel {
       g.v_n = dot(g.v_rel, g.n);
       g.v_t = g.v_rel - g.v_n * g.n;
       g.spin_n = real(0.5) * dot(wi, g.n);  // the wall does not spin
+      if constexpr (Law::has_rolling) add_rotation_geometry(g, wi, Vec3{0, 0, 0}, ri, real(0), mi, real(0));
       History<H> h;
       if constexpr (H > 0)
         for (int e = 0; e < H; ++e) h[e] = aux(i, wg.hist_col + e);
@@ -294,6 +296,7 @@ struct WallKernel {
         for (int e = 0; e < H; ++e) aux(i, wg.hist_col + e) = h[e];
       fi += cf.force;
       ti += -ri * cross(g.n, cf.tangential);
+      if constexpr (Law::has_rolling) ti += cf.moment;
       slot_sums(slot, wall_fx) = cf.force.x;
       slot_sums(slot, wall_fy) = cf.force.y;
       slot_sums(slot, wall_fz) = cf.force.z;

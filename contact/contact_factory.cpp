@@ -62,6 +62,24 @@ void spring_limit(TimeStepEstimate& est, real mass_min, real kn, real kt, const 
   }
 }
 
+// The EPSD rolling spring (contact/contact_law.hpp EpsdRolling) against the normal spring of the
+// same contact, S_n: k_r = kappa_r S_n (mu_r R*)^2 turns a grain of inertia I = 0.4 m R^2. Its
+// fastest case, a grain on a wall (R* = R, no partner inertia; frictionless, so I alone),
+// omega_r^2 = 2.5 kappa_r mu_r^2 S_n / m, against the normal limit's 2 S_n / m (two grains,
+// m* = m / 2): the rolling mode is faster by sqrt(1.25 kappa_r) mu_r (two grains: by
+// sqrt(0.625 kappa_r) mu_r). The twisting spring k_tw = kappa_tw S_n delta R* on I = 0.4 m R^2,
+// omega^2 = 2.5 kappa_tw (delta / R) S_n / m, is slower than the normal mode at any overlap
+// below 0.8 R / kappa_tw (1.6 R at the default), so it never governs.
+void rolling_limit(TimeStepEstimate& est, const ContactSettings& contact, const MaterialList& materials) {
+  real mu_r = 0;
+  for (const Material& m : materials) mu_r = std::max(mu_r, m.rolling_friction);
+  const real factor = std::sqrt(1.25 * contact.rolling_stiffness_factor) * mu_r;
+  if (factor > 1) {
+    est.critical_dt /= factor;
+    est.basis = "rolling spring: (" + est.basis + ") / (sqrt(1.25 kappa_r) mu_r,max), k_r = kappa_r S_n (mu_r R*)^2";
+  }
+}
+
 }  // namespace
 
 TimeStepEstimate critical_time_step(const ContactSettings& contact, const MaterialList& materials,
@@ -99,6 +117,7 @@ TimeStepEstimate critical_time_step(const ContactSettings& contact, const Materi
       break;
     }
   }
+  rolling_limit(est, contact, materials);
   return est;
 }
 

@@ -26,13 +26,21 @@ struct ContactGeometry {
   real v_n = 0;     // v_rel . n  (< 0 approaching)
   Vec3 v_t;         // tangential part of v_rel
   real spin_n = 0;  // the pair's common spin about n, (w_i + w_j) . n / 2 (rad/s); walls: w_i . n / 2
+  // Rotation of i relative to j and the rotational inertias, set (add_rotation_geometry) only by
+  // kernels whose law has a rolling part (ContactLaw::has_rolling); 0 otherwise.
+  Vec3 w_rel;        // w_i - w_j (rad/s); walls: w_i
+  real I_roll = 0;   // rolling inertia 1 / (1/(I_i + m_i R_i^2) + 1/(I_j + m_j R_j^2)); wall: I_i + m_i R_i^2
+  real I_twist = 0;  // twisting inertia 1 / (1/I_i + 1/I_j); wall: I_i  (kg m^2)
 };
 
 // What a law returns. force acts on i (j gets -force); tangential is its tangential part,
-// from which the kernel forms the torques tau_i = -R_i n x F_t, tau_j = -R_j n x F_t.
+// from which the kernel forms the torques tau_i = -R_i n x F_t, tau_j = -R_j n x F_t; moment is
+// the rolling and twisting torque on i (j gets -moment), zero and unread unless the law has a
+// rolling part.
 struct ContactForce {
   Vec3 force;
   Vec3 tangential;
+  Vec3 moment;
   real normal_stiffness = 0;  // current dF_n/d delta (servo gain, stability checks)
 };
 
@@ -57,6 +65,20 @@ KDEM_LAW_INLINE ContactGeometry make_pair_geometry(const Vec3& d, real r, real R
   g.v_t = g.v_rel - g.v_n * g.n;
   g.spin_n = real(0.5) * dot(wi + wj, g.n);
   return g;
+}
+
+// The rotation terms of g for laws with a rolling part: grains i, j as solid spheres
+// (I = 2/5 m R^2, as Particles::inertia). A wall passes mj = 0 (infinite inertia, not spinning).
+KDEM_LAW_INLINE void add_rotation_geometry(ContactGeometry& g, const Vec3& wi, const Vec3& wj, real Ri,
+                                           real Rj, real mi, real mj) {
+  g.w_rel = wi - wj;
+  const real Ii = real(0.4) * mi * Ri * Ri;
+  const real Ji = Ii + mi * Ri * Ri;  // about the contact point
+  const real Ij = real(0.4) * mj * Rj * Rj;
+  const real Jj = Ij + mj * Rj * Rj;
+  const bool wall = !(mj > real(0));  // selects, no branch (the host pair kernel vectorises)
+  g.I_roll = wall ? Ji : Ji * Jj / (Ji + Jj);
+  g.I_twist = wall ? Ii : Ii * Ij / (Ii + Ij);
 }
 
 // Fixed-size history storage in registers; N == 0 costs nothing.

@@ -357,18 +357,117 @@ struct MindlinDampedTangential {
 };
 
 // ---------------------------------------------------------------------------------------------
+// Rolling and twisting parts (the torque a contact exerts besides R n x F_t).
+
+struct NoRolling {
+  static constexpr int history_size = 0;
+  struct Params {};
+  static void mix(Params&, const ContactSettings&, const Material&, const Material&) {}
+};
+
+// Elastic-plastic spring-dashpot (EPSD) rolling resistance, Ai et al. 2011 (Powder Technol
+// 206:269, "model type C"; LIGGGHTS rolling_friction epsd2/epsd3, LAMMPS rolling sds, PFC
+// rrlinear), and a twisting resistance of the same kind. With w_rel = w_i - w_j split into its
+// rolling part w_r (in the contact plane) and twisting part w_tw = w_rel . n, per step:
+//   rolling:  M_r <- rotate_with_pair(M_r) - k_r w_r dt, k_r = kappa_r S_n (mu_r R*)^2 (Ai et al.:
+//             kappa_r = 2.25, S_n the normal stiffness dF_n/d delta), dashpot -C_r w_r with
+//             C_r = 2 eta_r sqrt(I_roll k_r); the torque never exceeds L_r = mu_r R* |F_n|: with
+//             the spring beyond L_r it is scaled onto it and the dashpot is off (Ai et al.'s f = 0),
+//             with the spring within L_r and spring + dashpot beyond it the dashpot is reduced
+//             until the total is L_r (the tangential part's passive_limit);
+//   twisting: M_tw <- M_tw - k_tw w_tw dt, |M_tw| <= mu_tw a |F_n|, k_tw = kappa_tw S_n a^2 with
+//             the contact radius a = sqrt(delta R*) (Marshall 2009, J Comput Phys 228:1541, and
+//             LAMMPS twisting marshall: k_tw = k_t a^2 / 2, the torsional stiffness of a tangential
+//             stiffness spread evenly over the contact disc; here with S_n for k_t, so that every
+//             law defines it: kappa_tw = 0.5), dashpot C_tw = 2 eta_tw sqrt(I_twist k_tw), limited
+//             as the rolling torque.
+// The torque on i is M_r + C_r-part + (M_tw + C_tw-part) n; j receives its opposite.
+// When a stiffness falls (unloading of a Hertzian contact, or of the contact radius) the stored
+// torque is scaled by k_new / k_old (as LAMMPS' mindlin_rescale for the shear force), so a
+// change of stiffness never raises the stored energy M^2 / (2 k); the stiffnesses of the last
+// step are history. History (6 values): M_r (3), M_tw, k_r, k_tw.
+struct EpsdRolling {
+  static constexpr int history_size = 6;
+  struct Params {
+    real mu_r = 0;      // rolling friction (dimensionless; torque limit mu_r R* |F_n|)
+    real eta_r = 0;     // rolling damping ratio, C_r / (2 sqrt(I_roll k_r))
+    real mu_tw = 0;     // twisting friction (torque limit mu_tw a |F_n|)
+    real eta_tw = 0;    // twisting damping ratio
+    real kappa_r = 0;   // k_r / (S_n (mu_r R*)^2)
+    real kappa_tw = 0;  // k_tw / (S_n a^2)
+  };
+  // The two stiffnesses at this contact.
+  KDEM_LAW_INLINE static real rolling_stiffness(const Params& p, const ContactGeometry& g, const NormalState& st) {
+    const real lr = p.mu_r * g.R_star;
+    return p.kappa_r * st.stiffness * lr * lr;
+  }
+  KDEM_LAW_INLINE static real twisting_stiffness(const Params& p, const ContactGeometry& g, const NormalState& st) {
+    return p.kappa_tw * st.stiffness * math::max(g.delta, real(0)) * g.R_star;
+  }
+  // The stored torque's factor for a stiffness that changed from k_old to k: k / k_old when it
+  // fell, else 1 (k_old = 0: a new contact, nothing stored).
+  KDEM_LAW_INLINE static real rescale(real k, real k_old) {
+    return k < k_old ? k / k_old : real(1);
+  }
+  // Rolling history after the rotation and the rescale (what the step starts from).
+  KDEM_LAW_INLINE static Vec3 start_rolling(const ContactGeometry& g, real dt, real kr, const real* hist) {
+    const Vec3 m = rotate_with_pair(Vec3{hist[0], hist[1], hist[2]}, g.n, dt * g.spin_n);
+    return rescale(kr, hist[4]) * m;
+  }
+  KDEM_LAW_INLINE static Vec3 evaluate(const Params& p, const ContactGeometry& g, const NormalState& st, real fn,
+                                       real dt, real* hist) {
+    const real kr = rolling_stiffness(p, g, st);
+    const real ktw = twisting_stiffness(p, g, st);
+    const real wt = dot(g.w_rel, g.n);
+    const Vec3 wr = g.w_rel - wt * g.n;
+    Vec3 mr = start_rolling(g, dt, kr, hist) - (kr * dt) * wr;
+    real mt = rescale(ktw, hist[5]) * hist[3] - ktw * dt * wt;
+    const real fabs = math::abs(fn);
+    const real lr = p.mu_r * g.R_star * fabs;
+    const real lt = p.mu_tw * math::sqrt(math::max(g.delta, real(0)) * g.R_star) * fabs;
+    const real cr = real(2) * p.eta_r * math::sqrt(g.I_roll * kr);
+    const real ct = real(2) * p.eta_tw * math::sqrt(g.I_twist * ktw);
+    // Rolling: the tangential part's passive limit (passive_limit) on spring mr and dashpot
+    // -cr wr: beyond the limit either the spring is scaled onto it with no dashpot, or the
+    // spring is kept and the dashpot reduced until the total is at the limit. Selects only.
+    const Vec3 dr = (-cr) * wr;
+    const bool roll_over = norm2(mr + dr) > lr * lr;
+    const PassiveLimit lim = passive_limit(mr, dr, lr);
+    const Vec3 roll_total = select_vec(roll_over, lim.force, mr + dr);
+    mr = (roll_over ? lim.spring_scale : real(1)) * mr;
+    // Twisting, the same in one dimension.
+    const bool twist_slides = mt * mt > lt * lt;
+    mt = twist_slides ? (mt > real(0) ? lt : -lt) : mt;
+    const real tw_total = twist_slides ? mt : math::min(math::max(mt - ct * wt, -lt), lt);
+    hist[0] = mr.x;
+    hist[1] = mr.y;
+    hist[2] = mr.z;
+    hist[3] = mt;
+    hist[4] = kr;
+    hist[5] = ktw;
+    return roll_total + tw_total * g.n;
+  }
+  static void mix(Params& out, const ContactSettings& c, const Material& a, const Material& b);
+};
+
+// ---------------------------------------------------------------------------------------------
 // The composition
 
-template <class Normal, class Damping, class Tangential>
+template <class Normal, class Damping, class Tangential, class Rolling = NoRolling>
 struct ContactLaw {
   using normal_part = Normal;
   using damping_part = Damping;
   using tangential_part = Tangential;
+  using rolling_part = Rolling;
 
   static constexpr int history_size =
-      Normal::history_size + Damping::history_size + Tangential::history_size;
+      Normal::history_size + Damping::history_size + Tangential::history_size + Rolling::history_size;
+  static constexpr int rolling_offset = Normal::history_size + Damping::history_size + Tangential::history_size;
   static constexpr bool has_damping = !std::is_same<Damping, NoDamping>::value;
   static constexpr bool has_tangential = !std::is_same<Tangential, NoTangential>::value;
+  // Kernels fill ContactGeometry's rotation terms (add_rotation_geometry) and apply
+  // ContactForce::moment only when this is true.
+  static constexpr bool has_rolling = !std::is_same<Rolling, NoRolling>::value;
   static_assert(!Tangential::needs_contact_radius || Normal::scale_is_contact_radius,
                 "this tangential part (Mindlin) needs a Hertzian normal part: its k_s uses the "
                 "contact radius sqrt(delta R*) that Hertzian normals pass as NormalState::scale");
@@ -378,7 +477,7 @@ struct ContactLaw {
                 "(root_ks_sn = sqrt(4 G* / E*)): it needs the Hertz material normal");
 
   // Flat parameter record: the parts' fields (empty parts take no space) and the friction.
-  struct PairParams : Normal::Params, Damping::Params, Tangential::Params {
+  struct PairParams : Normal::Params, Damping::Params, Tangential::Params, Rolling::Params {
     real mu = 0;  // Coulomb friction coefficient of the pair (mixing rule or override)
   };
 
@@ -398,11 +497,14 @@ struct ContactLaw {
       ft = Tangential::evaluate(p, g, st, fn, p.mu, dt, th);
       force += ft;
     }
+    Vec3 moment{0, 0, 0};
+    if constexpr (has_rolling) moment = Rolling::evaluate(p, g, st, fn, dt, hist + rolling_offset);
     (void)dt;
     (void)hist;
     ContactForce out;
     out.force = force;
     out.tangential = ft;
+    out.moment = moment;
     out.normal_stiffness = st.stiffness;
     return out;
   }
@@ -413,9 +515,19 @@ struct ContactLaw {
     Normal::mix(p, c, a, b);
     Damping::mix(p, c, a, b);
     Tangential::mix(p, c, a, b);
+    Rolling::mix(p, c, a, b);
     p.mu = mu;
     return p;
   }
+};
+
+// Law with the EPSD rolling and twisting resistance added to Base's parts; named
+// Base::rolling_name ("hooke-rolling", ...). Chosen by dispatch_law when a material gives
+// rolling_friction or twisting_friction > 0 (contact/law_dispatch.hpp).
+template <class Base>
+struct WithRolling : ContactLaw<typename Base::normal_part, typename Base::damping_part,
+                                typename Base::tangential_part, EpsdRolling> {
+  static constexpr const char* name = Base::rolling_name;
 };
 
 }  // namespace kdem

@@ -28,6 +28,11 @@ struct ContactSettings {
   real gamma_n = 0, gamma_t = 0;  // 1/s
   std::vector<FrictionOverride> friction_overrides;
   TangentialLimit tangential_limit = TangentialLimit::passive;
+  // EPSD rolling and twisting stiffness factors (contact/contact_law.hpp EpsdRolling):
+  // k_r = rolling_stiffness_factor S_n (mu_r R*)^2 (Ai et al. 2011: 2.25),
+  // k_tw = twisting_stiffness_factor S_n a^2 (Marshall 2009's k_t a^2 / 2 with S_n for k_t: 0.5).
+  real rolling_stiffness_factor = 2.25;
+  real twisting_stiffness_factor = 0.5;
 };
 
 struct DampingSettings {

@@ -187,6 +187,61 @@ struct TangentialEnergy<MindlinDampedTangential> {
   }
 };
 
+// The rolling part's share (EpsdRolling; nothing for NoRolling), added to the contact's elastic,
+// dashpot and friction energies. For each of the rolling and twisting springs (stiffness k, stored
+// torque M, relative rotation rate w of its kind):
+//   elastic   M^2 / (2 k) after the update;
+//   friction  the stiffness change at the start of the step, M_0^2 / (2 k_old) - M_s^2 / (2 k)
+//             with M_s the rescaled torque (>= 0: the rescale never raises the energy); and at the
+//             limit the limited spring's work less its energy change, -M . w dt - (M^2 - M_s^2) / (2 k);
+//   dashpot   the work of the part of the applied torque the spring does not carry,
+//             -(M_applied - M) . w dt (C |w|^2 dt below the limit, less when reduced at it, 0 when
+//             the spring is at the limit).
+template <class Part>
+struct RollingEnergy {
+  static_assert(!std::is_same<Part, Part>::value,
+                "energy audit: add a RollingEnergy specialisation for this rolling part (contact/energy_audit.hpp)");
+};
+template <>
+struct RollingEnergy<NoRolling> {
+  template <class P>
+  KOKKOS_INLINE_FUNCTION static void add(const P&, const ContactGeometry&, const NormalState&, real, const real*,
+                                         const real*, const Vec3&, ContactEnergy&) {}
+};
+template <>
+struct RollingEnergy<EpsdRolling> {
+  // One spring: m0 the stored torque turned onto this step's plane (before the rescale), ms after
+  // the rescale, trial = ms - k w dt, m the stored torque after the update; m_dot_w = m . w,
+  // total_dot_w = (the torque applied, spring and dashpot) . w.
+  KOKKOS_INLINE_FUNCTION static void spring(real k, real k_old, real m0_2, real ms_2, real trial_2, real m_2,
+                                            real m_dot_w, real total_dot_w, real dt, ContactEnergy& e) {
+    if (!(k > real(0))) return;
+    e.elastic += m_2 / (real(2) * k);
+    if (k_old > real(0)) e.friction += m0_2 / (real(2) * k_old) - ms_2 / (real(2) * k);
+    if (m_2 < trial_2 * (real(1) - real(1e-12)))  // the spring at the limit
+      e.friction += -m_dot_w * dt - (m_2 - ms_2) / (real(2) * k);
+    e.dashpot += -(total_dot_w - m_dot_w) * dt;  // the part of the torque the spring does not carry
+  }
+  template <class P>
+  KOKKOS_INLINE_FUNCTION static void add(const P& p, const ContactGeometry& g, const NormalState& st, real dt,
+                                         const real* before, const real* after, const Vec3& moment,
+                                         ContactEnergy& e) {
+    using R = EpsdRolling;
+    const real kr = R::rolling_stiffness(p, g, st), ktw = R::twisting_stiffness(p, g, st);
+    const real wt = dot(g.w_rel, g.n);
+    const Vec3 wr = g.w_rel - wt * g.n;
+    const Vec3 m0 = rotate_with_pair(Vec3{before[0], before[1], before[2]}, g.n, dt * g.spin_n);
+    const Vec3 ms = R::rescale(kr, before[4]) * m0;
+    const Vec3 trial = ms - (kr * dt) * wr;
+    const Vec3 m{after[0], after[1], after[2]};
+    const real mt = dot(moment, g.n);
+    const Vec3 mr = moment - mt * g.n;
+    spring(kr, before[4], norm2(m0), norm2(ms), norm2(trial), norm2(m), dot(m, wr), dot(mr, wr), dt, e);
+    const real t0 = before[3], ts = R::rescale(ktw, before[5]) * t0, tt = ts - ktw * dt * wt, t = after[3];
+    spring(ktw, before[5], t0 * t0, ts * ts, tt * tt, t * t, t * wt, mt * wt, dt, e);
+  }
+};
+
 // One evaluation of Law (ContactLaw<Normal, Damping, Tangential>) on geometry g: hist_before and
 // hist_after are the law's history before and after its update, cf its result.
 template <class Law>
@@ -202,6 +257,8 @@ KOKKOS_INLINE_FUNCTION ContactEnergy contact_energy(const typename Law::PairPara
   if constexpr (Law::has_damping) e.dashpot = -D::normal(p, g, st) * g.v_n * dt;
   constexpr int off = N::history_size + D::history_size;
   TangentialEnergy<T>::add(p, g, st, dt, hist_before + off, hist_after + off, cf.tangential, e);
+  constexpr int roff = Law::rolling_offset;
+  RollingEnergy<typename Law::rolling_part>::add(p, g, st, dt, hist_before + roff, hist_after + roff, cf.moment, e);
   return e;
 }
 

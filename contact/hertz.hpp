@@ -15,17 +15,20 @@ namespace kdem {
 // PairParams fields: kn, gamma_n, kt, gamma_t, mu.
 struct HertzLaw : ContactLaw<HertzNormal, MassVelocityDamping, LinearHistoryTangential> {
   static constexpr const char* name = "hertz";
+  static constexpr const char* rolling_name = "hertz-rolling";
 };
 
 // PairParams fields: E_star, G_star, mu (mixed on the host, contact/material_table.hpp).
 struct HertzMindlinLaw : ContactLaw<HertzMaterialNormal, NoDamping, MindlinTangential> {
   static constexpr const char* name = "hertz-mindlin";
+  static constexpr const char* rolling_name = "hertz-mindlin-rolling";
 };
 
 // PairParams fields: E_star, beta, G_star, beta_t, mu.
 struct HertzMindlinDampedLaw
     : ContactLaw<HertzMaterialNormal, RestitutionDamping, MindlinDampedTangential> {
   static constexpr const char* name = "hertz-mindlin-damped";
+  static constexpr const char* rolling_name = "hertz-mindlin-damped-rolling";
 };
 
 }  // namespace kdem

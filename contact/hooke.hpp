@@ -13,12 +13,14 @@ namespace kdem {
 // PairParams fields: kn, gamma_n, kt, gamma_t, mu.
 struct HookeLaw : ContactLaw<HookeNormal, MassVelocityDamping, LinearHistoryTangential> {
   static constexpr const char* name = "hooke";
+  static constexpr const char* rolling_name = "hooke-rolling";
 };
 
 // F_n as HookeLaw; F_t = -m* gamma_t v_t limited to mu |F_n| (no history, history_size 0).
 // PairParams fields: kn, gamma_n, gamma_t, mu.
 struct HookeNoHistoryLaw : ContactLaw<HookeNormal, MassVelocityDamping, ViscousTangential> {
   static constexpr const char* name = "hooke-no-history";
+  static constexpr const char* rolling_name = "hooke-no-history-rolling";
 };
 
 }  // namespace kdem

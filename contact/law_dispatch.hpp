@@ -10,7 +10,9 @@
 //
 // Selection: hooke -> HookeLaw; hooke-no-history -> HookeNoHistoryLaw; hertz -> HertzLaw;
 // hertz-mindlin -> HertzMindlinDampedLaw when every material gives a restitution coefficient,
-// HertzMindlinLaw (no dashpot) when none does (InputError when only some do).
+// HertzMindlinLaw (no dashpot) when none does (InputError when only some do). When a material
+// gives rolling_friction or twisting_friction > 0 (rolling_given), the same law with the EPSD
+// rolling part, WithRolling<Law> (contact/contact_law.hpp); otherwise no rolling code or history.
 #include "contact/contact_settings.hpp"
 #include "contact/hertz.hpp"
 #include "contact/hooke.hpp"
@@ -24,16 +26,24 @@ struct LawTag {
   using type = Law;
 };
 
+// Law, or WithRolling<Law> when `rolling`.
+template <class Law, class F>
+decltype(auto) dispatch_rolling(bool rolling, F&& f) {
+  if (rolling) return f(LawTag<WithRolling<Law>>{});
+  return f(LawTag<Law>{});
+}
+
 template <class F>
 decltype(auto) dispatch_law(const ContactSettings& contact, const MaterialList& materials, F&& f) {
+  const bool rolling = rolling_given(materials);
   switch (contact.law) {
-    case ContactLawKind::hooke: return f(LawTag<HookeLaw>{});
-    case ContactLawKind::hooke_no_history: return f(LawTag<HookeNoHistoryLaw>{});
-    case ContactLawKind::hertz: return f(LawTag<HertzLaw>{});
+    case ContactLawKind::hooke: return dispatch_rolling<HookeLaw>(rolling, f);
+    case ContactLawKind::hooke_no_history: return dispatch_rolling<HookeNoHistoryLaw>(rolling, f);
+    case ContactLawKind::hertz: return dispatch_rolling<HertzLaw>(rolling, f);
     case ContactLawKind::hertz_mindlin:
       validate_contact(contact, materials);  // restitution: all or none
-      if (restitution_given(materials)) return f(LawTag<HertzMindlinDampedLaw>{});
-      return f(LawTag<HertzMindlinLaw>{});
+      if (restitution_given(materials)) return dispatch_rolling<HertzMindlinDampedLaw>(rolling, f);
+      return dispatch_rolling<HertzMindlinLaw>(rolling, f);
   }
   throw InputError("[contact] law: unknown law");
 }

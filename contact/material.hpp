@@ -16,6 +16,11 @@ struct Material {
   real poisson_ratio = 0;
   real friction = 0;
   real restitution = -1;  // optional (< 0 = not given)
+  // EPSD rolling and twisting resistance (contact/contact_law.hpp EpsdRolling); all 0 = none.
+  real rolling_friction = 0;   // mu_r: rolling torque limit mu_r R* |F_n|
+  real rolling_damping = 0;    // eta_r in [0, 1]: rolling dashpot / its critical value
+  real twisting_friction = 0;  // mu_tw: twisting torque limit mu_tw a |F_n|, a = sqrt(delta R*)
+  real twisting_damping = 0;   // eta_tw in [0, 1]
 };
 
 using MaterialList = std::vector<Material>;

@@ -70,6 +70,12 @@ bool restitution_given(const MaterialList& materials) {
   return given > 0;
 }
 
+bool rolling_given(const MaterialList& materials) {
+  for (const Material& m : materials)
+    if (m.rolling_friction > 0 || m.twisting_friction > 0) return true;
+  return false;
+}
+
 real pair_friction(const ContactSettings& c, const MaterialList& materials, int a, int b) {
   // The last override naming the pair wins (a scene may refine an earlier line).
   const FrictionOverride* found = nullptr;
@@ -98,7 +104,17 @@ void validate_contact(const ContactSettings& c, const MaterialList& materials) {
     const std::string key = material_key(materials, k);
     if (!(m.friction >= 0)) fail(key + " friction", "must be >= 0", m.friction);
     if (!(m.density > 0)) fail(key + " density", "must be > 0", m.density);
+    if (!(m.rolling_friction >= 0)) fail(key + " rolling_friction", "must be >= 0", m.rolling_friction);
+    if (!(m.twisting_friction >= 0)) fail(key + " twisting_friction", "must be >= 0", m.twisting_friction);
+    if (!(m.rolling_damping >= 0 && m.rolling_damping <= 1))
+      fail(key + " rolling_damping", "must be in [0, 1]", m.rolling_damping);
+    if (!(m.twisting_damping >= 0 && m.twisting_damping <= 1))
+      fail(key + " twisting_damping", "must be in [0, 1]", m.twisting_damping);
   }
+  if (!(c.rolling_stiffness_factor > 0))
+    fail("[contact] rolling_stiffness_factor", "must be > 0", c.rolling_stiffness_factor);
+  if (!(c.twisting_stiffness_factor > 0))
+    fail("[contact] twisting_stiffness_factor", "must be > 0", c.twisting_stiffness_factor);
   for (std::size_t k = 0; k < c.friction_overrides.size(); ++k) {
     const auto& o = c.friction_overrides[k];
     const std::string key = "[contact] friction override #" + std::to_string(k);
@@ -163,6 +179,15 @@ void MindlinDampedTangential::mix(Params& out, const ContactSettings& c, const M
   // k_s / S_n = 8 G* a / (2 E* a) for the Hertz material normal (contact/contact_law.hpp).
   const real E_star = effective_youngs_modulus(a, b);
   out.root_ks_sn = E_star > real(0) ? std::sqrt(real(4) * out.G_star / E_star) : real(0);
+}
+
+void EpsdRolling::mix(Params& out, const ContactSettings& c, const Material& a, const Material& b) {
+  out.mu_r = std::sqrt(a.rolling_friction * b.rolling_friction);
+  out.eta_r = std::sqrt(a.rolling_damping * b.rolling_damping);
+  out.mu_tw = std::sqrt(a.twisting_friction * b.twisting_friction);
+  out.eta_tw = std::sqrt(a.twisting_damping * b.twisting_damping);
+  out.kappa_r = c.rolling_stiffness_factor;
+  out.kappa_tw = c.twisting_stiffness_factor;
 }
 
 void MindlinTangential::mix(Params& out, const ContactSettings& c, const Material& a,

@@ -11,6 +11,8 @@
 //     materials keep their value, a frictionless partner makes the pair frictionless), unless
 //     ContactSettings::friction_overrides names the pair (either order).
 //   restitution (hertz-mindlin with restitution on every material): geometric mean.
+//   rolling_friction, rolling_damping, twisting_friction, twisting_damping (EPSD rolling and
+//     twisting resistance, any law): geometric mean of the two materials' values, as friction.
 //   hooke / hertz: k_n, k_t, gamma_n, gamma_t are the scene's global values (LAMMPS semantics);
 //     a material's restitution is not used by them.
 #include <string>
@@ -43,6 +45,9 @@ real restitution_beta(real e);
 // the restitution dashpots: HertzMindlinDampedLaw); false when none does; InputError naming
 // the first material without one when only some do.
 bool restitution_given(const MaterialList& materials);
+// True when a material gives rolling_friction > 0 or twisting_friction > 0: the scene's law is
+// then compiled with the EPSD rolling part (WithRolling<Law>, contact/law_dispatch.hpp).
+bool rolling_given(const MaterialList& materials);
 
 // Name of a law as scenes spell it ("hooke", "hertz", "hertz-mindlin", "hooke-no-history").
 const char* law_name(ContactLawKind kind);
@@ -52,7 +57,9 @@ const char* law_name(ContactLawKind kind);
 // friction >= 0; hooke/hertz: kn > 0, kt >= 0, gamma_n >= 0, gamma_t >= 0;
 // hertz-mindlin: every material has youngs_modulus > 0 or shear_modulus > 0 (consistent with
 // each other if both are given), poisson_ratio in (-1, 0.5), and restitution in (0, 1] on
-// every material or on none.
+// every material or on none; every law: rolling_friction >= 0, twisting_friction >= 0,
+// rolling_damping and twisting_damping in [0, 1], rolling_stiffness_factor > 0,
+// twisting_stiffness_factor > 0.
 void validate_contact(const ContactSettings& c, const MaterialList& materials);
 
 template <class Law>

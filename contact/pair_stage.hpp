@@ -244,10 +244,11 @@ struct PairKernel {
       const Vec3 wa = row_is_a ? wi : wj, wb = row_is_a ? wj : wi;
       const ContactGeometry g = [&] {
         const real rr = r > real(0) ? r : real(1);
-        ContactGeometry geo = make_pair_geometry(d, rr, ra, rb, row_is_a ? mi : mass(j), row_is_a ? mass(j) : mi,
-                                                 va, vb, wa, wb);
+        const real ma = row_is_a ? mi : mass(j), mb = row_is_a ? mass(j) : mi;
+        ContactGeometry geo = make_pair_geometry(d, rr, ra, rb, ma, mb, va, vb, wa, wb);
         geo.r = r;
         geo.delta = ra + rb - r;
+        if constexpr (Law::has_rolling) add_rotation_geometry(geo, wa, wb, ra, rb, ma, mb);
         return geo;
       }();
       Vec3 force_a, tau_a, tau_b;  // on a; b gets -force_a
@@ -269,6 +270,10 @@ struct PairKernel {
         force_a = cf.force;
         tau_a = -ra * nxft;
         tau_b = -rb * nxft;
+        if constexpr (Law::has_rolling) {
+          tau_a += cf.moment;
+          tau_b -= cf.moment;
+        }
       }
       if constexpr (Bonded) {
         if (bonded) {
@@ -359,6 +364,7 @@ struct PairBlockKernel {
   static constexpr int NP = static_cast<int>(sizeof(Params) / sizeof(real));
   static_assert(sizeof(Params) == NP * sizeof(real), "PairParams must hold reals only");
   static constexpr int C = 64;               // contacts per force pass
+  static constexpr int MC = Law::has_rolling ? C : 1;
   static constexpr int rows_per_block = 64;  // work item
 
   PairKernel<Law, false, false> row;  // the views; also computes rows longer than C
@@ -374,6 +380,7 @@ struct PairBlockKernel {
     real h[HS][C];
     real ra[C], rb[C];
     real fx[C], fy[C], fz[C], nx[C], ny[C], nz[C];  // force on a; n x F_t
+    real mx[MC], my[MC], mz[MC];                    // rolling and twisting torque on a (rolling laws)
     int pair[C];
     int rows[rows_per_block], row_end[rows_per_block];
   };
@@ -500,6 +507,7 @@ struct PairBlockKernel {
                                              row_is_a ? wi : wj, row_is_a ? wj : wi);
       g.r = r;
       g.delta = ra + rb - r;
+      if constexpr (Law::has_rolling) add_rotation_geometry(g, row_is_a ? wi : wj, row_is_a ? wj : wi, ra, rb, ma, mb);
       real pv[NP];
       for (int e = 0; e < NP; ++e) pv[e] = s.pp[e][c];
       Params pp;
@@ -519,6 +527,11 @@ struct PairBlockKernel {
       s.nx[c] = nxft.x;
       s.ny[c] = nxft.y;
       s.nz[c] = nxft.z;
+      if constexpr (Law::has_rolling) {
+        s.mx[c] = cf.moment.x;
+        s.my[c] = cf.moment.y;
+        s.mz[c] = cf.moment.z;
+      }
     }
     int c = 0;
     for (int q = 0; q < nr; ++q) {
@@ -530,8 +543,13 @@ struct PairBlockKernel {
           for (int e = 0; e < H; ++e) row.hist(k, e) = s.h[e][c];
         const Vec3 force_a{s.fx[c], s.fy[c], s.fz[c]};
         const Vec3 nxft{s.nx[c], s.ny[c], s.nz[c]};
-        const Vec3 tau_a = -s.ra[c] * nxft;
-        const Vec3 tau_b = -s.rb[c] * nxft;
+        Vec3 tau_a = -s.ra[c] * nxft;
+        Vec3 tau_b = -s.rb[c] * nxft;
+        if constexpr (Law::has_rolling) {
+          const Vec3 m{s.mx[c], s.my[c], s.mz[c]};
+          tau_a += m;
+          tau_b -= m;
+        }
         if (s.a[c] > real(0)) {
           fi += force_a;
           ti_acc += tau_a;

@@ -488,7 +488,8 @@ void Reader::read_materials(const toml::node& n, Scene& s) {
     fail(&n, "material", "expected an array of tables: write each material as a [[material]] section");
   for (std::size_t i = 0; i < arr->size(); ++i) {
     const Section sec{arr->get(i)->as_table(), "material[" + std::to_string(i) + "]"};
-    check_keys(sec, {"name", "density", "shear_modulus", "youngs_modulus", "poisson_ratio", "friction", "restitution"});
+    check_keys(sec, {"name", "density", "shear_modulus", "youngs_modulus", "poisson_ratio", "friction", "restitution",
+                     "rolling_friction", "rolling_damping", "twisting_friction", "twisting_damping"});
     Material m;
     const std::string p = sec.path;
     const toml::node* name = get(sec, "name");
@@ -527,6 +528,14 @@ void Reader::read_materials(const toml::node& n, Scene& s) {
       if (!(m.restitution > 0 && m.restitution <= 1))
         fail(e, p + ".restitution", "expected a number in (0, 1], got " + describe(*e));
     }
+    if (const toml::node* e = get(sec, "rolling_friction")) m.rolling_friction = non_negative(*e, p + ".rolling_friction");
+    if (const toml::node* e = get(sec, "twisting_friction")) m.twisting_friction = non_negative(*e, p + ".twisting_friction");
+    for (const char* k : {"rolling_damping", "twisting_damping"})
+      if (const toml::node* e = get(sec, k)) {
+        const double v = number(*e, p + "." + k);
+        if (!(v >= 0 && v <= 1)) fail(e, p + "." + k, "expected a number in [0, 1], got " + describe(*e));
+        (k[0] == 'r' ? m.rolling_damping : m.twisting_damping) = v;
+      }
     s.materials.push_back(m);
   }
 }
@@ -541,7 +550,8 @@ int Reader::material_index(const Scene& s, const toml::node& n, const std::strin
 }
 
 void Reader::read_contact(const Section& sec, Scene& s) {
-  check_keys(sec, {"law", "kn", "kt", "gamma_n", "gamma_t", "friction", "tangential_limit"});
+  check_keys(sec, {"law", "kn", "kt", "gamma_n", "gamma_t", "friction", "tangential_limit", "rolling_stiffness_factor",
+                   "twisting_stiffness_factor"});
   ContactSettings& c = s.contact;
   const toml::node* law = get(sec, "law");
   if (!law) fail_missing(sec, "law", "required key missing: hooke, hertz or hertz-mindlin");
@@ -576,6 +586,10 @@ void Reader::read_contact(const Section& sec, Scene& s) {
     c.tangential_limit = choice(*n, "contact.tangential_limit", {"passive", "lammps"}) == "lammps"
                              ? TangentialLimit::lammps
                              : TangentialLimit::passive;
+  if (const toml::node* n = get(sec, "rolling_stiffness_factor"))
+    c.rolling_stiffness_factor = positive(*n, "contact.rolling_stiffness_factor");
+  if (const toml::node* n = get(sec, "twisting_stiffness_factor"))
+    c.twisting_stiffness_factor = positive(*n, "contact.twisting_stiffness_factor");
   if (c.law == ContactLawKind::hertz_mindlin) {
     for (std::size_t i = 0; i < s.materials.size(); ++i)
       if (!(s.materials[i].shear_modulus > 0))

@@ -323,7 +323,15 @@ TEST_CASE("energy audit: oblique impacts 5-85 degrees never gain energy, every d
   const Law laws[] = {
       {"hooke", "law = \"hooke\"\nkn = 1.0e4\nkt = 8000.0\ngamma_n = 6000.0\ngamma_t = 4.0e4\n", "", 0.01},
       {"hertz", "law = \"hertz\"\nkn = 1.4e8\nkt = 1.0e8\ngamma_n = 8.0e7\ngamma_t = 5.0e8\n", "", 0.04},
-      {"hertz-mindlin", "law = \"hertz-mindlin\"\n", "restitution = 0.5\n", 0.01}};
+      {"hertz-mindlin", "law = \"hertz-mindlin\"\n", "restitution = 0.5\n", 0.01},
+      // EPSD rolling and twisting resistance (both grains spin about the normal, 300 rad/s):
+      // the rolling and twisting springs, dashpots and limits, the Hertzian one with its
+      // stiffness rescale on unloading.
+      {"hooke-rolling", "law = \"hooke\"\nkn = 1.0e4\nkt = 8000.0\ngamma_n = 6000.0\ngamma_t = 4.0e4\n",
+       "rolling_friction = 0.3\nrolling_damping = 0.4\ntwisting_friction = 0.3\ntwisting_damping = 0.4\n", 0.01},
+      {"hertz-mindlin-rolling", "law = \"hertz-mindlin\"\n",
+       "restitution = 0.5\nrolling_friction = 0.3\nrolling_damping = 0.4\ntwisting_friction = 0.3\n"
+       "twisting_damping = 0.4\n", 0.01}};
   for (const Law& law : laws)
     for (bool wall : {false, true})
       for (int deg = 5; deg <= 85; deg += 10) {
@@ -336,12 +344,15 @@ TEST_CASE("energy audit: oblique impacts 5-85 degrees never gain energy, every d
           << "periodic = [false, true, true]\n"
           << "[[material]]\nname = \"m\"\ndensity = 2500.0\nyoungs_modulus = 7.0e8\npoisson_ratio = 0.25\n"
           << "friction = 0.3\n" << law.restitution << "[contact]\n" << law.contact << "[grains]\nmaterial = \"m\"\n";
+        const bool spin = std::string(law.name).find("rolling") != std::string::npos;
         if (wall)
           t << "positions = [[-0.0089998, 0.0, 0.0]]\nradii = [0.001]\nvelocities = [[" << -vn << ", " << vt
-            << ", 0.0]]\n[[wall]]\nname = \"w\"\naxis = \"x\"\nside = \"lo\"\nposition = -0.01\n";
+            << ", 0.0]]\n" << (spin ? "angular_velocities = [[300.0, 0.0, 0.0]]\n" : "")
+            << "[[wall]]\nname = \"w\"\naxis = \"x\"\nside = \"lo\"\nposition = -0.01\n";
         else
           t << "positions = [[-0.0010001, 0.0, 0.0], [0.0010001, 0.0, 0.0]]\nradii = [0.001, 0.001]\n"
-            << "velocities = [[" << vn / 2 << ", " << vt / 2 << ", 0.0], [" << -vn / 2 << ", " << -vt / 2 << ", 0.0]]\n";
+            << "velocities = [[" << vn / 2 << ", " << vt / 2 << ", 0.0], [" << -vn / 2 << ", " << -vt / 2 << ", 0.0]]\n"
+            << (spin ? "angular_velocities = [[300.0, 0.0, 0.0], [-300.0, 0.0, 0.0]]\n" : "");
         const Scene scene = read_scene_text(t.str(), scene_path());
         auto sim = build_simulation(scene);
         const Row first = row_of(*sim);

@@ -446,6 +446,23 @@ TEST_CASE("critical time step: spring and Rayleigh figures", "[contact][unit][ti
   CHECK(e3.critical_dt == Approx(2 * std::sqrt(0.5e-3 / k)));
 }
 
+TEST_CASE("critical time step: the rolling spring governs above mu_r = 1 / sqrt(1.25 kappa_r)",
+          "[contact][unit][timestep][rolling]") {
+  MaterialList mats{material("glass", 48e9, 0.20, 2800, 0.3)};
+  ContactSettings c;
+  c.law = ContactLawKind::hooke;
+  c.kn = 1e5;
+  const real normal = 2 * std::sqrt(0.5e-5 / 1e5);
+  mats[0].rolling_friction = 0.5;  // sqrt(1.25 * 2.25) * 0.5 = 0.84: the normal spring governs
+  CHECK(critical_time_step(c, mats, 0.001, 1e-5).critical_dt == Approx(normal));
+  mats[0].rolling_friction = 1.0;  // a grain on a wall: omega_r = 1.677 omega_n
+  const auto e = critical_time_step(c, mats, 0.001, 1e-5);
+  CHECK(e.critical_dt == Approx(normal / std::sqrt(1.25 * 2.25)));
+  CHECK(e.basis.rfind("rolling spring: ", 0) == 0);
+  c.rolling_stiffness_factor = 0.5;  // sqrt(0.625) < 1
+  CHECK(critical_time_step(c, mats, 0.001, 1e-5).critical_dt == Approx(normal));
+}
+
 TEST_CASE("critical time step: the tangential spring with rotation governs above k_t = 2 k_n / 7",
           "[contact][unit][timestep]") {
   MaterialList mats{material("glass", 48e9, 0.20, 2800, 0.3)};
@@ -640,4 +657,61 @@ TEST_CASE("tangential history turns with the pair's common spin about the normal
     check_turned(st + ParallelBond::ms, M0);
     CHECK(st[ParallelBond::mn] == Mn0);  // no relative twist
   }
+}
+
+TEST_CASE("EPSD rolling and twisting: spring, limit, dashpot off at the limit, rescale", "[contact][unit][rolling]") {
+  using Law = WithRolling<HookeLaw>;
+  static_assert(Law::has_rolling && !HookeLaw::has_rolling, "only the rolling law has the part");
+  static_assert(Law::history_size == HookeLaw::history_size + 6, "6 rolling values");
+  Law::PairParams p;
+  p.kn = 1000;
+  p.mu = 0;
+  p.mu_r = 0.2;
+  p.eta_r = 0.5;
+  p.mu_tw = 0.4;
+  p.eta_tw = 0.5;
+  p.kappa_r = 2.25;
+  p.kappa_tw = 0.5;
+  // delta = 0.1, R* = 0.5, F_n = 100; k_r = 2.25 * 1000 * (0.2 * 0.5)^2 = 22.5, limit 0.2 * 0.5 * 100 = 10;
+  // a^2 = 0.05: k_tw = 0.5 * 1000 * 0.05 = 25, limit 0.4 sqrt(0.05) 100 = 8.944.
+  ContactGeometry g = geometry(1.9, Vec3{0, 0, 0});
+  add_rotation_geometry(g, Vec3{0, 2, 1}, Vec3{0, 0, 0}, 1, 1, 2, 2);
+  const real Ir = 0.5 * 1.4 * 2, It = 0.5 * 0.4 * 2;  // two spheres of m = 2, R = 1
+  CHECK(g.I_roll == Approx(Ir));
+  CHECK(g.I_twist == Approx(It));
+  g.w_rel = Vec3{0.1, 0.2, 0};  // rolling (0, 0.2, 0), twisting 0.1 about n = +x
+  real h[Law::history_size] = {};
+  const real dt = 1e-3;
+  auto f = Law::compute(p, g, dt, h);
+  const real* roll = h + Law::rolling_offset;
+  CHECK(roll[1] == Approx(-22.5 * 0.2 * dt));
+  CHECK(roll[3] == Approx(-25 * 0.1 * dt));
+  CHECK(roll[4] == Approx(22.5));
+  CHECK(roll[5] == Approx(25));
+  // below the limits: spring + dashpot 2 eta sqrt(I k)
+  CHECK(f.moment.y == Approx(-22.5 * 0.2 * dt - 2 * 0.5 * std::sqrt(Ir * 22.5) * 0.2));
+  CHECK(f.moment.x == Approx(-25 * 0.1 * dt - 2 * 0.5 * std::sqrt(It * 25) * 0.1));
+  // many steps: both springs at their limits, no dashpot
+  for (int s = 0; s < 5000; ++s) f = Law::compute(p, g, dt, h);
+  CHECK(f.moment.y == Approx(-10));
+  CHECK(f.moment.x == Approx(-0.4 * std::sqrt(0.05) * 100));
+  CHECK(std::abs(f.moment.z) < 1e-12);
+  // a wall partner (mj = 0): the grain's inertias about the contact point and its centre
+  ContactGeometry gw = geometry(1.9, Vec3{0, 0, 0});
+  add_rotation_geometry(gw, Vec3{0, 1, 0}, Vec3{0, 0, 0}, 1, 0, 2, 0);
+  CHECK(gw.I_roll == Approx(2.8));
+  CHECK(gw.I_twist == Approx(0.8));
+  // spring within the limit, spring + dashpot beyond it: the dashpot reduced to the limit
+  real h2[Law::history_size] = {};
+  g.w_rel = Vec3{0, 20, 0};  // dashpot 2 * 0.5 * sqrt(1.4 * 22.5) * 20 = 112 > 10
+  const auto fd = Law::compute(p, g, dt, h2);
+  CHECK(fd.moment.y == Approx(-10));
+  CHECK(h2[Law::rolling_offset + 1] == Approx(-22.5 * 20 * dt));  // the spring kept
+  // a softer contact (the stiffness falls) scales the stored torques by k_new / k_old
+  p.kappa_r = 2.25 / 2;
+  p.kappa_tw = 0.25;
+  g.w_rel = Vec3{0, 0, 0};
+  f = Law::compute(p, g, dt, h);
+  CHECK(roll[1] == Approx(-5));
+  CHECK(roll[3] == Approx(-0.5 * 0.4 * std::sqrt(0.05) * 100));
 }

@@ -265,6 +265,27 @@ TEST_CASE("kdem run --restart: same thermo rows and final checkpoint as the unin
   CHECK(rows_from(work / "third/thermo.csv", 120) == a);
 }
 
+TEST_CASE("kdem run --restart: rolling and twisting history, bit for bit", "[io][restart][rolling]") {
+  // The EPSD rolling part adds 6 history values per contact (and per grain-wall pair): they travel
+  // in the same pair state and aux columns as the tangential history.
+  if (!kdem::checkpoints_available()) SKIP("built without HDF5");
+  use_dir("rolling");
+  const std::string roll = " --set material[0].rolling_friction=0.3 --set material[0].twisting_friction=0.2"
+                           " --set material[0].rolling_damping=0.2";
+  REQUIRE(run_kdem("run scene.toml --out straight" + roll).status == 0);
+  REQUIRE(run_kdem("run scene.toml --out first --set run.steps=120" + roll).status == 0);
+  const Result r = run_kdem("run scene.toml --out second --restart first/checkpoint-120.h5" + roll);
+  INFO(r.err);
+  REQUIRE(r.status == 0);
+  const auto a = rows_from(work / "straight/thermo.csv", 120), b = rows_from(work / "second/thermo.csv", 120);
+  REQUIRE(a.size() == 13);
+  CHECK(a == b);
+  require_same_datasets(work / "straight/checkpoint-240.h5", work / "second/checkpoint-240.h5");
+  // The rolling runs differ from the plain one (the part acted).
+  REQUIRE(run_kdem("run scene.toml --out plain").status == 0);
+  CHECK(rows_from(work / "plain/thermo.csv", 120) != a);
+}
+
 TEST_CASE("SIGKILL at random moments: the newest complete checkpoint always restarts", "[io][restart][kill]") {
   if (!kdem::checkpoints_available()) SKIP("built without HDF5");
   use_dir("kill");

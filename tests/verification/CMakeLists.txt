@@ -4,6 +4,7 @@
 kdem_add_test(test_hooke_collision SOURCES test_hooke_collision.cpp LABELS contact)
 kdem_add_test(test_hertz_impact SOURCES test_hertz_impact.cpp LABELS contact)
 kdem_add_test(test_mindlin_tangential SOURCES test_mindlin_tangential.cpp LABELS contact)
+kdem_add_test(test_rolling_resistance SOURCES test_rolling_resistance.cpp LABELS contact)
 kdem_add_test(test_damping SOURCES test_damping.cpp LABELS contact)
 kdem_add_test(test_leave_it_out SOURCES test_leave_it_out.cpp LABELS contact)
 kdem_add_test(test_wall_contact SOURCES test_wall_contact.cpp LABELS walls)
