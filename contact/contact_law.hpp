@@ -200,6 +200,14 @@ KDEM_LAW_INLINE real pair_turn(const P& p, const ContactGeometry& g, real dt) {
   return p.lammps != real(0) ? real(0) : dt * g.spin_n;
 }
 
+// The factor on a stored spring FORCE (or torque) whose stiffness changed from k_old to k in a
+// step: k / k_old when it fell, else 1 (k_old = 0: a new contact, nothing stored). With it a
+// change of stiffness never raises the stored energy |F|^2 / (2 k): LAMMPS' mindlin_rescale
+// (Walton 1993). A select, no branch.
+KDEM_LAW_INLINE real stiffness_rescale(real k, real k_old) {
+  return k < k_old ? k / k_old : real(1);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Tangential parts. Each receives the total normal force magnitude fn (damping included, as
 // LAMMPS does) for the Coulomb limit |F_t| <= mu |fn|, and returns F_t acting on i.
@@ -233,23 +241,36 @@ struct ViscousTangential {
   }
 };
 
-// LAMMPS gran/*/history: shear displacement s (3 values) turned with the pair and rotated onto
-// the current tangent plane (magnitude kept, rotate_with_pair), s += v_t dt,
+// LAMMPS gran/*/history: shear displacement s turned with the pair and rotated onto the current
+// tangent plane (magnitude kept, rotate_with_pair), s += v_t dt,
 // F_t = -scale (k_t s + m* gamma_t v_t); when |F_t| > mu |F_n| the Coulomb limit above
 // (passive_limit, or with lammps LAMMPS' rescaling: s reset so that the spring-dashpot
 // gives exactly the limited force).
+// KeepForce (the Hertzian normal, scale = a = sqrt(delta R*)): the spring k_t a changes with the
+// overlap, and a stored s would then gain energy a k_t |s|^2 / 2 on loading with no work done.
+// So, unless lammps (LAMMPS keeps s), when a grew since the last step s is scaled by a_old / a:
+// the force is kept on loading and falls with the stiffness on unloading (s kept), the
+// incremental Mindlin behaviour with mindlin_rescale; the stored energy never rises without
+// work. History: s (3 values), and with KeepForce the scale a of the last step.
+template <bool KeepForce>
 struct LinearHistoryTangential {
   static constexpr bool needs_contact_radius = false;
-  static constexpr int history_size = 3;
+  static constexpr int history_size = KeepForce ? 4 : 3;
   struct Params {
     real kt = 0;       // N/m (hertz: times sqrt(delta R*))
     real gamma_t = 0;  // 1/s
     real lammps = 0;  // 1: LAMMPS-identical (tangential_limit = "lammps"), 0: passive, spin-turned
   };
+  // The factor on the stored s at the start of a step (KeepForce only).
+  template <class P>
+  KDEM_LAW_INLINE static real keep_force(const P& p, const NormalState& st, real a_old) {
+    return (st.scale > a_old) & (p.lammps == real(0)) ? a_old / st.scale : real(1);
+  }
   KDEM_LAW_INLINE static Vec3 evaluate(const Params& p, const ContactGeometry& g,
                                               const NormalState& st, real fn, real mu, real dt,
                                               real* hist) {
     Vec3 s = rotate_with_pair(Vec3{hist[0], hist[1], hist[2]}, g.n, pair_turn(p, g, dt));
+    if constexpr (KeepForce) s = keep_force(p, st, hist[3]) * s;
     s += dt * g.v_t;
     const Vec3 damp = (g.m_star * p.gamma_t) * g.v_t;
     Vec3 ft = (-st.scale) * (p.kt * s + damp);
@@ -270,6 +291,7 @@ struct LinearHistoryTangential {
     hist[0] = s.x;
     hist[1] = s.y;
     hist[2] = s.z;
+    if constexpr (KeepForce) hist[3] = st.scale;
     return ft;
   }
   static void mix(Params& out, const ContactSettings& c, const Material&, const Material&) {
@@ -280,12 +302,21 @@ struct LinearHistoryTangential {
 };
 
 // Mindlin (no-slip) incremental shear force, the seed's gran/shm/history: the history is the
-// shear FORCE F_s (3 values): F_s <- rotate_with_pair(F_s onto the new tangent plane) - k_s v_t dt with
+// shear FORCE F_s: F_s <- rotate_with_pair(F_s onto the new tangent plane) - k_s v_t dt with
 // k_s = 8 G* sqrt(R* delta), then |F_s| <= mu |F_n| (the stored force is the limited one).
 // 1/G* = (2-nu_i)/G_i + (2-nu_j)/G_j.
+// When the contact unloads (k_s below the last step's) the turned F_s is first scaled by
+// k_s / k_s,old (stiffness_rescale, LAMMPS' mindlin_rescale), unless lammps (LAMMPS' plain
+// mindlin): a kept F_s would gain energy |F_s|^2 / (2 k_s) as k_s falls with no work done.
+// History (4 values): F_s, and k_s of the last step.
+template <class P>
+KDEM_LAW_INLINE real mindlin_rescale(const P& p, real ks, real ks_old) {
+  return p.lammps == real(0) ? stiffness_rescale(ks, ks_old) : real(1);
+}
+
 struct MindlinTangential {
   static constexpr bool needs_contact_radius = true;  // uses NormalState::scale as a
-  static constexpr int history_size = 3;
+  static constexpr int history_size = 4;
   struct Params {
     real G_star = 0;  // Pa
     real lammps = 0;  // 1: LAMMPS-identical (tangential_limit = "lammps"): no turning with the spin
@@ -295,6 +326,7 @@ struct MindlinTangential {
                                               real* hist) {
     const real ks = real(8) * p.G_star * st.scale;  // st.scale = a = sqrt(R* delta)
     Vec3 fs = rotate_with_pair(Vec3{hist[0], hist[1], hist[2]}, g.n, pair_turn(p, g, dt));
+    fs = mindlin_rescale(p, ks, hist[3]) * fs;
     fs -= (ks * dt) * g.v_t;
     const real limit = mu * math::abs(fn);
     const real fs2 = norm2(fs);
@@ -302,6 +334,7 @@ struct MindlinTangential {
     hist[0] = fs.x;
     hist[1] = fs.y;
     hist[2] = fs.z;
+    hist[3] = ks;
     return fs;
   }
   static void mix(Params& out, const ContactSettings&, const Material& a, const Material& b);
@@ -313,7 +346,8 @@ struct MindlinTangential {
 //   gamma_t = 2 sqrt(5/6) beta sqrt(k_s m*),
 // and when |F_t| > mu |F_n| the Coulomb limit above: passive_limit (default), or with
 // lammps the total scaled to the limit and F_s = F_t + gamma_t v_t stored, so the spring
-// carries exactly the limited force less the dashpot (as LAMMPS).
+// carries exactly the limited force less the dashpot (as LAMMPS). The rescale on unloading
+// and the history (4 values) as MindlinTangential.
 // With the Hertz material normal (S_n = 2 E* a, k_s = 8 G* a) k_s / S_n = 4 G* / E* is a pair
 // constant, so sqrt(k_s m*) = sqrt(4 G* / E*) sqrt(S_n m*): the square root sqrt(S_n m*) is the
 // one RestitutionDamping takes (the same expression, computed once after inlining), and the
@@ -321,7 +355,7 @@ struct MindlinTangential {
 // gamma_t changes at round-off level.
 struct MindlinDampedTangential {
   static constexpr bool needs_contact_radius = true;  // uses NormalState::scale as a
-  static constexpr int history_size = 3;
+  static constexpr int history_size = 4;
   struct Params {
     real G_star = 0;  // Pa
     real beta_t = 0;  // as RestitutionDamping::beta (same pair restitution)
@@ -336,6 +370,7 @@ struct MindlinDampedTangential {
                                               real* hist) {
     const real ks = real(8) * p.G_star * st.scale;  // st.scale = a = sqrt(R* delta)
     Vec3 fs = rotate_with_pair(Vec3{hist[0], hist[1], hist[2]}, g.n, pair_turn(p, g, dt));
+    fs = mindlin_rescale(p, ks, hist[3]) * fs;
     fs -= (ks * dt) * g.v_t;
     const Vec3 damp = gamma_t(p, g, st) * g.v_t;
     Vec3 ft = fs - damp;
@@ -351,6 +386,7 @@ struct MindlinDampedTangential {
     hist[0] = fs.x;
     hist[1] = fs.y;
     hist[2] = fs.z;
+    hist[3] = ks;
     return ft;
   }
   static void mix(Params& out, const ContactSettings&, const Material& a, const Material& b);
@@ -404,11 +440,8 @@ struct EpsdRolling {
   KDEM_LAW_INLINE static real twisting_stiffness(const Params& p, const ContactGeometry& g, const NormalState& st) {
     return p.kappa_tw * st.stiffness * math::max(g.delta, real(0)) * g.R_star;
   }
-  // The stored torque's factor for a stiffness that changed from k_old to k: k / k_old when it
-  // fell, else 1 (k_old = 0: a new contact, nothing stored).
-  KDEM_LAW_INLINE static real rescale(real k, real k_old) {
-    return k < k_old ? k / k_old : real(1);
-  }
+  // The stored torque's factor for a stiffness that changed from k_old to k.
+  KDEM_LAW_INLINE static real rescale(real k, real k_old) { return stiffness_rescale(k, k_old); }
   // Rolling history after the rotation and the rescale (what the step starts from).
   KDEM_LAW_INLINE static Vec3 start_rolling(const ContactGeometry& g, real dt, real kr, const real* hist) {
     const Vec3 m = rotate_with_pair(Vec3{hist[0], hist[1], hist[2]}, g.n, dt * g.spin_n);

@@ -26,10 +26,10 @@
 //             instead the trial spring energy less the stored one, as the audit did first,
 //             over-counts by ~ k_t |v_t dt|^2 / 2 per step at the limit (friction 0: 53 % of the
 //             energy in 20k steps of scenes/extreme/periodic_gas.toml).
-// Exact energy conservation of the tangential spring needs a constant stiffness: Hooke laws are
-// exact up to the time discretisation; for Hertzian laws (stiffness ~ sqrt(delta)) the spring
-// energy is the usual estimate, and the balance closes only approximately while a contact is
-// sheared and loaded at once.
+// Hertzian laws change the tangential stiffness with the overlap: the energy a change of stiffness
+// takes from (or, with tangential_limit = "lammps", gives to) the stored spring at the start of a
+// step, E(stored, k_old) - E(rescaled, k), counts as friction (the laws' rescale makes it >= 0:
+// LinearHistoryTangential<true>, mindlin_rescale); the stiffness of the last step is history.
 #include <type_traits>
 
 #include "contact/contact_law.hpp"
@@ -117,15 +117,23 @@ struct TangentialEnergy<ViscousTangential> {  // all dissipative: dashpot, or sl
       e.dashpot += w;
   }
 };
-template <>
-struct TangentialEnergy<LinearHistoryTangential> {
+template <bool KeepForce>
+struct TangentialEnergy<LinearHistoryTangential<KeepForce>> {
   template <class P>
   KOKKOS_INLINE_FUNCTION static void add(const P& p, const ContactGeometry& g, const NormalState& st, real dt,
                                          const real* before, const real* after, const Vec3& ft, ContactEnergy& e) {
-    const Vec3 rotated = rotate_with_pair(Vec3{before[0], before[1], before[2]}, g.n, pair_turn(p, g, dt));
+    Vec3 rotated = rotate_with_pair(Vec3{before[0], before[1], before[2]}, g.n, pair_turn(p, g, dt));
+    const real k = real(0.5) * st.scale * p.kt;
+    if constexpr (KeepForce) {
+      // The stiffness change since the last step (scale a_old -> a) at the start of the step:
+      // the energy the stored displacement loses to it (>= 0 unless lammps, which keeps s).
+      const real a_old = before[3];
+      const real e_old = real(0.5) * a_old * p.kt * norm2(rotated);
+      rotated = LinearHistoryTangential<KeepForce>::keep_force(p, st, a_old) * rotated;
+      if (a_old > real(0)) e.friction += e_old - k * norm2(rotated);
+    }
     const Vec3 trial = rotated + dt * g.v_t;
     const Vec3 s{after[0], after[1], after[2]};
-    const real k = real(0.5) * st.scale * p.kt;
     const real c = st.scale * g.m_star * p.gamma_t;  // dashpot coefficient
     e.elastic += k * norm2(s);
     const real unlimited = norm(st.scale * p.kt * trial + c * g.v_t);
@@ -142,6 +150,17 @@ struct TangentialEnergy<LinearHistoryTangential> {
     }
   }
 };
+// The Mindlin parts' stored force after the turn and the rescale on unloading (mindlin_rescale),
+// and the energy the rescale takes, |F_0|^2 / (2 k_old) - |F_s|^2 / (2 k_s) (>= 0; with lammps,
+// no rescale, it is < 0 while the contact unloads: energy that law creates).
+template <class P>
+KOKKOS_INLINE_FUNCTION Vec3 mindlin_start(const P& p, const ContactGeometry& g, real ks, real dt, const real* before,
+                                          ContactEnergy& e) {
+  const Vec3 f0 = rotate_with_pair(Vec3{before[0], before[1], before[2]}, g.n, pair_turn(p, g, dt));
+  const Vec3 fs = mindlin_rescale(p, ks, before[3]) * f0;
+  if (before[3] > real(0)) e.friction += norm2(f0) / (real(2) * before[3]) - norm2(fs) / (real(2) * ks);
+  return fs;
+}
 template <>
 struct TangentialEnergy<MindlinTangential> {
   template <class P>
@@ -149,7 +168,7 @@ struct TangentialEnergy<MindlinTangential> {
                                          const real* before, const real* after, const Vec3& ft, ContactEnergy& e) {
     const real ks = real(8) * p.G_star * st.scale;
     if (!(ks > real(0))) return;
-    const Vec3 rotated = rotate_with_pair(Vec3{before[0], before[1], before[2]}, g.n, pair_turn(p, g, dt));
+    const Vec3 rotated = mindlin_start(p, g, ks, dt, before, e);
     const Vec3 trial = rotated - (ks * dt) * g.v_t;
     const Vec3 fs{after[0], after[1], after[2]};
     const real inv2k = real(1) / (real(2) * ks);
@@ -165,7 +184,7 @@ struct TangentialEnergy<MindlinDampedTangential> {
                                          const real* before, const real* after, const Vec3& ft, ContactEnergy& e) {
     const real ks = real(8) * p.G_star * st.scale;
     if (!(ks > real(0))) return;
-    const Vec3 rotated = rotate_with_pair(Vec3{before[0], before[1], before[2]}, g.n, pair_turn(p, g, dt));
+    const Vec3 rotated = mindlin_start(p, g, ks, dt, before, e);
     const Vec3 trial = rotated - (ks * dt) * g.v_t;
     const Vec3 fs{after[0], after[1], after[2]};
     const real inv2k = real(1) / (real(2) * ks);

@@ -1,9 +1,11 @@
 #pragma once
 // Hertzian laws (PHYSICS.md laws 2 and 3).
 //  - HertzLaw: LAMMPS gran/hertz/history: HookeLaw with k_n, k_t, gamma_n, gamma_t each
-//    multiplied by sqrt(delta R*).
+//    multiplied by sqrt(delta R*); the stored shear displacement keeps its force when the
+//    contact loads (LinearHistoryTangential<true>; not with tangential_limit = "lammps").
 //  - HertzMindlinLaw: the seed's gran/shm/history: F_n = (4/3) E* sqrt(R*) delta^(3/2),
-//    incremental Mindlin shear force with k_s = 8 G* sqrt(R* delta), Coulomb limit, no dashpot
+//    incremental Mindlin shear force with k_s = 8 G* sqrt(R* delta), rescaled with k_s when the
+//    contact unloads (mindlin_rescale; not with "lammps"), Coulomb limit, no dashpot
 //    (energy is taken out by a damping stage).
 //  - HertzMindlinDampedLaw: HertzMindlinLaw plus restitution-based normal and tangential
 //    dashpots (LIGGGHTS hertz / LAMMPS granular form), chosen by the factory for
@@ -13,7 +15,7 @@
 namespace kdem {
 
 // PairParams fields: kn, gamma_n, kt, gamma_t, mu.
-struct HertzLaw : ContactLaw<HertzNormal, MassVelocityDamping, LinearHistoryTangential> {
+struct HertzLaw : ContactLaw<HertzNormal, MassVelocityDamping, LinearHistoryTangential<true>> {
   static constexpr const char* name = "hertz";
   static constexpr const char* rolling_name = "hertz-rolling";
 };

@@ -11,7 +11,7 @@ namespace kdem {
 // F_n = (k_n delta - m* gamma_n v_n) n; s <- rotate(s) + v_t dt;
 // F_t = -(k_t s + m* gamma_t v_t), |F_t| <= mu |F_n| with s made consistent with the limit.
 // PairParams fields: kn, gamma_n, kt, gamma_t, mu.
-struct HookeLaw : ContactLaw<HookeNormal, MassVelocityDamping, LinearHistoryTangential> {
+struct HookeLaw : ContactLaw<HookeNormal, MassVelocityDamping, LinearHistoryTangential<false>> {
   static constexpr const char* name = "hooke";
   static constexpr const char* rolling_name = "hooke-rolling";
 };

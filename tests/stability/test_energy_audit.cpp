@@ -308,8 +308,9 @@ TEST_CASE("energy audit: Hooke tangential dashpot at the Coulomb limit (sliding 
 
 // Oblique impacts at 5 .. 85 degrees from the normal (grains starting 0.1 um apart along the
 // normal, the relative velocity 1 m/s at that angle to it), with dashpots and sliding, for every
-// law with a tangential dashpot (passive limit), grain on grain and grain on a wall: no impact
-// ends with more energy than it started with, and the audit closes within 1 % (hertz: 4 %).
+// law with a tangential dashpot (passive limit) and the undamped hertz-mindlin, grain on grain
+// and grain on a wall: no impact ends with more energy than it started with, and the audit
+// closes within 1 %.
 TEST_CASE("energy audit: oblique impacts 5-85 degrees never gain energy, every damped law") {
   struct Law {
     const char* name;
@@ -318,12 +319,14 @@ TEST_CASE("energy audit: oblique impacts 5-85 degrees never gain energy, every d
     double balance;  // bound on the audit's balance error / E_kin0
   };
   // hertz (gran/hertz/history) stores a shear displacement whose spring k_t sqrt(delta R*)
-  // changes with the overlap: the stored energy changes without work while a sheared contact is
-  // loaded or unloaded, which the audit does not attribute (measured up to 3.2 % at 35 degrees).
+  // changes with the overlap, hertz-mindlin a shear force with k_s = 8 G* a: the laws keep the
+  // force on loading and scale it with the stiffness on unloading, and the audit counts what
+  // that takes (without it hertz closed to 3.2 % only, at 35 degrees).
   const Law laws[] = {
       {"hooke", "law = \"hooke\"\nkn = 1.0e4\nkt = 8000.0\ngamma_n = 6000.0\ngamma_t = 4.0e4\n", "", 0.01},
-      {"hertz", "law = \"hertz\"\nkn = 1.4e8\nkt = 1.0e8\ngamma_n = 8.0e7\ngamma_t = 5.0e8\n", "", 0.04},
+      {"hertz", "law = \"hertz\"\nkn = 1.4e8\nkt = 1.0e8\ngamma_n = 8.0e7\ngamma_t = 5.0e8\n", "", 0.01},
       {"hertz-mindlin", "law = \"hertz-mindlin\"\n", "restitution = 0.5\n", 0.01},
+      {"hertz-mindlin-undamped", "law = \"hertz-mindlin\"\n", "", 0.01},
       // EPSD rolling and twisting resistance (both grains spin about the normal, 300 rad/s):
       // the rolling and twisting springs, dashpots and limits, the Hertzian one with its
       // stiffness rescale on unloading.

@@ -71,7 +71,7 @@ TEST_CASE("geometry: overlap, effective radius and mass, relative velocity", "[c
 
 TEST_CASE("hooke: normal spring-dashpot force", "[contact][unit][hooke]") {
   const auto p = hooke_params(1000, 800, 10, 5, 1.0);
-  real h[3] = {0, 0, 0};
+  real h[4] = {0, 0, 0, 0};
   const auto g = geometry(1.9, Vec3{-0.5, 0, 0});  // approaching at 0.5
   const auto f = HookeLaw::compute(p, g, 1e-3, h);
   // F_n = kn delta - m* gamma_n v_n = 1000 * 0.1 + 1 * 10 * 0.5 = 105
@@ -85,7 +85,7 @@ TEST_CASE("hooke: normal spring-dashpot force", "[contact][unit][hooke]") {
 
 TEST_CASE("hooke: tangential spring-dashpot with shear history", "[contact][unit][hooke]") {
   const auto p = hooke_params(1000, 800, 10, 5, 1.0);
-  real h[3] = {0, 0, 0};
+  real h[4] = {0, 0, 0, 0};
   const auto g = geometry(1.9, Vec3{-0.5, 0.2, 0});
   const real dt = 1e-3;
   const auto f = HookeLaw::compute(p, g, dt, h);
@@ -106,7 +106,7 @@ TEST_CASE("hooke: Coulomb limit and history consistent with the limited force",
   const auto g = geometry(1.9, Vec3{-0.5, 0.2, 0});
   SECTION("passive (default): the dashpot shrinks to the limit, then the spring alone slides") {
     REQUIRE(p.lammps == 0);
-    real h[3] = {0, 0, 0};
+    real h[4] = {0, 0, 0, 0};
     const auto f = HookeLaw::compute(p, g, 1e-3, h);
     // Trial: spring -kt v dt = -0.16, dashpot -m* gamma_t v_t = -1.0, limit mu |F_n| = 0.525:
     // |spring| < limit, so F_t = spring + lambda dashpot at the limit and the spring is kept.
@@ -124,7 +124,7 @@ TEST_CASE("hooke: Coulomb limit and history consistent with the limited force",
   }
   SECTION("lammps: spring + dashpot scaled, the spring stored consistent with the total") {
     p.lammps = 1;
-    real h[3] = {0, 0, 0};
+    real h[4] = {0, 0, 0, 0};
     const auto f = HookeLaw::compute(p, g, 1e-3, h);
     // |F_t| = mu |F_n| = 0.005 * 105, along -v_t
     CHECK(f.tangential.y == Approx(-0.525));
@@ -144,7 +144,7 @@ TEST_CASE("hooke: Coulomb limit and history consistent with the limited force",
 TEST_CASE("hooke: shear history follows a rotating contact plane, magnitude kept",
           "[contact][unit][hooke]") {
   const auto p = hooke_params(1000, 800, 0, 0, 10.0);
-  real h[3] = {0, 0, 0};
+  real h[4] = {0, 0, 0, 0};
   HookeLaw::compute(p, geometry(1.9, Vec3{0, 0.2, 0}), 1e-3, h);  // s = (0, 2e-4, 0)
   const real s0 = 2e-4;
   // Rotate n about z by 30 degrees, no relative motion: s must rotate with the plane.
@@ -184,7 +184,7 @@ TEST_CASE("hertz (gran/hertz/history): every coefficient scaled by sqrt(delta R*
   p.gamma_n = 10;
   p.gamma_t = 5;
   p.mu = 1.0;
-  real h[3] = {0, 0, 0};
+  real h[4] = {0, 0, 0, 0};
   const auto g = geometry(1.9, Vec3{-0.5, 0.2, 0});
   const real a = std::sqrt(0.1 * 0.5);
   const auto f = HertzLaw::compute(p, g, 1e-3, h);
@@ -208,14 +208,14 @@ TEST_CASE("hertz (gran/hertz/history): every coefficient scaled by sqrt(delta R*
 
 TEST_CASE("hertz-mindlin: Hertz normal force and incremental Mindlin shear force",
           "[contact][unit][mindlin]") {
-  static_assert(HertzMindlinLaw::history_size == 3, "shear force history");
+  static_assert(HertzMindlinLaw::history_size == 4, "shear force history and the last k_s");
   HertzMindlinLaw::PairParams p;
   p.E_star = 2.5e10;
   p.G_star = 1.1e10;
   p.mu = 0.3;
   // R = 0.01, m = 0.0117: R* = 0.005; overlap 1e-5.
   const real R = 0.01, m = 0.0117, delta = 1e-5, dt = 1e-7;
-  real h[3] = {0, 0, 0};
+  real h[4] = {0, 0, 0, 0};
   const auto g = geometry(2 * R - delta, Vec3{-1.0, 0.05, 0}, {1, 0, 0}, R, m);
   const auto f = HertzMindlinLaw::compute(p, g, dt, h);
   const real Fn = 4.0 / 3.0 * 2.5e10 * std::sqrt(0.005) * std::pow(delta, 1.5);
@@ -238,7 +238,7 @@ TEST_CASE("hertz-mindlin: sliding reaches and stays at the Coulomb limit",
   const real R = 0.01, m = 0.0117, delta = 1e-5, dt = 1e-7;
   const real Fn = 4.0 / 3.0 * 2.5e10 * std::sqrt(0.005) * std::pow(delta, 1.5);
   const real ks = 8 * 1.1e10 * std::sqrt(0.005 * delta);
-  real h[3] = {0, 0, 0};
+  real h[4] = {0, 0, 0, 0};
   const auto g = geometry(2 * R - delta, Vec3{0, 0, 0.5}, {1, 0, 0}, R, m);
   // Steps until the spring alone would exceed mu F_n.
   const int n_stick = static_cast<int>(std::floor(0.3 * Fn / (ks * 0.5 * dt)));
@@ -266,7 +266,7 @@ TEST_CASE("hertz-mindlin: rigid rotation of the contact plane keeps |F_s|",
   p.G_star = 1.1e10;
   p.mu = 0.5;
   const real R = 0.01, m = 0.0117, delta = 1e-5, dt = 1e-7;
-  real h[3] = {0, 0, 0};
+  real h[4] = {0, 0, 0, 0};
   // Load tangentially along y (a few steps), then stop.
   for (int k = 0; k < 50; ++k)
     HertzMindlinLaw::compute(p, geometry(2 * R - delta, Vec3{0, 0.2, 0}, {1, 0, 0}, R, m), dt, h);
@@ -328,7 +328,7 @@ TEST_CASE("materials: mixing rules give the hand-computed pair values", "[contac
   const auto g = make_pair_geometry(Vec3{Ri + Rj - delta, 0, 0}, Ri + Rj - delta, Ri, Rj, 0.01,
                                     0.004, Vec3{0, 0, 0}, Vec3{0, 0, 0}, Vec3{0, 0, 0},
                                     Vec3{0, 0, 0});
-  real h[3] = {0, 0, 0};
+  real h[4] = {0, 0, 0, 0};
   const auto f = HertzMindlinLaw::compute(pgs, g, 1e-7, h);
   CHECK(f.force.x == Approx(4.0 / 3.0 * 4.10958904e10 * std::sqrt(Rs) * std::pow(delta, 1.5)));
 
@@ -496,7 +496,7 @@ TEST_CASE("critical time step: the tangential spring with rotation governs above
     const real dt = frac * 2 * std::sqrt(m / 7 / p.kt);
     // Grain i at +x, j at -x, centres held (the pure tangential mode): y velocities, z spins.
     real vi = 1e-3, vj = -1e-3, wi = 0, wj = 0;
-    real h[3] = {0, 0, 0};
+    real h[4] = {0, 0, 0, 0};
     real e0 = 0, emax = 0;
     for (int k = 0; k < 500; ++k) {
       const ContactGeometry g = make_pair_geometry(Vec3{1.99 * R, 0, 0}, 1.99 * R, R, R, m, m,
@@ -519,7 +519,7 @@ TEST_CASE("critical time step: the tangential spring with rotation governs above
 
 TEST_CASE("hertz-mindlin-damped: restitution dashpots (LIGGGHTS hertz form)",
           "[contact][unit][mindlin]") {
-  static_assert(HertzMindlinDampedLaw::history_size == 3, "elastic shear force history");
+  static_assert(HertzMindlinDampedLaw::history_size == 4, "elastic shear force history and the last k_s");
   MaterialList mats{material("a", 48e9, 0.20, 2800, 0.3), material("b", 48e9, 0.20, 2800, 0.3)};
   mats[0].restitution = 0.5;
   mats[1].restitution = 0.8;
@@ -535,7 +535,7 @@ TEST_CASE("hertz-mindlin-damped: restitution dashpots (LIGGGHTS hertz form)",
   CHECK(restitution_beta(1.0) == 0.0);
 
   const real R = 0.01, m = 0.0117, delta = 1e-5, dt = 1e-7;
-  real h[3] = {0, 0, 0};
+  real h[4] = {0, 0, 0, 0};
   const auto g = geometry(2 * R - delta, Vec3{-1.0, 0.05, 0}, {1, 0, 0}, R, m);
   const auto f = HertzMindlinDampedLaw::compute(p, g, dt, h);
   const real ms = m / 2, a = std::sqrt(0.005 * delta);
@@ -617,7 +617,7 @@ TEST_CASE("tangential history turns with the pair's common spin about the normal
     const auto p = hooke_params(1000, 800, 10, 5, 10.0);
     const auto g = spun(0.01);
     const real s0 = 1e-4;
-    real h[3] = {0, s0, 0};
+    real h[4] = {0, s0, 0, 0};
     for (int k = 0; k < steps; ++k) {
       const auto f = HookeLaw::compute(p, g, dt, h);
       CHECK(norm(f.tangential) == Approx(800 * s0).epsilon(1e-12));
@@ -631,8 +631,8 @@ TEST_CASE("tangential history turns with the pair's common spin about the normal
     c.law = ContactLawKind::hertz_mindlin;
     const auto p = pair_params<HertzMindlinDampedLaw>(c, mats, 0, 0);
     const auto g = spun(1e-4);
-    const real f0 = 1e-3 * HertzMindlinDampedLaw::compute(p, g, dt, std::array<real, 3>{}.data()).force.x;
-    real h[3] = {0, f0, 0};
+    const real f0 = 1e-3 * HertzMindlinDampedLaw::compute(p, g, dt, std::array<real, 4>{}.data()).force.x;
+    real h[4] = {0, f0, 0, 0};
     for (int k = 0; k < steps; ++k) HertzMindlinDampedLaw::compute(p, g, dt, h);
     check_turned(h, f0);
   }
@@ -714,4 +714,42 @@ TEST_CASE("EPSD rolling and twisting: spring, limit, dashpot off at the limit, r
   f = Law::compute(p, g, dt, h);
   CHECK(roll[1] == Approx(-5));
   CHECK(roll[3] == Approx(-0.5 * 0.4 * std::sqrt(0.05) * 100));
+}
+
+TEST_CASE("Hertzian tangential springs: the force is kept on loading and falls with the stiffness on unloading",
+          "[contact][unit][hertz][rescale]") {
+  // hertz-mindlin: stored shear force F_s, k_s = 8 G* a; unloading from delta 0.1 to 0.05 scales
+  // F_s by a_new / a_old = sqrt(1/2) (mindlin_rescale); "lammps" keeps it.
+  MaterialList mats{material("a", 1e7, 0.25, 2800, 10.0)};
+  ContactSettings c;
+  c.law = ContactLawKind::hertz_mindlin;
+  for (bool lammps : {false, true}) {
+    c.tangential_limit = lammps ? TangentialLimit::lammps : TangentialLimit::passive;
+    const auto p = pair_params<HertzMindlinLaw>(c, mats, 0, 0);
+    real h[4] = {0, 0, 0, 0};
+    HertzMindlinLaw::compute(p, geometry(1.9, Vec3{0, 0.2, 0}), 1e-3, h);
+    const real f1 = h[1];
+    REQUIRE(f1 < 0);
+    HertzMindlinLaw::compute(p, geometry(1.95, Vec3{0, 0, 0}), 1e-3, h);  // unload
+    CHECK(h[1] == Approx(lammps ? f1 : f1 * std::sqrt(0.5)));
+    HertzMindlinLaw::compute(p, geometry(1.9, Vec3{0, 0, 0}), 1e-3, h);  // reload: force kept
+    CHECK(h[1] == Approx(lammps ? f1 : f1 * std::sqrt(0.5)));
+  }
+  // hertz: stored displacement s, F_t = -a k_t s; loading from delta 0.05 to 0.1 scales s by
+  // a_old / a_new (the force kept); unloading keeps s (the force falls with a); "lammps" keeps s.
+  for (bool lammps : {false, true}) {
+    HertzLaw::PairParams p;
+    p.kn = 1000;
+    p.kt = 800;
+    p.mu = 10;
+    p.lammps = lammps ? 1 : 0;
+    real h[4] = {0, 0, 0, 0};
+    const auto f1 = HertzLaw::compute(p, geometry(1.95, Vec3{0, 0.2, 0}), 1e-3, h);
+    const real s1 = h[1];
+    const auto f2 = HertzLaw::compute(p, geometry(1.9, Vec3{0, 0, 0}), 1e-3, h);  // load
+    CHECK(h[1] == Approx(lammps ? s1 : s1 * std::sqrt(0.5)));
+    CHECK(f2.tangential.y == Approx(lammps ? f1.tangential.y * std::sqrt(2.0) : f1.tangential.y));
+    const auto f3 = HertzLaw::compute(p, geometry(1.95, Vec3{0, 0, 0}), 1e-3, h);  // unload
+    CHECK(f3.tangential.y == Approx(f2.tangential.y * std::sqrt(0.5)));
+  }
 }
