@@ -306,6 +306,7 @@ void Domain::build_ghosts(Particles& p, real width) {
       if (sw.recv_from >= 0 && sw.recv_from != comm_.rank()) stats_.ghosts_received += in.count;
       sw.recv_first = p.n_total();
       sw.recv_count = in.count;
+      allocate_update_rows(sw, comm_.rank());
       p.reserve(sw.recv_first + in.count);
       unpack_grains(p, in, sw.recv_first);
       p.n_ghost += in.count;
@@ -314,17 +315,43 @@ void Domain::build_ghosts(Particles& p, real width) {
   }
 }
 
+void Domain::allocate_update_rows(Swap& sw, int rank) {
+  const auto alloc = [](const std::string& label, int rows) {
+    return GhostRows(Kokkos::view_alloc(Kokkos::WithoutInitializing, label), rows, 9);
+  };
+  const bool to_self = sw.send_to == rank && sw.recv_from == rank;
+  sw.send_rows = to_self ? GhostRows() : alloc("kdem::domain::ghost_send", sw.send_count);
+  sw.recv_rows = to_self ? GhostRows() : alloc("kdem::domain::ghost_recv", sw.recv_count);
+  sw.send_host = Kokkos::create_mirror_view(sw.send_rows);
+  sw.recv_host = Kokkos::create_mirror_view(sw.recv_rows);
+}
+
 void Domain::update_ghosts(Particles& p) const {
   ExchangeTimer timer(stats_.seconds);
   ++stats_.ghost_updates;
-  using Rows = Kokkos::View<real**, Kokkos::LayoutRight, MemSpace>;
   const auto x = p.x, v = p.v, w = p.w;
   for (const Swap& sw : swaps_) {
     const int count = sw.send_count;
-    Rows out(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::domain::update_out"), count, 9);
+    const auto out = sw.send_rows;
     const auto index = sw.send_index;
     const int axis = sw.axis;
     const real shift = sw.shift;
+    const int first = sw.recv_first;
+    const bool to_self = sw.send_to == comm_.rank() && sw.recv_from == comm_.rank();
+    if (to_self) {
+      // A periodic image of this rank's own grains: one copy kernel. The sources (grains
+      // present before this axis' swaps) and the images [first, first + count) are disjoint.
+      Kokkos::parallel_for(
+          "kdem::core::ghost_copy", Kokkos::RangePolicy<ExecSpace>(0, count), KOKKOS_LAMBDA(const int k) {
+            const int i = index(k);
+            for (int d = 0; d < 3; ++d) {
+              x(first + k, d) = x(i, d) + (d == axis ? shift : real(0));
+              v(first + k, d) = v(i, d);
+              w(first + k, d) = w(i, d);
+            }
+          });
+      continue;
+    }
     Kokkos::parallel_for(
         "kdem::core::ghost_pack", Kokkos::RangePolicy<ExecSpace>(0, count), KOKKOS_LAMBDA(const int k) {
           const int i = index(k);
@@ -334,12 +361,13 @@ void Domain::update_ghosts(Particles& p) const {
             out(k, 6 + d) = w(i, d);
           }
         });
-    const Rows in = exchange_reals(comm_, out, sw.send_to, sw.recv_from, sw.recv_count, message_tag(4, sw.axis, sw.side));
+    exchange_rows(comm_, sw.send_rows, sw.send_host, sw.recv_rows, sw.recv_host, sw.send_to, sw.recv_from,
+                  message_tag(4, sw.axis, sw.side));
     if (sw.send_to >= 0 && sw.send_to != comm_.rank()) {
-      stats_.update_messages += 2;
+      stats_.update_messages += 1;
       stats_.update_bytes += static_cast<double>(count) * 9 * sizeof(real);
     }
-    const int first = sw.recv_first;
+    const auto in = sw.recv_rows;
     Kokkos::parallel_for(
         "kdem::core::ghost_unpack", Kokkos::RangePolicy<ExecSpace>(0, sw.recv_count), KOKKOS_LAMBDA(const int k) {
           for (int d = 0; d < 3; ++d) {

@@ -58,8 +58,9 @@ class Domain {
   // Counters of this rank's exchanges with OTHER ranks since construction or the last reset
   // (a periodic image copied to oneself costs no message and is not counted): the time
   // shares of Simulation::step_times() and the communication model of docs/performance.md.
-  // A message is one MPI_Sendrecv pair leg; each exchange sends its count first, then the
-  // data (two messages), and grain buffers go as two arrays (reals, ints).
+  // A message is one MPI_Sendrecv pair leg; a migration or ghost-build exchange sends its count
+  // first, then the data (two messages), and grain buffers go as two arrays (reals, ints); a
+  // ghost update sends the data only (both sides know the counts from the build: one message).
   struct CommStats {
     double seconds = 0;          // wall clock in migrate/build_ghosts/update_ghosts, packing
                                  // included, collectives excluded (Comm::collective_seconds)
@@ -83,6 +84,7 @@ class Domain {
   }
 
  private:
+  using GhostRows = Kokkos::View<real**, Kokkos::LayoutRight, MemSpace>;
   struct Swap {
     int axis = 0, side = 0;       // side 0: sent to the lo neighbour, received from the hi one
     int send_to = -1, recv_from = -1;
@@ -90,7 +92,16 @@ class Domain {
     IntView send_index{"kdem::domain::send_index", 0};
     int send_count = 0;
     int recv_first = 0, recv_count = 0;  // received ghosts: [recv_first, recv_first + count)
+    // update_ghosts() buffers, (count, 9): x v w per grain. Allocated by build_ghosts() for the
+    // plan's counts, so a step between rebuilds allocates nothing. The host copies stage MPI
+    // messages (on a host backend they are the device buffers themselves); a swap to oneself
+    // (a periodic image) needs none: its images are copied from their sources in one kernel.
+    GhostRows send_rows, recv_rows;
+    GhostRows::HostMirror send_host, recv_host;
   };
+
+  // Sizes the swap's update buffers for its counts (called by build_ghosts()).
+  static void allocate_update_rows(Swap& sw, int rank);
 
   DomainSettings settings_;
   Comm comm_;

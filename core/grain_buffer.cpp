@@ -147,17 +147,17 @@ GrainBuffer exchange(const Comm& comm, const GrainBuffer& out, int to, int from,
   return in;
 }
 
-Kokkos::View<real**, Kokkos::LayoutRight, MemSpace> exchange_reals(
-    const Comm& comm, const Kokkos::View<real**, Kokkos::LayoutRight, MemSpace>& out, int to, int from,
-    int expected_rows, int tag) {
-  using V = Kokkos::View<real**, Kokkos::LayoutRight, MemSpace>;
-  if (to == comm.rank() && from == comm.rank()) return out;
+void exchange_rows(const Comm& comm, const RealRows& send, const RealRows::HostMirror& send_host, const RealRows& recv,
+                   const RealRows::HostMirror& recv_host, int to, int from, int tag) {
 #if KDEM_HAVE_MPI
-  const auto data = sendrecv(comm, to < 0 ? std::vector<real>{} : to_host_vector(out), to, from, tag);
-  return from_host_vector<V>(data, expected_rows, static_cast<int>(out.extent(1)), "kdem::buffer::update");
+  static_assert(sizeof(real) == sizeof(double), "ghost rows travel as MPI_DOUBLE");
+  if (to >= 0 && send_host.data() != send.data()) Kokkos::deep_copy(send_host, send);
+  MPI_Sendrecv(send_host.data(), to < 0 ? 0 : static_cast<int>(send_host.span()), MPI_DOUBLE, mpi_rank_or_null(to),
+               tag, recv_host.data(), from < 0 ? 0 : static_cast<int>(recv_host.span()), MPI_DOUBLE,
+               mpi_rank_or_null(from), tag, comm.handle(), MPI_STATUS_IGNORE);
+  if (from >= 0 && recv_host.data() != recv.data()) Kokkos::deep_copy(recv, recv_host);
 #else
-  (void)comm; (void)to; (void)from; (void)tag;
-  return V("kdem::buffer::update", expected_rows, out.extent(1));
+  (void)comm; (void)send; (void)send_host; (void)recv; (void)recv_host; (void)to; (void)from; (void)tag;
 #endif
 }
 

@@ -27,10 +27,13 @@ void unpack_grains(Particles& p, const GrainBuffer& buf, int first);
 // a local copy. Returns what was received.
 GrainBuffer exchange(const Comm& comm, const GrainBuffer& out, int to, int from, int n_reals, int tag);
 
-// Send/receive a flat real array (ghost position updates): to/from as above.
-Kokkos::View<real**, Kokkos::LayoutRight, MemSpace> exchange_reals(
-    const Comm& comm, const Kokkos::View<real**, Kokkos::LayoutRight, MemSpace>& out, int to, int from,
-    int expected_rows, int tag);
+// Send the rows of `send` to rank `to` while receiving `recv` from rank `from` (-1 = nobody),
+// through the host views `send_host` / `recv_host` (mirrors of the two; on a host backend the
+// same memory, then nothing is copied). Both sides know the row counts (a ghost update replays
+// the plan of the last build): one message, no allocation. Not for a swap to oneself.
+using RealRows = Kokkos::View<real**, Kokkos::LayoutRight, MemSpace>;
+void exchange_rows(const Comm& comm, const RealRows& send, const RealRows::HostMirror& send_host, const RealRows& recv,
+                   const RealRows::HostMirror& recv_host, int to, int from, int tag);
 
 // Send a flat host array to `to` while receiving one from `from` (-1 = nobody; counts are
 // exchanged first). Without MPI, or to == from == self, the array comes back unchanged.

@@ -72,6 +72,7 @@ void Simulation::add_group(GroupMotion g, const std::vector<tag_t>& tags) {
       throw InputError(msg.str());
     }
   Kokkos::deep_copy(particles_.group_mask, hmask);
+  prescribed_motion_ = prescribed_motion_ || g.set_velocity || g.set_angular_velocity;
   groups_.push_back(std::move(g));
 }
 
@@ -230,6 +231,7 @@ int Simulation::half_kick(bool check) {
 }
 
 void Simulation::apply_group_motion() {
+  if (!prescribed_motion_) return;
   for (const auto& g : groups_) integrator::apply_group_motion(particles_, g);
 }
 
@@ -247,7 +249,7 @@ bool Simulation::needs_rebuild() const {
 
 void Simulation::step() {
   if (!set_up_) setup();
-  if (groups_.empty()) {
+  if (!prescribed_motion_) {
     // No prescribed motion between the kick and the drift: one pass over the grains, which
     // also resets the forces for this step's compute_forces (nothing reads f or torque between
     // the two: post_drift stages, migration, sort and ghosts carry them along unused).

@@ -165,6 +165,10 @@ class Simulation {
   std::vector<std::unique_ptr<Stage>> stages_;
   std::vector<std::unique_ptr<Stage>> measures_;
   std::vector<GroupMotion> groups_;
+  // Some group prescribes a velocity or spin: the kick, the motion and the drift are separate
+  // passes. Groups that only name grains (for outputs, receivers, removal) keep the fused
+  // kick_drift.
+  bool prescribed_motion_ = false;
   long step_ = 0;
   double time_ = 0.0;
   long rebuilds_ = 0;

@@ -43,3 +43,5 @@ if(KDEM_ENABLE_MPI AND Python3_FOUND AND TARGET kdem)
   endforeach()
   set_tests_properties(kdem_ranks_errors PROPERTIES LABELS "mpi;cli;stability")
 endif()
+# What a step costs the host on 1 and 2 ranks (allocations, copies).
+kdem_add_test(test_step_budget_ranks SOURCES test_step_budget_ranks.cpp MPI_RANKS 1 2 TIMEOUT 120)

@@ -55,3 +55,6 @@ kdem_add_test(test_bond_scenes SOURCES test_bond_scenes.cpp LABELS bond cli)
 target_compile_definitions(test_bond_scenes PRIVATE "KDEM_EXE=\"$<TARGET_FILE:kdem>\"" "KDEM_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
 add_dependencies(test_bond_scenes kdem)
 kdem_add_test(test_peer_lammps SOURCES test_peer_lammps.cpp LABELS contact peer)
+# What a step costs the host between rebuilds (allocations, copies, kernel launches).
+kdem_add_test(test_step_budget SOURCES test_step_budget.cpp LABELS core)
+target_compile_definitions(test_step_budget PRIVATE "KDEM_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
