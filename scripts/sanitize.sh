@@ -20,7 +20,15 @@ if [[ -z "${KOKKOS_ROOT:-}" && ! -f "$KOKKOS/.kdem-stamp" ]]; then
 fi
 SAN="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined"
 echo "[sanitize] configure $BUILD (Debug -O1, ASan+UBSan, Kokkos: $KOKKOS)"
+# ccache, when installed (KDEM_CCACHE=0 turns it off): paths under the checkout are hashed
+# relative to it and the build folder is left out of the hash, so a fresh clone elsewhere (CI)
+# reuses an earlier clone's objects (their debug information then names that clone's folder).
+LAUNCHER=()
+if [[ "${KDEM_CCACHE:-auto}" != 0 ]] && command -v ccache >/dev/null; then
+  LAUNCHER=(-DCMAKE_CXX_COMPILER_LAUNCHER="env;CCACHE_BASEDIR=$ROOT;CCACHE_NOHASHDIR=1;ccache")
+fi
 cmake -S "$ROOT" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DKokkos_ROOT="$KOKKOS" \
+  "${LAUNCHER[@]}" \
   -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g" -DCMAKE_C_FLAGS_DEBUG="-O1 -g" \
   -DCMAKE_CXX_FLAGS="$SAN" -DCMAKE_C_FLAGS="$SAN" \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \

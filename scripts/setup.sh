@@ -416,6 +416,9 @@ use_ccache_for_nvcc() {
   [[ "$real" != "$ROOT/scripts/lib/ccache-nvcc/nvcc" ]] || return 0  # already set up
   export KDEM_REAL_NVCC=$real
   export CCACHE_DIR=${CCACHE_DIR:-$CACHE/ccache}
+  # Paths under the checkout are hashed relative to it, so a fresh clone elsewhere (CI) reuses
+  # the objects of an earlier clone of the same sources.
+  export CCACHE_BASEDIR=${CCACHE_BASEDIR:-$ROOT}
   export PATH="$ROOT/scripts/lib/ccache-nvcc:$PATH"
   ccache --zero-stats >/dev/null 2>&1 || true
   log "kdem: nvcc through ccache (cache $CCACHE_DIR, real nvcc $real; KDEM_CCACHE=0 turns it off)"
