@@ -476,47 +476,92 @@ struct Cell {
   // band [-e, e]; nout vertices lie beyond e). Returns 1 when done, 0 when the classification
   // is inconsistent (nothing was changed), -1 on overflow (nothing was changed).
   KOKKOS_INLINE_FUNCTION int cut(const Vec3& n, int tag, real e, int nout) {
-    // (1) The out vertices (connected: a plane splits a convex polytope's vertex graph into
-    // connected parts; checked against the count), the crossing edges (out w -> kept u): their
-    // number and a first one, and the container sides whose faces lose vertices.
-    const int stamp = ++stamp_;
+    CutPlan c;
+    c.stamp = ++stamp_;
+    int r = find_out_vertices(e, nout, c);
+    if (r == 1) r = trace_new_face(e, c);
+    if (r == 1) r = check_corners(e, c);
+    if (r != 1) return r;
+    if (c.nnew > MV - nv) return -1;
+    if (nid_ == MF) compact_faces();
+    if (nid_ == MF) return -1;
+    // Apply: from here on the cut cannot fail.
+    const int nface = nid_++;
+    tag_[nface] = tag;
+    nx_[nface] = n.x;
+    ny_[nface] = n.y;
+    nz_[nface] = n.z;
+    insert_new_vertices(c, nface);
+    const int surv = relink_corners(c, nface);
+    link_new_face(c);
+    side_alive_ &= ~(c.touched & ~surv);
+    drop_out_vertices(e, c);
+    return 1;
+  }
+
+ private:
+  // The steps of cut(), each called once (forced inline: the same code as one function).
+  // What the steps find out and hand on.
+  struct CutPlan {
+    int stamp = 0;    // vst_[v] == stamp: v was met by this cut
+    int no = 0;       // out vertices out_[0, no)
+    int ncross = 0;   // crossing edges (out vertex -> kept vertex)
+    int su = -1;      // a first crossing: the kept vertex and its edge index
+    int sk = -1;
+    int touched = 0;  // bit s: a face on container side s loses vertices
+    int m = 0;        // corners of the new face pv_[0, m)
+    int nnew = 0;     // of which new vertices
+  };
+
+  // cut() step 1: the out vertices (connected: a plane splits a convex polytope's vertex graph
+  // into connected parts; checked against the count nout), the crossing edges and a first one,
+  // and the container sides whose faces lose vertices. Returns 1, 0 (inconsistent) or -1
+  // (overflow); changes nothing but scratch.
+  KOKKOS_FORCEINLINE_FUNCTION int find_out_vertices(real e, int nout, CutPlan& c) {
     int w0 = 0;
     while (w0 < nv && !(s_[w0] > e)) ++w0;
     if (w0 == nv) return 0;
-    int no = 1, ncross = 0, su = -1, sk = -1, touched = 0;
+    c.no = 1;
     out_[0] = w0;
-    vst_[w0] = stamp;
-    for (int q = 0; q < no; ++q) {
+    vst_[w0] = c.stamp;
+    for (int q = 0; q < c.no; ++q) {
       const int w = out_[q];
       const int d = deg_[w];
       for (int j = 0; j < d; ++j) {
         const int y = ed_[w * MD + j];
         const int t = tag_[fc_[w * MD + j]];
-        touched |= t < 0 ? 1 << side_index(t) : 0;
+        c.touched |= t < 0 ? 1 << side_index(t) : 0;
         if (s_[y] > e) {
-          if (vst_[y] != stamp) {
-            vst_[y] = stamp;
-            out_[no++] = y;
+          if (vst_[y] != c.stamp) {
+            vst_[y] = c.stamp;
+            out_[c.no++] = y;
           }
         } else {
-          if (su < 0) {
-            su = y;
-            sk = bk_[w * MD + j];
+          if (c.su < 0) {
+            c.su = y;
+            c.sk = bk_[w * MD + j];
           }
-          ++ncross;
+          ++c.ncross;
         }
       }
     }
-    if (no != nout || ncross == 0) return 0;
-    if (ncross > MV) return -1;
-    // (2) Trace the new face counter-clockwise about n: corners pv_[0, m).
+    if (c.no != nout || c.ncross == 0) return 0;
+    if (c.ncross > MV) return -1;
+    return 1;
+  }
+
+  // cut() step 2: traces the new face counter-clockwise about the plane normal from the first
+  // crossing: corners pv_[0, m), each a kept vertex on the plane (>= 0) or -(crossing + 1) for
+  // a new vertex on a crossing edge. Returns 1 or 0 (inconsistent); changes nothing but scratch.
+  KOKKOS_FORCEINLINE_FUNCTION int trace_new_face(real e, CutPlan& c) {
+    const int stamp = c.stamp;
     int m = 0, nc = 0, nnew = 0;
-    int u = su, k = sk;
+    int u = c.su, k = c.sk;
     int steps = 0;
     const int limit = nv * MD;
     bool tail = false;  // the cycle came back to the first corner's on vertex
     do {
-      if (nc == ncross) return 0;
+      if (nc == c.ncross) return 0;
       if (vst_[u] != stamp) {
         vst_[u] = stamp;
         vm_[u] = 0;
@@ -558,10 +603,18 @@ struct Cell {
         x = y;
         if (++steps > limit) return 0;
       }
-    } while (u != su || k != sk);
-    if (nc != ncross || m < 3) return 0;
-    // (3) On-vertex corners: one contiguous run of out edges, the result's degree, no edge twice,
-    // no edge in the plane to a corner other than the two neighbours on the new face.
+    } while (u != c.su || k != c.sk);
+    if (nc != c.ncross || m < 3) return 0;
+    c.m = m;
+    c.nnew = nnew;
+    return 1;
+  }
+
+  // cut() step 3: each on-vertex corner has one contiguous run of out edges (run_lo_, run_len_),
+  // a result degree in [3, MD], no edge twice and no edge in the plane to a corner other than
+  // its two neighbours on the new face. Returns 1, 0 (inconsistent) or -1 (overflow).
+  KOKKOS_FORCEINLINE_FUNCTION int check_corners(real e, const CutPlan& c) {
+    const int m = c.m;
     for (int i = 0; i < m; ++i) {
       const int a = pv_[i];
       if (a < 0) continue;
@@ -593,24 +646,20 @@ struct Cell {
         if (s_[b] > e) continue;
         if ((skip_n && q == before) || (skip_p && q == after)) continue;
         if (b == nx || b == pr) return 0;  // a doubled edge
-        if (s_[b] >= -e && vst_[b] == stamp && vpos_[b] >= 0) return 0;  // a chord in the plane
+        if (s_[b] >= -e && vst_[b] == c.stamp && vpos_[b] >= 0) return 0;  // a chord in the plane
       }
     }
-    if (nnew > MV - nv) return -1;
-    if (nid_ == MF) compact_faces();
-    if (nid_ == MF) return -1;
+    return 1;
+  }
 
-    // (4) Apply. The new face id.
-    const int nface = nid_++;
-    tag_[nface] = tag;
-    nx_[nface] = n.x;
-    ny_[nface] = n.y;
-    nz_[nface] = n.z;
-    // New vertices on the crossing edges from strictly inside (appended after the live ones).
-    for (int i = 0; i < m; ++i) {
+  // cut() step 4a: a new vertex on each crossing edge from strictly inside (appended after the
+  // live ones), of degree 3: the kept vertex, and (set by relink_corners) its two neighbours on
+  // new face nface.
+  KOKKOS_FORCEINLINE_FUNCTION void insert_new_vertices(const CutPlan& c, int nface) {
+    for (int i = 0; i < c.m; ++i) {
       if (pv_[i] >= 0) continue;
-      const int c = -pv_[i] - 1;
-      const int a = cu_[c], ka = ck_[c];
+      const int cr = -pv_[i] - 1;
+      const int a = cu_[cr], ka = ck_[cr];
       const int w = ed_[a * MD + ka];
       const int p = nv++;
       const real sa = s_[a], sw = s_[w];
@@ -634,8 +683,14 @@ struct Cell {
       posn_[i] = 1;
       posp_[i] = 2;
     }
-    // Links along the new face; on vertices replace their out run by their two face neighbours.
-    int surv = 0;  // container sides with a face at a corner (the crossed faces that survive)
+  }
+
+  // cut() step 4b: links along the new face; each on-vertex corner's run of out edges is
+  // replaced by its two neighbours on the face (posn_/posp_: the edge indices to them). Returns
+  // the container sides that keep a face at a corner (the crossed faces that survive).
+  KOKKOS_FORCEINLINE_FUNCTION int relink_corners(const CutPlan& c, int nface) {
+    const int m = c.m;
+    int surv = 0;
     for (int i = 0; i < m; ++i) {
       const int a = pv_[i];
       const int nx = pv_[i + 1 == m ? 0 : i + 1], pr = pv_[i == 0 ? m - 1 : i - 1];
@@ -695,18 +750,25 @@ struct Cell {
         bk_[ea[q] * MD + tmp_b_[q]] = static_cast<unsigned char>(q);
       }
     }
-    // Back indices along the new face.
-    for (int i = 0; i < m; ++i) {
-      const int i1 = i + 1 == m ? 0 : i + 1;
+    return surv;
+  }
+
+  // cut() step 4c: the back indices of the edges along the new face.
+  KOKKOS_FORCEINLINE_FUNCTION void link_new_face(const CutPlan& c) {
+    for (int i = 0; i < c.m; ++i) {
+      const int i1 = i + 1 == c.m ? 0 : i + 1;
       const int a = pv_[i], b = pv_[i1];
       bk_[a * MD + posn_[i]] = static_cast<unsigned char>(posp_[i1]);
       bk_[b * MD + posp_[i1]] = static_cast<unsigned char>(posn_[i]);
     }
-    side_alive_ &= ~(touched & ~surv);
-    // (5) Drop the out vertices: each slot is filled by the last live vertex.
+  }
+
+  // cut() step 5: drops the out vertices (each slot is filled by the last live vertex) and
+  // updates rho when the farthest vertex was cut off or moved.
+  KOKKOS_FORCEINLINE_FUNCTION void drop_out_vertices(real e, const CutPlan& c) {
     const bool far_cut = s_[far_] > e;
-    for (int q = 0; q < no; ++q) deg_[out_[q]] = 0;  // dead
-    for (int q = 0; q < no; ++q) {
+    for (int q = 0; q < c.no; ++q) deg_[out_[q]] = 0;  // dead
+    for (int q = 0; q < c.no; ++q) {
       const int h = out_[q];
       while (nv > 0 && deg_[nv - 1] == 0) --nv;
       if (h >= nv) continue;
@@ -714,15 +776,9 @@ struct Cell {
       --nv;
     }
     while (nv > 0 && deg_[nv - 1] == 0) --nv;
-    if (far_cut) {
-      update_size();
-    } else if (far_ >= nv) {
-      update_size();  // (moved: not expected, as the farthest vertex is kept)
-    }
-    return 1;
+    if (far_cut || far_ >= nv) update_size();  // (far_ >= nv: moved, not expected)
   }
 
- private:
   // Moves vertex a into the free slot h (the neighbours' edges follow).
   KOKKOS_INLINE_FUNCTION void move_vertex(int a, int h) {
     vx[h] = vx[a];
