@@ -299,17 +299,17 @@ KOKKOS_INLINE_FUNCTION real bond_energy(const BondParams& p, real r, real Ra, re
   return e;
 }
 
-// Per-work-item audit sums of a kernel; PairAuditSums<false> is empty and its calls vanish.
+// Per-work-item audit sums of a kernel, added into that work item's share of a reduction over
+// audit_slot_count doubles (no atomics: the sums are reproducible run to run for a given thread
+// count); PairAuditSums<false> is empty and its calls vanish.
 template <bool On>
 struct PairAuditSums {
   KOKKOS_INLINE_FUNCTION void contact(real, const ContactEnergy&) {}
   KOKKOS_INLINE_FUNCTION void add(int, real) {}
-  template <class V>
-  KOKKOS_INLINE_FUNCTION void flush(const V&) const {}
 };
 template <>
 struct PairAuditSums<true> {
-  double e[audit_slot_count] = {0, 0, 0, 0, 0, 0};
+  double* e;  // audit_slot_count sums (AuditSlot)
   KOKKOS_INLINE_FUNCTION void contact(real weight, const ContactEnergy& c) {
     e[audit_elastic] += weight * c.elastic;
     e[audit_dashpot] += weight * c.dashpot;
@@ -317,11 +317,6 @@ struct PairAuditSums<true> {
     e[audit_friction] += weight * c.friction;
   }
   KOKKOS_INLINE_FUNCTION void add(int slot, real value) { e[slot] += value; }
-  template <class V>
-  KOKKOS_INLINE_FUNCTION void flush(const V& sums) const {
-    for (int k = 0; k < audit_slot_count; ++k)
-      if (e[k] != 0) Kokkos::atomic_add(&sums(k), e[k]);
-  }
 };
 
 }  // namespace kdem

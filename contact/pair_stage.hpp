@@ -18,8 +18,9 @@
 // law's. With Bonded = false the bond branch is compiled out and no bond state exists.
 //
 // Energy audit (PairStage<Law, Bonded, true>, only with [run] energy_audit = true): the kernel
-// also sums each contact's stored and dissipated energy (contact/energy_audit.hpp) into a small
-// device view, and the stage adds the energy_* thermo columns. With Audit = false none of it is
+// is a reduction that also sums each contact's stored and dissipated energy
+// (contact/energy_audit.hpp) into a small device view (no atomics, no host synchronisation),
+// and the stage adds the energy_* thermo columns. With Audit = false none of it is
 // compiled and no audit view exists.
 #include <cstring>
 #include <memory>
@@ -168,6 +169,7 @@ class PairStage final : public Stage,
   BufferView buffer_{"kdem::pair::buffer", 0};
   // Energy audit sums (AuditSlot), this rank's share; empty unless Audit.
   Kokkos::View<double*, MemSpace> audit_{"kdem::pair::energy_audit", Audit ? audit_slot_count : 0};
+  Kokkos::View<double*, MemSpace> audit_step_{"kdem::pair::energy_audit_step", Audit ? audit_slot_count : 0};
   std::vector<double> audit_host() const {
     std::vector<double> e(audit_slot_count, 0.0);
     auto h = Kokkos::create_mirror_view_and_copy(HostSpace(), audit_);
@@ -201,15 +203,21 @@ struct PairKernel {
   int n_local;
   real dt;
   std::conditional_t<Bonded, BondKernelData, NoBondKernelData> bond;
-  Kokkos::View<double*, MemSpace> audit;  // AuditSlot sums (Audit only)
 
+  // Unaudited stages: the row of grain i.
   KOKKOS_INLINE_FUNCTION void operator()(const int i) const {
+    static_assert(!Audit, "an audited pair stage runs PairAuditKernel");
+    PairAuditSums<false> es;
+    row(i, es);
+  }
+
+  // Row i's forces and torques; an audited stage also adds the row's energies to es.
+  KOKKOS_INLINE_FUNCTION void row(const int i, PairAuditSums<Audit>& es) const {
     const Vec3 xi = load(x, i), vi = load(v, i), wi = load(w, i);
     const real ri = radius(i), mi = mass(i);
     const int mat_i = material(i);
     const tag_t ti = tag(i);
     Vec3 fi, ti_acc;
-    PairAuditSums<Audit> es;
     for (int k = offsets(i); k < offsets(i + 1); ++k) {
       const int j = neighbors(k);
       const real rj = radius(j);
@@ -321,7 +329,6 @@ struct PairKernel {
     }
     add_to(f, i, fi);
     add_to(torque, i, ti_acc);
-    if constexpr (Audit) es.flush(audit);
   }
 
   KOKKOS_INLINE_FUNCTION void store_pair(const int k, const Vec3& fc, const Vec3& tc) const {
@@ -331,6 +338,20 @@ struct PairKernel {
     buf(k, 3) = tc.x;
     buf(k, 4) = tc.y;
     buf(k, 5) = tc.z;
+  }
+};
+
+// The audited pair stage's kernel: PairKernel's rows, with each row's energies summed by a
+// reduction over audit_slot_count doubles (AuditSlot).
+template <class Law, bool Bonded>
+struct PairAuditKernel {
+  using value_type = double[];
+  unsigned value_count = audit_slot_count;
+  PairKernel<Law, Bonded, true> rows;
+
+  KOKKOS_INLINE_FUNCTION void operator()(const int i, value_type e) const {
+    PairAuditSums<true> es{e};
+    rows.row(i, es);
   }
 };
 
@@ -588,25 +609,34 @@ void PairStage<Law, Bonded, Audit>::apply(Simulation& sim) {
   const auto& list = sim.neighbors();
   PairKernel<Law, Bonded, Audit> kernel{p.x, p.v, p.w, p.f, p.torque, buffer_, p.radius, p.mass,
                                  p.material, p.tag, list.offsets, list.neighbors, history_.values, params_,
-                                 p.n_local, sim.increment_dt(), {}, {}};
+                                 p.n_local, sim.increment_dt(), {}};
   if constexpr (Bonded) kernel.bond = this->kernel_data(sim);
-  if constexpr (Audit) {
-    // The stored energies are those of this evaluation; the dissipated ones accumulate.
-    Kokkos::deep_copy(Kokkos::subview(audit_, std::make_pair(0, audit_stored_slots)), 0.0);
-    kernel.audit = audit_;
-  }
   const std::string label = std::string("kdem::contact::pair_") + Law::name + (Bonded ? "_bonded" : "");
-  bool row_kernel = true;
-  if constexpr (pair_block_kernel_used<Bonded, Audit>()) {
-    const PairKernelChoice choice = pair_kernel_choice();
-    if (choice != PairKernelChoice::row) {
-      row_kernel = false;
-      static const bool cpu_avx2 = PairBlockKernel<Law>::cpu_has_avx2();
-      const PairBlockKernel<Law> block{kernel, cpu_avx2 && choice == PairKernelChoice::automatic};
-      Kokkos::parallel_for(label, Kokkos::RangePolicy<ExecSpace>(0, PairBlockKernel<Law>::blocks(p.n_local)), block);
+  if constexpr (Audit) {
+    // This evaluation's sums land in audit_step_ (device memory: no host synchronisation); the
+    // stored energies are those of this evaluation, the dissipated ones accumulate.
+    if (p.n_local > 0)
+      Kokkos::parallel_reduce(label, Kokkos::RangePolicy<ExecSpace>(0, p.n_local),
+                              PairAuditKernel<Law, Bonded>{audit_slot_count, kernel}, audit_step_);
+    else
+      Kokkos::deep_copy(audit_step_, 0.0);
+    const auto audit = audit_, step = audit_step_;
+    Kokkos::parallel_for(
+        "kdem::contact::pair_audit_accumulate", Kokkos::RangePolicy<ExecSpace>(0, audit_slot_count),
+        KOKKOS_LAMBDA(const int k) { audit(k) = (k < audit_stored_slots ? 0.0 : audit(k)) + step(k); });
+  } else {
+    bool row_kernel = true;
+    if constexpr (pair_block_kernel_used<Bonded, Audit>()) {
+      const PairKernelChoice choice = pair_kernel_choice();
+      if (choice != PairKernelChoice::row) {
+        row_kernel = false;
+        static const bool cpu_avx2 = PairBlockKernel<Law>::cpu_has_avx2();
+        const PairBlockKernel<Law> block{kernel, cpu_avx2 && choice == PairKernelChoice::automatic};
+        Kokkos::parallel_for(label, Kokkos::RangePolicy<ExecSpace>(0, PairBlockKernel<Law>::blocks(p.n_local)), block);
+      }
     }
+    if (row_kernel) Kokkos::parallel_for(label, Kokkos::RangePolicy<ExecSpace>(0, p.n_local), kernel);
   }
-  if (row_kernel) Kokkos::parallel_for(label, Kokkos::RangePolicy<ExecSpace>(0, p.n_local), kernel);
 
   const auto f = p.f, t = p.torque;
   const auto buf = buffer_;
