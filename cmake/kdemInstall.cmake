@@ -53,3 +53,18 @@ install(FILES
   "${PROJECT_BINARY_DIR}/cmake/kdemConfig.cmake"
   "${PROJECT_BINARY_DIR}/cmake/kdemConfigVersion.cmake"
   DESTINATION ${KDEM_INSTALL_CMAKEDIR})
+
+# What a user of an installed kdem reads and starts from: the documentation (docs/*.md and the
+# figures they show, README.md, CHANGELOG.md) in share/doc/kdem, the example scenes in
+# share/kdem/scenes and the plotting scripts in share/kdem/scripts (`kdem --help` names
+# docs/scenes.md: installed as share/doc/kdem/scenes.md).
+install(FILES README.md CHANGELOG.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR}
+  PATTERN "perf" EXCLUDE)
+install(DIRECTORY scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/kdem/scenes USE_SOURCE_PERMISSIONS
+  FILES_MATCHING PATTERN "*.toml" PATTERN "*.csv" PATTERN "*.py" PATTERN "*.md"
+  PATTERN "out" EXCLUDE)
+file(GLOB _kdem_user_scripts CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/scripts/plot*.py")
+install(PROGRAMS ${_kdem_user_scripts} "${PROJECT_SOURCE_DIR}/scripts/thermo_series.py"
+  DESTINATION ${CMAKE_INSTALL_DATADIR}/kdem/scripts)
+unset(_kdem_user_scripts)

@@ -33,3 +33,46 @@ run_step("configure consumer" "${CMAKE_COMMAND}" -S "${CONSUMER_SOURCE_DIR}" -B 
   "-DCMAKE_PREFIX_PATH=${_prefix}")
 run_step("build consumer" "${CMAKE_COMMAND}" --build "${WORK_DIR}/build")
 run_step("run consumer" "${WORK_DIR}/build/consumer")
+
+# What a user starts from beside the library: docs, example scenes and plotting scripts.
+foreach(_f "share/doc/kdem/README.md" "share/doc/kdem/CHANGELOG.md" "share/doc/kdem/scenes.md"
+           "share/doc/kdem/output.md" "share/kdem/scenes/default.toml" "share/kdem/scripts/plot.py"
+           "share/kdem/scripts/thermo_series.py")
+  if(NOT EXISTS "${_prefix}/${_f}")
+    message(FATAL_ERROR "install test: ${_prefix}/${_f} is not installed")
+  endif()
+endforeach()
+if(EXISTS "${_prefix}/share/doc/kdem/perf")
+  message(FATAL_ERROR "install test: the raw measurement logs (docs/perf) are installed")
+endif()
+run_step("installed plotting script" python3 "${_prefix}/share/kdem/scripts/plot.py" --help)
+run_step("installed kdem checks an installed scene"
+  "${_prefix}/bin/kdem" check "${_prefix}/share/kdem/scenes/default.toml")
+
+# One version everywhere: kdem --version, the header the consumer printed, the package version.
+file(GLOB _version_file "${_prefix}/lib*/cmake/kdem/kdemConfigVersion.cmake")
+file(STRINGS "${_version_file}" _pv REGEX "^set\\(PACKAGE_VERSION \"[0-9.]+\"\\)$")
+string(REGEX REPLACE "^set\\(PACKAGE_VERSION \"([0-9.]+)\"\\)$" "\\1" _package_version "${_pv}")
+execute_process(COMMAND "${_prefix}/bin/kdem" --version OUTPUT_VARIABLE _kdem_version_text RESULT_VARIABLE rc)
+string(FIND "${_kdem_version_text}" "kdem ${_package_version}" _pos)
+if(NOT rc EQUAL 0 OR _package_version STREQUAL "" OR _pos EQUAL -1)
+  message(FATAL_ERROR "install test: package version '${_package_version}' but kdem --version says: ${_kdem_version_text}")
+endif()
+message(STATUS "install test: package version ${_package_version} = kdem --version")
+
+# A consumer without one of kdem's dependencies gets a message naming it and its provider.
+file(GLOB _config_file "${_prefix}/lib*/cmake/kdem/kdemConfig.cmake")
+file(STRINGS "${_config_file}" _have_vtk REGEX "set\\(KDEM_HAVE_VTK 1\\)")
+if(_have_vtk)
+  execute_process(COMMAND "${CMAKE_COMMAND}" -S "${CONSUMER_SOURCE_DIR}" -B "${WORK_DIR}/build-no-vtk"
+    -G "${GENERATOR}" "-DCMAKE_CXX_COMPILER=${CXX_COMPILER}" "-DCMAKE_PREFIX_PATH=${_prefix}"
+    -DCMAKE_DISABLE_FIND_PACKAGE_VTK=ON
+    RESULT_VARIABLE rc OUTPUT_VARIABLE _out ERROR_VARIABLE _err)
+  string(REGEX REPLACE "[ \t\r\n]+" " " _said "${_out}${_err}")  # CMake wraps the message
+  string(FIND "${_said}" "was built with VTK" _p1)
+  string(FIND "${_said}" "libvtk9-dev" _p2)
+  if(rc EQUAL 0 OR _p1 EQUAL -1 OR _p2 EQUAL -1)
+    message(FATAL_ERROR "install test: configure without VTK: exit ${rc}, output:\n${_out}${_err}")
+  endif()
+  message(STATUS "install test: a consumer without VTK is told to install libvtk9-dev")
+endif()
