@@ -111,5 +111,6 @@ if(BUILD_TESTING)
   add_subdirectory(tests)
 endif()
 add_subdirectory(perf)
+add_subdirectory(examples)
 
 feature_summary(WHAT ALL FATAL_ON_MISSING_REQUIRED_PACKAGES)
