@@ -55,10 +55,12 @@ install(FILES
   DESTINATION ${KDEM_INSTALL_CMAKEDIR})
 
 # What a user of an installed kdem reads and starts from: the documentation (docs/*.md and the
-# figures they show, README.md, CHANGELOG.md) in share/doc/kdem, the example scenes in
+# figures they show, README.md, CHANGELOG.md) and the example drivers (a CMake project of their
+# own) in share/doc/kdem, the example scenes in
 # share/kdem/scenes and the plotting scripts in share/kdem/scripts (`kdem --help` names
 # docs/scenes.md: installed as share/doc/kdem/scenes.md).
 install(FILES README.md CHANGELOG.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(DIRECTORY examples/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples USE_SOURCE_PERMISSIONS)
 install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR}
   PATTERN "perf" EXCLUDE)
 install(DIRECTORY scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/kdem/scenes USE_SOURCE_PERMISSIONS

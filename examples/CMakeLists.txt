@@ -1,5 +1,12 @@
 # Example drivers (docs/api.md, "Example drivers"): small programs that use kdem as a library,
-# built with the project and run (short) by the tests below (label examples).
+# built with the project and run (short) by the tests below (label examples). The folder is
+# also a project of its own against an installed kdem (installed as share/doc/kdem/examples):
+#   cmake -S <prefix>/share/doc/kdem/examples -B build -DCMAKE_PREFIX_PATH=<prefix>
+if(NOT TARGET kdem::kdem)
+  cmake_minimum_required(VERSION 3.16)
+  project(kdem_examples LANGUAGES CXX)
+  find_package(kdem 0.1 CONFIG REQUIRED)
+endif()
 foreach(_example IN ITEMS cyclic_loading stop_rule body_force_stage)
   add_executable(kdem_example_${_example} ${_example}.cpp)
   target_link_libraries(kdem_example_${_example} PRIVATE kdem::kdem)

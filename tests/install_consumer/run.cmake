@@ -49,6 +49,14 @@ run_step("installed plotting script" python3 "${_prefix}/share/kdem/scripts/plot
 run_step("installed kdem checks an installed scene"
   "${_prefix}/bin/kdem" check "${_prefix}/share/kdem/scenes/default.toml")
 
+# The installed example drivers build against the installed kdem, as a project of their own.
+set(_examples "${_prefix}/share/doc/kdem/examples")
+run_step("configure installed examples" "${CMAKE_COMMAND}" -S "${_examples}" -B "${WORK_DIR}/examples"
+  -G "${GENERATOR}" "-DCMAKE_CXX_COMPILER=${CXX_COMPILER}" "-DCMAKE_BUILD_TYPE=${BUILD_TYPE}"
+  "-DCMAKE_PREFIX_PATH=${_prefix}")
+run_step("build installed examples" "${CMAKE_COMMAND}" --build "${WORK_DIR}/examples")
+run_step("run an installed example" "${WORK_DIR}/examples/kdem_example_body_force_stage")
+
 # One version everywhere: kdem --version, the header the consumer printed, the package version.
 file(GLOB _version_file "${_prefix}/lib*/cmake/kdem/kdemConfigVersion.cmake")
 file(STRINGS "${_version_file}" _pv REGEX "^set\\(PACKAGE_VERSION \"[0-9.]+\"\\)$")
