@@ -105,6 +105,7 @@ target_link_libraries(kdem_library INTERFACE kdem_core kdem_contact kdem_boundar
 add_subdirectory(drivers)
 include(kdemInstall)
 include(kdemHeaderCheck)
+include(kdemApiDocs)
 
 include(CTest)
 if(BUILD_TESTING)

@@ -36,7 +36,7 @@ namespace kdem {
 
 constexpr int checkpoint_format_version = 2;
 
-// Named state outside the stages (e.g. the phase runner), stored under /extras/<name>.
+// Named state outside the stages (e.g. the phase runner), stored under `/extras/NAME`.
 using StateHolders = std::vector<std::pair<std::string, Checkpointable*>>;
 
 struct CheckpointInfo {
@@ -82,7 +82,7 @@ CheckpointInfo inspect_checkpoint(const std::string& path);
 // tests compare checkpoints byte for byte with it (attributes are not included).
 std::vector<std::pair<std::string, std::vector<unsigned char>>> hdf5_dataset_bytes(const std::string& path);
 
-// DIR/checkpoint-<step>.h5
+// `DIR/checkpoint-STEP.h5`
 std::string checkpoint_path(const std::string& dir, long step);
 // The complete checkpoint with the highest step in dir ("" when none); *.tmp never counts.
 std::string latest_checkpoint(const std::string& dir);

@@ -65,7 +65,7 @@ APT_PACKAGES=(
   libopenmpi-dev openmpi-bin libhdf5-openmpi-dev
   libeigen3-dev libtomlplusplus-dev voro++-dev libmuparser-dev libvtk9-dev
   python3-matplotlib python3-h5py python3-venv python3-pip
-  ccache
+  ccache doxygen
 )
 # Catch2 v3 lives in bookworm-backports (bookworm itself has 2.13).
 BACKPORTS_PACKAGES=(catch2 libcatch2-dev)
