@@ -32,6 +32,8 @@ add_library(kdem_boundary
   sample_strain.cpp          # strain of the sample extent (thermo, expressions)
   packing_measures.cpp       # void ratio, coordination, fabric, unbalanced force (thermo)
   sample_variables.cpp       # the sample measures in wall target expressions
+  scene_variables.cpp        # [variables]: resolution, definition in expressions
+  user_columns.cpp           # [[output.column]]: user columns of thermo.csv
 )
 add_library(kdem::boundary ALIAS kdem_boundary)
 target_include_directories(kdem_boundary PUBLIC

@@ -8,6 +8,7 @@
 #include "boundary/grain_gather.hpp"
 #include "boundary/laguerre_cell.hpp"
 #include "boundary/sample_variables.hpp"
+#include "boundary/scene_variables.hpp"
 #include "boundary/wall_stage.hpp"
 #include "core/error.hpp"
 #include "core/grain_extent.hpp"
@@ -257,8 +258,11 @@ void MembraneStage::start_phase(const Simulation& sim) {
 
 void MembraneStage::compile(const Simulation& sim) {
   if (compiled_) return;
+  // The walls' variables hold the scene's [variables] already; without walls they are defined here.
   if (const auto* walls = sim.find_stage<WallStageBase>())
     for (const auto& kv : walls->variables().values()) vars_.define(kv.first, kv.second);
+  else
+    define_scene_variables(vars_, sim.scene_variables(), "the membrane pressures");
   compiled_ = true;
   for (int d = 0; d < 3; ++d)
     if (settings_.pressure[d].kind == MembranePressure::Kind::expression)

@@ -5,6 +5,7 @@
 #include "boundary/grain_removal.hpp"
 #include "boundary/membrane_stage.hpp"
 #include "boundary/sample_strain.hpp"
+#include "boundary/scene_variables.hpp"
 #include "boundary/wall_stage.hpp"
 #include "contact/bond_stage.hpp"
 #include "contact/contact_factory.hpp"
@@ -43,6 +44,8 @@ PhaseRunner::PhaseRunner(Simulation& sim, WallStageBase* walls, std::vector<Phas
   for (const auto& c : sim_.thermo_columns()) vars_.define(c);
   // ... and the phase clock (time and steps since the phase began).
   for (const char* v : {"phase_time", "phase_step"}) vars_.define(v);
+  // ... and the scene's [variables] (constants).
+  define_scene_variables(vars_, sim_.scene_variables(), "`until` (a thermo column or the phase clock)");
   for (const auto& p : phases_) {
     if (p.steps <= 0) throw InputError(p.where + ".steps: must be a positive integer");
     for (const auto& wc : p.walls) {

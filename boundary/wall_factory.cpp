@@ -12,7 +12,7 @@ namespace {
 
 template <class Law, bool Audit>
 std::unique_ptr<WallStageBase> make_for(const ContactSettings& contact, const MaterialList& materials,
-                                        std::vector<WallSpec> walls) {
+                                        std::vector<WallSpec> walls, const SceneVariables& scene_vars) {
   validate_contact(contact, materials);
   const int nm = static_cast<int>(materials.size());
   const int nw = static_cast<int>(walls.size());
@@ -26,20 +26,21 @@ std::unique_ptr<WallStageBase> make_for(const ContactSettings& contact, const Ma
     for (int m = 0; m < nm; ++m) h(k, m) = pair_params<Law>(contact, materials, m, wm);
   }
   Kokkos::deep_copy(table, h);
-  return std::make_unique<WallStage<Law, Audit>>(std::move(walls), table);
+  return std::make_unique<WallStage<Law, Audit>>(std::move(walls), table, scene_vars);
 }
 
 }  // namespace
 
 std::unique_ptr<WallStageBase> make_wall_stage(const ContactSettings& contact, const MaterialList& materials,
-                                               std::vector<WallSpec> walls, bool energy_audit) {
+                                               std::vector<WallSpec> walls, bool energy_audit,
+                                               const SceneVariables& scene_vars) {
   if (walls.empty()) return nullptr;
   // The same law as the grain pairs (contact/law_dispatch.hpp): hertz-mindlin with restitution
   // coefficients is the damped law against walls too (it was the undamped one before).
   return dispatch_law(contact, materials, [&](auto tag) -> std::unique_ptr<WallStageBase> {
     using Law = typename decltype(tag)::type;
-    if (energy_audit) return make_for<Law, true>(contact, materials, std::move(walls));  // audited kernels only when asked
-    return make_for<Law, false>(contact, materials, std::move(walls));
+    if (energy_audit) return make_for<Law, true>(contact, materials, std::move(walls), scene_vars);  // audited kernels only when asked
+    return make_for<Law, false>(contact, materials, std::move(walls), scene_vars);
   });
 }
 

@@ -15,7 +15,9 @@ namespace kdem {
 // grain-grain pairs (contact/material_table.hpp pair_params), the wall being a partner of
 // infinite radius and mass. Throws InputError (naming the wall) on bad settings.
 // energy_audit: the audited kernels (WallStage<Law, true>, energy columns of the walls).
+// scene_vars: the scene's [variables], constants of the target expressions.
 std::unique_ptr<WallStageBase> make_wall_stage(const ContactSettings& contact, const MaterialList& materials,
-                                               std::vector<WallSpec> walls, bool energy_audit = false);
+                                               std::vector<WallSpec> walls, bool energy_audit = false,
+                                               const SceneVariables& scene_vars = {});
 
 }  // namespace kdem

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "boundary/sample_variables.hpp"
+#include "boundary/scene_variables.hpp"
 #include "core/error.hpp"
 
 namespace kdem {
@@ -117,7 +118,8 @@ const char* const per_wall_fields[] = {"position", "pos",     "velocity", "vel",
 
 }  // namespace
 
-WallStageBase::WallStageBase(std::vector<WallSpec> walls, bool energy_audit) : audit_(energy_audit) {
+WallStageBase::WallStageBase(std::vector<WallSpec> walls, bool energy_audit, const SceneVariables& scene_vars)
+    : audit_(energy_audit) {
   if (walls.size() > static_cast<std::size_t>(max_walls))
     throw InputError((walls.empty() ? std::string("wall") : walls.back().where) + ": at most " +
                      std::to_string(max_walls) + " walls are supported, got " + std::to_string(walls.size()));
@@ -140,6 +142,7 @@ WallStageBase::WallStageBase(std::vector<WallSpec> walls, bool energy_audit) : a
     wall_vars_.emplace_back();
     for (const char* f : per_wall_fields) wall_vars_.back().push_back(vars_.define(s.name + "_" + f));
   }
+  define_scene_variables(vars_, scene_vars, "the wall targets");
   for (auto& w : walls_) compile_motion(w, w.spec.where);
 }
 

@@ -76,8 +76,10 @@ struct WallCandidates {
 class WallStageBase : public Stage {
  public:
   // Validates the walls (unique names of letters/digits/_, at most max_walls, motions) and
-  // compiles their expressions; InputError naming the wall and key otherwise.
-  explicit WallStageBase(std::vector<WallSpec> walls, bool energy_audit = false);
+  // compiles their expressions; InputError naming the wall and key otherwise. The scene's
+  // [variables] are constants of every target expression (a name that is a built-in variable of
+  // the walls is an InputError).
+  explicit WallStageBase(std::vector<WallSpec> walls, bool energy_audit = false, const SceneVariables& scene_vars = {});
   ~WallStageBase() override;
 
   int wall_count() const { return static_cast<int>(walls_.size()); }
@@ -349,8 +351,8 @@ class WallStage final : public WallStageBase {
   using ParamTable = Kokkos::View<Params**, MemSpace>;
 
   // params(k, m): the law's parameters for wall k against grain material m.
-  WallStage(std::vector<WallSpec> walls, ParamTable params)
-      : WallStageBase(std::move(walls), Audit), params_(params) {}
+  WallStage(std::vector<WallSpec> walls, ParamTable params, const SceneVariables& scene_vars = {})
+      : WallStageBase(std::move(walls), Audit, scene_vars), params_(params) {}
 
   std::string name() const override { return std::string("walls:") + Law::name; }
   std::size_t memory_bytes() const override {

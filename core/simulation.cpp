@@ -315,6 +315,8 @@ std::vector<std::string> Simulation::thermo_columns() const {
     for (auto& c : s->thermo_columns()) cols.push_back(c);
   for (auto& m : measures_)
     for (auto& c : m->thermo_columns()) cols.push_back(c);
+  if (derived_)
+    for (auto& c : derived_->thermo_columns()) cols.push_back(c);
   return cols;
 }
 
@@ -333,6 +335,7 @@ ThermoValues Simulation::thermo_values() {
   check_overlap();
   for (auto& s : stages_) s->thermo_values(*this, row);
   for (auto& m : measures_) m->thermo_values(*this, row);
+  if (derived_) derived_->thermo_values(*this, row);
   return row;
 }
 
@@ -340,6 +343,7 @@ std::size_t Simulation::memory_bytes() const {
   std::size_t b = particles_.memory_bytes() + neighbors_.memory_bytes();
   for (auto& s : stages_) b += s->memory_bytes();
   for (auto& m : measures_) b += m->memory_bytes();
+  if (derived_) b += derived_->memory_bytes();
   return b;
 }
 

@@ -10,6 +10,7 @@
 #include "core/domain.hpp"
 #include "core/neighbor_list.hpp"
 #include "core/particles.hpp"
+#include "core/scene_variables.hpp"
 #include "core/stage.hpp"
 
 namespace kdem {
@@ -76,6 +77,14 @@ class Simulation {
   // any, is saved by whoever owns it); memory_bytes counts them.
   void add_measure(std::unique_ptr<Stage> m) { measures_.push_back(std::move(m)); }
   const std::vector<std::unique_ptr<Stage>>& measures() const { return measures_; }
+  // Derived columns: one thermo-only object whose columns come after every measure's and whose
+  // thermo_values sees the whole row before it (user columns of thermo.csv). Null: none.
+  void set_derived_columns(std::unique_ptr<Stage> d) { derived_ = std::move(d); }
+  const Stage* derived_columns() const { return derived_.get(); }
+  // The scene's [variables] (core/scene_variables.hpp), for the expressions built after the
+  // simulation (phase `until`, the membrane's pressures).
+  void set_scene_variables(SceneVariables v) { scene_variables_ = std::move(v); }
+  const SceneVariables& scene_variables() const { return scene_variables_; }
   template <class T>
   T* find_measure() const {
     for (auto& s : measures_)
@@ -123,7 +132,7 @@ class Simulation {
   real interaction_width() const;
 
   // Thermo row (all columns, in order): step, time, kinetic_energy, then each stage's, then
-  // each measure's.
+  // each measure's, then the derived columns'.
   std::vector<std::string> thermo_columns() const;
   ThermoValues thermo_values();
   // Throws NumericalError when a pair's overlap ratio exceeds run_settings().overlap_limit
@@ -164,6 +173,8 @@ class Simulation {
   NeighborList neighbors_;
   std::vector<std::unique_ptr<Stage>> stages_;
   std::vector<std::unique_ptr<Stage>> measures_;
+  std::unique_ptr<Stage> derived_;
+  SceneVariables scene_variables_;
   std::vector<GroupMotion> groups_;
   // Some group prescribes a velocity or spin: the kick, the motion and the drift are separate
   // passes. Groups that only name grains (for outputs, receivers, removal) keep the fused

@@ -384,6 +384,12 @@ int cmd_check(const Options& o, Scene& scene) {
                 << (scene.phases[k].until.empty() ? "" : ", until " + scene.phases[k].until) << ")";
     std::cout << "\n";
   }
+  if (!scene.variables.empty()) {
+    std::cout << "variables:           ";
+    for (std::size_t k = 0; k < scene.variables.size(); ++k)
+      std::cout << (k ? ", " : "") << scene.variables[k].name << " = " << format_double(scene.variables[k].value);
+    std::cout << "\n";
+  }
   std::cout << "stages:              " << stage_list(*sim) << "\n";
   std::cout << "neighbour skin:      " << format_double(sim->skin()) << " m, interaction width "
             << format_double(sim->interaction_width()) << " m\n";
@@ -544,7 +550,7 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
     // The progress line shows the latest thermo row (rows are collective, the line is rank 0's).
     progress = std::make_unique<Progress>(first_step, steps, sum.grains, !o.quiet && root, 2.0, stderr,
                                           scene.output.progress_interval);
-    progress->set_phases(scene.phases, sim->thermo_columns(), phases.records());
+    progress->set_phases(scene.phases, sim->thermo_columns(), phases.records(), scene.variables);
     progress->set_columns(std::move(progress_columns));
     auto thermo_row = [&] {
       const ThermoValues row = sim->thermo_values();

@@ -10,6 +10,8 @@
 #include "boundary/sample_strain.hpp"
 #include "boundary/sample_stress.hpp"
 #include "boundary/sample_variables.hpp"
+#include "boundary/scene_variables.hpp"
+#include "boundary/user_columns.hpp"
 #include "boundary/wall_factory.hpp"
 #include "core/error.hpp"
 #include "io/input_limits.hpp"
@@ -145,6 +147,7 @@ std::unique_ptr<Simulation> build_simulation(const Scene& scene, BuildReport* re
   RunSettings run = scene.run;
   run.dt = rep.dt;
   auto sim = std::make_unique<Simulation>(scene.domain, run);
+  sim->set_scene_variables(scene.variables);
 
   std::vector<real> densities;
   for (const auto& m : scene.materials) densities.push_back(m.density);
@@ -214,7 +217,7 @@ std::unique_ptr<Simulation> build_simulation(const Scene& scene, BuildReport* re
   if (!scene.walls.empty()) {
     // Walls after the pair stage and before damping (local damping reads the force sum).
     try {
-      sim->add_stage(make_wall_stage(scene.contact, scene.materials, scene.walls, scene.run.energy_audit));
+      sim->add_stage(make_wall_stage(scene.contact, scene.materials, scene.walls, scene.run.energy_audit, scene.variables));
     } catch (const InputError& e) {
       rethrow_with_file(scene, e, "wall");
     }
@@ -233,6 +236,20 @@ std::unique_ptr<Simulation> build_simulation(const Scene& scene, BuildReport* re
   // Energy audit: last, so that its thermo columns sum those of every stage before it.
   if (scene.run.energy_audit) sim->add_stage(std::make_unique<EnergyAuditStage>());
   add_sample_measures(scene, *sim);
+  if (!scene.output.columns.empty()) {
+    // The user columns read every column before them; `phase` is added by the phase runner.
+    std::vector<std::string> builtin = sim->thermo_columns();
+    if (!scene.phases.empty()) builtin.push_back("phase");
+    sim->set_derived_columns(std::make_unique<UserColumns>(scene.output.columns, builtin, scene.variables));
+  }
+  if (!scene.variables.empty()) {
+    // A [variables] name must not shadow a thermo column or the phase clock, whether or not an
+    // expression of this scene reads it (the wall stage has refused its own names already).
+    ExpressionVariables builtin;
+    for (const std::string& c : sim->thermo_columns()) builtin.define(c);
+    for (const char* c : {"phase", "phase_time", "phase_step"}) builtin.define(c);
+    define_scene_variables(builtin, scene.variables, "the thermo rows (a thermo column or the phase clock)");
+  }
   if (report) *report = rep;
   return sim;
 }

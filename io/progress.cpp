@@ -86,10 +86,10 @@ std::string Progress::line(const LineInput& in) {
 }
 
 void Progress::set_phases(const std::vector<PhaseSpec>& phases, const std::vector<std::string>& thermo_columns,
-                          const std::vector<PhaseRecord>& records_so_far) {
+                          const std::vector<PhaseRecord>& records_so_far, const SceneVariables& scene_vars) {
   phases_ = phases;
   until_.clear();
-  for (const auto& p : phases_) until_.emplace_back(p.until, thermo_columns);
+  for (const auto& p : phases_) until_.emplace_back(p.until, thermo_columns, scene_vars);
   started_ = records_so_far.size();
   ended_ = 0;
   while (ended_ < records_so_far.size() && !records_so_far[ended_].reason.empty()) ++ended_;

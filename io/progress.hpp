@@ -39,9 +39,10 @@ class Progress {
   Progress& operator=(const Progress&) = delete;
 
   // Multi-phase runs: the scene's phases, the thermo columns (variables of `until`), and the
-  // records that already exist (a restart's earlier phases: not announced again).
+  // records that already exist (a restart's earlier phases: not announced again); the scene's
+  // [variables] are constants of `until`.
   void set_phases(const std::vector<PhaseSpec>& phases, const std::vector<std::string>& thermo_columns,
-                  const std::vector<PhaseRecord>& records_so_far);
+                  const std::vector<PhaseRecord>& records_so_far, const SceneVariables& scene_vars = {});
   void set_columns(ProgressColumns columns) { columns_ = std::move(columns); }
   // The latest thermo row (every rank computes it at the same steps): physics and until values.
   void row(const ThermoValues& row);

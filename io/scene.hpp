@@ -10,10 +10,12 @@
 #include "contact/bond_settings.hpp"
 #include "boundary/membrane_settings.hpp"
 #include "boundary/phase.hpp"
+#include "boundary/user_columns.hpp"
 #include "boundary/wall.hpp"
 #include "contact/contact_settings.hpp"
 #include "core/domain.hpp"
 #include "core/particles.hpp"
+#include "core/scene_variables.hpp"
 #include "core/simulation.hpp"
 
 namespace kdem {
@@ -42,12 +44,17 @@ struct OutputSettings {
   bool progress_columns_given = false;
   std::vector<std::string> progress_columns_where;
   double progress_interval = 10.0;
+  // [[output.column]]: user columns of thermo.csv, after the built-in ones (boundary/user_columns.hpp).
+  std::vector<UserColumnSpec> columns;
 };
 
 struct Scene {
   std::string source_path;  // the scene file ("" when built in code)
   std::string source_text;  // its text, for checkpoints
   RunSettings run;
+  // [variables] (boundary/scene_variables.hpp), resolved to numbers by the reader, --set
+  // overrides applied; in the [variables] table's order (toml++: sorted by name).
+  SceneVariables variables;
   std::uint64_t seed = 42;     // [run] seed: the grain generator's random seed
   bool dt_auto = false;       // dt = "auto": safety x critical time step
   real dt_safety = 0.2;

@@ -15,6 +15,7 @@
 
 #include "io/toml.hpp"  // toml++ with the fuzzer-found workarounds
 
+#include "boundary/scene_variables.hpp"
 #include "core/error.hpp"
 #include "io/grain_hdf5.hpp"
 #include "io/grain_sources.hpp"
@@ -324,6 +325,11 @@ class Reader {
 
   // ---- sections ---------------------------------------------------------------------------
   void read(const toml::table& root, Scene& s);
+  // Before the overrides: the names the file's [variables] defines (--set may change only those).
+  void note_file_variables(const toml::table& root) {
+    if (const toml::table* v = root["variables"].as_table())
+      for (auto&& kv : *v) file_variables_.insert(std::string(kv.first.str()));
+  }
 
  private:
   void read_run(const Section& sec, Scene& s);
@@ -336,6 +342,8 @@ class Reader {
   void read_groups(const toml::node& n, Scene& s);
   void read_output(const Section& sec, Scene& s);
   void read_sample(const Section& sec, Scene& s);
+  void read_variables(const Section& sec, Scene& s);
+  void read_user_columns(const toml::node& n, Scene& s);
   int material_index(const Scene& s, const toml::node& n, const std::string& key) const;
 
   std::string file_;
@@ -344,6 +352,7 @@ class Reader {
   std::vector<std::string> lines_;
   toml::source_region no_source_{};
   bool thermo_every_given_ = false;
+  std::set<std::string> file_variables_;
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -351,7 +360,8 @@ class Reader {
 void Reader::read(const toml::table& root, Scene& s) {
   const Section top{&root, ""};
   check_keys(top, {"run", "domain", "material", "contact", "damping", "bond", "grains", "group", "output",
-              "wall", "phase", "membrane", "sample"});
+              "wall", "phase", "membrane", "sample", "variables"});
+  if (const Section v = table(top, "variables", false); v.tbl) read_variables(v, s);
   read_run(table(top, "run", true), s);
   read_domain(table(top, "domain", true), s);
   const toml::node* mats = root.get("material");
@@ -367,6 +377,36 @@ void Reader::read(const toml::table& root, Scene& s) {
   s.output.dir = resolve("out");
   if (const Section o = table(top, "output", false); o.tbl) read_output(o, s);
   if (const Section m = table(top, "sample", false); m.tbl) read_sample(m, s);
+}
+
+// [variables]: NAME = number | "expression of other variables" (boundary/scene_variables.hpp).
+void Reader::read_variables(const Section& sec, Scene& s) {
+  std::vector<SceneVariableInput> in;
+  for (auto&& kv : *sec.tbl) {
+    const std::string name(kv.first.str());
+    const std::string key = "variables." + name;
+    const toml::node& n = kv.second;
+    if (origin_.count(&n) && !file_variables_.count(name)) {
+      std::string known;
+      for (const auto& f : file_variables_) known += (known.empty() ? "" : ", ") + f;
+      fail(&n, key, "the scene defines no variable \"" + name + "\" (its [variables]: " +
+                        (known.empty() ? std::string("none") : known) + ")");
+    }
+    SceneVariableInput v;
+    v.name = name;
+    v.where = where(&n);
+    if (const auto* str = n.as_string()) {
+      v.is_expression = true;
+      v.text = trim(str->get());
+      if (v.text.empty()) fail(&n, key, "expected a number or an expression, got an empty string");
+    } else if (n.is_integer() || n.is_floating_point()) {
+      v.value = number(n, key);
+    } else {
+      fail(&n, key, "expected a number or an expression string, got " + describe(n));
+    }
+    in.push_back(std::move(v));
+  }
+  s.variables = resolve_scene_variables(in);
 }
 
 void Reader::read_sample(const Section& sec, Scene& s) {
@@ -880,7 +920,7 @@ void Reader::read_groups(const toml::node& n, Scene& s) {
 
 void Reader::read_output(const Section& sec, Scene& s) {
   check_keys(sec, {"dir", "vtk_every", "series_every", "series_fields", "checkpoint_every", "checkpoint_keep",
-                   "progress_columns", "progress_interval"});
+                   "progress_columns", "progress_interval", "column"});
   if (const toml::node* d = get(sec, "dir")) {
     const std::string dir = string(*d, "output.dir");
     if (dir.empty()) fail(d, "output.dir", "must not be empty");
@@ -925,6 +965,30 @@ void Reader::read_output(const Section& sec, Scene& s) {
     }
   }
   if (const toml::node* n = get(sec, "progress_interval")) s.output.progress_interval = positive(*n, "output.progress_interval");
+  if (const toml::node* n = get(sec, "column")) read_user_columns(*n, s);
+}
+
+// [[output.column]] name = "...", expression = "..." (boundary/user_columns.hpp checks the names
+// against the thermo columns and compiles the expressions when the simulation is built).
+void Reader::read_user_columns(const toml::node& n, Scene& s) {
+  const toml::array* arr = n.as_array();
+  if (!arr || !arr->is_array_of_tables())
+    fail(&n, "output.column", "expected an array of tables: write each column as [[output.column]]");
+  for (std::size_t k = 0; k < arr->size(); ++k) {
+    const Section sec{arr->get(k)->as_table(), "output.column[" + std::to_string(k) + "]"};
+    check_keys(sec, {"name", "expression"});
+    UserColumnSpec c;
+    const toml::node* name = get(sec, "name");
+    if (!name) fail_missing(sec, "name", "required key missing (the column's name in thermo.csv)");
+    c.name = string(*name, sec.path + ".name");
+    c.name_at = where(name) + ": " + sec.path + ".name";
+    const toml::node* expr = get(sec, "expression");
+    if (!expr) fail_missing(sec, "expression", "required key missing (an expression of thermo columns and [variables])");
+    c.expression = trim(string(*expr, sec.path + ".expression"));
+    if (c.expression.empty()) fail(expr, sec.path + ".expression", "must not be empty");
+    c.expression_at = where(expr) + ": " + sec.path + ".expression";
+    s.output.columns.push_back(std::move(c));
+  }
 }
 
 }  // namespace
@@ -939,6 +1003,7 @@ Scene read_scene_text(const std::string& text, const std::string& path, const st
                      ": TOML syntax error: " + std::string(e.description()));
   }
   Reader reader(path, text);
+  reader.note_file_variables(root);
   for (const auto& o : overrides) reader.apply_override(root, o);
   Scene s;
   s.source_path = path;

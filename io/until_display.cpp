@@ -99,11 +99,14 @@ UntilDisplay::~UntilDisplay() = default;
 UntilDisplay::UntilDisplay(UntilDisplay&&) noexcept = default;
 UntilDisplay& UntilDisplay::operator=(UntilDisplay&&) noexcept = default;
 
-UntilDisplay::UntilDisplay(const std::string& text, const std::vector<std::string>& columns)
+UntilDisplay::UntilDisplay(const std::string& text, const std::vector<std::string>& columns,
+                           const SceneVariables& scene_vars)
     : text_(trim(text)), vars_(std::make_unique<ExpressionVariables>()) {
   if (text_.empty()) return;
   for (const auto& c : columns) vars_->define(c);
   for (const char* v : {"phase_time", "phase_step"}) vars_->define(v);
+  for (const SceneVariable& v : scene_vars)
+    if (!vars_->has(v.name)) vars_->define(v.name, v.value);  // a clash is the phase runner's error
   try {
     for (const auto& [lhs, rhs] : split_comparisons(text_))
       parts_.push_back({lhs, Expression(lhs, "until", *vars_), Expression(rhs, "until", *vars_)});

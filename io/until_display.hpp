@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "core/scene_variables.hpp"
 #include "core/stage.hpp"
 
 namespace kdem {
@@ -22,8 +23,9 @@ class ExpressionVariables;
 class UntilDisplay {
  public:
   UntilDisplay();
-  // `text`: the until expression (may be empty: nothing to show); `columns`: the thermo columns.
-  UntilDisplay(const std::string& text, const std::vector<std::string>& columns);
+  // `text`: the until expression (may be empty: nothing to show); `columns`: the thermo columns;
+  // `scene_vars`: the scene's [variables] (constants).
+  UntilDisplay(const std::string& text, const std::vector<std::string>& columns, const SceneVariables& scene_vars = {});
   ~UntilDisplay();
   UntilDisplay(UntilDisplay&&) noexcept;
   UntilDisplay& operator=(UntilDisplay&&) noexcept;
