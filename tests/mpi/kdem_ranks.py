@@ -11,7 +11,9 @@ CASE:
       final row; only rank 0 wrote files (the same file set on every rank count). walls (np4 with
       [domain] grid = [2, 2, 1], x and y cut): the
       servo walls moved and their forces are those of all ranks' grains (a wall force not
-      reduced over ranks moves the servo differently on 2 and 4 ranks). bonded: bonds broke.
+      reduced over ranks moves the servo differently on 2 and 4 ranks); its servo targets read
+      [variables] and its thermo.csv ends with user columns ([[output.column]]), compared as
+      every column. bonded: bonds broke.
   restart  dense scene on 2 ranks with a checkpoint at step 100 and 200 steps; restarted
       through `kdem run --restart` on 1 and 4 ranks: rows 100..200 agree with the 2-rank run
       to 1e-10.
@@ -184,6 +186,8 @@ def run_case(args, case):
                 fail("walls: %s touches too few grains" % w)
             if not max(r[col[w + "_force"]] for r in rows) > 0:
                 fail("walls: %s pushes no grain" % w)
+        if head[-3:] != ["p_kpa", "q_kpa", "lid_over_side"]:
+            fail("walls: the user columns are not the last thermo columns: %s" % head[-4:])
         print("walls: xhi moved %.3g m, zhi %.3g m" % (
             rows[-1][col["xhi_position"]] - rows[0][col["xhi_position"]],
             rows[-1][col["zhi_position"]] - rows[0][col["zhi_position"]]))
