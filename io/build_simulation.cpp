@@ -243,12 +243,14 @@ std::unique_ptr<Simulation> build_simulation(const Scene& scene, BuildReport* re
     sim->set_derived_columns(std::make_unique<UserColumns>(scene.output.columns, builtin, scene.variables));
   }
   if (!scene.variables.empty()) {
-    // A [variables] name must not shadow a thermo column or the phase clock, whether or not an
-    // expression of this scene reads it (the wall stage has refused its own names already).
+    // A [variables] name must not shadow a thermo column or a clock variable (dt, phase_time,
+    // phase_step), whether or not an expression of this scene reads it; the wall stage has
+    // refused its own names already.
     ExpressionVariables builtin;
     for (const std::string& c : sim->thermo_columns()) builtin.define(c);
-    for (const char* c : {"phase", "phase_time", "phase_step"}) builtin.define(c);
-    define_scene_variables(builtin, scene.variables, "the thermo rows (a thermo column or the phase clock)");
+    for (const char* c : {"phase", "dt", "phase_time", "phase_step"}) builtin.define(c);
+    define_scene_variables(builtin, scene.variables,
+                           "the scene's expressions (a thermo column, dt, phase_time or phase_step)");
   }
   if (report) *report = rep;
   return sim;

@@ -22,7 +22,7 @@ target_compile_definitions(test_wall_scene PRIVATE "KDEM_EXE=\"$<TARGET_FILE:kde
 add_dependencies(test_wall_scene kdem)
 kdem_add_test(test_scene_variables SOURCES test_scene_variables.cpp LABELS variables io)
 kdem_add_test(test_user_columns SOURCES test_user_columns.cpp LABELS variables io cli)
-target_compile_definitions(test_user_columns PRIVATE "KDEM_EXE=\"$<TARGET_FILE:kdem>\"")
+target_compile_definitions(test_user_columns PRIVATE "KDEM_EXE=\"$<TARGET_FILE:kdem>\"" "KDEM_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
 add_dependencies(test_user_columns kdem)
 kdem_add_test(test_guard SOURCES test_guard.cpp)
 kdem_add_test(test_stress_invariants SOURCES test_stress_invariants.cpp LABELS stress)

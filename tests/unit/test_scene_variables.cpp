@@ -197,12 +197,15 @@ TEST_CASE("scene reader: bad [variables] and --set variables name the file or op
              ContainsSubstring("--set variables.a=[1, 2]: variables.a: expected a number or an expression string"));
 }
 
-TEST_CASE("scene variables may not be named as a thermo column or the phase clock", "[unit][variables][io]") {
+TEST_CASE("scene variables may not be named as a thermo column or a clock variable", "[unit][variables][io]") {
   // A scene without any expression: the names are reserved all the same.
   CHECK_THAT(build_error("[variables]\ntime = 1\n"),
-             ContainsSubstring("test.toml:24:8: variables.time: \"time\" is a built-in variable of the thermo rows"));
+             ContainsSubstring("test.toml:24:8: variables.time: \"time\" is a built-in variable of the scene's expressions "
+                               "(a thermo column, dt, phase_time or phase_step); choose another name"));
   CHECK_THAT(build_error("[variables]\nkinetic_energy = 1\n"), ContainsSubstring("variables.kinetic_energy: \"kinetic_energy\" is a built-in"));
   CHECK_THAT(build_error("[variables]\nphase_step = 1\n"), ContainsSubstring("variables.phase_step: \"phase_step\" is a built-in"));
+  CHECK_THAT(build_error("[variables]\ndt = 1\n"), ContainsSubstring("variables.dt: \"dt\" is a built-in"));
+  CHECK_THAT(build_error("[variables]\nphase = 1\n"), ContainsSubstring("variables.phase: \"phase\" is a built-in"));
   CHECK(build_error("[variables]\nspeed = 1\n").empty());
 }
 

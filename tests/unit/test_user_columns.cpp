@@ -2,7 +2,8 @@
 // servo-loaded sample in six walls whose user columns equal their closed forms from the other
 // columns at every row; `--set variables.NAME=VALUE` changes the servo force and the length of
 // a phase (its `until` reads a variable); a restart from a checkpoint writes the same rows,
-// user columns included, byte for byte.
+// user columns included, byte for byte. A membrane scene without walls whose pressures read a
+// variable runs exactly as with the number written in their place.
 #include <catch2/catch_test_macros.hpp>
 #include <catch2/matchers/catch_matchers_string.hpp>
 
@@ -22,6 +23,9 @@
 
 #ifndef KDEM_EXE
 #error "KDEM_EXE must name the kdem executable"
+#endif
+#ifndef KDEM_SOURCE_DIR
+#error "KDEM_SOURCE_DIR must name the source tree"
 #endif
 
 using Catch::Matchers::ContainsSubstring;
@@ -305,4 +309,38 @@ TEST_CASE("a restart from a checkpoint writes the same user columns", "[unit][va
     }
     CHECK(compared > 5);
   }
+}
+
+TEST_CASE("membrane pressures read [variables]: the same run as with the number", "[unit][variables][cli][membrane]") {
+  fs::remove_all(work);
+  fs::create_directories(work);
+  // 1000 grains in a membrane alone (no walls: the membrane defines the variables itself).
+  std::string text = slurp(fs::path(KDEM_SOURCE_DIR) / "scenes" / "membrane" / "isotropic_membrane.toml");
+  const std::string numbers = "pressure = [100e3, 100e3, 100e3]";
+  const auto at = text.find(numbers);
+  REQUIRE(at != std::string::npos);
+  std::ofstream(work / "numbers.toml") << text;
+  text.replace(at, numbers.size(), "pressure = [\"p_cell\", \"p_cell\", \"p_cell\"]");
+  text += "\n[variables]\np_cell = 100e3\n";
+  std::ofstream(work / "variables.toml") << text;
+  const std::string shorter = " -q --set run.steps=150 --set run.thermo_every=10";
+  REQUIRE(run_kdem("run numbers.toml --out a" + shorter) == 0);
+  REQUIRE(run_kdem("run variables.toml --out b" + shorter) == 0);
+  REQUIRE(run_kdem("run variables.toml --out c --set variables.p_cell=200e3" + shorter) == 0);
+  const std::string a = slurp(work / "a" / "thermo.csv");
+  CHECK(a.size() > 1000);
+  CHECK(slurp(work / "b" / "thermo.csv") == a);
+  // Twice the pressure: twice the membrane force on each side at the first row.
+  const Table ta = read_csv(work / "a" / "thermo.csv");
+  const Table tc = read_csv(work / "c" / "thermo.csv");
+  int sides = 0;
+  for (const std::string& col : ta.header)
+    if (col.rfind("membrane_", 0) == 0 && col.size() > 15 && col.compare(col.size() - 6, 6, "_force") == 0) {
+      INFO(col);
+      const double fa = ta.at(0, col), fc = tc.at(0, col);
+      CHECK(fa != 0);
+      CHECK(std::abs(fc - 2 * fa) <= 1e-12 * std::abs(fc));
+      ++sides;
+    }
+  CHECK(sides == 6);
 }
