@@ -21,6 +21,7 @@ add_library(kdem_io
   output_file.cpp
   input_limits.cpp
   grain_sources.cpp
+  size_distribution.cpp
   grain_hdf5.cpp
   scene_reader.cpp
   build_simulation.cpp

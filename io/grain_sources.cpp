@@ -17,28 +17,13 @@
 #include "core/error.hpp"
 #include "core/math.hpp"
 #include "io/number_format.hpp"
+#include "io/portable_rng.hpp"
 
 namespace kdem {
 
 namespace {
 
-// Portable random numbers: std::mt19937_64's sequence is fixed by the standard; the
-// distributions are not, so the transforms are our own.
-class Rng {
- public:
-  explicit Rng(std::uint64_t seed) : eng_(seed) {}
-  double uniform() { return static_cast<double>(eng_() >> 11) * 0x1.0p-53; }  // [0, 1)
-  double uniform(double a, double b) { return a + (b - a) * uniform(); }
-  double normal() {  // Box-Muller, one value per call
-    double u1 = uniform();
-    while (u1 <= 0.0) u1 = uniform();
-    const double u2 = uniform();
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * math::pi * u2);
-  }
-
- private:
-  std::mt19937_64 eng_;
-};
+using Rng = PortableRng;  // io/portable_rng.hpp
 
 std::string num(double v) { return format_double(v); }
 std::string short_num(double v) {  // 3 significant digits, for ratios in messages
@@ -130,14 +115,18 @@ void HostCellGrid::for_near(real x, real y, real z, const std::function<bool(int
 
 namespace {
 
-// The spec's count, memory, radii and region checked (InputError naming what is wrong); returns
-// the axes along which placement wraps (the region spans a periodic axis).
-std::array<bool, 3> checked_wrap(const GenerateSpec& spec, const DomainSettings& domain) {
+// The spec's count and memory checked (InputError naming what is wrong).
+void check_count(const GenerateSpec& spec) {
   if (spec.count <= 0) throw InputError("count must be positive, got " + std::to_string(spec.count));
   if (spec.count > 500000000L) throw InputError("count " + std::to_string(spec.count) + " is too large");
   // The grains, then their simulation state: both must fit before the first is made.
   check_memory(static_cast<double>(spec.count) * (grain_set_bytes_per_grain + state_bytes_per_grain),
                "count = " + std::to_string(spec.count) + ": the grains and their simulation state");
+}
+
+// The spec's radii and region checked (InputError naming what is wrong); returns the axes along
+// which placement wraps (the region spans a periodic axis).
+std::array<bool, 3> checked_wrap(const GenerateSpec& spec, const DomainSettings& domain) {
   const RadiusSpec& rs = spec.radius;
   if (!(rs.min > 0) || !(rs.max >= rs.min) || !std::isfinite(rs.max))
     throw InputError("radius range must satisfy 0 < min <= max, got min = " + num(rs.min) + ", max = " + num(rs.max));
@@ -320,28 +309,46 @@ void assign_velocities(const GenerateSpec& spec, GrainSet& g, Rng& rng) {
   }
 }
 
+// Radii in tag order, the first draws of the generator. A size distribution sets the range of
+// `rs` to that of the drawn radii (the placement's cell size and lattice spacing use it).
+void draw_radii(RadiusSpec& rs, GrainSet& g, Rng& rng) {
+  const std::size_t n = g.radius.size();
+  if (rs.kind == RadiusSpec::Kind::constant || rs.kind == RadiusSpec::Kind::uniform) {
+    for (std::size_t i = 0; i < n; ++i)
+      g.radius[i] = rs.kind == RadiusSpec::Kind::constant ? rs.min : rng.uniform(rs.min, rs.max);
+    return;
+  }
+  const std::vector<real> d = rs.kind == RadiusSpec::Kind::sieve ? draw_sieve_diameters(rs.sieve, n, rng)
+                                                                 : draw_lognormal_diameters(rs.lognormal, n, rng);
+  rs.min = rs.max = d[0] / 2;
+  for (std::size_t i = 0; i < n; ++i) {
+    g.radius[i] = d[i] / 2;
+    rs.min = std::min(rs.min, g.radius[i]);
+    rs.max = std::max(rs.max, g.radius[i]);
+  }
+}
+
 }  // namespace
 
 GrainSet generate_grains(const GenerateSpec& spec, const DomainSettings& domain) {
-  const std::array<bool, 3> wrap = checked_wrap(spec, domain);
-  const RadiusSpec& rs = spec.radius;
+  check_count(spec);
   const std::size_t n = static_cast<std::size_t>(spec.count);
   Rng rng(spec.seed);
   GrainSet g;
   g.resize(n);
-  // Radii first, in tag order.
-  for (std::size_t i = 0; i < n; ++i)
-    g.radius[i] = rs.kind == RadiusSpec::Kind::constant ? rs.min : rng.uniform(rs.min, rs.max);
+  GenerateSpec s = spec;  // the radius range of the drawn radii
+  draw_radii(s.radius, g, rng);
+  const std::array<bool, 3> wrap = checked_wrap(s, domain);
   for (std::size_t i = 0; i < n; ++i) {
     g.tag[i] = static_cast<tag_t>(i);
-    g.material[i] = spec.material;
+    g.material[i] = s.material;
   }
-  Placer placer(spec, wrap, g);
-  if (spec.method == GenerateSpec::Method::random_loose)
+  Placer placer(s, wrap, g);
+  if (s.method == GenerateSpec::Method::random_loose)
     place_random_loose(placer, rng);
   else
     place_lattice(placer);
-  if (spec.velocity_rms > 0) assign_velocities(spec, g, rng);
+  if (s.velocity_rms > 0) assign_velocities(s, g, rng);
   return g;
 }
 

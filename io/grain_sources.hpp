@@ -12,12 +12,19 @@
 #include "contact/material.hpp"
 #include "core/domain.hpp"
 #include "core/particles.hpp"
+#include "io/size_distribution.hpp"
 
 namespace kdem {
 
+// Radii of generated grains: constant, uniform in [min, max], or drawn from a grain size
+// distribution of the diameters (io/size_distribution.hpp). For sieve and lognormal, min and max
+// are half the smallest and largest possible diameter (max = 0: an untruncated log-normal, the
+// generator uses the drawn radii's range).
 struct RadiusSpec {
-  enum class Kind { constant, uniform } kind = Kind::constant;
+  enum class Kind { constant, uniform, sieve, lognormal } kind = Kind::constant;
   real min = 0, max = 0;  // constant: min == max
+  SieveCurve sieve;
+  LogNormalSpec lognormal;
 };
 
 struct GenerateSpec {

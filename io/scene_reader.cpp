@@ -23,6 +23,7 @@
 #include "io/scene_walls.hpp"
 #include "io/number_format.hpp"
 #include "io/scene_bonds.hpp"
+#include "io/scene_grading.hpp"
 
 namespace kdem {
 
@@ -653,16 +654,20 @@ void Reader::read_generate(const toml::node& n, const std::string& key, Scene& s
   if (!r) fail_missing(sec, "radius", "required key missing: a number, or { distribution = \"uniform\", min, max }");
   if (r->is_table()) {
     const Section rs{r->as_table(), key + ".radius"};
-    check_keys(rs, {"distribution", "min", "max", "value"});
     const toml::node* dist = get(rs, "distribution");
-    const std::string dname = dist ? choice(*dist, rs.path + ".distribution", {"uniform", "constant"}) : "uniform";
-    if (dname == "constant") {
+    const std::string dname =
+        dist ? choice(*dist, rs.path + ".distribution", {"uniform", "constant", "sieve", "lognormal"}) : "uniform";
+    if (dname == "sieve" || dname == "lognormal") {
+      read_grading(*this, rs, dname, g.radius);  // io/scene_grading.hpp
+    } else if (dname == "constant") {
+      check_keys(rs, {"distribution", "min", "max", "value"});
       const toml::node* v = get(rs, "value");
       if (!v) fail_missing(rs, "value", "required for distribution \"constant\"");
       if (get(rs, "min") || get(rs, "max")) fail(r, rs.path, "distribution \"constant\" takes value, not min/max");
       g.radius.kind = RadiusSpec::Kind::constant;
       g.radius.min = g.radius.max = positive(*v, rs.path + ".value");
     } else {
+      check_keys(rs, {"distribution", "min", "max", "value"});
       const toml::node* mn = get(rs, "min");
       const toml::node* mx = get(rs, "max");
       if (!mn) fail_missing(rs, "min", "required for distribution \"uniform\"");

@@ -11,6 +11,7 @@ kdem_add_test(test_pair_block_kernel SOURCES test_pair_block_kernel.cpp LABELS c
 # io/ and the kdem command
 kdem_add_test(test_scene_reader SOURCES test_scene_reader.cpp LABELS io)
 kdem_add_test(test_grain_sources SOURCES test_grain_sources.cpp LABELS io)
+kdem_add_test(test_size_distribution SOURCES test_size_distribution.cpp LABELS io)
 kdem_add_test(test_io_writers SOURCES test_io_writers.cpp LABELS io)
 kdem_add_test(test_kdem_cli SOURCES test_kdem_cli.cpp LABELS io cli)
 target_compile_definitions(test_kdem_cli PRIVATE "KDEM_EXE=\"$<TARGET_FILE:kdem>\""
