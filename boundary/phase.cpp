@@ -88,6 +88,9 @@ void PhaseRunner::apply_settings(const PhaseSpec& p) {
   }
   for (const auto& wc : p.walls)
     if (wc.set_motion) walls_->set_motion(walls_->find(wc.wall), wc.motion, wc.where);
+  if (p.tables)  // host mixing and one copy per table, into the stages' device tables
+    for (const auto& st : sim_.stages())
+      if (auto* t = dynamic_cast<MaterialTables*>(st.get())) t->refill_tables(*p.tables);
   if (p.membrane) {
     MembraneStage* m = sim_.find_stage<MembraneStage>();
     if (p.membrane->pressure)

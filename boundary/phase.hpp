@@ -1,8 +1,9 @@
 #pragma once
 // Multi-phase runs ([[phase]] in a scene): each phase may change wall motions, gravity, damping,
 // dt and the membrane, delete the grains in a box, install bonds, and ends after `steps` steps or,
-// earlier, when its `until` expression holds. The driver calls before_step() / after_step()
-// around Simulation::step().
+// earlier, when its `until` expression holds; it may also change the materials' friction and
+// rolling resistance and the pairs' friction (PhaseSpec::tables). The driver calls
+// before_step() / after_step() around Simulation::step().
 //
 // With phases the thermo rows get a column `phase` (a measure, Simulation::add_measure): the
 // index k of phase[k] whose steps led to the row's state, 0-based; the row written at the step
@@ -19,6 +20,7 @@
 #include "boundary/membrane_settings.hpp"
 #include "boundary/wall.hpp"
 #include "contact/contact_settings.hpp"
+#include "contact/material_tables.hpp"
 #include "core/state_io.hpp"
 #include "core/vec3.hpp"
 
@@ -60,6 +62,10 @@ struct PhaseSpec {
   bool install_bonds = false;
   real bond_gap = 0;
   std::string bond_group;      // "" = every grain
+  // [[phase.material]] / [[phase.friction]] given: the materials and contact settings in force
+  // from this phase on (the scene's, changed by this and every earlier phase), which refill the
+  // per-pair tables of the grain pairs and the walls at the phase start (MaterialTables).
+  std::optional<PairTableSettings> tables;
   std::string where;           // "file:line:col: phase[k]" for messages
 };
 
@@ -91,9 +97,9 @@ class PhaseRunner : public Checkpointable {
   std::string current_name() const;
 
   // Checkpoints: which phase runs since which step, and the records so far. load_state
-  // re-applies the wall motions, gravity, dt and damping of every phase begun so far (not the
-  // grain removals or wall positions: the checkpoint holds the grains and the walls); call it
-  // after Simulation::setup and before the wall stage's load_state.
+  // re-applies the wall motions, gravity, dt, damping and contact tables of every phase begun so
+  // far, in order (not the grain removals or wall positions: the checkpoint holds the grains and
+  // the walls); call it after Simulation::setup and before the wall stage's load_state.
   void save_state(StateWriter& w) const override;
   void load_state(StateReader& r) override;
 

@@ -13,19 +13,16 @@ namespace {
 template <class Law, bool Audit>
 std::unique_ptr<WallStageBase> make_for(const ContactSettings& contact, const MaterialList& materials,
                                         std::vector<WallSpec> walls) {
-  validate_contact(contact, materials);
   const int nm = static_cast<int>(materials.size());
   const int nw = static_cast<int>(walls.size());
   typename WallStage<Law, Audit>::ParamTable table("kdem::boundary::wall_params", nw, nm);
-  auto h = Kokkos::create_mirror_view(table);
-  for (int k = 0; k < nw; ++k) {
-    const int wm = walls[k].material;
-    if (wm < 0 || wm >= nm)
-      throw InputError(walls[k].where + ".material: material index " + std::to_string(wm) +
-                       " does not name a [[material]] (" + std::to_string(nm) + " given)");
-    for (int m = 0; m < nm; ++m) h(k, m) = pair_params<Law>(contact, materials, m, wm);
+  std::vector<int> wall_materials;
+  std::vector<std::string> wall_where;
+  for (const WallSpec& w : walls) {
+    wall_materials.push_back(w.material);
+    wall_where.push_back(w.where);
   }
-  Kokkos::deep_copy(table, h);
+  fill_wall_params<Law>(table, contact, materials, wall_materials, wall_where);
   return std::make_unique<WallStage<Law, Audit>>(std::move(walls), table);
 }
 

@@ -44,6 +44,8 @@
 #include "boundary/wall.hpp"
 #include "contact/contact_geometry.hpp"
 #include "contact/energy_audit.hpp"
+#include "contact/material_table.hpp"
+#include "contact/material_tables.hpp"
 #include "core/simulation.hpp"
 #include "core/stage.hpp"
 #include "core/state_io.hpp"
@@ -343,7 +345,7 @@ struct WallSlotSum {
 };
 
 template <class Law, bool Audit = false>
-class WallStage final : public WallStageBase {
+class WallStage final : public WallStageBase, public MaterialTables {
  public:
   using Params = typename Law::PairParams;
   using ParamTable = Kokkos::View<Params**, MemSpace>;
@@ -353,6 +355,16 @@ class WallStage final : public WallStageBase {
       : WallStageBase(std::move(walls), Audit), params_(params) {}
 
   std::string name() const override { return std::string("walls:") + Law::name; }
+  // A [[phase]]'s contact changes: the walls' table mixed again into the same device table.
+  void refill_tables(const PairTableSettings& s) override {
+    std::vector<int> wall_materials;
+    std::vector<std::string> wall_where;
+    for (int k = 0; k < wall_count(); ++k) {
+      wall_materials.push_back(spec(k).material);
+      wall_where.push_back(spec(k).where);
+    }
+    fill_wall_params<Law>(params_, s.contact, s.materials, wall_materials, wall_where);
+  }
   std::size_t memory_bytes() const override {
     return params_.span() * sizeof(Params) + (slot_sums_.span() + block_sums_.span()) * sizeof(double) + candidate_bytes();
   }

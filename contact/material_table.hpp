@@ -16,6 +16,7 @@
 //   hooke / hertz: k_n, k_t, gamma_n, gamma_t are the scene's global values (LAMMPS semantics);
 //     a material's restitution is not used by them.
 #include <string>
+#include <vector>
 
 #include "contact/contact_law.hpp"
 #include "contact/contact_settings.hpp"
@@ -74,17 +75,53 @@ typename Law::PairParams pair_params(const ContactSettings& c, const MaterialLis
   return Law::mix(c, materials.at(a), materials.at(b), pair_friction(c, materials, a, b));
 }
 
-// Grain-grain table (n_materials x n_materials, symmetric). Validates first.
+// Fills a grain-grain table (n_materials x n_materials, symmetric) in place: host mixing, one
+// copy to the device. Validates first; InputError when the table has another size.
 template <class Law>
-PairTable<Law> make_pair_table(const ContactSettings& c, const MaterialList& materials) {
+void fill_pair_table(const PairTable<Law>& table, const ContactSettings& c, const MaterialList& materials) {
   validate_contact(c, materials);
   const int n = static_cast<int>(materials.size());
-  PairTable<Law> table("kdem::contact::pair_params", n, n);
+  if (static_cast<int>(table.extent(0)) != n || static_cast<int>(table.extent(1)) != n)
+    throw InputError("pair parameter table: " + std::to_string(table.extent(0)) + " materials, got " +
+                     std::to_string(n));
   auto h = Kokkos::create_mirror_view(table);
   for (int a = 0; a < n; ++a)
     for (int b = 0; b < n; ++b) h(a, b) = pair_params<Law>(c, materials, a, b);
   Kokkos::deep_copy(table, h);
+}
+
+// Grain-grain table (n_materials x n_materials, symmetric). Validates first.
+template <class Law>
+PairTable<Law> make_pair_table(const ContactSettings& c, const MaterialList& materials) {
+  const int n = static_cast<int>(materials.size());
+  PairTable<Law> table("kdem::contact::pair_params", n, n);
+  fill_pair_table<Law>(table, c, materials);
   return table;
+}
+
+// Fills the walls' table in place: table(k, m) is wall k (material wall_materials[k]) against
+// grain material m. Validates first; InputError naming the wall (wall_where[k]) whose material
+// index is out of range, or when the table has another size.
+template <class Law>
+void fill_wall_params(const Kokkos::View<typename Law::PairParams**, MemSpace>& table, const ContactSettings& c,
+                      const MaterialList& materials, const std::vector<int>& wall_materials,
+                      const std::vector<std::string>& wall_where) {
+  validate_contact(c, materials);
+  const int nm = static_cast<int>(materials.size());
+  const int nw = static_cast<int>(wall_materials.size());
+  if (static_cast<int>(table.extent(0)) != nw || static_cast<int>(table.extent(1)) != nm)
+    throw InputError("wall parameter table: " + std::to_string(table.extent(0)) + " walls and " +
+                     std::to_string(table.extent(1)) + " materials, got " + std::to_string(nw) + " and " +
+                     std::to_string(nm));
+  auto h = Kokkos::create_mirror_view(table);
+  for (int k = 0; k < nw; ++k) {
+    const int wm = wall_materials[k];
+    if (wm < 0 || wm >= nm)
+      throw InputError(wall_where[k] + ".material: material index " + std::to_string(wm) +
+                       " does not name a [[material]] (" + std::to_string(nm) + " given)");
+    for (int m = 0; m < nm; ++m) h(k, m) = pair_params<Law>(c, materials, m, wm);
+  }
+  Kokkos::deep_copy(table, h);
 }
 
 // Grain-wall table indexed by the grain's material; the wall's material is materials[wall]

@@ -29,6 +29,8 @@
 #include "contact/bond_book.hpp"
 #include "contact/contact_geometry.hpp"
 #include "contact/energy_audit.hpp"
+#include "contact/material_table.hpp"
+#include "contact/material_tables.hpp"
 #include "contact/contact_moment.hpp"
 #include "core/pair_state.hpp"
 #include "core/simulation.hpp"
@@ -46,6 +48,7 @@ struct ContactStats {
 template <class Law, bool Bonded = false, bool Audit = false>
 class PairStage final : public Stage,
                         public ContactMomentSource,
+                        public MaterialTables,
                         public std::conditional_t<Bonded, BondBook, NoBonds> {
  public:
   using Params = typename Law::PairParams;
@@ -65,6 +68,9 @@ class PairStage final : public Stage,
   }
 
   std::string name() const override { return std::string("pair:") + Law::name + (Bonded ? "+parallel-bond" : ""); }
+
+  // A [[phase]]'s contact changes: the table mixed again into the same device table.
+  void refill_tables(const PairTableSettings& s) override { fill_pair_table<Law>(params_, s.contact, s.materials); }
 
   double interaction_reach() const override {
     if constexpr (Bonded) return this->bond_list_reach();

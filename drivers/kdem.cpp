@@ -31,6 +31,7 @@
 #include "core/kdem_git_hash.hpp"
 #include "boundary/phase.hpp"
 #include "boundary/wall_stage.hpp"
+#include "contact/material_table.hpp"  // law_name
 #include "io/build_simulation.hpp"
 #include "io/number_format.hpp"
 #include "io/output_file.hpp"
@@ -305,16 +306,6 @@ std::string axis_list(const std::array<real, 3>& lo, const std::array<real, 3>& 
   for (int d = 0; d < 3; ++d)
     s += std::string(d ? ", " : "") + "[" + format_double(lo[d]) + ", " + format_double(hi[d]) + "]";
   return s + "]";
-}
-
-const char* law_name(ContactLawKind k) {
-  switch (k) {
-    case ContactLawKind::hooke: return "hooke";
-    case ContactLawKind::hooke_no_history: return "hooke-no-history";
-    case ContactLawKind::hertz: return "hertz";
-    case ContactLawKind::hertz_mindlin: return "hertz-mindlin";
-  }
-  return "?";
 }
 
 std::string stage_list(const Simulation& sim) {

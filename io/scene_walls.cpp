@@ -7,6 +7,7 @@
 #include "core/error.hpp"
 #include "io/number_format.hpp"
 #include "io/scene_membrane.hpp"  // [[phase]] membrane = { ... }
+#include "io/scene_phase_contact.hpp"  // [[phase.material]], [[phase.friction]]
 
 namespace kdem {
 
@@ -232,11 +233,13 @@ class WallReader {
   void phases(const toml::node& n) {
     const toml::array* arr = n.as_array();
     if (!arr || !arr->is_array_of_tables()) fail(&n, "phase", "expected an array of tables: write each phase as [[phase]]");
+    const PairTableSettings scene{s_.contact, s_.materials};
+    PairTableSettings contact_state = scene;  // after the contact changes of the phases so far
     for (std::size_t k = 0; k < arr->size(); ++k) {
       const toml::table& t = *arr->get(k)->as_table();
       const std::string p = "phase[" + std::to_string(k) + "]";
       check_keys(t, p, {"name", "steps", "until", "check_every", "gravity", "dt", "damping", "remove_grains", "wall",
-                        "reset_strain", "membrane", "install_bonds"});
+                        "reset_strain", "membrane", "install_bonds", "material", "friction"});
       PhaseSpec ph;
       ph.where = where(&t) + ": " + p;
       ph.name = "phase" + std::to_string(k);
@@ -327,6 +330,7 @@ class WallReader {
           }
         }
       }
+      read_phase_contact(*this, t, p, scene, contact_state, ph);  // io/scene_phase_contact.hpp
       s_.phases.push_back(ph);
     }
   }

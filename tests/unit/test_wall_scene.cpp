@@ -7,6 +7,7 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -190,6 +191,99 @@ TEST_CASE("kdem with walls: check, run, and a restart mid-ramp reproduces the th
     ++compared;
   }
   CHECK(compared == static_cast<int>(b.size()));
+}
+
+TEST_CASE("kdem: a restart before or after a phase's friction change reproduces the thermo rows",
+          "[unit][walls][cli][phase]") {
+  // A sphere sliding down a frictionless slope (tan theta = 0.3); phase "stick" sets friction
+  // 0.5 on the grain and the floor at step 1000. Restarts from step 500 (the change still ahead)
+  // and 1500 (the change re-applied from the phase index) give the uninterrupted run's rows.
+  fs::create_directories(work);
+  const char* text = R"(
+[run]
+dt = 1.0e-5
+steps = 3000
+thermo_every = 100
+[domain]
+box = [[-0.01, 0.01], [-0.01, 0.01], [0.0, 0.01]]
+periodic = [true, true, false]
+gravity = [2.8183, 0.0, -9.3958]
+[[material]]
+name = "glass"
+density = 2500.0
+friction = 0.0
+rolling_friction = 0.5
+rolling_damping = 0.5
+[[material]]
+name = "steel"
+density = 7800.0
+friction = 0.0
+[contact]
+law = "hooke"
+kn = 1.0e4
+kt = 2857.0
+gamma_n = 3000.0
+gamma_t = 3000.0
+[grains]
+material = "glass"
+positions = [[0.0, 0.0, 0.00099999016]]
+radii = [0.001]
+[[wall]]
+name = "floor"
+axis = "z"
+side = "lo"
+position = 0.0
+material = "steel"
+[[phase]]
+name = "slide"
+steps = 1000
+[[phase]]
+name = "stick"
+steps = 2000
+[[phase.material]]
+name = ["glass", "steel"]
+friction = 0.5
+[output]
+dir = "out"
+checkpoint_every = 500
+checkpoint_keep = 10
+)";
+  { std::ofstream(work / "friction_phase.toml") << text; }
+  REQUIRE(run_kdem("check friction_phase.toml") == 0);
+  if (!KDEM_HAVE_HDF5) SKIP("built without HDF5: no checkpoints");
+  REQUIRE(run_kdem("run friction_phase.toml --out full") == 0);
+  const auto a = rows_by_step(work / "full" / "thermo.csv");
+  // The change acts: the floor's tangential force is 0 while frictionless, not after.
+  const std::string header = slurp(work / "full" / "thermo.csv").substr(0, slurp(work / "full" / "thermo.csv").find('\n'));
+  std::vector<std::string> cols;
+  for (std::stringstream hs(header); hs.good();) {
+    std::string c;
+    std::getline(hs, c, ',');
+    cols.push_back(c);
+  }
+  const auto col = std::find(cols.begin(), cols.end(), "floor_force_x") - cols.begin();
+  REQUIRE(col < static_cast<long>(cols.size()));
+  auto value = [&](const std::string& row) {
+    std::stringstream rs(row);
+    std::string v;
+    for (long k = 0; k <= col; ++k) std::getline(rs, v, ',');
+    return std::stod(v);
+  };
+  REQUIRE(a.count("900"));
+  REQUIRE(a.count("1100"));
+  CHECK(value(a.at("900")) == 0.0);
+  CHECK(value(a.at("1100")) < 0.0);
+  for (const char* from : {"500", "1500"}) {
+    INFO("restart from step " << from);
+    const std::string out = std::string("part") + from;
+    REQUIRE(run_kdem("run friction_phase.toml --out " + out + " --restart full/checkpoint-" + from + ".h5") == 0);
+    const auto b = rows_by_step(work / out / "thermo.csv");
+    REQUIRE(b.size() >= 15);
+    for (const auto& [step, row] : b) {
+      REQUIRE(a.count(step));
+      CHECK(a.at(step) == row);
+    }
+  }
 }
 
 TEST_CASE("kdem: a phase with install_bonds installs parallel bonds at the phase start", "[unit][walls][cli][bond]") {

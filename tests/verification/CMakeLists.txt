@@ -9,6 +9,8 @@ kdem_add_test(test_damping SOURCES test_damping.cpp LABELS contact)
 kdem_add_test(test_leave_it_out SOURCES test_leave_it_out.cpp LABELS contact)
 kdem_add_test(test_wall_contact SOURCES test_wall_contact.cpp LABELS walls)
 kdem_add_test(test_wall_servo SOURCES test_wall_servo.cpp LABELS walls)
+# [[phase]] contact changes: friction and rolling resistance at a phase start.
+kdem_add_test(test_phase_contact SOURCES test_phase_contact.cpp LABELS walls contact)
 # Laguerre cells and the membrane. Voro++ (Debian voro++-dev) is a test-only
 # oracle: found here, linked only into this test, never into the library.
 find_library(KDEM_VORO_LIBRARY NAMES voro++ DOC "Voro++ library (test oracle only)")
