@@ -194,13 +194,13 @@ TEST_CASE("hertz (gran/hertz/history): every coefficient scaled by sqrt(delta R*
   // Coulomb limit with the scaled coefficients. Passive (default): the spring (a k_t v dt =
   // 0.16 a) is below the limit (0.525 a), so it is kept and the dashpot shrinks.
   p.mu = 0.005;
-  real h2[3] = {0, 0, 0};
+  real h2[4] = {0, 0, 0, 0};
   const auto f2 = HertzLaw::compute(p, g, 1e-3, h2);
   CHECK(norm(f2.tangential) == Approx(0.005 * a * 105));
   CHECK(h2[1] == Approx(2e-4));
   // lammps: the history consistent with the limited spring + dashpot.
   p.lammps = 1;
-  real h3[3] = {0, 0, 0};
+  real h3[4] = {0, 0, 0, 0};
   const auto f3 = HertzLaw::compute(p, g, 1e-3, h3);
   CHECK(norm(f3.tangential) == Approx(0.005 * a * 105));
   CHECK(-a * (p.kt * h3[1] + p.gamma_t * 0.2) == Approx(f3.tangential.y));
@@ -551,13 +551,13 @@ TEST_CASE("hertz-mindlin-damped: restitution dashpots (LIGGGHTS hertz form)",
   auto ps = p;
   ps.mu = 1e-3;
   REQUIRE(ps.lammps == 0);
-  real hs[3] = {0, 0, 0};
+  real hs[4] = {0, 0, 0, 0};
   const auto fsl = HertzMindlinDampedLaw::compute(ps, g, dt, hs);
   CHECK(norm(fsl.tangential) == Approx(1e-3 * f.force.x));
   CHECK(hs[1] == Approx(-St * 0.05 * dt));
   // tangential_limit = "lammps": the history keeps F_t + gamma_t v_t.
   ps.lammps = 1;
-  real hl[3] = {0, 0, 0};
+  real hl[4] = {0, 0, 0, 0};
   const auto fl = HertzMindlinDampedLaw::compute(ps, g, dt, hl);
   CHECK(norm(fl.tangential) == Approx(1e-3 * f.force.x));
   CHECK(hl[1] == Approx(fl.tangential.y + gt * 0.05));
