@@ -8,6 +8,7 @@ add_library(kdem_contact
   contact_factory.cpp
   bond_settings.cpp
   bond_book.cpp
+  contact_output.cpp
 )
 add_library(kdem::contact ALIAS kdem_contact)
 target_include_directories(kdem_contact PUBLIC

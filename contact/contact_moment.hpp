@@ -13,6 +13,7 @@
 
 #include "contact/contact_fabric.hpp"
 #include "contact/contact_geometry.hpp"
+#include "contact/contact_records.hpp"
 #include "core/pair_state.hpp"
 #include "core/simulation.hpp"
 
@@ -27,6 +28,8 @@ class ContactMomentSource {
   // This rank's contact-network sums and its owned grains' contact counts
   // (contact/contact_fabric.hpp); not reduced over ranks.
   virtual ContactFabric contact_fabric(const Simulation& sim, const Kokkos::View<int*, MemSpace>& grain_contacts) const = 0;
+  // One record per pair of the current list (contact/contact_records.hpp), for output frames.
+  virtual PairRecordView pair_records(const Simulation& sim) const = 0;
 };
 
 template <class Law>

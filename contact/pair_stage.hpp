@@ -160,6 +160,19 @@ class PairStage final : public Stage,
   ContactFabric contact_fabric(const Simulation& sim, const Kokkos::View<int*, MemSpace>& grain_contacts) const override {
     return compute_contact_fabric<Law>(params_, history_, sim, grain_contacts);
   }
+  // Per-pair records for output frames (contact/contact_records.hpp; never in a step).
+  PairRecordView pair_records(const Simulation& sim) const override {
+    RecordBonds bonds;
+    if constexpr (Bonded) {
+      const PairState& s = this->bond_state();
+      if (s.entries() == sim.neighbors().n_pairs) {
+        bonds.state = s.values;
+        bonds.params = this->bond_params();
+        bonds.keyed = true;
+      }
+    }
+    return compute_pair_records<Law>(params_, history_, bonds, sim);
+  }
   const PairState& history() const { return history_; }
 
  private:

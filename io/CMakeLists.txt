@@ -35,6 +35,8 @@ add_library(kdem_io
   hdf5_digest.cpp
   checkpoint.cpp
   cell_volume.cpp
+  contact_frame.cpp
+  contact_vtk.cpp
   series.cpp
   series_frames.cpp
   vtk_output.cpp

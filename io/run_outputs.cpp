@@ -10,6 +10,8 @@
 
 #include "core/error.hpp"
 #include "io/cell_volume.hpp"
+#include "io/contact_frame.hpp"
+#include "io/contact_vtk.hpp"
 #include "io/output_file.hpp"
 #include "io/series.hpp"
 #include "io/thermo_log.hpp"
@@ -122,27 +124,39 @@ RunOutputs::RunOutputs(const Scene& scene, Simulation& sim, long restart_step, c
   sim.comm().barrier();  // the directory exists before any rank writes into it
   if (out_.checkpoint_every > 0 && !checkpoints_available())
     throw InputError("[output] checkpoint_every: checkpoints need HDF5, and this kdem was built without it");
-  for (const auto& field : out_.series_fields)
+  bool want_stress = false, want_contacts = false;
+  for (const auto& field : out_.series_fields) {
     if (field == "cell_volume") cells_ = std::make_shared<CellVolumes>();
+    want_stress = want_stress || field == "stress";
+    want_contacts = want_contacts || field == "contacts";
+  }
+  if (want_stress || want_contacts) contacts_ = std::make_shared<ContactFrame>(want_contacts, want_stress);
   if (out_.series_every > 0)
-    series_ = std::make_unique<SeriesWriter>(out_.dir, out_.series_fields, sim.comm(), restart_step, cells_, run_id);
+    series_ = std::make_unique<SeriesWriter>(out_.dir, out_.series_fields, sim.comm(), restart_step, cells_, run_id,
+                                             contacts_);
   if (out_.vtk_every > 0) {
     // A restart keeps the collections' frames before its step; start() writes that step's again
     // when due (or the run's last), else its files go.
     if (restart_step > 0 && restart_step % out_.vtk_every != 0 && sim.comm().is_root())
       remove_vtk_frame(out_.dir + "/vtk", restart_step);
     vtk_ = std::make_unique<VtkWriter>(out_.dir, sim, restart_step > 0 ? restart_step - 1 : restart_step);
-    if (cells_) {
+    if (cells_ || want_stress) {
       std::shared_ptr<CellVolumes> cells = cells_;
+      std::shared_ptr<ContactFrame> stress = want_stress ? contacts_ : nullptr;
       vtk_->add_layer(
           "grains",
-          [cells](const Simulation& s, VtkMesh& mesh) {
+          [cells, stress](const Simulation& s, VtkMesh& mesh) {
             VtkWriter::grains_mesh(s, mesh);
-            const std::vector<double>& v = cells->at_step(s);
-            mesh.point_data.push_back({"cell_volume", 1, v});
+            if (cells) mesh.point_data.push_back({"cell_volume", 1, cells->at_step(s)});
+            if (stress) mesh.point_data.push_back({"stress", 9, stress->grain_stress(s)});
             return true;
           },
           true);
+    }
+    if (want_contacts) {
+      std::shared_ptr<ContactFrame> frame = contacts_;
+      vtk_->add_layer(
+          "contacts", [frame](const Simulation& s, VtkMesh& mesh) { return contacts_mesh(s, *frame, mesh); }, true);
     }
   }
 }
@@ -156,8 +170,15 @@ void RunOutputs::start(Simulation& sim, bool last) {
   // frames from the restart step on).
   const long s = sim.current_step();
   const bool fresh = restart_step_ < 0;
-  if (series_ && (fresh || last || s % out_.series_every == 0)) series_->write(sim);
-  if (vtk_ && (fresh || last || s % out_.vtk_every == 0)) vtk_->write(sim);
+  const bool series = series_ && (fresh || last || s % out_.series_every == 0);
+  const bool vtk = vtk_ && (fresh || last || s % out_.vtk_every == 0);
+  write_frames(sim, series, vtk);
+}
+
+void RunOutputs::write_frames(Simulation& sim, bool series, bool vtk) {
+  if (contacts_ && (series || vtk)) ContactFrame::prepare(sim);
+  if (series) series_->write(sim);
+  if (vtk) vtk_->write(sim);
 }
 
 
@@ -170,8 +191,7 @@ void RunOutputs::after_step(Simulation& sim, bool last) {
   // The run's last step gets every output that is on, once, whether on its interval or not.
   if (schedule_.due(s) || (last && out_.checkpoint_every > 0 && s > 0))
     checkpoints_.push_back(schedule_.write(sim, scene_, extras_));
-  if (series_ && (s % out_.series_every == 0 || last)) series_->write(sim);
-  if (vtk_ && (s % out_.vtk_every == 0 || last)) vtk_->write(sim);
+  write_frames(sim, series_ && (s % out_.series_every == 0 || last), vtk_ && (s % out_.vtk_every == 0 || last));
 }
 
 void RunOutputs::finish(Simulation&) {

@@ -30,6 +30,7 @@ namespace kdem {
 class SeriesWriter;
 class VtkWriter;
 class CellVolumes;
+class ContactFrame;
 
 // `file`: a checkpoint, or a directory (its newest complete checkpoint-<step>.h5).
 // Reads it into `sim` (built from `scene`, not set up); InputError when unusable.
@@ -94,6 +95,8 @@ class RunOutputs {
   VtkWriter* vtk() { return vtk_.get(); }
 
  private:
+  // The series and VTK frames of this step that are due (the contact data's ghosts first).
+  void write_frames(Simulation& sim, bool series, bool vtk);
   const Scene& scene_;
   OutputSettings out_;
   long restart_step_;
@@ -102,6 +105,9 @@ class RunOutputs {
   std::unique_ptr<SeriesWriter> series_;
   std::unique_ptr<VtkWriter> vtk_;
   std::shared_ptr<CellVolumes> cells_;  // series field "cell_volume": also VTK grain point data
+  // Series fields "contacts" (also the VTK layer "contacts") and "stress" (also VTK grain point
+  // data); null when the scene asks for neither.
+  std::shared_ptr<ContactFrame> contacts_;
   std::vector<std::string> checkpoints_;
 };
 

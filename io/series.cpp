@@ -9,15 +9,16 @@
 #include "core/simulation.hpp"
 #include "io/bond_events.hpp"
 #include "io/cell_volume.hpp"
+#include "io/contact_frame.hpp"
 #include "io/hdf5_io.hpp"
 #include "io/series_frames.hpp"
 
 namespace kdem {
 
 const std::vector<std::string>& series_field_names() {
-  static const std::vector<std::string> names = {"position", "velocity", "angular_velocity", "force", "torque",
-                                                 "radius",   "mass",     "inertia",          "material", "tag",
-                                                 "group_mask", "bond_count", "cell_volume", "aux"};
+  static const std::vector<std::string> names = {
+      "position", "velocity", "angular_velocity", "force",      "torque",      "radius", "mass",   "inertia",
+      "material", "tag",      "group_mask",       "bond_count", "cell_volume", "aux",    "stress", "contacts"};
   return names;
 }
 
@@ -29,7 +30,7 @@ const std::vector<std::string>& default_series_fields() {
 #if !KDEM_HAVE_HDF5
 
 SeriesWriter::SeriesWriter(const std::string& dir, std::vector<std::string>, const Comm& comm, long,
-                           std::shared_ptr<CellVolumes>, const std::string&)
+                           std::shared_ptr<CellVolumes>, const std::string&, std::shared_ptr<ContactFrame>)
     : comm_(comm) {
   throw InputError(dir + "/series.h5: [output] series_every needs HDF5, and this kdem was built without it");
 }
@@ -59,6 +60,25 @@ void on_rank0(const Comm& comm, F&& fn) {
   if (comm.max(failed) > 0) throw InputError(comm.is_root() ? what : "rank 0 could not write the series");
 }
 
+// The group "contacts" of a frame: this rank's contacts as rows (docs/output.md "Contacts").
+void write_contacts(const h5::File& f, hid_t frame, const ContactRecords& c) {
+  h5::Id g = h5::create_group(f, frame, "contacts");
+  const auto n = static_cast<std::int64_t>(c.size());
+  const auto z = h5::Filter::compress;
+  const std::int64_t total = h5::write_rows<std::int64_t>(f, g, "tag_i", c.tag_i.data(), n, 0, z);
+  h5::write_rows<std::int64_t>(f, g, "tag_j", c.tag_j.data(), n, 0, z);
+  h5::write_rows<double>(f, g, "point", c.point.data(), n, 3, z);
+  h5::write_rows<double>(f, g, "normal", c.normal.data(), n, 3, z);
+  h5::write_rows<double>(f, g, "force", c.force.data(), n, 3, z);
+  h5::write_rows<double>(f, g, "normal_force", c.normal_force.data(), n, 0, z);
+  h5::write_rows<double>(f, g, "tangential_force", c.tangential.data(), n, 3, z);
+  h5::write_rows<double>(f, g, "branch", c.branch.data(), n, 3, z);
+  h5::write_rows<double>(f, g, "overlap", c.overlap.data(), n, 0, z);
+  h5::write_rows<std::uint8_t>(f, g, "sliding", c.sliding.data(), n, 0, z);
+  h5::write_rows<std::uint8_t>(f, g, "bonded", c.bonded.data(), n, 0, z);
+  h5::write_attribute(f, g, "count", total);
+}
+
 SeriesHeader series_header(const std::vector<std::string>& fields, const std::string& run_id) {
   SeriesHeader h;
   for (const auto& s : fields) h.fields += (h.fields.empty() ? "" : ",") + s;
@@ -69,16 +89,24 @@ SeriesHeader series_header(const std::vector<std::string>& fields, const std::st
 }  // namespace
 
 SeriesWriter::SeriesWriter(const std::string& dir, std::vector<std::string> fields, const Comm& comm, long resume_step,
-                           std::shared_ptr<CellVolumes> cells, const std::string& run_id)
+                           std::shared_ptr<CellVolumes> cells, const std::string& run_id,
+                           std::shared_ptr<ContactFrame> contacts)
     : path_(dir + "/series.h5"),
       frames_dir_(dir + "/series.h5.frames"),
       run_id_(run_id),
       comm_(comm),
       fields_(std::move(fields)),
-      cells_(std::move(cells)) {
+      cells_(std::move(cells)),
+      contacts_(std::move(contacts)) {
   if (fields_.empty()) fields_ = default_series_fields();
-  for (const auto& field : fields_)
+  bool want_contacts = false, want_stress = false;
+  for (const auto& field : fields_) {
     if (field == "cell_volume" && !cells_) cells_ = std::make_shared<CellVolumes>();
+    want_contacts = want_contacts || field == "contacts";
+    want_stress = want_stress || field == "stress";
+  }
+  if ((want_contacts || want_stress) && !contacts_)
+    contacts_ = std::make_shared<ContactFrame>(want_contacts, want_stress);
   std::int64_t kept = 0;
   on_rank0(comm_, [&] {
     namespace fs = std::filesystem;
@@ -182,6 +210,11 @@ void SeriesWriter::write(const Simulation& sim) {
       h5::write_replicated<double>(f, g, "cell_volume_container",
                                    {c.lo[0], c.lo[1], c.lo[2], c.hi[0], c.hi[1], c.hi[2]}, 3);
       h5::write_attribute(f, g, "cell_volume_recomputed", static_cast<std::int64_t>(cells_->recomputed()));
+    } else if (field == "stress") {
+      const std::vector<double>& s = contacts_->grain_stress(sim);
+      h5::write_rows<double>(f, g, "stress", s.data(), n, 9, h5::Filter::compress);
+    } else if (field == "contacts") {
+      write_contacts(f, g, contacts_->contacts(sim));
     } else if (field == "aux") {
       h5::Id ag = h5::create_group(f, g, "aux");
       if (p.aux_columns() > 0) {

@@ -8,7 +8,14 @@
 //                          chunked, shuffled, deflate-compressed, Fletcher32-checksummed;
 //                          aux fields as /frames/<step>/aux/<name> (grains, columns);
 //                          cell_volume (io/cell_volume.hpp) also writes cell_volume_container
-//                          (2, 3: lo, hi) and the frame attribute cell_volume_recomputed
+//                          (2, 3: lo, hi) and the frame attribute cell_volume_recomputed;
+//                          stress (grains, 9): the per-grain Love-Weber stress
+//                          (contact/contact_output.hpp)
+//   /frames/<step>/contacts  with the field "contacts": one row per grain-grain contact (each
+//                          once over all ranks, written by the rank of its row with the smaller
+//                          tag; io/contact_frame.hpp): tag_i < tag_j, point, normal, force,
+//                          normal_force, tangential_force, branch, overlap, sliding, bonded;
+//                          attribute count
 // One group per frame (rather than extendible datasets) because the grain count may change
 // between frames (grain removal, later insertion), and a frame is self-describing.
 // Under MPI the rows are the ranks' owned grains, rank after rank: match grains by "tag".
@@ -30,6 +37,7 @@ namespace kdem {
 
 class Simulation;
 class CellVolumes;
+class ContactFrame;
 
 // Names accepted in [output] series_fields.
 const std::vector<std::string>& series_field_names();
@@ -47,8 +55,11 @@ class SeriesWriter {
   // io/run_outputs.cpp); null: the writer makes its own when the field is asked for.
   // run_id: the identity of the run (new_run_id): the root attribute run_id of a new series; a
   // series to be continued that holds another is set aside (PATH.other-run, a note).
+  // `contacts`: the contact data for "contacts" and "stress" (shared with the VTK output); null:
+  // the writer makes its own when a field asks.
   SeriesWriter(const std::string& dir, std::vector<std::string> fields, const Comm& comm, long resume_step = -1,
-               std::shared_ptr<CellVolumes> cells = nullptr, const std::string& run_id = "");
+               std::shared_ptr<CellVolumes> cells = nullptr, const std::string& run_id = "",
+               std::shared_ptr<ContactFrame> contacts = nullptr);
   ~SeriesWriter();
   SeriesWriter(const SeriesWriter&) = delete;
   SeriesWriter& operator=(const SeriesWriter&) = delete;
@@ -77,6 +88,7 @@ class SeriesWriter {
   Comm comm_;
   std::vector<std::string> fields_;
   std::shared_ptr<CellVolumes> cells_;
+  std::shared_ptr<ContactFrame> contacts_;
   long frames_ = 0;
   std::vector<std::string> notes_;
 };

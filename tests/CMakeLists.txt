@@ -194,6 +194,21 @@ function(kdem_add_test name)
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${_script}")
 endfunction()
 
+# A test that reads HDF5 files itself (io/hdf5_io.hpp): HDF5's headers and libraries, when the
+# build has HDF5 and the test exists.
+function(kdem_test_uses_hdf5 name)
+  if(NOT KDEM_ENABLE_HDF5 OR NOT TARGET ${name})
+    return()
+  endif()
+  if(TARGET hdf5::hdf5)
+    target_link_libraries(${name} PRIVATE hdf5::hdf5)
+  else()
+    target_link_libraries(${name} PRIVATE ${HDF5_C_LIBRARIES} ${HDF5_LIBRARIES})
+    target_include_directories(${name} PRIVATE ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
+    target_compile_definitions(${name} PRIVATE ${HDF5_C_DEFINITIONS} ${HDF5_DEFINITIONS})
+  endif()
+endfunction()
+
 # Tests of minutes (label long) are registered only with -DKDEM_LONG_TESTS=ON; run them with
 # ctest -L long.
 option(KDEM_LONG_TESTS "register the long tests (label long)" OFF)

@@ -43,5 +43,11 @@ if(KDEM_ENABLE_MPI AND Python3_FOUND AND TARGET kdem)
   endforeach()
   set_tests_properties(kdem_ranks_errors PROPERTIES LABELS "mpi;cli;stability")
 endif()
+# Per-contact output and per-grain stress on 1 and 2 ranks against the one-rank reference.
+kdem_add_test(test_contact_ranks SOURCES test_contact_ranks.cpp MPI_RANKS 1 2 LABELS io contacts TIMEOUT 300)
+if(TARGET test_contact_ranks)  # the series folder shared by the ranks, per build tree
+  target_compile_definitions(test_contact_ranks PRIVATE "KDEM_TEST_BINARY_DIR=\"${CMAKE_CURRENT_BINARY_DIR}\"")
+  kdem_test_uses_hdf5(test_contact_ranks)
+endif()
 # What a step costs the host on 1 and 2 ranks (allocations, copies).
 kdem_add_test(test_step_budget_ranks SOURCES test_step_budget_ranks.cpp MPI_RANKS 1 2 TIMEOUT 120)

@@ -292,6 +292,20 @@ TEST_CASE("time series: every field reads back with the simulation's values", "[
     CHECK(sum1 == 2 * bs->bond_counts(*sim).intact);
     const auto mine = intact_bonds_per_grain(*sim);
     CHECK(std::vector<std::int32_t>(mine.begin(), mine.end()) == c1);
+    // Contacts: every intact bond is a bonded contact record, each once (i < j).
+    const auto bonded = bytes_as<std::uint8_t>(data.at(f + "contacts/bonded"));
+    const auto ti = bytes_as<std::int64_t>(data.at(f + "contacts/tag_i"));
+    const auto tj = bytes_as<std::int64_t>(data.at(f + "contacts/tag_j"));
+    REQUIRE(ti.size() == bonded.size());
+    long nb = 0;
+    for (std::size_t k = 0; k < ti.size(); ++k) {
+      nb += bonded[k];
+      CHECK(ti[k] < tj[k]);
+      if (k > 0) CHECK(std::make_pair(ti[k - 1], tj[k - 1]) < std::make_pair(ti[k], tj[k]));
+    }
+    CHECK(nb == bs->bond_counts(*sim).intact);
+    CHECK(bytes_as<double>(data.at(f + "contacts/point")).size() == 3 * ti.size());
+    CHECK(bytes_as<double>(data.at(f + "stress")).size() == static_cast<std::size_t>(n) * 9);
   }
   // Aux: the walls' per-grain history, by name.
   bool aux = false;

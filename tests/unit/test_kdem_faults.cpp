@@ -467,6 +467,7 @@ dir = "out"
 checkpoint_every = 30
 checkpoint_keep = 20
 series_every = 10
+series_fields = ["tag", "position", "velocity", "radius", "contacts", "stress"]
 )";
   for (const bool periodic : {false, true}) {
     INFO((periodic ? "periodic gas" : "closed box"));

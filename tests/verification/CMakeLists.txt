@@ -27,6 +27,12 @@ kdem_add_test(test_membrane_pressure SOURCES test_membrane_pressure.cpp LABELS m
 kdem_add_test(test_membrane_state SOURCES test_membrane_state.cpp LABELS membrane)
 kdem_add_test(test_sample_stress SOURCES test_sample_stress.cpp LABELS stress)
 kdem_add_test(test_lab_measures SOURCES test_lab_measures.cpp LABELS stress)
+# Per-contact output and per-grain stress in closed form (docs/output.md "Contacts").
+kdem_add_test(test_contact_output SOURCES test_contact_output.cpp LABELS stress io contacts)
+kdem_test_uses_hdf5(test_contact_output)
+if(KDEM_ENABLE_VTK)
+  kdem_add_test(test_contact_vtk SOURCES test_contact_vtk.cpp LABELS io vtk contacts LIBS VTK::IOXML VTK::CommonDataModel)
+endif()
 # The seed's test on scenes/membrane (~20-40 s on one busy core). Its bulging compression to 10 %
 # axial strain (Catch2 tag [bulge], hidden from discovery: ~7 CPU s, 6,540 steps) is
 # the ctest test_membrane_seed:bulge, label long, registered with -DKDEM_LONG_TESTS=ON.
