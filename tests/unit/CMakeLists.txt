@@ -94,6 +94,10 @@ if(KDEM_TEST_PYTHON3)
   add_test(NAME "plot_script" COMMAND "${KDEM_TEST_PYTHON3}" "${CMAKE_CURRENT_SOURCE_DIR}/test_plot_script.py"
            "${PROJECT_SOURCE_DIR}/scripts/plot.py" "${CMAKE_CURRENT_BINARY_DIR}/plot_script")
   set_tests_properties("plot_script" PROPERTIES LABELS "unit;io;python" TIMEOUT 120)
+  # scripts/plot_lab.py on the thermo.csv of a small compression run.
+  add_test(NAME "plot_lab" COMMAND "${KDEM_TEST_PYTHON3}" "${CMAKE_CURRENT_SOURCE_DIR}/test_plot_lab.py"
+           "$<TARGET_FILE:kdem>" "${PROJECT_SOURCE_DIR}/scripts/plot_lab.py" "${CMAKE_CURRENT_BINARY_DIR}/plot_lab")
+  set_tests_properties("plot_lab" PROPERTIES LABELS "unit;io;python" TIMEOUT 120 PASS_REGULAR_EXPRESSION "PASS")
   if(KDEM_ENABLE_HDF5)
     add_test(NAME "series_h5py_example" COMMAND "${KDEM_TEST_PYTHON3}"
              "${CMAKE_CURRENT_SOURCE_DIR}/test_series_example.py" "$<TARGET_FILE:kdem>"
