@@ -5,6 +5,9 @@
 //    delta n, no tangential force, point x_i - (R_i - delta / 2) n, not sliding, not bonded; the
 //    same read back from the series' contacts group; the grains' Love-Weber stresses
 //    k_n delta (R - delta / 2) / V n (x) n;
+//  - two grains of two materials at rest at a known overlap under hertz-mindlin: normal force
+//    (4/3) E* sqrt(R*) delta^(3/2) with E*, R* mixed by hand; a frictionless pair (mu = 0)
+//    counts as sliding;
 //  - a bonded periodic lattice, agitated until some bonds broke: bonded records (also of pairs
 //    not in contact, overlap < 0), and sum V_i sigma_i over the grains equals the sample stress
 //    (contact and bond terms: no walls) times the box volume to round-off.
@@ -15,6 +18,7 @@
 
 #include "boundary/sample_stress.hpp"
 #include "contact/bond_stage.hpp"
+#include "contact/contact_factory.hpp"
 #include "contact/contact_moment.hpp"
 #include "contact/contact_output.hpp"
 #include "core/kdem_config.hpp"
@@ -128,6 +132,58 @@ TEST_CASE("two grains at a known overlap: the contact record and stresses in clo
   REQUIRE(dims == std::vector<std::int64_t>{2, 9});
   for (int e = 0; e < 18; ++e) CHECK(stress[e] == s[e]);
 #endif
+}
+
+TEST_CASE("two grains of two materials under hertz-mindlin: the Hertz normal force", "[contacts][hertz]") {
+  const double E1 = 48e9, nu1 = 0.2, E2 = 210e9, nu2 = 0.3;
+  for (const double mu : {0.4, 0.0}) {
+    INFO("friction " << mu);
+    DomainSettings ds;
+    ds.lo = {-0.01, -0.01, -0.01};
+    ds.hi = {0.01, 0.01, 0.01};
+    ds.gravity = {0, 0, 0};
+    RunSettings rs;
+    rs.dt = 1e-8;
+    Simulation sim(ds, rs);
+    GrainSet g;
+    g.resize(2);
+    g.x = {0.0, gap_r * n_dir[0]};
+    g.y = {0.0, gap_r * n_dir[1]};
+    g.z = {0.0, gap_r * n_dir[2]};
+    g.radius = {R_hi, R_lo};
+    g.tag = {5, 3};
+    g.material = {0, 1};
+    MaterialList materials(2);
+    const double E[2] = {E1, E2}, nu[2] = {nu1, nu2}, rho[2] = {2800, 7800};
+    for (int m = 0; m < 2; ++m) {
+      materials[m].name = m == 0 ? "glass" : "steel";
+      materials[m].youngs_modulus = E[m];
+      materials[m].poisson_ratio = nu[m];
+      materials[m].density = rho[m];
+      materials[m].friction = mu;
+    }
+    load_grains(sim.particles(), g, {rho[0], rho[1]});
+    ContactSettings cs;
+    cs.law = ContactLawKind::hertz_mindlin;
+    sim.add_stage(make_pair_stage(cs, materials));
+    sim.setup();
+    ContactFrame frame;
+    const ContactRecords& c = frame.contacts(sim);
+    REQUIRE(c.size() == 1);
+    // Hand-mixed (independent of the material table): grain 3 (R_lo) is steel, grain 5 glass.
+    const double E_star = 1.0 / ((1 - nu1 * nu1) / E1 + (1 - nu2 * nu2) / E2);
+    const double R_star = R_lo * R_hi / (R_lo + R_hi);
+    const double fn = 4.0 / 3.0 * E_star * std::sqrt(R_star) * std::pow(delta, 1.5);
+    CHECK(c.tag_i[0] == 3);
+    CHECK(c.normal_force[0] == Catch::Approx(fn).epsilon(1e-9));
+    CHECK(c.overlap[0] == Catch::Approx(delta).epsilon(1e-9));
+    for (int d = 0; d < 3; ++d) {
+      CHECK(c.force[d] == Catch::Approx(fn * n_dir[d]).epsilon(1e-9));
+      CHECK(std::abs(c.tangential[d]) < 1e-12 * fn);
+    }
+    CHECK(c.sliding[0] == (mu == 0.0 ? 1 : 0));
+    CHECK(c.bonded[0] == 0);
+  }
 }
 
 TEST_CASE("separated grains: no contact, zero stress", "[contacts]") {
