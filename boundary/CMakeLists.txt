@@ -28,6 +28,7 @@ add_library(kdem_boundary
   membrane_stage.cpp
   grain_gather.cpp           # completing Laguerre cells over MPI (membrane, io/cell_volume)
   sample_stress.cpp          # average stress (thermo)
+  periodic_cell.cpp          # deforming periodic cell
   stress_invariants.cpp      # principal stresses, p, q (Eigen, host only)
   sample_strain.cpp          # strain of the sample extent (thermo, expressions)
   packing_measures.cpp       # void ratio, coordination, fabric, unbalanced force (thermo)

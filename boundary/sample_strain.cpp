@@ -55,6 +55,7 @@ void SampleStrain::start_phase(const Simulation& sim, bool reset_reference) {
 }
 
 void SampleStrain::save_references(StateWriter& w) const {
+  if (!have_) return;  // not taken yet (no row so far): the restarted run takes them at its first row
   w.write("strain_reference", std::vector<double>(l0_.begin(), l0_.end()));
   w.write("strain_phase_reference", std::vector<double>(lp_.begin(), lp_.end()));
 }

@@ -279,7 +279,11 @@ void Domain::build_ghosts(Particles& p, real width) {
       int count = 0;
       if (sw.send_to >= 0) {
         const auto x = p.x;
-        const real bound = side == 0 ? dec_.sub_lo[d] + width : dec_.sub_hi[d] - width;
+        // One rank along the axis: the sub-domain is the box, read from the settings (a
+        // deforming periodic cell moves them, boundary/periodic_cell.hpp).
+        const real sub_lo = dec_.dims[d] == 1 ? settings_.lo[d] : dec_.sub_lo[d];
+        const real sub_hi = dec_.dims[d] == 1 ? settings_.hi[d] : dec_.sub_hi[d];
+        const real bound = side == 0 ? sub_lo + width : sub_hi - width;
         const bool near_lo = side == 0;
         sw.send_index = IntView(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::domain::send_index"), n_src);
         const auto index = sw.send_index;
@@ -335,7 +339,9 @@ void Domain::update_ghosts(Particles& p) const {
     const auto out = sw.send_rows;
     const auto index = sw.send_index;
     const int axis = sw.axis;
-    const real shift = sw.shift;
+    // The image shift is one box length now (the box of a deforming periodic cell changes
+    // between rebuilds; a fixed box gives the build's shift exactly).
+    const real shift = sw.shift > 0 ? length(axis) : (sw.shift < 0 ? -length(axis) : real(0));
     const int first = sw.recv_first;
     const bool to_self = sw.send_to == comm_.rank() && sw.recv_from == comm_.rank();
     if (to_self) {

@@ -30,6 +30,7 @@ add_library(kdem_io
   progress_columns.cpp
   until_display.cpp
   scene_walls.cpp
+  scene_cell.cpp
   bond_events.cpp
   hdf5_io.cpp
   hdf5_digest.cpp

@@ -7,6 +7,7 @@
 
 #include "boundary/membrane_stage.hpp"
 #include "boundary/packing_measures.hpp"
+#include "boundary/periodic_cell.hpp"
 #include "boundary/sample_strain.hpp"
 #include "boundary/sample_stress.hpp"
 #include "boundary/sample_variables.hpp"
@@ -192,6 +193,21 @@ std::unique_ptr<Simulation> build_simulation(const Scene& scene, BuildReport* re
     sim->add_group(gm, gs.ids);  // the bit is the group's index
   }
 
+  // [periodic_cell]: before the pair stage (its apply() sets the images' velocities the contacts
+  // read; post_drift moves the box, end_step measures the servo's stress).
+  if (scene.periodic_cell) {
+    // Global damping acts on lab-frame velocities, which hold the cell's streaming field: it
+    // would resist the deformation itself (the contact laws' dashpots see relative velocities).
+    if (scene.damping)
+      throw InputError(location_of(scene, "damping") +
+                       ": damping: not with [periodic_cell] (global damping would act on the streaming velocity "
+                       "of the deforming cell); damp through the contact law (contact.gamma_n, contact.gamma_t)");
+    try {
+      sim->add_stage(make_periodic_cell_stage(*scene.periodic_cell, *sim));
+    } catch (const InputError& e) {
+      rethrow_with_file(scene, e, "periodic_cell");
+    }
+  }
   try {
     sim->add_stage(make_pair_stage(scene.contact, scene.materials, scene.bond ? &*scene.bond : nullptr,
                                    scene.run.energy_audit));

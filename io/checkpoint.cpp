@@ -1,5 +1,7 @@
 #include "io/checkpoint.hpp"
 
+#include "boundary/periodic_cell.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -464,10 +466,22 @@ CheckpointInfo read_checkpoint(const std::string& path, Simulation& sim, const S
     const auto box = h5::read_all<double>(f, root, "domain/box");
     const auto per = h5::read_all<std::int64_t>(f, root, "domain/periodic");
     if (box.size() != 6 || per.size() != 3) throw InputError(path + ": malformed domain/box or domain/periodic");
+    bool same = true;
     for (int d = 0; d < 3; ++d) {
-      if (box[d] != ds.lo[d] || box[3 + d] != ds.hi[d] || (per[d] != 0) != ds.periodic[d])
+      if ((per[d] != 0) != ds.periodic[d])
         throw InputError(path + ": the checkpoint's box or periodicity differs from the scene's [domain]");
+      same = same && box[d] == ds.lo[d] && box[3 + d] == ds.hi[d];
     }
+    // A deforming periodic cell ([periodic_cell]) continues from the saved box (its rates are
+    // the stage's state, restored below); any other box is the scene's.
+    if (sim.find_stage<PeriodicCellStage>() != nullptr) {
+      DomainSettings& moving = sim.domain().settings();
+      for (int d = 0; d < 3; ++d) {
+        moving.lo[d] = box[d];
+        moving.hi[d] = box[3 + d];
+      }
+    } else if (!same)
+      throw InputError(path + ": the checkpoint's box or periodicity differs from the scene's [domain]");
   }
   if (scene.source_text != info.scene_text)
     info.notes.push_back(path + ": the scene text differs from the one the checkpoint was written with; "

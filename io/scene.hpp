@@ -9,6 +9,7 @@
 
 #include "contact/bond_settings.hpp"
 #include "boundary/membrane_settings.hpp"
+#include "boundary/periodic_cell_settings.hpp"
 #include "boundary/phase.hpp"
 #include "boundary/wall.hpp"
 #include "contact/contact_settings.hpp"
@@ -57,6 +58,7 @@ struct Scene {
   ContactSettings contact;
   std::optional<DampingSettings> damping;  // absent = no damping stage
   std::optional<MembraneSettings> membrane;  // [membrane]; absent = no membrane stage
+  std::optional<PeriodicCellSettings> periodic_cell;  // [periodic_cell]; absent = a fixed box
   std::optional<BondSettings> bond;        // [bond]; absent = no bond state at all
   GrainSet grains;           // tags 0..n-1 unless the source gave them
   std::string grains_source;  // how the grains were made, for `kdem check` and logs

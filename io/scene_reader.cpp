@@ -20,6 +20,7 @@
 #include "io/grain_sources.hpp"
 #include "io/input_limits.hpp"
 #include "io/scene_membrane.hpp"
+#include "io/scene_cell.hpp"
 #include "io/scene_walls.hpp"
 #include "io/number_format.hpp"
 #include "io/scene_bonds.hpp"
@@ -351,9 +352,10 @@ class Reader {
 void Reader::read(const toml::table& root, Scene& s) {
   const Section top{&root, ""};
   check_keys(top, {"run", "domain", "material", "contact", "damping", "bond", "grains", "group", "output",
-              "wall", "phase", "membrane", "sample"});
+              "wall", "phase", "membrane", "sample", "periodic_cell"});
   read_run(table(top, "run", true), s);
   read_domain(table(top, "domain", true), s);
+  read_periodic_cell(root, s, file_);  // [periodic_cell] (io/scene_cell.cpp)
   const toml::node* mats = root.get("material");
   if (!mats) fail_missing(top, "material", "required section missing: add at least one [[material]]");
   read_materials(*mats, s);

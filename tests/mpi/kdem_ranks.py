@@ -18,7 +18,8 @@ CASE:
   errors   exit status and messages under 2 ranks: a scene error (exit 2, printed once), an
       output directory rank 0 cannot create (exit 2, no hang), a grain leaving the box
       (exit 3 on every rank, summary.json "numerical_error" written by rank 0), an error of rank 0
-      alone mid-run (the job is aborted after the grace period with exit 2).
+      alone mid-run (the job is aborted after the grace period with exit 2), a deforming
+      periodic cell (refused on more than one rank, exit 2).
 """
 import argparse
 import csv
@@ -225,6 +226,18 @@ def run_errors(args):
     if p.returncode != 2 or p.stderr.count("kdem: error:") != 1 or "cannot be made from 2 ranks" not in p.stderr:
         fail("impossible [domain] grid: exit %d, stderr:\n%s" % (p.returncode, p.stderr))
     print("[domain] grid = [3, 0, 0] on 2 ranks: exit 2, one message")
+    # A deforming periodic cell is refused on more than one rank (the decomposition does not
+    # follow the box): exit 2, one message naming the section.
+    cell = os.path.join(args.work, "dense_cell.toml")
+    with open(scene) as f:
+        text = f.read()
+    with open(cell, "w") as f:
+        f.write(text + "\n[periodic_cell]\nz = { strain_rate = -0.1 }\n")
+    p = mpirun(args, 2, ["check", cell], check=False)
+    if (p.returncode != 2 or p.stderr.count("kdem: error:") != 1
+            or "periodic_cell: a deforming periodic cell runs on one rank only" not in p.stderr):
+        fail("[periodic_cell] on 2 ranks: exit %d, stderr:\n%s" % (p.returncode, p.stderr))
+    print("[periodic_cell] on 2 ranks: exit 2, one message")
     # 2. Rank 0 cannot create the output directory: every rank stops (exit 2, no hang).
     blocker = os.path.join(args.work, "not_a_dir")
     with open(blocker, "w") as f:

@@ -58,3 +58,4 @@ kdem_add_test(test_peer_lammps SOURCES test_peer_lammps.cpp LABELS contact peer)
 # What a step costs the host between rebuilds (allocations, copies, kernel launches).
 kdem_add_test(test_step_budget SOURCES test_step_budget.cpp LABELS core)
 target_compile_definitions(test_step_budget PRIVATE "KDEM_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
+kdem_add_test(test_periodic_cell SOURCES test_periodic_cell.cpp LABELS cell)

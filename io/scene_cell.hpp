@@ -1,0 +1,20 @@
+#pragma once
+// [periodic_cell] section of a scene (docs/scenes.md "Deforming periodic cell"), read by the main
+// reader (io/scene_reader.cpp) after [domain]:
+//   [periodic_cell]
+//   x = { stress = 100e3, max_strain_rate = 0.5 }            # servo; gain = "auto", alpha = 0.5
+//   y = { stress = "1e5 + 1e3 * time", max_strain_rate = 0.5, gain = 2e-6 }
+//   z = { strain_rate = -0.01 }                              # 1/s, extension positive
+// An axis not named stays fixed. Errors: InputError "FILE:LINE:COL: periodic_cell.x.key: ...".
+#include <string>
+
+#include "io/toml.hpp"  // toml++ with the fuzzer-found workarounds
+
+#include "io/scene.hpp"
+
+namespace kdem {
+
+// Fills scene.periodic_cell when the root table has [periodic_cell] (absent: none, no stage).
+void read_periodic_cell(const toml::table& root, Scene& scene, const std::string& file);
+
+}  // namespace kdem
