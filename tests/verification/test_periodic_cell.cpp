@@ -7,6 +7,9 @@
 //    sees the relative velocity and history of the others);
 //  - the stress servo (gain "auto") consolidates an FCC array isotropically to its target, the
 //    lattice compressed by the contacts' closed-form overlap;
+//  - Thornton (1979): that array, compressed along a lattice axis with the two others servo-held
+//    at the confining stress (mixed control), reaches s1/s3 = 2 (1 + mu) / (1 - mu) (3.333 for
+//    mu = 0.25) and stays there while it flows, its grains not spinning;
 //  - restart: N steps + checkpoint + N steps equal 2N steps bit for bit (mixed control).
 #include <catch2/catch_approx.hpp>
 #include <catch2/catch_test_macros.hpp>
@@ -176,10 +179,11 @@ TEST_CASE("a loaded frictional chain across the moving periodic faces stays affi
 
 // A face-centred cubic array of equal spheres (2 x 2 x 2 cubic cells, 32 grains, nearest
 // neighbours touching) in the periodic cell with the stress servo on every axis at s0.
-// kn = kt = 1e5 N/m, s0 = 1e5 Pa: contact forces 0.14 N, overlaps 1.4e-3 R. dt = 5e-7 s: the
+// kn = kt = 1e5 N/m, gamma_n = gamma_t = gamma (1/s): at s0 = 1e5 Pa contact forces 0.14 N,
+// overlaps 1.4e-3 R (at 1e4 Pa a tenth). dt = 5e-7 s: the
 // array's rotational (gear) mode, 12 tangential springs on I = 0.4 m R^2, has omega ~ 1e6 1/s,
 // beyond the explicit scheme's limit omega dt < 2 at the translational dt = 2e-6 s.
-std::unique_ptr<Simulation> fcc_array(double mu, double s0) {
+std::unique_ptr<Simulation> fcc_array(double mu, double s0, double gamma = 4e4) {
   const double R = 1e-3, a = 2 * std::sqrt(2.0) * R, dt = 5e-7;
   const int n = 2;
   std::vector<Grain> g;
@@ -192,7 +196,9 @@ std::unique_ptr<Simulation> fcc_array(double mu, double s0) {
   const std::string servo = "{ stress = " + num(s0) + ", max_strain_rate = 2.0 }";
   const std::string cell = "x = " + servo + "\ny = " + servo + "\nz = " + servo + "\n";
   return build_simulation(read_scene_text(
-      scene(g, n * a, cell, dt, mu, "kn = 1.0e5\nkt = 1.0e5\ngamma_n = 4.0e4\ngamma_t = 4.0e4\n", 2e-4), "fcc.toml"));
+      scene(g, n * a, cell, dt, mu,
+            "kn = 1.0e5\nkt = 1.0e5\ngamma_n = " + num(gamma) + "\ngamma_t = " + num(gamma) + "\n", 2e-4),
+      "fcc.toml"));
 }
 
 TEST_CASE("the stress servo consolidates an FCC array isotropically to its target", "[verification][cell]") {
@@ -223,6 +229,50 @@ TEST_CASE("the stress servo consolidates an FCC array isotropically to its targe
   const double strain = 1.0 - (2 * R - s0 * a * a * a / (16 * R * 1e5)) / (2 * R);
   for (const char* c : {"cell_strain_x", "cell_strain_y", "cell_strain_z"})
     CHECK(column(row, c) == Approx(strain).epsilon(0.01));
+}
+
+TEST_CASE("Thornton's FCC triaxial test in the periodic cell: s1/s3 = 2 (1 + mu) / (1 - mu)", "[verification][cell]") {
+  // s0 = 1e4 Pa: the lattice's strains (~ the overlaps over R, 1.4e-4) leave the contact
+  // directions those of the rigid analysis to ~1e-4; gamma = 4e3 1/s: the dashpots' stress at
+  // the axial rate 0.5 1/s is ~1e-3 of s0.
+  const double mu = 0.25, s0 = 1e4;
+  auto sim = fcc_array(mu, s0, 4e3);
+  auto* cs = sim->find_stage<PeriodicCellStage>();
+  sim->setup();
+  sim->run(3000);  // isotropic consolidation
+  for (int d = 0; d < 3; ++d) REQUIRE(cs->measured_stress(d) == Approx(s0).epsilon(1e-4));
+  // Axial compression along z (a lattice axis) at a constant strain rate, x and y held at s0.
+  // Elastic until the 8 inclined contacts of each grain slide (s1/s3 ~ 1.6), then the 4 lateral
+  // ones unload until they carry nothing: the peak, s1/s3 = 8 (N + T) / (4 (N - T)) with T = mu N.
+  CellAxisSpec axial;
+  axial.mode = CellControl::strain_rate;
+  axial.strain_rate = "-0.5";
+  cs->set_control(2, axial);
+  double peak = 0, lateral_at_peak = 0, strain_at_peak = 0, final_ratio = 0;
+  for (int k = 0; k < 40; ++k) {
+    sim->run(100);
+    const double r = cs->measured_stress(2) / cs->measured_stress(0);
+    const ThermoValues row = sim->thermo_values();
+    final_ratio = r;
+    if (r > peak) {
+      peak = r;
+      lateral_at_peak = cs->measured_stress(0);
+      strain_at_peak = column(row, "cell_strain_z");
+    }
+  }
+  const double theory = 2 * (1 + mu) / (1 - mu);
+  INFO("peak s1/s3 " << peak << " at cell_strain_z " << strain_at_peak << ", at the end " << final_ratio
+                      << ", theory " << theory << "; lateral stress at the peak " << lateral_at_peak << " Pa");
+  CHECK(peak == Approx(theory).epsilon(0.003));
+  CHECK(final_ratio == Approx(theory).epsilon(0.005));  // the plastic plateau
+  CHECK(lateral_at_peak == Approx(s0).epsilon(0.005));
+  CHECK(strain_at_peak > 2e-4);  // past the elastic range (sliding starts near s1/s3 = 1.6)
+  // By the lattice's mirror symmetries no grain spins.
+  auto hw = Kokkos::create_mirror_view_and_copy(HostSpace(), sim->particles().w);
+  double wmax = 0;
+  for (int i = 0; i < sim->particles().n_local; ++i)
+    for (int d = 0; d < 3; ++d) wmax = std::max(wmax, std::abs(hw(i, d)));
+  CHECK(wmax < 1e-9);
 }
 
 TEST_CASE("restart with a deforming cell is bit for bit (servo and strain rate)", "[verification][cell][checkpoint]") {
