@@ -65,7 +65,11 @@ void PeriodicCellStage::set_control(int a, const CellAxisSpec& ax) {
       throw InputError(at(ax.where, key) + ".alpha: must lie in (0, 1]");
     if (!ax.gain_auto && !(ax.gain > 0)) throw InputError(at(ax.where, key) + ".gain: must be > 0 (1/(Pa s))");
   }
-  if (attached_) check_rate(sim_, a, 0, true);
+  // Later (a [[phase]]): the new control's rate limit and start values are checked now.
+  if (attached_) {
+    update_variables(sim_);
+    check_rate(sim_, a, ax.mode == CellControl::strain_rate ? rate_expr_[a].eval() : 0, true);
+  }
 }
 
 real PeriodicCellStage::strain_rate(int a) const { return ldot_[a] / sim_.domain().length(a); }

@@ -12,6 +12,7 @@
 //                G = alpha / (C_a dt) with gain = "auto" (C_a: the cell's affine stiffness
 //                estimate, boundary/periodic_cell.hpp), else the given G (1/(Pa s)).
 #include <array>
+#include <optional>
 #include <string>
 
 #include "core/types.hpp"
@@ -40,6 +41,13 @@ struct PeriodicCellSettings {
       if (a.mode == CellControl::stress) return true;
     return false;
   }
+};
+
+// A [[phase]]'s change of the controls (phase.periodic_cell = { z = { strain_rate = ... } }):
+// the axes given take their new control at the phase start, the others keep theirs.
+struct PeriodicCellChange {
+  std::array<std::optional<CellAxisSpec>, 3> axis;
+  std::string where;  // "file:line:col: phase[k].periodic_cell"
 };
 
 // The largest box change per step a control may ask for, as a fraction of the neighbour skin:

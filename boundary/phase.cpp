@@ -4,6 +4,7 @@
 
 #include "boundary/grain_removal.hpp"
 #include "boundary/membrane_stage.hpp"
+#include "boundary/periodic_cell.hpp"
 #include "boundary/sample_strain.hpp"
 #include "boundary/wall_stage.hpp"
 #include "contact/bond_stage.hpp"
@@ -51,6 +52,11 @@ PhaseRunner::PhaseRunner(Simulation& sim, WallStageBase* walls, std::vector<Phas
     }
     if (p.membrane && !sim_.find_stage<MembraneStage>())
       throw InputError(p.membrane->where + ": the scene has no [membrane] section");
+    if (p.periodic_cell && !sim_.find_stage<PeriodicCellStage>())
+      throw InputError(p.periodic_cell->where + ": the scene has no [periodic_cell] section");
+    if (p.damping && sim_.find_stage<PeriodicCellStage>())
+      throw InputError(p.where + ".damping: not with [periodic_cell] (global damping would act on the streaming "
+                                 "velocity of the deforming cell); damp through the contact law");
     until_.emplace_back(p.until.empty() ? Expression() : Expression(p.until, p.where + ".until", vars_));
     std::uint32_t mask = 0;
     if (p.install_bonds) {
@@ -94,6 +100,11 @@ void PhaseRunner::apply_settings(const PhaseSpec& p) {
       for (int d = 0; d < 3; ++d)
         m->set_pressure(d, (*p.membrane->pressure)[d], p.membrane->where + ".pressure[" + std::to_string(d) + "]");
     if (p.membrane->enabled) m->set_enabled(*p.membrane->enabled);
+  }
+  if (p.periodic_cell) {
+    PeriodicCellStage* c = sim_.find_stage<PeriodicCellStage>();
+    for (int d = 0; d < 3; ++d)
+      if (p.periodic_cell->axis[d]) c->set_control(d, *p.periodic_cell->axis[d]);
   }
 }
 

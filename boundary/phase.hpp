@@ -1,6 +1,6 @@
 #pragma once
 // Multi-phase runs ([[phase]] in a scene): each phase may change wall motions, gravity, damping,
-// dt and the membrane, delete the grains in a box, install bonds, and ends after `steps` steps or,
+// dt, the membrane and the periodic cell's controls, delete the grains in a box, install bonds, and ends after `steps` steps or,
 // earlier, when its `until` expression holds. The driver calls before_step() / after_step()
 // around Simulation::step().
 //
@@ -17,6 +17,7 @@
 
 #include "boundary/expression.hpp"
 #include "boundary/membrane_settings.hpp"
+#include "boundary/periodic_cell_settings.hpp"
 #include "boundary/wall.hpp"
 #include "contact/contact_settings.hpp"
 #include "core/state_io.hpp"
@@ -49,6 +50,7 @@ struct PhaseSpec {
   long check_every = 0;        // steps between evaluations of `until` (0: the run's thermo_every)
   std::vector<WallChange> walls;
   std::optional<MembraneChange> membrane;  // needs [membrane] in the scene
+  std::optional<PeriodicCellChange> periodic_cell;  // needs [periodic_cell] in the scene
   std::optional<Vec3> gravity;
   std::optional<real> dt;
   std::optional<DampingSettings> damping;
@@ -91,7 +93,7 @@ class PhaseRunner : public Checkpointable {
   std::string current_name() const;
 
   // Checkpoints: which phase runs since which step, and the records so far. load_state
-  // re-applies the wall motions, gravity, dt and damping of every phase begun so far (not the
+  // re-applies the wall motions, gravity, dt, damping and cell controls of every phase begun so far (not the
   // grain removals or wall positions: the checkpoint holds the grains and the walls); call it
   // after Simulation::setup and before the wall stage's load_state.
   void save_state(StateWriter& w) const override;

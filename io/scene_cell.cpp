@@ -26,11 +26,13 @@ std::string expression_or_number(const std::string& file, const toml::node& n, c
 }
 
 CellAxisSpec read_axis(const std::string& file, const toml::node& n, const std::string& key) {
-  const toml::table* t = n.as_table();
-  if (!t)
-    fail(file, n, key, "expected a table: { strain_rate = RATE } or { stress = TARGET, max_strain_rate = RATE }");
   CellAxisSpec a;
   a.where = at(file, n) + ": " + key;
+  if (auto* word = n.as_string(); word && word->get() == "fixed") return a;
+  const toml::table* t = n.as_table();
+  if (!t)
+    fail(file, n, key,
+         "expected a table: { strain_rate = RATE } or { stress = TARGET, max_strain_rate = RATE }, or \"fixed\"");
   for (auto&& kv : *t) {
     const std::string k(kv.first.str());
     if (k != "strain_rate" && k != "stress" && k != "max_strain_rate" && k != "gain" && k != "alpha")
@@ -81,6 +83,14 @@ CellAxisSpec read_axis(const std::string& file, const toml::node& n, const std::
   return a;
 }
 
+void check_periodic(const std::string& file, const toml::node& n, const std::string& key, const Scene& scene, int d,
+                    const CellAxisSpec& a) {
+  if (a.mode == CellControl::fixed || scene.domain.periodic[d]) return;
+  const char* name = d == 0 ? "x" : (d == 1 ? "y" : "z");
+  fail(file, n, key, std::string("the axis ") + name +
+                         " is not periodic (domain.periodic): only a periodic axis of the cell can deform");
+}
+
 }  // namespace
 
 void read_periodic_cell(const toml::table& root, Scene& scene, const std::string& file) {
@@ -99,15 +109,36 @@ void read_periodic_cell(const toml::table& root, Scene& scene, const std::string
     const char* name = d == 0 ? "x" : (d == 1 ? "y" : "z");
     const toml::node* a = t->get(name);
     if (!a) continue;
-    const std::string key = std::string("periodic_cell.") + name;
-    s.axis[d] = read_axis(file, *a, key);
-    any = true;
-    if (!scene.domain.periodic[d])
-      fail(file, *a, key, std::string("the axis ") + name +
-                              " is not periodic (domain.periodic): only a periodic axis of the cell can deform");
+    s.axis[d] = read_axis(file, *a, std::string("periodic_cell.") + name);
+    check_periodic(file, *a, std::string("periodic_cell.") + name, scene, d, s.axis[d]);
+    any = any || s.axis[d].mode != CellControl::fixed;
   }
   if (!any) fail(file, *node, "periodic_cell", "no axis is controlled: give x, y or z");
   scene.periodic_cell = s;
+}
+
+PeriodicCellChange read_phase_periodic_cell(const std::string& file, const toml::node& n, const std::string& key,
+                                            const Scene& scene) {
+  const toml::table* t = n.as_table();
+  if (!t) fail(file, n, key, "expected a table: periodic_cell = { z = { strain_rate = RATE }, ... }");
+  if (!scene.periodic_cell) fail(file, n, key, "the scene has no [periodic_cell] section");
+  PeriodicCellChange c;
+  c.where = at(file, n) + ": " + key;
+  for (auto&& kv : *t) {
+    const std::string k(kv.first.str());
+    if (k != "x" && k != "y" && k != "z") fail(file, kv.second, key + "." + k, "unknown key; allowed: x, y, z");
+  }
+  bool any = false;
+  for (int d = 0; d < 3; ++d) {
+    const char* name = d == 0 ? "x" : (d == 1 ? "y" : "z");
+    const toml::node* a = t->get(name);
+    if (!a) continue;
+    c.axis[d] = read_axis(file, *a, key + "." + name);
+    check_periodic(file, *a, key + "." + name, scene, d, *c.axis[d]);
+    any = true;
+  }
+  if (!any) fail(file, n, key, "no axis given: give x, y or z");
+  return c;
 }
 
 }  // namespace kdem

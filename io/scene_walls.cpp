@@ -6,6 +6,7 @@
 
 #include "core/error.hpp"
 #include "io/number_format.hpp"
+#include "io/scene_cell.hpp"      // [[phase]] periodic_cell = { ... }
 #include "io/scene_membrane.hpp"  // [[phase]] membrane = { ... }
 
 namespace kdem {
@@ -236,7 +237,7 @@ class WallReader {
       const toml::table& t = *arr->get(k)->as_table();
       const std::string p = "phase[" + std::to_string(k) + "]";
       check_keys(t, p, {"name", "steps", "until", "check_every", "gravity", "dt", "damping", "remove_grains", "wall",
-                        "reset_strain", "membrane", "install_bonds"});
+                        "reset_strain", "membrane", "install_bonds", "periodic_cell"});
       PhaseSpec ph;
       ph.where = where(&t) + ": " + p;
       ph.name = "phase" + std::to_string(k);
@@ -298,6 +299,8 @@ class WallReader {
         }
       }
       if (const toml::node* m = t.get("membrane")) ph.membrane = read_phase_membrane(file_, *m, p + ".membrane");
+      if (const toml::node* c = t.get("periodic_cell"))
+        ph.periodic_cell = read_phase_periodic_cell(file_, *c, p + ".periodic_cell", s_);
       if (const toml::node* wn = t.get("wall")) {
         const toml::array* wa = wn->as_array();
         if (!wa || !wa->is_array_of_tables())

@@ -8,7 +8,7 @@
 //  - the stress servo (gain "auto") consolidates an FCC array isotropically to its target, the
 //    lattice compressed by the contacts' closed-form overlap;
 //  - Thornton (1979): that array, compressed along a lattice axis with the two others servo-held
-//    at the confining stress (mixed control), reaches s1/s3 = 2 (1 + mu) / (1 - mu) (3.333 for
+//    at the confining stress (mixed control, switched on by a [[phase]]), reaches s1/s3 = 2 (1 + mu) / (1 - mu) (3.333 for
 //    mu = 0.25) and stays there while it flows, its grains not spinning;
 //  - restart: N steps + checkpoint + N steps equal 2N steps bit for bit (mixed control).
 #include <catch2/catch_approx.hpp>
@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "boundary/periodic_cell.hpp"
+#include "boundary/phase.hpp"
 #include "boundary/sample_stress.hpp"
 #include "core/simulation.hpp"
 #include "io/build_simulation.hpp"
@@ -183,7 +184,8 @@ TEST_CASE("a loaded frictional chain across the moving periodic faces stays affi
 // overlaps 1.4e-3 R (at 1e4 Pa a tenth). dt = 5e-7 s: the
 // array's rotational (gear) mode, 12 tangential springs on I = 0.4 m R^2, has omega ~ 1e6 1/s,
 // beyond the explicit scheme's limit omega dt < 2 at the translational dt = 2e-6 s.
-std::unique_ptr<Simulation> fcc_array(double mu, double s0, double gamma = 4e4) {
+// `phases`: [[phase]] tables appended to the scene.
+Scene fcc_scene(double mu, double s0, double gamma = 4e4, const std::string& phases = "") {
   const double R = 1e-3, a = 2 * std::sqrt(2.0) * R, dt = 5e-7;
   const int n = 2;
   std::vector<Grain> g;
@@ -195,11 +197,13 @@ std::unique_ptr<Simulation> fcc_array(double mu, double s0, double gamma = 4e4) 
           g.push_back({{(i + b[0] + 0.25) * a, (j + b[1] + 0.25) * a, (k + b[2] + 0.25) * a}, R});
   const std::string servo = "{ stress = " + num(s0) + ", max_strain_rate = 2.0 }";
   const std::string cell = "x = " + servo + "\ny = " + servo + "\nz = " + servo + "\n";
-  return build_simulation(read_scene_text(
-      scene(g, n * a, cell, dt, mu,
-            "kn = 1.0e5\nkt = 1.0e5\ngamma_n = " + num(gamma) + "\ngamma_t = " + num(gamma) + "\n", 2e-4),
-      "fcc.toml"));
+  return read_scene_text(scene(g, n * a, cell + phases, dt, mu,
+                               "kn = 1.0e5\nkt = 1.0e5\ngamma_n = " + num(gamma) + "\ngamma_t = " + num(gamma) + "\n",
+                               2e-4),
+                         "fcc.toml");
 }
+
+std::unique_ptr<Simulation> fcc_array(double mu, double s0) { return build_simulation(fcc_scene(mu, s0)); }
 
 TEST_CASE("the stress servo consolidates an FCC array isotropically to its target", "[verification][cell]") {
   const double s0 = 1e5;
@@ -235,31 +239,39 @@ TEST_CASE("Thornton's FCC triaxial test in the periodic cell: s1/s3 = 2 (1 + mu)
   // s0 = 1e4 Pa: the lattice's strains (~ the overlaps over R, 1.4e-4) leave the contact
   // directions those of the rigid analysis to ~1e-4; gamma = 4e3 1/s: the dashpots' stress at
   // the axial rate 0.5 1/s is ~1e-3 of s0.
-  const double mu = 0.25, s0 = 1e4;
-  auto sim = fcc_array(mu, s0, 4e3);
-  auto* cs = sim->find_stage<PeriodicCellStage>();
-  sim->setup();
-  sim->run(3000);  // isotropic consolidation
-  for (int d = 0; d < 3; ++d) REQUIRE(cs->measured_stress(d) == Approx(s0).epsilon(1e-4));
-  // Axial compression along z (a lattice axis) at a constant strain rate, x and y held at s0.
+  // Two phases: isotropic consolidation, then axial compression along z (a lattice axis) at a
+  // constant strain rate, x and y held at s0 (mixed control).
   // Elastic until the 8 inclined contacts of each grain slide (s1/s3 ~ 1.6), then the 4 lateral
   // ones unload until they carry nothing: the peak, s1/s3 = 8 (N + T) / (4 (N - T)) with T = mu N.
-  CellAxisSpec axial;
-  axial.mode = CellControl::strain_rate;
-  axial.strain_rate = "-0.5";
-  cs->set_control(2, axial);
+  const double mu = 0.25, s0 = 1e4;
+  const Scene sc = fcc_scene(mu, s0, 4e3,
+                             "[[phase]]\nname = \"consolidate\"\nsteps = 3000\n"
+                             "[[phase]]\nname = \"triaxial\"\nsteps = 4000\n"
+                             "periodic_cell = { z = { strain_rate = -0.5 } }\n");
+  auto sim = build_simulation(sc);
+  auto* cs = sim->find_stage<PeriodicCellStage>();
+  sim->setup();
+  PhaseRunner runner(*sim, nullptr, sc.phases);
   double peak = 0, lateral_at_peak = 0, strain_at_peak = 0, final_ratio = 0;
-  for (int k = 0; k < 40; ++k) {
-    sim->run(100);
+  bool consolidated = false;
+  while (runner.before_step()) {
+    if (runner.current_name() == "triaxial" && !consolidated) {
+      for (int d = 0; d < 3; ++d) REQUIRE(cs->measured_stress(d) == Approx(s0).epsilon(1e-4));
+      consolidated = true;
+    }
+    sim->step();
+    runner.after_step();
+    if (!consolidated || sim->current_step() % 100 != 0) continue;
     const double r = cs->measured_stress(2) / cs->measured_stress(0);
-    const ThermoValues row = sim->thermo_values();
     final_ratio = r;
     if (r > peak) {
       peak = r;
       lateral_at_peak = cs->measured_stress(0);
-      strain_at_peak = column(row, "cell_strain_z");
+      strain_at_peak = column(sim->thermo_values(), "cell_strain_z");
     }
   }
+  REQUIRE(consolidated);
+  CHECK(cs->strain_rate(2) == Approx(-0.5).epsilon(1e-12));
   const double theory = 2 * (1 + mu) / (1 - mu);
   INFO("peak s1/s3 " << peak << " at cell_strain_z " << strain_at_peak << ", at the end " << final_ratio
                       << ", theory " << theory << "; lateral stress at the peak " << lateral_at_peak << " Pa");
