@@ -4,6 +4,7 @@
 #include <exception>
 #include <filesystem>
 
+#include "boundary/periodic_cell.hpp"
 #include "core/error.hpp"
 #include "core/kdem_config.hpp"
 #include "core/simulation.hpp"
@@ -202,6 +203,15 @@ void SeriesWriter::write(const Simulation& sim) {
   h5::write_attribute(f, g, "step", static_cast<std::int64_t>(sim.current_step()));
   h5::write_attribute(f, g, "time", sim.time());
   h5::write_attribute(f, g, "grains", total);
+  // A deforming periodic cell: the frame's box (the scene's [domain] box is only the first).
+  if (sim.find_stage<PeriodicCellStage>() != nullptr) {
+    const DomainSettings& box = sim.domain().settings();
+    for (int d = 0; d < 3; ++d) {
+      const std::string axis = d == 0 ? "x" : (d == 1 ? "y" : "z");
+      h5::write_attribute(f, g, "box_lo_" + axis, box.lo[d]);
+      h5::write_attribute(f, g, "box_hi_" + axis, box.hi[d]);
+    }
+  }
   g.reset();
   f.close();
   // The frame gets its name only when whole (every rank has closed the file: H5Fclose is

@@ -12,6 +12,7 @@
 
 #include "core/error.hpp"
 #include "core/kdem_config.hpp"
+#include "core/domain.hpp"
 #include "core/simulation.hpp"
 #include "io/build_simulation.hpp"
 #include "io/grain_hdf5.hpp"
@@ -63,6 +64,47 @@ std::string read_error(const fs::path& path) {
 }
 
 }  // namespace
+
+TEST_CASE("series frames of a deforming periodic cell carry the frame's box", "[io][series][hdf5][cell]") {
+  const fs::path d = work_dir("series_cell_box");
+  const std::string text = periodic_gas(GasScene{}) + "\n[periodic_cell]\nz = { strain_rate = -0.5 }\n";
+  auto sim = build_simulation(read_scene_text(text, (d / "gas.toml").string()));
+  sim->setup();
+  const DomainSettings first = sim->domain().settings();
+  {
+    SeriesWriter series(d.string(), {"tag", "position"}, sim->comm());
+    series.write(*sim);
+    sim->run(100);
+    series.write(*sim);
+    series.finish();
+  }
+  const DomainSettings& now = sim->domain().settings();
+  REQUIRE(now.hi[2] - now.lo[2] < first.hi[2] - first.lo[2]);  // the box shrank along z
+  h5::File f = h5::File::open_read((d / "series.h5").string());
+  h5::Id f0 = h5::open_group(f, f.id(), "frames/000000000000");
+  h5::Id f1 = h5::open_group(f, f.id(), "frames/000000000100");
+  const char* axes[3] = {"x", "y", "z"};
+  for (int a = 0; a < 3; ++a) {
+    CHECK(h5::read_attribute_double(f, f0.get(), std::string("box_lo_") + axes[a]) == first.lo[a]);
+    CHECK(h5::read_attribute_double(f, f0.get(), std::string("box_hi_") + axes[a]) == first.hi[a]);
+    CHECK(h5::read_attribute_double(f, f1.get(), std::string("box_lo_") + axes[a]) == now.lo[a]);
+    CHECK(h5::read_attribute_double(f, f1.get(), std::string("box_hi_") + axes[a]) == now.hi[a]);
+  }
+}
+
+TEST_CASE("series frames of a fixed box carry no box attributes", "[io][series][hdf5][cell]") {
+  const fs::path d = work_dir("series_fixed_box");
+  auto sim = build_simulation(read_scene_text(periodic_gas(GasScene{}), (d / "gas.toml").string()));
+  sim->setup();
+  {
+    SeriesWriter series(d.string(), {"tag"}, sim->comm());
+    series.write(*sim);
+    series.finish();
+  }
+  h5::File f = h5::File::open_read((d / "series.h5").string());
+  h5::Id f0 = h5::open_group(f, f.id(), "frames/000000000000");
+  CHECK_FALSE(h5::has_attribute(f0.get(), "box_lo_x"));
+}
 
 TEST_CASE("HDF5 grain file: a series' last frame restores the grains bit for bit", "[io][grains][hdf5]") {
   const fs::path d = work_dir("grain_hdf5_series");
