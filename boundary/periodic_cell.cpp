@@ -172,26 +172,12 @@ void PeriodicCellStage::apply(Simulation& sim) { image_velocities(sim); }
 
 void PeriodicCellStage::image_velocities(Simulation& sim) {
   if (ldot_[0] == 0 && ldot_[1] == 0 && ldot_[2] == 0) return;
-  Particles& p = sim.particles();
-  if (p.n_ghost == 0) return;
-  const auto x = p.x, v = p.v;
-  const auto& ds = sim.domain().settings();
-  Kokkos::Array<real, 3> lo, hi, ld;
-  for (int a = 0; a < 3; ++a) {
-    lo[a] = ds.lo[a];
-    hi[a] = ds.hi[a];
-    ld[a] = ldot_[a];
-  }
-  // One rank: every ghost is a periodic image of an owned grain, beyond the faces it was
-  // shifted across and inside the box along the other axes.
-  Kokkos::parallel_for(
-      "kdem::boundary::cell_image_velocity", Kokkos::RangePolicy<ExecSpace>(p.n_local, p.n_total()),
-      KOKKOS_LAMBDA(const int i) {
-        for (int a = 0; a < 3; ++a) {
-          if (x(i, a) >= hi[a]) v(i, a) += ld[a];
-          else if (x(i, a) < lo[a]) v(i, a) -= ld[a];
-        }
-      });
+  if (sim.particles().n_ghost == 0) return;
+  // By the image's shift, not its position: between rebuilds a grain may lie beyond a face
+  // (wrapped at the next rebuild), its image then inside the box.
+  Kokkos::Array<real, 3> ld;
+  for (int a = 0; a < 3; ++a) ld[a] = ldot_[a];
+  sim.domain().shift_image_velocities(sim.particles(), ld);
 }
 
 real PeriodicCellStage::control_rate(const Simulation& sim, int a) {

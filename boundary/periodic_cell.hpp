@@ -12,8 +12,9 @@
 // the old one), so the peculiar velocity v - u_aff(x) changes only by forces: a contact-free
 // gas keeps its peculiar velocities to round-off whatever the rates do (no energy from the box).
 // Across a face: a periodic image one length L_a further along +a moves Ldot_a faster; apply()
-// (this stage runs before the pair stage) adds s Ldot_a to the velocity of every ghost lying
-// beyond a face (s = +1 beyond hi, -1 below lo), after each ghost update, and on_rebuild gives a
+// (this stage runs before the pair stage) gives every periodic image the velocity of its source
+// plus s Ldot_a for its shift s L_a (s = +1 or -1; by the shift, not the position: a grain may lie
+// beyond a face until the next rebuild wraps it), after each ghost update, and on_rebuild gives a
 // grain wrapped across a face at a migration the velocity of its image (the position before
 // the wrap is the aux column "cell:x_pre", written by the post_drift kernel). So a pair
 // straddling a face sees the same relative velocity, and its contact history the same
@@ -100,7 +101,7 @@ class PeriodicCellStage final : public Stage {
   // v += u_aff(new) at x - u_aff(old) at x - dt v and x_pre = x over the owned grains; returns
   // the largest squared displacement since the last build.
   real affine_kick(Simulation& sim, const std::array<real, 3>& old_rate, const std::array<real, 3>& new_rate);
-  // Ghosts beyond a face: v += s Ldot.
+  // Images: the source's velocity plus s Ldot per shift s L (Domain::shift_image_velocities).
   void image_velocities(Simulation& sim);
   // After a migration: grains wrapped across a face take their image's velocity.
   void fix_wrapped(Simulation& sim);

@@ -330,6 +330,24 @@ void Domain::allocate_update_rows(Swap& sw, int rank) {
   sw.recv_host = Kokkos::create_mirror_view(sw.recv_rows);
 }
 
+void Domain::shift_image_velocities(Particles& p, const Kokkos::Array<real, 3>& length_rate) const {
+  const auto v = p.v;
+  for (const Swap& sw : swaps_) {
+    if (sw.shift == 0 || sw.send_to != comm_.rank() || sw.recv_from != comm_.rank()) continue;
+    const auto index = sw.send_index;
+    const int axis = sw.axis, first = sw.recv_first;
+    const real add = sw.shift > 0 ? length_rate[axis] : -length_rate[axis];
+    // Sources precede their images (earlier swaps or owned grains) and already hold their own
+    // terms: an image of an image gets both.
+    Kokkos::parallel_for(
+        "kdem::core::ghost_image_velocity", Kokkos::RangePolicy<ExecSpace>(0, sw.send_count),
+        KOKKOS_LAMBDA(const int k) {
+          const int i = index(k);
+          for (int d = 0; d < 3; ++d) v(first + k, d) = v(i, d) + (d == axis ? add : real(0));
+        });
+  }
+}
+
 void Domain::update_ghosts(Particles& p) const {
   ExchangeTimer timer(stats_.seconds);
   ++stats_.ghost_updates;

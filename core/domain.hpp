@@ -49,6 +49,12 @@ class Domain {
   void migrate(Particles& p, const std::vector<PairState*>& pair_states, long step) const;
   void build_ghosts(Particles& p, real width);
   void update_ghosts(Particles& p) const;
+  // After update_ghosts, one rank only (every swap a periodic image of this rank's grains):
+  // each image takes its source's velocity plus s length_rate[axis] for its shift s L along
+  // that axis (s = +1 or -1), swap by swap in build order, so an image shifted along several
+  // axes gets every axis' term. For a box whose lengths change at length_rate (m/s): the
+  // images then move as the box does (boundary/periodic_cell.hpp).
+  void shift_image_velocities(Particles& p, const Kokkos::Array<real, 3>& length_rate) const;
   // InputError when the box or a sub-domain is too small for the interaction width.
   void check_width(real width) const;
 

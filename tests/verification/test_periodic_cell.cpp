@@ -5,6 +5,8 @@
 //  - a loaded frictional chain closed through the moving periodic faces stays affine: every
 //    grain keeps a zero peculiar velocity and all spin alike (the contact straddling the faces
 //    sees the relative velocity and history of the others);
+//  - a random packing squeezed through jamming keeps zero total peculiar momentum (images of
+//    grains lying beyond a face move as their shift says);
 //  - the stress servo (gain "auto") consolidates an FCC array isotropically to its target, the
 //    lattice compressed by the contacts' closed-form overlap;
 //  - Thornton (1979): that array, compressed along a lattice axis with the two others servo-held
@@ -176,6 +178,71 @@ TEST_CASE("a loaded frictional chain across the moving periodic faces stays affi
   CHECK(wmax == Approx(0.5 * (ey - ex)).epsilon(0.01));
   CHECK(worst_w < 1e-8 * wmax);
   CHECK(sim->rebuild_count() > 1);
+}
+
+TEST_CASE("a random packing squeezed through jamming keeps zero peculiar momentum", "[verification][cell]") {
+  // 300 grains placed loose, squeezed by the servo (100 kPa, up to 60 1/s) until they jam:
+  // grains in contact cross the moving faces, and between rebuilds lie beyond them with their
+  // images inside the box. The contact forces cancel pairwise, so the total peculiar momentum
+  // sum m (v - eps_dot (x - c)) stays zero only if every image moves as its shift says.
+  const std::string text = R"([run]
+dt = 5.0e-7
+steps = 10
+thermo_every = 10
+seed = 21
+[domain]
+box = [[0.0, 0.009], [0.0, 0.009], [0.0, 0.009]]
+periodic = true
+gravity = [0.0, 0.0, 0.0]
+[[material]]
+name = "glass"
+density = 2500.0
+friction = 0.5
+[contact]
+law = "hooke"
+kn = 2.0e5
+kt = 5.7e4
+gamma_n = 2.0e5
+gamma_t = 1.0e5
+[grains]
+material = "glass"
+[grains.generate]
+count = 300
+radius = { distribution = "uniform", min = 0.4e-3, max = 0.6e-3 }
+method = "random-loose"
+[periodic_cell]
+x = { stress = 1.0e5, max_strain_rate = 60.0 }
+y = { stress = 1.0e5, max_strain_rate = 60.0 }
+z = { stress = 1.0e5, max_strain_rate = 60.0 }
+)";
+  auto sim = build_simulation(read_scene_text(text, "jam.toml"));
+  auto* cs = sim->find_stage<PeriodicCellStage>();
+  sim->setup();
+  double worst = 0, speed = 0, contacts = 0;
+  for (int k = 0; k < 15; ++k) {
+    sim->run(1000);
+    const auto& p = sim->particles();
+    auto hx = Kokkos::create_mirror_view_and_copy(HostSpace(), p.x);
+    auto hv = Kokkos::create_mirror_view_and_copy(HostSpace(), p.v);
+    auto hm = Kokkos::create_mirror_view_and_copy(HostSpace(), p.mass);
+    const auto& ds = sim->domain().settings();
+    double P[3] = {0, 0, 0}, M = 0;
+    for (int i = 0; i < p.n_local; ++i) {
+      M += hm(i);
+      for (int a = 0; a < 3; ++a) {
+        const double u = hv(i, a) - cs->strain_rate(a) * (hx(i, a) - 0.5 * (ds.lo[a] + ds.hi[a]));
+        P[a] += hm(i) * u;
+        speed = std::max(speed, std::abs(u));
+      }
+    }
+    for (double c : P) worst = std::max(worst, std::abs(c) / M);
+    contacts = column(sim->thermo_values(), "contacts");
+  }
+  INFO("largest |peculiar momentum| / M " << worst << " m/s; largest peculiar speed " << speed << " m/s; "
+                                         << contacts << " contacts; mean stress " << cs->measured_stress(0));
+  CHECK(contacts > 450);  // jammed: 2 C / N above 3
+  CHECK(cs->measured_stress(0) > 1e4);
+  CHECK(worst < 1e-9);
 }
 
 // A face-centred cubic array of equal spheres (2 x 2 x 2 cubic cells, 32 grains, nearest
