@@ -198,6 +198,11 @@ std::unique_ptr<Simulation> build_simulation(const Scene& scene, BuildReport* re
   if (scene.periodic_cell) {
     // Global damping acts on lab-frame velocities, which hold the cell's streaming field: it
     // would resist the deformation itself (the contact laws' dashpots see relative velocities).
+    // The box does work on the grains (the streaming field), which the audit has no term for.
+    if (scene.run.energy_audit)
+      throw InputError(location_of(scene, "run.energy_audit") +
+                       ": run.energy_audit: not with [periodic_cell] (the deforming box does work on the grains "
+                       "that the audit has no term for); set it to false");
     if (scene.damping)
       throw InputError(location_of(scene, "damping") +
                        ": damping: not with [periodic_cell] (global damping would act on the streaming velocity "

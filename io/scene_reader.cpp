@@ -435,7 +435,10 @@ void Reader::read_run(const Section& sec, Scene& s) {
     if (v < 0) fail(n, p + ".overlap_check_every", "expected an integer >= 0 (0 = thermo rows only), got " + describe(*n));
     r.overlap_check_every = static_cast<int>(std::min<long long>(v, 2000000000LL));
   }
-  if (const toml::node* n = get(sec, "energy_audit")) r.energy_audit = boolean(*n, p + ".energy_audit");
+  if (const toml::node* n = get(sec, "energy_audit")) {
+    r.energy_audit = boolean(*n, p + ".energy_audit");
+    s.locations["run.energy_audit"] = where(n);
+  }
 }
 
 void Reader::read_domain(const Section& sec, Scene& s) {
