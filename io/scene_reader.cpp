@@ -21,6 +21,7 @@
 #include "io/grain_sources.hpp"
 #include "io/input_limits.hpp"
 #include "io/scene_membrane.hpp"
+#include "io/scene_cell.hpp"
 #include "io/scene_walls.hpp"
 #include "io/number_format.hpp"
 #include "io/scene_bonds.hpp"
@@ -361,10 +362,11 @@ class Reader {
 void Reader::read(const toml::table& root, Scene& s) {
   const Section top{&root, ""};
   check_keys(top, {"run", "domain", "material", "contact", "damping", "bond", "grains", "group", "output",
-              "wall", "phase", "membrane", "sample", "variables"});
+              "wall", "phase", "membrane", "sample", "periodic_cell", "variables"});
   if (const Section v = table(top, "variables", false); v.tbl) read_variables(v, s);
   read_run(table(top, "run", true), s);
   read_domain(table(top, "domain", true), s);
+  read_periodic_cell(root, s, file_);  // [periodic_cell] (io/scene_cell.cpp)
   const toml::node* mats = root.get("material");
   if (!mats) fail_missing(top, "material", "required section missing: add at least one [[material]]");
   read_materials(*mats, s);
@@ -474,7 +476,10 @@ void Reader::read_run(const Section& sec, Scene& s) {
     if (v < 0) fail(n, p + ".overlap_check_every", "expected an integer >= 0 (0 = thermo rows only), got " + describe(*n));
     r.overlap_check_every = static_cast<int>(std::min<long long>(v, 2000000000LL));
   }
-  if (const toml::node* n = get(sec, "energy_audit")) r.energy_audit = boolean(*n, p + ".energy_audit");
+  if (const toml::node* n = get(sec, "energy_audit")) {
+    r.energy_audit = boolean(*n, p + ".energy_audit");
+    s.locations["run.energy_audit"] = where(n);
+  }
 }
 
 void Reader::read_domain(const Section& sec, Scene& s) {
