@@ -1,6 +1,8 @@
 #include "boundary/phase.hpp"
 
+#include <cmath>
 #include <iostream>
+#include <sstream>
 
 #include "boundary/grain_removal.hpp"
 #include "boundary/membrane_stage.hpp"
@@ -26,6 +28,13 @@ class PhaseColumn final : public Stage {
   void thermo_values(Simulation&, ThermoValues& row) override { row.emplace_back("phase", *index); }
   std::shared_ptr<double> index;
 };
+
+std::string format_double(double v) {
+  std::ostringstream o;
+  o.precision(10);
+  o << v;
+  return o.str();
+}
 }  // namespace
 
 PhaseRunner::PhaseRunner(Simulation& sim, WallStageBase* walls, std::vector<PhaseSpec> phases)
@@ -67,6 +76,27 @@ PhaseRunner::PhaseRunner(Simulation& sim, WallStageBase* walls, std::vector<Phas
     }
     bond_masks_.push_back(mask);
   }
+  check_growth();
+}
+
+void PhaseRunner::check_growth() const {
+  // A phase's dt is its own, else the last earlier phase's, else the run's.
+  real dt = sim_.run_settings().dt;
+  for (const auto& p : phases_) {
+    if (p.dt) dt = *p.dt;
+    if (p.grow_rate == 0) continue;
+    if (!(p.grow_rate > 0) || !std::isfinite(p.grow_rate))
+      throw InputError(p.grow_where + ": expected a positive number (1/s)");
+    if (p.grow_rate * dt > max_growth_per_step)
+      throw InputError(p.grow_where + ": rate x dt = " + format_double(p.grow_rate * dt) +
+                       " grows every radius by more than " + format_double(max_growth_per_step) +
+                       " of itself a step (dt " + format_double(dt) + " s); lower the rate or dt");
+  }
+}
+
+void PhaseRunner::grow() {
+  const PhaseSpec& p = phases_[current_];
+  if (p.grow_rate > 0) sim_.grow_radii(real(1) + p.grow_rate * sim_.run_settings().dt);
 }
 
 PhaseRunner::~PhaseRunner() = default;
@@ -115,6 +145,7 @@ void PhaseRunner::begin(std::size_t k) {
   if (p.install_bonds)
     rec.bonds_installed = sim_.find_stage<BondedStage>()->install_bonds(sim_, p.bond_gap, bond_masks_[k]);
   apply_settings(p);
+  if (p.grow_rate > 0) begin_growth(p);
   if (walls_) {
     if (p.reset_strain) walls_->reset_strain_reference();
     walls_->start_phase(sim_);
@@ -128,10 +159,25 @@ void PhaseRunner::begin(std::size_t k) {
   phase_start_step_ = sim_.current_step();
 }
 
+void PhaseRunner::begin_growth(const PhaseSpec& p) {
+  if (!sim_.is_set_up()) sim_.setup();
+  // The skin stays the one at the start of the growth (a default skin would follow the mean
+  // radius on a later setup or a restart); the checkpoint keeps it (save_state).
+  RunSettings& run = sim_.run_settings();
+  if (!(run.skin > 0)) run.skin = sim_.skin();
+  const real step_growth = p.grow_rate * run.dt * sim_.max_radius();
+  if (step_growth > max_growth_of_skin * sim_.skin())
+    throw InputError(p.grow_where + ": a step grows the largest radius by " + format_double(step_growth) +
+                     " m, more than " + format_double(max_growth_of_skin) + " x the neighbour skin " +
+                     format_double(sim_.skin()) + " m; lower the rate or dt, or raise run.skin");
+}
+
 bool PhaseRunner::before_step() {
-  if (running_) return true;
-  if (next_ >= phases_.size()) return false;
-  begin(next_++);
+  if (!running_) {
+    if (next_ >= phases_.size()) return false;
+    begin(next_++);
+  }
+  grow();
   return true;
 }
 
@@ -175,6 +221,12 @@ void PhaseRunner::save_state(StateWriter& w) const {
     ints.insert(ints.end(), {r.start_step, r.end_step, r.grains_removed, r.reason == "until" ? 2 : (r.reason.empty() ? 0 : 1)});
     reals.insert(reals.end(), {r.start_time, r.end_time});
   }
+  // The skin held since a growth phase began (begin_growth).
+  for (std::size_t k = 0; k < next_; ++k)
+    if (phases_[k].grow_rate > 0) {
+      w.attribute("skin", static_cast<double>(sim_.run_settings().skin));
+      break;
+    }
   w.write("records_int", ints);
   w.write("records_real", reals);
   if (const SampleStrain* s = sim_.find_measure<SampleStrain>()) s->save_references(w);
@@ -203,6 +255,7 @@ void PhaseRunner::load_state(StateReader& r) {
     records_.push_back(rec);
   }
   for (std::size_t k = 0; k < next_; ++k) apply_settings(phases_[k]);
+  if (r.has("skin")) sim_.run_settings().skin = static_cast<real>(r.attribute_double("skin"));
   if (SampleStrain* s = sim_.find_measure<SampleStrain>()) s->load_references(r);
   if (phase_column_) *phase_column_ = static_cast<double>(current_);
 }

@@ -1,6 +1,7 @@
 #pragma once
 // Multi-phase runs ([[phase]] in a scene): each phase may change wall motions, gravity, damping,
-// dt and the membrane, delete the grains in a box, install bonds, and ends after `steps` steps or,
+// dt and the membrane, delete the grains in a box, install bonds, grow the radii (radius
+// expansion, `grow`), and ends after `steps` steps or,
 // earlier, when its `until` expression holds. The driver calls before_step() / after_step()
 // around Simulation::step().
 //
@@ -60,6 +61,10 @@ struct PhaseSpec {
   bool install_bonds = false;
   real bond_gap = 0;
   std::string bond_group;      // "" = every grain
+  // grow = { rate = ... }: radius expansion, relative growth per second (1/s; 0 = none). Before
+  // each step of the phase every radius is multiplied by 1 + rate x dt (Simulation::grow_radii).
+  real grow_rate = 0;
+  std::string grow_where;      // "file:line:col: phase[k].grow.rate" for messages
   std::string where;           // "file:line:col: phase[k]" for messages
 };
 
@@ -75,13 +80,19 @@ struct PhaseRecord {
 
 class PhaseRunner : public Checkpointable {
  public:
+  // grow: rate x dt may not exceed this (each step grows a radius by at most 0.1 % of itself),
+  // and at the phase start a step's growth of the largest radius may not exceed this share of
+  // the neighbour skin (else every few steps would rebuild for the growth alone).
+  static constexpr double max_growth_per_step = 1e-3;
+  static constexpr double max_growth_of_skin = 0.1;
   // walls may be null when the scene has no walls (a phase that names a wall is then an error).
   // Validates every phase now (wall names, until expressions against the thermo columns).
   PhaseRunner(Simulation& sim, WallStageBase* walls, std::vector<PhaseSpec> phases);
   ~PhaseRunner();
 
   bool empty() const { return phases_.empty(); }
-  // Start the next phase if none is running; false when every phase has ended.
+  // Start the next phase if none is running; false when every phase has ended. In a phase
+  // with grow, also grows the radii for the coming step: call it once before every step.
   bool before_step();
   // After Simulation::step(): true when the current phase ended with this step.
   bool after_step();
@@ -101,6 +112,9 @@ class PhaseRunner : public Checkpointable {
   void begin(std::size_t k);
   void apply_settings(const PhaseSpec& p);
   bool condition_holds();
+  void grow();  // before a step of a growth phase: Simulation::grow_radii
+  void begin_growth(const PhaseSpec& p);
+  void check_growth() const;
 
   Simulation& sim_;
   WallStageBase* walls_;

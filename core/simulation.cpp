@@ -139,6 +139,7 @@ void Simulation::rebuild() {
   for (auto& s : stages_) s->on_rebuild(*this);
   ++rebuilds_;
   rebuild_requested_ = false;
+  growth_since_build_ = 0;
   neighbor_seconds_ += (seconds_now() - t0) - (domain_.comm_stats().seconds - d0) - (Comm::collective_seconds() - c0);
 }
 
@@ -243,8 +244,28 @@ void Simulation::drift() {
 bool Simulation::needs_rebuild() const {
   // Half the skin: two grains approaching each other each move at most skin/2.
   // (Under MPI this maximum is reduced over ranks: every rank must rebuild together.)
-  const real half = 0.5 * skin_;
-  return rebuild_requested_ || max_displacement2_ > half * half;
+  // Radius growth since the build (grow_radii) takes its share of the half skin first
+  // (without growth the test is the plain displacement one).
+  const real half = 0.5 * skin_ - growth_since_build_;
+  return rebuild_requested_ || (growth_since_build_ > 0 && !(half > 0)) || max_displacement2_ > half * half;
+}
+
+void Simulation::grow_radii(real factor) {
+  if (!set_up_) setup();
+  const real f3 = factor * factor * factor, f5 = f3 * factor * factor;
+  const auto radius = particles_.radius, mass = particles_.mass, inertia = particles_.inertia;
+  Kokkos::parallel_for(
+      "kdem::core::grow_radii", Kokkos::RangePolicy<ExecSpace>(0, particles_.n_total()), KOKKOS_LAMBDA(const int i) {
+        radius(i) *= factor;
+        mass(i) *= f3;
+        inertia(i) *= f5;
+      });
+  // Rounding is monotonic: the largest of the scaled radii is the scaled largest radius, bit
+  // for bit (a restart's setup, which reduces the radii, finds the same value).
+  const real grown = max_radius_ * factor;
+  growth_since_build_ += grown - max_radius_;
+  max_radius_ = grown;
+  domain_.check_width(interaction_width());
 }
 
 void Simulation::step() {

@@ -115,6 +115,14 @@ class Simulation {
   void run(long n);
   // Force a neighbour rebuild at the next step (tests, phase changes).
   void request_rebuild() { rebuild_requested_ = true; }
+  // Radius expansion ([[phase]] grow): multiplies every radius by factor (> 0), every mass by
+  // factor^3 and every moment of inertia by factor^5 (constant density), owned grains and
+  // ghosts alike (a ghost stays a bit-for-bit copy of its owner). The largest radius follows;
+  // the growth since the last neighbour build counts against the skin: the list stays valid
+  // while max displacement + max radius growth <= skin / 2 (two grains approaching each other
+  // and growing towards each other), and the next step rebuilds otherwise. Throws InputError
+  // when the grown grains no longer fit the box or sub-domains (Domain::check_width).
+  void grow_radii(real factor);
 
   long current_step() const { return step_; }
   double time() const { return time_; }
@@ -191,6 +199,7 @@ class Simulation {
   real max_radius_ = 0;
   real skin_ = 0;
   real max_displacement2_ = 0;  // since the last build, from the last drift
+  real growth_since_build_ = 0;  // largest radius increase since the last build (grow_radii)
   // step_times(): neighbour seconds, per-stage apply seconds, Comm's collective clock at reset.
   double neighbor_seconds_ = 0;
   std::vector<double> stage_seconds_;

@@ -97,7 +97,8 @@ BuildReport time_step_report(const Scene& scene) {
   if (!(rep.dt > 0) || !std::isfinite(rep.dt))
     throw InputError(location_of(scene, "run.dt") + ": run.dt: the time step is not a positive number (" +
                      format_double(rep.dt) + ")");
-  // A [[phase]] dt is held to the same limit (the laws and grains do not change between phases).
+  // A [[phase]] dt is held to the same limit (the laws and grains do not change between phases;
+  // a phase's grow only makes grains heavier, which lengthens the critical step).
   for (const PhaseSpec& ph : scene.phases) {
     if (!ph.dt || !(*ph.dt > rep.critical.critical_dt)) continue;
     if (!scene.force_dt)

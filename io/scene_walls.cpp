@@ -229,6 +229,19 @@ class WallReader {
     return o.str();
   }
 
+  // grow = { rate = ... } (radius expansion, boundary/phase.hpp): rate > 0 in 1/s; its limit
+  // against dt is checked by the phase runner, which knows the resolved dt.
+  void grow(const toml::node& n, const std::string& key, PhaseSpec& ph) {
+    const toml::table* g = n.as_table();
+    if (!g) fail(&n, key, "expected a table: grow = { rate = 0.5 } (relative radius growth per second)");
+    check_keys(*g, key, {"rate"});
+    const toml::node* r = g->get("rate");
+    if (!r) fail(g, key + ".rate", "required key missing (relative radius growth per second, 1/s)");
+    ph.grow_rate = number(*r, key + ".rate");
+    if (!(ph.grow_rate > 0)) fail(r, key + ".rate", "expected a positive number (1/s), got " + describe(*r));
+    ph.grow_where = where(r) + ": " + key + ".rate";
+  }
+
   void phases(const toml::node& n) {
     const toml::array* arr = n.as_array();
     if (!arr || !arr->is_array_of_tables()) fail(&n, "phase", "expected an array of tables: write each phase as [[phase]]");
@@ -236,7 +249,7 @@ class WallReader {
       const toml::table& t = *arr->get(k)->as_table();
       const std::string p = "phase[" + std::to_string(k) + "]";
       check_keys(t, p, {"name", "steps", "until", "check_every", "gravity", "dt", "damping", "remove_grains", "wall",
-                        "reset_strain", "membrane", "install_bonds"});
+                        "reset_strain", "membrane", "install_bonds", "grow"});
       PhaseSpec ph;
       ph.where = where(&t) + ": " + p;
       ph.name = "phase" + std::to_string(k);
@@ -297,6 +310,7 @@ class WallReader {
           ph.bond_group = s_.bond->install_group;
         }
       }
+      if (const toml::node* g = t.get("grow")) grow(*g, p + ".grow", ph);
       if (const toml::node* m = t.get("membrane")) ph.membrane = read_phase_membrane(file_, *m, p + ".membrane");
       if (const toml::node* wn = t.get("wall")) {
         const toml::array* wa = wn->as_array();

@@ -4,7 +4,7 @@
   kdem_ranks.py --kdem KDEM --mpiexec MPIEXEC --work DIR CASE
 
 CASE:
-  dense | walls | bonded   run tests/mpi/scenes/CASE.toml for 200 steps on 1, 2 and 4 ranks
+  dense | walls | bonded | grow   run tests/mpi/scenes/CASE.toml for 200 steps on 1, 2 and 4 ranks
       (mpiexec -n N kdem run ...): every thermo.csv column agrees with the 1-rank run to 1e-10
       relative at every row (thermo every 10 steps); the integral columns (contacts, bond counts,
       wall contacts) are identical; summary.json says N ranks and the same grains, rebuilds and
@@ -13,7 +13,8 @@ CASE:
       servo walls moved and their forces are those of all ranks' grains (a wall force not
       reduced over ranks moves the servo differently on 2 and 4 ranks); its servo targets read
       [variables] and its thermo.csv ends with user columns ([[output.column]]), compared as
-      every column. bonded: bonds broke.
+      every column. bonded: bonds broke. grow: a [[phase]] grow expanded the radii (grain volume
+      x 1.4 or more) until the grains press on each other (contacts, mean stress > 0).
   restart  dense scene on 2 ranks with a checkpoint at step 100 and 200 steps; restarted
       through `kdem run --restart` on 1 and 4 ranks: rows 100..200 agree with the 2-rank run
       to 1e-10.
@@ -191,6 +192,14 @@ def run_case(args, case):
         print("walls: xhi moved %.3g m, zhi %.3g m" % (
             rows[-1][col["xhi_position"]] - rows[0][col["xhi_position"]],
             rows[-1][col["zhi_position"]] - rows[0][col["zhi_position"]]))
+    if case == "grow":
+        v0, v1 = rows[0][col["grain_volume"]], rows[-1][col["grain_volume"]]
+        if not v1 > 1.4 * v0:
+            fail("grow: the grain volume grew by %.4g only" % (v1 / v0))
+        if rows[-1][col["contacts"]] < 500 or not rows[-1][col["mean_stress"]] > 0:
+            fail("grow: the grown grains do not press on each other (%d contacts)" % rows[-1][col["contacts"]])
+        print("grow: grain volume x %.4g, %d contacts, mean stress %.4g Pa after 200 steps" % (
+            v1 / v0, rows[-1][col["contacts"]], rows[-1][col["mean_stress"]]))
     if case == "bonded":
         broken = rows[-1][col["bonds_broken"]]
         intact = rows[-1][col["bonds_intact"]]
@@ -298,7 +307,7 @@ def main():
     ap.add_argument("--kdem", required=True)
     ap.add_argument("--mpiexec", required=True)
     ap.add_argument("--work", required=True)
-    ap.add_argument("case", choices=["dense", "walls", "bonded", "restart", "errors"])
+    ap.add_argument("case", choices=["dense", "walls", "bonded", "grow", "restart", "errors"])
     args = ap.parse_args()
     os.makedirs(args.work, exist_ok=True)
     if args.case == "restart":
