@@ -1,8 +1,8 @@
 // End to end with the kdem binary (KDEM_EXE): a [[phase]] with `grow = { rate }` multiplies
 // every radius by (1 + rate dt) before each of its steps (mass and moment of inertia at constant
 // density) and ends on its `until`. A contact-free simple-cubic lattice follows
-// R_k = R0 (1 + rate dt)^k and stops at the first step whose porosity reaches the target; a
-// loose sample in a closed box of fixed walls grows until its mean stress reaches a target; a
+// R_k = R0 (1 + rate dt)^k and stops at the first step whose porosity reaches the target; two
+// grains farther apart than the skin meet at the closed-form step; a loose sample in a closed box of fixed walls grows until its mean stress reaches a target; a
 // restart from a checkpoint written mid-growth gives the same thermo rows bit for bit.
 #include <catch2/catch_test_macros.hpp>
 #include <catch2/matchers/catch_matchers_string.hpp>
@@ -143,7 +143,56 @@ steps = 200
   return s;
 }
 
+// Two grains of R0 = 1 mm at rest, 0.24 mm apart (1.2 x the default skin 0.1 x 2 R0: not in
+// the neighbour list at the start), growing by 1 + 500 x 1e-6 a step: they touch at the first
+// step k with 2 R0 f^k > 2.24 mm, found only if the growth counts against the skin (nothing
+// moves before they touch, so no displacement triggers a rebuild).
+const std::string pair_scene = R"(
+[run]
+dt = 1.0e-6
+steps = 100000
+thermo_every = 1000
+seed = 1
+
+[domain]
+box = [[-0.01, 0.01], [-0.01, 0.01], [-0.01, 0.01]]
+periodic = [false, false, false]
+gravity = [0.0, 0.0, 0.0]
+)" + test::glass_material() + test::hooke_contact("1.0e6", "2.857e5", "0.0", "0.0") + R"(
+[grains]
+material = "glass"
+positions = [[-1.12e-3, 0.0, 0.0], [1.12e-3, 0.0, 0.0]]
+radii = [1.0e-3, 1.0e-3]
+
+[output]
+dir = "out"
+
+[[phase]]
+name = "grow"
+steps = 5000
+grow = { rate = 500.0 }
+until = "contacts >= 1"
+check_every = 1
+)";
+
 }  // namespace
+
+TEST_CASE("grow: two grains beyond the skin meet at the closed-form step (growth counts against the skin)",
+          "[io][phase][grow]") {
+  use_dir("pair", pair_scene);
+  const auto r = run_kdem("run scene.toml");
+  INFO(r.err);
+  REQUIRE(r.status == 0);
+  const Table t = read_thermo(work / "out/thermo.csv");
+  const double f = 1.0 + 500.0 * 1.0e-6;
+  long k_touch = 0;
+  for (double R = 1.0e-3; !(2 * R > 2.24e-3); R *= f) ++k_touch;  // the kernel's product
+  const auto& last = t.rows.back();
+  INFO("contact at step " << last[t.col("step")] << ", closed form " << k_touch);
+  CHECK(static_cast<long>(last[t.col("step")]) == k_touch);
+  CHECK(last[t.col("contacts")] == 1);
+  CHECK_THAT(test::slurp(work / "out/summary.json"), ContainsSubstring("\"until\""));
+}
 
 TEST_CASE("grow: a contact-free lattice follows R0 (1 + rate dt)^k to the target porosity", "[io][phase][grow]") {
   use_dir("lattice", lattice_scene);
