@@ -1,9 +1,10 @@
 #pragma once
 // Multi-phase runs ([[phase]] in a scene): each phase may change wall motions, gravity, damping,
 // dt, the membrane and the periodic cell's controls, delete the grains in a box, install bonds,
-// and ends after `steps` steps or, earlier, when its `until` expression holds; it may also change
-// the materials' friction and rolling resistance and the pairs' friction (PhaseSpec::tables).
-// The driver calls before_step() / after_step() around Simulation::step().
+// grow the radii (radius expansion, `grow`), and ends after `steps` steps or, earlier, when its
+// `until` expression holds; it may also change the materials' friction and rolling resistance
+// and the pairs' friction (PhaseSpec::tables). The driver calls before_step() / after_step()
+// around Simulation::step().
 //
 // With phases the thermo rows get a column `phase` (a measure, Simulation::add_measure): the
 // index k of phase[k] whose steps led to the row's state, 0-based; the row written at the step
@@ -68,6 +69,10 @@ struct PhaseSpec {
   // from this phase on (the scene's, changed by this and every earlier phase), which refill the
   // per-pair tables of the grain pairs and the walls at the phase start (MaterialTables).
   std::optional<PairTableSettings> tables;
+  // grow = { rate = ... }: radius expansion, relative growth per second (1/s; 0 = none). Before
+  // each step of the phase every radius is multiplied by 1 + rate x dt (Simulation::grow_radii).
+  real grow_rate = 0;
+  std::string grow_where;      // "file:line:col: phase[k].grow.rate" for messages
   std::string where;           // "file:line:col: phase[k]" for messages
 };
 
@@ -83,13 +88,19 @@ struct PhaseRecord {
 
 class PhaseRunner : public Checkpointable {
  public:
+  // grow: rate x dt may not exceed this (each step grows a radius by at most 0.1 % of itself),
+  // and at the phase start a step's growth of the largest radius may not exceed this share of
+  // the neighbour skin (else every few steps would rebuild for the growth alone).
+  static constexpr double max_growth_per_step = 1e-3;
+  static constexpr double max_growth_of_skin = 0.1;
   // walls may be null when the scene has no walls (a phase that names a wall is then an error).
   // Validates every phase now (wall names, until expressions against the thermo columns).
   PhaseRunner(Simulation& sim, WallStageBase* walls, std::vector<PhaseSpec> phases);
   ~PhaseRunner();
 
   bool empty() const { return phases_.empty(); }
-  // Start the next phase if none is running; false when every phase has ended.
+  // Start the next phase if none is running; false when every phase has ended. In a phase
+  // with grow, also grows the radii for the coming step: call it once before every step.
   bool before_step();
   // After Simulation::step(): true when the current phase ended with this step.
   bool after_step();
@@ -110,6 +121,9 @@ class PhaseRunner : public Checkpointable {
   void begin(std::size_t k);
   void apply_settings(const PhaseSpec& p);
   bool condition_holds();
+  void grow();  // before a step of a growth phase: Simulation::grow_radii
+  void begin_growth(const PhaseSpec& p);
+  void check_growth() const;
 
   Simulation& sim_;
   WallStageBase* walls_;
