@@ -114,6 +114,7 @@ SeriesWriter::SeriesWriter(const std::string& dir, std::vector<std::string> fiel
     std::error_code ec;
     fs::remove_all(frames_dir_ + ".tmp", ec);  // a split cut short by a kill
     fs::remove(path_ + ".tmp", ec);            // an assembly cut short by a kill
+    fs::remove_all(frames_dir_ + ".done", ec); // a retired frames folder whose deletion a kill cut short
     SeriesResume r = SeriesResume::unusable;
     std::string from;
     if (resume_step >= 0 && fs::is_directory(frames_dir_, ec)) {
@@ -261,8 +262,7 @@ void SeriesWriter::finish() {
   finished_ = true;
   on_rank0(comm_, [&] {
     assemble_series(frames_dir_, path_, series_header(fields_, run_id_));
-    std::error_code ec;
-    std::filesystem::remove_all(frames_dir_, ec);
+    retire_frames(frames_dir_);
   });
 }
 
@@ -275,8 +275,7 @@ bool SeriesWriter::finish_after_failure() {
   } catch (const InputError&) {
     return false;
   }
-  std::error_code ec;
-  std::filesystem::remove_all(frames_dir_, ec);
+  retire_frames(frames_dir_);
   return true;
 }
 

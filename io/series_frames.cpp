@@ -195,6 +195,15 @@ SeriesResume split_series(const std::string& series, const std::string& frames_d
   return rc == 0 ? SeriesResume::kept : rc == 3 ? SeriesResume::other_run : SeriesResume::unusable;
 }
 
+void retire_frames(const std::string& frames_dir) {
+  std::error_code ec;
+  const std::string done = frames_dir + ".done";
+  fs::remove_all(done, ec);
+  fs::rename(frames_dir, done, ec);
+  std::error_code ec2;
+  fs::remove_all(ec ? frames_dir : done, ec2);  // (rename failed: delete in place, as before)
+}
+
 void assemble_series(const std::string& frames_dir, const std::string& series, const SeriesHeader& header) {
   const std::string tmp = series + ".tmp";
   auto assemble = [&] {

@@ -53,6 +53,11 @@ SeriesResume split_series(const std::string& series, const std::string& frames_d
 // step order, with the root attributes of `header`, in a child process (HDF5 can crash after a
 // failed write). InputError with the child's message when it cannot (disk full).
 void assemble_series(const std::string& frames_dir, const std::string& series, const SeriesHeader& header);
+
+// Removes a frames folder whose frames series.h5 holds: first renamed to FRAMES.done (one atomic
+// step), then deleted, so that a kill during the deletion never leaves a partial folder under
+// the name a restart continues from (a restart removes a leftover FRAMES.done).
+void retire_frames(const std::string& frames_dir);
 #endif
 
 }  // namespace kdem

@@ -548,3 +548,36 @@ TEST_CASE("kill -9 at random moments, then restarts: every run ends as the unint
   for (const auto& f : failed_reruns) WARN(f);
   CHECK(failed_reruns.empty());  // one rerun after a kill is enough
 }
+
+TEST_CASE("kill -9 while the finished series is assembled: a restart loses no frame", "[faults][kill]") {
+  if (!kdem::checkpoints_available()) SKIP("built without HDF5");
+  // 601 frames, so that removing the frames folder after series.h5 is in place takes a while;
+  // each attempt kills the run as soon as series.h5 appears (between the assembly and the
+  // exit), then restarts it from its last checkpoint: series.h5 must hold every frame.
+  std::string text = gas_scene(600, 40);
+  text.replace(text.find("series_every = 10"), 17, "series_every = 1");
+  use_dir("kill_assembly", text);
+  REQUIRE(run_kdem({"run", "scene.toml", "--out", "ref"}).status == 0);
+  const auto ref_frames = test::hdf5_datasets(work / "ref/series.h5");
+  REQUIRE(ref_frames.size() == 601 * 4);
+  int landed = 0;  // kills that hit the window after series.h5 appeared
+  for (int attempt = 0; attempt < 8 && landed < 3; ++attempt) {
+    const std::string out = "a" + std::to_string(attempt);
+    const pid_t pid = spawn({"run", "scene.toml", "--out", out});
+    const fs::path series = work / out / "series.h5";
+    int status = 0;
+    while (!fs::exists(series) && waitpid(pid, &status, WNOHANG) == 0)
+      std::this_thread::sleep_for(std::chrono::microseconds(20));
+    kill(pid, SIGKILL);
+    const Run r = finish(pid);
+    if (r.status != 128 + SIGKILL) continue;  // it had ended already
+    ++landed;
+    INFO("attempt " << attempt);
+    const Run again = run_kdem({"run", "scene.toml", "--out", out, "--restart", out});
+    REQUIRE(again.status == 0);
+    CHECK(test::hdf5_datasets(series) == ref_frames);
+    CHECK_FALSE(fs::exists(work / out / "series.h5.frames"));
+    CHECK_FALSE(fs::exists(work / out / "series.h5.frames.done"));
+  }
+  CHECK(landed > 0);
+}
