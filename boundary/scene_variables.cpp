@@ -4,18 +4,12 @@
 #include <cmath>
 #include <map>
 
+#include "boundary/expression_name.hpp"
 #include "core/error.hpp"
 
 namespace kdem {
 
 namespace {
-
-bool valid_name(const std::string& n) {
-  if (n.empty() || std::isdigit(static_cast<unsigned char>(n[0]))) return false;
-  for (char c : n)
-    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_')) return false;
-  return true;
-}
 
 std::string key_of(const SceneVariableInput& in) { return in.where + ": variables." + in.name; }
 
@@ -71,7 +65,7 @@ SceneVariables resolve_scene_variables(const std::vector<SceneVariableInput>& in
   ExpressionVariables vars;
   for (std::size_t k = 0; k < inputs.size(); ++k) {
     const SceneVariableInput& in = inputs[k];
-    if (!valid_name(in.name))
+    if (!is_expression_name(in.name))
       throw InputError(key_of(in) + ": \"" + in.name +
                        "\" is not a valid variable name (letters, digits and '_', not starting with a digit)");
     if (vars.has(in.name)) throw InputError(key_of(in) + ": variable \"" + in.name + "\" is defined twice");

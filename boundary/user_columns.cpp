@@ -4,18 +4,10 @@
 #include <cctype>
 
 #include "boundary/scene_variables.hpp"
+#include "boundary/expression_name.hpp"
 #include "core/error.hpp"
 
 namespace kdem {
-
-namespace {
-bool valid_name(const std::string& n) {
-  if (n.empty() || std::isdigit(static_cast<unsigned char>(n[0]))) return false;
-  for (char c : n)
-    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_')) return false;
-  return true;
-}
-}  // namespace
 
 UserColumns::UserColumns(std::vector<UserColumnSpec> specs, const std::vector<std::string>& builtin,
                          const SceneVariables& scene_vars)
@@ -24,7 +16,7 @@ UserColumns::UserColumns(std::vector<UserColumnSpec> specs, const std::vector<st
   define_scene_variables(vars_, scene_vars, "thermo.csv (a thermo column)");
   for (std::size_t k = 0; k < specs_.size(); ++k) {
     const UserColumnSpec& s = specs_[k];
-    if (!valid_name(s.name))
+    if (!is_expression_name(s.name))
       throw InputError(s.name_at + ": \"" + s.name +
                        "\" is not a valid column name (letters, digits and '_', not starting with a digit)");
     if (std::find(builtin.begin(), builtin.end(), s.name) != builtin.end())

@@ -7,6 +7,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "boundary/expression_name.hpp"
 #include "boundary/sample_variables.hpp"
 #include "boundary/scene_variables.hpp"
 #include "core/error.hpp"
@@ -28,13 +29,6 @@ std::string fmt(double v) {
 }
 
 real inward_sign(const WallSpec& s) { return s.side == WallSide::lo ? real(1) : real(-1); }
-
-bool valid_name(const std::string& n) {
-  if (n.empty() || !(std::isalpha(static_cast<unsigned char>(n[0])) || n[0] == '_')) return false;
-  for (char c : n)
-    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_')) return false;
-  return true;
-}
 
 // The walls as a kernel captures them.
 struct WallGeomSet {
@@ -130,7 +124,7 @@ WallStageBase::WallStageBase(std::vector<WallSpec> walls, bool energy_audit, con
   walls_.resize(walls.size());
   for (std::size_t k = 0; k < walls.size(); ++k) {
     const WallSpec& s = walls[k];
-    if (!valid_name(s.name))
+    if (!is_expression_name(s.name))
       throw InputError(s.where + ".name: \"" + s.name +
                        "\" is not a valid wall name (letters, digits and '_', not starting with a digit)");
     for (std::size_t j = 0; j < k; ++j)
