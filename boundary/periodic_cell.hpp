@@ -88,6 +88,17 @@ class PeriodicCellStage final : public Stage {
   // Change an axis' control (phases, tests); `where` names the key in messages.
   void set_control(int a, const CellAxisSpec& spec);
 
+  // The steps that launch kernels (public: CUDA forbids extended lambdas in private member
+  // functions; not for use outside the stage).
+  // C_a (Pa) and eta_a (Pa s) from the contact moment under a small affine strain and strain
+  // rate of each servo axis.
+  void measure_stiffness(Simulation& sim, const std::array<double, 9>& m0);
+  // v += u_aff(new) at x - u_aff(old) at x - dt v and x_pre = x over the owned grains; returns
+  // the largest squared displacement since the last build.
+  real affine_kick(Simulation& sim, const std::array<real, 3>& old_rate, const std::array<real, 3>& new_rate);
+  // After a migration: grains wrapped across a face take their image's velocity.
+  void fix_wrapped(Simulation& sim);
+
  private:
   void attach(Simulation& sim);
   void update_variables(const Simulation& sim);
@@ -95,16 +106,8 @@ class PeriodicCellStage final : public Stage {
   real control_rate(const Simulation& sim, int a);
   void check_rate(const Simulation& sim, int a, real rate, bool at_setup) const;
   void measure(Simulation& sim);
-  // C_a (Pa) and eta_a (Pa s) from the contact moment under a small affine strain and strain
-  // rate of each servo axis.
-  void measure_stiffness(Simulation& sim, const std::array<double, 9>& m0);
-  // v += u_aff(new) at x - u_aff(old) at x - dt v and x_pre = x over the owned grains; returns
-  // the largest squared displacement since the last build.
-  real affine_kick(Simulation& sim, const std::array<real, 3>& old_rate, const std::array<real, 3>& new_rate);
   // Images: the source's velocity plus s Ldot per shift s L (Domain::shift_image_velocities).
   void image_velocities(Simulation& sim);
-  // After a migration: grains wrapped across a face take their image's velocity.
-  void fix_wrapped(Simulation& sim);
 
   Simulation& sim_;
   PeriodicCellSettings spec_;
