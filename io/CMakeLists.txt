@@ -49,11 +49,14 @@ add_library(kdem::io ALIAS kdem_io)
 target_include_directories(kdem_io PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:include/kdem>)
-# toml++ is private to scene_reader.cpp. Its directory is added only when it is not one the
-# compiler searches anyway (-isystem /usr/include breaks the C++ headers' #include_next).
-set_source_files_properties(scene_reader.cpp scene_walls.cpp PROPERTIES COMPILE_DEFINITIONS "TOML_HEADER_ONLY=1")
+# toml++ is private to the scene reader's units (every source that includes io/toml.hpp, directly
+# or through io/scene_*.hpp: list it here, or a CUDA build compiles it against the unpatched
+# toml++ and fails). Its directory is added only when it is not one the compiler searches anyway
+# (-isystem /usr/include breaks the C++ headers' #include_next).
+set(KDEM_TOML_SOURCES scene_reader.cpp scene_walls.cpp scene_cell.cpp)
+set_source_files_properties(${KDEM_TOML_SOURCES} PROPERTIES COMPILE_DEFINITIONS "TOML_HEADER_ONLY=1")
 if(NOT KDEM_TOML_INCLUDE_DIR IN_LIST CMAKE_CXX_IMPLICIT_INCLUDE_DIRECTORIES)
-  set_source_files_properties(scene_reader.cpp scene_walls.cpp PROPERTIES INCLUDE_DIRECTORIES "${KDEM_TOML_INCLUDE_DIR}")
+  set_source_files_properties(${KDEM_TOML_SOURCES} PROPERTIES INCLUDE_DIRECTORIES "${KDEM_TOML_INCLUDE_DIR}")
 endif()
 target_compile_features(kdem_io PUBLIC cxx_std_17)
 if(TARGET kdem_boundary)
