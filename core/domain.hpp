@@ -103,7 +103,7 @@ class Domain {
     // messages (on a host backend they are the device buffers themselves); a swap to oneself
     // (a periodic image) needs none: its images are copied from their sources in one kernel.
     GhostRows send_rows, recv_rows;
-    GhostRows::HostMirror send_host, recv_host;
+    HostCopy<GhostRows> send_host, recv_host;
   };
 
   // Sizes the swap's update buffers for its counts (called by build_ghosts()).

@@ -147,8 +147,8 @@ GrainBuffer exchange(const Comm& comm, const GrainBuffer& out, int to, int from,
   return in;
 }
 
-void exchange_rows(const Comm& comm, const RealRows& send, const RealRows::HostMirror& send_host, const RealRows& recv,
-                   const RealRows::HostMirror& recv_host, int to, int from, int tag) {
+void exchange_rows(const Comm& comm, const RealRows& send, const HostCopy<RealRows>& send_host, const RealRows& recv,
+                   const HostCopy<RealRows>& recv_host, int to, int from, int tag) {
 #if KDEM_HAVE_MPI
   static_assert(sizeof(real) == sizeof(double), "ghost rows travel as MPI_DOUBLE");
   if (to >= 0 && send_host.data() != send.data()) Kokkos::deep_copy(send_host, send);

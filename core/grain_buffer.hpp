@@ -32,8 +32,8 @@ GrainBuffer exchange(const Comm& comm, const GrainBuffer& out, int to, int from,
 // same memory, then nothing is copied). Both sides know the row counts (a ghost update replays
 // the plan of the last build): one message, no allocation. Not for a swap to oneself.
 using RealRows = Kokkos::View<real**, Kokkos::LayoutRight, MemSpace>;
-void exchange_rows(const Comm& comm, const RealRows& send, const RealRows::HostMirror& send_host, const RealRows& recv,
-                   const RealRows::HostMirror& recv_host, int to, int from, int tag);
+void exchange_rows(const Comm& comm, const RealRows& send, const HostCopy<RealRows>& send_host, const RealRows& recv,
+                   const HostCopy<RealRows>& recv_host, int to, int from, int tag);
 
 // Send a flat host array to `to` while receiving one from `from` (-1 = nobody; counts are
 // exchanged first). Without MPI, or to == from == self, the array comes back unchanged.
