@@ -169,10 +169,137 @@ std::string join(const std::vector<std::string>& v) {
 
 }  // namespace
 
+namespace {
+
+// The checkpoint's attributes and its replicated datasets (box, periodicity, gravity, scene text).
+void write_checkpoint_header(h5::File& f, const Simulation& sim, const Scene& scene, const std::string& run_id) {
+  const Comm& comm = sim.comm();
+  const hid_t root = f.id();
+  h5::write_attribute(f, root, "format", std::string(format_name));
+  h5::write_attribute(f, root, "format_version", static_cast<std::int64_t>(checkpoint_format_version));
+  h5::write_attribute(f, root, "kdem_version", std::string(KDEM_VERSION));
+  h5::write_attribute(f, root, "git_hash", std::string(KDEM_GIT_HASH));
+  h5::write_attribute(f, root, "step", static_cast<std::int64_t>(sim.current_step()));
+  h5::write_attribute(f, root, "time", sim.time());
+  h5::write_attribute(f, root, "dt", static_cast<double>(sim.dt()));
+  h5::write_attribute(f, root, "ranks", static_cast<std::int64_t>(comm.size()));
+  h5::write_attribute(f, root, "rebuilds", static_cast<std::int64_t>(sim.rebuild_count()));
+  h5::write_attribute(f, root, "scene_path", scene.source_path);
+  if (!run_id.empty()) h5::write_attribute(f, root, "run_id", run_id);
+  const auto& ds = sim.domain().settings();
+  std::vector<double> box = {ds.lo[0], ds.lo[1], ds.lo[2], ds.hi[0], ds.hi[1], ds.hi[2]};
+  h5::write_replicated(f, root, "domain/box", box, 3);
+  h5::write_replicated(f, root, "domain/periodic",
+                       std::vector<std::int64_t>{ds.periodic[0], ds.periodic[1], ds.periodic[2]});
+  h5::write_replicated(f, root, "domain/gravity", std::vector<double>{ds.gravity.x, ds.gravity.y, ds.gravity.z});
+  const std::vector<std::uint8_t> text(scene.source_text.begin(), scene.source_text.end());
+  h5::write_replicated(f, root, "scene_text", text);
+}
+
+// This rank's owned grains in local order (restart on the same rank count keeps it), their
+// count per rank and the aux columns, one dataset per registered field.
+void write_checkpoint_grains(h5::File& f, const Particles& p) {
+  const int n = p.n_local;
+  const hid_t root = f.id();
+  const auto sub = std::make_pair(0, n);
+  auto x = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.x, sub, Kokkos::ALL));
+  auto v = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.v, sub, Kokkos::ALL));
+  auto w = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.w, sub, Kokkos::ALL));
+  auto fo = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.f, sub, Kokkos::ALL));
+  auto to = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.torque, sub, Kokkos::ALL));
+  auto r = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.radius, sub));
+  auto m = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.mass, sub));
+  auto in = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.inertia, sub));
+  auto mat = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.material, sub));
+  auto tag = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.tag, sub));
+  auto gm = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.group_mask, sub));
+  // Host copies are contiguous (LayoutRight rows of 3), so they are written as they are.
+  std::vector<double> buf3(static_cast<std::size_t>(n) * 3);
+  auto vec = [&](const std::string& name, const auto& h) {
+    for (int i = 0; i < n; ++i)
+      for (int d = 0; d < 3; ++d) buf3[static_cast<std::size_t>(i) * 3 + d] = h(i, d);
+    h5::write_rows<double>(f, root, "grains/" + name, buf3.data(), n, 3, h5::Filter::checksum);
+  };
+  vec("x", x);
+  vec("v", v);
+  vec("w", w);
+  vec("f", fo);
+  vec("torque", to);
+  std::vector<double> buf1(static_cast<std::size_t>(n));
+  auto scal = [&](const std::string& name, const auto& h) {
+    for (int i = 0; i < n; ++i) buf1[static_cast<std::size_t>(i)] = h(i);
+    h5::write_rows<double>(f, root, "grains/" + name, buf1.data(), n, 0, h5::Filter::checksum);
+  };
+  scal("radius", r);
+  scal("mass", m);
+  scal("inertia", in);
+  std::vector<std::int32_t> mats(mat.data(), mat.data() + n);
+  h5::write_rows<std::int32_t>(f, root, "grains/material", mats.data(), n, 0, h5::Filter::checksum);
+  std::vector<std::int64_t> tags(tag.data(), tag.data() + n);
+  const std::int64_t total = h5::write_rows<std::int64_t>(f, root, "grains/tag", tags.data(), n, 0, h5::Filter::checksum);
+  std::vector<std::uint32_t> masks(gm.data(), gm.data() + n);
+  h5::write_rows<std::uint32_t>(f, root, "grains/group_mask", masks.data(), n, 0, h5::Filter::checksum);
+  h5::Id grains = h5::open_group(f, root, "grains");
+  h5::write_attribute(f, grains, "count", total);
+  // Owned grains per rank, in rank order (information; restart does not need it).
+  std::int64_t nl = n;
+  h5::write_rows<std::int64_t>(f, root, "grains/rank_counts", &nl, 1, 0, h5::Filter::checksum);
+  // Aux columns, one dataset per registered field.
+  h5::Id auxg = h5::create_group(f, root, "grains/aux");
+  const auto layout = aux_layout(p);
+  if (!layout.empty()) {
+    auto aux = Kokkos::create_mirror_view_and_copy(HostSpace(), p.aux);
+    for (const auto& af : layout) {
+      std::vector<double> b(static_cast<std::size_t>(n) * af.count);
+      for (int i = 0; i < n; ++i)
+        for (int c = 0; c < af.count; ++c) b[static_cast<std::size_t>(i) * af.count + c] = aux(i, af.first + c);
+      h5::write_rows<double>(f, auxg, af.name, b.data(), n, af.count, h5::Filter::checksum);
+    }
+  }
+}
+
+// Stages: name, pair states (non-zero entries of this rank), own state.
+void write_checkpoint_stages(h5::File& f, const Simulation& sim) {
+  const hid_t root = f.id();
+  const auto& stages = sim.stages();
+  h5::write_attribute(f, root, "stage_count", static_cast<std::int64_t>(stages.size()));
+  for (std::size_t s = 0; s < stages.size(); ++s) {
+    h5::Id g = h5::create_group(f, root, stage_group(s));
+    h5::write_attribute(f, g, "name", stages[s]->name());
+    const auto states = const_cast<Stage&>(*stages[s]).pair_states();
+    h5::write_attribute(f, g, "pair_states", static_cast<std::int64_t>(states.size()));
+    for (std::size_t k = 0; k < states.size(); ++k) {
+      const PairState& ps = *states[k];
+      const int width = ps.width(), ne = ps.entries();
+      auto hk = Kokkos::create_mirror_view_and_copy(HostSpace(), ps.keys);
+      auto hv = Kokkos::create_mirror_view_and_copy(HostSpace(), ps.values);
+      std::vector<std::uint64_t> keys;
+      std::vector<double> vals;
+      for (int e = 0; e < ne; ++e) {
+        bool active = false;
+        for (int c = 0; c < width; ++c) active = active || hv(e, c) != real(0);
+        if (!active) continue;  // an all-zero entry is not carried by remap either
+        keys.push_back(hk(e));
+        for (int c = 0; c < width; ++c) vals.push_back(hv(e, c));
+      }
+      const std::string ks = "pair_state_" + std::to_string(k);
+      const std::int64_t rows = static_cast<std::int64_t>(keys.size());
+      h5::write_rows<std::uint64_t>(f, g, ks + "/keys", keys.data(), rows, 0, h5::Filter::checksum);
+      h5::write_rows<double>(f, g, ks + "/values", vals.data(), rows, std::max(width, 1), h5::Filter::checksum);
+      h5::Id pg = h5::open_group(f, g, ks);
+      h5::write_attribute(f, pg, "width", static_cast<std::int64_t>(width));
+    }
+    h5::Id sg = h5::create_group(f, g, "state");
+    H5StateWriter sw(f, sg);
+    stages[s]->save_state(sw);
+  }
+}
+
+}  // namespace
+
 void write_checkpoint(const std::string& path, const Simulation& sim, const Scene& scene, const StateHolders& extras,
                       const std::string& run_id) {
   const Particles& p = sim.particles();
-  const int n = p.n_local;
   const Comm& comm = sim.comm();
   const std::string tmp = path + ".tmp";
   // A write that fails (a full disk) leaves no PATH.tmp behind: rank 0 removes it (a rank
@@ -187,117 +314,10 @@ void write_checkpoint(const std::string& path, const Simulation& sim, const Scen
   {
     h5::File f = h5::File::create(tmp, comm);
     f.record_content();  // every dataset and attribute below enters the content digest
+    write_checkpoint_header(f, sim, scene, run_id);
+    write_checkpoint_grains(f, p);
+    write_checkpoint_stages(f, sim);
     const hid_t root = f.id();
-    h5::write_attribute(f, root, "format", std::string(format_name));
-    h5::write_attribute(f, root, "format_version", static_cast<std::int64_t>(checkpoint_format_version));
-    h5::write_attribute(f, root, "kdem_version", std::string(KDEM_VERSION));
-    h5::write_attribute(f, root, "git_hash", std::string(KDEM_GIT_HASH));
-    h5::write_attribute(f, root, "step", static_cast<std::int64_t>(sim.current_step()));
-    h5::write_attribute(f, root, "time", sim.time());
-    h5::write_attribute(f, root, "dt", static_cast<double>(sim.dt()));
-    h5::write_attribute(f, root, "ranks", static_cast<std::int64_t>(comm.size()));
-    h5::write_attribute(f, root, "rebuilds", static_cast<std::int64_t>(sim.rebuild_count()));
-    h5::write_attribute(f, root, "scene_path", scene.source_path);
-    if (!run_id.empty()) h5::write_attribute(f, root, "run_id", run_id);
-    const auto& ds = sim.domain().settings();
-    std::vector<double> box = {ds.lo[0], ds.lo[1], ds.lo[2], ds.hi[0], ds.hi[1], ds.hi[2]};
-    h5::write_replicated(f, root, "domain/box", box, 3);
-    h5::write_replicated(f, root, "domain/periodic",
-                         std::vector<std::int64_t>{ds.periodic[0], ds.periodic[1], ds.periodic[2]});
-    h5::write_replicated(f, root, "domain/gravity", std::vector<double>{ds.gravity.x, ds.gravity.y, ds.gravity.z});
-    const std::vector<std::uint8_t> text(scene.source_text.begin(), scene.source_text.end());
-    h5::write_replicated(f, root, "scene_text", text);
-
-    // Grains: this rank's owned grains in local order (restart on the same rank count keeps it).
-    const auto sub = std::make_pair(0, n);
-    auto x = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.x, sub, Kokkos::ALL));
-    auto v = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.v, sub, Kokkos::ALL));
-    auto w = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.w, sub, Kokkos::ALL));
-    auto fo = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.f, sub, Kokkos::ALL));
-    auto to = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.torque, sub, Kokkos::ALL));
-    auto r = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.radius, sub));
-    auto m = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.mass, sub));
-    auto in = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.inertia, sub));
-    auto mat = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.material, sub));
-    auto tag = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.tag, sub));
-    auto gm = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.group_mask, sub));
-    // Host copies are contiguous (LayoutRight rows of 3), so they are written as they are.
-    std::vector<double> buf3(static_cast<std::size_t>(n) * 3);
-    auto vec = [&](const std::string& name, const auto& h) {
-      for (int i = 0; i < n; ++i)
-        for (int d = 0; d < 3; ++d) buf3[static_cast<std::size_t>(i) * 3 + d] = h(i, d);
-      h5::write_rows<double>(f, root, "grains/" + name, buf3.data(), n, 3, h5::Filter::checksum);
-    };
-    vec("x", x);
-    vec("v", v);
-    vec("w", w);
-    vec("f", fo);
-    vec("torque", to);
-    std::vector<double> buf1(static_cast<std::size_t>(n));
-    auto scal = [&](const std::string& name, const auto& h) {
-      for (int i = 0; i < n; ++i) buf1[static_cast<std::size_t>(i)] = h(i);
-      h5::write_rows<double>(f, root, "grains/" + name, buf1.data(), n, 0, h5::Filter::checksum);
-    };
-    scal("radius", r);
-    scal("mass", m);
-    scal("inertia", in);
-    std::vector<std::int32_t> mats(mat.data(), mat.data() + n);
-    h5::write_rows<std::int32_t>(f, root, "grains/material", mats.data(), n, 0, h5::Filter::checksum);
-    std::vector<std::int64_t> tags(tag.data(), tag.data() + n);
-    const std::int64_t total = h5::write_rows<std::int64_t>(f, root, "grains/tag", tags.data(), n, 0, h5::Filter::checksum);
-    std::vector<std::uint32_t> masks(gm.data(), gm.data() + n);
-    h5::write_rows<std::uint32_t>(f, root, "grains/group_mask", masks.data(), n, 0, h5::Filter::checksum);
-    h5::Id grains = h5::open_group(f, root, "grains");
-    h5::write_attribute(f, grains, "count", total);
-    // Owned grains per rank, in rank order (information; restart does not need it).
-    std::int64_t nl = n;
-    h5::write_rows<std::int64_t>(f, root, "grains/rank_counts", &nl, 1, 0, h5::Filter::checksum);
-    // Aux columns, one dataset per registered field.
-    h5::Id auxg = h5::create_group(f, root, "grains/aux");
-    const auto layout = aux_layout(p);
-    if (!layout.empty()) {
-      auto aux = Kokkos::create_mirror_view_and_copy(HostSpace(), p.aux);
-      for (const auto& af : layout) {
-        std::vector<double> b(static_cast<std::size_t>(n) * af.count);
-        for (int i = 0; i < n; ++i)
-          for (int c = 0; c < af.count; ++c) b[static_cast<std::size_t>(i) * af.count + c] = aux(i, af.first + c);
-        h5::write_rows<double>(f, auxg, af.name, b.data(), n, af.count, h5::Filter::checksum);
-      }
-    }
-
-    // Stages: name, pair states (non-zero entries of this rank), own state.
-    const auto& stages = sim.stages();
-    h5::write_attribute(f, root, "stage_count", static_cast<std::int64_t>(stages.size()));
-    for (std::size_t s = 0; s < stages.size(); ++s) {
-      h5::Id g = h5::create_group(f, root, stage_group(s));
-      h5::write_attribute(f, g, "name", stages[s]->name());
-      const auto states = const_cast<Stage&>(*stages[s]).pair_states();
-      h5::write_attribute(f, g, "pair_states", static_cast<std::int64_t>(states.size()));
-      for (std::size_t k = 0; k < states.size(); ++k) {
-        const PairState& ps = *states[k];
-        const int width = ps.width(), ne = ps.entries();
-        auto hk = Kokkos::create_mirror_view_and_copy(HostSpace(), ps.keys);
-        auto hv = Kokkos::create_mirror_view_and_copy(HostSpace(), ps.values);
-        std::vector<std::uint64_t> keys;
-        std::vector<double> vals;
-        for (int e = 0; e < ne; ++e) {
-          bool active = false;
-          for (int c = 0; c < width; ++c) active = active || hv(e, c) != real(0);
-          if (!active) continue;  // an all-zero entry is not carried by remap either
-          keys.push_back(hk(e));
-          for (int c = 0; c < width; ++c) vals.push_back(hv(e, c));
-        }
-        const std::string ks = "pair_state_" + std::to_string(k);
-        const std::int64_t rows = static_cast<std::int64_t>(keys.size());
-        h5::write_rows<std::uint64_t>(f, g, ks + "/keys", keys.data(), rows, 0, h5::Filter::checksum);
-        h5::write_rows<double>(f, g, ks + "/values", vals.data(), rows, std::max(width, 1), h5::Filter::checksum);
-        h5::Id pg = h5::open_group(f, g, ks);
-        h5::write_attribute(f, pg, "width", static_cast<std::int64_t>(width));
-      }
-      h5::Id sg = h5::create_group(f, g, "state");
-      H5StateWriter sw(f, sg);
-      stages[s]->save_state(sw);
-    }
     h5::Id xg = h5::create_group(f, root, "extras");
     for (const auto& [name, holder] : extras) {
       h5::Id g = h5::create_group(f, xg, name);
@@ -309,8 +329,6 @@ void write_checkpoint(const std::string& path, const Simulation& sim, const Scen
     // The digest of all of the above (read back and compared before a restart goes on).
     const std::uint64_t digest = f.recorded_digest();
     h5::write_attribute(f, root, digest_attribute, static_cast<std::int64_t>(digest));
-    grains.reset();
-    auxg.reset();
     xg.reset();
     f.close();
   }
@@ -441,180 +459,188 @@ CheckpointInfo inspect_checkpoint(const std::string& path) {
   return read_header(f);
 }
 
-CheckpointInfo read_checkpoint(const std::string& path, Simulation& sim, const Scene& scene, const StateHolders& extras) {
-  if (sim.is_set_up()) throw std::logic_error("read_checkpoint: the simulation is already set up");
-  h5::File f = h5::File::open_read(path);
-  CheckpointInfo info = read_header(f);
-  const hid_t root = f.id();
+namespace {
 
-  // Extra state first (the phase runner re-applies the settings of the phases begun so far,
-  // which may add stages, e.g. damping): before the stage check and before setup.
-  for (const auto& [name, holder] : extras) {
-    h5::Id g = h5::open_group(f, root, "extras/" + name);
-    H5StateReader sr(f, g, name);
-    holder->load_state(sr);
-  }
+// The grain datasets of a checkpoint, every grain of the file (rows in file order).
+struct CheckpointGrains {
+  std::int64_t n = 0;
+  std::vector<double> x, v, w, force, torque;  // n x 3, row-major
+  std::vector<double> radius, mass, inertia;
+  std::vector<std::int32_t> material;
+  std::vector<std::int64_t> tag;
+  std::vector<std::uint32_t> group_mask;
+};
 
-  // The scene must build the same kind of simulation.
+// Refuses a checkpoint whose stages, box or periodicity differ from the scene's; returns the
+// stage names. A deforming periodic cell takes the checkpoint's box (its rates are restored with
+// the stage's state).
+std::vector<std::string> check_stages_and_box(const h5::File& f, const std::string& path, Simulation& sim,
+                                              const CheckpointInfo& info) {
   std::vector<std::string> names;
   for (const auto& s : sim.stages()) names.push_back(s->name());
   if (names != info.stages)
     throw InputError(path + ": the checkpoint's stages " + join(info.stages) + " differ from the scene's " + join(names) +
                      " (restart with the scene that wrote it)");
+  const hid_t root = f.id();
   const auto& ds = sim.domain().settings();
-  {
-    const auto box = h5::read_all<double>(f, root, "domain/box");
-    const auto per = h5::read_all<std::int64_t>(f, root, "domain/periodic");
-    if (box.size() != 6 || per.size() != 3) throw InputError(path + ": malformed domain/box or domain/periodic");
-    bool same = true;
-    for (int d = 0; d < 3; ++d) {
-      if ((per[d] != 0) != ds.periodic[d])
-        throw InputError(path + ": the checkpoint's box or periodicity differs from the scene's [domain]");
-      same = same && box[d] == ds.lo[d] && box[3 + d] == ds.hi[d];
-    }
-    // A deforming periodic cell ([periodic_cell]) continues from the saved box (its rates are
-    // the stage's state, restored below); any other box is the scene's.
-    if (sim.find_stage<PeriodicCellStage>() != nullptr) {
-      DomainSettings& moving = sim.domain().settings();
-      for (int d = 0; d < 3; ++d) {
-        moving.lo[d] = box[d];
-        moving.hi[d] = box[3 + d];
-      }
-    } else if (!same)
+  const auto box = h5::read_all<double>(f, root, "domain/box");
+  const auto per = h5::read_all<std::int64_t>(f, root, "domain/periodic");
+  if (box.size() != 6 || per.size() != 3) throw InputError(path + ": malformed domain/box or domain/periodic");
+  bool same = true;
+  for (int d = 0; d < 3; ++d) {
+    if ((per[d] != 0) != ds.periodic[d])
       throw InputError(path + ": the checkpoint's box or periodicity differs from the scene's [domain]");
+    same = same && box[d] == ds.lo[d] && box[3 + d] == ds.hi[d];
   }
-  if (scene.source_text != info.scene_text)
-    info.notes.push_back(path + ": the scene text differs from the one the checkpoint was written with; "
-                                "restarting with the checkpoint's state and the current scene's settings");
+  if (sim.find_stage<PeriodicCellStage>() != nullptr) {
+    DomainSettings& moving = sim.domain().settings();
+    for (int d = 0; d < 3; ++d) {
+      moving.lo[d] = box[d];
+      moving.hi[d] = box[3 + d];
+    }
+  } else if (!same)
+    throw InputError(path + ": the checkpoint's box or periodicity differs from the scene's [domain]");
+  return names;
+}
 
-  // Grains: every rank reads all of them and keeps its sub-domain's (as from a scene).
-  const std::int64_t n = info.grains;
+// Every grain of the file, validated as any grain source is (box, finite values, unique tags,
+// materials the scene defines, positive radius, mass and inertia); the memory is checked first.
+CheckpointGrains read_grains(const h5::File& f, const std::string& path, std::int64_t n, const DomainSettings& ds,
+                             const Scene& scene) {
   if (n > 2000000000LL) throw InputError(path + ": too many grains for one rank to read");
   // Every rank reads every grain: 5 vectors, 3 scalars, material, tag and group mask each.
   check_memory(static_cast<double>(n) * (15 * sizeof(double) + 3 * sizeof(double) + 16),
                path + ": the checkpoint's " + std::to_string(n) + " grains");
-  const auto x = read_grain_field<double>(f, "x", n, 3);
-  const auto v = read_grain_field<double>(f, "v", n, 3);
-  const auto w = read_grain_field<double>(f, "w", n, 3);
-  const auto fo = read_grain_field<double>(f, "f", n, 3);
-  const auto to = read_grain_field<double>(f, "torque", n, 3);
-  const auto r = read_grain_field<double>(f, "radius", n, 0);
-  const auto m = read_grain_field<double>(f, "mass", n, 0);
-  const auto in = read_grain_field<double>(f, "inertia", n, 0);
-  const auto mat = read_grain_field<std::int32_t>(f, "material", n, 0);
-  const auto tag = read_grain_field<std::int64_t>(f, "tag", n, 0);
-  const auto gm = read_grain_field<std::uint32_t>(f, "group_mask", n, 0);
-  check_grains(path, ds, x, v, w, tag);
+  CheckpointGrains g;
+  g.n = n;
+  g.x = read_grain_field<double>(f, "x", n, 3);
+  g.v = read_grain_field<double>(f, "v", n, 3);
+  g.w = read_grain_field<double>(f, "w", n, 3);
+  g.force = read_grain_field<double>(f, "f", n, 3);
+  g.torque = read_grain_field<double>(f, "torque", n, 3);
+  g.radius = read_grain_field<double>(f, "radius", n, 0);
+  g.mass = read_grain_field<double>(f, "mass", n, 0);
+  g.inertia = read_grain_field<double>(f, "inertia", n, 0);
+  g.material = read_grain_field<std::int32_t>(f, "material", n, 0);
+  g.tag = read_grain_field<std::int64_t>(f, "tag", n, 0);
+  g.group_mask = read_grain_field<std::uint32_t>(f, "group_mask", n, 0);
+  check_grains(path, ds, g.x, g.v, g.w, g.tag);
   const int n_mat = static_cast<int>(scene.materials.size());
   for (std::int64_t i = 0; i < n; ++i) {
-    if (mat[i] < 0 || (n_mat > 0 && mat[i] >= n_mat))
-      throw InputError(path + ": grain " + std::to_string(tag[i]) + " has material " + std::to_string(mat[i]) +
+    if (g.material[i] < 0 || (n_mat > 0 && g.material[i] >= n_mat))
+      throw InputError(path + ": grain " + std::to_string(g.tag[i]) + " has material " + std::to_string(g.material[i]) +
                        ", the scene defines " + std::to_string(n_mat));
-    if (!(r[i] > 0) || !(m[i] > 0) || !(in[i] > 0))
-      throw InputError(path + ": grain " + std::to_string(tag[i]) + " has a non-positive radius, mass or inertia");
+    if (!(g.radius[i] > 0) || !(g.mass[i] > 0) || !(g.inertia[i] > 0))
+      throw InputError(path + ": grain " + std::to_string(g.tag[i]) + " has a non-positive radius, mass or inertia");
   }
-  Particles& p = sim.particles();
-  const int ni = static_cast<int>(n);
+  return g;
+}
+
+// The particles hold exactly the file's grains, in file order, as local grains.
+void fill_particles(Particles& p, const CheckpointGrains& g) {
+  const int ni = static_cast<int>(g.n);
   p.n_local = 0;
   p.n_ghost = 0;
   p.reserve(ni);
-  {
-    auto hx = Kokkos::create_mirror_view(p.x);
-    auto hv = Kokkos::create_mirror_view(p.v);
-    auto hw = Kokkos::create_mirror_view(p.w);
-    auto hf = Kokkos::create_mirror_view(p.f);
-    auto ht = Kokkos::create_mirror_view(p.torque);
-    auto hr = Kokkos::create_mirror_view(p.radius);
-    auto hm = Kokkos::create_mirror_view(p.mass);
-    auto hI = Kokkos::create_mirror_view(p.inertia);
-    auto hmat = Kokkos::create_mirror_view(p.material);
-    auto htag = Kokkos::create_mirror_view(p.tag);
-    auto hgm = Kokkos::create_mirror_view(p.group_mask);
-    for (int i = 0; i < ni; ++i) {
-      for (int d = 0; d < 3; ++d) {
-        const std::size_t k = static_cast<std::size_t>(i) * 3 + d;
-        hx(i, d) = x[k];
-        hv(i, d) = v[k];
-        hw(i, d) = w[k];
-        hf(i, d) = fo[k];
-        ht(i, d) = to[k];
-      }
-      hr(i) = r[i];
-      hm(i) = m[i];
-      hI(i) = in[i];
-      hmat(i) = mat[i];
-      htag(i) = tag[i];
-      hgm(i) = gm[i];
+  auto hx = Kokkos::create_mirror_view(p.x);
+  auto hv = Kokkos::create_mirror_view(p.v);
+  auto hw = Kokkos::create_mirror_view(p.w);
+  auto hf = Kokkos::create_mirror_view(p.f);
+  auto ht = Kokkos::create_mirror_view(p.torque);
+  auto hr = Kokkos::create_mirror_view(p.radius);
+  auto hm = Kokkos::create_mirror_view(p.mass);
+  auto hI = Kokkos::create_mirror_view(p.inertia);
+  auto hmat = Kokkos::create_mirror_view(p.material);
+  auto htag = Kokkos::create_mirror_view(p.tag);
+  auto hgm = Kokkos::create_mirror_view(p.group_mask);
+  for (int i = 0; i < ni; ++i) {
+    for (int d = 0; d < 3; ++d) {
+      const std::size_t k = static_cast<std::size_t>(i) * 3 + d;
+      hx(i, d) = g.x[k];
+      hv(i, d) = g.v[k];
+      hw(i, d) = g.w[k];
+      hf(i, d) = g.force[k];
+      ht(i, d) = g.torque[k];
     }
-    Kokkos::deep_copy(p.x, hx);
-    Kokkos::deep_copy(p.v, hv);
-    Kokkos::deep_copy(p.w, hw);
-    Kokkos::deep_copy(p.f, hf);
-    Kokkos::deep_copy(p.torque, ht);
-    Kokkos::deep_copy(p.radius, hr);
-    Kokkos::deep_copy(p.mass, hm);
-    Kokkos::deep_copy(p.inertia, hI);
-    Kokkos::deep_copy(p.material, hmat);
-    Kokkos::deep_copy(p.tag, htag);
-    Kokkos::deep_copy(p.group_mask, hgm);
+    hr(i) = g.radius[i];
+    hm(i) = g.mass[i];
+    hI(i) = g.inertia[i];
+    hmat(i) = g.material[i];
+    htag(i) = g.tag[i];
+    hgm(i) = g.group_mask[i];
   }
+  Kokkos::deep_copy(p.x, hx);
+  Kokkos::deep_copy(p.v, hv);
+  Kokkos::deep_copy(p.w, hw);
+  Kokkos::deep_copy(p.f, hf);
+  Kokkos::deep_copy(p.torque, ht);
+  Kokkos::deep_copy(p.radius, hr);
+  Kokkos::deep_copy(p.mass, hm);
+  Kokkos::deep_copy(p.inertia, hI);
+  Kokkos::deep_copy(p.material, hmat);
+  Kokkos::deep_copy(p.tag, htag);
+  Kokkos::deep_copy(p.group_mask, hgm);
   p.n_local = ni;
-  sim.set_step_and_time(info.step, info.time);
-  // The time step and gravity continue the checkpoint's. The scene (with its --set overrides
-  // and the [[phase]]s begun so far, re-applied above) must give the same: a different one
-  // would be ignored or would skip the critical-step check of the scene's, so it is refused.
+}
+
+// The time step and gravity continue the checkpoint's. The scene (with its --set overrides and
+// the [[phase]]s begun so far) must give the same: a different one would be ignored or would
+// skip the critical-step check of the scene's, so it is refused.
+void check_dt_and_gravity(const h5::File& f, const std::string& path, Simulation& sim, const CheckpointInfo& info) {
   if (static_cast<double>(sim.dt()) != info.dt)
     throw InputError(path + ": the checkpoint was written with dt = " + format_double(info.dt) +
                      " s, the scene with its --set overrides gives dt = " + format_double(sim.dt()) +
                      " s; a restart continues the checkpoint's time step (change run.dt, or a setting the "
                      "automatic dt follows, in a new run instead)");
   sim.run_settings().dt = info.dt;
-  {
-    const auto g = h5::read_all<double>(f, root, "domain/gravity");
-    if (g.size() != 3) throw InputError(path + ": malformed domain/gravity");
-    const Vec3 scene_g = sim.domain().settings().gravity;
-    if (scene_g.x != g[0] || scene_g.y != g[1] || scene_g.z != g[2])
-      throw InputError(path + ": the checkpoint was written with gravity [" + format_double(g[0]) + ", " +
-                       format_double(g[1]) + ", " + format_double(g[2]) + "], the scene with its --set overrides gives [" +
-                       format_double(scene_g.x) + ", " + format_double(scene_g.y) + ", " + format_double(scene_g.z) +
-                       "]; a restart continues the checkpoint's gravity");
-  }
-  // Own the sub-domain's grains now (setup repeats it: a no-op then), to pick the pair entries.
-  sim.domain().keep_owned(p);
-  std::vector<tag_t> owned;
-  {
-    auto ht = Kokkos::create_mirror_view_and_copy(HostSpace(), p.tag);
-    owned.assign(ht.data(), ht.data() + p.n_local);
-    std::sort(owned.begin(), owned.end());
-  }
-  auto is_owned = [&](tag_t t) { return std::binary_search(owned.begin(), owned.end(), t); };
-  if (sim.comm().parallel()) {
-    // keep_owned moves grains like migration does, without their forces (a normal run
-    // recomputes them): put the saved forces and torques back, grain by grain through the tags.
-    std::unordered_map<tag_t, std::size_t> row_of;
-    row_of.reserve(static_cast<std::size_t>(n));
-    for (std::int64_t i = 0; i < n; ++i) row_of.emplace(tag[i], static_cast<std::size_t>(i));
-    auto ht = Kokkos::create_mirror_view_and_copy(HostSpace(), p.tag);
-    auto hf = Kokkos::create_mirror_view(p.f);
-    auto hq = Kokkos::create_mirror_view(p.torque);
-    Kokkos::deep_copy(hf, p.f);
-    Kokkos::deep_copy(hq, p.torque);
-    for (int i = 0; i < p.n_local; ++i) {
-      const std::size_t row = row_of.at(ht(i));
-      for (int d = 0; d < 3; ++d) {
-        hf(i, d) = fo[row * 3 + d];
-        hq(i, d) = to[row * 3 + d];
-      }
-    }
-    Kokkos::deep_copy(p.f, hf);
-    Kokkos::deep_copy(p.torque, hq);
-  }
+  const auto g = h5::read_all<double>(f, f.id(), "domain/gravity");
+  if (g.size() != 3) throw InputError(path + ": malformed domain/gravity");
+  const Vec3 scene_g = sim.domain().settings().gravity;
+  if (scene_g.x != g[0] || scene_g.y != g[1] || scene_g.z != g[2])
+    throw InputError(path + ": the checkpoint was written with gravity [" + format_double(g[0]) + ", " +
+                     format_double(g[1]) + ", " + format_double(g[2]) + "], the scene with its --set overrides gives [" +
+                     format_double(scene_g.x) + ", " + format_double(scene_g.y) + ", " + format_double(scene_g.z) +
+                     "]; a restart continues the checkpoint's gravity");
+}
 
-  // Pair states: the entries with an owned grain at either end (the list of this rank's rows
-  // finds a pair under either key order; duplicates from two former owners are identical).
+// After keep_owned (which moves grains as migration does, without their forces): the saved
+// forces and torques of this rank's grains, found through the tags.
+void restore_owned_forces(Particles& p, const CheckpointGrains& g) {
+  std::unordered_map<tag_t, std::size_t> row_of;
+  row_of.reserve(static_cast<std::size_t>(g.n));
+  for (std::int64_t i = 0; i < g.n; ++i) row_of.emplace(g.tag[i], static_cast<std::size_t>(i));
+  auto ht = Kokkos::create_mirror_view_and_copy(HostSpace(), p.tag);
+  auto hf = Kokkos::create_mirror_view(p.f);
+  auto hq = Kokkos::create_mirror_view(p.torque);
+  Kokkos::deep_copy(hf, p.f);
+  Kokkos::deep_copy(hq, p.torque);
+  for (int i = 0; i < p.n_local; ++i) {
+    const std::size_t row = row_of.at(ht(i));
+    for (int d = 0; d < 3; ++d) {
+      hf(i, d) = g.force[row * 3 + d];
+      hq(i, d) = g.torque[row * 3 + d];
+    }
+  }
+  Kokkos::deep_copy(p.f, hf);
+  Kokkos::deep_copy(p.torque, hq);
+}
+
+// The sorted tags of this rank's local grains.
+std::vector<tag_t> owned_tags(const Particles& p) {
+  auto ht = Kokkos::create_mirror_view_and_copy(HostSpace(), p.tag);
+  std::vector<tag_t> owned(ht.data(), ht.data() + p.n_local);
+  std::sort(owned.begin(), owned.end());
+  return owned;
+}
+
+// Pair states: the entries with an owned grain at either end (the list of this rank's rows finds
+// a pair under either key order; duplicates from two former owners are identical).
+void read_pair_states(const h5::File& f, const std::string& path, Simulation& sim,
+                      const std::vector<std::string>& names, const std::vector<tag_t>& owned) {
+  auto is_owned = [&](tag_t t) { return std::binary_search(owned.begin(), owned.end(), t); };
   const auto& stages = sim.stages();
   for (std::size_t s = 0; s < stages.size(); ++s) {
-    h5::Id g = h5::open_group(f, root, stage_group(s));
+    h5::Id g = h5::open_group(f, f.id(), stage_group(s));
     const auto states = stages[s]->pair_states();
     const std::int64_t nps = h5::read_attribute_int(f, g, "pair_states");
     if (nps != static_cast<std::int64_t>(states.size()))
@@ -643,50 +669,82 @@ CheckpointInfo read_checkpoint(const std::string& path, Simulation& sim, const S
       states[k]->assign(mine_k, mine_v);
     }
   }
+}
+
+// Aux columns (registered by the stages at setup): by name, grain by grain through the tags;
+// the file must hold exactly the scene's fields. Refreshes the ghosts' copies.
+void read_aux(const h5::File& f, const std::string& path, Simulation& sim, const CheckpointGrains& g) {
+  Particles& p = sim.particles();
+  const auto layout = aux_layout(p);
+  h5::Id auxg = h5::open_group(f, f.id(), "grains/aux");
+  std::vector<std::string> have = h5::list(f, auxg);
+  std::sort(have.begin(), have.end());
+  std::vector<std::string> want;
+  for (const auto& af : layout) want.push_back(af.name);
+  std::sort(want.begin(), want.end());
+  if (have != want)
+    throw InputError(path + ": the checkpoint's per-grain aux fields " + join(have) + " differ from the scene's " +
+                     join(want));
+  if (layout.empty()) return;
+  std::unordered_map<tag_t, int> local;
+  auto ht = Kokkos::create_mirror_view_and_copy(HostSpace(), p.tag);
+  for (int i = 0; i < p.n_local; ++i) local.emplace(ht(i), i);
+  auto aux = Kokkos::create_mirror_view_and_copy(HostSpace(), p.aux);
+  for (const auto& af : layout) {
+    std::vector<std::int64_t> dims;
+    const auto vals = h5::read_all<double>(f, auxg, af.name, &dims, 2);
+    if (dims[0] != g.n || dims[1] != af.count)
+      throw InputError(path + ": aux field " + af.name + " has shape " + std::to_string(dims[0]) + " x " +
+                       std::to_string(dims[1]) + ", expected " + std::to_string(g.n) + " x " + std::to_string(af.count));
+    for (std::int64_t i = 0; i < g.n; ++i) {
+      const auto it = local.find(g.tag[i]);
+      if (it == local.end()) continue;
+      for (int c = 0; c < af.count; ++c) aux(it->second, af.first + c) = vals[i * af.count + c];
+    }
+  }
+  Kokkos::deep_copy(p.aux, aux);
+  // Ghost copies of the aux columns were taken at setup, before the values were known.
+  sim.rebuild_now();
+}
+
+}  // namespace
+
+CheckpointInfo read_checkpoint(const std::string& path, Simulation& sim, const Scene& scene, const StateHolders& extras) {
+  if (sim.is_set_up()) throw std::logic_error("read_checkpoint: the simulation is already set up");
+  h5::File f = h5::File::open_read(path);
+  CheckpointInfo info = read_header(f);
+
+  // Extra state first (the phase runner re-applies the settings of the phases begun so far,
+  // which may add stages, e.g. damping): before the stage check and before setup.
+  for (const auto& [name, holder] : extras) {
+    h5::Id g = h5::open_group(f, f.id(), "extras/" + name);
+    H5StateReader sr(f, g, name);
+    holder->load_state(sr);
+  }
+  const std::vector<std::string> names = check_stages_and_box(f, path, sim, info);
+  if (scene.source_text != info.scene_text)
+    info.notes.push_back(path + ": the scene text differs from the one the checkpoint was written with; "
+                                "restarting with the checkpoint's state and the current scene's settings");
+
+  // Grains: every rank reads all of them and keeps its sub-domain's (as from a scene).
+  const CheckpointGrains grains = read_grains(f, path, info.grains, sim.domain().settings(), scene);
+  Particles& p = sim.particles();
+  fill_particles(p, grains);
+  sim.set_step_and_time(info.step, info.time);
+  check_dt_and_gravity(f, path, sim, info);
+  // Own the sub-domain's grains now (setup repeats it: a no-op then), to pick the pair entries.
+  sim.domain().keep_owned(p);
+  if (sim.comm().parallel()) restore_owned_forces(p, grains);
+  read_pair_states(f, path, sim, names, owned_tags(p));
 
   // Ghosts, list, remap of the restored entries; no forces (the saved ones are used).
   sim.setup(false);
-
-  // Aux columns (registered by the stages at setup): by name, grain by grain through the tags.
-  {
-    const auto layout = aux_layout(p);
-    h5::Id auxg = h5::open_group(f, root, "grains/aux");
-    const auto in_file = h5::list(f, auxg);
-    std::vector<std::string> want;
-    for (const auto& af : layout) want.push_back(af.name);
-    std::vector<std::string> have(in_file);
-    std::sort(have.begin(), have.end());
-    std::vector<std::string> want_sorted(want);
-    std::sort(want_sorted.begin(), want_sorted.end());
-    if (have != want_sorted)
-      throw InputError(path + ": the checkpoint's per-grain aux fields " + join(have) + " differ from the scene's " +
-                       join(want_sorted));
-    if (!layout.empty()) {
-      std::unordered_map<tag_t, int> local;
-      auto ht = Kokkos::create_mirror_view_and_copy(HostSpace(), p.tag);
-      for (int i = 0; i < p.n_local; ++i) local.emplace(ht(i), i);
-      auto aux = Kokkos::create_mirror_view_and_copy(HostSpace(), p.aux);
-      for (const auto& af : layout) {
-        std::vector<std::int64_t> dims;
-        const auto vals = h5::read_all<double>(f, auxg, af.name, &dims, 2);
-        if (dims[0] != n || dims[1] != af.count)
-          throw InputError(path + ": aux field " + af.name + " has shape " + std::to_string(dims[0]) + " x " +
-                           std::to_string(dims[1]) + ", expected " + std::to_string(n) + " x " + std::to_string(af.count));
-        for (std::int64_t i = 0; i < n; ++i) {
-          const auto it = local.find(tag[i]);
-          if (it == local.end()) continue;
-          for (int c = 0; c < af.count; ++c) aux(it->second, af.first + c) = vals[i * af.count + c];
-        }
-      }
-      Kokkos::deep_copy(p.aux, aux);
-      // Ghost copies of the aux columns were taken at setup, before the values were known.
-      sim.rebuild_now();
-    }
-  }
+  read_aux(f, path, sim, grains);
 
   // Stage state, after setup (so that it overrides what setup initialised).
+  const auto& stages = sim.stages();
   for (std::size_t s = 0; s < stages.size(); ++s) {
-    h5::Id g = h5::open_group(f, root, stage_group(s) + "/state");
+    h5::Id g = h5::open_group(f, f.id(), stage_group(s) + "/state");
     H5StateReader sr(f, g, names[s]);
     stages[s]->load_state(sr);
   }
