@@ -410,6 +410,106 @@ int cmd_check(const Options& o, Scene& scene) {
   return 0;
 }
 
+// The one-line run header on stderr (written with one call: other ranks' output cannot split it).
+void print_run_header(const BuildReport& rep, const Simulation& sim, long steps, const std::string& dir) {
+  const Comm& comm = sim.comm();
+  std::ostringstream head;
+  head << "kdem: " << rep.grains << " grains, " << steps << " steps of " << format_double(rep.dt) << " s ("
+       << format_double(std::round(rep.dt / rep.critical.critical_dt * 1e4) / 1e4) << " x critical), " << ExecSpace::name() << " x"
+       << ExecSpace().concurrency();
+  if (comm.parallel()) {
+    const auto& dims = sim.domain().decomposition().dims;
+    head << " threads, " << comm.size() << " ranks (" << dims[0] << " x " << dims[1] << " x " << dims[2] << ")";
+  }
+  head << ", output " << dir << "/\n";
+  std::fputs(head.str().c_str(), stderr);
+}
+
+// summary.json's fields known before the first step.
+RunSummary initial_summary(const Scene& scene, const BuildReport& rep, const Simulation& sim) {
+  RunSummary sum;
+  sum.scene = scene.source_path;
+  sum.kdem_version = KDEM_VERSION;
+  sum.git_hash = KDEM_GIT_HASH;
+  sum.backend = ExecSpace::name();
+  sum.threads = ExecSpace().concurrency();  // per rank
+  sum.ranks = sim.comm().size();
+  for (int a = 0; a < 3; ++a) sum.grid[a] = sim.domain().decomposition().dims[a];
+  sum.grains = rep.grains;
+  sum.steps_requested = scene.run.steps;
+  sum.dt = rep.dt;
+  sum.critical_dt = rep.critical.critical_dt;
+  sum.critical_dt_basis = rep.critical.basis;
+  for (const auto& st : sim.stages()) sum.stages.push_back(st->name());
+  return sum;
+}
+
+// summary.json's figures of the steps run since first_step (the loop started at t_loop).
+// collective = false on the error path: no reduction there (the failure may not be every
+// rank's), so memory figures are rank 0's own.
+void fill_summary(RunSummary& sum, const Simulation& sim, const ThermoLog& log, clock_type::time_point t_loop,
+                  long first_step, bool collective) {
+  const Comm& comm = sim.comm();
+  sum.wall_seconds = seconds_since(t_loop);
+  sum.steps = sim.current_step() - first_step;
+  sum.peak_memory_bytes = peak_rss_bytes();
+  sum.simulation_memory_bytes = static_cast<std::int64_t>(sim.memory_bytes());
+  if (collective) {
+    // Reductions: the slowest rank's loop time is the run's; memory is the job's total.
+    sum.wall_seconds = comm.max(sum.wall_seconds);
+    sum.peak_memory_bytes = comm.sum(sum.peak_memory_bytes);
+    sum.simulation_memory_bytes = comm.sum(sum.simulation_memory_bytes);
+  }
+  // Grains at the end: a collective count (on the error path only without other ranks).
+  if (collective || !comm.parallel()) sum.grains_final = sim.grain_count();
+  const double gs = grain_steps(first_step, sim.current_step(), sum.grains, sum.phases);
+  sum.particle_steps_per_second = sum.wall_seconds > 0 ? gs / sum.wall_seconds : 0.0;
+  sum.rebuilds = sim.rebuild_count();  // the same on every rank (a collective decision)
+  sum.final_thermo = log.last_row();
+}
+
+// The phases' records at the end of the run, into the summary; a phase still running when
+// run.steps is reached (no reason yet) ends at the last step.
+std::vector<PhaseRecord> final_phase_records(const PhaseRunner& phases, const Simulation& sim, RunSummary& sum) {
+  std::vector<PhaseRecord> records = phases.records();
+  for (PhaseRecord& r : records)
+    if (r.reason.empty()) {
+      r.end_step = sim.current_step();
+      r.end_time = sim.time();
+    }
+  for (const PhaseRecord& r : records)
+    sum.phases.push_back({r.name, r.start_step, r.end_step, r.start_time, r.end_time,
+                          r.reason.empty() ? "run.steps" : r.reason, r.grains_removed});
+  return records;
+}
+
+// Whether a run's first row goes to thermo.csv. A continued thermo.csv keeps its rows before the
+// restart step; the row of that step is written again when an uninterrupted run has it: a thermo
+// step, the run's end, or (when the continued run had it) the end of a phase. The row of an
+// earlier run's last step off the thermo interval is not one of them (the run goes on past it).
+bool writes_first_row(const ContinuedThermo& earlier, const PhaseRunner& phases, long first_step, long every,
+                      long steps) {
+  bool phase_row = false;
+  for (const PhaseRecord& r : phases.records()) phase_row = phase_row || (!r.reason.empty() && r.end_step == first_step);
+  return !earlier.continued || first_step % every == 0 || first_step == steps || (earlier.has_step && phase_row);
+}
+
+// Rank 0, before the first step: the build's and the restart's warnings, a warning when the
+// folder was last written by another run, this run's identity in the folder lock, and (unless
+// quiet) the restart's checkpoint.
+void announce_start(const BuildReport& rep, const RunStart& restart, OutputLock& lock, const std::string& run_id,
+                    const std::string& dir, bool quiet) {
+  for (const auto& n : rep.notes) std::cerr << "kdem: warning: " << n << "\n";
+  for (const auto& n : restart.info.notes) std::cerr << "kdem: warning: " << n << "\n";
+  if (restart.step >= 0 && !lock.previous_run().empty() && lock.previous_run() != run_id)
+    std::cerr << "kdem: warning: " << dir << " was last written by run " << lock.previous_run()
+              << "; the checkpoint continues run " << run_id << "\n";
+  lock.record(run_id);
+  if (!quiet && restart.step >= 0)
+    std::cerr << "kdem: restarting from " << restart.info.path << " at step " << restart.step << " (written on "
+              << restart.info.ranks << (restart.info.ranks == 1 ? " rank)\n" : " ranks)\n");
+}
+
 int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
   if (!o.out.empty()) scene.output.dir = o.out;
   // A file size limit (ulimit -f) makes writes fail with EFBIG, reported like a full disk,
@@ -451,47 +551,12 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
     std::remove((dir + "/thermo.csv").c_str());
     std::remove((dir + "/summary.json").c_str());
   });
-  if (root)
-    for (const auto& n : rep.notes) std::cerr << "kdem: warning: " << n << "\n";
-  if (root)
-    for (const auto& n : restart.info.notes) std::cerr << "kdem: warning: " << n << "\n";
-  if (root && restart.step >= 0 && !lock.previous_run().empty() && lock.previous_run() != run_id)
-    std::cerr << "kdem: warning: " << dir << " was last written by run " << lock.previous_run()
-              << "; the checkpoint continues run " << run_id << "\n";
-  if (root) lock.record(run_id);
-  if (!o.quiet && root && restart.step >= 0)
-    std::cerr << "kdem: restarting from " << restart.info.path << " at step " << restart.step << " (written on "
-              << restart.info.ranks << (restart.info.ranks == 1 ? " rank)\n" : " ranks)\n");
+  if (root) announce_start(rep, restart, lock, run_id, dir, o.quiet);
 
   const long steps = scene.run.steps;
   const long every = scene.run.thermo_every;
-  if (!o.quiet && root) {  // one line, written with one call (other ranks' output cannot split it)
-    std::ostringstream head;
-    head << "kdem: " << rep.grains << " grains, " << steps << " steps of " << format_double(rep.dt) << " s ("
-         << format_double(std::round(rep.dt / rep.critical.critical_dt * 1e4) / 1e4) << " x critical), " << ExecSpace::name() << " x"
-         << ExecSpace().concurrency();
-    if (comm.parallel()) {
-      const auto& dims = sim->domain().decomposition().dims;
-      head << " threads, " << comm.size() << " ranks (" << dims[0] << " x " << dims[1] << " x " << dims[2] << ")";
-    }
-    head << ", output " << dir << "/\n";
-    std::fputs(head.str().c_str(), stderr);
-  }
-
-  RunSummary sum;
-  sum.scene = scene.source_path;
-  sum.kdem_version = KDEM_VERSION;
-  sum.git_hash = KDEM_GIT_HASH;
-  sum.backend = ExecSpace::name();
-  sum.threads = ExecSpace().concurrency();  // per rank
-  sum.ranks = comm.size();
-  for (int a = 0; a < 3; ++a) sum.grid[a] = sim->domain().decomposition().dims[a];
-  sum.grains = rep.grains;
-  sum.steps_requested = steps;
-  sum.dt = rep.dt;
-  sum.critical_dt = rep.critical.critical_dt;
-  sum.critical_dt_basis = rep.critical.basis;
-  for (const auto& st : sim->stages()) sum.stages.push_back(st->name());
+  if (!o.quiet && root) print_run_header(rep, *sim, steps, dir);
+  RunSummary sum = initial_summary(scene, rep, *sim);
 
   // Rank 0 writes the file; the other ranks keep the rows (last_row, rows) without a file.
   std::unique_ptr<ThermoLog> log_ptr;
@@ -504,26 +569,6 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
   clock_type::time_point t_loop = clock_type::now();
   long first_step = 0;
   bool started = false;  // the first thermo row is written
-  // collective = false on the error path: no reduction there (the failure may not be every
-  // rank's), so memory figures are rank 0's own.
-  auto fill_summary = [&](bool collective) {
-    sum.wall_seconds = seconds_since(t_loop);
-    sum.steps = sim->current_step() - first_step;
-    sum.peak_memory_bytes = peak_rss_bytes();
-    sum.simulation_memory_bytes = static_cast<std::int64_t>(sim->memory_bytes());
-    if (collective) {
-      // Reductions: the slowest rank's loop time is the run's; memory is the job's total.
-      sum.wall_seconds = comm.max(sum.wall_seconds);
-      sum.peak_memory_bytes = comm.sum(sum.peak_memory_bytes);
-      sum.simulation_memory_bytes = comm.sum(sum.simulation_memory_bytes);
-    }
-    // Grains at the end: a collective count (on the error path only without other ranks).
-    if (collective || !comm.parallel()) sum.grains_final = sim->grain_count();
-    const double gs = grain_steps(first_step, sim->current_step(), sum.grains, sum.phases);
-    sum.particle_steps_per_second = sum.wall_seconds > 0 ? gs / sum.wall_seconds : 0.0;
-    sum.rebuilds = sim->rebuild_count();  // the same on every rank (a collective decision)
-    sum.final_thermo = log.last_row();
-  };
   std::unique_ptr<Progress> progress;
   std::vector<std::string> checkpoints;  // written by this run (the oldest may have been pruned)
   std::unique_ptr<RunOutputs> outputs_ptr;
@@ -548,15 +593,8 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
       log.write(row);
       progress->row(row);
     };
-    // The first row. A continued thermo.csv keeps its rows before the restart step; the row of
-    // that step is written again when an uninterrupted run has it: a thermo step, the run's
-    // end, or (when the continued run had it) the end of a phase. The row of an earlier run's
-    // last step off the thermo interval is not one of them (the run goes on past it).
     const ThermoValues first_row = sim->thermo_values();
-    bool phase_row = false;
-    for (const PhaseRecord& r : phases.records()) phase_row = phase_row || (!r.reason.empty() && r.end_step == first_step);
-    if (!earlier.continued || first_step % every == 0 || first_step == steps || (earlier.has_step && phase_row))
-      log.write(first_row);
+    if (writes_first_row(earlier, phases, first_step, every, steps)) log.write(first_row);
     progress->row(first_row);
     started = true;
     sum.setup_seconds = comm.max(seconds_since(t_start));  // the slowest rank's set-up
@@ -570,23 +608,14 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
       if (s % every == 0 || s == steps || phase_ended) thermo_row();
       progress->update(s, phases.records());
     }
-    // A phase still running when run.steps is reached (no reason yet) ends at the last step.
-    std::vector<PhaseRecord> records = phases.records();
-    for (PhaseRecord& r : records)
-      if (r.reason.empty()) {
-        r.end_step = sim->current_step();
-        r.end_time = sim->time();
-      }
-    for (const PhaseRecord& r : records)
-      sum.phases.push_back({r.name, r.start_step, r.end_step, r.start_time, r.end_time,
-                            r.reason.empty() ? "run.steps" : r.reason, r.grains_removed});
+    const std::vector<PhaseRecord> records = final_phase_records(phases, *sim, sum);
     progress->finish(sim->current_step(), records);
     outputs.finish(*sim);
     checkpoints = outputs.checkpoints();
     Kokkos::fence();
   } catch (const NumericalError& e) {
     // Keep the rows up to the failure and say what happened in the summary (docs/scenes.md).
-    fill_summary(false);
+    fill_summary(sum, *sim, log, t_loop, first_step, false);
     sum.status = "numerical_error";
     sum.error = e.what();
     log.finish();
@@ -600,7 +629,7 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
     }
     // An output could not be written (disk full, ...): keep every row written so far under the
     // final name, and say so in the summary when there is room for it.
-    fill_summary(false);
+    fill_summary(sum, *sim, log, t_loop, first_step, false);
     sum.status = "output_error";
     sum.error = e.what();
     if (root) {
@@ -612,7 +641,7 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
     }
     throw;
   }
-  fill_summary(true);
+  fill_summary(sum, *sim, log, t_loop, first_step, true);
   sum.end_reason = end_reason(scene.phases, sum.phases, steps);
   log.finish();
   on_root(comm, [&] {
