@@ -32,6 +32,7 @@
 #include "contact/energy_audit.hpp"
 #include "contact/material_table.hpp"
 #include "contact/material_tables.hpp"
+#include "contact/pair_bond_policy.hpp"
 #include "contact/contact_moment.hpp"
 #include "core/pair_state.hpp"
 #include "core/simulation.hpp"
@@ -279,63 +280,12 @@ struct PairKernel {
         return geo;
       }();
       Vec3 force_a, tau_a, tau_b;  // on a; b gets -force_a
-      if (touching) {
-        History<H> h;
-        if constexpr (H > 0)
-          for (int e = 0; e < H; ++e) h[e] = hist(k, e);
-        const Params& pp = params(mat_i, material(j));
-        const ContactForce cf = Law::compute(pp, g, dt, h.v);
-        if constexpr (Audit) {  // a pair with a ghost is computed by both owners: half each
-          History<H> h0;
-          if constexpr (H > 0)
-            for (int e = 0; e < H; ++e) h0[e] = hist(k, e);
-          es.contact(j < n_local ? real(1) : real(0.5), contact_energy<Law>(pp, g, dt, h0.v, h.v, cf));
-        }
-        if constexpr (H > 0)
-          for (int e = 0; e < H; ++e) hist(k, e) = h[e];
-        const Vec3 nxft = cross(g.n, cf.tangential);
-        force_a = cf.force;
-        tau_a = -ra * nxft;
-        tau_b = -rb * nxft;
-        if constexpr (Law::has_rolling) {
-          tau_a += cf.moment;
-          tau_b -= cf.moment;
-        }
-      }
-      if constexpr (Bonded) {
-        if (bonded) {
-          real st[ParallelBond::state_size];
-          for (int e = 0; e < ParallelBond::state_size; ++e) st[e] = bond.state(k, e);
-          [[maybe_unused]] real bond_e0 = 0;
-          if constexpr (Audit) bond_e0 = bond_energy(bond.params, r, ra, rb, st);
-          const BondResult br = ParallelBond::compute(bond.params, g.n, r, ra, rb, va, vb, wa, wb, dt, st);
-          for (int e = 0; e < ParallelBond::state_size; ++e) bond.state(k, e) = st[e];
-          if (br.mode != bond_intact) {
-            // Broken: recorded by the entry whose row has the smaller tag (one per bond).
-            if (row_is_a) {
-              const int slot = Kokkos::atomic_fetch_add(&bond.n_events(), 1);
-              if (slot < static_cast<int>(bond.events.extent(0))) {
-                BondEvent ev;
-                ev.step = bond.step;
-                ev.time = bond.time;
-                ev.tag_i = ti;
-                ev.tag_j = tag(j);
-                ev.mode = br.mode;
-                ev.sigma_max = br.sigma_max;
-                ev.tau_max = br.tau_max;
-                bond.events(slot) = ev;
-              }
-            }
-            if constexpr (Audit) es.add(audit_bond_break, (j < n_local ? real(1) : real(0.5)) * bond_e0);
-          } else {
-            if constexpr (Audit)
-              es.add(audit_bond_elastic, (j < n_local ? real(1) : real(0.5)) * bond_energy(bond.params, r, ra, rb, st));
-            force_a += br.force;
-            tau_a += br.torque_a;
-            tau_b += br.torque_b;
-          }
-        }
-      }
+      const real weight = j < n_local ? real(1) : real(0.5);  // a pair with a ghost: both owners
+      if (touching) contact(k, params(mat_i, material(j)), g, ra, rb, weight, es, force_a, tau_a, tau_b);
+      if constexpr (Bonded)
+        if (bonded)
+          apply_bond<Audit>(bond, k, PairKinematics{g.n, r, ra, rb, va, vb, wa, wb}, dt, row_is_a, ti, tag(j), weight,
+                            es, force_a, tau_a, tau_b);
       if (row_is_a) {
         fi += force_a;
         ti_acc += tau_a;
@@ -348,6 +298,35 @@ struct PairKernel {
     }
     add_to(f, i, fi);
     add_to(torque, i, ti_acc);
+  }
+
+  // The contact law on touching entry k: its history advanced in place; the contact's force on
+  // a and moments on a and b (the tangential force's, and the law's rolling and twisting
+  // moment). The audit gets weight x the contact's energies.
+  KOKKOS_INLINE_FUNCTION void contact(const int k, const Params& pp, const ContactGeometry& g, const real ra,
+                                      const real rb, [[maybe_unused]] const real weight,
+                                      [[maybe_unused]] PairAuditSums<Audit>& es, Vec3& force_a,
+                                      Vec3& tau_a, Vec3& tau_b) const {
+    History<H> h;
+    if constexpr (H > 0)
+      for (int e = 0; e < H; ++e) h[e] = hist(k, e);
+    const ContactForce cf = Law::compute(pp, g, dt, h.v);
+    if constexpr (Audit) {
+      History<H> h0;
+      if constexpr (H > 0)
+        for (int e = 0; e < H; ++e) h0[e] = hist(k, e);
+      es.contact(weight, contact_energy<Law>(pp, g, dt, h0.v, h.v, cf));
+    }
+    if constexpr (H > 0)
+      for (int e = 0; e < H; ++e) hist(k, e) = h[e];
+    const Vec3 nxft = cross(g.n, cf.tangential);
+    force_a = cf.force;
+    tau_a = -ra * nxft;
+    tau_b = -rb * nxft;
+    if constexpr (Law::has_rolling) {
+      tau_a += cf.moment;
+      tau_b -= cf.moment;
+    }
   }
 
   KOKKOS_INLINE_FUNCTION void store_pair(const int k, const Vec3& fc, const Vec3& tc) const {
