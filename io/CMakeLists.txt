@@ -1,8 +1,9 @@
 # Scene reader, grain sources (generator, CSV), thermo log, summary, progress, and the
 # scene -> Simulation builder.
 #
-# toml++ is used header-only inside scene_reader.cpp only (TOML_HEADER_ONLY=1), so kdem_io has
-# no link-time or exported package dependency on it: only its headers are needed at build time
+# toml++ is used header-only inside the scene reader's sources only (KDEM_TOML_SOURCES below,
+# TOML_HEADER_ONLY=1), so kdem_io has no link-time or exported package dependency on it: only
+# its headers are needed at build time
 # (Debian: libtomlplusplus-dev; or set KDEM_TOMLPLUSPLUS_INCLUDE_DIR to any toml++ v3 checkout).
 find_path(KDEM_TOMLPLUSPLUS_INCLUDE_DIR toml++/toml.h
   DOC "Directory that holds toml++/toml.h (toml++ v3, header-only use)")
@@ -23,6 +24,7 @@ add_library(kdem_io
   grain_sources.cpp
   size_distribution.cpp
   grain_hdf5.cpp
+  toml_access.cpp
   scene_reader.cpp
   build_simulation.cpp
   thermo_log.cpp
@@ -53,7 +55,7 @@ target_include_directories(kdem_io PUBLIC
 # or through io/scene_*.hpp: list it here, or a CUDA build compiles it against the unpatched
 # toml++ and fails). Its directory is added only when it is not one the compiler searches anyway
 # (-isystem /usr/include breaks the C++ headers' #include_next).
-set(KDEM_TOML_SOURCES scene_reader.cpp scene_walls.cpp scene_cell.cpp)
+set(KDEM_TOML_SOURCES toml_access.cpp scene_reader.cpp scene_walls.cpp scene_cell.cpp)
 set_source_files_properties(${KDEM_TOML_SOURCES} PROPERTIES COMPILE_DEFINITIONS "TOML_HEADER_ONLY=1")
 if(NOT KDEM_TOML_INCLUDE_DIR IN_LIST CMAKE_CXX_IMPLICIT_INCLUDE_DIRECTORIES)
   set_source_files_properties(${KDEM_TOML_SOURCES} PROPERTIES INCLUDE_DIRECTORIES "${KDEM_TOML_INCLUDE_DIR}")

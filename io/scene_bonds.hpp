@@ -13,9 +13,9 @@
 //   install = "start"             # "start" (default) or "none" (a later [[phase]] installs)
 //   install_group = "core"        # optional: only pairs whose two grains are in this [[group]]
 //
-// Included by io/scene_reader.cpp only. It is a template over the reader so that it uses the
-// reader's own typed accessors and messages (file:line:column: bond.key: ..., --set origins)
-// without exposing toml++ (private to scene_reader.cpp) in any other translation unit; that is
+// Included by io/scene_reader.cpp only. It is a template over the reader (a TomlAccess,
+// io/toml_access.hpp) so that it uses the shared typed accessors and messages
+// (file:line:column: bond.key: ..., --set origins) without including toml++ itself; that is
 // why there is no scene_bonds.cpp.
 #include <string>
 

@@ -1,4 +1,5 @@
-// The TOML scene reader. toml++ is used header-only here (this translation unit only), so the
+// The TOML scene reader: the root table and its main sections, read through TomlAccess
+// (io/toml_access.hpp). toml++ is header-only and private to the scene reader's sources, so the
 // kdem libraries carry no link or package dependency on it.
 #include "io/scene_reader.hpp"
 #include "io/series.hpp"
@@ -13,7 +14,7 @@
 #include <set>
 #include <sstream>
 
-#include "io/toml.hpp"  // toml++ with the fuzzer-found workarounds
+#include "io/toml_access.hpp"
 
 #include "boundary/scene_variables.hpp"
 #include "core/error.hpp"
@@ -31,16 +32,6 @@ namespace kdem {
 
 namespace {
 
-std::string join_key(const std::string& prefix, const std::string& key) {
-  return prefix.empty() ? key : prefix + "." + key;
-}
-
-std::string list_names(std::initializer_list<const char*> names) {
-  std::string s;
-  for (const char* n : names) s += (s.empty() ? "" : ", ") + std::string(n);
-  return s;
-}
-
 std::string trim(const std::string& s) {
   std::size_t a = 0, b = s.size();
   while (a < b && std::isspace(static_cast<unsigned char>(s[a]))) ++a;
@@ -48,275 +39,14 @@ std::string trim(const std::string& s) {
   return s.substr(a, b - a);
 }
 
-// A short rendering of a value for "got ..." in messages: numbers in their shortest exact
-// form, strings in double quotes (Reader::describe prefers the text as the user wrote it).
-std::string render(const toml::node& n) {
-  if (n.is_table()) return "a table";
-  if (auto* i = n.as_integer()) return std::to_string(i->get());
-  if (auto* f = n.as_floating_point()) return format_double(f->get());
-  if (auto* b = n.as_boolean()) return b->get() ? "true" : "false";
-  if (auto* s = n.as_string()) return "\"" + s->get() + "\"";
-  if (auto* a = n.as_array()) {
-    std::string r = "[";
-    for (std::size_t k = 0; k < a->size(); ++k) {
-      r += (k ? ", " : "") + render(*a->get(k));
-      if (r.size() > 60) return r.substr(0, 57) + "...";
-    }
-    return r + "]";
-  }
-  std::ostringstream os;
-  n.visit([&](auto&& v) { os << v; });
-  return os.str();
-}
+using Section = TomlSection;
 
-struct Section {
-  const toml::table* tbl = nullptr;
-  std::string path;  // dotted key of this table ("" = the root)
-};
-
-class Reader {
+// The sections of the main reader; typed access, locations and --set provenance are
+// TomlAccess's (io/toml_access.hpp).
+class Reader : public TomlAccess {
  public:
-  Reader(std::string file, const std::string& text) : file_(std::move(file)) {
-    dir_ = std::filesystem::path(file_).parent_path();
-    std::istringstream in(text);
-    for (std::string l; std::getline(in, l);) lines_.push_back(l);
-  }
-
-  // The value as written in the scene file when it sits on one line there, else rendered.
-  std::string describe(const toml::node& n) const {
-    if (n.is_table()) return "a table";
-    const auto& src = n.source();
-    if (!origin_.count(&n) && src.path && *src.path == file_ && src.begin.line > 0 && src.begin.line == src.end.line &&
-        src.begin.line <= lines_.size()) {
-      const std::string& l = lines_[src.begin.line - 1];
-      const std::size_t a = src.begin.column - 1, b = src.end.column - 1;
-      if (a < b && b <= l.size()) {
-        std::string t = l.substr(a, b - a);
-        if (t.size() > 60) t = t.substr(0, 57) + "...";
-        return t;
-      }
-    }
-    return render(n);
-  }
-
-  // ---- locations and errors -----------------------------------------------------------
-  std::string where(const toml::node* n, const toml::source_region* src = nullptr) const {
-    if (n) {
-      auto it = origin_.find(n);
-      if (it != origin_.end()) return it->second;
-    }
-    const toml::source_region& r = src ? *src : (n ? n->source() : no_source_);
-    if (r.begin.line > 0) return file_ + ":" + std::to_string(r.begin.line) + ":" + std::to_string(r.begin.column);
-    return file_;
-  }
-  [[noreturn]] void fail(const toml::node* n, const std::string& key, const std::string& msg,
-                         const toml::source_region* src = nullptr) const {
-    throw InputError(where(n, src) + ": " + key + ": " + msg);
-  }
-  [[noreturn]] void fail_missing(const Section& s, const std::string& key, const std::string& what) const {
-    // A missing key is reported at its table's header ([run] line); for the root, the file.
-    const toml::node* at = s.path.empty() ? nullptr : s.tbl;
-    throw InputError(where(at) + ": " + join_key(s.path, key) + ": " + what);
-  }
-
-  // ---- overrides ------------------------------------------------------------------------
-  void mark_origin(const toml::node* n, const std::string& origin) {
-    origin_[n] = origin;
-    if (auto* t = n->as_table())
-      for (auto&& kv : *t) mark_origin(&kv.second, origin);
-    if (auto* a = n->as_array())
-      for (auto& e : *a) mark_origin(&e, origin);
-  }
-
-  void apply_override(toml::table& root, const std::string& text) {
-    const std::string origin = "--set " + text;
-    const auto eq = text.find('=');
-    if (eq == std::string::npos || eq == 0)
-      throw InputError(origin + ": expected key=value with a dotted key, e.g. --set run.steps=100");
-    const std::string key = trim(text.substr(0, eq));
-    const std::string value = trim(text.substr(eq + 1));
-    // Segments: names, [N] indices, or all-digit names (material.0.density).
-    struct Seg {
-      std::string name;
-      long index = -1;
-    };
-    std::vector<Seg> segs;
-    // An index of all digits; one too large for a long is out of range of any array.
-    auto index_of = [](const std::string& digits) {
-      return digits.size() > 18 ? std::numeric_limits<long>::max() : std::stol(digits);
-    };
-    {
-      std::string cur;
-      auto flush = [&](bool required) {
-        if (cur.empty()) {
-          if (required) throw InputError(origin + ": malformed key '" + key + "'");
-          return;
-        }
-        const bool digits = std::all_of(cur.begin(), cur.end(), [](char c) { return c >= '0' && c <= '9'; });
-        segs.push_back(digits ? Seg{cur, index_of(cur)} : Seg{cur, -1});
-        cur.clear();
-      };
-      for (std::size_t i = 0; i < key.size(); ++i) {
-        const char c = key[i];
-        if (c == '.') {
-          flush(segs.empty() || key[i - 1] != ']');
-        } else if (c == '[') {
-          flush(true);
-          const auto close = key.find(']', i);
-          if (close == std::string::npos) throw InputError(origin + ": malformed key '" + key + "'");
-          const std::string idx = key.substr(i + 1, close - i - 1);
-          if (idx.empty() || !std::all_of(idx.begin(), idx.end(), [](char d) { return d >= '0' && d <= '9'; }))
-            throw InputError(origin + ": malformed index in key '" + key + "'");
-          segs.push_back(Seg{idx, index_of(idx)});
-          i = close;
-        } else {
-          cur += c;
-        }
-      }
-      flush(key.back() != ']');
-    }
-    if (segs.empty()) throw InputError(origin + ": empty key");
-    // The value, parsed as TOML; a bare word that is not TOML is a string (--set output.dir=run1).
-    // The source path of the parsed value is the override itself ("--set KEY=VALUE"), so the
-    // section readers that locate nodes by their source (io/scene_walls.cpp, scene_membrane.hpp)
-    // name the override, not a line of the scene file.
-    toml::table holder;
-    try {
-      const std::string doc = "v = " + value;
-      holder = toml::parse(std::string_view(doc), std::string_view(origin));
-    } catch (const toml::parse_error&) {
-      std::string quoted = "v = \"";
-      for (char c : value) quoted += (c == '"' || c == '\\') ? std::string("\\") + c : std::string(1, c);
-      quoted += "\"";
-      try {
-        holder = toml::parse(std::string_view(quoted), std::string_view(origin));
-      } catch (const toml::parse_error&) {
-        holder = toml::table{};
-        holder.insert_or_assign("v", value);
-      }
-    }
-    toml::node* newval = holder.get("v");
-    if (!newval) {  // "v = 1 \n w = 2" style injections
-      holder = toml::table{};
-      holder.insert_or_assign("v", value);
-      newval = holder.get("v");
-    }
-    if (holder.size() != 1) throw InputError(origin + ": the value must be a single TOML value");
-
-    toml::node* cur = &root;
-    std::string path;
-    for (std::size_t k = 0; k < segs.size(); ++k) {
-      const Seg& s = segs[k];
-      const bool last = k + 1 == segs.size();
-      path = s.index >= 0 ? path + "[" + s.name + "]" : join_key(path, s.name);
-      if (s.index >= 0 && cur->is_array()) {
-        toml::array& arr = *cur->as_array();
-        if (static_cast<std::size_t>(s.index) >= arr.size())
-          throw InputError(origin + ": " + path + ": index out of range (the array has " +
-                           std::to_string(arr.size()) + " elements)");
-        if (last) {
-          newval->visit([&](auto&& v) { arr.replace(arr.cbegin() + s.index, std::move(v)); });
-          mark_origin(arr.get(static_cast<std::size_t>(s.index)), origin);
-          return;
-        }
-        cur = arr.get(static_cast<std::size_t>(s.index));
-        continue;
-      }
-      toml::table* tbl = cur->as_table();
-      if (!tbl) throw InputError(origin + ": " + path + ": cannot set a key inside " + describe(*cur));
-      if (last) {
-        newval->visit([&](auto&& v) { tbl->insert_or_assign(s.name, std::move(v)); });
-        mark_origin(tbl->get(s.name), origin);
-        return;
-      }
-      toml::node* child = tbl->get(s.name);
-      if (!child) {
-        tbl->insert_or_assign(s.name, toml::table{});
-        child = tbl->get(s.name);
-        mark_origin(child, origin);
-      }
-      cur = child;
-    }
-  }
-
-  // ---- typed access -----------------------------------------------------------------------
-  const toml::node* get(const Section& s, const char* key) const { return s.tbl->get(key); }
-
-  void check_keys(const Section& s, std::initializer_list<const char*> allowed) const {
-    for (auto&& kv : *s.tbl) {
-      const std::string k(kv.first.str());
-      if (std::find_if(allowed.begin(), allowed.end(), [&](const char* a) { return k == a; }) != allowed.end())
-        continue;
-      const std::string dotted = join_key(s.path, k);
-      if (s.path.empty())
-        fail(&kv.second, dotted, "unknown section; allowed: " + list_names(allowed), &kv.first.source());
-      fail(&kv.second, dotted, "unknown key; allowed: " + list_names(allowed), &kv.first.source());
-    }
-  }
-
-  Section table(const Section& parent, const char* key, bool required) const {
-    const toml::node* n = get(parent, key);
-    const std::string dotted = join_key(parent.path, key);
-    if (!n) {
-      if (required) fail_missing(parent, key, parent.path.empty() ? "required section missing" : "required key missing");
-      return {};
-    }
-    if (!n->is_table()) fail(n, dotted, "expected a table ([" + dotted + "] or { ... }), got " + describe(*n));
-    return {n->as_table(), dotted};
-  }
-
-  double number(const toml::node& n, const std::string& key) const {
-    if (auto* i = n.as_integer()) return static_cast<double>(i->get());
-    if (auto* f = n.as_floating_point()) {
-      if (!std::isfinite(f->get())) fail(&n, key, "expected a finite number, got " + describe(n));
-      return f->get();
-    }
-    fail(&n, key, "expected a number, got " + describe(n));
-  }
-  double positive(const toml::node& n, const std::string& key) const {
-    const double v = number(n, key);
-    if (!(v > 0)) fail(&n, key, "expected a positive number, got " + describe(n));
-    return v;
-  }
-  double non_negative(const toml::node& n, const std::string& key) const {
-    const double v = number(n, key);
-    if (!(v >= 0)) fail(&n, key, "expected a number >= 0, got " + describe(n));
-    return v;
-  }
-  long long integer(const toml::node& n, const std::string& key) const {
-    if (auto* i = n.as_integer()) return i->get();
-    if (auto* f = n.as_floating_point()) {  // steps = 2e4
-      const double v = f->get();
-      if (std::isfinite(v) && v == std::floor(v) && std::fabs(v) < 9.0e15) return static_cast<long long>(v);
-    }
-    fail(&n, key, "expected an integer, got " + describe(n));
-  }
-  bool boolean(const toml::node& n, const std::string& key) const {
-    if (auto* b = n.as_boolean()) return b->get();
-    fail(&n, key, "expected true or false, got " + describe(n));
-  }
-  std::string string(const toml::node& n, const std::string& key) const {
-    if (auto* s = n.as_string()) return s->get();
-    fail(&n, key, "expected a string, got " + describe(n));
-  }
-  const toml::array& array(const toml::node& n, const std::string& key, const std::string& what) const {
-    if (auto* a = n.as_array()) return *a;
-    fail(&n, key, "expected " + what + ", got " + describe(n));
-  }
-  Vec3 vec3(const toml::node& n, const std::string& key) const {
-    const auto* a = n.as_array();
-    if (!a || a->size() != 3) fail(&n, key, "expected an array of 3 numbers, got " + describe(n));
-    Vec3 v;
-    v.x = number(*a->get(0), key + "[0]");
-    v.y = number(*a->get(1), key + "[1]");
-    v.z = number(*a->get(2), key + "[2]");
-    return v;
-  }
-  std::string choice(const toml::node& n, const std::string& key, std::initializer_list<const char*> options) const {
-    const std::string v = string(n, key);
-    for (const char* o : options)
-      if (v == o) return v;
-    fail(&n, key, "expected one of " + list_names(options) + ", got \"" + v + "\"");
+  Reader(const std::string& file, const std::string& text) : TomlAccess(file, text) {
+    dir_ = std::filesystem::path(file).parent_path();
   }
 
   std::string resolve(const std::string& p) const {
@@ -346,13 +76,8 @@ class Reader {
   void read_sample(const Section& sec, Scene& s);
   void read_variables(const Section& sec, Scene& s);
   void read_user_columns(const toml::node& n, Scene& s);
-  int material_index(const Scene& s, const toml::node& n, const std::string& key) const;
 
-  std::string file_;
   std::filesystem::path dir_;
-  std::map<const toml::node*, std::string> origin_;
-  std::vector<std::string> lines_;
-  toml::source_region no_source_{};
   bool thermo_every_given_ = false;
   std::set<std::string> file_variables_;
 };
@@ -366,7 +91,7 @@ void Reader::read(const toml::table& root, Scene& s) {
   if (const Section v = table(top, "variables", false); v.tbl) read_variables(v, s);
   read_run(table(top, "run", true), s);
   read_domain(table(top, "domain", true), s);
-  read_periodic_cell(root, s, file_);  // [periodic_cell] (io/scene_cell.cpp)
+  read_periodic_cell(root, s, file());  // [periodic_cell] (io/scene_cell.cpp)
   const toml::node* mats = root.get("material");
   if (!mats) fail_missing(top, "material", "required section missing: add at least one [[material]]");
   read_materials(*mats, s);
@@ -375,8 +100,8 @@ void Reader::read(const toml::table& root, Scene& s) {
   if (const Section b = table(top, "bond", false); b.tbl) read_bond_section(*this, b, s);
   read_grains(table(top, "grains", true), s);
   if (const toml::node* g = root.get("group")) read_groups(*g, s);
-  read_walls_and_phases(root, s, file_);  // [[wall]], [[phase]]
-  read_membrane(root, s, file_);          // [membrane] (io/scene_membrane.hpp)
+  read_walls_and_phases(root, s, file());  // [[wall]], [[phase]]
+  read_membrane(root, s, file());          // [membrane] (io/scene_membrane.hpp)
   s.output.dir = resolve("out");
   if (const Section o = table(top, "output", false); o.tbl) read_output(o, s);
   if (const Section m = table(top, "sample", false); m.tbl) read_sample(m, s);
@@ -389,7 +114,7 @@ void Reader::read_variables(const Section& sec, Scene& s) {
     const std::string name(kv.first.str());
     const std::string key = "variables." + name;
     const toml::node& n = kv.second;
-    if (origin_.count(&n) && !file_variables_.count(name)) {
+    if (from_override(&n) && !file_variables_.count(name)) {
       std::string known;
       for (const auto& f : file_variables_) known += (known.empty() ? "" : ", ") + f;
       fail(&n, key, "the scene defines no variable \"" + name + "\" (its [variables]: " +
@@ -586,15 +311,6 @@ void Reader::read_materials(const toml::node& n, Scene& s) {
   }
 }
 
-int Reader::material_index(const Scene& s, const toml::node& n, const std::string& key) const {
-  const std::string name = string(n, key);
-  for (std::size_t i = 0; i < s.materials.size(); ++i)
-    if (s.materials[i].name == name) return static_cast<int>(i);
-  std::string names;
-  for (const auto& m : s.materials) names += (names.empty() ? "\"" : ", \"") + m.name + "\"";
-  fail(&n, key, "no material named \"" + name + "\" (defined: " + names + ")");
-}
-
 void Reader::read_contact(const Section& sec, Scene& s) {
   check_keys(sec, {"law", "kn", "kt", "gamma_n", "gamma_t", "friction", "tangential_limit", "rolling_stiffness_factor",
                    "twisting_stiffness_factor"});
@@ -657,8 +373,8 @@ void Reader::read_contact(const Section& sec, Scene& s) {
       const toml::node* v = get(fs, "value");
       if (!v) fail_missing(fs, "value", "required key missing (friction coefficient)");
       FrictionOverride o;
-      o.material_a = material_index(s, *ma->get(0), fs.path + ".materials[0]");
-      o.material_b = material_index(s, *ma->get(1), fs.path + ".materials[1]");
+      o.material_a = material(*ma->get(0), fs.path + ".materials[0]", s.materials);
+      o.material_b = material(*ma->get(1), fs.path + ".materials[1]", s.materials);
       o.friction = non_negative(*v, fs.path + ".value");
       for (const auto& prev : c.friction_overrides)
         if ((prev.material_a == o.material_a && prev.material_b == o.material_b) ||
@@ -788,7 +504,7 @@ void Reader::read_grains(const Section& sec, Scene& s) {
   // Default material: the named one, or the only one.
   int material = 0;
   if (const toml::node* m = get(sec, "material")) {
-    material = material_index(s, *m, p + ".material");
+    material = TomlAccess::material(*m, p + ".material", s.materials);
   } else if (s.materials.size() > 1) {
     fail_missing(sec, "material", "required key missing: the scene defines several materials");
   }
@@ -877,7 +593,7 @@ void Reader::read_grains(const Section& sec, Scene& s) {
       if (ma.size() != n)
         fail(mn, p + ".materials", "has " + std::to_string(ma.size()) + " entries, positions has " + std::to_string(n));
       for (std::size_t i = 0; i < n; ++i)
-        g.material[i] = material_index(s, *ma.get(i), p + ".materials[" + std::to_string(i) + "]");
+        g.material[i] = TomlAccess::material(*ma.get(i), p + ".materials[" + std::to_string(i) + "]", s.materials);
     }
     s.grains_source = "explicit lists";
     where_grain = [this, &pa, p](std::size_t i) { return where(pa.get(i)) + ": " + p + ".positions[" + std::to_string(i) + "]"; };
