@@ -8,18 +8,18 @@
 // An axis not named stays fixed; "fixed" names one explicitly (and, in a [[phase]], stops it). Errors: InputError "FILE:LINE:COL: periodic_cell.x.key: ...".
 #include <string>
 
-#include "io/toml.hpp"  // toml++ with the fuzzer-found workarounds
+#include "io/toml_access.hpp"
 
 #include "io/scene.hpp"
 
 namespace kdem {
 
 // Fills scene.periodic_cell when the root table has [periodic_cell] (absent: none, no stage).
-void read_periodic_cell(const toml::table& root, Scene& scene, const std::string& file);
+void read_periodic_cell(const TomlAccess& in, const toml::table& root, Scene& scene);
 
 // [[phase]] periodic_cell = { x = ..., z = ... }: the same axis tables (or "fixed"); key is
 // "phase[k].periodic_cell". Needs [periodic_cell] in the scene (read before the phases).
-PeriodicCellChange read_phase_periodic_cell(const std::string& file, const toml::node& n, const std::string& key,
+PeriodicCellChange read_phase_periodic_cell(const TomlAccess& in, const toml::node& n, const std::string& key,
                                             const Scene& scene);
 
 }  // namespace kdem

@@ -21,7 +21,7 @@
 #include <cmath>
 #include <string>
 
-#include "io/toml.hpp"  // toml++ with the fuzzer-found workarounds
+#include "io/toml_access.hpp"
 
 #include "boundary/membrane_settings.hpp"
 #include "core/error.hpp"
@@ -31,36 +31,16 @@ namespace kdem {
 
 namespace membrane_reader {
 
-inline std::string at(const std::string& file, const toml::node& n) {
-  const auto& r = n.source();
-  // A value given with --set carries the override as its source path (io/scene_reader.cpp).
-  if (r.path && r.path->rfind("--set ", 0) == 0) return *r.path;
-  if (r.begin.line > 0) return file + ":" + std::to_string(r.begin.line) + ":" + std::to_string(r.begin.column);
-  return file;
-}
-
-[[noreturn]] inline void fail(const std::string& file, const toml::node& n, const std::string& key,
-                              const std::string& msg) {
-  throw InputError(at(file, n) + ": " + key + ": " + msg);
-}
-
-inline double number(const std::string& file, const toml::node& n, const std::string& key) {
-  if (auto* i = n.as_integer()) return static_cast<double>(i->get());
-  if (auto* f = n.as_floating_point())
-    if (std::isfinite(f->get())) return f->get();
-  fail(file, n, key, "expected a finite number");
-}
-
-inline const toml::array& triple(const std::string& file, const toml::node& n, const std::string& key) {
+inline const toml::array& triple(const TomlAccess& in, const toml::node& n, const std::string& key) {
   const auto* a = n.as_array();
-  if (!a || a->size() != 3) fail(file, n, key, "expected an array of 3 entries (x, y, z)");
+  if (!a || a->size() != 3) in.fail(&n, key, "expected an array of 3 entries (x, y, z)");
   return *a;
 }
 
 // pressure = [px, py, pz]: a number in Pa, "none", or an expression. true when some axis has one.
-inline bool pressures(const std::string& file, const toml::node& p, const std::string& key,
+inline bool pressures(const TomlAccess& in, const toml::node& p, const std::string& key,
                       std::array<MembranePressure, 3>& out) {
-  const toml::array& a = triple(file, p, key);
+  const toml::array& a = triple(in, p, key);
   bool any = false;
   for (int d = 0; d < 3; ++d) {
     const toml::node& e = *a.get(static_cast<std::size_t>(d));
@@ -71,13 +51,12 @@ inline bool pressures(const std::string& file, const toml::node& p, const std::s
       if (str->get() == "none") {
         mp.kind = MembranePressure::Kind::none;
       } else {
-        if (str->get().find_first_not_of(" \t") == std::string::npos) fail(file, e, k, "empty expression");
         mp.kind = MembranePressure::Kind::expression;
-        mp.expression = str->get();
+        mp.expression = in.expression(e, k);
       }
     } else {
       mp.kind = MembranePressure::Kind::value;
-      mp.value = number(file, e, k);
+      mp.value = in.number(e, k);
     }
     any = any || mp.kind != MembranePressure::Kind::none;
   }
@@ -87,91 +66,73 @@ inline bool pressures(const std::string& file, const toml::node& p, const std::s
 }  // namespace membrane_reader
 
 // phase[k].membrane = { pressure = [...], enabled = true/false } (key = "phase[k].membrane").
-inline MembraneChange read_phase_membrane(const std::string& file, const toml::node& n, const std::string& key) {
-  using namespace membrane_reader;
+inline MembraneChange read_phase_membrane(const TomlAccess& in, const toml::node& n, const std::string& key) {
   const toml::table* t = n.as_table();
-  if (!t) fail(file, n, key, "expected a table: membrane = { pressure = [px, py, pz], enabled = true }");
+  if (!t) in.fail(&n, key, "expected a table: membrane = { pressure = [px, py, pz], enabled = true }");
   MembraneChange c;
-  c.where = at(file, n) + ": " + key;
-  for (auto&& kv : *t) {
-    const std::string k(kv.first.str());
-    if (k != "pressure" && k != "enabled") fail(file, kv.second, key + "." + k, "unknown key; allowed: pressure, enabled");
-  }
+  c.where = in.where(&n) + ": " + key;
+  in.check_keys({t, key}, {"pressure", "enabled"});
   if (const toml::node* p = t->get("pressure")) {
     std::array<MembranePressure, 3> ps;
-    pressures(file, *p, key + ".pressure", ps);
+    membrane_reader::pressures(in, *p, key + ".pressure", ps);
     c.pressure = ps;
   }
-  if (const toml::node* e = t->get("enabled")) {
-    const auto* b = e->as_boolean();
-    if (!b) fail(file, *e, key + ".enabled", "expected true or false");
-    c.enabled = b->get();
-  }
-  if (!c.pressure && !c.enabled) fail(file, n, key, "give pressure, enabled or both");
+  if (const toml::node* e = t->get("enabled")) c.enabled = in.boolean(*e, key + ".enabled");
+  if (!c.pressure && !c.enabled) in.fail(&n, key, "give pressure, enabled or both");
   return c;
 }
 
 // Fills scene.membrane when the root table has [membrane] (absent: no membrane, no stage).
-inline void read_membrane(const toml::table& root, Scene& scene, const std::string& file) {
-  using namespace membrane_reader;
+inline void read_membrane(const TomlAccess& in, const toml::table& root, Scene& scene) {
   const toml::node* node = root.get("membrane");
   if (!node) return;
   const toml::table* t = node->as_table();
-  if (!t) fail(file, *node, "membrane", "expected a table [membrane]");
+  if (!t) in.fail(node, "membrane", "expected a table [membrane]");
   MembraneSettings s;
-  s.where = at(file, *node) + ": membrane";
-  for (auto&& kv : *t) {
-    const std::string k(kv.first.str());
-    if (k != "container" && k != "pressure" && k != "reach" && k != "update_every" && k != "enabled")
-      fail(file, kv.second, "membrane." + k,
-           "unknown key; allowed: container, pressure, reach, update_every, enabled");
-  }
+  s.where = in.where(node) + ": membrane";
+  const TomlSection sec{t, "membrane"};
+  in.check_keys(sec, {"container", "pressure", "reach", "update_every", "enabled"});
   const toml::node* c = t->get("container");
-  if (!c) throw InputError(at(file, *node) + ": membrane.container: required key missing ([[x0, x1], [y0, y1], "
-                                                 "[z0, z1]] or \"auto\")");
+  if (!c) in.fail_missing(sec, "container", "required key missing ([[x0, x1], [y0, y1], [z0, z1]] or \"auto\")");
   if (auto* str = c->as_string()) {
-    if (str->get() != "auto") fail(file, *c, "membrane.container", "expected [[x0, x1], [y0, y1], [z0, z1]] or \"auto\"");
+    if (str->get() != "auto") in.fail(c, "membrane.container", "expected [[x0, x1], [y0, y1], [z0, z1]] or \"auto\"");
     s.container_auto = true;
   } else {
-    const toml::array& a = triple(file, *c, "membrane.container");
+    const toml::array& a = membrane_reader::triple(in, *c, "membrane.container");
     for (int d = 0; d < 3; ++d) {
       const std::string key = "membrane.container[" + std::to_string(d) + "]";
       const auto* p = a.get(static_cast<std::size_t>(d))->as_array();
-      if (!p || p->size() != 2) fail(file, *a.get(static_cast<std::size_t>(d)), key, "expected [lo, hi]");
-      s.lo[d] = number(file, *p->get(0), key + "[0]");
-      s.hi[d] = number(file, *p->get(1), key + "[1]");
-      if (!(s.hi[d] > s.lo[d])) fail(file, *p, key, "expected lo < hi");
+      if (!p || p->size() != 2) in.fail(a.get(static_cast<std::size_t>(d)), key, "expected [lo, hi]");
+      s.lo[d] = in.number(*p->get(0), key + "[0]");
+      s.hi[d] = in.number(*p->get(1), key + "[1]");
+      if (!(s.hi[d] > s.lo[d])) in.fail(p, key, "expected lo < hi");
     }
   }
   const toml::node* p = t->get("pressure");
-  if (!p) throw InputError(at(file, *node) + ": membrane.pressure: required key missing ([px, py, pz]; "
-                                                 "a number in Pa, \"none\", or an expression)");
-  if (!pressures(file, *p, "membrane.pressure", s.pressure))
-    fail(file, *p, "membrane.pressure", "every axis is \"none\": remove [membrane] instead");
+  if (!p)
+    in.fail_missing(sec, "pressure", "required key missing ([px, py, pz]; a number in Pa, \"none\", or an expression)");
+  if (!membrane_reader::pressures(in, *p, "membrane.pressure", s.pressure))
+    in.fail(p, "membrane.pressure", "every axis is \"none\": remove [membrane] instead");
   if (const toml::node* r = t->get("reach")) {
     if (r->as_array()) {
-      const toml::array& a = triple(file, *r, "membrane.reach");
+      const toml::array& a = membrane_reader::triple(in, *r, "membrane.reach");
       for (int d = 0; d < 3; ++d) {
         const std::string key = "membrane.reach[" + std::to_string(d) + "]";
-        s.reach[d] = number(file, *a.get(static_cast<std::size_t>(d)), key);
-        if (!(s.reach[d] > 0)) fail(file, *a.get(static_cast<std::size_t>(d)), key, "expected a positive distance");
+        s.reach[d] = in.number(*a.get(static_cast<std::size_t>(d)), key);
+        if (!(s.reach[d] > 0)) in.fail(a.get(static_cast<std::size_t>(d)), key, "expected a positive distance");
       }
     } else {
-      const double v = number(file, *r, "membrane.reach");
-      if (!(v > 0)) fail(file, *r, "membrane.reach", "expected a positive distance");
+      const double v = in.number(*r, "membrane.reach");
+      if (!(v > 0)) in.fail(r, "membrane.reach", "expected a positive distance");
       s.reach = {v, v, v};
     }
   }
   if (const toml::node* u = t->get("update_every")) {
     const auto* i = u->as_integer();
-    if (!i || i->get() < 1) fail(file, *u, "membrane.update_every", "expected an integer >= 1");
+    if (!i || i->get() < 1) in.fail(u, "membrane.update_every", "expected an integer >= 1");
     s.update_every = static_cast<int>(i->get());
   }
-  if (const toml::node* e = t->get("enabled")) {
-    const auto* b = e->as_boolean();
-    if (!b) fail(file, *e, "membrane.enabled", "expected true or false");
-    s.enabled = b->get();
-  }
+  if (const toml::node* e = t->get("enabled")) s.enabled = in.boolean(*e, "membrane.enabled");
   scene.membrane = s;
 }
 

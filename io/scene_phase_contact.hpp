@@ -15,7 +15,7 @@
 // Changes accumulate over the phases in scene order; each phase with a change records the
 // whole resulting material list and contact settings (PhaseSpec::tables), so applying the
 // phases begun so far in order (a restart) gives the same tables. Included by
-// io/scene_walls.cpp only: a template over its reader (toml++ stays private to it).
+// io/scene_walls.cpp only (toml++ is private to the scene reader's sources).
 #include <algorithm>
 #include <cmath>
 #include <optional>
@@ -25,6 +25,7 @@
 #include "contact/material_table.hpp"
 #include "io/number_format.hpp"
 #include "io/scene.hpp"
+#include "io/toml_access.hpp"
 
 namespace kdem {
 
@@ -40,9 +41,8 @@ inline real phase_rolling_friction_limit(const PairTableSettings& scene) {
 
 // `scene` holds the scene's own settings, `state` those in force after the phases read so far
 // (the scene's at first).
-template <class R, class Table>
-void read_phase_contact(const R& rd, const Table& t, const std::string& p, const PairTableSettings& scene,
-                        PairTableSettings& state, PhaseSpec& ph) {
+inline void read_phase_contact(const TomlAccess& rd, const toml::table& t, const std::string& p,
+                               const PairTableSettings& scene, PairTableSettings& state, PhaseSpec& ph) {
   const auto* mn = t.get("material");
   const auto* fn = t.get("friction");
   if (!mn && !fn) return;
@@ -55,14 +55,16 @@ void read_phase_contact(const R& rd, const Table& t, const std::string& p, const
     for (std::size_t j = 0; j < arr->size(); ++j) {
       const auto& mt = *arr->get(j)->as_table();
       const std::string mp = p + ".material[" + std::to_string(j) + "]";
-      rd.check_keys(mt, mp, {"name", "friction", "rolling_friction", "rolling_damping", "twisting_friction", "twisting_damping"});
+      rd.check_keys({&mt, mp}, {"name", "friction", "rolling_friction", "rolling_damping", "twisting_friction",
+                                "twisting_damping"});
       const auto* nm = mt.get("name");
       if (!nm) rd.fail(&mt, mp + ".name", "required key missing (a material name or a list of names)");
       std::vector<int> mats;
       if (const auto* na = nm->as_array()) {
-        for (std::size_t q = 0; q < na->size(); ++q) mats.push_back(rd.material(*na->get(q), mp + ".name[" + std::to_string(q) + "]"));
+        for (std::size_t q = 0; q < na->size(); ++q)
+          mats.push_back(rd.material(*na->get(q), mp + ".name[" + std::to_string(q) + "]", scene.materials));
       } else {
-        mats.push_back(rd.material(*nm, mp + ".name"));
+        mats.push_back(rd.material(*nm, mp + ".name", scene.materials));
       }
       bool any = false;
       auto value = [&](const char* key, bool unit_range, bool needs_rolling) -> std::optional<real> {
@@ -107,12 +109,12 @@ void read_phase_contact(const R& rd, const Table& t, const std::string& p, const
     for (std::size_t j = 0; j < arr->size(); ++j) {
       const auto& ft = *arr->get(j)->as_table();
       const std::string fp = p + ".friction[" + std::to_string(j) + "]";
-      rd.check_keys(ft, fp, {"materials", "value"});
+      rd.check_keys({&ft, fp}, {"materials", "value"});
       const auto* ms = ft.get("materials");
       const auto* ma = ms ? ms->as_array() : nullptr;
       if (!ma || ma->size() != 2) rd.fail(ms ? ms : &ft, fp + ".materials", "expected two material names [\"a\", \"b\"]");
-      const int a = rd.material(*ma->get(0), fp + ".materials[0]");
-      const int b = rd.material(*ma->get(1), fp + ".materials[1]");
+      const int a = rd.material(*ma->get(0), fp + ".materials[0]", scene.materials);
+      const int b = rd.material(*ma->get(1), fp + ".materials[1]", scene.materials);
       const auto* v = ft.get("value");
       if (!v) rd.fail(&ft, fp + ".value", "required key missing (friction coefficient)");
       const double x = rd.number(*v, fp + ".value");

@@ -1,6 +1,7 @@
-// The TOML scene reader: the root table and its main sections, read through TomlAccess
-// (io/toml_access.hpp). toml++ is header-only and private to the scene reader's sources, so the
-// kdem libraries carry no link or package dependency on it.
+// The TOML scene reader: the root table and its main sections; the other sections are read by
+// io/scene_walls.cpp, io/scene_cell.cpp and io/scene_membrane.hpp through the same TomlAccess
+// (io/toml_access.hpp). toml++ is header-only and private to these sources, so the kdem
+// libraries carry no link or package dependency on it.
 #include "io/scene_reader.hpp"
 #include "io/series.hpp"
 
@@ -91,7 +92,7 @@ void Reader::read(const toml::table& root, Scene& s) {
   if (const Section v = table(top, "variables", false); v.tbl) read_variables(v, s);
   read_run(table(top, "run", true), s);
   read_domain(table(top, "domain", true), s);
-  read_periodic_cell(root, s, file());  // [periodic_cell] (io/scene_cell.cpp)
+  read_periodic_cell(*this, root, s);  // [periodic_cell] (io/scene_cell.cpp)
   const toml::node* mats = root.get("material");
   if (!mats) fail_missing(top, "material", "required section missing: add at least one [[material]]");
   read_materials(*mats, s);
@@ -100,8 +101,8 @@ void Reader::read(const toml::table& root, Scene& s) {
   if (const Section b = table(top, "bond", false); b.tbl) read_bond_section(*this, b, s);
   read_grains(table(top, "grains", true), s);
   if (const toml::node* g = root.get("group")) read_groups(*g, s);
-  read_walls_and_phases(root, s, file());  // [[wall]], [[phase]]
-  read_membrane(root, s, file());          // [membrane] (io/scene_membrane.hpp)
+  read_walls_and_phases(*this, root, s);  // [[wall]], [[phase]]
+  read_membrane(*this, root, s);          // [membrane] (io/scene_membrane.hpp)
   s.output.dir = resolve("out");
   if (const Section o = table(top, "output", false); o.tbl) read_output(o, s);
   if (const Section m = table(top, "sample", false); m.tbl) read_sample(m, s);

@@ -5,14 +5,14 @@
 // private to the io sources that include this header.
 #include <string>
 
-#include "io/toml.hpp"  // toml++ with the fuzzer-found workarounds
+#include "io/toml_access.hpp"
 
 #include "io/scene.hpp"
 
 namespace kdem {
 
 // Fill scene.walls and scene.phases from the root table (absent sections: nothing). Every error
-// is an InputError "FILE:LINE:COL: wall[k].key: ..." (FILE = `file`).
-void read_walls_and_phases(const toml::table& root, Scene& scene, const std::string& file);
+// is an InputError "FILE:LINE:COL: wall[k].key: ..." (FILE = in.file()).
+void read_walls_and_phases(const TomlAccess& in, const toml::table& root, Scene& scene);
 
 }  // namespace kdem

@@ -1,6 +1,7 @@
 #pragma once
 // The one way kdem includes toml++ (header-only, private to the scene reader's translation
-// units: io/scene_reader.cpp, io/scene_walls.*, io/scene_membrane.hpp), with two workarounds for
+// units: KDEM_TOML_SOURCES in io/CMakeLists.txt; the readers reach it through
+// io/toml_access.hpp), with two workarounds for
 // toml++ 3.3.0 (Debian bookworm's libtomlplusplus-dev), both found by scripts/fuzz.sh and kept as
 // inputs in tests/stability/fuzz_regressions/scene/:
 //  1. parser::parse_key asserts that a key starts with a bare-key character or a quote before it

@@ -194,8 +194,8 @@ void TomlAccess::apply_override(toml::table& root, const std::string& text) {
     if (s.index >= 0 && cur->is_array()) {
       toml::array& arr = *cur->as_array();
       if (static_cast<std::size_t>(s.index) >= arr.size())
-        throw InputError(origin + ": " + path + ": index out of range (the array has " +
-                         std::to_string(arr.size()) + " elements)");
+        throw InputError(origin + ": " + path + ": index out of range (the array has " + std::to_string(arr.size()) +
+                         " elements)");
       if (last) {
         newval->visit([&](auto&& v) { arr.replace(arr.cbegin() + s.index, std::move(v)); });
         mark_origin(arr.get(static_cast<std::size_t>(s.index)), origin);
@@ -226,8 +226,7 @@ void TomlAccess::apply_override(toml::table& root, const std::string& text) {
 void TomlAccess::check_keys(const TomlSection& s, std::initializer_list<const char*> allowed) const {
   for (auto&& kv : *s.tbl) {
     const std::string k(kv.first.str());
-    if (std::find_if(allowed.begin(), allowed.end(), [&](const char* a) { return k == a; }) != allowed.end())
-      continue;
+    if (std::find_if(allowed.begin(), allowed.end(), [&](const char* a) { return k == a; }) != allowed.end()) continue;
     const std::string dotted = join_key(s.path, k);
     if (s.path.empty())
       fail(&kv.second, dotted, "unknown section; allowed: " + list_names(allowed), &kv.first.source());

@@ -312,7 +312,7 @@ TEST_CASE("phase: bad contact changes are refused naming the key", "[io][phase][
     return std::string();
   };
   CHECK_THAT(error("[[phase.material]]\nname = \"sand\"\nfriction = 0.1\n"),
-             ContainsSubstring("phase[0].material[0].name: no [[material]] is named \"sand\""));
+             ContainsSubstring("phase[0].material[0].name: no material named \"sand\" (defined: \"glass\", \"steel\")"));
   CHECK_THAT(error("[[phase.material]]\nname = \"glass\"\nfriction = -0.1\n"),
              ContainsSubstring("phase[0].material[0].friction: expected a number >= 0, got -0.1"));
   CHECK_THAT(error("[[phase.material]]\nname = \"glass\"\nrolling_damping = 2\n"),
