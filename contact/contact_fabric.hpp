@@ -14,6 +14,7 @@
 #include <array>
 
 #include "contact/contact_geometry.hpp"
+#include "contact/listed_pairs.hpp"
 #include "core/pair_state.hpp"
 #include "core/simulation.hpp"
 
@@ -31,56 +32,32 @@ enum ContactFabricSum : int { fabric_contacts = 0, fabric_sliding, fabric_force,
 
 template <class Law>
 struct ContactFabricKernel {
-  using Params = typename Law::PairParams;
-  static constexpr int H = Law::history_size;
   using value_type = double[];
   unsigned value_count = fabric_sum_count;
-  VecView x, v, w;
-  RealView radius, mass;
-  IntView material;
-  TagView tag;
-  IntView offsets, neighbors;
-  Kokkos::View<real**, Kokkos::LayoutRight, MemSpace> hist;
-  Kokkos::View<Params**, MemSpace> params;
+  ListedPairs<Law> pairs;
   Kokkos::View<int*, MemSpace> grain_contacts;
-  int n_local;
 
   KOKKOS_INLINE_FUNCTION void operator()(const int i, value_type m) const {
-    const Vec3 xi = load(x, i);
-    const real ri = radius(i);
-    const tag_t ti = tag(i);
+    const Vec3 xi = load(pairs.x, i);
+    const real ri = pairs.radius(i);
     int own = 0;
-    for (int k = offsets(i); k < offsets(i + 1); ++k) {
-      const int j = neighbors(k);
-      const real rj = radius(j);
-      Vec3 d = xi - load(x, j);
+    for (int k = pairs.offsets(i); k < pairs.offsets(i + 1); ++k) {
+      const int j = pairs.neighbors(k);
+      const Vec3 d = xi - load(pairs.x, j);
       const real r2 = norm2(d);
-      const real rsum = ri + rj;
+      const real rsum = ri + pairs.radius(j);
       if (!(r2 < rsum * rsum) || r2 == real(0)) continue;
       ++own;
-      if (j < n_local) Kokkos::atomic_add(&grain_contacts(j), 1);
-      // Canonical orientation as in the pair kernel: a = smaller tag, d = x_a - x_b.
-      const bool row_is_a = ti < tag(j);
-      if (!row_is_a) d = -d;
-      const real r = math::sqrt(r2);
-      const real ra = row_is_a ? ri : rj, rb = row_is_a ? rj : ri;
-      const int ia = row_is_a ? i : j, ib = row_is_a ? j : i;
-      ContactGeometry g = make_pair_geometry(d, r, ra, rb, mass(ia), mass(ib), load(v, ia), load(v, ib),
-                                             load(w, ia), load(w, ib));
-      g.r = r;
-      g.delta = ra + rb - r;
-      History<H> h;
-      if constexpr (H > 0)
-        for (int e = 0; e < H; ++e) h[e] = hist(k, e);
-      const Params& p = params(material(i), material(j));
-      const ContactForce cf = Law::compute(p, g, real(0), h.v);
-      const double wgt = j < n_local ? 1.0 : 0.5;
-      const double fn = math::abs(dot(cf.force, g.n));
+      if (j < pairs.n_local) Kokkos::atomic_add(&grain_contacts(j), 1);
+      const auto q = pairs.orient(i, j, d, r2);
+      const ContactForce cf = pairs.force(i, j, k, q.g);
+      const double wgt = j < pairs.n_local ? 1.0 : 0.5;
+      const double fn = math::abs(dot(cf.force, q.g.n));
       const double ft = math::sqrt(norm2(cf.tangential));
       m[fabric_contacts] += wgt;
-      if (ft >= (1.0 - 1e-9) * p.mu * fn) m[fabric_sliding] += wgt;
+      if (ft >= (1.0 - 1e-9) * pairs.params(pairs.material(i), pairs.material(j)).mu * fn) m[fabric_sliding] += wgt;
       m[fabric_force] += wgt * math::sqrt(norm2(cf.force));
-      const double n[3] = {g.n.x, g.n.y, g.n.z};
+      const double n[3] = {q.g.n.x, q.g.n.y, q.g.n.z};
       m[fabric_nn + 0] += wgt * n[0] * n[0];
       m[fabric_nn + 1] += wgt * n[1] * n[1];
       m[fabric_nn + 2] += wgt * n[2] * n[2];
@@ -98,24 +75,12 @@ ContactFabric compute_contact_fabric(const Kokkos::View<typename Law::PairParams
                                      const PairState& history, const Simulation& sim,
                                      const Kokkos::View<int*, MemSpace>& grain_contacts) {
   const auto& p = sim.particles();
-  const auto& list = sim.neighbors();
   ContactFabric out;
   if (p.n_local == 0) return out;
   Kokkos::deep_copy(Kokkos::subview(grain_contacts, std::make_pair(0, p.n_local)), 0);
   ContactFabricKernel<Law> k;
-  k.x = p.x;
-  k.v = p.v;
-  k.w = p.w;
-  k.radius = p.radius;
-  k.mass = p.mass;
-  k.material = p.material;
-  k.tag = p.tag;
-  k.offsets = list.offsets;
-  k.neighbors = list.neighbors;
-  k.hist = history.values;
-  k.params = params;
+  k.pairs = ListedPairs<Law>::of(params, history, sim);
   k.grain_contacts = grain_contacts;
-  k.n_local = p.n_local;
   Kokkos::View<double*, HostSpace> result("kdem::contact::fabric", fabric_sum_count);
   Kokkos::parallel_reduce("kdem::contact::contact_fabric", Kokkos::RangePolicy<ExecSpace>(0, p.n_local), k, result);
   Kokkos::fence();

@@ -13,6 +13,7 @@
 
 #include "contact/contact_fabric.hpp"
 #include "contact/contact_geometry.hpp"
+#include "contact/listed_pairs.hpp"
 #include "contact/contact_records.hpp"
 #include "core/pair_state.hpp"
 #include "core/simulation.hpp"
@@ -34,48 +35,25 @@ class ContactMomentSource {
 
 template <class Law>
 struct ContactMomentKernel {
-  using Params = typename Law::PairParams;
-  static constexpr int H = Law::history_size;
   using value_type = double[];
   unsigned value_count = 9;
-  VecView x, v, w;
-  RealView radius, mass;
-  IntView material;
-  TagView tag;
-  IntView offsets, neighbors;
-  Kokkos::View<real**, Kokkos::LayoutRight, MemSpace> hist;
-  Kokkos::View<Params**, MemSpace> params;
-  int n_local;
+  ListedPairs<Law> pairs;
 
   KOKKOS_INLINE_FUNCTION void operator()(const int i, value_type m) const {
-    const Vec3 xi = load(x, i);
-    const real ri = radius(i);
-    const tag_t ti = tag(i);
-    for (int k = offsets(i); k < offsets(i + 1); ++k) {
-      const int j = neighbors(k);
-      const real rj = radius(j);
-      Vec3 d = xi - load(x, j);
+    const Vec3 xi = load(pairs.x, i);
+    const real ri = pairs.radius(i);
+    for (int k = pairs.offsets(i); k < pairs.offsets(i + 1); ++k) {
+      const int j = pairs.neighbors(k);
+      const Vec3 d = xi - load(pairs.x, j);
       const real r2 = norm2(d);
-      const real rsum = ri + rj;
+      const real rsum = ri + pairs.radius(j);
       if (!(r2 < rsum * rsum) || r2 == real(0)) continue;
-      // Canonical orientation as in the pair kernel: a = smaller tag, d = x_a - x_b.
-      const bool row_is_a = ti < tag(j);
-      if (!row_is_a) d = -d;
-      const real r = math::sqrt(r2);
-      const real ra = row_is_a ? ri : rj, rb = row_is_a ? rj : ri;
-      const int ia = row_is_a ? i : j, ib = row_is_a ? j : i;
-      ContactGeometry g = make_pair_geometry(d, r, ra, rb, mass(ia), mass(ib), load(v, ia), load(v, ib),
-                                             load(w, ia), load(w, ib));
-      g.r = r;
-      g.delta = ra + rb - r;
-      History<H> h;
-      if constexpr (H > 0)
-        for (int e = 0; e < H; ++e) h[e] = hist(k, e);
-      const ContactForce cf = Law::compute(params(material(i), material(j)), g, real(0), h.v);
+      const auto q = pairs.orient(i, j, d, r2);
+      const ContactForce cf = pairs.force(i, j, k, q.g);
       // f on b from a is -F_a and l = x_b - x_a = -d: f (x) l = F_a (x) d.
-      const double wgt = j < n_local ? 1.0 : 0.5;
+      const double wgt = j < pairs.n_local ? 1.0 : 0.5;
       const real fa[3] = {cf.force.x, cf.force.y, cf.force.z};
-      const real da[3] = {d.x, d.y, d.z};
+      const real da[3] = {q.d.x, q.d.y, q.d.z};
       for (int a = 0; a < 3; ++a)
         for (int b = 0; b < 3; ++b) m[3 * a + b] += wgt * fa[a] * da[b];
     }
@@ -87,20 +65,8 @@ template <class Law>
 std::array<double, 9> compute_contact_moment(const Kokkos::View<typename Law::PairParams**, MemSpace>& params,
                                              const PairState& history, const Simulation& sim) {
   const auto& p = sim.particles();
-  const auto& list = sim.neighbors();
   ContactMomentKernel<Law> k;
-  k.x = p.x;
-  k.v = p.v;
-  k.w = p.w;
-  k.radius = p.radius;
-  k.mass = p.mass;
-  k.material = p.material;
-  k.tag = p.tag;
-  k.offsets = list.offsets;
-  k.neighbors = list.neighbors;
-  k.hist = history.values;
-  k.params = params;
-  k.n_local = p.n_local;
+  k.pairs = ListedPairs<Law>::of(params, history, sim);
   std::array<double, 9> out{};
   if (p.n_local == 0) return out;
   Kokkos::View<double*, HostSpace> result("kdem::contact::moment", 9);

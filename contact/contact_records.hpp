@@ -23,6 +23,7 @@
 //   branch    x_a - x_b (the partner as listed: its periodic image where the pair straddles a
 //             periodic boundary)
 #include "contact/contact_geometry.hpp"
+#include "contact/listed_pairs.hpp"
 #include "contact/parallel_bond.hpp"
 #include "core/pair_state.hpp"
 #include "core/simulation.hpp"
@@ -55,52 +56,33 @@ struct RecordBonds {
 
 template <class Law>
 struct PairRecordKernel {
-  using Params = typename Law::PairParams;
-  static constexpr int H = Law::history_size;
-  VecView x, v, w;
-  RealView radius, mass;
-  IntView material;
-  TagView tag;
-  IntView offsets, neighbors;
-  Kokkos::View<real**, Kokkos::LayoutRight, MemSpace> hist;
-  Kokkos::View<Params**, MemSpace> params;
+  ListedPairs<Law> pairs;
   RecordBonds bonds;
   bool has_bonds = false;
   PairRecordView rec;
 
   KOKKOS_INLINE_FUNCTION void operator()(const int i) const {
-    const Vec3 xi = load(x, i);
-    const real ri = radius(i);
-    const tag_t ti = tag(i);
-    for (int k = offsets(i); k < offsets(i + 1); ++k) {
+    const Vec3 xi = load(pairs.x, i);
+    const real ri = pairs.radius(i);
+    for (int k = pairs.offsets(i); k < pairs.offsets(i + 1); ++k) {
       for (int c = 0; c < record_width; ++c) rec(k, c) = 0;
-      const int j = neighbors(k);
-      const real rj = radius(j);
-      Vec3 d = xi - load(x, j);
-      const real r2 = norm2(d);
+      const int j = pairs.neighbors(k);
+      const real rj = pairs.radius(j);
+      const Vec3 d_ij = xi - load(pairs.x, j);
+      const real r2 = norm2(d_ij);
       const real rsum = ri + rj;
       const bool touching = r2 < rsum * rsum && r2 > real(0);
       const bool bonded = has_bonds && bonds.state(k, ParallelBond::intact) != real(0) && r2 > real(0);
       if (!touching && !bonded) continue;
-      // Canonical orientation as in the pair kernel: a = smaller tag, d = x_a - x_b.
-      const bool row_is_a = ti < tag(j);
-      if (!row_is_a) d = -d;
-      const real r = math::sqrt(r2);
-      const real ra = row_is_a ? ri : rj, rb = row_is_a ? rj : ri;
-      const int ia = row_is_a ? i : j, ib = row_is_a ? j : i;
-      const Vec3 wa = load(w, ia), wb = load(w, ib);
-      ContactGeometry g = make_pair_geometry(d, r, ra, rb, mass(ia), mass(ib), load(v, ia), load(v, ib), wa, wb);
-      g.r = r;
-      g.delta = ra + rb - r;
-      if constexpr (Law::has_rolling) add_rotation_geometry(g, wa, wb, ra, rb, mass(ia), mass(ib));
+      const auto q = pairs.orient(i, j, d_ij, r2);
+      const ContactGeometry& g = q.g;
+      const Vec3& d = q.d;
+      const real r = q.r, ra = q.ra;
       Vec3 force{0, 0, 0};
       real sliding = 0;
       if (touching) {
-        History<H> h;
-        if constexpr (H > 0)
-          for (int e = 0; e < H; ++e) h[e] = hist(k, e);
-        const Params& p = params(material(i), material(j));
-        const ContactForce cf = Law::compute(p, g, real(0), h.v);
+        const ContactForce cf = pairs.force(i, j, k, g);
+        const auto& p = pairs.params(pairs.material(i), pairs.material(j));
         force = cf.force;
         const real fn = math::abs(dot(cf.force, g.n));
         const real ft = math::sqrt(norm2(cf.tangential));
@@ -114,7 +96,7 @@ struct PairRecordKernel {
       }
       const real fn = dot(force, g.n);
       const Vec3 ft = force - fn * g.n;
-      const Vec3 xa = row_is_a ? xi : load(x, j);
+      const Vec3 xa = q.row_is_a ? xi : load(pairs.x, j);
       const Vec3 point = xa - (ra - real(0.5) * g.delta) * g.n;
       rec(k, record_valid) = 1;
       const Vec3* vecs[5] = {&force, &ft, &g.n, &point, &d};
@@ -141,17 +123,7 @@ PairRecordView compute_pair_records(const Kokkos::View<typename Law::PairParams*
                      static_cast<int>(record_width));
   if (p.n_local == 0 || list.n_pairs == 0) return rec;
   PairRecordKernel<Law> k;
-  k.x = p.x;
-  k.v = p.v;
-  k.w = p.w;
-  k.radius = p.radius;
-  k.mass = p.mass;
-  k.material = p.material;
-  k.tag = p.tag;
-  k.offsets = list.offsets;
-  k.neighbors = list.neighbors;
-  k.hist = history.values;
-  k.params = params;
+  k.pairs = ListedPairs<Law>::of(params, history, sim);
   k.has_bonds = bonds.keyed;
   k.bonds = bonds;
   k.rec = rec;
