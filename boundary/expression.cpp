@@ -42,8 +42,8 @@ std::string normalise_expression_names(const std::string& text) {
   std::size_t i = 0;
   while (i < text.size()) {
     const char c = text[i];
-    if (std::isdigit(static_cast<unsigned char>(c)) || (c == '.' && i + 1 < text.size() &&
-                                                         std::isdigit(static_cast<unsigned char>(text[i + 1])))) {
+    if (std::isdigit(static_cast<unsigned char>(c)) ||
+        (c == '.' && i + 1 < text.size() && std::isdigit(static_cast<unsigned char>(text[i + 1])))) {
       // A number: digits, '.', exponent with its sign.
       while (i < text.size()) {
         const char d = text[i];

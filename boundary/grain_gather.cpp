@@ -59,9 +59,8 @@ KnownRegion known_region(const Simulation& sim) {
 }
 
 std::vector<UncertifiedCell> find_uncertified(const Tessellation& t, const IntView& cells, int n_cells,
-                                              const VecView& x, const RealView& radius,
-                                              const std::array<real, 3>& lo, const std::array<real, 3>& hi,
-                                              real r_max, real extra) {
+                                              const VecView& x, const RealView& radius, const std::array<real, 3>& lo,
+                                              const std::array<real, 3>& hi, real r_max, real extra) {
   std::vector<UncertifiedCell> out;
   if (n_cells <= 0) return out;
   const auto rho = t.rho;

@@ -51,18 +51,17 @@ struct UncertifiedCell {
 // (not interior, empty) and whose ball x +- (search_bound(rho, R, r_max) + extra) leaves the box
 // lo..hi, in increasing k. Runs on the device; the short list comes to the host.
 std::vector<UncertifiedCell> find_uncertified(const Tessellation& t, const IntView& cells, int n_cells,
-                                              const VecView& x, const RealView& radius,
-                                              const std::array<real, 3>& lo, const std::array<real, 3>& hi,
-                                              real r_max, real extra = 0);
+                                              const VecView& x, const RealView& radius, const std::array<real, 3>& lo,
+                                              const std::array<real, 3>& hi, real r_max, real extra = 0);
 
 // Grains of all ranks gathered for this rank.
 struct GatheredGrains {
   int n = 0;
-  std::vector<real> x;             // 3 n (the image's position)
-  std::vector<real> r;             // n
-  std::vector<int> payload;        // the owner's payload value of the grain (0 without payload)
-  std::vector<int> rank, index;    // owner rank and the grain's owned index there
-  std::vector<int> image;          // 0: the grain itself; else its periodic image (shift code)
+  std::vector<real> x;           // 3 n (the image's position)
+  std::vector<real> r;           // n
+  std::vector<int> payload;      // the owner's payload value of the grain (0 without payload)
+  std::vector<int> rank, index;  // owner rank and the grain's owned index there
+  std::vector<int> image;        // 0: the grain itself; else its periodic image (shift code)
   // Cell points of this rank's owned grains (their unshifted copies), -1 where not gathered.
   std::vector<int> find_own(int my_rank, const std::vector<int>& owned) const;
 };

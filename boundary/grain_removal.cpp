@@ -13,8 +13,8 @@ int remove_grains_in_box(Particles& p, const std::array<real, 3>& lo, const std:
   const real lx = lo[0], ly = lo[1], lz = lo[2], hx = hi[0], hy = hi[1], hz = hi[2];
   Kokkos::parallel_for(
       "kdem::boundary::remove_flag", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(const int i) {
-        const bool inside = x(i, 0) >= lx && x(i, 0) <= hx && x(i, 1) >= ly && x(i, 1) <= hy && x(i, 2) >= lz &&
-                            x(i, 2) <= hz;
+        const bool inside =
+            x(i, 0) >= lx && x(i, 0) <= hx && x(i, 1) >= ly && x(i, 1) <= hy && x(i, 2) >= lz && x(i, 2) <= hz;
         keep(i) = inside ? 0 : 1;
       });
   // Core's stable compaction (the migration packing: every per-grain field, aux columns and

@@ -133,22 +133,22 @@ struct Cell {
   int foff_[MF + 1];
   int floop_[ML];
 
-  real r2_[MV];          // |v|^2
-  int far_ = 0;          // the farthest vertex (rho^2 = r2_[far_])
-  int side_alive_ = 0;   // bit s: a face on container side s is left
+  real r2_[MV];         // |v|^2
+  int far_ = 0;         // the farthest vertex (rho^2 = r2_[far_])
+  int side_alive_ = 0;  // bit s: a face on container side s is left
 
   // Scratch for clip().
   real s_[MV];
-  int out_[MV];          // the out vertices of a cut
+  int out_[MV];              // the out vertices of a cut
   int posn_[MV], posp_[MV];  // corners: index of the edge to the next / previous corner
   int stamp_ = 0;
-  int vst_[MV];           // == stamp_: vm_/vpos_ valid for this cut
-  unsigned int vm_[MV];   // crossings (edge bits) met; finalize(): directed edges listed
-  int vpos_[MV];          // corner index of an on vertex; pack(): new vertex number
-  int cu_[MV], ck_[MV];   // crossings in the order met: kept vertex, its edge index
-  int pv_[MV];            // corners of the new face: vertex (>= 0) or -(crossing + 1) (new)
+  int vst_[MV];                   // == stamp_: vm_/vpos_ valid for this cut
+  unsigned int vm_[MV];           // crossings (edge bits) met; finalize(): directed edges listed
+  int vpos_[MV];                  // corner index of an on vertex; pack(): new vertex number
+  int cu_[MV], ck_[MV];           // crossings in the order met: kept vertex, its edge index
+  int pv_[MV];                    // corners of the new face: vertex (>= 0) or -(crossing + 1) (new)
   int run_lo_[MV], run_len_[MV];  // on-vertex corners: their run of out edges
-  int fmap_[MF];          // face id remapping (compaction, pack)
+  int fmap_[MF];                  // face id remapping (compaction, pack)
   int tmp_e_[MD + 2], tmp_f_[MD + 2];
   unsigned char tmp_b_[MD + 2];
   int pk_e_ = 0, pk_f_ = 0, pk_nv_ = -1, pk_nid_ = -1, pk_stamp_ = -1;
@@ -397,8 +397,10 @@ struct Cell {
       const int t = tags[fcs[e]];
       side_alive_ |= t < 0 ? 1 << side_index(t) : 0;
     }
-    if (m < 4) make_empty();
-    else update_size();
+    if (m < 4)
+      make_empty();
+    else
+      update_size();
     return true;
   }
 
@@ -503,10 +505,10 @@ struct Cell {
   // The steps of cut(), each called once (forced inline: the same code as one function).
   // What the steps find out and hand on.
   struct CutPlan {
-    int stamp = 0;    // vst_[v] == stamp: v was met by this cut
-    int no = 0;       // out vertices out_[0, no)
-    int ncross = 0;   // crossing edges (out vertex -> kept vertex)
-    int su = -1;      // a first crossing: the kept vertex and its edge index
+    int stamp = 0;   // vst_[v] == stamp: v was met by this cut
+    int no = 0;      // out vertices out_[0, no)
+    int ncross = 0;  // crossing edges (out vertex -> kept vertex)
+    int su = -1;     // a first crossing: the kept vertex and its edge index
     int sk = -1;
     int touched = 0;  // bit s: a face on container side s loses vertices
     int m = 0;        // corners of the new face pv_[0, m)
@@ -645,7 +647,7 @@ struct Cell {
         const int b = ea[q];
         if (s_[b] > e) continue;
         if ((skip_n && q == before) || (skip_p && q == after)) continue;
-        if (b == nx || b == pr) return 0;  // a doubled edge
+        if (b == nx || b == pr) return 0;                                  // a doubled edge
         if (s_[b] >= -e && vst_[b] == c.stamp && vpos_[b] >= 0) return 0;  // a chord in the plane
       }
     }

@@ -38,7 +38,7 @@ struct CellKernel {
   RealView radius;
   IntView cells;
   bool use_cells;
-  IntView todo;   // work item w computes cell todo(w) (retries); empty: cell w
+  IntView todo;  // work item w computes cell todo(w) (retries); empty: cell w
   bool use_todo;
   IntView bin_offsets, bin_items;
   Grid g;
@@ -47,9 +47,9 @@ struct CellKernel {
   bool stop_interior;
   IntView side_mask;  // per cell: the container sides of interest (stop_interior); empty: all six
   bool use_side_mask;
-  RealView give_up;   // per cell: known distance (TessellationInput::give_up); empty: none
+  RealView give_up;  // per cell: known distance (TessellationInput::give_up); empty: none
   bool use_give_up;
-  bool screen;        // stop_interior: the planar pre-test of the sides (side_empty)
+  bool screen;  // stop_interior: the planar pre-test of the sides (side_empty)
   bool seeded;
   IntView seed_offset, seed_count, seed_neighbor;
   bool tight_check;
@@ -216,7 +216,8 @@ struct CellKernel {
   // cell is computed as before.
   static constexpr int screen_rings = 2;
   static constexpr int screen_max = 32;
-  KOKKOS_INLINE_FUNCTION bool side_empty(const int i, const Vec3& xi, const real ri, const int b[3], const int s) const {
+  KOKKOS_INLINE_FUNCTION bool side_empty(const int i, const Vec3& xi, const real ri, const int b[3],
+                                         const int s) const {
     const int d = s / 2, up = s % 2;
     const int u = d == 0 ? 1 : 0, v = d == 2 ? 1 : 2;
     const real h = (up ? hi[d] : lo[d]) - xi[d];
@@ -283,7 +284,8 @@ struct CellKernel {
   // (a superset of each face is empty), so it is interior without any 3D clipping. A grain whose
   // sphere comes within R_i / 2 of a side of interest nearly always touches it: the screen would
   // only visit all its bins to find so, and such a cell is computed in full.
-  KOKKOS_INLINE_FUNCTION bool screened_out(const int i, const Vec3& xi, const real ri, const int* b, const int want) const {
+  KOKKOS_INLINE_FUNCTION bool screened_out(const int i, const Vec3& xi, const real ri, const int* b,
+                                           const int want) const {
     bool screened = true;
     for (int s = 0; s < 6 && screened; ++s)
       if ((want >> s) & 1) screened = ((s % 2) ? hi[s / 2] - xi[s / 2] : xi[s / 2] - lo[s / 2]) > real(1.5) * ri;
@@ -294,7 +296,8 @@ struct CellKernel {
 
   // Restores into `cell` the stored cell whose faces are cell k's seeds (validated: same point,
   // same centre); false when there is none or it does not fit (cell.overflow set then).
-  KOKKOS_INLINE_FUNCTION bool restore_stored(const int k, const int i, const Vec3& xi, laguerre::Cell<Cap>& cell) const {
+  KOKKOS_INLINE_FUNCTION bool restore_stored(const int k, const int i, const Vec3& xi,
+                                             laguerre::Cell<Cap>& cell) const {
     const int so = seed_offset(k);
     const int c = (so >= 0 && so < load_face_cells) ? load_face_cell(so) : -1;
     if (c >= 0 && c < load_ncells && load_first_face(c) == so && load_point(c) == i && load_ioff(c) >= 0 &&
@@ -304,7 +307,8 @@ struct CellKernel {
   }
 
   // Clips `cell` by the planes of cell k's seed points, in their listed order.
-  KOKKOS_INLINE_FUNCTION void clip_by_seeds(const int k, const Vec3& xi, const real ri, laguerre::Cell<Cap>& cell) const {
+  KOKKOS_INLINE_FUNCTION void clip_by_seeds(const int k, const Vec3& xi, const real ri,
+                                            laguerre::Cell<Cap>& cell) const {
     const int sb = seed_offset(k), se = sb + seed_count(k);
     for (int q = sb; q < se && !cell.empty && !cell.overflow; ++q) {
       const int j = seed_neighbor(q);
@@ -348,9 +352,10 @@ struct CellKernel {
       } else if (tight_check) {
         bool out = false;
         for (int v = 0; v < cell.nv && !out; ++v)
-          out = cell.alive(v) && (xi.x + cell.vx[v] < tight_lo[0] - cell.eps || xi.x + cell.vx[v] > tight_hi[0] + cell.eps ||
-                xi.y + cell.vy[v] < tight_lo[1] - cell.eps || xi.y + cell.vy[v] > tight_hi[1] + cell.eps ||
-                xi.z + cell.vz[v] < tight_lo[2] - cell.eps || xi.z + cell.vz[v] > tight_hi[2] + cell.eps);
+          out = cell.alive(v) &&
+                (xi.x + cell.vx[v] < tight_lo[0] - cell.eps || xi.x + cell.vx[v] > tight_hi[0] + cell.eps ||
+                 xi.y + cell.vy[v] < tight_lo[1] - cell.eps || xi.y + cell.vy[v] > tight_hi[1] + cell.eps ||
+                 xi.z + cell.vz[v] < tight_lo[2] - cell.eps || xi.z + cell.vz[v] > tight_hi[2] + cell.eps);
         if (out) st |= cell_outside;
       }
     }
@@ -440,7 +445,7 @@ struct CellKernel {
     const real ri;
     const bool loaded;
     const int want;
-    bool& interior;  // stop_interior: no container face (on a side of interest) is left
+    bool& interior;               // stop_interior: no container face (on a side of interest) is left
     real cand_t[max_candidates];  // candidates waiting for their turn
     int cand_j[max_candidates];
     int nc = 0;
@@ -508,7 +513,7 @@ struct CellKernel {
       const real dd = math::sqrt(d2);
       const real t = (d2 + ri * ri - rj * rj) / (2 * dd);
       if (!(t < cell.rho + cell.eps)) return;  // cannot cut the current cell
-      if (t < t_lo) return;                     // clipped in an earlier sweep
+      if (t < t_lo) return;                    // clipped in an earlier sweep
       if (!(t < t_hi)) {
         beyond = true;
         return;
@@ -672,7 +677,8 @@ int run_level(const char* label, CellKernel<Cap> kernel, int n_work) {
 }  // namespace
 
 std::size_t Tessellation::memory_bytes() const {
-  return (volume.span() + area.span() + rho.span() + face_area.span() + face_normal.span() + face_vertex.span()) * sizeof(real) +
+  return (volume.span() + area.span() + rho.span() + face_area.span() + face_normal.span() + face_vertex.span()) *
+             sizeof(real) +
          (n_faces.span() + sides.span() + status.span() + face_offset.span() + face_count.span() +
           face_neighbor.span() + face_vertex_offset.span() + face_vertex_count.span()) *
              sizeof(int);
@@ -865,7 +871,8 @@ void LaguerreTessellator::compute(const TessellationInput& in, const Tessellatio
   prepare_outputs(in, opt, out, f);
   begin_reuse(opt, out, f, in.x);
   f.polygons = f.face_mode != 0 && opt.polygons;
-  if (f.polygons && out.face_vertex.extent(0) == 0) ensure(out.face_vertex, static_cast<std::size_t>(6) * out.face_neighbor.extent(0) + 64);
+  if (f.polygons && out.face_vertex.extent(0) == 0)
+    ensure(out.face_vertex, static_cast<std::size_t>(6) * out.face_neighbor.extent(0) + 64);
   run_cell_passes(in, opt, out, f);
   finish_compute(in, out, f);
   count_cell_statuses(in, opt, out);
@@ -873,8 +880,8 @@ void LaguerreTessellator::compute(const TessellationInput& in, const Tessellatio
 
 // The output views sized for this compute, the face mode, and whether the cells are stored (a
 // Faces::all compute) or restored (a seeded compute of the stored face lists).
-void LaguerreTessellator::prepare_outputs(const TessellationInput& in, const TessellationOptions& opt, Tessellation& out,
-                                          ComputeFrame& f) {
+void LaguerreTessellator::prepare_outputs(const TessellationInput& in, const TessellationOptions& opt,
+                                          Tessellation& out, ComputeFrame& f) {
   const int ncell = f.ncell;
   ensure(out.volume, ncell);
   ensure(out.area, ncell);
@@ -882,9 +889,9 @@ void LaguerreTessellator::prepare_outputs(const TessellationInput& in, const Tes
   ensure(out.sides, ncell);
   ensure(out.status, ncell);
   ensure(out.rho, ncell);
-  f.face_mode = opt.faces == TessellationOptions::Faces::none ? 0
-                        : opt.faces == TessellationOptions::Faces::all ? 1
-                                                                       : 2;
+  f.face_mode = opt.faces == TessellationOptions::Faces::none  ? 0
+                : opt.faces == TessellationOptions::Faces::all ? 1
+                                                               : 2;
   const int face_mode = f.face_mode;
   if (face_mode != 0) {
     ensure(out.face_offset, ncell);
@@ -911,7 +918,7 @@ void LaguerreTessellator::prepare_outputs(const TessellationInput& in, const Tes
   const bool store = f.store, seeded = f.seeded;
   if (!store && stored_valid_ && out.face_neighbor.data() == stored_faces_ptr_) stored_valid_ = false;
   f.load = seeded && in.tight_check && stored_valid_ && in.seed_neighbor.data() == stored_faces_ptr_ &&
-                    in.tight_lo == stored_lo_ && in.tight_hi == stored_hi_;
+           in.tight_lo == stored_lo_ && in.tight_hi == stored_hi_;
   int& grown_sides = f.grown_sides;
   for (int d = 0; d < 3; ++d) {
     if (in.lo[d] != in.tight_lo[d]) grown_sides |= 1 << (2 * d);
@@ -931,7 +938,8 @@ void LaguerreTessellator::prepare_outputs(const TessellationInput& in, const Tes
   }
 }
 
-void LaguerreTessellator::begin_reuse(const TessellationOptions& opt, Tessellation& out, ComputeFrame& f, const VecView& x) {
+void LaguerreTessellator::begin_reuse(const TessellationOptions& opt, Tessellation& out, ComputeFrame& f,
+                                      const VecView& x) {
   // Reuse (TessellationOptions::reuse_skin): a new epoch (reference positions = these, no
   // cache) when the points are not those of the last epoch (another count, or any point moved
   // more than reuse_restart x the skin: an index now naming another grain moves it far), or the pool
@@ -998,88 +1006,88 @@ void LaguerreTessellator::configure(Kernel& kernel, const TessellationInput& in,
   for (int d = 0; d < 3; ++d) {
     kernel.lo[d] = in.lo[d];
     kernel.hi[d] = in.hi[d];
-}
-kernel.r_max_all = f.r_max_all;
-kernel.stop_interior = opt.stop_when_interior;
-kernel.side_mask = in.side_mask;
-kernel.use_side_mask = in.side_mask.extent(0) > 0;
-kernel.give_up = in.give_up;
-kernel.use_give_up = in.give_up.extent(0) > 0;
-kernel.screen = opt.screen_sides;
-kernel.seeded = in.seed_offset.extent(0) > 0;
-kernel.seed_offset = in.seed_offset;
-kernel.seed_count = in.seed_count;
-kernel.seed_neighbor = in.seed_neighbor;
-kernel.tight_check = in.tight_check;
-for (int d = 0; d < 3; ++d) {
-  kernel.tight_lo[d] = in.tight_lo[d];
-  kernel.tight_hi[d] = in.tight_hi[d];
-}
-kernel.volume = out.volume;
-kernel.area = out.area;
-kernel.cell_rho = out.rho;
-kernel.n_faces = out.n_faces;
-kernel.sides = out.sides;
-kernel.status = out.status;
-kernel.overflow_count = f.overflow_count;
-kernel.face_mode = f.face_mode;
-kernel.face_min = opt.face_min_neighbour;
-kernel.face_counter = f.face_counter;
-kernel.face_capacity = static_cast<int>(out.face_neighbor.extent(0));
-kernel.face_offset = out.face_offset;
-kernel.face_count = out.face_count;
-kernel.face_neighbor = out.face_neighbor;
-kernel.face_area = out.face_area;
-kernel.face_normal = out.face_normal;
-kernel.polygons = f.polygons;
-kernel.vertex_counter = f.vertex_counter;
-kernel.vertex_capacity = static_cast<int>(out.face_vertex.extent(0));
-kernel.face_vertex_offset = out.face_vertex_offset;
-kernel.face_vertex_count = out.face_vertex_count;
-kernel.face_vertex = out.face_vertex;
-kernel.store = f.store;
-kernel.store_icounter = f.store_icounter;
-kernel.store_rcounter = f.store_rcounter;
-kernel.store_icap = static_cast<int>(store_ibuf_.extent(0));
-kernel.store_rcap = static_cast<int>(store_rbuf_.extent(0));
-kernel.store_ioff = store_ioff_;
-kernel.store_roff = store_roff_;
-kernel.store_point = store_point_;
-kernel.store_first_face = store_first_face_;
-kernel.store_ibuf = store_ibuf_;
-kernel.store_rbuf = store_rbuf_;
-kernel.store_centre = store_centre_;
-kernel.face_cell = face_cell_;
-kernel.from_store = f.load;
-kernel.load_ncells = stored_cells_;
-kernel.load_face_cells = std::min(stored_faces_, static_cast<int>(face_cell_.extent(0)));
-kernel.load_ioff = store_ioff_;
-kernel.load_roff = store_roff_;
-kernel.load_point = store_point_;
-kernel.load_first_face = store_first_face_;
-kernel.load_ibuf = store_ibuf_;
-kernel.load_rbuf = store_rbuf_;
-kernel.load_centre = store_centre_;
-kernel.load_face_cell = face_cell_;
-kernel.grown_sides = f.grown_sides;
-kernel.reuse = f.reuse;
-kernel.reuse_n = f.reuse ? f.np : 0;
-kernel.ref_x = ref_x_;
-kernel.cache_off = cache_off_;
-kernel.cache_cnt = cache_cnt_;
-kernel.cache_len = cache_len_;
-kernel.cache_pool = cache_pool_;
-kernel.pool_cap = static_cast<int>(cache_pool_.extent(0));
-kernel.pool_counter = pool_counter_;
-kernel.delta_max = f.delta_max;
-kernel.skin = ref_skin_;
-kernel.reuse_stats = f.reuse_stats;
+  }
+  kernel.r_max_all = f.r_max_all;
+  kernel.stop_interior = opt.stop_when_interior;
+  kernel.side_mask = in.side_mask;
+  kernel.use_side_mask = in.side_mask.extent(0) > 0;
+  kernel.give_up = in.give_up;
+  kernel.use_give_up = in.give_up.extent(0) > 0;
+  kernel.screen = opt.screen_sides;
+  kernel.seeded = in.seed_offset.extent(0) > 0;
+  kernel.seed_offset = in.seed_offset;
+  kernel.seed_count = in.seed_count;
+  kernel.seed_neighbor = in.seed_neighbor;
+  kernel.tight_check = in.tight_check;
+  for (int d = 0; d < 3; ++d) {
+    kernel.tight_lo[d] = in.tight_lo[d];
+    kernel.tight_hi[d] = in.tight_hi[d];
+  }
+  kernel.volume = out.volume;
+  kernel.area = out.area;
+  kernel.cell_rho = out.rho;
+  kernel.n_faces = out.n_faces;
+  kernel.sides = out.sides;
+  kernel.status = out.status;
+  kernel.overflow_count = f.overflow_count;
+  kernel.face_mode = f.face_mode;
+  kernel.face_min = opt.face_min_neighbour;
+  kernel.face_counter = f.face_counter;
+  kernel.face_capacity = static_cast<int>(out.face_neighbor.extent(0));
+  kernel.face_offset = out.face_offset;
+  kernel.face_count = out.face_count;
+  kernel.face_neighbor = out.face_neighbor;
+  kernel.face_area = out.face_area;
+  kernel.face_normal = out.face_normal;
+  kernel.polygons = f.polygons;
+  kernel.vertex_counter = f.vertex_counter;
+  kernel.vertex_capacity = static_cast<int>(out.face_vertex.extent(0));
+  kernel.face_vertex_offset = out.face_vertex_offset;
+  kernel.face_vertex_count = out.face_vertex_count;
+  kernel.face_vertex = out.face_vertex;
+  kernel.store = f.store;
+  kernel.store_icounter = f.store_icounter;
+  kernel.store_rcounter = f.store_rcounter;
+  kernel.store_icap = static_cast<int>(store_ibuf_.extent(0));
+  kernel.store_rcap = static_cast<int>(store_rbuf_.extent(0));
+  kernel.store_ioff = store_ioff_;
+  kernel.store_roff = store_roff_;
+  kernel.store_point = store_point_;
+  kernel.store_first_face = store_first_face_;
+  kernel.store_ibuf = store_ibuf_;
+  kernel.store_rbuf = store_rbuf_;
+  kernel.store_centre = store_centre_;
+  kernel.face_cell = face_cell_;
+  kernel.from_store = f.load;
+  kernel.load_ncells = stored_cells_;
+  kernel.load_face_cells = std::min(stored_faces_, static_cast<int>(face_cell_.extent(0)));
+  kernel.load_ioff = store_ioff_;
+  kernel.load_roff = store_roff_;
+  kernel.load_point = store_point_;
+  kernel.load_first_face = store_first_face_;
+  kernel.load_ibuf = store_ibuf_;
+  kernel.load_rbuf = store_rbuf_;
+  kernel.load_centre = store_centre_;
+  kernel.load_face_cell = face_cell_;
+  kernel.grown_sides = f.grown_sides;
+  kernel.reuse = f.reuse;
+  kernel.reuse_n = f.reuse ? f.np : 0;
+  kernel.ref_x = ref_x_;
+  kernel.cache_off = cache_off_;
+  kernel.cache_cnt = cache_cnt_;
+  kernel.cache_len = cache_len_;
+  kernel.cache_pool = cache_pool_;
+  kernel.pool_cap = static_cast<int>(cache_pool_.extent(0));
+  kernel.pool_counter = pool_counter_;
+  kernel.delta_max = f.delta_max;
+  kernel.skin = ref_skin_;
+  kernel.reuse_stats = f.reuse_stats;
 }
 
 // One pass over the cells: every cell with the small buffers, those that overflow them with the
 // large, then the huge ones (a cell that overflows even those is a NumericalError).
-void LaguerreTessellator::run_cell_levels(const TessellationInput& in, const TessellationOptions& opt, Tessellation& out,
-                                          const ComputeFrame& f) {
+void LaguerreTessellator::run_cell_levels(const TessellationInput& in, const TessellationOptions& opt,
+                                          Tessellation& out, const ComputeFrame& f) {
   CellKernel<laguerre::CapacitySmall> k0;
   configure(k0, in, opt, out, f);
   k0.use_todo = false;
@@ -1112,13 +1120,14 @@ void LaguerreTessellator::run_cell_levels(const TessellationInput& in, const Tes
         const int k = hr(0);
         int point = k;
         if (in.cells.extent(0) > 0) {
-          auto hc = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(in.cells, std::make_pair(k, k + 1)));
+          auto hc =
+              Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(in.cells, std::make_pair(k, k + 1)));
           point = hc(0);
         }
         std::ostringstream msg;
         msg << "Laguerre cell of point " << point << " needs more than " << laguerre::CapacityHuge::max_vertices
-            << " vertices / " << laguerre::CapacityHuge::max_faces << " faces / "
-            << laguerre::CapacityHuge::max_degree << " edges per vertex, or a cut whose classification stayed"
+            << " vertices / " << laguerre::CapacityHuge::max_faces << " faces / " << laguerre::CapacityHuge::max_degree
+            << " edges per vertex, or a cut whose classification stayed"
             << " inconsistent at every tolerance band (" << n3
             << " such cells): the packing is far more polydisperse than the cell buffers allow";
         throw NumericalError(msg.str());
@@ -1150,12 +1159,14 @@ bool LaguerreTessellator::buffers_held_everything(Tessellation& out, const Compu
     out.total_face_vertices = uv;
     if (uv > static_cast<int>(out.face_vertex.extent(0))) {
       rest_fits = false;
-      out.face_vertex = VecView(Kokkos::view_alloc(Kokkos::WithoutInitializing, out.face_vertex.label()), uv + uv / 8 + 16);
+      out.face_vertex =
+          VecView(Kokkos::view_alloc(Kokkos::WithoutInitializing, out.face_vertex.label()), uv + uv / 8 + 16);
     }
   }
   if (used <= static_cast<int>(out.face_neighbor.extent(0))) return rest_fits;
   // Too small: grow to the exact need (plus head room) and repeat the pass.
-  out.face_neighbor = IntView(Kokkos::view_alloc(Kokkos::WithoutInitializing, out.face_neighbor.label()), used + used / 8);
+  out.face_neighbor =
+      IntView(Kokkos::view_alloc(Kokkos::WithoutInitializing, out.face_neighbor.label()), used + used / 8);
   out.face_area = RealView(Kokkos::view_alloc(Kokkos::WithoutInitializing, out.face_area.label()), used + used / 8);
   out.face_normal = VecView(Kokkos::view_alloc(Kokkos::WithoutInitializing, out.face_normal.label()), used + used / 8);
   return false;
@@ -1163,8 +1174,8 @@ bool LaguerreTessellator::buffers_held_everything(Tessellation& out, const Compu
 
 // The cell passes: a second one only when the first overflowed the face, packed-cell or polygon
 // buffers (grown to the exact need in between).
-void LaguerreTessellator::run_cell_passes(const TessellationInput& in, const TessellationOptions& opt, Tessellation& out,
-                                          ComputeFrame& f) {
+void LaguerreTessellator::run_cell_passes(const TessellationInput& in, const TessellationOptions& opt,
+                                          Tessellation& out, ComputeFrame& f) {
   out.face_passes = 0;
   for (int pass = 0; pass < 2; ++pass) {
     ++out.face_passes;

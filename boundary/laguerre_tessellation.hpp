@@ -40,10 +40,10 @@
 namespace kdem {
 
 struct TessellationInput {
-  VecView x;            // point positions
-  RealView radius;      // point radii
-  int n_points = 0;     // points [0, n_points) take part as neighbours
-  IntView cells;        // point index of each cell to compute; empty: cells are points [0, n_cells)
+  VecView x;         // point positions
+  RealView radius;   // point radii
+  int n_points = 0;  // points [0, n_points) take part as neighbours
+  IntView cells;     // point index of each cell to compute; empty: cells are points [0, n_cells)
   int n_cells = 0;
   std::array<real, 3> lo{0, 0, 0}, hi{0, 0, 0};  // container box
   // Clipping of known cells by extra points (the membrane's second pass): only the points
@@ -128,10 +128,10 @@ enum CellStatus : int {
 struct Tessellation {
   // Per cell k (in the order of TessellationInput::cells):
   RealView volume{"kdem::laguerre::volume", 0};
-  RealView area{"kdem::laguerre::area", 0};        // total face area
+  RealView area{"kdem::laguerre::area", 0};  // total face area
   IntView n_faces{"kdem::laguerre::n_faces", 0};
-  IntView sides{"kdem::laguerre::sides", 0};       // bit s set: touches container side s (0..5)
-  IntView status{"kdem::laguerre::status", 0};     // CellStatus bits
+  IntView sides{"kdem::laguerre::sides", 0};    // bit s set: touches container side s (0..5)
+  IntView status{"kdem::laguerre::status", 0};  // CellStatus bits
   // Distance of the farthest vertex from the grain centre (complete and gave-up cells; 0 for
   // interior or empty ones): no point farther than laguerre::search_bound(rho, R_i, R_max) can cut the cell
   // (the certificate of a caller that knows points this tessellation did not see, e.g. MPI).
@@ -141,7 +141,7 @@ struct Tessellation {
   IntView face_count{"kdem::laguerre::face_count", 0};
   IntView face_neighbor{"kdem::laguerre::face_neighbor", 0};  // point index, or side tag -1..-6
   RealView face_area{"kdem::laguerre::face_area", 0};
-  VecView face_normal{"kdem::laguerre::face_normal", 0};      // unit, from the cell outwards
+  VecView face_normal{"kdem::laguerre::face_normal", 0};  // unit, from the cell outwards
   int total_faces = 0;
   // Polygons (TessellationOptions::polygons): face q's corners are
   // face_vertex[face_vertex_offset(q), face_vertex_offset(q) + face_vertex_count(q)).

@@ -30,8 +30,8 @@ struct MembraneSettings {
   // Tessellate every k steps (the last face areas x the current pressure in between). Default 10:
   // < 1 % force error in a fast-compacting sample (docs/performance.md, update_every sweep).
   int update_every = 10;
-  bool enabled = true;   // false: built but inactive until a phase enables it
-  std::string where;     // "file:line:col: membrane" for messages
+  bool enabled = true;  // false: built but inactive until a phase enables it
+  std::string where;    // "file:line:col: membrane" for messages
 };
 
 }  // namespace kdem

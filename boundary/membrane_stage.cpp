@@ -120,7 +120,8 @@ struct AllowedSides {
 
 template <class T>
 Kokkos::View<T*, MemSpace> to_device(const std::vector<T>& v, const char* label) {
-  Kokkos::View<T*, MemSpace> d(Kokkos::view_alloc(Kokkos::WithoutInitializing, std::string(label)), std::max<std::size_t>(v.size(), 1));
+  Kokkos::View<T*, MemSpace> d(Kokkos::view_alloc(Kokkos::WithoutInitializing, std::string(label)),
+                               std::max<std::size_t>(v.size(), 1));
   const Kokkos::View<const T*, HostSpace, Kokkos::MemoryTraits<Kokkos::Unmanaged>> h(v.data(), v.size());
   if (!v.empty()) Kokkos::deep_copy(Kokkos::subview(d, std::make_pair(std::size_t(0), v.size())), h);
   return d;
@@ -363,8 +364,8 @@ void MembraneStage::load_state(StateReader& r) {
     p.kind = static_cast<MembranePressure::Kind>(kinds[d]);
     p.value = values[d];
     p.expression = r.attribute_string("pressure_expression_" + std::to_string(d));
-    const std::string where = expr_where_[d].empty() ? "checkpoint: membrane.pressure[" + std::to_string(d) + "]"
-                                                     : expr_where_[d];
+    const std::string where =
+        expr_where_[d].empty() ? "checkpoint: membrane.pressure[" + std::to_string(d) + "]" : expr_where_[d];
     set_pressure(d, p, where);
     pressure_now_[d] = now[d];
   }
@@ -398,8 +399,8 @@ void MembraneStage::on_rebuild(Simulation& sim) {
 std::size_t MembraneStage::memory_bytes() const {
   return tess_.memory_bytes() + first_.memory_bytes() + second_.memory_bytes() + gather_tess_.memory_bytes() +
          fixed1_.memory_bytes() + second_g_.memory_bytes() +
-         (participants_.span() + imag_offset_.span() + boundary_cells_.span() + imag_side_.span() + seed_offset_.span() +
-          seed_count_.span() + fixed_first_.span() + replaced_.span() + owner_sides_.span()) *
+         (participants_.span() + imag_offset_.span() + boundary_cells_.span() + imag_side_.span() +
+          seed_offset_.span() + seed_count_.span() + fixed_first_.span() + replaced_.span() + owner_sides_.span()) *
              sizeof(int) +
          (points_x_.span() + points_r_.span()) * sizeof(real);
 }
@@ -699,7 +700,7 @@ void MembraneStage::first_pass(Simulation& sim, UpdateFrame& f) {
   opt.stop_when_interior = true;  // only the touched sides matter here
   f.fast = fast_second_;
   if (f.fast) opt.faces = TessellationOptions::Faces::all;  // complete (boundary) cells only: the seeds
-  if (reuse_) opt.reuse_skin = real(0.2);                  // (same cells; ghosts that give up: searched)
+  if (reuse_) opt.reuse_skin = real(0.2);                   // (same cells; ghosts that give up: searched)
   Kokkos::Timer timer;
   std::clock_t cpu = std::clock();
   tess_.compute(in, opt, first_);

@@ -124,7 +124,7 @@ class MembraneStage final : public Stage {
   // Seconds spent in the two tessellations (this rank, cumulative), for benchmarks.
   double seconds_first() const { return t_first_; }
   double seconds_second() const { return t_second_; }
-  double seconds_gather() const { return t_gather_; }  // certificates, gathers, recomputed cells
+  double seconds_gather() const { return t_gather_; }        // certificates, gathers, recomputed cells
   double seconds_recompute() const { return t_recompute_; }  // (of which: the recomputed cells)
   // Process CPU seconds of the two passes (wall time on a shared machine includes waits).
   double cpu_seconds_first() const { return cpu_first_; }
@@ -141,7 +141,7 @@ class MembraneStage final : public Stage {
   // update while the grains stay within a skin of 0.2 R_max (TessellationOptions::reuse_skin):
   // the same cells bit for bit, without the neighbour search. Off: searched at every update.
   void set_reuse(bool on) { reuse_ = on; }
-  long cells_reused() const { return cells_reused_; }       // first cells from their cache
+  long cells_reused() const { return cells_reused_; }        // first cells from their cache
   long reuse_fallbacks() const { return reuse_fallbacks_; }  // caches that did not suffice
   long reuse_resets() const { return reuse_resets_; }        // updates that dropped every cache
   // Force the next apply() to retessellate.
@@ -171,7 +171,8 @@ class MembraneStage final : public Stage {
   // side (0..5 = xlo..zhi), pressure and force (3, -p a n). Recomputes the last second
   // tessellation with polygons, so only frames that are written pay for them. Empty while the
   // membrane is off or idle.
-  bool vtk_polygons(const Simulation& sim, std::vector<double>& points, std::vector<std::vector<std::int64_t>>& polygons,
+  bool vtk_polygons(const Simulation& sim, std::vector<double>& points,
+                    std::vector<std::vector<std::int64_t>>& polygons,
                     std::vector<std::pair<std::string, std::vector<double>>>& cell_fields) const;
 
  private:
@@ -222,7 +223,7 @@ class MembraneStage final : public Stage {
   IntView fixed_first_{"kdem::membrane::fixed_first", 0};  // per participant: first cell recomputed
   IntView replaced_{"kdem::membrane::replaced", 0};        // per boundary cell: second cell recomputed
   IntView owner_sides_{"kdem::membrane::owner_sides", 0};  // per owned grain: its membrane sides
-  RealView give_up_{"kdem::membrane::give_up", 0};          // per participant: known distance (ghosts)
+  RealView give_up_{"kdem::membrane::give_up", 0};         // per participant: known distance (ghosts)
   LaguerreTessellator gather_tess_;
   Tessellation fixed1_, second_g_;
   TessellationInput last_in_g_;

@@ -71,8 +71,12 @@ PackingFigures figures_from(double vs, const Simulation& sim) {
 }  // namespace
 
 std::vector<std::string> PackingMeasures::thermo_columns() const {
-  return {"grain_volume", "porosity",  "void_ratio", "mechanical_coordination_number", "rattlers",
-          "sliding_fraction", "fabric_xx", "fabric_yy", "fabric_zz", "fabric_xy", "fabric_xz", "fabric_yz",
+  return {"grain_volume",    "porosity",
+          "void_ratio",      "mechanical_coordination_number",
+          "rattlers",        "sliding_fraction",
+          "fabric_xx",       "fabric_yy",
+          "fabric_zz",       "fabric_xy",
+          "fabric_xz",       "fabric_yz",
           "fabric_deviator", "unbalanced_force_ratio"};
 }
 

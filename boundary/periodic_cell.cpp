@@ -41,11 +41,13 @@ PeriodicCellStage::PeriodicCellStage(const PeriodicCellSettings& s, Simulation& 
     if (!ds.periodic[a])
       throw InputError(at(ax.where, spec_.where) + ": the axis " + axis_letter(a) +
                        " is not periodic (domain.periodic): only a periodic axis of the cell can deform; make it "
-                       "periodic or drop periodic_cell." + axis_letter(a));
+                       "periodic or drop periodic_cell." +
+                       axis_letter(a));
   }
   if (!any) throw InputError(spec_.where + ": no axis is controlled (give x, y or z)");
   if (sim.comm().parallel())
-    throw InputError(spec_.where + ": a deforming periodic cell runs on one rank only (the decomposition does "
+    throw InputError(spec_.where +
+                     ": a deforming periodic cell runs on one rank only (the decomposition does "
                      "not follow the box yet); run this scene with one rank");
   for (int a = 0; a < 3; ++a) set_control(a, spec_.axis[a]);
 }
@@ -97,8 +99,9 @@ void PeriodicCellStage::check_rate(const Simulation& sim, int a, real rate, bool
   if (at_setup && ax.mode == CellControl::stress) {
     const real t = stress_expr_[a].eval();
     if (!(t > 0))
-      throw InputError(at(ax.stress_at, key + ".stress") + ": the target stress is " + fmt(t) +
-                       " Pa at the start; it must be > 0 (compression positive: the cell's grains cannot hold a tension)");
+      throw InputError(
+          at(ax.stress_at, key + ".stress") + ": the target stress is " + fmt(t) +
+          " Pa at the start; it must be > 0 (compression positive: the cell's grains cannot hold a tension)");
   }
   const real step = std::abs(r) * sim.domain().length(a) * sim.dt();
   const real limit = cell_step_skin_fraction * sim.skin();
@@ -106,8 +109,7 @@ void PeriodicCellStage::check_rate(const Simulation& sim, int a, real rate, bool
     std::ostringstream o;
     o << where << ": the strain rate " << fmt(r) << " 1/s changes the box by " << fmt(step) << " m per step ("
       << fmt(std::abs(r)) << " x L " << fmt(sim.domain().length(a)) << " x dt " << fmt(sim.dt()) << "), more than "
-      << cell_step_skin_fraction << " x the skin " << fmt(sim.skin())
-      << "; lower the rate or dt, or enlarge run.skin";
+      << cell_step_skin_fraction << " x the skin " << fmt(sim.skin()) << "; lower the rate or dt, or enlarge run.skin";
     if (at_setup) throw InputError(o.str());
     throw NumericalError("step " + std::to_string(sim.current_step()) + ": " + o.str());
   }
@@ -129,8 +131,8 @@ void PeriodicCellStage::on_rebuild(Simulation& sim) {
   for (int a = 0; a < 3; ++a) length_at_build_[a] = sim.domain().length(a);
   const int n = sim.particles().n_total();
   if (static_cast<int>(saved_.extent(0)) < n)
-    saved_ = Kokkos::View<real*, MemSpace>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::boundary::cell_saved_x"),
-                                           n + n / 4 + 16);
+    saved_ = Kokkos::View<real*, MemSpace>(
+        Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::boundary::cell_saved_x"), n + n / 4 + 16);
   fix_wrapped(sim);
 }
 
@@ -184,13 +186,12 @@ real PeriodicCellStage::control_rate(const Simulation& sim, int a) {
   const CellAxisSpec& ax = spec_.axis[a];
   const std::string key = std::string("periodic_cell.") + axis_letter(a);
   switch (ax.mode) {
-    case CellControl::fixed:
-      return 0;
+    case CellControl::fixed: return 0;
     case CellControl::strain_rate: {
       const real r = rate_expr_[a].eval();
       if (!std::isfinite(r))
-        throw NumericalError("step " + std::to_string(sim.current_step()) + ": " + at(ax.rate_at, key + ".strain_rate") +
-                             " evaluates to " + fmt(r));
+        throw NumericalError("step " + std::to_string(sim.current_step()) + ": " +
+                             at(ax.rate_at, key + ".strain_rate") + " evaluates to " + fmt(r));
       check_rate(sim, a, r, false);
       return r;
     }
@@ -238,8 +239,8 @@ void PeriodicCellStage::measure_stiffness(Simulation& sim, const std::array<doub
   const auto x = p.x, v = p.v;
   const auto saved = saved_;
   const int n = p.n_total();
-  const real e = 1e-9;              // probe strain
-  const real ev = e / sim.dt();     // probe strain rate, 1/s: the strain e in one step
+  const real e = 1e-9;           // probe strain
+  const real ev = e / sim.dt();  // probe strain rate, 1/s: the strain e in one step
   const Domain& d = sim.domain();
   const double vol = d.length(0) * d.length(1) * d.length(2);
   for (int a = 0; a < 3; ++a) {
@@ -302,8 +303,7 @@ void PeriodicCellStage::post_drift(Simulation& sim) {
       std::ostringstream o;
       o << "step " << sim.current_step() << ": the periodic cell shrank to " << fmt(dom.length(a)) << " along "
         << axis_letter(a) << ", below twice the interaction width " << fmt(width)
-        << " (2 R_max + skin): the periodic images would overlap their grains (periodic_cell."
-        << axis_letter(a) << ")";
+        << " (2 R_max + skin): the periodic images would overlap their grains (periodic_cell." << axis_letter(a) << ")";
       throw NumericalError(o.str());
     }
   }

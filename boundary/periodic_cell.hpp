@@ -82,8 +82,8 @@ class PeriodicCellStage final : public Stage {
   real strain_rate(int a) const;                         // Ldot_a / L_a, 1/s
   real reference_length(int a) const { return l0_[a]; }  // L0_a
   real measured_stress(int a) const { return sigma_[a]; }
-  real stiffness(int a) const { return stiff_[a]; }      // C_a, Pa
-  real viscosity(int a) const { return visc_[a]; }       // eta_a, Pa s
+  real stiffness(int a) const { return stiff_[a]; }  // C_a, Pa
+  real viscosity(int a) const { return visc_[a]; }   // eta_a, Pa s
   real target(int a) const { return target_[a]; }
   // Change an axis' control (phases, tests); `where` names the key in messages.
   void set_control(int a, const CellAxisSpec& spec);
@@ -113,14 +113,13 @@ class PeriodicCellStage final : public Stage {
   PeriodicCellSettings spec_;
   std::array<Expression, 3> rate_expr_, stress_expr_;
   ExpressionVariables vars_;
-  std::vector<double*> var_slots_;  // time, step, dt, cell_length_x..z, cell_strain_x..z
+  std::vector<double*> var_slots_;            // time, step, dt, cell_length_x..z, cell_strain_x..z
   static constexpr int stiffness_every = 10;  // steps between measurements of C_a
   bool attached_ = false, measured_ = false;
-  int xpre_col_ = -1;                            // aux columns "cell:x_pre"
+  int xpre_col_ = -1;  // aux columns "cell:x_pre"
   std::array<real, 3> length_at_build_{0, 0, 0};
   Kokkos::View<real*, MemSpace> saved_{"kdem::boundary::cell_saved_x", 0};  // stiffness probe
-  std::array<real, 3> ldot_{0, 0, 0}, l0_{0, 0, 0}, sigma_{0, 0, 0}, stiff_{0, 0, 0}, visc_{0, 0, 0},
-      target_{0, 0, 0};
+  std::array<real, 3> ldot_{0, 0, 0}, l0_{0, 0, 0}, sigma_{0, 0, 0}, stiff_{0, 0, 0}, visc_{0, 0, 0}, target_{0, 0, 0};
 };
 
 std::unique_ptr<PeriodicCellStage> make_periodic_cell_stage(const PeriodicCellSettings& s, Simulation& sim);

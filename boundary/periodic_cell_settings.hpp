@@ -23,8 +23,8 @@ enum class CellControl { fixed, strain_rate, stress };
 
 struct CellAxisSpec {
   CellControl mode = CellControl::fixed;
-  std::string strain_rate;   // expression, 1/s (mode strain_rate)
-  std::string stress;        // expression, Pa (mode stress)
+  std::string strain_rate;  // expression, 1/s (mode strain_rate)
+  std::string stress;       // expression, Pa (mode stress)
   bool gain_auto = true;
   real gain = 0;             // 1/(Pa s), when !gain_auto
   real alpha = 0.5;          // gain = "auto": G = alpha / (C_a dt), 0 < alpha <= 1

@@ -67,8 +67,9 @@ PhaseRunner::PhaseRunner(Simulation& sim, WallStageBase* walls, std::vector<Phas
     if (p.periodic_cell && !sim_.find_stage<PeriodicCellStage>())
       throw InputError(p.periodic_cell->where + ": the scene has no [periodic_cell] section");
     if (p.damping && sim_.find_stage<PeriodicCellStage>())
-      throw InputError(p.where + ".damping: not with [periodic_cell] (global damping would act on the streaming "
-                                 "velocity of the deforming cell); damp through the contact law");
+      throw InputError(p.where +
+                       ".damping: not with [periodic_cell] (global damping would act on the streaming "
+                       "velocity of the deforming cell); damp through the contact law");
     until_.emplace_back(p.until.empty() ? Expression() : Expression(p.until, p.where + ".until", vars_));
     std::uint32_t mask = 0;
     if (p.install_bonds) {
@@ -232,7 +233,8 @@ void PhaseRunner::save_state(StateWriter& w) const {
   std::vector<std::int64_t> ints;
   std::vector<double> reals;
   for (const auto& r : records_) {
-    ints.insert(ints.end(), {r.start_step, r.end_step, r.grains_removed, r.reason == "until" ? 2 : (r.reason.empty() ? 0 : 1)});
+    ints.insert(ints.end(),
+                {r.start_step, r.end_step, r.grains_removed, r.reason == "until" ? 2 : (r.reason.empty() ? 0 : 1)});
     reals.insert(reals.end(), {r.start_time, r.end_time});
   }
   // The skin held since a growth phase began (begin_growth).

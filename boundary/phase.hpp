@@ -32,11 +32,11 @@ class Simulation;
 class WallStageBase;
 
 struct WallChange {
-  std::string wall;  // a wall name
-  bool set_motion = true;        // false: only the position changes
+  std::string wall;        // a wall name
+  bool set_motion = true;  // false: only the position changes
   WallMotion motion;
   std::optional<real> position;  // move the wall here at the start of the phase
-  std::string where;  // "file:line:col: phase[k].wall[j]" for messages
+  std::string where;             // "file:line:col: phase[k].wall[j]" for messages
 };
 
 // A phase's membrane change ([[phase]] membrane = { pressure = [...], enabled = ... }).
@@ -48,23 +48,23 @@ struct MembraneChange {
 
 struct PhaseSpec {
   std::string name;
-  long steps = 0;              // the phase ends after this many steps (> 0)
-  std::string until;           // optional: ends earlier when this expression is true (non-zero)
-  long check_every = 0;        // steps between evaluations of `until` (0: the run's thermo_every)
+  long steps = 0;        // the phase ends after this many steps (> 0)
+  std::string until;     // optional: ends earlier when this expression is true (non-zero)
+  long check_every = 0;  // steps between evaluations of `until` (0: the run's thermo_every)
   std::vector<WallChange> walls;
-  std::optional<MembraneChange> membrane;  // needs [membrane] in the scene
+  std::optional<MembraneChange> membrane;           // needs [membrane] in the scene
   std::optional<PeriodicCellChange> periodic_cell;  // needs [periodic_cell] in the scene
   std::optional<Vec3> gravity;
   std::optional<real> dt;
   std::optional<DampingSettings> damping;
   bool remove_grains = false;  // remove the grains whose centre lies in [remove_lo, remove_hi]
   std::array<real, 3> remove_lo{0, 0, 0}, remove_hi{0, 0, 0};
-  bool reset_strain = false;   // volumetric_strain counts from the volume at the phase start
+  bool reset_strain = false;  // volumetric_strain counts from the volume at the phase start
   // install_bonds = true: install parallel bonds at the phase start, between the grains then
   // present, with [bond] install_gap and install_group (the seed's pair_modify use); needs [bond].
   bool install_bonds = false;
   real bond_gap = 0;
-  std::string bond_group;      // "" = every grain
+  std::string bond_group;  // "" = every grain
   // [[phase.material]] / [[phase.friction]] given: the materials and contact settings in force
   // from this phase on (the scene's, changed by this and every earlier phase), which refill the
   // per-pair tables of the grain pairs and the walls at the phase start (MaterialTables).
@@ -72,8 +72,8 @@ struct PhaseSpec {
   // grow = { rate = ... }: radius expansion, relative growth per second (1/s; 0 = none). Before
   // each step of the phase every radius is multiplied by 1 + rate x dt (Simulation::grow_radii).
   real grow_rate = 0;
-  std::string grow_where;      // "file:line:col: phase[k].grow.rate" for messages
-  std::string where;           // "file:line:col: phase[k]" for messages
+  std::string grow_where;  // "file:line:col: phase[k].grow.rate" for messages
+  std::string where;       // "file:line:col: phase[k]" for messages
 };
 
 // What happened in one phase (logs, summary, tests).
@@ -83,7 +83,7 @@ struct PhaseRecord {
   double start_time = 0, end_time = 0;
   int grains_removed = 0;
   std::int64_t bonds_installed = 0;  // by install_bonds at the phase start (all ranks)
-  std::string reason;  // "steps" or "until"
+  std::string reason;                // "steps" or "until"
 };
 
 class PhaseRunner : public Checkpointable {

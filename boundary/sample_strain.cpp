@@ -19,7 +19,8 @@ std::vector<std::string> SampleStrain::column_names() {
     for (const char* kind : {"strain_", "log_strain_"}) {
       for (const char* a : {"x", "y", "z", "volumetric"}) c.push_back(std::string(pre) + kind + a);
     }
-  for (const char* a : {"axial_strain", "axial_log_strain", "phase_axial_strain", "phase_axial_log_strain"}) c.push_back(a);
+  for (const char* a : {"axial_strain", "axial_log_strain", "phase_axial_strain", "phase_axial_log_strain"})
+    c.push_back(a);
   return c;
 }
 

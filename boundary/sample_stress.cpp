@@ -11,11 +11,23 @@
 namespace kdem {
 
 std::vector<std::string> SampleStressStage::thermo_columns() const {
-  return {"stress_xx",          "stress_yy",          "stress_zz",          "stress_xy",
-          "stress_xz",          "stress_yz",          "mean_stress",        "deviator_stress",
-          "stress_ratio",       "b_value",            "principal_stress_1", "principal_stress_2",
-          "principal_stress_3", "principal_direction_1_x", "principal_direction_1_y",
-          "principal_direction_1_z", "sample_volume"};
+  return {"stress_xx",
+          "stress_yy",
+          "stress_zz",
+          "stress_xy",
+          "stress_xz",
+          "stress_yz",
+          "mean_stress",
+          "deviator_stress",
+          "stress_ratio",
+          "b_value",
+          "principal_stress_1",
+          "principal_stress_2",
+          "principal_stress_3",
+          "principal_direction_1_x",
+          "principal_direction_1_y",
+          "principal_direction_1_z",
+          "sample_volume"};
 }
 
 double SampleStressStage::sample_volume(const Simulation& sim) {

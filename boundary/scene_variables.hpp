@@ -17,9 +17,9 @@ namespace kdem {
 struct SceneVariableInput {
   std::string name;
   bool is_expression = false;
-  double value = 0;      // when !is_expression
-  std::string text;      // when is_expression
-  std::string where;     // "file:line:col" or "--set ..." (no key)
+  double value = 0;   // when !is_expression
+  std::string text;   // when is_expression
+  std::string where;  // "file:line:col" or "--set ..." (no key)
 };
 
 // Values of every input, in the inputs' order. Throws InputError

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cctype>
 
-#include "boundary/scene_variables.hpp"
 #include "boundary/expression_name.hpp"
+#include "boundary/scene_variables.hpp"
 #include "core/error.hpp"
 
 namespace kdem {
@@ -22,7 +22,8 @@ UserColumns::UserColumns(std::vector<UserColumnSpec> specs, const std::vector<st
     if (std::find(builtin.begin(), builtin.end(), s.name) != builtin.end())
       throw InputError(s.name_at + ": \"" + s.name + "\" is a built-in thermo column; choose another name");
     for (const SceneVariable& v : scene_vars)
-      if (v.name == s.name) throw InputError(s.name_at + ": \"" + s.name + "\" is a [variables] name (at " + v.where + ")");
+      if (v.name == s.name)
+        throw InputError(s.name_at + ": \"" + s.name + "\" is a [variables] name (at " + v.where + ")");
     for (std::size_t j = 0; j < k; ++j)
       if (specs_[j].name == s.name) throw InputError(s.name_at + ": column \"" + s.name + "\" is defined twice");
     // Compiled against the columns before it: an earlier user column is a variable, a later one not.

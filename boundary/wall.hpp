@@ -29,9 +29,9 @@ struct ServoSpec {
   std::string stress;  // expression, Pa
   std::string area;    // expression, m^2 (optional, only with stress)
   bool gain_auto = true;
-  real gain = 0;        // m/(N s), when !gain_auto
-  real alpha = 0.5;     // gain = "auto": G = alpha / (K dt), K = sum of normal contact stiffnesses
-  real max_speed = 0;   // m/s; 0 = unlimited (not allowed with gain = "auto")
+  real gain = 0;              // m/(N s), when !gain_auto
+  real alpha = 0.5;           // gain = "auto": G = alpha / (K dt), K = sum of normal contact stiffnesses
+  real max_speed = 0;         // m/s; 0 = unlimited (not allowed with gain = "auto")
   bool feed_forward = false;  // u_n += (dF_target/dt) / K
   // Where the scene gave each expression, "file:line:col: wall[k].servo.stress" (the reader sets
   // them; error messages name that line). Empty: derived from the wall's `where`.
@@ -47,13 +47,13 @@ struct WallMotion {
 };
 
 struct WallSpec {
-  std::string name;     // unique; used in thermo columns and expressions (letters, digits, _)
-  int axis = 0;         // 0 = x, 1 = y, 2 = z
+  std::string name;  // unique; used in thermo columns and expressions (letters, digits, _)
+  int axis = 0;      // 0 = x, 1 = y, 2 = z
   WallSide side = WallSide::lo;
-  real position = 0;    // initial plane position (m)
-  int material = 0;     // index into the scene's materials
+  real position = 0;  // initial plane position (m)
+  int material = 0;   // index into the scene's materials
   WallMotion motion;
-  std::string where;    // "file:line:col: wall[k]" style prefix for error messages
+  std::string where;  // "file:line:col: wall[k]" style prefix for error messages
 };
 
 // The largest number of walls one wall stage handles (the kernel keeps them in registers).
@@ -62,7 +62,7 @@ constexpr int max_walls = 16;
 // One wall as the kernel sees it.
 struct WallGeom {
   int axis = 0;
-  real sign = 1;   // +1 side lo, -1 side hi: inward normal = sign e_axis
+  real sign = 1;  // +1 side lo, -1 side hi: inward normal = sign e_axis
   real position = 0;
   Vec3 velocity{0, 0, 0};
   int hist_col = 0;  // first aux column of this wall's per-grain history

@@ -36,7 +36,8 @@ std::unique_ptr<WallStageBase> make_wall_stage(const ContactSettings& contact, c
   // coefficients is the damped law against walls too (it was the undamped one before).
   return dispatch_law(contact, materials, [&](auto tag) -> std::unique_ptr<WallStageBase> {
     using Law = typename decltype(tag)::type;
-    if (energy_audit) return make_for<Law, true>(contact, materials, std::move(walls), scene_vars);  // audited kernels only when asked
+    if (energy_audit)
+      return make_for<Law, true>(contact, materials, std::move(walls), scene_vars);  // audited kernels only when asked
     return make_for<Law, false>(contact, materials, std::move(walls), scene_vars);
   });
 }

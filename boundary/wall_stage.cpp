@@ -14,10 +14,7 @@
 
 namespace kdem {
 
-void reduce_wall_sums_over_ranks(const Simulation& sim, std::vector<double>& sums) {
-  sim.comm().sum_in_place(sums);
-}
-
+void reduce_wall_sums_over_ranks(const Simulation& sim, std::vector<double>& sums) { sim.comm().sum_in_place(sums); }
 
 namespace {
 
@@ -43,8 +40,8 @@ void find_wall_candidates(const Particles& p, const WallGeom* geoms, int n_walls
                           WallCandidates& c) {
   const int n = p.n_local;
   if (static_cast<int>(c.mask.extent(0)) < n)
-    c.mask = IntView(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::boundary::wall_candidate_mask"),
-                     n + n / 8 + 16);
+    c.mask =
+        IntView(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::boundary::wall_candidate_mask"), n + n / 8 + 16);
   WallGeomSet gs;
   for (int k = 0; k < n_walls; ++k) gs.w[k] = geoms[k];
   const auto x = p.x;
@@ -107,8 +104,8 @@ void find_wall_candidates(const Particles& p, const WallGeom* geoms, int n_walls
   ++c.generation;
 }
 
-const char* const per_wall_fields[] = {"position", "pos",     "velocity", "vel",   "force",     "force_x",
-                                       "force_y",  "force_z", "stress",   "area",  "stiffness", "contacts"};
+const char* const per_wall_fields[] = {"position", "pos",     "velocity", "vel",  "force",     "force_x",
+                                       "force_y",  "force_z", "stress",   "area", "stiffness", "contacts"};
 
 }  // namespace
 
@@ -263,8 +260,7 @@ void WallStageBase::refresh_candidates(Simulation& sim, const WallGeom* geoms) {
   // moved by at most skin/4 since: a grain with r - R >= 1.5 skin then keeps r - R >= skin/4 > 0.
   const real skin = sim.skin();
   const int n_local = sim.particles().n_local;
-  bool stale = !cand_valid_ || !sim.is_set_up() || n_local != cand_n_local_ ||
-               cand_position_.size() != walls_.size();
+  bool stale = !cand_valid_ || !sim.is_set_up() || n_local != cand_n_local_ || cand_position_.size() != walls_.size();
   for (int k = 0; k < wall_count() && !stale; ++k)
     if (!(std::abs(geoms[k].position - cand_position_[k]) <= 0.25 * skin)) stale = true;
   if (!stale) return;
@@ -355,9 +351,7 @@ real WallStageBase::face_area(int k) const {
 
 real WallStageBase::volume() const { return extent(0) * extent(1) * extent(2); }
 
-real WallStageBase::volumetric_strain() const {
-  return volume0_ > 0 ? (volume0_ - volume()) / volume0_ : 0.0;
-}
+real WallStageBase::volumetric_strain() const { return volume0_ > 0 ? (volume0_ - volume()) / volume0_ : 0.0; }
 
 real WallStageBase::mean_stress() const {
   real sum = 0;
@@ -381,15 +375,20 @@ real WallStageBase::mean_stress() const {
 void WallStageBase::update_variables(const Simulation& sim) {
   // Order as in the constructor: time, step, dt, phase_time, phase_step, mean_wall_stress,
   // volumetric_strain; per wall the order of per_wall_fields.
-  const double globals[] = {sim.time(), static_cast<double>(sim.current_step()), sim.dt(), sim.time() - phase_time0_,
-                            static_cast<double>(sim.current_step() - phase_step0_), mean_stress(), volumetric_strain()};
+  const double globals[] = {sim.time(),
+                            static_cast<double>(sim.current_step()),
+                            sim.dt(),
+                            sim.time() - phase_time0_,
+                            static_cast<double>(sim.current_step() - phase_step0_),
+                            mean_stress(),
+                            volumetric_strain()};
   for (std::size_t g = 0; g < global_vars_.size(); ++g) *global_vars_[g] = globals[g];
   if (reads_sample_ && sample_fill_) sample_fill_(sim, vars_);
   for (int k = 0; k < wall_count(); ++k) {
     const State& w = walls_[k];
     const real vel = w.velocity[w.spec.axis];
-    const double values[] = {w.position, w.position, vel,        vel,          normal_force(k), w.force.x,
-                             w.force.y,  w.force.z,  stress(k),  face_area(k), w.stiffness,     double(w.contacts)};
+    const double values[] = {w.position, w.position, vel,       vel,          normal_force(k), w.force.x,
+                             w.force.y,  w.force.z,  stress(k), face_area(k), w.stiffness,     double(w.contacts)};
     static_assert(sizeof(values) / sizeof(values[0]) == sizeof(per_wall_fields) / sizeof(per_wall_fields[0]),
                   "one value per per_wall_fields entry");
     for (std::size_t f = 0; f < wall_vars_[k].size(); ++f) *wall_vars_[k][f] = values[f];
@@ -422,8 +421,8 @@ void WallStageBase::update_servo(const Simulation& sim) {
     const real ft = servo_target(k);
     if (!std::isfinite(ft)) {
       std::ostringstream o;
-      o << "step " << sim.current_step() << ": wall " << w.spec.name << ": servo target force is " << ft
-        << " (" << (w.force_expr.empty() ? w.stress_expr.text() : w.force_expr.text()) << ")";
+      o << "step " << sim.current_step() << ": wall " << w.spec.name << ": servo target force is " << ft << " ("
+        << (w.force_expr.empty() ? w.stress_expr.text() : w.force_expr.text()) << ")";
       throw NumericalError(o.str());
     }
     const real err = ft - normal_force(k);
@@ -440,8 +439,10 @@ void WallStageBase::update_servo(const Simulation& sim) {
       if (kgdt >= 2 && !w.warned_unstable) {
         w.warned_unstable = w.warned_overshoot = true;
         warn("wall " + w.spec.name + ": servo gain " + fmt(s.gain) + " gives K G dt = " + fmt(kgdt) +
-             " >= 2 (K = " + fmt(K) + " N/m): the force control is UNSTABLE (need K G dt < 2, < 1 to avoid "
-             "overshoot); use gain = \"auto\" or a gain below " + fmt(1.0 / (K * dt)));
+             " >= 2 (K = " + fmt(K) +
+             " N/m): the force control is UNSTABLE (need K G dt < 2, < 1 to avoid "
+             "overshoot); use gain = \"auto\" or a gain below " +
+             fmt(1.0 / (K * dt)));
       } else if (kgdt >= 1 && !w.warned_overshoot) {
         w.warned_overshoot = true;
         warn("wall " + w.spec.name + ": servo gain " + fmt(s.gain) + " gives K G dt = " + fmt(kgdt) +
@@ -475,8 +476,8 @@ std::vector<std::string> WallStageBase::thermo_columns() const {
     cols.push_back("volumetric_strain");
   }
   if (audit_)
-    for (const char* c : {"energy_elastic_wall", "energy_dissipated_wall_dashpot", "energy_dissipated_wall_friction",
-                          "work_walls"})
+    for (const char* c :
+         {"energy_elastic_wall", "energy_dissipated_wall_dashpot", "energy_dissipated_wall_friction", "work_walls"})
       cols.push_back(c);
   return cols;
 }
@@ -524,8 +525,8 @@ void WallStageBase::save_state(StateWriter& out) const {
   std::vector<double> d;
   std::vector<std::int64_t> n;
   for (const auto& w : walls_) {
-    for (double v : {w.position, w.velocity.x, w.velocity.y, w.velocity.z, w.force.x, w.force.y, w.force.z,
-                     w.stiffness, w.target, w.target_prev})
+    for (double v : {w.position, w.velocity.x, w.velocity.y, w.velocity.z, w.force.x, w.force.y, w.force.z, w.stiffness,
+                     w.target, w.target_prev})
       d.push_back(v);
     for (std::int64_t v : {std::int64_t(w.contacts), std::int64_t(w.has_target_prev), std::int64_t(w.warned_overshoot),
                            std::int64_t(w.warned_unstable), std::int64_t(w.spec.motion.mode)})

@@ -98,7 +98,7 @@ class WallStageBase : public Stage {
   // normal force): its contribution to the sample's average-stress moment along its axis.
   real contact_moment(int k) const { return walls_[k].moment; }
   int contacts(int k) const { return walls_[k].contacts; }
-  real target(int k) const { return walls_[k].target; }        // servo target force (0 otherwise)
+  real target(int k) const { return walls_[k].target; }  // servo target force (0 otherwise)
   // Current contact area: the product of the sample's current lengths along the two other axes:
   // on an axis a membrane holds, the grains' current extent (set_membrane_extent); else the
   // distance between the walls there (they may move), else the box.
@@ -272,8 +272,7 @@ struct WallKernel {
         mat = material(i);
       }
       ContactGeometry g;
-      g.n = Vec3{wg.axis == 0 ? wg.sign : real(0), wg.axis == 1 ? wg.sign : real(0),
-                 wg.axis == 2 ? wg.sign : real(0)};
+      g.n = Vec3{wg.axis == 0 ? wg.sign : real(0), wg.axis == 1 ? wg.sign : real(0), wg.axis == 2 ? wg.sign : real(0)};
       g.r = r;
       g.delta = delta;
       g.R_star = ri;
@@ -368,7 +367,8 @@ class WallStage final : public WallStageBase, public MaterialTables {
     fill_wall_params<Law>(params_, s.contact, s.materials, wall_materials, wall_where);
   }
   std::size_t memory_bytes() const override {
-    return params_.span() * sizeof(Params) + (slot_sums_.span() + block_sums_.span()) * sizeof(double) + candidate_bytes();
+    return params_.span() * sizeof(Params) + (slot_sums_.span() + block_sums_.span()) * sizeof(double) +
+           candidate_bytes();
   }
 
  protected:
@@ -379,7 +379,8 @@ class WallStage final : public WallStageBase, public MaterialTables {
     const WallCandidates& cand = candidates();
     using Kernel = WallKernel<Law, Audit>;
     const int n_out = wall_count() * wall_sum_count + (Audit ? 3 : 0);
-    if (static_cast<int>(slot_sums_.extent(0)) < cand.n_slots || slot_sums_.extent(1) != Kernel::S)  // (never empty: subviews below)
+    if (static_cast<int>(slot_sums_.extent(0)) < cand.n_slots ||
+        slot_sums_.extent(1) != Kernel::S)  // (never empty: subviews below)
       slot_sums_ = Kokkos::View<double**, Kokkos::LayoutRight, MemSpace>(
           Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::boundary::wall_slot_sums"),
           cand.n_slots + cand.n_slots / 4 + 16, Kernel::S);
@@ -410,8 +411,8 @@ class WallStage final : public WallStageBase, public MaterialTables {
     const int n_blocks = (cand.n_slots + wall_sum_block - 1) / wall_sum_block;
     if (static_cast<int>(block_sums_.extent(0)) < n_blocks || static_cast<int>(block_sums_.extent(1)) != n_out) {
       block_sums_ = Kokkos::View<double**, Kokkos::LayoutRight, MemSpace>(
-          Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::boundary::wall_block_sums"), n_blocks + n_blocks / 4 + 4,
-          n_out);
+          Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::boundary::wall_block_sums"),
+          n_blocks + n_blocks / 4 + 4, n_out);
       block_sums_host_ = Kokkos::create_mirror_view(block_sums_);
     }
     WallSlotSum<Audit> sum;

@@ -105,7 +105,8 @@ void BondBook::ensure_event_capacity() {
   if (need <= static_cast<int>(events_.extent(0))) return;
   drain_device();  // the buffer is replaced: keep what it holds
   const std::size_t n = static_cast<std::size_t>(need) + static_cast<std::size_t>(need) / 8 + 16;
-  events_ = Kokkos::View<BondEvent*, MemSpace>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::bond::events"), n);
+  events_ =
+      Kokkos::View<BondEvent*, MemSpace>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::bond::events"), n);
 }
 
 void BondBook::check_lost(Simulation& sim, const Kokkos::View<real**, Kokkos::LayoutRight, MemSpace>& old_values,
@@ -174,7 +175,8 @@ void BondBook::install_at_start(real gap, std::uint32_t group_mask) {
 void BondBook::bond_save_state(StateWriter& w) const {
   w.attribute("bonds_installed", counts_.installed);
   w.attribute("bonds_removed", counts_.removed);
-  for (int m = 1; m < bond_mode_count; ++m) w.attribute(std::string("bonds_broken_") + bond_mode_name(m), counts_.broken[m]);
+  for (int m = 1; m < bond_mode_count; ++m)
+    w.attribute(std::string("bonds_broken_") + bond_mode_name(m), counts_.broken[m]);
 }
 
 void BondBook::bond_load_state(StateReader& r) {
@@ -301,9 +303,7 @@ BondCounts BondBook::bond_counts(Simulation& sim) {
   return c;
 }
 
-std::size_t BondBook::bond_memory_bytes() const {
-  return bonds_.memory_bytes() + events_.span() * sizeof(BondEvent);
-}
+std::size_t BondBook::bond_memory_bytes() const { return bonds_.memory_bytes() + events_.span() * sizeof(BondEvent); }
 
 std::vector<std::string> BondBook::bond_thermo_columns() {
   return {"bonds_intact",       "bonds_broken",         "bonds_broken_tension", "bonds_broken_compression",

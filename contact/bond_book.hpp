@@ -61,9 +61,9 @@ class BondBook : public BondedStage {
   std::pair<real, real> max_stresses(Simulation& sim) const;
 
  private:
-  void drain_device();              // device events -> host (this rank), counter reset
-  void ensure_event_capacity();     // buffer >= intact bonds this rank may record
-  int local_recordable() const;     // intact entries with row tag < partner tag
+  void drain_device();           // device events -> host (this rank), counter reset
+  void ensure_event_capacity();  // buffer >= intact bonds this rank may record
+  int local_recordable() const;  // intact entries with row tag < partner tag
   void check_lost(Simulation& sim, const Kokkos::View<real**, Kokkos::LayoutRight, MemSpace>& old_values,
                   const Kokkos::View<pair_key_t*, MemSpace>& old_keys, int n_old);
 

@@ -19,7 +19,7 @@ struct BondSettings {
   real radius_multiplier = 1;     // lambda: Rb = lambda min(R_i, R_j)
   real install_gap = 0;           // bond pairs with overlap > install_gap (< 0: gaps up to |d|)
   BondInstallAt install = BondInstallAt::start;
-  std::string install_group;      // "" = every grain; else both grains must be in this group
+  std::string install_group;  // "" = every grain; else both grains must be in this group
 };
 
 // Throws InputError ("bond.<key>: ...") for inconsistent settings.

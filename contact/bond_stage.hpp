@@ -31,7 +31,7 @@ struct BondCounts {
   std::int64_t intact = 0;  // over all ranks
   std::int64_t installed = 0;
   std::int64_t broken[bond_mode_count] = {0, 0, 0, 0, 0};  // by BondMode (index 0 unused)
-  std::int64_t removed = 0;  // dropped with a removed grain
+  std::int64_t removed = 0;                                // dropped with a removed grain
   std::int64_t broken_total() const { return broken[1] + broken[2] + broken[3] + broken[4]; }
 };
 

@@ -28,7 +28,13 @@ struct ContactFabric {
 };
 
 // The values of one ContactFabricKernel reduction, in order.
-enum ContactFabricSum : int { fabric_contacts = 0, fabric_sliding, fabric_force, fabric_nn, fabric_sum_count = fabric_nn + 6 };
+enum ContactFabricSum : int {
+  fabric_contacts = 0,
+  fabric_sliding,
+  fabric_force,
+  fabric_nn,
+  fabric_sum_count = fabric_nn + 6
+};
 
 template <class Law>
 struct ContactFabricKernel {

@@ -30,8 +30,7 @@ std::unique_ptr<Stage> make_pair_stage(const ContactSettings& contact, const Mat
 
 std::unique_ptr<Stage> make_damping_stage(const DampingSettings& damping, bool energy_audit) {
   auto stage = std::make_unique<DampingStage>(damping, energy_audit);  // validates
-  if (stage->viscous() == 0 && stage->viscous_rotational() == 0 && stage->local() == 0)
-    return nullptr;
+  if (stage->viscous() == 0 && stage->viscous_rotational() == 0 && stage->local() == 0) return nullptr;
   return stage;
 }
 
@@ -82,8 +81,8 @@ void rolling_limit(TimeStepEstimate& est, const ContactSettings& contact, const 
 
 }  // namespace
 
-TimeStepEstimate critical_time_step(const ContactSettings& contact, const MaterialList& materials,
-                                    real radius_min, real mass_min) {
+TimeStepEstimate critical_time_step(const ContactSettings& contact, const MaterialList& materials, real radius_min,
+                                    real mass_min) {
   validate_contact(contact, materials);
   if (!(radius_min > 0) || !(mass_min > 0))
     throw InputError("critical time step: the scene has no grains with positive radius and mass");

@@ -28,7 +28,7 @@ struct TimeStepEstimate {
 };
 
 // Critical time step from the law, the materials and the grains' extremes.
-TimeStepEstimate critical_time_step(const ContactSettings& contact, const MaterialList& materials,
-                                    real radius_min, real mass_min);
+TimeStepEstimate critical_time_step(const ContactSettings& contact, const MaterialList& materials, real radius_min,
+                                    real mass_min);
 
 }  // namespace kdem

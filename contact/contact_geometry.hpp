@@ -46,10 +46,8 @@ struct ContactForce {
 
 // Build the geometry from the two grains' state. d = x_i - x_j, r = |d| > 0.
 // Relative velocity uses the full radii to the contact point (PHYSICS.md, LAMMPS' choice).
-KDEM_LAW_INLINE ContactGeometry make_pair_geometry(const Vec3& d, real r, real Ri, real Rj,
-                                                          real mi, real mj, const Vec3& vi,
-                                                          const Vec3& vj, const Vec3& wi,
-                                                          const Vec3& wj) {
+KDEM_LAW_INLINE ContactGeometry make_pair_geometry(const Vec3& d, real r, real Ri, real Rj, real mi, real mj,
+                                                   const Vec3& vi, const Vec3& vj, const Vec3& wi, const Vec3& wj) {
   ContactGeometry g;
   const real rinv = real(1) / r;
   g.n = rinv * d;
@@ -69,8 +67,8 @@ KDEM_LAW_INLINE ContactGeometry make_pair_geometry(const Vec3& d, real r, real R
 
 // The rotation terms of g for laws with a rolling part: grains i, j as solid spheres
 // (I = 2/5 m R^2, as Particles::inertia). A wall passes mj = 0 (infinite inertia, not spinning).
-KDEM_LAW_INLINE void add_rotation_geometry(ContactGeometry& g, const Vec3& wi, const Vec3& wj, real Ri,
-                                           real Rj, real mi, real mj) {
+KDEM_LAW_INLINE void add_rotation_geometry(ContactGeometry& g, const Vec3& wi, const Vec3& wj, real Ri, real Rj,
+                                           real mi, real mj) {
   g.w_rel = wi - wj;
   const real Ii = real(0.4) * mi * Ri * Ri;
   const real Ji = Ii + mi * Ri * Ri;  // about the contact point

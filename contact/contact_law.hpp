@@ -57,9 +57,7 @@ struct HookeNormal {
     s.scale = real(1);
     return s;
   }
-  static void mix(Params& out, const ContactSettings& c, const Material&, const Material&) {
-    out.kn = c.kn;
-  }
+  static void mix(Params& out, const ContactSettings& c, const Material&, const Material&) { out.kn = c.kn; }
 };
 
 // LAMMPS gran/hertz/history normal part: F_n = k_n delta sqrt(delta R*); every other
@@ -78,9 +76,7 @@ struct HertzNormal {
     s.scale = a;
     return s;
   }
-  static void mix(Params& out, const ContactSettings& c, const Material&, const Material&) {
-    out.kn = c.kn;
-  }
+  static void mix(Params& out, const ContactSettings& c, const Material&, const Material&) { out.kn = c.kn; }
 };
 
 // Hertz from the materials: F_n = (4/3) E* sqrt(R*) delta^(3/2), stiffness 2 E* sqrt(R* delta).
@@ -117,13 +113,10 @@ struct MassVelocityDamping {
   struct Params {
     real gamma_n = 0;  // 1/s
   };
-  KDEM_LAW_INLINE static real normal(const Params& p, const ContactGeometry& g,
-                                            const NormalState& s) {
+  KDEM_LAW_INLINE static real normal(const Params& p, const ContactGeometry& g, const NormalState& s) {
     return -s.scale * g.m_star * p.gamma_n * g.v_n;
   }
-  static void mix(Params& out, const ContactSettings& c, const Material&, const Material&) {
-    out.gamma_n = c.gamma_n;
-  }
+  static void mix(Params& out, const ContactSettings& c, const Material&, const Material&) { out.gamma_n = c.gamma_n; }
 };
 
 // Restitution-based viscoelastic damping in the form of LIGGGHTS' hertz model and LAMMPS
@@ -138,8 +131,7 @@ struct RestitutionDamping {
   struct Params {
     real beta = 0;  // -ln e / sqrt(ln^2 e + pi^2)
   };
-  KDEM_LAW_INLINE static real normal(const Params& p, const ContactGeometry& g,
-                                            const NormalState& s) {
+  KDEM_LAW_INLINE static real normal(const Params& p, const ContactGeometry& g, const NormalState& s) {
     const real gamma_n = real(2) * sqrt_five_sixths * p.beta * math::sqrt(s.stiffness * g.m_star);
     return -gamma_n * g.v_n;
   }
@@ -162,8 +154,8 @@ struct RestitutionDamping {
 // the history from turning with the pair's spin (pair_turn), as LAMMPS: a LAMMPS-identical
 // tangential law for side-by-side runs.
 struct PassiveLimit {
-  Vec3 force;                // the limited tangential force, |force| = L
-  real spring_scale = 1;     // factor on the stored spring
+  Vec3 force;             // the limited tangential force, |force| = L
+  real spring_scale = 1;  // factor on the stored spring
 };
 KDEM_LAW_INLINE PassiveLimit passive_limit(const Vec3& S, const Vec3& D, real L) {
   // For |S| <= L: |S + lambda D|^2 = L^2, a lambda^2 + 2 b lambda + c = 0 with c <= 0 < a
@@ -204,9 +196,7 @@ KDEM_LAW_INLINE real pair_turn(const P& p, const ContactGeometry& g, real dt) {
 // step: k / k_old when it fell, else 1 (k_old = 0: a new contact, nothing stored). With it a
 // change of stiffness never raises the stored energy |F|^2 / (2 k): LAMMPS' mindlin_rescale
 // (Walton 1993). A select, no branch.
-KDEM_LAW_INLINE real stiffness_rescale(real k, real k_old) {
-  return k < k_old ? k / k_old : real(1);
-}
+KDEM_LAW_INLINE real stiffness_rescale(real k, real k_old) { return k < k_old ? k / k_old : real(1); }
 
 // ---------------------------------------------------------------------------------------------
 // Tangential parts. Each receives the total normal force magnitude fn (damping included, as
@@ -226,9 +216,8 @@ struct ViscousTangential {
   struct Params {
     real gamma_t = 0;  // 1/s
   };
-  KDEM_LAW_INLINE static Vec3 evaluate(const Params& p, const ContactGeometry& g,
-                                              const NormalState& s, real fn, real mu, real,
-                                              real*) {
+  KDEM_LAW_INLINE static Vec3 evaluate(const Params& p, const ContactGeometry& g, const NormalState& s, real fn,
+                                       real mu, real, real*) {
     const real vt = norm(g.v_t);
     if (vt == real(0)) return Vec3{0, 0, 0};
     const real fs = s.scale * g.m_star * p.gamma_t * vt;
@@ -236,9 +225,7 @@ struct ViscousTangential {
     const real f = math::min(fs, limit);
     return (-f / vt) * g.v_t;
   }
-  static void mix(Params& out, const ContactSettings& c, const Material&, const Material&) {
-    out.gamma_t = c.gamma_t;
-  }
+  static void mix(Params& out, const ContactSettings& c, const Material&, const Material&) { out.gamma_t = c.gamma_t; }
 };
 
 // LAMMPS gran/*/history: shear displacement s turned with the pair and rotated onto the current
@@ -259,16 +246,15 @@ struct LinearHistoryTangential {
   struct Params {
     real kt = 0;       // N/m (hertz: times sqrt(delta R*))
     real gamma_t = 0;  // 1/s
-    real lammps = 0;  // 1: LAMMPS-identical (tangential_limit = "lammps"), 0: passive, spin-turned
+    real lammps = 0;   // 1: LAMMPS-identical (tangential_limit = "lammps"), 0: passive, spin-turned
   };
   // The factor on the stored s at the start of a step (KeepForce only).
   template <class P>
   KDEM_LAW_INLINE static real keep_force(const P& p, const NormalState& st, real a_old) {
     return (st.scale > a_old) & (p.lammps == real(0)) ? a_old / st.scale : real(1);
   }
-  KDEM_LAW_INLINE static Vec3 evaluate(const Params& p, const ContactGeometry& g,
-                                              const NormalState& st, real fn, real mu, real dt,
-                                              real* hist) {
+  KDEM_LAW_INLINE static Vec3 evaluate(const Params& p, const ContactGeometry& g, const NormalState& st, real fn,
+                                       real mu, real dt, real* hist) {
     Vec3 s = rotate_with_pair(Vec3{hist[0], hist[1], hist[2]}, g.n, pair_turn(p, g, dt));
     if constexpr (KeepForce) s = keep_force(p, st, hist[3]) * s;
     s += dt * g.v_t;
@@ -281,7 +267,8 @@ struct LinearHistoryTangential {
       // whenever ft != 0). Both limits are computed and one is selected (no control flow).
       const Vec3 ft_lammps = (limit / math::sqrt(ft2)) * ft;
       const bool spring = (p.kt > real(0)) & (st.scale > real(0));
-      const Vec3 s_lammps = select_vec(spring, (real(-1) / p.kt) * ((real(1) / st.scale) * ft_lammps + damp), Vec3{0, 0, 0});
+      const Vec3 s_lammps =
+          select_vec(spring, (real(-1) / p.kt) * ((real(1) / st.scale) * ft_lammps + damp), Vec3{0, 0, 0});
       const PassiveLimit lim = passive_limit((-st.scale) * (p.kt * s), (-st.scale) * damp, limit);
       const Vec3 s_passive = select_vec(p.kt > real(0), lim.spring_scale * s, Vec3{0, 0, 0});
       const bool lammps = p.lammps != real(0);
@@ -321,9 +308,8 @@ struct MindlinTangential {
     real G_star = 0;  // Pa
     real lammps = 0;  // 1: LAMMPS-identical (tangential_limit = "lammps"): no turning with the spin
   };
-  KDEM_LAW_INLINE static Vec3 evaluate(const Params& p, const ContactGeometry& g,
-                                              const NormalState& st, real fn, real mu, real dt,
-                                              real* hist) {
+  KDEM_LAW_INLINE static Vec3 evaluate(const Params& p, const ContactGeometry& g, const NormalState& st, real fn,
+                                       real mu, real dt, real* hist) {
     const real ks = real(8) * p.G_star * st.scale;  // st.scale = a = sqrt(R* delta)
     Vec3 fs = rotate_with_pair(Vec3{hist[0], hist[1], hist[2]}, g.n, pair_turn(p, g, dt));
     fs = mindlin_rescale(p, ks, hist[3]) * fs;
@@ -357,17 +343,16 @@ struct MindlinDampedTangential {
   static constexpr bool needs_contact_radius = true;  // uses NormalState::scale as a
   static constexpr int history_size = 4;
   struct Params {
-    real G_star = 0;  // Pa
-    real beta_t = 0;  // as RestitutionDamping::beta (same pair restitution)
+    real G_star = 0;      // Pa
+    real beta_t = 0;      // as RestitutionDamping::beta (same pair restitution)
     real root_ks_sn = 0;  // sqrt(k_s / S_n) = sqrt(4 G* / E*) (Hertz material normal only)
-    real lammps = 0;  // 1: LAMMPS-identical (tangential_limit = "lammps"), 0: passive, spin-turned
+    real lammps = 0;      // 1: LAMMPS-identical (tangential_limit = "lammps"), 0: passive, spin-turned
   };
   KDEM_LAW_INLINE static real gamma_t(const Params& p, const ContactGeometry& g, const NormalState& st) {
     return real(2) * sqrt_five_sixths * p.beta_t * p.root_ks_sn * math::sqrt(st.stiffness * g.m_star);
   }
-  KDEM_LAW_INLINE static Vec3 evaluate(const Params& p, const ContactGeometry& g,
-                                              const NormalState& st, real fn, real mu, real dt,
-                                              real* hist) {
+  KDEM_LAW_INLINE static Vec3 evaluate(const Params& p, const ContactGeometry& g, const NormalState& st, real fn,
+                                       real mu, real dt, real* hist) {
     const real ks = real(8) * p.G_star * st.scale;  // st.scale = a = sqrt(R* delta)
     Vec3 fs = rotate_with_pair(Vec3{hist[0], hist[1], hist[2]}, g.n, pair_turn(p, g, dt));
     fs = mindlin_rescale(p, ks, hist[3]) * fs;
@@ -514,8 +499,7 @@ struct ContactLaw {
     real mu = 0;  // Coulomb friction coefficient of the pair (mixing rule or override)
   };
 
-  KDEM_LAW_INLINE static ContactForce compute(const PairParams& p, const ContactGeometry& g,
-                                                     real dt, real* hist) {
+  KDEM_LAW_INLINE static ContactForce compute(const PairParams& p, const ContactGeometry& g, real dt, real* hist) {
     // Plain locals, the result struct filled once at the end: GCC then keeps every value in
     // registers (scalar replacement), which the SIMD contact pass needs to vectorise the law.
     const NormalState st = Normal::evaluate(p, g);
@@ -525,8 +509,7 @@ struct ContactLaw {
     Vec3 ft{0, 0, 0};
     if constexpr (has_tangential) {
       real* th = nullptr;
-      if constexpr (Tangential::history_size > 0)
-        th = hist + (Normal::history_size + Damping::history_size);
+      if constexpr (Tangential::history_size > 0) th = hist + (Normal::history_size + Damping::history_size);
       ft = Tangential::evaluate(p, g, st, fn, p.mu, dt, th);
       force += ft;
     }
@@ -558,8 +541,8 @@ struct ContactLaw {
 // Base::rolling_name ("hooke-rolling", ...). Chosen by dispatch_law when a material gives
 // rolling_friction or twisting_friction > 0 (contact/law_dispatch.hpp).
 template <class Base>
-struct WithRolling : ContactLaw<typename Base::normal_part, typename Base::damping_part,
-                                typename Base::tangential_part, EpsdRolling> {
+struct WithRolling
+    : ContactLaw<typename Base::normal_part, typename Base::damping_part, typename Base::tangential_part, EpsdRolling> {
   static constexpr const char* name = Base::rolling_name;
 };
 

@@ -13,8 +13,8 @@
 
 #include "contact/contact_fabric.hpp"
 #include "contact/contact_geometry.hpp"
-#include "contact/listed_pairs.hpp"
 #include "contact/contact_records.hpp"
+#include "contact/listed_pairs.hpp"
 #include "core/pair_state.hpp"
 #include "core/simulation.hpp"
 
@@ -28,7 +28,8 @@ class ContactMomentSource {
   virtual std::array<double, 9> contact_moment(const Simulation& sim) const = 0;
   // This rank's contact-network sums and its owned grains' contact counts
   // (contact/contact_fabric.hpp); not reduced over ranks.
-  virtual ContactFabric contact_fabric(const Simulation& sim, const Kokkos::View<int*, MemSpace>& grain_contacts) const = 0;
+  virtual ContactFabric contact_fabric(const Simulation& sim,
+                                       const Kokkos::View<int*, MemSpace>& grain_contacts) const = 0;
   // One record per pair of the current list (contact/contact_records.hpp), for output frames.
   virtual PairRecordView pair_records(const Simulation& sim) const = 0;
 };

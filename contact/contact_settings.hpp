@@ -36,9 +36,9 @@ struct ContactSettings {
 };
 
 struct DampingSettings {
-  real viscous = 0;           // c_v (1/s): F += -c_v m v, T += -c_v I w
+  real viscous = 0;              // c_v (1/s): F += -c_v m v, T += -c_v I w
   real viscous_rotational = -1;  // < 0: same as viscous
-  real local = 0;             // PFC-style local damping alpha in [0, 1)
+  real local = 0;                // PFC-style local damping alpha in [0, 1)
 };
 
 }  // namespace kdem

@@ -17,9 +17,7 @@ namespace {
   throw InputError(o.str());
 }
 
-KOKKOS_INLINE_FUNCTION real sign_of(real x) {
-  return x > real(0) ? real(1) : (x < real(0) ? real(-1) : real(0));
-}
+KOKKOS_INLINE_FUNCTION real sign_of(real x) { return x > real(0) ? real(1) : (x < real(0) ? real(-1) : real(0)); }
 
 }  // namespace
 
@@ -69,8 +67,7 @@ void DampingStage::apply(Simulation& sim) {
   if (alpha_ > 0) {
     const real alpha = alpha_;
     Kokkos::parallel_for(
-        "kdem::contact::damping_local", Kokkos::RangePolicy<ExecSpace>(0, n),
-        KOKKOS_LAMBDA(const int i) {
+        "kdem::contact::damping_local", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(const int i) {
           for (int d = 0; d < 3; ++d) {
             f(i, d) -= alpha * math::abs(f(i, d)) * sign_of(v(i, d));
             t(i, d) -= alpha * math::abs(t(i, d)) * sign_of(w(i, d));
@@ -82,8 +79,7 @@ void DampingStage::apply(Simulation& sim) {
     auto m = p.mass;
     auto I = p.inertia;
     Kokkos::parallel_for(
-        "kdem::contact::damping_viscous", Kokkos::RangePolicy<ExecSpace>(0, n),
-        KOKKOS_LAMBDA(const int i) {
+        "kdem::contact::damping_viscous", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(const int i) {
           const real a = cv * m(i), b = cw * I(i);
           for (int d = 0; d < 3; ++d) {
             f(i, d) -= a * v(i, d);

@@ -94,8 +94,9 @@ struct NormalPotential<HertzMaterialNormal> {  // F = (4/3) E* sqrt(R*) delta^(3
 
 template <class Part>
 struct TangentialEnergy {
-  static_assert(!std::is_same<Part, Part>::value,
-                "energy audit: add a TangentialEnergy specialisation for this tangential part (contact/energy_audit.hpp)");
+  static_assert(
+      !std::is_same<Part, Part>::value,
+      "energy audit: add a TangentialEnergy specialisation for this tangential part (contact/energy_audit.hpp)");
 };
 template <>
 struct TangentialEnergy<NoTangential> {
@@ -243,8 +244,7 @@ struct RollingEnergy<EpsdRolling> {
   }
   template <class P>
   KOKKOS_INLINE_FUNCTION static void add(const P& p, const ContactGeometry& g, const NormalState& st, real dt,
-                                         const real* before, const real* after, const Vec3& moment,
-                                         ContactEnergy& e) {
+                                         const real* before, const real* after, const Vec3& moment, ContactEnergy& e) {
     using R = EpsdRolling;
     const real kr = R::rolling_stiffness(p, g, st), ktw = R::twisting_stiffness(p, g, st);
     const real wt = dot(g.w_rel, g.n);

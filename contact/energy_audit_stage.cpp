@@ -17,15 +17,14 @@ void EnergyAuditStage::post_drift(Simulation& sim) {
   double power = 0;  // sum m g . v with the velocities of this step's drift
   Kokkos::parallel_reduce(
       "kdem::contact::energy_audit_gravity", Kokkos::RangePolicy<ExecSpace>(0, p.n_local),
-      KOKKOS_LAMBDA(const int i, double& s) { s += mass(i) * (gx * v(i, 0) + gy * v(i, 1) + gz * v(i, 2)); },
-      power);
+      KOKKOS_LAMBDA(const int i, double& s) { s += mass(i) * (gx * v(i, 0) + gy * v(i, 1) + gz * v(i, 2)); }, power);
   // This rank's grains only; summed over ranks at thermo rows.
   work_gravity_ += sim.dt() * power;
 }
 
 std::vector<std::string> EnergyAuditStage::thermo_columns() const {
-  return {"work_gravity", "energy_elastic", "energy_dissipated", "work_external", "energy_balance",
-          "energy_balance_error"};
+  return {"work_gravity",  "energy_elastic", "energy_dissipated",
+          "work_external", "energy_balance", "energy_balance_error"};
 }
 
 void EnergyAuditStage::thermo_values(Simulation& sim, ThermoValues& row) {
@@ -33,10 +32,14 @@ void EnergyAuditStage::thermo_values(Simulation& sim, ThermoValues& row) {
   double kinetic = 0, elastic = 0, dissipated = 0, work = wg;
   auto starts = [](const std::string& s, const char* prefix) { return s.rfind(prefix, 0) == 0; };
   for (const auto& [name, value] : row) {
-    if (name == "kinetic_energy") kinetic = value;
-    else if (starts(name, "energy_elastic_")) elastic += value;
-    else if (starts(name, "energy_dissipated_")) dissipated += value;
-    else if (starts(name, "work_")) work += value;
+    if (name == "kinetic_energy")
+      kinetic = value;
+    else if (starts(name, "energy_elastic_"))
+      elastic += value;
+    else if (starts(name, "energy_dissipated_"))
+      dissipated += value;
+    else if (starts(name, "work_"))
+      work += value;
   }
   const double balance = kinetic + elastic + dissipated - work;
   if (!have_first_) {

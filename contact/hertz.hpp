@@ -27,8 +27,7 @@ struct HertzMindlinLaw : ContactLaw<HertzMaterialNormal, NoDamping, MindlinTange
 };
 
 // PairParams fields: E_star, beta, G_star, beta_t, mu.
-struct HertzMindlinDampedLaw
-    : ContactLaw<HertzMaterialNormal, RestitutionDamping, MindlinDampedTangential> {
+struct HertzMindlinDampedLaw : ContactLaw<HertzMaterialNormal, RestitutionDamping, MindlinDampedTangential> {
   static constexpr const char* name = "hertz-mindlin-damped";
   static constexpr const char* rolling_name = "hertz-mindlin-damped-rolling";
 };

@@ -35,22 +35,17 @@ real shear_modulus_of(const Material& m) {
 
 real effective_youngs_modulus(const Material& a, const Material& b) {
   const real na = a.poisson_ratio, nb = b.poisson_ratio;
-  return real(1) / ((real(1) - na * na) / youngs_modulus_of(a) +
-                    (real(1) - nb * nb) / youngs_modulus_of(b));
+  return real(1) / ((real(1) - na * na) / youngs_modulus_of(a) + (real(1) - nb * nb) / youngs_modulus_of(b));
 }
 
 real effective_shear_modulus(const Material& a, const Material& b) {
-  return real(1) / ((real(2) - a.poisson_ratio) / shear_modulus_of(a) +
-                    (real(2) - b.poisson_ratio) / shear_modulus_of(b));
+  return real(1) /
+         ((real(2) - a.poisson_ratio) / shear_modulus_of(a) + (real(2) - b.poisson_ratio) / shear_modulus_of(b));
 }
 
-real mixed_friction(const Material& a, const Material& b) {
-  return std::sqrt(a.friction * b.friction);
-}
+real mixed_friction(const Material& a, const Material& b) { return std::sqrt(a.friction * b.friction); }
 
-real mixed_restitution(const Material& a, const Material& b) {
-  return std::sqrt(a.restitution * b.restitution);
-}
+real mixed_restitution(const Material& a, const Material& b) { return std::sqrt(a.restitution * b.restitution); }
 
 real restitution_beta(real e) {
   if (!(e < 1)) return 0;
@@ -80,8 +75,7 @@ real pair_friction(const ContactSettings& c, const MaterialList& materials, int 
   // The last override naming the pair wins (a scene may refine an earlier line).
   const FrictionOverride* found = nullptr;
   for (const auto& o : c.friction_overrides)
-    if ((o.material_a == a && o.material_b == b) || (o.material_a == b && o.material_b == a))
-      found = &o;
+    if ((o.material_a == a && o.material_b == b) || (o.material_a == b && o.material_b == a)) found = &o;
   if (found) return found->friction;
   return mixed_friction(materials.at(a), materials.at(b));
 }
@@ -139,11 +133,9 @@ void validate_contact(const ContactSettings& c, const MaterialList& materials) {
         if (m.restitution >= 0 && !(m.restitution > 0 && m.restitution <= 1))
           fail(key + " restitution", "must be in (0, 1]", m.restitution);
         if (!(m.poisson_ratio > -1 && m.poisson_ratio < 0.5))
-          fail(key + " poisson_ratio", "must be in (-1, 0.5) for law = \"hertz-mindlin\"",
-               m.poisson_ratio);
+          fail(key + " poisson_ratio", "must be in (-1, 0.5) for law = \"hertz-mindlin\"", m.poisson_ratio);
         if (!(m.youngs_modulus > 0) && !(m.shear_modulus > 0))
-          fail(key + " youngs_modulus / shear_modulus",
-               "one of them must be > 0 for law = \"hertz-mindlin\"",
+          fail(key + " youngs_modulus / shear_modulus", "one of them must be > 0 for law = \"hertz-mindlin\"",
                m.youngs_modulus > m.shear_modulus ? m.youngs_modulus : m.shear_modulus);
         if (m.youngs_modulus < 0) fail(key + " youngs_modulus", "must be > 0", m.youngs_modulus);
         if (m.shear_modulus < 0) fail(key + " shear_modulus", "must be > 0", m.shear_modulus);
@@ -151,8 +143,8 @@ void validate_contact(const ContactSettings& c, const MaterialList& materials) {
           const real e_from_g = real(2) * m.shear_modulus * (real(1) + m.poisson_ratio);
           if (std::abs(e_from_g - m.youngs_modulus) > 1e-6 * m.youngs_modulus)
             fail(key + " youngs_modulus",
-                 "disagrees with 2 shear_modulus (1 + poisson_ratio) = " +
-                     std::to_string(e_from_g) + "; give only one of the two moduli",
+                 "disagrees with 2 shear_modulus (1 + poisson_ratio) = " + std::to_string(e_from_g) +
+                     "; give only one of the two moduli",
                  m.youngs_modulus);
         }
       }
@@ -161,18 +153,15 @@ void validate_contact(const ContactSettings& c, const MaterialList& materials) {
 }
 
 // Host mixing of the material-based parts (declared in contact/contact_law.hpp).
-void HertzMaterialNormal::mix(Params& out, const ContactSettings&, const Material& a,
-                              const Material& b) {
+void HertzMaterialNormal::mix(Params& out, const ContactSettings&, const Material& a, const Material& b) {
   out.E_star = effective_youngs_modulus(a, b);
 }
 
-void RestitutionDamping::mix(Params& out, const ContactSettings&, const Material& a,
-                             const Material& b) {
+void RestitutionDamping::mix(Params& out, const ContactSettings&, const Material& a, const Material& b) {
   out.beta = restitution_beta(mixed_restitution(a, b));
 }
 
-void MindlinDampedTangential::mix(Params& out, const ContactSettings& c, const Material& a,
-                                  const Material& b) {
+void MindlinDampedTangential::mix(Params& out, const ContactSettings& c, const Material& a, const Material& b) {
   out.G_star = effective_shear_modulus(a, b);
   out.lammps = c.tangential_limit == TangentialLimit::lammps ? real(1) : real(0);
   out.beta_t = restitution_beta(mixed_restitution(a, b));
@@ -190,8 +179,7 @@ void EpsdRolling::mix(Params& out, const ContactSettings& c, const Material& a, 
   out.kappa_tw = c.twisting_stiffness_factor;
 }
 
-void MindlinTangential::mix(Params& out, const ContactSettings& c, const Material& a,
-                            const Material& b) {
+void MindlinTangential::mix(Params& out, const ContactSettings& c, const Material& a, const Material& b) {
   out.G_star = effective_shear_modulus(a, b);
   out.lammps = c.tangential_limit == TangentialLimit::lammps ? real(1) : real(0);
 }

@@ -70,8 +70,7 @@ using WallTable = Kokkos::View<typename Law::PairParams*, MemSpace>;
 
 // Host values of one pair (the same function the tables are filled with).
 template <class Law>
-typename Law::PairParams pair_params(const ContactSettings& c, const MaterialList& materials,
-                                     int a, int b) {
+typename Law::PairParams pair_params(const ContactSettings& c, const MaterialList& materials, int a, int b) {
   return Law::mix(c, materials.at(a), materials.at(b), pair_friction(c, materials, a, b));
 }
 
@@ -127,13 +126,12 @@ void fill_wall_params(const Kokkos::View<typename Law::PairParams**, MemSpace>& 
 // Grain-wall table indexed by the grain's material; the wall's material is materials[wall]
 // (so friction overrides by material index apply to walls too).
 template <class Law>
-WallTable<Law> make_wall_table(const ContactSettings& c, const MaterialList& materials,
-                               int wall_material) {
+WallTable<Law> make_wall_table(const ContactSettings& c, const MaterialList& materials, int wall_material) {
   validate_contact(c, materials);
   const int n = static_cast<int>(materials.size());
   if (wall_material < 0 || wall_material >= n)
-    throw InputError("wall material index " + std::to_string(wall_material) +
-                     " does not name a [[material]] (" + std::to_string(n) + " given)");
+    throw InputError("wall material index " + std::to_string(wall_material) + " does not name a [[material]] (" +
+                     std::to_string(n) + " given)");
   WallTable<Law> table("kdem::contact::wall_params", n);
   auto h = Kokkos::create_mirror_view(table);
   for (int a = 0; a < n; ++a) h(a) = pair_params<Law>(c, materials, a, wall_material);

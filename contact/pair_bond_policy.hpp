@@ -42,11 +42,10 @@ KOKKOS_INLINE_FUNCTION void record_bond_break(const BondKernelData& bond, tag_t 
 // a ghost (both owners compute it); the audit gets weight x the bond's elastic energy, or at a
 // break weight x the energy it held.
 template <bool Audit>
-KOKKOS_INLINE_FUNCTION void apply_bond(const BondKernelData& bond, const int k, const PairKinematics& q,
-                                       const real dt, const bool row_is_a, const tag_t row_tag, const tag_t partner_tag,
-                                       [[maybe_unused]] const real weight,
-                                       [[maybe_unused]] PairAuditSums<Audit>& es, Vec3& force_a, Vec3& tau_a,
-                                       Vec3& tau_b) {
+KOKKOS_INLINE_FUNCTION void apply_bond(const BondKernelData& bond, const int k, const PairKinematics& q, const real dt,
+                                       const bool row_is_a, const tag_t row_tag, const tag_t partner_tag,
+                                       [[maybe_unused]] const real weight, [[maybe_unused]] PairAuditSums<Audit>& es,
+                                       Vec3& force_a, Vec3& tau_a, Vec3& tau_b) {
   real st[ParallelBond::state_size];
   for (int e = 0; e < ParallelBond::state_size; ++e) st[e] = bond.state(k, e);
   [[maybe_unused]] real bond_e0 = 0;

@@ -29,11 +29,11 @@
 
 #include "contact/bond_book.hpp"
 #include "contact/contact_geometry.hpp"
+#include "contact/contact_moment.hpp"
 #include "contact/energy_audit.hpp"
 #include "contact/material_table.hpp"
 #include "contact/material_tables.hpp"
 #include "contact/pair_bond_policy.hpp"
-#include "contact/contact_moment.hpp"
 #include "core/pair_state.hpp"
 #include "core/simulation.hpp"
 #include "core/stage.hpp"
@@ -165,7 +165,8 @@ class PairStage final : public Stage,
   std::array<double, 9> contact_moment(const Simulation& sim) const override {
     return compute_contact_moment<Law>(params_, history_, sim);
   }
-  ContactFabric contact_fabric(const Simulation& sim, const Kokkos::View<int*, MemSpace>& grain_contacts) const override {
+  ContactFabric contact_fabric(const Simulation& sim,
+                               const Kokkos::View<int*, MemSpace>& grain_contacts) const override {
     return compute_contact_fabric<Law>(params_, history_, sim, grain_contacts);
   }
   // Per-pair records for output frames (contact/contact_records.hpp; never in a step).
@@ -279,7 +280,7 @@ struct PairKernel {
         if constexpr (Law::has_rolling) add_rotation_geometry(geo, wa, wb, ra, rb, ma, mb);
         return geo;
       }();
-      Vec3 force_a, tau_a, tau_b;  // on a; b gets -force_a
+      Vec3 force_a, tau_a, tau_b;                             // on a; b gets -force_a
       const real weight = j < n_local ? real(1) : real(0.5);  // a pair with a ghost: both owners
       if (touching) contact(k, params(mat_i, material(j)), g, ra, rb, weight, es, force_a, tau_a, tau_b);
       if constexpr (Bonded)
@@ -305,8 +306,8 @@ struct PairKernel {
   // moment). The audit gets weight x the contact's energies.
   KOKKOS_INLINE_FUNCTION void contact(const int k, const Params& pp, const ContactGeometry& g, const real ra,
                                       const real rb, [[maybe_unused]] const real weight,
-                                      [[maybe_unused]] PairAuditSums<Audit>& es, Vec3& force_a,
-                                      Vec3& tau_a, Vec3& tau_b) const {
+                                      [[maybe_unused]] PairAuditSums<Audit>& es, Vec3& force_a, Vec3& tau_a,
+                                      Vec3& tau_b) const {
     History<H> h;
     if constexpr (H > 0)
       for (int e = 0; e < H; ++e) h[e] = hist(k, e);
@@ -382,7 +383,7 @@ struct PairBlockKernel {
   static constexpr int HS = H > 0 ? H : 1;
   static constexpr int NP = static_cast<int>(sizeof(Params) / sizeof(real));
   static_assert(sizeof(Params) == NP * sizeof(real), "PairParams must hold reals only");
-  static constexpr int C = 64;               // contacts per force pass
+  static constexpr int C = 64;  // contacts per force pass
   static constexpr int MC = Law::has_rolling ? C : 1;
   static constexpr int rows_per_block = 64;  // work item
 
@@ -428,7 +429,8 @@ struct PairBlockKernel {
   __attribute__((target("avx2"), noinline)) void block_avx2(const int b) const { block(b); }
   __attribute__((always_inline))
 #endif
-  inline void block(const int b) const {
+  inline void
+  block(const int b) const {
     Scratch s;
     const int i0 = b * rows_per_block;
     const int i1 = i0 + rows_per_block < row.n_local ? i0 + rows_per_block : row.n_local;
@@ -455,7 +457,8 @@ struct PairBlockKernel {
 #if KDEM_PAIR_BLOCK_AVX2
   __attribute__((always_inline))
 #endif
-  inline int select(Scratch& s, const int i, int nc) const {
+  inline int
+  select(Scratch& s, const int i, int nc) const {
     const Vec3 xi = load(row.x, i), vi = load(row.v, i), wi = load(row.w, i);
     const real ri = row.radius(i), mi = row.mass(i);
     const int mat_i = row.material(i);
@@ -509,7 +512,8 @@ struct PairBlockKernel {
 #if KDEM_PAIR_BLOCK_AVX2
   __attribute__((always_inline))
 #endif
-  inline void flush(Scratch& s, const int nc, const int nr) const {
+  inline void
+  flush(Scratch& s, const int nc, const int nr) const {
     const real dt = row.dt;
     for (int c = 0; c < nc; ++c) {
       const bool row_is_a = s.a[c] > real(0);
@@ -605,9 +609,23 @@ template <class Law, bool Bonded, bool Audit>
 void PairStage<Law, Bonded, Audit>::apply(Simulation& sim) {
   auto& p = sim.particles();
   const auto& list = sim.neighbors();
-  PairKernel<Law, Bonded, Audit> kernel{p.x, p.v, p.w, p.f, p.torque, buffer_, p.radius, p.mass,
-                                 p.material, p.tag, list.offsets, list.neighbors, history_.values, params_,
-                                 p.n_local, sim.increment_dt(), {}};
+  PairKernel<Law, Bonded, Audit> kernel{p.x,
+                                        p.v,
+                                        p.w,
+                                        p.f,
+                                        p.torque,
+                                        buffer_,
+                                        p.radius,
+                                        p.mass,
+                                        p.material,
+                                        p.tag,
+                                        list.offsets,
+                                        list.neighbors,
+                                        history_.values,
+                                        params_,
+                                        p.n_local,
+                                        sim.increment_dt(),
+                                        {}};
   if constexpr (Bonded) kernel.bond = this->kernel_data(sim);
   const std::string label = std::string("kdem::contact::pair_") + Law::name + (Bonded ? "_bonded" : "");
   if constexpr (Audit) {

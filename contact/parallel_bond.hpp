@@ -34,20 +34,20 @@ inline const char* bond_mode_name(int m) {
 }
 
 struct BondParams {
-  real kn = 0, ks = 0;     // stiffness per area (Pa/m)
-  real sigma_c = 0;        // tensile strength
-  real tau_c = 0;          // shear strength
-  real sigma_comp = 0;     // compressive strength; <= 0: none
-  real lambda = 1;         // radius multiplier
+  real kn = 0, ks = 0;  // stiffness per area (Pa/m)
+  real sigma_c = 0;     // tensile strength
+  real tau_c = 0;       // shear strength
+  real sigma_comp = 0;  // compressive strength; <= 0: none
+  real lambda = 1;      // radius multiplier
 };
 
 // What one bond evaluation gives: force on a (b gets -force), the two torques, the stresses.
 struct BondResult {
   Vec3 force;
   Vec3 torque_a, torque_b;
-  real sigma_max = 0;  // tensile: -F_n / A + |M_s| Rb / I
-  real sigma_min = 0;  // compressive: F_n / A + |M_s| Rb / I
-  real tau_max = 0;    // |F_s| / A + |M_n| Rb / J
+  real sigma_max = 0;      // tensile: -F_n / A + |M_s| Rb / I
+  real sigma_min = 0;      // compressive: F_n / A + |M_s| Rb / I
+  real tau_max = 0;        // |F_s| / A + |M_n| Rb / J
   int mode = bond_intact;  // != bond_intact: the bond broke this step (state cleared, no force)
 };
 

@@ -13,12 +13,12 @@ namespace kdem {
 struct GrainBins {
   int nx = 1, ny = 1, nz = 1;  // bins per axis; bin index = (bz * ny + by) * nx + bx
   int n_bins = 1;
-  real lo[3] = {0, 0, 0};      // lower corner of the grid (the grains' bounding box)
-  real cell[3] = {0, 0, 0};    // bin size per axis
-  IntView bin_of;   // [n]: bin of grain i
-  IntView offsets;  // [n_bins + 1]: grains of bin b are items(offsets(b) .. offsets(b+1)-1)
-  IntView items;    // [n]: grain indices grouped by bin (order inside a bin: unspecified)
-  IntView counts;   // [n_bins]: grains per bin
+  real lo[3] = {0, 0, 0};    // lower corner of the grid (the grains' bounding box)
+  real cell[3] = {0, 0, 0};  // bin size per axis
+  IntView bin_of;            // [n]: bin of grain i
+  IntView offsets;           // [n_bins + 1]: grains of bin b are items(offsets(b) .. offsets(b+1)-1)
+  IntView items;             // [n]: grain indices grouped by bin (order inside a bin: unspecified)
+  IntView counts;            // [n_bins]: grains per bin
 };
 
 // Bins grains [0, n) of positions x. max_bins < 1 is taken as 1.

@@ -68,8 +68,8 @@ void Domain::check_width(real width) const {
     const real sub = dec_.sub_hi[d] - dec_.sub_lo[d];
     if (dec_.dims[d] > 1 && sub < width) {
       std::ostringstream msg;
-      msg << "[domain] grid: " << dec_.dims[d] << " ranks along " << axis_name(d) << " make sub-domains "
-          << sub << " long, shorter than the interaction width " << width << " (2 R_max + skin); use fewer ranks along "
+      msg << "[domain] grid: " << dec_.dims[d] << " ranks along " << axis_name(d) << " make sub-domains " << sub
+          << " long, shorter than the interaction width " << width << " (2 R_max + skin); use fewer ranks along "
           << axis_name(d) << " ([domain] grid)";
       throw InputError(msg.str());
     }
@@ -138,8 +138,10 @@ void Domain::migrate(Particles& p, const std::vector<PairState*>& pair_states, l
               if (i < bad) bad = i;
               return;
             }
-            if (xd < s.lo[d]) xd += L;
-            else if (xd >= s.hi[d]) xd -= L;
+            if (xd < s.lo[d])
+              xd += L;
+            else if (xd >= s.hi[d])
+              xd -= L;
             if (xd < s.lo[d] || xd >= s.hi[d]) xd = s.lo[d];  // rounding of the shift
             x(i, d) = xd;
           } else if (!s.periodic[d] && (xd < s.lo[d] || xd > s.hi[d])) {
@@ -181,11 +183,11 @@ void Domain::migrate(Particles& p, const std::vector<PairState*>& pair_states, l
             continue;
           }
           if (where[d] < s.lo[d])
-            msg << " left the domain through " << axis_name(d) << "-lo (" << axis_name(d) << " = " << where[d]
-                << " < " << s.lo[d] << ")";
+            msg << " left the domain through " << axis_name(d) << "-lo (" << axis_name(d) << " = " << where[d] << " < "
+                << s.lo[d] << ")";
           else if (where[d] > s.hi[d])
-            msg << " left the domain through " << axis_name(d) << "-hi (" << axis_name(d) << " = " << where[d]
-                << " > " << s.hi[d] << ")";
+            msg << " left the domain through " << axis_name(d) << "-hi (" << axis_name(d) << " = " << where[d] << " > "
+                << s.hi[d] << ")";
         }
       }
       throw NumericalError(msg.str());
@@ -244,7 +246,8 @@ void Domain::migrate(Particles& p, const std::vector<PairState*>& pair_states, l
       if (to >= 0 && to != comm_.rank()) {
         stats_.migrated_grains += out[side].count;
         stats_.migrate_messages += 4;
-        stats_.migrate_bytes += static_cast<double>(out[side].count) * (n_reals * sizeof(real) + GrainBuffer::n_ints * 8);
+        stats_.migrate_bytes +=
+            static_cast<double>(out[side].count) * (n_reals * sizeof(real) + GrainBuffer::n_ints * 8);
       }
       const int first = p.n_local;
       p.reserve(first + in.count);

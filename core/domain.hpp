@@ -68,18 +68,18 @@ class Domain {
   // first, then the data (two messages), and grain buffers go as two arrays (reals, ints); a
   // ghost update sends the data only (both sides know the counts from the build: one message).
   struct CommStats {
-    double seconds = 0;          // wall clock in migrate/build_ghosts/update_ghosts, packing
-                                 // included, collectives excluded (Comm::collective_seconds)
-    long ghost_updates = 0;      // update_ghosts calls
+    double seconds = 0;      // wall clock in migrate/build_ghosts/update_ghosts, packing
+                             // included, collectives excluded (Comm::collective_seconds)
+    long ghost_updates = 0;  // update_ghosts calls
     long update_messages = 0;
     double update_bytes = 0;
-    long ghost_builds = 0;       // build_ghosts calls
+    long ghost_builds = 0;  // build_ghosts calls
     long build_messages = 0;
     double build_bytes = 0;
-    long ghosts_received = 0;    // at the last build, from other ranks
-    long migrations = 0;         // migrate calls
-    long migrated_grains = 0;    // sent to other ranks
-    long migrate_messages = 0;   // grain buffers only (pair-state entries: PairState::move_rows)
+    long ghosts_received = 0;   // at the last build, from other ranks
+    long migrations = 0;        // migrate calls
+    long migrated_grains = 0;   // sent to other ranks
+    long migrate_messages = 0;  // grain buffers only (pair-state entries: PairState::move_rows)
     double migrate_bytes = 0;
   };
   const CommStats& comm_stats() const { return stats_; }
@@ -92,9 +92,9 @@ class Domain {
  private:
   using GhostRows = Kokkos::View<real**, Kokkos::LayoutRight, MemSpace>;
   struct Swap {
-    int axis = 0, side = 0;       // side 0: sent to the lo neighbour, received from the hi one
+    int axis = 0, side = 0;  // side 0: sent to the lo neighbour, received from the hi one
     int send_to = -1, recv_from = -1;
-    real shift = 0;               // added to the sent positions along `axis`
+    real shift = 0;  // added to the sent positions along `axis`
     IntView send_index{"kdem::domain::send_index", 0};
     int send_count = 0;
     int recv_first = 0, recv_count = 0;  // received ghosts: [recv_first, recv_first + count)

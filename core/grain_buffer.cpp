@@ -13,7 +13,8 @@ GrainBuffer pack_grains(const Particles& p, const IntView& index, int n, int axi
   const int n_aux = p.aux_columns();
   const int nr = GrainBuffer::base_reals + n_aux;
   buf.reals = decltype(buf.reals)(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::buffer::reals"), n, nr);
-  buf.ints = decltype(buf.ints)(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::buffer::ints"), n, GrainBuffer::n_ints);
+  buf.ints =
+      decltype(buf.ints)(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::buffer::ints"), n, GrainBuffer::n_ints);
   buf.count = n;
   const auto x = p.x, v = p.v, w = p.w;
   const auto aux = p.aux;
@@ -88,8 +89,8 @@ template <class T>
 std::vector<T> sendrecv(const Comm& comm, const std::vector<T>& out, int to, int from, int tag) {
   MPI_Datatype type = sizeof(T) == sizeof(double) ? MPI_DOUBLE : MPI_INT64_T;
   long long n_out = static_cast<long long>(out.size()), n_in = 0;
-  MPI_Sendrecv(&n_out, 1, MPI_LONG_LONG, mpi_rank_or_null(to), tag, &n_in, 1, MPI_LONG_LONG,
-               mpi_rank_or_null(from), tag, comm.handle(), MPI_STATUS_IGNORE);
+  MPI_Sendrecv(&n_out, 1, MPI_LONG_LONG, mpi_rank_or_null(to), tag, &n_in, 1, MPI_LONG_LONG, mpi_rank_or_null(from),
+               tag, comm.handle(), MPI_STATUS_IGNORE);
   if (from < 0) n_in = 0;
   std::vector<T> in(static_cast<std::size_t>(n_in));
   MPI_Sendrecv(out.data(), static_cast<int>(n_out), type, mpi_rank_or_null(to), tag + 1, in.data(),
@@ -142,7 +143,11 @@ GrainBuffer exchange(const Comm& comm, const GrainBuffer& out, int to, int from,
   in.ints = from_host_vector<decltype(in.ints)>(ints, n, GrainBuffer::n_ints, "kdem::buffer::ints");
   in.count = n;
 #else
-  (void)comm; (void)to; (void)from; (void)n_reals; (void)tag;
+  (void)comm;
+  (void)to;
+  (void)from;
+  (void)n_reals;
+  (void)tag;
 #endif
   return in;
 }
@@ -152,12 +157,19 @@ void exchange_rows(const Comm& comm, const RealRows& send, const HostCopy<RealRo
 #if KDEM_HAVE_MPI
   static_assert(sizeof(real) == sizeof(double), "ghost rows travel as MPI_DOUBLE");
   if (to >= 0 && send_host.data() != send.data()) Kokkos::deep_copy(send_host, send);
-  MPI_Sendrecv(send_host.data(), to < 0 ? 0 : static_cast<int>(send_host.span()), MPI_DOUBLE, mpi_rank_or_null(to),
-               tag, recv_host.data(), from < 0 ? 0 : static_cast<int>(recv_host.span()), MPI_DOUBLE,
-               mpi_rank_or_null(from), tag, comm.handle(), MPI_STATUS_IGNORE);
+  MPI_Sendrecv(send_host.data(), to < 0 ? 0 : static_cast<int>(send_host.span()), MPI_DOUBLE, mpi_rank_or_null(to), tag,
+               recv_host.data(), from < 0 ? 0 : static_cast<int>(recv_host.span()), MPI_DOUBLE, mpi_rank_or_null(from),
+               tag, comm.handle(), MPI_STATUS_IGNORE);
   if (from >= 0 && recv_host.data() != recv.data()) Kokkos::deep_copy(recv, recv_host);
 #else
-  (void)comm; (void)send; (void)send_host; (void)recv; (void)recv_host; (void)to; (void)from; (void)tag;
+  (void)comm;
+  (void)send;
+  (void)send_host;
+  (void)recv;
+  (void)recv_host;
+  (void)to;
+  (void)from;
+  (void)tag;
 #endif
 }
 

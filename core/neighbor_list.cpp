@@ -165,7 +165,6 @@ void fill_rows(const IntView& scratch, int cap, int n_local, const TagView& tag,
           nbrs(b + 1) = item;
         }
       });
-
 }
 
 // The transpose over owned columns: col_pairs lists, per owned grain j, the pairs k whose
@@ -259,8 +258,8 @@ void NeighborList::build(const Particles& p, const Domain&, real reach, real bin
 }
 
 std::size_t NeighborList::memory_bytes() const {
-  return sizeof(int) * (offsets.extent(0) + neighbors.extent(0) + col_offsets.extent(0) +
-                        col_pairs.extent(0) + pair_row.extent(0));
+  return sizeof(int) *
+         (offsets.extent(0) + neighbors.extent(0) + col_offsets.extent(0) + col_pairs.extent(0) + pair_row.extent(0));
 }
 
 }  // namespace kdem

@@ -15,8 +15,8 @@ namespace {
 // so the result does not depend on the threads. Returns the entries carried.
 template <class Values, class Keys, class NewValues>
 int remap_by_grain(const Values& old_values, const Keys& old_keys, const int n_old, const int w,
-                   const NeighborList& list, const Particles& p, const tag_t tmin,
-                   const std::int64_t range, const NewValues& new_values, const Keys& new_keys) {
+                   const NeighborList& list, const Particles& p, const tag_t tmin, const std::int64_t range,
+                   const NewValues& new_values, const Keys& new_keys) {
   const int n_local = p.n_local;
   const auto tag = p.tag;
   IntView slot_of(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::pair_state::owned_slot"),
@@ -62,8 +62,8 @@ int remap_by_grain(const Values& old_values, const Keys& old_keys, const int n_o
       },
       filed);
   Kokkos::deep_copy(counts, 0);
-  Kokkos::View<pair_key_t*, MemSpace> fkeys(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::pair_state::filed_keys"),
-                                            static_cast<std::size_t>(filed));
+  Kokkos::View<pair_key_t*, MemSpace> fkeys(
+      Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::pair_state::filed_keys"), static_cast<std::size_t>(filed));
   IntView fidx(Kokkos::view_alloc(Kokkos::WithoutInitializing, "kdem::pair_state::filed_index"),
                static_cast<std::size_t>(filed));
   Kokkos::parallel_for(
@@ -292,8 +292,10 @@ void PairState::move_rows(const Comm& comm, const std::vector<tag_t>& departing,
   const int n_in = static_cast<int>(in_keys.size());
   Kokkos::View<std::int64_t*, MemSpace> recv_keys("kdem::pair_state::recv_keys", n_in);
   Kokkos::View<double*, MemSpace> recv_vals("kdem::pair_state::recv_values", in_vals.size());
-  Kokkos::deep_copy(recv_keys, Kokkos::View<const std::int64_t*, HostSpace, Kokkos::MemoryUnmanaged>(in_keys.data(), in_keys.size()));
-  Kokkos::deep_copy(recv_vals, Kokkos::View<const double*, HostSpace, Kokkos::MemoryUnmanaged>(in_vals.data(), in_vals.size()));
+  Kokkos::deep_copy(
+      recv_keys, Kokkos::View<const std::int64_t*, HostSpace, Kokkos::MemoryUnmanaged>(in_keys.data(), in_keys.size()));
+  Kokkos::deep_copy(recv_vals,
+                    Kokkos::View<const double*, HostSpace, Kokkos::MemoryUnmanaged>(in_vals.data(), in_vals.size()));
 
   // The new bag: the staying entries in list order, then the received ones.
   const int n_new = n_keep + n_in;

@@ -56,9 +56,7 @@ class PairState {
 
   // Number of entries carried over by the last remap (statistics and tests).
   int carried() const { return carried_; }
-  std::size_t memory_bytes() const {
-    return values.span() * sizeof(real) + keys.span() * sizeof(pair_key_t);
-  }
+  std::size_t memory_bytes() const { return values.span() * sizeof(real) + keys.span() * sizeof(pair_key_t); }
 
  private:
   int width_;

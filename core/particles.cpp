@@ -17,9 +17,18 @@ void Particles::reserve(int n) {
   if (n <= capacity()) return;
   // Grow geometrically so that ghost creation and migration do not reallocate every rebuild.
   const int cap = n + n / 4 + 16;
-  grow(x, cap); grow(v, cap); grow(w, cap); grow(f, cap); grow(torque, cap);
-  grow(radius, cap); grow(mass, cap); grow(inertia, cap); grow(material, cap); grow(tag, cap);
-  grow(group_mask, cap); grow(x_at_build, cap);
+  grow(x, cap);
+  grow(v, cap);
+  grow(w, cap);
+  grow(f, cap);
+  grow(torque, cap);
+  grow(radius, cap);
+  grow(mass, cap);
+  grow(inertia, cap);
+  grow(material, cap);
+  grow(tag, cap);
+  grow(group_mask, cap);
+  grow(x_at_build, cap);
   if (aux.extent(1) > 0) Kokkos::resize(aux, cap, aux.extent(1));
 }
 
@@ -40,8 +49,8 @@ void Particles::reserve_ghosts(int n) {
 std::size_t Particles::memory_bytes() const {
   const std::size_t c = static_cast<std::size_t>(capacity());
   const std::size_t g = ghost_source.extent(0);
-  return aux.span() * sizeof(real) + c * (6 * 3 * sizeof(real) + 3 * sizeof(real) + sizeof(int) + sizeof(tag_t) +
-              sizeof(std::uint32_t)) +
+  return aux.span() * sizeof(real) +
+         c * (6 * 3 * sizeof(real) + 3 * sizeof(real) + sizeof(int) + sizeof(tag_t) + sizeof(std::uint32_t)) +
          g * (sizeof(int) + 3 * sizeof(real));
 }
 
@@ -65,9 +74,15 @@ void load_grains(Particles& p, const GrainSet& g, const std::vector<real>& densi
   auto hmat = Kokkos::create_mirror_view(p.material);
   auto htag = Kokkos::create_mirror_view(p.tag);
   for (int i = 0; i < n; ++i) {
-    hx(i, 0) = g.x[i]; hx(i, 1) = g.y[i]; hx(i, 2) = g.z[i];
-    hv(i, 0) = g.vx[i]; hv(i, 1) = g.vy[i]; hv(i, 2) = g.vz[i];
-    hw(i, 0) = g.wx[i]; hw(i, 1) = g.wy[i]; hw(i, 2) = g.wz[i];
+    hx(i, 0) = g.x[i];
+    hx(i, 1) = g.y[i];
+    hx(i, 2) = g.z[i];
+    hv(i, 0) = g.vx[i];
+    hv(i, 1) = g.vy[i];
+    hv(i, 2) = g.vz[i];
+    hw(i, 0) = g.wx[i];
+    hw(i, 1) = g.wy[i];
+    hw(i, 2) = g.wz[i];
     const real r = g.radius[i];
     hr(i) = r;
     const real m = densities.at(static_cast<std::size_t>(g.material[i])) * (4.0 / 3.0) * math::pi * r * r * r;

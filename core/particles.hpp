@@ -15,16 +15,16 @@ namespace kdem {
 
 struct Particles {
   // Per-grain fields (size = capacity >= n_local + n_ghost).
-  VecView x{"kdem::x", 0};        // position
-  VecView v{"kdem::v", 0};        // velocity
-  VecView w{"kdem::w", 0};        // angular velocity
-  VecView f{"kdem::f", 0};        // force
+  VecView x{"kdem::x", 0};  // position
+  VecView v{"kdem::v", 0};  // velocity
+  VecView w{"kdem::w", 0};  // angular velocity
+  VecView f{"kdem::f", 0};  // force
   VecView torque{"kdem::torque", 0};
   RealView radius{"kdem::radius", 0};
   RealView mass{"kdem::mass", 0};
   RealView inertia{"kdem::inertia", 0};  // moment of inertia (solid sphere: 2/5 m R^2)
   IntView material{"kdem::material", 0};
-  TagView tag{"kdem::tag", 0};           // global id, unique over ranks
+  TagView tag{"kdem::tag", 0};                                               // global id, unique over ranks
   Kokkos::View<std::uint32_t*, MemSpace> group_mask{"kdem::group_mask", 0};  // bit g = in group g
 
   // Extra per-grain state that stages register (wall contact history, later membrane or bond

@@ -164,18 +164,18 @@ void Simulation::check_overlap() const {
   const bool have = n_local > 0 && static_cast<int>(offs.extent(0)) >= n_local + 1;
   double worst = 0;
   if (have)
-  Kokkos::parallel_reduce(
-      "kdem::core::overlap_ratio", Kokkos::RangePolicy<ExecSpace>(0, n_local),
-      KOKKOS_LAMBDA(const int i, double& m) {
-        for (int k = offs(i); k < offs(i + 1); ++k) {
-          const int j = nbrs(k);
-          real d2 = 0;
-          for (int a = 0; a < 3; ++a) d2 += (x(i, a) - x(j, a)) * (x(i, a) - x(j, a));
-          const double ratio = (radius(i) + radius(j) - math::sqrt(d2)) / math::min(radius(i), radius(j));
-          if (ratio > m) m = ratio;
-        }
-      },
-      Kokkos::Max<double>(worst));
+    Kokkos::parallel_reduce(
+        "kdem::core::overlap_ratio", Kokkos::RangePolicy<ExecSpace>(0, n_local),
+        KOKKOS_LAMBDA(const int i, double& m) {
+          for (int k = offs(i); k < offs(i + 1); ++k) {
+            const int j = nbrs(k);
+            real d2 = 0;
+            for (int a = 0; a < 3; ++a) d2 += (x(i, a) - x(j, a)) * (x(i, a) - x(j, a));
+            const double ratio = (radius(i) + radius(j) - math::sqrt(d2)) / math::min(radius(i), radius(j));
+            if (ratio > m) m = ratio;
+          }
+        },
+        Kokkos::Max<double>(worst));
   const double global = comm().max(worst);
   if (!(global > limit)) return;
   // Exceeded (the run stops): find the pair on the host; the rank holding it names the tags.
@@ -299,8 +299,7 @@ void Simulation::step() {
   apply_group_motion();
   ++step_;
   time_ += run_.dt;
-  if (run_.overlap_limit > 0 && run_.overlap_check_every > 0 && step_ % run_.overlap_check_every == 0)
-    check_overlap();
+  if (run_.overlap_limit > 0 && run_.overlap_check_every > 0 && step_ % run_.overlap_check_every == 0) check_overlap();
   for (auto& s : stages_) s->end_step(*this);
 }
 
@@ -326,9 +325,7 @@ double Simulation::kinetic_energy() const {
   return comm().sum(ke);  // thermo figures are totals over ranks
 }
 
-std::int64_t Simulation::grain_count() const {
-  return comm().sum(static_cast<std::int64_t>(particles_.n_local));
-}
+std::int64_t Simulation::grain_count() const { return comm().sum(static_cast<std::int64_t>(particles_.n_local)); }
 
 std::vector<std::string> Simulation::thermo_columns() const {
   std::vector<std::string> cols = {"step", "time", "kinetic_energy"};

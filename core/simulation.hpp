@@ -18,7 +18,7 @@ namespace kdem {
 struct RunSettings {
   real dt = 1e-6;
   long steps = 0;
-  real skin = 0;          // neighbour skin (absolute length); 0 = 0.1 x mean diameter
+  real skin = 0;  // neighbour skin (absolute length); 0 = 0.1 x mean diameter
   int thermo_every = 1000;
   // NaN/Inf guard: every check_every steps the second half kick counts non-finite velocities
   // (fused into the kick, so it costs no extra pass); when one is found the forces are
@@ -126,7 +126,10 @@ class Simulation {
 
   long current_step() const { return step_; }
   double time() const { return time_; }
-  void set_step_and_time(long s, double t) { step_ = s; time_ = t; }
+  void set_step_and_time(long s, double t) {
+    step_ = s;
+    time_ = t;
+  }
   long rebuild_count() const { return rebuilds_; }
   real dt() const { return run_.dt; }
   // Time increment for incremental pair state (shear displacement or force, bond increments)
@@ -146,7 +149,7 @@ class Simulation {
   // Throws NumericalError when a pair's overlap ratio exceeds run_settings().overlap_limit
   // (no-op when the limit is 0); collective.
   void check_overlap() const;
-  double kinetic_energy() const;  // translational + rotational, all grains (all ranks)
+  double kinetic_energy() const;     // translational + rotational, all grains (all ranks)
   std::int64_t grain_count() const;  // over all ranks
 
   std::size_t memory_bytes() const;
@@ -198,7 +201,7 @@ class Simulation {
   bool rebuild_requested_ = false;
   real max_radius_ = 0;
   real skin_ = 0;
-  real max_displacement2_ = 0;  // since the last build, from the last drift
+  real max_displacement2_ = 0;   // since the last build, from the last drift
   real growth_since_build_ = 0;  // largest radius increase since the last build (grow_radii)
   // step_times(): neighbour seconds, per-stage apply seconds, Comm's collective clock at reset.
   double neighbor_seconds_ = 0;

@@ -13,15 +13,21 @@ struct Vec3 {
 
   KOKKOS_INLINE_FUNCTION real operator[](int d) const { return d == 0 ? x : (d == 1 ? y : z); }
   KOKKOS_INLINE_FUNCTION Vec3& operator+=(const Vec3& o) {
-    x += o.x; y += o.y; z += o.z;
+    x += o.x;
+    y += o.y;
+    z += o.z;
     return *this;
   }
   KOKKOS_INLINE_FUNCTION Vec3& operator-=(const Vec3& o) {
-    x -= o.x; y -= o.y; z -= o.z;
+    x -= o.x;
+    y -= o.y;
+    z -= o.z;
     return *this;
   }
   KOKKOS_INLINE_FUNCTION Vec3& operator*=(real s) {
-    x *= s; y *= s; z *= s;
+    x *= s;
+    y *= s;
+    z *= s;
     return *this;
   }
 };
@@ -45,11 +51,15 @@ KOKKOS_INLINE_FUNCTION Vec3 load(const V& v, int i) {
 }
 template <class V>
 KOKKOS_INLINE_FUNCTION void store(const V& v, int i, const Vec3& a) {
-  v(i, 0) = a.x; v(i, 1) = a.y; v(i, 2) = a.z;
+  v(i, 0) = a.x;
+  v(i, 1) = a.y;
+  v(i, 2) = a.z;
 }
 template <class V>
 KOKKOS_INLINE_FUNCTION void add_to(const V& v, int i, const Vec3& a) {
-  v(i, 0) += a.x; v(i, 1) += a.y; v(i, 2) += a.z;
+  v(i, 0) += a.x;
+  v(i, 1) += a.y;
+  v(i, 2) += a.z;
 }
 
 }  // namespace kdem

@@ -24,21 +24,21 @@
 #include <thread>
 #include <vector>
 
-#include "drivers/thread_choice.hpp"
-#include "drivers/voronoi_tool.hpp"
-#include "core/error.hpp"
-#include "core/kdem_config.hpp"
-#include "core/kdem_git_hash.hpp"
 #include "boundary/phase.hpp"
 #include "boundary/wall_stage.hpp"
 #include "contact/material_table.hpp"  // law_name
+#include "core/error.hpp"
+#include "core/kdem_config.hpp"
+#include "core/kdem_git_hash.hpp"
+#include "drivers/thread_choice.hpp"
+#include "drivers/voronoi_tool.hpp"
 #include "io/build_simulation.hpp"
 #include "io/number_format.hpp"
 #include "io/output_file.hpp"
 #include "io/progress.hpp"
 #include "io/progress_columns.hpp"
-#include "io/run_report.hpp"
 #include "io/run_outputs.hpp"
+#include "io/run_report.hpp"
 #include "io/scene_reader.hpp"
 #include "io/summary.hpp"
 #include "io/thermo_log.hpp"
@@ -127,7 +127,10 @@ class MpiSession {
         // only a rank failing alone waits here for the full grace period.
         if (rc != 0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > grace_seconds()) {
           print(message, true);
-          std::fprintf(stderr, "kdem: rank %d: the other ranks did not stop (the error is this rank's alone); aborting the job\n", rank_);
+          std::fprintf(
+              stderr,
+              "kdem: rank %d: the other ranks did not stop (the error is this rank's alone); aborting the job\n",
+              rank_);
           std::fflush(stderr);
           MPI_Abort(MPI_COMM_WORLD, rc);
         }
@@ -151,8 +154,10 @@ class MpiSession {
   void print(const std::string& message, bool with_rank) const {
     std::fflush(stdout);
     if (message.empty()) return;
-    if (with_rank && size_ > 1) std::fprintf(stderr, "kdem: error: rank %d: %s\n", rank_, message.c_str());
-    else std::fprintf(stderr, "kdem: error: %s\n", message.c_str());
+    if (with_rank && size_ > 1)
+      std::fprintf(stderr, "kdem: error: rank %d: %s\n", rank_, message.c_str());
+    else
+      std::fprintf(stderr, "kdem: error: %s\n", message.c_str());
     std::fflush(stderr);
   }
   int rank_ = 0, size_ = 1, node_size_ = 1;
@@ -270,7 +275,8 @@ Options parse_args(int argc, char** argv) {
       const std::string v = value_of(i, "--threads");
       char* end = nullptr;
       const long n = std::strtol(v.c_str(), &end, 10);
-      if (v.empty() || *end != '\0' || n <= 0 || n > 4096) throw UsageError("--threads expects a positive integer, got '" + v + "'");
+      if (v.empty() || *end != '\0' || n <= 0 || n > 4096)
+        throw UsageError("--threads expects a positive integer, got '" + v + "'");
       o.threads = static_cast<int>(n);
     } else if (a == "--quiet" || a == "-q") {
       o.quiet = true;
@@ -415,8 +421,8 @@ void print_run_header(const BuildReport& rep, const Simulation& sim, long steps,
   const Comm& comm = sim.comm();
   std::ostringstream head;
   head << "kdem: " << rep.grains << " grains, " << steps << " steps of " << format_double(rep.dt) << " s ("
-       << format_double(std::round(rep.dt / rep.critical.critical_dt * 1e4) / 1e4) << " x critical), " << ExecSpace::name() << " x"
-       << ExecSpace().concurrency();
+       << format_double(std::round(rep.dt / rep.critical.critical_dt * 1e4) / 1e4) << " x critical), "
+       << ExecSpace::name() << " x" << ExecSpace().concurrency();
   if (comm.parallel()) {
     const auto& dims = sim.domain().decomposition().dims;
     head << " threads, " << comm.size() << " ranks (" << dims[0] << " x " << dims[1] << " x " << dims[2] << ")";
@@ -490,7 +496,8 @@ std::vector<PhaseRecord> final_phase_records(const PhaseRunner& phases, const Si
 bool writes_first_row(const ContinuedThermo& earlier, const PhaseRunner& phases, long first_step, long every,
                       long steps) {
   bool phase_row = false;
-  for (const PhaseRecord& r : phases.records()) phase_row = phase_row || (!r.reason.empty() && r.end_step == first_step);
+  for (const PhaseRecord& r : phases.records())
+    phase_row = phase_row || (!r.reason.empty() && r.end_step == first_step);
   return !earlier.continued || first_step % every == 0 || first_step == steps || (earlier.has_step && phase_row);
 }
 

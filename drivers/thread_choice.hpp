@@ -7,14 +7,14 @@ namespace kdem {
 
 // What the process knows before Kokkos starts.
 struct ThreadRequest {
-  int cli_threads = 0;                   // --threads N (0: not given)
-  std::vector<std::string> kokkos_args;  // --kokkos-* arguments passed through
-  const char* omp_num_threads = nullptr; // OMP_NUM_THREADS (nullptr: unset)
-  long grains = 0;                       // grains of the scene (all ranks)
-  int ranks = 1;                         // MPI ranks in the job
-  int node_ranks = 1;                    // MPI ranks on this node
-  long cores = 0;                        // hardware threads of this node (0: unknown)
-  bool root = true;                      // rank 0 of the job
+  int cli_threads = 0;                    // --threads N (0: not given)
+  std::vector<std::string> kokkos_args;   // --kokkos-* arguments passed through
+  const char* omp_num_threads = nullptr;  // OMP_NUM_THREADS (nullptr: unset)
+  long grains = 0;                        // grains of the scene (all ranks)
+  int ranks = 1;                          // MPI ranks in the job
+  int node_ranks = 1;                     // MPI ranks on this node
+  long cores = 0;                         // hardware threads of this node (0: unknown)
+  bool root = true;                       // rank 0 of the job
 };
 
 // The choice. Guarantees: `threads` >= 1 is the thread count each rank runs with; unless the

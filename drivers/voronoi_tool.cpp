@@ -205,12 +205,13 @@ int run(const VoronoiOptions& o, const GrainSet& g) {
     }
     if (!f) throw InputError("--out " + o.out + ": write failed");
     const double box = (in.hi[0] - in.lo[0]) * (in.hi[1] - in.lo[1]) * (in.hi[2] - in.lo[2]);
-    std::printf("kdem voronoi: %d grains in [%g, %g] x [%g, %g] x [%g, %g]: %.3g s (%.3g us per cell), "
-                "cell volumes sum to %.15g of the container, %d empty cells, %d cells retried with larger "
-                "buffers%s\n",
-                n, in.lo[0], in.hi[0], in.lo[1], in.hi[1], in.lo[2], in.hi[2], seconds, 1e6 * seconds / std::max(n, 1),
-                total / box, t.empty, t.cells_large + t.cells_huge,
-                outside ? (", " + std::to_string(outside) + " grain centres outside the container").c_str() : "");
+    std::printf(
+        "kdem voronoi: %d grains in [%g, %g] x [%g, %g] x [%g, %g]: %.3g s (%.3g us per cell), "
+        "cell volumes sum to %.15g of the container, %d empty cells, %d cells retried with larger "
+        "buffers%s\n",
+        n, in.lo[0], in.hi[0], in.lo[1], in.hi[1], in.lo[2], in.hi[2], seconds, 1e6 * seconds / std::max(n, 1),
+        total / box, t.empty, t.cells_large + t.cells_huge,
+        outside ? (", " + std::to_string(outside) + " grain centres outside the container").c_str() : "");
   }
   if (std::rename(tmp.c_str(), o.out.c_str()) != 0) throw InputError("--out " + o.out + ": cannot rename " + tmp);
   std::printf("kdem voronoi: wrote %s\n", o.out.c_str());

@@ -32,9 +32,8 @@ class HarmonicTrap final : public kdem::Stage {
     const kdem::Vec3 c = centre_;
     const kdem::real k = omega_ * omega_;
     Kokkos::parallel_for(
-        "example::harmonic_trap", Kokkos::RangePolicy<kdem::ExecSpace>(0, p.n_local), KOKKOS_LAMBDA(const int i) {
-          kdem::add_to(f, i, -k * mass(i) * (kdem::load(x, i) - c));
-        });
+        "example::harmonic_trap", Kokkos::RangePolicy<kdem::ExecSpace>(0, p.n_local),
+        KOKKOS_LAMBDA(const int i) { kdem::add_to(f, i, -k * mass(i) * (kdem::load(x, i) - c)); });
   }
 
  private:

@@ -14,12 +14,12 @@
 #include "boundary/scene_variables.hpp"
 #include "boundary/user_columns.hpp"
 #include "boundary/wall_factory.hpp"
-#include "core/error.hpp"
-#include "io/input_limits.hpp"
 #include "contact/bond_stage.hpp"
 #include "contact/energy_audit_stage.hpp"
+#include "core/error.hpp"
 #include "core/math.hpp"
 #include "io/bond_events.hpp"
+#include "io/input_limits.hpp"
 #include "io/number_format.hpp"
 
 namespace kdem {
@@ -87,9 +87,10 @@ BuildReport time_step_report(const Scene& scene) {
     if (rep.dt > rep.critical.critical_dt) {
       if (!scene.force_dt)
         throw NumericalError(location_of(scene, "run.dt") + ": run.dt: " + format_double(rep.dt) +
-                         " s is above the critical time step " + format_double(rep.critical.critical_dt) + " s (" +
-                         rep.critical.basis + "); use dt = \"auto\" (dt_safety x critical, dt_safety = " +
-                         format_double(scene.dt_safety) + ") or a smaller dt, or force it with run.force_dt = true");
+                             " s is above the critical time step " + format_double(rep.critical.critical_dt) + " s (" +
+                             rep.critical.basis + "); use dt = \"auto\" (dt_safety x critical, dt_safety = " +
+                             format_double(scene.dt_safety) +
+                             ") or a smaller dt, or force it with run.force_dt = true");
       rep.dt_above_critical = true;
       rep.notes.push_back("dt " + format_double(rep.dt) + " s is above the critical time step " +
                           format_double(rep.critical.critical_dt) + " s (forced by run.force_dt)");
@@ -104,8 +105,8 @@ BuildReport time_step_report(const Scene& scene) {
     if (!ph.dt || !(*ph.dt > rep.critical.critical_dt)) continue;
     if (!scene.force_dt)
       throw NumericalError(ph.where + ".dt: " + format_double(*ph.dt) + " s (phase \"" + ph.name +
-                       "\") is above the critical time step " + format_double(rep.critical.critical_dt) + " s (" +
-                       rep.critical.basis + "); use a smaller dt, or force it with run.force_dt = true");
+                           "\") is above the critical time step " + format_double(rep.critical.critical_dt) + " s (" +
+                           rep.critical.basis + "); use a smaller dt, or force it with run.force_dt = true");
     rep.dt_above_critical = true;
     rep.notes.push_back("phase \"" + ph.name + "\" dt " + format_double(*ph.dt) +
                         " s is above the critical time step " + format_double(rep.critical.critical_dt) +
@@ -218,8 +219,8 @@ std::unique_ptr<Simulation> build_simulation(const Scene& scene, BuildReport* re
     }
   }
   try {
-    sim->add_stage(make_pair_stage(scene.contact, scene.materials, scene.bond ? &*scene.bond : nullptr,
-                                   scene.run.energy_audit));
+    sim->add_stage(
+        make_pair_stage(scene.contact, scene.materials, scene.bond ? &*scene.bond : nullptr, scene.run.energy_audit));
   } catch (const InputError& e) {
     rethrow_with_file(scene, e);
   }
@@ -239,7 +240,8 @@ std::unique_ptr<Simulation> build_simulation(const Scene& scene, BuildReport* re
   if (!scene.walls.empty()) {
     // Walls after the pair stage and before damping (local damping reads the force sum).
     try {
-      sim->add_stage(make_wall_stage(scene.contact, scene.materials, scene.walls, scene.run.energy_audit, scene.variables));
+      sim->add_stage(
+          make_wall_stage(scene.contact, scene.materials, scene.walls, scene.run.energy_audit, scene.variables));
     } catch (const InputError& e) {
       rethrow_with_file(scene, e, "wall");
     }

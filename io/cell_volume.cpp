@@ -27,8 +27,8 @@ CellVolumeContainer cell_volume_container(const Simulation& sim) {
       c.hi[d] = box.hi[d];
       continue;
     }
-    const bool membrane_axis = membrane && membrane->enabled() &&
-                               membrane->settings().pressure[d].kind != MembranePressure::Kind::none;
+    const bool membrane_axis =
+        membrane && membrane->enabled() && membrane->settings().pressure[d].kind != MembranePressure::Kind::none;
     if (membrane_axis) {
       // MembraneStage::update's container: the scene's box grown to enclose every grain sphere.
       real a = sphere_lo[d], b = sphere_hi[d];
@@ -60,8 +60,8 @@ CellVolumeContainer cell_volume_container(const Simulation& sim) {
 }
 
 const std::vector<double>& CellVolumes::at_step(const Simulation& sim) {
-  const bool stale = step_ != sim.current_step() ||
-                     volumes_.size() != static_cast<std::size_t>(sim.particles().n_local);
+  const bool stale =
+      step_ != sim.current_step() || volumes_.size() != static_cast<std::size_t>(sim.particles().n_local);
   // Every rank decides the same, so the collectives of compute() match.
   if (sim.comm().max(static_cast<std::int64_t>(stale ? 1 : 0)) == 0) return volumes_;
   return compute(sim);

@@ -84,15 +84,20 @@ namespace {
   throw InputError(what + ": checkpoints need HDF5, and this kdem was built without it (KDEM_ENABLE_HDF5=OFF)");
 }
 }  // namespace
-void write_checkpoint(const std::string& path, const Simulation&, const Scene&, const StateHolders&, const std::string&) {
+void write_checkpoint(const std::string& path, const Simulation&, const Scene&, const StateHolders&,
+                      const std::string&) {
   no_hdf5(path);
 }
-CheckpointInfo read_checkpoint(const std::string& path, Simulation&, const Scene&, const StateHolders&) { no_hdf5(path); }
+CheckpointInfo read_checkpoint(const std::string& path, Simulation&, const Scene&, const StateHolders&) {
+  no_hdf5(path);
+}
 CheckpointInfo inspect_checkpoint(const std::string& path) { no_hdf5(path); }
 std::vector<std::pair<std::string, std::vector<unsigned char>>> hdf5_dataset_bytes(const std::string& path) {
   no_hdf5(path);
 }
-std::string CheckpointSchedule::write(Simulation&, const Scene&, const StateHolders&) { no_hdf5("[output] checkpoint_every"); }
+std::string CheckpointSchedule::write(Simulation&, const Scene&, const StateHolders&) {
+  no_hdf5("[output] checkpoint_every");
+}
 
 #else
 
@@ -130,9 +135,7 @@ class H5StateReader final : public StateReader {
   std::vector<std::int64_t> read_ints(const std::string& name) const override {
     return h5::read_all<std::int64_t>(f_, g_, name);
   }
-  double attribute_double(const std::string& name) const override {
-    return h5::read_attribute_double(f_, g_, name);
-  }
+  double attribute_double(const std::string& name) const override { return h5::read_attribute_double(f_, g_, name); }
   std::int64_t attribute_int(const std::string& name) const override { return h5::read_attribute_int(f_, g_, name); }
   std::string attribute_string(const std::string& name) const override {
     return h5::read_attribute_string(f_, g_, name);
@@ -236,7 +239,8 @@ void write_checkpoint_grains(h5::File& f, const Particles& p) {
   std::vector<std::int32_t> mats(mat.data(), mat.data() + n);
   h5::write_rows<std::int32_t>(f, root, "grains/material", mats.data(), n, 0, h5::Filter::checksum);
   std::vector<std::int64_t> tags(tag.data(), tag.data() + n);
-  const std::int64_t total = h5::write_rows<std::int64_t>(f, root, "grains/tag", tags.data(), n, 0, h5::Filter::checksum);
+  const std::int64_t total =
+      h5::write_rows<std::int64_t>(f, root, "grains/tag", tags.data(), n, 0, h5::Filter::checksum);
   std::vector<std::uint32_t> masks(gm.data(), gm.data() + n);
   h5::write_rows<std::uint32_t>(f, root, "grains/group_mask", masks.data(), n, 0, h5::Filter::checksum);
   h5::Id grains = h5::open_group(f, root, "grains");
@@ -402,8 +406,8 @@ void check_grains(const std::string& path, const DomainSettings& ds, const std::
         throw InputError(gi + ": position or velocity is not finite");
       const double margin = ds.periodic[d] ? L : 0.0;
       if (xd < ds.lo[d] - margin || xd > ds.hi[d] + margin)
-        throw InputError(gi + ": centre " + std::string(1, axis[d]) + " = " + format_double(xd) + " is outside the box [" +
-                         format_double(ds.lo[d]) + ", " + format_double(ds.hi[d]) + "]");
+        throw InputError(gi + ": centre " + std::string(1, axis[d]) + " = " + format_double(xd) +
+                         " is outside the box [" + format_double(ds.lo[d]) + ", " + format_double(ds.hi[d]) + "]");
     }
   }
 }
@@ -414,7 +418,8 @@ void verify_content(const h5::File& f) {
     throw InputError(f.path() + ": no content checksum (attribute " + digest_attribute + ")");
   const auto stored = static_cast<std::uint64_t>(h5::read_attribute_int(f, f.id(), digest_attribute));
   if (h5::content_digest(f, digest_attribute) != stored)
-    throw InputError(f.path() + ": corrupted checkpoint: its content checksum does not match what was written "
+    throw InputError(f.path() +
+                     ": corrupted checkpoint: its content checksum does not match what was written "
                      "(a dataset or attribute changed or is missing)");
 }
 
@@ -479,8 +484,8 @@ std::vector<std::string> check_stages_and_box(const h5::File& f, const std::stri
   std::vector<std::string> names;
   for (const auto& s : sim.stages()) names.push_back(s->name());
   if (names != info.stages)
-    throw InputError(path + ": the checkpoint's stages " + join(info.stages) + " differ from the scene's " + join(names) +
-                     " (restart with the scene that wrote it)");
+    throw InputError(path + ": the checkpoint's stages " + join(info.stages) + " differ from the scene's " +
+                     join(names) + " (restart with the scene that wrote it)");
   const hid_t root = f.id();
   const auto& ds = sim.domain().settings();
   const auto box = h5::read_all<double>(f, root, "domain/box");
@@ -597,10 +602,10 @@ void check_dt_and_gravity(const h5::File& f, const std::string& path, Simulation
   if (g.size() != 3) throw InputError(path + ": malformed domain/gravity");
   const Vec3 scene_g = sim.domain().settings().gravity;
   if (scene_g.x != g[0] || scene_g.y != g[1] || scene_g.z != g[2])
-    throw InputError(path + ": the checkpoint was written with gravity [" + format_double(g[0]) + ", " +
-                     format_double(g[1]) + ", " + format_double(g[2]) + "], the scene with its --set overrides gives [" +
-                     format_double(scene_g.x) + ", " + format_double(scene_g.y) + ", " + format_double(scene_g.z) +
-                     "]; a restart continues the checkpoint's gravity");
+    throw InputError(
+        path + ": the checkpoint was written with gravity [" + format_double(g[0]) + ", " + format_double(g[1]) + ", " +
+        format_double(g[2]) + "], the scene with its --set overrides gives [" + format_double(scene_g.x) + ", " +
+        format_double(scene_g.y) + ", " + format_double(scene_g.z) + "]; a restart continues the checkpoint's gravity");
 }
 
 // After keep_owned (which moves grains as migration does, without their forces): the saved
@@ -644,8 +649,8 @@ void read_pair_states(const h5::File& f, const std::string& path, Simulation& si
     const auto states = stages[s]->pair_states();
     const std::int64_t nps = h5::read_attribute_int(f, g, "pair_states");
     if (nps != static_cast<std::int64_t>(states.size()))
-      throw InputError(path + ": stage " + names[s] + " has " + std::to_string(nps) + " pair states in the checkpoint, " +
-                       std::to_string(states.size()) + " in this build");
+      throw InputError(path + ": stage " + names[s] + " has " + std::to_string(nps) +
+                       " pair states in the checkpoint, " + std::to_string(states.size()) + " in this build");
     for (std::size_t k = 0; k < states.size(); ++k) {
       const std::string ks = "pair_state_" + std::to_string(k);
       h5::Id pg = h5::open_group(f, g, ks);
@@ -695,7 +700,8 @@ void read_aux(const h5::File& f, const std::string& path, Simulation& sim, const
     const auto vals = h5::read_all<double>(f, auxg, af.name, &dims, 2);
     if (dims[0] != g.n || dims[1] != af.count)
       throw InputError(path + ": aux field " + af.name + " has shape " + std::to_string(dims[0]) + " x " +
-                       std::to_string(dims[1]) + ", expected " + std::to_string(g.n) + " x " + std::to_string(af.count));
+                       std::to_string(dims[1]) + ", expected " + std::to_string(g.n) + " x " +
+                       std::to_string(af.count));
     for (std::int64_t i = 0; i < g.n; ++i) {
       const auto it = local.find(g.tag[i]);
       if (it == local.end()) continue;
@@ -709,7 +715,8 @@ void read_aux(const h5::File& f, const std::string& path, Simulation& sim, const
 
 }  // namespace
 
-CheckpointInfo read_checkpoint(const std::string& path, Simulation& sim, const Scene& scene, const StateHolders& extras) {
+CheckpointInfo read_checkpoint(const std::string& path, Simulation& sim, const Scene& scene,
+                               const StateHolders& extras) {
   if (sim.is_set_up()) throw std::logic_error("read_checkpoint: the simulation is already set up");
   h5::File f = h5::File::open_read(path);
   CheckpointInfo info = read_header(f);
@@ -723,8 +730,9 @@ CheckpointInfo read_checkpoint(const std::string& path, Simulation& sim, const S
   }
   const std::vector<std::string> names = check_stages_and_box(f, path, sim, info);
   if (scene.source_text != info.scene_text)
-    info.notes.push_back(path + ": the scene text differs from the one the checkpoint was written with; "
-                                "restarting with the checkpoint's state and the current scene's settings");
+    info.notes.push_back(path +
+                         ": the scene text differs from the one the checkpoint was written with; "
+                         "restarting with the checkpoint's state and the current scene's settings");
 
   // Grains: every rank reads all of them and keeps its sub-domain's (as from a scene).
   const CheckpointGrains grains = read_grains(f, path, info.grains, sim.domain().settings(), scene);

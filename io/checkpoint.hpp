@@ -47,7 +47,7 @@ struct CheckpointInfo {
   double time = 0;
   double dt = 0;
   std::int64_t grains = 0;
-  int ranks = 0;  // rank count of the run that wrote it
+  int ranks = 0;       // rank count of the run that wrote it
   std::string run_id;  // identity of the run that wrote it ("" when written without one)
   std::string scene_text;
   std::vector<std::string> stages;

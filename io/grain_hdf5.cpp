@@ -14,7 +14,8 @@ namespace kdem {
 #if !KDEM_HAVE_HDF5
 
 GrainFileHdf5 read_grain_hdf5(const std::string& path, const MaterialList&, int) {
-  throw InputError(path + ": HDF5 grain files need HDF5, and this kdem was built without it (KDEM_ENABLE_HDF5=OFF); use a CSV file");
+  throw InputError(
+      path + ": HDF5 grain files need HDF5, and this kdem was built without it (KDEM_ENABLE_HDF5=OFF); use a CSV file");
 }
 
 #else
@@ -22,9 +23,9 @@ GrainFileHdf5 read_grain_hdf5(const std::string& path, const MaterialList&, int)
 namespace {
 
 // Rows of a (N, 3) dataset `vec` or of three (N) datasets `a`, `b`, `c`; false when none is there.
-bool read_vectors(const h5::File& f, hid_t loc, const std::string& where, const char* vec, const char* a,
-                  const char* b, const char* c, std::size_t& n, bool n_known, std::vector<real>& x,
-                  std::vector<real>& y, std::vector<real>& z) {
+bool read_vectors(const h5::File& f, hid_t loc, const std::string& where, const char* vec, const char* a, const char* b,
+                  const char* c, std::size_t& n, bool n_known, std::vector<real>& x, std::vector<real>& y,
+                  std::vector<real>& z) {
   const bool whole = h5::exists(loc, vec);
   const bool split = h5::exists(loc, a) || h5::exists(loc, b) || h5::exists(loc, c);
   if (!whole && !split) return false;
@@ -58,8 +59,8 @@ bool read_vectors(const h5::File& f, hid_t loc, const std::string& where, const 
   }
   for (const auto& [name, out] : {std::pair<const char*, std::vector<real>*>{a, &x}, {b, &y}, {c, &z}}) {
     if (!h5::exists(loc, name))
-      throw InputError(f.path() + ": " + where + "dataset '" + name + "' is missing (with '" + a + "', '" + b +
-                       "', '" + c + "' all three are needed)");
+      throw InputError(f.path() + ": " + where + "dataset '" + name + "' is missing (with '" + a + "', '" + b + "', '" +
+                       c + "' all three are needed)");
     std::vector<std::int64_t> dims;
     *out = h5::read_all<double>(f, loc, name, &dims, 1);
     check_rows(static_cast<std::size_t>(dims[0]), name);
@@ -92,12 +93,14 @@ GrainSet read_grains_at(const h5::File& f, hid_t loc, const std::string& where, 
   GrainSet g;
   std::size_t n = 0;
   if (!read_vectors(f, loc, where, "position", "x", "y", "z", n, false, g.x, g.y, g.z))
-    throw InputError(f.path() + ": " + where + "no grain positions: expected a dataset 'position' (grains, 3) or 'x', 'y', 'z'");
+    throw InputError(f.path() + ": " + where +
+                     "no grain positions: expected a dataset 'position' (grains, 3) or 'x', 'y', 'z'");
   if (!h5::exists(loc, "radius"))
     throw InputError(f.path() + ": " + where + "dataset 'radius' is missing (one radius per grain)");
   if (n == 0) throw InputError(f.path() + ": " + where + "no grains: the datasets are empty");
   g.radius = read_column<double>(f, loc, where, "radius", n, "numbers");
-  if (!read_vectors(f, loc, where, "velocity", "vx", "vy", "vz", n, true, g.vx, g.vy, g.vz)) g.vx = g.vy = g.vz = std::vector<real>(n, 0);
+  if (!read_vectors(f, loc, where, "velocity", "vx", "vy", "vz", n, true, g.vx, g.vy, g.vz))
+    g.vx = g.vy = g.vz = std::vector<real>(n, 0);
   if (!read_vectors(f, loc, where, "angular_velocity", "wx", "wy", "wz", n, true, g.wx, g.wy, g.wz))
     g.wx = g.wy = g.wz = std::vector<real>(n, 0);
   g.material.assign(n, default_material);

@@ -76,8 +76,7 @@ real HostCellGrid::delta(int d, real a, real b) const {
 }
 
 void HostCellGrid::insert(int id, real x, real y, real z) {
-  const std::size_t c =
-      (static_cast<std::size_t>(cell_of(2, z)) * n_[1] + cell_of(1, y)) * n_[0] + cell_of(0, x);
+  const std::size_t c = (static_cast<std::size_t>(cell_of(2, z)) * n_[1] + cell_of(1, y)) * n_[0] + cell_of(0, x);
   if (static_cast<std::size_t>(id) >= next_.size()) next_.resize(static_cast<std::size_t>(id) + 1, -1);
   next_[id] = head_[c];
   head_[c] = id;
@@ -132,8 +131,7 @@ std::array<bool, 3> checked_wrap(const GenerateSpec& spec, const DomainSettings&
     throw InputError("radius range must satisfy 0 < min <= max, got min = " + num(rs.min) + ", max = " + num(rs.max));
   std::array<bool, 3> wrap{};  // placement wraps along axes where the region spans a periodic axis
   for (int d = 0; d < 3; ++d) {
-    if (!(spec.hi[d] > spec.lo[d]))
-      throw InputError("region is empty along axis " + std::string(1, "xyz"[d]));
+    if (!(spec.hi[d] > spec.lo[d])) throw InputError("region is empty along axis " + std::string(1, "xyz"[d]));
     if (spec.lo[d] < domain.lo[d] || spec.hi[d] > domain.hi[d])
       throw InputError("region [" + num(spec.lo[d]) + ", " + num(spec.hi[d]) + "] along " + std::string(1, "xyz"[d]) +
                        " is not inside the box [" + num(domain.lo[d]) + ", " + num(domain.hi[d]) + "]");
@@ -176,11 +174,12 @@ struct Placer {
     return ok;
   }
   bool inside(int d, real v, real r) const {
-    return wrap[d] ? (v >= spec.lo[d] && v < spec.hi[d])
-                   : (v >= spec.lo[d] + r - slack && v <= spec.hi[d] - r + slack);
+    return wrap[d] ? (v >= spec.lo[d] && v < spec.hi[d]) : (v >= spec.lo[d] + r - slack && v <= spec.hi[d] - r + slack);
   }
   void place(std::size_t i, const real* p) {
-    g.x[i] = p[0]; g.y[i] = p[1]; g.z[i] = p[2];
+    g.x[i] = p[0];
+    g.y[i] = p[1];
+    g.z[i] = p[2];
     grid.insert(static_cast<int>(i), p[0], p[1], p[2]);
   }
   // Solid fraction of the first `upto` grains of `order` in the region.
@@ -238,8 +237,7 @@ void place_lattice(Placer& pl) {
   const std::size_t n = g.radius.size();
   const real rmax = pl.rmax;
   const real a = spec.spacing > 0 ? spec.spacing : 2 * rmax;
-  if (a < 2 * rmax)
-    throw InputError("lattice spacing " + num(a) + " is below the largest diameter " + num(2 * rmax));
+  if (a < 2 * rmax) throw InputError("lattice spacing " + num(a) + " is below the largest diameter " + num(2 * rmax));
   // Lattice basis: simple cubic, or hcp (ABAB layers of hexagonal rows).
   const bool hcp = spec.lattice == GenerateSpec::Lattice::hcp;
   const real dx = a, dy = hcp ? a * std::sqrt(3.0) / 2 : a, dz = hcp ? a * std::sqrt(2.0 / 3.0) : a;
@@ -280,8 +278,8 @@ void place_lattice(Placer& pl) {
         ++placed;
       }
   if (placed < n)
-    throw InputError(std::string(hcp ? "hcp" : "simple cubic") + " lattice with spacing " + num(a) +
-                     " holds only " + std::to_string(placed) + " of the " + std::to_string(n) +
+    throw InputError(std::string(hcp ? "hcp" : "simple cubic") + " lattice with spacing " + num(a) + " holds only " +
+                     std::to_string(placed) + " of the " + std::to_string(n) +
                      " grains in the region: use a larger region, fewer or smaller grains");
 }
 
@@ -295,17 +293,23 @@ void assign_velocities(const GenerateSpec& spec, GrainSet& g, Rng& rng) {
     g.vy[i] = rng.normal();
     g.vz[i] = rng.normal();
     const double m = std::pow(g.radius[i], 3);
-    p[0] += m * g.vx[i]; p[1] += m * g.vy[i]; p[2] += m * g.vz[i];
+    p[0] += m * g.vx[i];
+    p[1] += m * g.vy[i];
+    p[2] += m * g.vz[i];
     mtot += m;
   }
   double s2 = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    g.vx[i] -= p[0] / mtot; g.vy[i] -= p[1] / mtot; g.vz[i] -= p[2] / mtot;
+    g.vx[i] -= p[0] / mtot;
+    g.vy[i] -= p[1] / mtot;
+    g.vz[i] -= p[2] / mtot;
     s2 += g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i];
   }
   const double scale = s2 > 0 ? spec.velocity_rms / std::sqrt(s2 / static_cast<double>(n)) : 0.0;
   for (std::size_t i = 0; i < n; ++i) {
-    g.vx[i] *= scale; g.vy[i] *= scale; g.vz[i] *= scale;
+    g.vx[i] *= scale;
+    g.vy[i] *= scale;
+    g.vz[i] *= scale;
   }
 }
 
@@ -458,7 +462,8 @@ GrainSet read_grain_csv(const std::string& path, const MaterialList& materials, 
       auto it = col.find(real_cols[k]);
       double v = 0;
       if (it != col.end() && !parse_real(fields[it->second], v))
-        throw InputError(at + "column '" + real_cols[k] + "': expected a finite number, got '" + fields[it->second] + "'");
+        throw InputError(at + "column '" + real_cols[k] + "': expected a finite number, got '" + fields[it->second] +
+                         "'");
       targets[k]->push_back(v);
     }
     int mat = default_material;
@@ -538,7 +543,8 @@ void validate_grains(GrainSet& g, const DomainSettings& domain, int n_materials,
   for (std::size_t i = 0; i < n; ++i) {
     const std::string gi = "grain " + std::to_string(i) + " (tag " + std::to_string(g.tag[i]) + ")";
     const real r = g.radius[i];
-    if (!std::isfinite(r) || r <= 0) throw InputError(where(i) + ": " + gi + ": radius must be positive, got " + num(r));
+    if (!std::isfinite(r) || r <= 0)
+      throw InputError(where(i) + ": " + gi + ": radius must be positive, got " + num(r));
     real* pos[3] = {&g.x[i], &g.y[i], &g.z[i]};
     const real vals[6] = {g.vx[i], g.vy[i], g.vz[i], g.wx[i], g.wy[i], g.wz[i]};
     for (int d = 0; d < 3; ++d) {
@@ -561,7 +567,8 @@ void validate_grains(GrainSet& g, const DomainSettings& domain, int n_materials,
     if (g.tag[i] < 0) throw InputError(where(i) + ": " + gi + ": tag must be non-negative");
     if (g.tag[i] > max_tag)
       throw InputError(where(i) + ": " + gi + ": tag " + std::to_string(g.tag[i]) + " is above the largest tag " +
-                       std::to_string(max_tag) + " (2^32 - 1: contact and bond histories key a pair by 32 bits of each tag)");
+                       std::to_string(max_tag) +
+                       " (2^32 - 1: contact and bond histories key a pair by 32 bits of each tag)");
     auto ins = seen.emplace(g.tag[i], i);
     if (!ins.second)
       throw InputError(where(i) + ": " + gi + ": tag " + std::to_string(g.tag[i]) + " is already used by grain " +
@@ -571,8 +578,8 @@ void validate_grains(GrainSet& g, const DomainSettings& domain, int n_materials,
   if (ov.any && ov.ratio > max_overlap_ratio)
     throw InputError(where(ov.j) + ": grains " + std::to_string(ov.i) + " (tag " + std::to_string(g.tag[ov.i]) +
                      ") and " + std::to_string(ov.j) + " (tag " + std::to_string(g.tag[ov.j]) + ") overlap by " +
-                     num(ov.overlap) + " = " + short_num(ov.ratio) + " x the smaller radius (limit " + num(max_overlap_ratio) +
-                     "): check units and duplicate rows");
+                     num(ov.overlap) + " = " + short_num(ov.ratio) + " x the smaller radius (limit " +
+                     num(max_overlap_ratio) + "): check units and duplicate rows");
 }
 
 }  // namespace kdem

@@ -35,9 +35,9 @@ struct GenerateSpec {
   std::array<real, 3> lo{0, 0, 0}, hi{0, 0, 0};  // region (inside the domain box)
   Method method = Method::random_loose;
   Lattice lattice = Lattice::simple_cubic;
-  real spacing = 0;          // lattice: centre distance (0 = 2 x max radius)
-  real velocity_rms = 0;     // random velocities (zero total momentum), rms speed in m/s
-  int max_attempts = 1000;   // random-loose: tries per grain before giving up
+  real spacing = 0;         // lattice: centre distance (0 = 2 x max radius)
+  real velocity_rms = 0;    // random velocities (zero total momentum), rms speed in m/s
+  int max_attempts = 1000;  // random-loose: tries per grain before giving up
   std::uint64_t seed = 42;
   int material = 0;
 };
@@ -59,8 +59,8 @@ GrainSet read_grain_csv(const std::string& path, const MaterialList& materials, 
 struct OverlapReport {
   bool any = false;
   std::size_t i = 0, j = 0;
-  real overlap = 0;        // R_i + R_j - distance
-  real ratio = 0;          // overlap / min(R_i, R_j)
+  real overlap = 0;  // R_i + R_j - distance
+  real ratio = 0;    // overlap / min(R_i, R_j)
 };
 OverlapReport largest_overlap(const GrainSet& g, const DomainSettings& domain);
 

@@ -69,7 +69,8 @@ void File::fail(const std::string& what) const {
   const std::string e = last_error();
   H5Eclear2(H5E_DEFAULT);
   // A full disk or a file size limit: say so, not HDF5's description of the failed write.
-  if (err == ENOSPC || err == EDQUOT || err == EFBIG) throw InputError(path_ + ": " + what + ": " + write_error_text(err));
+  if (err == ENOSPC || err == EDQUOT || err == EFBIG)
+    throw InputError(path_ + ": " + what + ": " + write_error_text(err));
   throw InputError(path_ + ": " + what + (e.empty() ? "" : " (HDF5: " + e + ")"));
 }
 
@@ -343,7 +344,8 @@ std::int64_t write_rows(const File& f, hid_t loc, const std::string& name, const
   if (ContentDigest* d = f.digest()) {
     const std::string path = object_path(dset);
     if (f.comm().is_root()) d->dataset(path, Type<T>::file(), std::vector<std::uint64_t>(dims, dims + rank));
-    d->elements(path, data, sizeof(T), static_cast<std::size_t>(rows * dims[1]), static_cast<std::uint64_t>(offset) * dims[1]);
+    d->elements(path, data, sizeof(T), static_cast<std::size_t>(rows * dims[1]),
+                static_cast<std::uint64_t>(offset) * dims[1]);
   }
   return total;
 }
@@ -351,7 +353,8 @@ std::int64_t write_rows(const File& f, hid_t loc, const std::string& name, const
 template <class T>
 void write_replicated(const File& f, hid_t loc, const std::string& name, const std::vector<T>& data, int cols) {
   const int w = cols > 0 ? cols : 1;
-  const std::int64_t rows = f.comm().rank() == 0 ? static_cast<std::int64_t>(data.size() / static_cast<std::size_t>(w)) : 0;
+  const std::int64_t rows =
+      f.comm().rank() == 0 ? static_cast<std::int64_t>(data.size() / static_cast<std::size_t>(w)) : 0;
   write_rows<T>(f, loc, name, data.data(), rows, cols, Filter::checksum);
 }
 
@@ -398,9 +401,9 @@ std::vector<unsigned char> read_raw(const File& f, hid_t loc, const std::string&
   return out;
 }
 
-#define KDEM_H5_INSTANTIATE(T)                                                                                  \
+#define KDEM_H5_INSTANTIATE(T)                                                                                      \
   template std::int64_t write_rows<T>(const File&, hid_t, const std::string&, const T*, std::int64_t, int, Filter); \
-  template void write_replicated<T>(const File&, hid_t, const std::string&, const std::vector<T>&, int);          \
+  template void write_replicated<T>(const File&, hid_t, const std::string&, const std::vector<T>&, int);            \
   template std::vector<T> read_all<T>(const File&, hid_t, const std::string&, std::vector<std::int64_t>*, int);
 KDEM_H5_INSTANTIATE(double)
 KDEM_H5_INSTANTIATE(std::int64_t)

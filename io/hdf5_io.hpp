@@ -114,12 +114,42 @@ class File {
 // Element types kdem stores.
 template <class T>
 struct Type;
-template <> struct Type<double> { static hid_t mem() { return H5T_NATIVE_DOUBLE; } static hid_t file() { return H5T_IEEE_F64LE; } static H5T_class_t cls() { return H5T_FLOAT; } };
-template <> struct Type<std::int64_t> { static hid_t mem() { return H5T_NATIVE_INT64; } static hid_t file() { return H5T_STD_I64LE; } static H5T_class_t cls() { return H5T_INTEGER; } };
-template <> struct Type<std::uint64_t> { static hid_t mem() { return H5T_NATIVE_UINT64; } static hid_t file() { return H5T_STD_U64LE; } static H5T_class_t cls() { return H5T_INTEGER; } };
-template <> struct Type<std::int32_t> { static hid_t mem() { return H5T_NATIVE_INT32; } static hid_t file() { return H5T_STD_I32LE; } static H5T_class_t cls() { return H5T_INTEGER; } };
-template <> struct Type<std::uint32_t> { static hid_t mem() { return H5T_NATIVE_UINT32; } static hid_t file() { return H5T_STD_U32LE; } static H5T_class_t cls() { return H5T_INTEGER; } };
-template <> struct Type<std::uint8_t> { static hid_t mem() { return H5T_NATIVE_UINT8; } static hid_t file() { return H5T_STD_U8LE; } static H5T_class_t cls() { return H5T_INTEGER; } };
+template <>
+struct Type<double> {
+  static hid_t mem() { return H5T_NATIVE_DOUBLE; }
+  static hid_t file() { return H5T_IEEE_F64LE; }
+  static H5T_class_t cls() { return H5T_FLOAT; }
+};
+template <>
+struct Type<std::int64_t> {
+  static hid_t mem() { return H5T_NATIVE_INT64; }
+  static hid_t file() { return H5T_STD_I64LE; }
+  static H5T_class_t cls() { return H5T_INTEGER; }
+};
+template <>
+struct Type<std::uint64_t> {
+  static hid_t mem() { return H5T_NATIVE_UINT64; }
+  static hid_t file() { return H5T_STD_U64LE; }
+  static H5T_class_t cls() { return H5T_INTEGER; }
+};
+template <>
+struct Type<std::int32_t> {
+  static hid_t mem() { return H5T_NATIVE_INT32; }
+  static hid_t file() { return H5T_STD_I32LE; }
+  static H5T_class_t cls() { return H5T_INTEGER; }
+};
+template <>
+struct Type<std::uint32_t> {
+  static hid_t mem() { return H5T_NATIVE_UINT32; }
+  static hid_t file() { return H5T_STD_U32LE; }
+  static H5T_class_t cls() { return H5T_INTEGER; }
+};
+template <>
+struct Type<std::uint8_t> {
+  static hid_t mem() { return H5T_NATIVE_UINT8; }
+  static hid_t file() { return H5T_STD_U8LE; }
+  static H5T_class_t cls() { return H5T_INTEGER; }
+};
 
 enum class Filter { none, checksum, compress };
 

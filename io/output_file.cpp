@@ -88,7 +88,8 @@ void OutputLock::record(const std::string& run_id) {
   if (fd_ < 0) return;
   const std::string text = note_ + (run_id.empty() ? "" : "run " + run_id + "\n");
   // Best effort: the lock is held whether or not its note reaches the disk.
-  const bool noted = ::ftruncate(fd_, 0) == 0 && ::pwrite(fd_, text.data(), text.size(), 0) == static_cast<ssize_t>(text.size());
+  const bool noted =
+      ::ftruncate(fd_, 0) == 0 && ::pwrite(fd_, text.data(), text.size(), 0) == static_cast<ssize_t>(text.size());
   (void)noted;
 }
 

@@ -14,7 +14,8 @@ namespace {
 
 std::string percent(long done, long total) {
   char buf[32];
-  std::snprintf(buf, sizeof buf, "%.1f%%", total > 0 ? 100.0 * static_cast<double>(done) / static_cast<double>(total) : 100.0);
+  std::snprintf(buf, sizeof buf, "%.1f%%",
+                total > 0 ? 100.0 * static_cast<double>(done) / static_cast<double>(total) : 100.0);
   return buf;
 }
 
@@ -31,8 +32,13 @@ double rate(long steps, long grains, double seconds) {
 
 Progress::Progress(long first_step, long last_step, long grains, bool enabled, double delay_seconds, std::FILE* stream,
                    double log_interval)
-    : first_(first_step), last_(last_step), grains_(grains), enabled_(enabled), delay_(delay_seconds),
-      log_interval_(log_interval), stream_(stream) {
+    : first_(first_step),
+      last_(last_step),
+      grains_(grains),
+      enabled_(enabled),
+      delay_(delay_seconds),
+      log_interval_(log_interval),
+      stream_(stream) {
   tty_ = enabled_ && isatty(fileno(stream_));
   start_ = clock::now();
   last_print_ = start_;
@@ -67,7 +73,8 @@ std::string Progress::line(const LineInput& in) {
     } else {
       // The ETA counts the phase's steps left at its rate since it was first seen.
       const long left = in.phase_steps - in.phase_taken;
-      const double e = in.phase_done > 0 ? in.phase_elapsed * static_cast<double>(left) / static_cast<double>(in.phase_done) : -1.0;
+      const double e =
+          in.phase_done > 0 ? in.phase_elapsed * static_cast<double>(left) / static_cast<double>(in.phase_done) : -1.0;
       s += std::to_string(in.phase_taken) + "/" + std::to_string(in.phase_steps) + " steps (" +
            percent(in.phase_taken, in.phase_steps) + "), ETA " + format_duration(e);
     }

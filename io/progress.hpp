@@ -62,15 +62,15 @@ class Progress {
   struct LineInput {
     long step = 0, first = 0, last = 0;  // the run's step, first step and cap
     long grains = 0;
-    double elapsed = 0;                  // seconds since the run's first step
+    double elapsed = 0;  // seconds since the run's first step
     int phase = -1, phase_count = 0;
     std::string phase_name;
-    long phase_done = 0;                 // steps taken in the phase (since it was watched)
-    long phase_steps = 0;                // its step budget from its start (capped by run.steps)
-    long phase_taken = 0;                // steps since its start
-    double phase_elapsed = 0;            // seconds over phase_done
+    long phase_done = 0;       // steps taken in the phase (since it was watched)
+    long phase_steps = 0;      // its step budget from its start (capped by run.steps)
+    long phase_taken = 0;      // steps since its start
+    double phase_elapsed = 0;  // seconds over phase_done
     bool phase_until = false;
-    std::string until_text;              // its until values (or text)
+    std::string until_text;  // its until values (or text)
     std::string physics;
   };
   static std::string line(const LineInput& in);
@@ -104,10 +104,10 @@ class Progress {
   std::size_t started_ = 0, ended_ = 0;  // records announced
   long phase_start_step_ = 0;            // the current phase's start (its record)
   double phase_start_time_ = 0;
-  long watch_step_ = 0;                  // ... and the step and wall clock it was first seen at
+  long watch_step_ = 0;  // ... and the step and wall clock it was first seen at
   clock::time_point watch_time_;
-  clock::time_point phase_clock_;        // wall clock at its start line
-  bool phase_seen_start_ = false;        // its start line was printed (else: running at a restart)
+  clock::time_point phase_clock_;  // wall clock at its start line
+  bool phase_seen_start_ = false;  // its start line was printed (else: running at a restart)
 };
 
 }  // namespace kdem

@@ -11,7 +11,9 @@ namespace kdem {
 
 namespace {
 
-bool has(const std::vector<std::string>& v, const std::string& s) { return std::find(v.begin(), v.end(), s) != v.end(); }
+bool has(const std::vector<std::string>& v, const std::string& s) {
+  return std::find(v.begin(), v.end(), s) != v.end();
+}
 
 }  // namespace
 
@@ -23,8 +25,8 @@ ProgressColumns::ProgressColumns(const OutputSettings& out, const std::vector<st
     std::string list;
     for (const auto& c : columns_) list += (list.empty() ? "" : ", ") + c;
     const std::string at = k < out.progress_columns_where.size() ? out.progress_columns_where[k] + ": " : "";
-    throw InputError(at + "output.progress_columns[" + std::to_string(k) + "]: unknown thermo column \"" + explicit_[k] +
-                     "\"; columns: " + list);
+    throw InputError(at + "output.progress_columns[" + std::to_string(k) + "]: unknown thermo column \"" +
+                     explicit_[k] + "\"; columns: " + list);
   }
 }
 

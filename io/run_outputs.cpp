@@ -59,8 +59,7 @@ std::string new_run_id(const std::string& scene_text, const std::vector<std::str
   gmtime_r(&now, &utc);
   char when[32];
   std::strftime(when, sizeof when, "%Y%m%dT%H%M%SZ", &utc);
-  std::snprintf(buf, sizeof buf, "%016llx-%s-%ld", static_cast<unsigned long long>(h), when,
-                static_cast<long>(pid));
+  std::snprintf(buf, sizeof buf, "%016llx-%s-%ld", static_cast<unsigned long long>(h), when, static_cast<long>(pid));
   return buf;
 }
 
@@ -72,7 +71,8 @@ std::string run_identity(const RunStart& start, const Scene& scene, const std::v
   return new_run_id(scene.source_text, overrides, t, pid);
 }
 
-ContinuedThermo continued_thermo(const RunStart& start, const std::string& dir, const std::vector<std::string>& columns) {
+ContinuedThermo continued_thermo(const RunStart& start, const std::string& dir,
+                                 const std::vector<std::string>& columns) {
   ContinuedThermo c;
   if (start.step < 0) return c;
   std::error_code ec;
@@ -181,10 +181,7 @@ void RunOutputs::write_frames(Simulation& sim, bool series, bool vtk) {
   if (vtk) vtk_->write(sim);
 }
 
-
-std::vector<std::string> RunOutputs::notes() const {
-  return series_ ? series_->notes() : std::vector<std::string>{};
-}
+std::vector<std::string> RunOutputs::notes() const { return series_ ? series_->notes() : std::vector<std::string>{}; }
 
 void RunOutputs::after_step(Simulation& sim, bool last) {
   const long s = sim.current_step();

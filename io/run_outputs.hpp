@@ -66,7 +66,8 @@ std::string new_run_id(const std::string& scene_text, const std::vector<std::str
 std::string run_identity(const RunStart& start, const Scene& scene, const std::vector<std::string>& overrides,
                          const Comm& comm);
 
-ContinuedThermo continued_thermo(const RunStart& start, const std::string& dir, const std::vector<std::string>& columns);
+ContinuedThermo continued_thermo(const RunStart& start, const std::string& dir,
+                                 const std::vector<std::string>& columns);
 
 class RunOutputs {
  public:
@@ -83,7 +84,7 @@ class RunOutputs {
   // Checkpoint, series and VTK frames when due; last = the run's last step (run.steps reached,
   // or the last phase ended): then each output that is on is written at this step too.
   void after_step(Simulation& sim, bool last = false);
-  void finish(Simulation& sim);      // assemble the series (series.h5). Collective
+  void finish(Simulation& sim);  // assemble the series (series.h5). Collective
   // After a numerical failure (perhaps one rank's): the series of the frames written so far,
   // assembled by rank 0 with no collective (io/series.hpp finish_after_failure).
   void finish_after_failure();

@@ -62,7 +62,8 @@ std::string end_reason(const std::vector<PhaseSpec>& specs, const std::vector<Ph
   return s;
 }
 
-double grain_steps(long first_step, long last_step, std::int64_t grains_first, const std::vector<PhaseSummary>& phases) {
+double grain_steps(long first_step, long last_step, std::int64_t grains_first,
+                   const std::vector<PhaseSummary>& phases) {
   double total = 0;
   double grains = static_cast<double>(grains_first);
   long from = first_step;
@@ -81,7 +82,8 @@ std::string run_report(const RunSummary& s, const std::string& dir, long thermo_
   std::string t = "kdem: ended: " + s.end_reason + "\n";
   std::string grains = std::to_string(s.grains_final >= 0 ? s.grains_final : s.grains) + " grains at the end";
   if (s.grains_final >= 0 && s.grains_final != s.grains)
-    grains += " (" + std::to_string(s.grains) + " at the start, " + std::to_string(s.grains - s.grains_final) + " removed)";
+    grains +=
+        " (" + std::to_string(s.grains) + " at the start, " + std::to_string(s.grains - s.grains_final) + " removed)";
   std::snprintf(buf, sizeof buf, "; %ld steps in %.3g s, %.3g grain-steps/s\n", s.steps, s.wall_seconds,
                 s.particle_steps_per_second);
   t += "kdem: " + grains + buf;

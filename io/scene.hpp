@@ -7,12 +7,12 @@
 #include <string>
 #include <vector>
 
-#include "contact/bond_settings.hpp"
 #include "boundary/membrane_settings.hpp"
 #include "boundary/periodic_cell_settings.hpp"
 #include "boundary/phase.hpp"
 #include "boundary/user_columns.hpp"
 #include "boundary/wall.hpp"
+#include "contact/bond_settings.hpp"
 #include "contact/contact_settings.hpp"
 #include "core/domain.hpp"
 #include "core/particles.hpp"
@@ -56,19 +56,19 @@ struct Scene {
   // [variables] (boundary/scene_variables.hpp), resolved to numbers by the reader, --set
   // overrides applied; in the [variables] table's order (toml++: sorted by name).
   SceneVariables variables;
-  std::uint64_t seed = 42;     // [run] seed: the grain generator's random seed
-  bool dt_auto = false;       // dt = "auto": safety x critical time step
+  std::uint64_t seed = 42;  // [run] seed: the grain generator's random seed
+  bool dt_auto = false;     // dt = "auto": safety x critical time step
   real dt_safety = 0.2;
-  bool force_dt = false;      // accept a dt above the critical step
+  bool force_dt = false;  // accept a dt above the critical step
   DomainSettings domain;
   MaterialList materials;
   ContactSettings contact;
-  std::optional<DampingSettings> damping;  // absent = no damping stage
-  std::optional<MembraneSettings> membrane;  // [membrane]; absent = no membrane stage
+  std::optional<DampingSettings> damping;             // absent = no damping stage
+  std::optional<MembraneSettings> membrane;           // [membrane]; absent = no membrane stage
   std::optional<PeriodicCellSettings> periodic_cell;  // [periodic_cell]; absent = a fixed box
-  std::optional<BondSettings> bond;        // [bond]; absent = no bond state at all
-  GrainSet grains;           // tags 0..n-1 unless the source gave them
-  std::string grains_source;  // how the grains were made, for `kdem check` and logs
+  std::optional<BondSettings> bond;                   // [bond]; absent = no bond state at all
+  GrainSet grains;                                    // tags 0..n-1 unless the source gave them
+  std::string grains_source;                          // how the grains were made, for `kdem check` and logs
   std::vector<GroupSpec> groups;
   std::vector<WallSpec> walls;    // [[wall]] (io/scene_walls.cpp)
   std::vector<PhaseSpec> phases;  // [[phase]] (io/scene_walls.cpp); empty = one run of run.steps

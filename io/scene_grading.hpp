@@ -37,7 +37,8 @@ void read_grading(const Reader& rd, const Section& rs, const std::string& dist, 
     if (!n) rd.fail_missing(rs, k, std::string("required for distribution \"") + dist + "\" (" + what + ")");
     const auto& a = rd.array(*n, p + "." + k, std::string("an array of numbers (") + what + ")");
     std::vector<real> v;
-    for (std::size_t i = 0; i < a.size(); ++i) v.push_back(rd.number(*a.get(i), p + "." + k + "[" + std::to_string(i) + "]"));
+    for (std::size_t i = 0; i < a.size(); ++i)
+      v.push_back(rd.number(*a.get(i), p + "." + k + "[" + std::to_string(i) + "]"));
     return v;
   };
   if (dist == "sieve") {

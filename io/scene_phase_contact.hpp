@@ -74,11 +74,13 @@ inline void read_phase_contact(const TomlAccess& rd, const toml::table& t, const
         const double x = rd.number(*v, mp + "." + key);
         if (unit_range ? !(x >= 0 && x <= 1) : !(x >= 0))
           rd.fail(v, mp + "." + key,
-                  std::string(unit_range ? "expected a number in [0, 1], got " : "expected a number >= 0, got ") + rd.describe(*v));
+                  std::string(unit_range ? "expected a number in [0, 1], got " : "expected a number >= 0, got ") +
+                      rd.describe(*v));
         if (needs_rolling && x > 0 && !rolling_law)
-          rd.fail(v, mp + "." + key,
-                  "the scene's materials have no rolling_friction or twisting_friction, so its law runs without rolling "
-                  "resistance; give a [[material]] rolling_friction > 0 for a phase to change it");
+          rd.fail(
+              v, mp + "." + key,
+              "the scene's materials have no rolling_friction or twisting_friction, so its law runs without rolling "
+              "resistance; give a [[material]] rolling_friction > 0 for a phase to change it");
         return x;
       };
       const auto mu = value("friction", false, false);
@@ -91,7 +93,10 @@ inline void read_phase_contact(const TomlAccess& rd, const toml::table& t, const
       const auto er = value("rolling_damping", true, true);
       const auto mtw = value("twisting_friction", false, true);
       const auto etw = value("twisting_damping", true, true);
-      if (!any) rd.fail(&mt, mp, "give at least one of friction, rolling_friction, rolling_damping, twisting_friction, twisting_damping");
+      if (!any)
+        rd.fail(
+            &mt, mp,
+            "give at least one of friction, rolling_friction, rolling_damping, twisting_friction, twisting_damping");
       for (int m : mats) {
         Material& x = state.materials[static_cast<std::size_t>(m)];
         if (mu) x.friction = *mu;
@@ -105,14 +110,16 @@ inline void read_phase_contact(const TomlAccess& rd, const toml::table& t, const
   if (fn) {
     const auto* arr = fn->as_array();
     if (!arr || !arr->is_array_of_tables())
-      rd.fail(fn, p + ".friction", "expected an array of tables: [[phase.friction]] materials = [\"a\", \"b\"], value = 0.3");
+      rd.fail(fn, p + ".friction",
+              "expected an array of tables: [[phase.friction]] materials = [\"a\", \"b\"], value = 0.3");
     for (std::size_t j = 0; j < arr->size(); ++j) {
       const auto& ft = *arr->get(j)->as_table();
       const std::string fp = p + ".friction[" + std::to_string(j) + "]";
       rd.check_keys({&ft, fp}, {"materials", "value"});
       const auto* ms = ft.get("materials");
       const auto* ma = ms ? ms->as_array() : nullptr;
-      if (!ma || ma->size() != 2) rd.fail(ms ? ms : &ft, fp + ".materials", "expected two material names [\"a\", \"b\"]");
+      if (!ma || ma->size() != 2)
+        rd.fail(ms ? ms : &ft, fp + ".materials", "expected two material names [\"a\", \"b\"]");
       const int a = rd.material(*ma->get(0), fp + ".materials[0]", scene.materials);
       const int b = rd.material(*ma->get(1), fp + ".materials[1]", scene.materials);
       const auto* v = ft.get("value");

@@ -22,12 +22,12 @@
 #include "io/grain_hdf5.hpp"
 #include "io/grain_sources.hpp"
 #include "io/input_limits.hpp"
-#include "io/scene_membrane.hpp"
-#include "io/scene_cell.hpp"
-#include "io/scene_walls.hpp"
 #include "io/number_format.hpp"
 #include "io/scene_bonds.hpp"
+#include "io/scene_cell.hpp"
 #include "io/scene_grading.hpp"
+#include "io/scene_membrane.hpp"
+#include "io/scene_walls.hpp"
 
 namespace kdem {
 
@@ -87,8 +87,8 @@ class Reader : public TomlAccess {
 
 void Reader::read(const toml::table& root, Scene& s) {
   const Section top{&root, ""};
-  check_keys(top, {"run", "domain", "material", "contact", "damping", "bond", "grains", "group", "output",
-              "wall", "phase", "membrane", "sample", "periodic_cell", "variables"});
+  check_keys(top, {"run", "domain", "material", "contact", "damping", "bond", "grains", "group", "output", "wall",
+                   "phase", "membrane", "sample", "periodic_cell", "variables"});
   if (const Section v = table(top, "variables", false); v.tbl) read_variables(v, s);
   read_run(table(top, "run", true), s);
   read_domain(table(top, "domain", true), s);
@@ -118,8 +118,9 @@ void Reader::read_variables(const Section& sec, Scene& s) {
     if (from_override(&n) && !file_variables_.count(name)) {
       std::string known;
       for (const auto& f : file_variables_) known += (known.empty() ? "" : ", ") + f;
-      fail(&n, key, "the scene defines no variable \"" + name + "\" (its [variables]: " +
-                        (known.empty() ? std::string("none") : known) + ")");
+      fail(&n, key,
+           "the scene defines no variable \"" + name +
+               "\" (its [variables]: " + (known.empty() ? std::string("none") : known) + ")");
     }
     SceneVariableInput v;
     v.name = name;
@@ -142,7 +143,8 @@ void Reader::read_sample(const Section& sec, Scene& s) {
   check_keys(sec, {"axial_axis"});
   if (const toml::node* n = get(sec, "axial_axis")) {
     const std::string a = string(*n, "sample.axial_axis");
-    if (a != "x" && a != "y" && a != "z") fail(n, "sample.axial_axis", "expected \"x\", \"y\" or \"z\", got \"" + a + "\"");
+    if (a != "x" && a != "y" && a != "z")
+      fail(n, "sample.axial_axis", "expected \"x\", \"y\" or \"z\", got \"" + a + "\"");
     s.sample_axial_axis = a[0] - 'x';
   }
 }
@@ -155,7 +157,8 @@ void Reader::read_run(const Section& sec, Scene& s) {
   if (const toml::node* n = get(sec, "dt")) {
     s.locations["run.dt"] = where(n);
     if (n->is_string()) {
-      if (string(*n, p + ".dt") != "auto") fail(n, p + ".dt", "expected a positive number or \"auto\", got " + describe(*n));
+      if (string(*n, p + ".dt") != "auto")
+        fail(n, p + ".dt", "expected a positive number or \"auto\", got " + describe(*n));
       s.dt_auto = true;
     } else {
       const double v = number(*n, p + ".dt");
@@ -199,7 +202,8 @@ void Reader::read_run(const Section& sec, Scene& s) {
   }
   if (const toml::node* n = get(sec, "overlap_check_every")) {
     const long long v = integer(*n, p + ".overlap_check_every");
-    if (v < 0) fail(n, p + ".overlap_check_every", "expected an integer >= 0 (0 = thermo rows only), got " + describe(*n));
+    if (v < 0)
+      fail(n, p + ".overlap_check_every", "expected an integer >= 0 (0 = thermo rows only), got " + describe(*n));
     r.overlap_check_every = static_cast<int>(std::min<long long>(v, 2000000000LL));
   }
   if (const toml::node* n = get(sec, "energy_audit")) {
@@ -219,11 +223,11 @@ void Reader::read_domain(const Section& sec, Scene& s) {
     const std::string key = "domain.box[" + std::to_string(k) + "]";
     const toml::array* r = a->get(static_cast<std::size_t>(k))->as_array();
     if (!r || r->size() != 2)
-      fail(a->get(static_cast<std::size_t>(k)), key, "expected [lo, hi], got " + describe(*a->get(static_cast<std::size_t>(k))));
+      fail(a->get(static_cast<std::size_t>(k)), key,
+           "expected [lo, hi], got " + describe(*a->get(static_cast<std::size_t>(k))));
     d.lo[k] = number(*r->get(0), key + "[0]");
     d.hi[k] = number(*r->get(1), key + "[1]");
-    if (!(d.hi[k] > d.lo[k]))
-      fail(r, key, "the upper bound must be above the lower bound, got " + describe(*r));
+    if (!(d.hi[k] > d.lo[k])) fail(r, key, "the upper bound must be above the lower bound, got " + describe(*r));
     // Bins, sub-domains and the solid fraction divide the box: its lengths and volume must be
     // finite numbers.
     if (!std::isfinite(d.hi[k] - d.lo[k]) || std::fabs(d.lo[k]) > 1e100 || std::fabs(d.hi[k]) > 1e100)
@@ -235,7 +239,8 @@ void Reader::read_domain(const Section& sec, Scene& s) {
       d.periodic = {v, v, v};
     } else {
       const toml::array* pa = n->as_array();
-      if (!pa || pa->size() != 3) fail(n, "domain.periodic", "expected [bool, bool, bool] (x, y, z), got " + describe(*n));
+      if (!pa || pa->size() != 3)
+        fail(n, "domain.periodic", "expected [bool, bool, bool] (x, y, z), got " + describe(*n));
       for (int k = 0; k < 3; ++k)
         d.periodic[k] = boolean(*pa->get(static_cast<std::size_t>(k)), "domain.periodic[" + std::to_string(k) + "]");
     }
@@ -244,11 +249,14 @@ void Reader::read_domain(const Section& sec, Scene& s) {
   if (const toml::node* n = get(sec, "grid")) {
     // MPI ranks per axis (0 = chosen); checked against the rank count when the run starts.
     const toml::array* ga = n->as_array();
-    if (!ga || ga->size() != 3) fail(n, "domain.grid", "expected [nx, ny, nz] (ranks per axis, 0 = automatic), got " + describe(*n));
+    if (!ga || ga->size() != 3)
+      fail(n, "domain.grid", "expected [nx, ny, nz] (ranks per axis, 0 = automatic), got " + describe(*n));
     for (int k = 0; k < 3; ++k) {
       const std::string key = "domain.grid[" + std::to_string(k) + "]";
       const long long v = integer(*ga->get(static_cast<std::size_t>(k)), key);
-      if (v < 0 || v > 1000000) fail(ga->get(static_cast<std::size_t>(k)), key, "expected an integer >= 0, got " + describe(*ga->get(static_cast<std::size_t>(k))));
+      if (v < 0 || v > 1000000)
+        fail(ga->get(static_cast<std::size_t>(k)), key,
+             "expected an integer >= 0, got " + describe(*ga->get(static_cast<std::size_t>(k))));
       d.grid[k] = static_cast<int>(v);
     }
   }
@@ -283,7 +291,8 @@ void Reader::read_materials(const toml::node& n, Scene& s) {
         fail(nu, p + ".poisson_ratio", "expected a number in (-1, 0.5), got " + describe(*nu));
     }
     if (G || E) {
-      if (!nu) fail_missing(sec, "poisson_ratio", "required with " + std::string(G ? "shear_modulus" : "youngs_modulus"));
+      if (!nu)
+        fail_missing(sec, "poisson_ratio", "required with " + std::string(G ? "shear_modulus" : "youngs_modulus"));
       if (G) {
         m.shear_modulus = positive(*G, p + ".shear_modulus");
         m.youngs_modulus = 2 * m.shear_modulus * (1 + m.poisson_ratio);
@@ -300,8 +309,10 @@ void Reader::read_materials(const toml::node& n, Scene& s) {
       if (!(m.restitution > 0 && m.restitution <= 1))
         fail(e, p + ".restitution", "expected a number in (0, 1], got " + describe(*e));
     }
-    if (const toml::node* e = get(sec, "rolling_friction")) m.rolling_friction = non_negative(*e, p + ".rolling_friction");
-    if (const toml::node* e = get(sec, "twisting_friction")) m.twisting_friction = non_negative(*e, p + ".twisting_friction");
+    if (const toml::node* e = get(sec, "rolling_friction"))
+      m.rolling_friction = non_negative(*e, p + ".rolling_friction");
+    if (const toml::node* e = get(sec, "twisting_friction"))
+      m.twisting_friction = non_negative(*e, p + ".twisting_friction");
     for (const char* k : {"rolling_damping", "twisting_damping"})
       if (const toml::node* e = get(sec, k)) {
         const double v = number(*e, p + "." + k);
@@ -329,14 +340,18 @@ void Reader::read_contact(const Section& sec, Scene& s) {
     const toml::node* n = get(sec, k);
     const std::string key = std::string("contact.") + k;
     if (!spring) {
-      if (n) fail(n, key, "not used by law \"hertz-mindlin\" (its stiffness comes from the materials' elastic "
-                          "constants; damping is the [damping] section)");
+      if (n)
+        fail(n, key,
+             "not used by law \"hertz-mindlin\" (its stiffness comes from the materials' elastic "
+             "constants; damping is the [damping] section)");
       continue;
     }
     const bool stiffness = k[0] == 'k';
     if (!n) {
-      if (stiffness) fail_missing(sec, k, std::string("required key missing for law \"") + l + "\" (" +
-                                              (k[1] == 'n' ? "normal" : "tangential") + " spring constant, N/m)");
+      if (stiffness)
+        fail_missing(sec, k,
+                     std::string("required key missing for law \"") + l + "\" (" +
+                         (k[1] == 'n' ? "normal" : "tangential") + " spring constant, N/m)");
       continue;
     }
     const double v = std::string(k) == "kn" ? positive(*n, key) : non_negative(*n, key);
@@ -357,7 +372,8 @@ void Reader::read_contact(const Section& sec, Scene& s) {
     for (std::size_t i = 0; i < s.materials.size(); ++i)
       if (!(s.materials[i].shear_modulus > 0))
         throw InputError(where(law) + ": contact.law: law \"hertz-mindlin\" needs material[" + std::to_string(i) +
-                         "] (\"" + s.materials[i].name + "\") to give shear_modulus or youngs_modulus, and poisson_ratio");
+                         "] (\"" + s.materials[i].name +
+                         "\") to give shear_modulus or youngs_modulus, and poisson_ratio");
   }
   if (const toml::node* f = get(sec, "friction")) {
     const toml::array* arr = f->as_array();
@@ -370,7 +386,8 @@ void Reader::read_contact(const Section& sec, Scene& s) {
       const toml::node* mats = get(fs, "materials");
       if (!mats) fail_missing(fs, "materials", "required key missing: materials = [\"a\", \"b\"]");
       const toml::array* ma = mats->as_array();
-      if (!ma || ma->size() != 2) fail(mats, fs.path + ".materials", "expected two material names, got " + describe(*mats));
+      if (!ma || ma->size() != 2)
+        fail(mats, fs.path + ".materials", "expected two material names, got " + describe(*mats));
       const toml::node* v = get(fs, "value");
       if (!v) fail_missing(fs, "value", "required key missing (friction coefficient)");
       FrictionOverride o;
@@ -452,7 +469,8 @@ void Reader::read_generate(const toml::node& n, const std::string& key, Scene& s
       choice(*rg, key + ".region", {"box"});
     } else {
       const toml::array* a = rg->as_array();
-      if (!a || a->size() != 3) fail(rg, key + ".region", "expected \"box\" or [[x0, x1], [y0, y1], [z0, z1]], got " + describe(*rg));
+      if (!a || a->size() != 3)
+        fail(rg, key + ".region", "expected \"box\" or [[x0, x1], [y0, y1], [z0, z1]], got " + describe(*rg));
       for (int k = 0; k < 3; ++k) {
         const std::string rk = key + ".region[" + std::to_string(k) + "]";
         const toml::array* ra = a->get(static_cast<std::size_t>(k))->as_array();
@@ -461,8 +479,9 @@ void Reader::read_generate(const toml::node& n, const std::string& key, Scene& s
         g.hi[k] = number(*ra->get(1), rk + "[1]");
         if (!(g.hi[k] > g.lo[k])) fail(ra, rk, "the upper bound must be above the lower bound, got " + describe(*ra));
         if (g.lo[k] < s.domain.lo[k] || g.hi[k] > s.domain.hi[k])
-          fail(ra, rk, "the region must lie inside domain.box (" + format_double(s.domain.lo[k]) + ", " +
-                           format_double(s.domain.hi[k]) + "), got " + describe(*ra));
+          fail(ra, rk,
+               "the region must lie inside domain.box (" + format_double(s.domain.lo[k]) + ", " +
+                   format_double(s.domain.hi[k]) + "), got " + describe(*ra));
       }
     }
   }
@@ -472,20 +491,23 @@ void Reader::read_generate(const toml::node& n, const std::string& key, Scene& s
   if (const toml::node* lt = get(sec, "lattice")) {
     if (g.method != GenerateSpec::Method::lattice) fail(lt, key + ".lattice", "only with method = \"lattice\"");
     g.lattice = choice(*lt, key + ".lattice", {"simple-cubic", "hcp"}) == "hcp" ? GenerateSpec::Lattice::hcp
-                                                                              : GenerateSpec::Lattice::simple_cubic;
+                                                                                : GenerateSpec::Lattice::simple_cubic;
   }
   if (const toml::node* sp = get(sec, "spacing")) {
     if (g.method != GenerateSpec::Method::lattice) fail(sp, key + ".spacing", "only with method = \"lattice\"");
     g.spacing = positive(*sp, key + ".spacing");
     if (g.spacing < 2 * g.radius.max)
-      fail(sp, key + ".spacing", "must be at least the largest diameter " + format_double(2 * g.radius.max) +
-                                     " (grains would overlap), got " + describe(*sp));
+      fail(sp, key + ".spacing",
+           "must be at least the largest diameter " + format_double(2 * g.radius.max) +
+               " (grains would overlap), got " + describe(*sp));
   }
   if (const toml::node* v = get(sec, "velocity_rms")) g.velocity_rms = non_negative(*v, key + ".velocity_rms");
   if (const toml::node* ma = get(sec, "max_attempts")) {
-    if (g.method != GenerateSpec::Method::random_loose) fail(ma, key + ".max_attempts", "only with method = \"random-loose\"");
+    if (g.method != GenerateSpec::Method::random_loose)
+      fail(ma, key + ".max_attempts", "only with method = \"random-loose\"");
     const long long v = integer(*ma, key + ".max_attempts");
-    if (v <= 0 || v > 100000000) fail(ma, key + ".max_attempts", "expected an integer in [1, 1e8], got " + describe(*ma));
+    if (v <= 0 || v > 100000000)
+      fail(ma, key + ".max_attempts", "expected an integer in [1, 1e8], got " + describe(*ma));
     g.max_attempts = static_cast<int>(v);
   }
   try {
@@ -493,14 +515,16 @@ void Reader::read_generate(const toml::node& n, const std::string& key, Scene& s
   } catch (const InputError& e) {
     fail(&n, key, e.what());
   }
-  s.grains_source = std::string("generated (") + m + (g.method == GenerateSpec::Method::lattice
-                                                          ? (g.lattice == GenerateSpec::Lattice::hcp ? ", hcp" : ", simple-cubic")
-                                                          : "") +
+  s.grains_source = std::string("generated (") + m +
+                    (g.method == GenerateSpec::Method::lattice
+                         ? (g.lattice == GenerateSpec::Lattice::hcp ? ", hcp" : ", simple-cubic")
+                         : "") +
                     ", seed " + std::to_string(g.seed) + ")";
 }
 
 void Reader::read_grains(const Section& sec, Scene& s) {
-  check_keys(sec, {"material", "generate", "file", "positions", "radii", "velocities", "angular_velocities", "materials"});
+  check_keys(sec,
+             {"material", "generate", "file", "positions", "radii", "velocities", "angular_velocities", "materials"});
   const std::string p = sec.path;
   // Default material: the named one, or the only one.
   int material = 0;
@@ -514,12 +538,14 @@ void Reader::read_grains(const Section& sec, Scene& s) {
   const toml::node* file = get(sec, "file");
   const toml::node* pos = get(sec, "positions");
   const int sources = (gen != nullptr) + (file != nullptr) + (pos != nullptr);
-  if (sources == 0) fail_missing(sec, "generate", "give exactly one grain source: generate, file or positions (with radii)");
+  if (sources == 0)
+    fail_missing(sec, "generate", "give exactly one grain source: generate, file or positions (with radii)");
   if (sources > 1) {
     const toml::node* second = pos ? pos : file;
-    fail(second, p, "give exactly one grain source: generate, file or positions (with radii); this scene gives " +
-                        std::string(gen ? "generate" : "") + (gen && file ? " and file" : "") +
-                        (pos ? std::string(gen || file ? " and " : "") + "positions" : ""));
+    fail(second, p,
+         "give exactly one grain source: generate, file or positions (with radii); this scene gives " +
+             std::string(gen ? "generate" : "") + (gen && file ? " and file" : "") +
+             (pos ? std::string(gen || file ? " and " : "") + "positions" : ""));
   }
   if (!pos)
     for (const char* k : {"radii", "velocities", "angular_velocities", "materials"})
@@ -568,10 +594,13 @@ void Reader::read_grains(const Section& sec, Scene& s) {
     for (std::size_t i = 0; i < n; ++i) {
       const std::string pk = p + ".positions[" + std::to_string(i) + "]";
       const Vec3 x = vec3(*pa.get(i), pk);
-      g.x[i] = x.x; g.y[i] = x.y; g.z[i] = x.z;
+      g.x[i] = x.x;
+      g.y[i] = x.y;
+      g.z[i] = x.z;
       const std::string rk = p + ".radii[" + std::to_string(i) + "]";
       const double r = number(*ra.get(i), rk);
-      if (!(r > 0)) fail(ra.get(i), rk, "grain " + std::to_string(i) + ": radius must be positive, got " + describe(*ra.get(i)));
+      if (!(r > 0))
+        fail(ra.get(i), rk, "grain " + std::to_string(i) + ": radius must be positive, got " + describe(*ra.get(i)));
       g.radius[i] = r;
       g.tag[i] = static_cast<tag_t>(i);
       g.material[i] = material;
@@ -584,7 +613,9 @@ void Reader::read_grains(const Section& sec, Scene& s) {
         fail(vn, p + "." + k, "has " + std::to_string(va.size()) + " entries, positions has " + std::to_string(n));
       for (std::size_t i = 0; i < n; ++i) {
         const Vec3 v = vec3(*va.get(i), p + "." + k + "[" + std::to_string(i) + "]");
-        a[i] = v.x; b[i] = v.y; c[i] = v.z;
+        a[i] = v.x;
+        b[i] = v.y;
+        c[i] = v.z;
       }
     };
     optional_vectors("velocities", g.vx, g.vy, g.vz);
@@ -597,14 +628,17 @@ void Reader::read_grains(const Section& sec, Scene& s) {
         g.material[i] = TomlAccess::material(*ma.get(i), p + ".materials[" + std::to_string(i) + "]", s.materials);
     }
     s.grains_source = "explicit lists";
-    where_grain = [this, &pa, p](std::size_t i) { return where(pa.get(i)) + ": " + p + ".positions[" + std::to_string(i) + "]"; };
+    where_grain = [this, &pa, p](std::size_t i) {
+      return where(pa.get(i)) + ": " + p + ".positions[" + std::to_string(i) + "]";
+    };
   }
   validate_grains(s.grains, s.domain, static_cast<int>(s.materials.size()), max_initial_overlap_ratio, where_grain);
 }
 
 void Reader::read_groups(const toml::node& n, Scene& s) {
   const toml::array* arr = n.as_array();
-  if (!arr || !arr->is_array_of_tables()) fail(&n, "group", "expected an array of tables: write each group as [[group]]");
+  if (!arr || !arr->is_array_of_tables())
+    fail(&n, "group", "expected an array of tables: write each group as [[group]]");
   if (arr->size() > 32) fail(&n, "group", "at most 32 groups, got " + std::to_string(arr->size()));
   std::set<tag_t> tags(s.grains.tag.begin(), s.grains.tag.end());
   for (std::size_t i = 0; i < arr->size(); ++i) {
@@ -657,7 +691,9 @@ void Reader::read_output(const Section& sec, Scene& s) {
   auto every = [&](const char* key, long& out, long min) {
     if (const toml::node* n = get(sec, key)) {
       const long long v = integer(*n, std::string("output.") + key);
-      if (v < min) fail(n, std::string("output.") + key, "expected an integer >= " + std::to_string(min) + ", got " + describe(*n));
+      if (v < min)
+        fail(n, std::string("output.") + key,
+             "expected an integer >= " + std::to_string(min) + ", got " + describe(*n));
       out = static_cast<long>(v);
     }
   };
@@ -691,7 +727,8 @@ void Reader::read_output(const Section& sec, Scene& s) {
       s.output.progress_columns_where.push_back(where(a.get(k)));
     }
   }
-  if (const toml::node* n = get(sec, "progress_interval")) s.output.progress_interval = positive(*n, "output.progress_interval");
+  if (const toml::node* n = get(sec, "progress_interval"))
+    s.output.progress_interval = positive(*n, "output.progress_interval");
   if (const toml::node* n = get(sec, "column")) read_user_columns(*n, s);
 }
 
@@ -710,7 +747,8 @@ void Reader::read_user_columns(const toml::node& n, Scene& s) {
     c.name = string(*name, sec.path + ".name");
     c.name_at = where(name) + ": " + sec.path + ".name";
     const toml::node* expr = get(sec, "expression");
-    if (!expr) fail_missing(sec, "expression", "required key missing (an expression of thermo columns and [variables])");
+    if (!expr)
+      fail_missing(sec, "expression", "required key missing (an expression of thermo columns and [variables])");
     c.expression = trim(string(*expr, sec.path + ".expression"));
     if (c.expression.empty()) fail(expr, sec.path + ".expression", "must not be empty");
     c.expression_at = where(expr) + ": " + sec.path + ".expression";

@@ -15,8 +15,7 @@ namespace kdem {
 Scene read_scene(const std::string& path, const std::vector<std::string>& overrides = {});
 
 // The same from text in memory; `path` names it in messages and anchors relative paths.
-Scene read_scene_text(const std::string& text, const std::string& path,
-                      const std::vector<std::string>& overrides = {});
+Scene read_scene_text(const std::string& text, const std::string& path, const std::vector<std::string>& overrides = {});
 
 // Largest initial overlap accepted in explicit or file grains, as a fraction of the smaller
 // radius (larger overlaps are almost always unit errors or duplicated rows).

@@ -6,8 +6,8 @@
 
 #include "core/error.hpp"
 #include "io/number_format.hpp"
-#include "io/scene_cell.hpp"      // [[phase]] periodic_cell = { ... }
-#include "io/scene_membrane.hpp"  // [[phase]] membrane = { ... }
+#include "io/scene_cell.hpp"           // [[phase]] periodic_cell = { ... }
+#include "io/scene_membrane.hpp"       // [[phase]] membrane = { ... }
 #include "io/scene_phase_contact.hpp"  // [[phase.material]], [[phase.friction]]
 
 namespace kdem {

@@ -112,9 +112,9 @@ SeriesWriter::SeriesWriter(const std::string& dir, std::vector<std::string> fiel
   on_rank0(comm_, [&] {
     namespace fs = std::filesystem;
     std::error_code ec;
-    fs::remove_all(frames_dir_ + ".tmp", ec);  // a split cut short by a kill
-    fs::remove(path_ + ".tmp", ec);            // an assembly cut short by a kill
-    fs::remove_all(frames_dir_ + ".done", ec); // a retired frames folder whose deletion a kill cut short
+    fs::remove_all(frames_dir_ + ".tmp", ec);   // a split cut short by a kill
+    fs::remove(path_ + ".tmp", ec);             // an assembly cut short by a kill
+    fs::remove_all(frames_dir_ + ".done", ec);  // a retired frames folder whose deletion a kill cut short
     SeriesResume r = SeriesResume::unusable;
     std::string from;
     if (resume_step >= 0 && fs::is_directory(frames_dir_, ec)) {
@@ -132,8 +132,9 @@ SeriesWriter::SeriesWriter(const std::string& dir, std::vector<std::string> fiel
       const std::string aside = from + (other ? ".other-run" : ".damaged");
       fs::remove_all(aside, ec);
       fs::rename(from, aside, ec);
-      notes_.push_back(from + (other ? ": the series was written by another run than the checkpoint's (run_id differs)"
-                                     : ": the series of the run being continued cannot be read (damaged?)") +
+      notes_.push_back(from +
+                       (other ? ": the series was written by another run than the checkpoint's (run_id differs)"
+                              : ": the series of the run being continued cannot be read (damaged?)") +
                        "; set aside as " + aside + ", a new series starts at step " + std::to_string(resume_step));
     }
     if (r != SeriesResume::kept) fs::remove_all(frames_dir_, ec);  // a fresh run: no stale frames
@@ -181,14 +182,22 @@ void SeriesWriter::write(const Simulation& sim) {
   std::int64_t total = 0, offset = 0;
   h5::scan_counts(sim.comm(), n, offset, total);
   for (const auto& field : fields_) {
-    if (field == "position") vec("position", p.x);
-    else if (field == "velocity") vec("velocity", p.v);
-    else if (field == "angular_velocity") vec("angular_velocity", p.w);
-    else if (field == "force") vec("force", p.f);
-    else if (field == "torque") vec("torque", p.torque);
-    else if (field == "radius") scal("radius", p.radius);
-    else if (field == "mass") scal("mass", p.mass);
-    else if (field == "inertia") scal("inertia", p.inertia);
+    if (field == "position")
+      vec("position", p.x);
+    else if (field == "velocity")
+      vec("velocity", p.v);
+    else if (field == "angular_velocity")
+      vec("angular_velocity", p.w);
+    else if (field == "force")
+      vec("force", p.f);
+    else if (field == "torque")
+      vec("torque", p.torque);
+    else if (field == "radius")
+      scal("radius", p.radius);
+    else if (field == "mass")
+      scal("mass", p.mass);
+    else if (field == "inertia")
+      scal("inertia", p.inertia);
     else if (field == "material") {
       auto h = Kokkos::create_mirror_view_and_copy(HostSpace(), Kokkos::subview(p.material, sub));
       std::vector<std::int32_t> b(h.data(), h.data() + n);

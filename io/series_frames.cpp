@@ -4,8 +4,8 @@
 #ifdef __linux__
 #include <sys/prctl.h>
 #endif
-#include <csignal>
 #include <unistd.h>
+#include <csignal>
 
 #include <algorithm>
 #include <cstdio>
@@ -152,8 +152,10 @@ int in_child(F&& fn, std::string* message) {
   for (ssize_t n; (n = read(fds[0], buf, sizeof buf)) > 0;) text.append(buf, static_cast<std::size_t>(n));
   close(fds[0]);
   int status = 0, rc = 2;
-  if (waitpid(pid, &status, 0) == pid && WIFEXITED(status)) rc = WEXITSTATUS(status);
-  else if (text.empty()) text = "HDF5 crashed (signal " + std::to_string(WIFSIGNALED(status) ? WTERMSIG(status) : 0) + ")";
+  if (waitpid(pid, &status, 0) == pid && WIFEXITED(status))
+    rc = WEXITSTATUS(status);
+  else if (text.empty())
+    text = "HDF5 crashed (signal " + std::to_string(WIFSIGNALED(status) ? WTERMSIG(status) : 0) + ")";
   if (message) *message = text;
   return rc;
 }

@@ -51,10 +51,10 @@ double normal_cdf(double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); }
 double normal_quantile(double p) {
   // Acklam's rational approximation (relative error ~1e-9), then two Halley steps on
   // Phi(x) - p.
-  static const double a[] = {-3.969683028665376e+01, 2.209460984245205e+02, -2.759285104469687e+02,
+  static const double a[] = {-3.969683028665376e+01, 2.209460984245205e+02,  -2.759285104469687e+02,
                              1.383577518672690e+02,  -3.066479806614716e+01, 2.506628277459239e+00};
   static const double b[] = {-5.447609879822406e+01, 1.615858368580409e+02, -1.556989798598866e+02,
-                             6.680131188771972e+01,  -1.328068155288572e+01};
+                             6.680131188771972e+01, -1.328068155288572e+01};
   static const double c[] = {-7.784894002430293e-03, -3.223964580411365e-01, -2.400758277161838e+00,
                              -2.549732539343734e+00, 4.374664141464968e+00,  2.938163982698783e+00};
   static const double d[] = {7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e+00,
@@ -86,29 +86,34 @@ double normal_quantile(double p) {
 std::optional<GradingProblem> sieve_problem(const SieveCurve& c) {
   const auto& d = c.diameters;
   const auto& p = c.passing;
-  if (d.size() < 2) return GradingProblem{"diameters", -1, "give at least two sizes (the smallest and the largest grain)"};
+  if (d.size() < 2)
+    return GradingProblem{"diameters", -1, "give at least two sizes (the smallest and the largest grain)"};
   if (p.size() != d.size())
-    return GradingProblem{"passing", -1, "expected one value per diameter (" + std::to_string(d.size()) + "), got " +
-                                             std::to_string(p.size())};
+    return GradingProblem{
+        "passing", -1,
+        "expected one value per diameter (" + std::to_string(d.size()) + "), got " + std::to_string(p.size())};
   for (std::size_t k = 0; k < d.size(); ++k) {
     const int i = static_cast<int>(k);
     if (!(d[k] > 0) || !std::isfinite(d[k]))
       return GradingProblem{"diameters", i, "sizes must be positive (m), got " + num(d[k])};
     if (k > 0 && !(d[k] > d[k - 1]))
-      return GradingProblem{"diameters", i, "sizes must increase strictly, got " + num(d[k]) + " after " + num(d[k - 1])};
+      return GradingProblem{"diameters", i,
+                            "sizes must increase strictly, got " + num(d[k]) + " after " + num(d[k - 1])};
     if (!(p[k] >= 0 && p[k] <= 100))
       return GradingProblem{"passing", i, "percent passing must lie in [0, 100], got " + num(p[k])};
     if (k > 0 && p[k] < p[k - 1])
-      return GradingProblem{"passing", i, "the curve must not decrease (cumulative percent passing), got " + num(p[k]) +
-                                              " after " + num(p[k - 1])};
+      return GradingProblem{
+          "passing", i,
+          "the curve must not decrease (cumulative percent passing), got " + num(p[k]) + " after " + num(p[k - 1])};
   }
   if (p.front() != 0)
-    return GradingProblem{"passing", 0, "the first point must pass 0 % (no grain is smaller than the smallest size), got " +
-                                            num(p.front())};
+    return GradingProblem{
+        "passing", 0,
+        "the first point must pass 0 % (no grain is smaller than the smallest size), got " + num(p.front())};
   if (p.back() != 100)
-    return GradingProblem{"passing", static_cast<int>(p.size() - 1),
-                          "the last point must pass 100 % (no grain is larger than the largest size), got " +
-                              num(p.back())};
+    return GradingProblem{
+        "passing", static_cast<int>(p.size() - 1),
+        "the last point must pass 100 % (no grain is larger than the largest size), got " + num(p.back())};
   return std::nullopt;
 }
 

@@ -36,25 +36,25 @@ struct RunSummary {
   std::string backend;  // Kokkos::DefaultExecutionSpace::name()
   int threads = 1;      // ExecSpace().concurrency()
   int ranks = 1;
-  std::array<int, 3> grid{1, 1, 1};  // rank grid of the domain decomposition
-  std::int64_t grains = 0;            // at the run's first step (a restart: the checkpoint's)
-  std::int64_t grains_final = -1;     // at the end (-1: unknown, e.g. a failure under MPI)
-  std::string end_reason;             // io/run_report.hpp end_reason()
+  std::array<int, 3> grid{1, 1, 1};    // rank grid of the domain decomposition
+  std::int64_t grains = 0;             // at the run's first step (a restart: the checkpoint's)
+  std::int64_t grains_final = -1;      // at the end (-1: unknown, e.g. a failure under MPI)
+  std::string end_reason;              // io/run_report.hpp end_reason()
   std::vector<OutputFileEntry> files;  // every file written except summary.json itself
-  long steps = 0;                     // steps actually taken
+  long steps = 0;                      // steps actually taken
   long steps_requested = 0;
   double dt = 0;
   double critical_dt = 0;
   std::string critical_dt_basis;
-  double setup_seconds = 0;           // build + Simulation::setup()
-  double wall_seconds = 0;            // the stepping loop (thermo output included)
+  double setup_seconds = 0;  // build + Simulation::setup()
+  double wall_seconds = 0;   // the stepping loop (thermo output included)
   double particle_steps_per_second = 0;
   std::int64_t peak_memory_bytes = 0;        // getrusage ru_maxrss (whole process, host)
   std::int64_t simulation_memory_bytes = 0;  // Simulation::memory_bytes() at the end
   long rebuilds = 0;
   std::vector<std::string> stages;
   std::vector<PhaseSummary> phases;  // empty when the scene has no [[phase]]
-  ThermoValues final_thermo;  // the last thermo row
+  ThermoValues final_thermo;         // the last thermo row
 };
 
 // Peak resident set size of this process in bytes (getrusage), 0 if unknown.

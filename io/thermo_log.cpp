@@ -50,8 +50,8 @@ void ThermoLog::write(const ThermoValues& row) {
   std::string line;
   for (std::size_t i = 0; i < row.size(); ++i) {
     if (row[i].first != columns_[i])
-      throw std::logic_error("ThermoLog: column " + std::to_string(i) + " is '" + row[i].first +
-                             "', header says '" + columns_[i] + "'");
+      throw std::logic_error("ThermoLog: column " + std::to_string(i) + " is '" + row[i].first + "', header says '" +
+                             columns_[i] + "'");
     if (i) line += ',';
     line += format_value(row[i].second);
   }

@@ -49,9 +49,12 @@ std::vector<std::string> split_logical(const std::string& s) {
   std::size_t start = 0;
   for (std::size_t i = 0; i < s.size(); ++i) {
     const char c = s[i];
-    if (c == '(') ++depth;
-    else if (c == ')') --depth;
-    else if (depth == 0 && (c == '?' || c == ':')) return {};
+    if (c == '(')
+      ++depth;
+    else if (c == ')')
+      --depth;
+    else if (depth == 0 && (c == '?' || c == ':'))
+      return {};
     else if (depth == 0 && i + 1 < s.size() && ((c == '&' && s[i + 1] == '&') || (c == '|' && s[i + 1] == '|'))) {
       out.push_back(s.substr(start, i - start));
       start = i + 2;
@@ -73,13 +76,17 @@ std::vector<std::pair<std::string, std::string>> UntilDisplay::split_comparisons
     int found = 0;
     for (std::size_t i = 0; i < part.size(); ++i) {
       const char c = part[i];
-      if (c == '(') ++depth;
-      else if (c == ')') --depth;
+      if (c == '(')
+        ++depth;
+      else if (c == ')')
+        --depth;
       if (depth != 0) continue;
       const char n = i + 1 < part.size() ? part[i + 1] : '\0';
       std::size_t l = 0;
-      if ((c == '<' || c == '>' || c == '=' || c == '!') && n == '=') l = 2;
-      else if (c == '<' || c == '>') l = 1;
+      if ((c == '<' || c == '>' || c == '=' || c == '!') && n == '=')
+        l = 2;
+      else if (c == '<' || c == '>')
+        l = 1;
       if (l == 0) continue;
       ++found;
       at = i;
@@ -124,7 +131,8 @@ std::string UntilDisplay::format(const ThermoValues& row, double phase_time, dou
   vars_->set("phase_step", phase_step);
   std::string s;
   try {
-    for (const Part& p : parts_) s += (s.empty() ? "" : ", ") + p.label + " " + format_short(p.lhs.eval()) + " / " + format_short(p.rhs.eval());
+    for (const Part& p : parts_)
+      s += (s.empty() ? "" : ", ") + p.label + " " + format_short(p.lhs.eval()) + " / " + format_short(p.rhs.eval());
   } catch (const InputError&) {
     return "";
   }

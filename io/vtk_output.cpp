@@ -104,8 +104,10 @@ bool VtkWriter::walls_mesh(const Simulation& sim, VtkMesh& mesh) {
     hi = box.hi[b];
     for (int k = 0; k < walls->wall_count(); ++k) {
       if (walls->spec(k).axis != b) continue;
-      if (walls->spec(k).side == WallSide::lo) lo = walls->position(k);
-      else hi = walls->position(k);
+      if (walls->spec(k).side == WallSide::lo)
+        lo = walls->position(k);
+      else
+        hi = walls->position(k);
     }
   };
   VtkMesh::Array index{"wall_index", 1, {}}, position{"position", 1, {}}, velocity{"velocity", 3, {}},
@@ -143,8 +145,8 @@ bool VtkWriter::bonds_mesh(const Simulation& sim, VtkMesh& mesh) {
   const NeighborList& list = sim.neighbors();
   const PairState& bonds = book->bond_state();
   VtkMesh::Array normal_force{"normal_force", 1, {}}, normal_stress{"normal_stress", 1, {}},
-      shear_force{"shear_force", 3, {}}, sigma_max{"sigma_max", 1, {}}, tau_max{"tau_max", 1, {}},
-      r0{"r0", 1, {}}, length{"length", 1, {}};
+      shear_force{"shear_force", 3, {}}, sigma_max{"sigma_max", 1, {}}, tau_max{"tau_max", 1, {}}, r0{"r0", 1, {}},
+      length{"length", 1, {}};
   std::vector<std::int64_t> tag_i, tag_j;
   // Between rebuilds the bond state is keyed to the list (entry k = pair k); it always is after
   // a step. Anything else (a bag of entries just after a restore) has no geometry to draw.
@@ -376,7 +378,8 @@ void VtkWriter::write(const Simulation& sim) {
       w->SetCompressorTypeToZLib();
       const int ok = w->Write();
       // Also the point after which every rank's piece is complete on disk.
-      if (comm_.sum(ok == 1 ? 0 : 1) > 0) throw InputError("cannot write " + dir_ + "/" + file + " (VTK writer failed)");
+      if (comm_.sum(ok == 1 ? 0 : 1) > 0)
+        throw InputError("cannot write " + dir_ + "/" + file + " (VTK writer failed)");
       if (comm_.is_root()) {
         std::error_code ec;
         std::vector<std::string> pieces;

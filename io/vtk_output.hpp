@@ -65,11 +65,11 @@ struct VtkMesh {
     int components = 1;
     std::vector<double> values;  // n * components
   };
-  std::vector<double> points;                   // x0, y0, z0, x1, ...
-  std::vector<std::vector<std::int64_t>> verts;  // vertex cells (point indices)
-  std::vector<std::vector<std::int64_t>> lines;  // polylines (bonds: 2 points each)
-  std::vector<std::vector<std::int64_t>> polys;  // polygons (walls: quads; membrane faces)
-  std::vector<Array> point_data, cell_data;      // cell data: verts, then lines, then polys
+  std::vector<double> points;                                                // x0, y0, z0, x1, ...
+  std::vector<std::vector<std::int64_t>> verts;                              // vertex cells (point indices)
+  std::vector<std::vector<std::int64_t>> lines;                              // polylines (bonds: 2 points each)
+  std::vector<std::vector<std::int64_t>> polys;                              // polygons (walls: quads; membrane faces)
+  std::vector<Array> point_data, cell_data;                                  // cell data: verts, then lines, then polys
   std::vector<std::pair<std::string, std::vector<std::int64_t>>> point_ids;  // int64 point data (tag)
   std::vector<std::pair<std::string, std::vector<std::int64_t>>> cell_ids;   // int64 cell data (tags)
   std::size_t cell_count() const { return verts.size() + lines.size() + polys.size(); }

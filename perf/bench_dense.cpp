@@ -53,12 +53,12 @@ namespace {
 using kdem::real;
 
 // ---- Peer scene constants (../shared/peers/in.dense.lmp) ---------------------------------------
-constexpr real kYoungs = 5e6;        // Pa
+constexpr real kYoungs = 5e6;  // Pa
 constexpr real kPoisson = 0.3;
 constexpr real kFriction = 0.5;
-constexpr real kRestitution = 0.5;   // LAMMPS tsuji target (its input passes e' = 0.3666514)
-constexpr real kDt = 1e-5;           // s
-constexpr real kSkin = 1e-4;         // m
+constexpr real kRestitution = 0.5;  // LAMMPS tsuji target (its input passes e' = 0.3666514)
+constexpr real kDt = 1e-5;          // s
+constexpr real kSkin = 1e-4;        // m
 // Hooke: k_n = (4/3) E* sqrt(R* delta_ref), the secant Hertz stiffness of two 1 mm grains at the
 // reference overlap (the same normal force there, so the packing keeps its overlaps and
 // contacts); k_t / k_n = 8 G* / (2 E*) = 2 (1 - nu) / (2 - nu), Mindlin's ratio.
@@ -159,20 +159,20 @@ long current_rss_bytes() {
 
 // ---- Options -------------------------------------------------------------------------------------
 struct Options {
-  long n = 0;                 // 0: built-in lattice unless --data
-  std::string data;           // LAMMPS data file
-  std::string data_dir;       // where dense_<n>.data lives
+  long n = 0;                   // 0: built-in lattice unless --data
+  std::string data;             // LAMMPS data file
+  std::string data_dir;         // where dense_<n>.data lives
   std::string scene = "dense";  // dense | settle (the peer scene whose data --n reads)
   std::vector<std::string> laws{"hooke"};
   long steps = -1, warm = -1;
-  int lattice = 16;           // built-in scene: lattice^3 grains
+  int lattice = 16;  // built-in scene: lattice^3 grains
   bool large = false;
   bool breakdown = true;
-  real kn = 0, kt = -1;       // hooke overrides
+  real kn = 0, kt = -1;  // hooke overrides
   real damping_viscous = 0, damping_local = 0;
   int repeat = 1;
-  long shuffle = 0;           // > 0: permute the grain order with this seed (locality study)
-  bool bonded = false;        // bond every contact at setup (parallel bonds, see run_case)
+  long shuffle = 0;     // > 0: permute the grain order with this seed (locality study)
+  bool bonded = false;  // bond every contact at setup (parallel bonds, see run_case)
 };
 
 [[noreturn]] void usage(int code) {
@@ -196,8 +196,10 @@ struct Options {
 
 Options parse(int argc, char** argv) {
   Options o;
-  if (const char* e = std::getenv("KDEM_PEER_DATA")) o.data_dir = e;
-  else if (const char* h = std::getenv("HOME")) o.data_dir = std::string(h) + "/.cache/kdem/peers";
+  if (const char* e = std::getenv("KDEM_PEER_DATA"))
+    o.data_dir = e;
+  else if (const char* h = std::getenv("HOME"))
+    o.data_dir = std::string(h) + "/.cache/kdem/peers";
   for (int a = 1; a < argc; ++a) {
     const std::string k = argv[a];
     auto val = [&]() -> std::string {
@@ -216,37 +218,54 @@ Options parse(int argc, char** argv) {
       }
       return v;
     };
-    if (k == "--help" || k == "-h") usage(0);
-    else if (k == "--n") o.n = static_cast<long>(num(val()));
-    else if (k == "--data") o.data = val();
+    if (k == "--help" || k == "-h")
+      usage(0);
+    else if (k == "--n")
+      o.n = static_cast<long>(num(val()));
+    else if (k == "--data")
+      o.data = val();
     else if (k == "--scene") {
       o.scene = val();
       if (o.scene != "dense" && o.scene != "settle") {
         std::fprintf(stderr, "kdem_bench_dense: --scene: dense or settle, not '%s'\n", o.scene.c_str());
         std::exit(2);
       }
-    }
-    else if (k == "--data-dir") o.data_dir = val();
+    } else if (k == "--data-dir")
+      o.data_dir = val();
     else if (k == "--law") {
       const std::string l = val();
-      if (l == "all") o.laws = {"hooke", "hertz-mindlin"};
-      else if (l == "hooke" || l == "hertz-mindlin" || l == "hertz-mindlin-undamped" || l == "hertz") o.laws = {l};
+      if (l == "all")
+        o.laws = {"hooke", "hertz-mindlin"};
+      else if (l == "hooke" || l == "hertz-mindlin" || l == "hertz-mindlin-undamped" || l == "hertz")
+        o.laws = {l};
       else {
         std::fprintf(stderr, "kdem_bench_dense: --law: unknown law '%s'\n", l.c_str());
         usage(2);
       }
-    } else if (k == "--steps") o.steps = static_cast<long>(num(val()));
-    else if (k == "--warm") o.warm = static_cast<long>(num(val()));
-    else if (k == "--repeat") o.repeat = std::max(1, static_cast<int>(num(val())));
-    else if (k == "--lattice") o.lattice = static_cast<int>(num(val()));
-    else if (k == "--large") o.large = true;
-    else if (k == "--no-breakdown") o.breakdown = false;
-    else if (k == "--shuffle") o.shuffle = static_cast<long>(num(val()));
-    else if (k == "--bonded") o.bonded = true;
-    else if (k == "--kn") o.kn = num(val());
-    else if (k == "--kt") o.kt = num(val());
-    else if (k == "--damping-viscous") o.damping_viscous = num(val());
-    else if (k == "--damping-local") o.damping_local = num(val());
+    } else if (k == "--steps")
+      o.steps = static_cast<long>(num(val()));
+    else if (k == "--warm")
+      o.warm = static_cast<long>(num(val()));
+    else if (k == "--repeat")
+      o.repeat = std::max(1, static_cast<int>(num(val())));
+    else if (k == "--lattice")
+      o.lattice = static_cast<int>(num(val()));
+    else if (k == "--large")
+      o.large = true;
+    else if (k == "--no-breakdown")
+      o.breakdown = false;
+    else if (k == "--shuffle")
+      o.shuffle = static_cast<long>(num(val()));
+    else if (k == "--bonded")
+      o.bonded = true;
+    else if (k == "--kn")
+      o.kn = num(val());
+    else if (k == "--kt")
+      o.kt = num(val());
+    else if (k == "--damping-viscous")
+      o.damping_viscous = num(val());
+    else if (k == "--damping-local")
+      o.damping_local = num(val());
     else {
       std::fprintf(stderr, "kdem_bench_dense: unknown option '%s'\n", k.c_str());
       usage(2);
@@ -270,10 +289,18 @@ void shuffle_grains(kdem::GrainSet& g, std::uint64_t seed) {
   out.resize(g.size());
   for (std::size_t i = 0; i < perm.size(); ++i) {
     const std::size_t k = perm[i];
-    out.x[i] = g.x[k]; out.y[i] = g.y[k]; out.z[i] = g.z[k]; out.radius[i] = g.radius[k];
-    out.vx[i] = g.vx[k]; out.vy[i] = g.vy[k]; out.vz[i] = g.vz[k];
-    out.wx[i] = g.wx[k]; out.wy[i] = g.wy[k]; out.wz[i] = g.wz[k];
-    out.material[i] = g.material[k]; out.tag[i] = g.tag[k];
+    out.x[i] = g.x[k];
+    out.y[i] = g.y[k];
+    out.z[i] = g.z[k];
+    out.radius[i] = g.radius[k];
+    out.vx[i] = g.vx[k];
+    out.vy[i] = g.vy[k];
+    out.vz[i] = g.vz[k];
+    out.wx[i] = g.wx[k];
+    out.wy[i] = g.wy[k];
+    out.wz[i] = g.wz[k];
+    out.material[i] = g.material[k];
+    out.tag[i] = g.tag[k];
   }
   g = std::move(out);
 }
@@ -309,8 +336,10 @@ LawSetup make_law(const std::string& law, const Options& o, real radius, real de
   s.params["skin"] = kSkin;
   if (law == "hertz-mindlin" || law == "hertz-mindlin-undamped") {
     s.contact.law = kdem::ContactLawKind::hertz_mindlin;
-    if (law == "hertz-mindlin-undamped") s.materials[0].restitution = -1;  // no dashpots
-    else s.params["restitution"] = kRestitution;
+    if (law == "hertz-mindlin-undamped")
+      s.materials[0].restitution = -1;  // no dashpots
+    else
+      s.params["restitution"] = kRestitution;
     s.params["E_star"] = E_star;
     s.params["G_star"] = G_star;
   } else if (law == "hooke") {
@@ -421,7 +450,7 @@ struct CaseResult {
 // The benchmark's Simulation: the grains, the pair stage of `law` (bonded with --bonded), for
 // the settle scene six fixed walls, and the damping options.
 std::unique_ptr<kdem::Simulation> make_case_simulation(const Grains& g, const LawSetup& ls, const Options& o,
-                                                      const kdem::RunSettings& run, kdem::real radius) {
+                                                       const kdem::RunSettings& run, kdem::real radius) {
   using namespace kdem;
   auto sim = std::make_unique<Simulation>(g.domain, run);
   load_grains(sim->particles(), g.grains, {g.density});
@@ -568,27 +597,24 @@ std::string run_case(const Grains& g, const std::string& law, const Options& o, 
      << ",\"shuffled\":" << (o.shuffle > 0 ? "true" : "false") << ",\"warm_steps\":" << warm << ",\"steps\":" << steps
      << ",\"repeat\":" << repeat_index << ",\"threads\":" << ExecSpace().concurrency()
      << ",\"backend\":" << jstr(ExecSpace::name()) << ",\"kokkos_version\":" << KOKKOS_VERSION
-     << ",\"git_hash\":" << jstr(KDEM_GIT_HASH)
-     << ",\"wall_seconds\":" << jnum(wall) << ",\"particle_steps_per_second\":" << jnum(psps)
-     << ",\"ns_per_particle_step\":" << jnum(psps > 0 ? 1e9 / psps : 0)
-     << ",\"cpu_seconds\":" << jnum(cpu)
+     << ",\"git_hash\":" << jstr(KDEM_GIT_HASH) << ",\"wall_seconds\":" << jnum(wall)
+     << ",\"particle_steps_per_second\":" << jnum(psps)
+     << ",\"ns_per_particle_step\":" << jnum(psps > 0 ? 1e9 / psps : 0) << ",\"cpu_seconds\":" << jnum(cpu)
      << ",\"cpu_utilisation\":" << jnum(wall > 0 ? cpu / (wall * ExecSpace().concurrency()) : 0)
-     << ",\"load_average_before\":" << jnum(load0)
-     << ",\"setup_seconds\":" << jnum(setup_s)
-     << ",\"step_with_rebuild_seconds\":" << jnum(build_s)
-     << ",\"rebuilds\":" << rebuilds << ",\"rebuilds_total\":" << sim->rebuild_count()
-     << ",\"pairs\":" << pairs << ",\"pairs_per_grain\":" << jnum(n ? double(pairs) / n : 0)
-     << ",\"ghosts\":" << ghosts
+     << ",\"load_average_before\":" << jnum(load0) << ",\"setup_seconds\":" << jnum(setup_s)
+     << ",\"step_with_rebuild_seconds\":" << jnum(build_s) << ",\"rebuilds\":" << rebuilds
+     << ",\"rebuilds_total\":" << sim->rebuild_count() << ",\"pairs\":" << pairs
+     << ",\"pairs_per_grain\":" << jnum(n ? double(pairs) / n : 0) << ",\"ghosts\":" << ghosts
      << ",\"contacts_per_grain_start\":" << jnum(st0.contacts_per_grain)
      << ",\"contacts_per_grain_end\":" << jnum(st1.contacts_per_grain)
      << ",\"mean_overlap_start\":" << jnum(st0.mean_overlap) << ",\"mean_overlap_end\":" << jnum(st1.mean_overlap)
-     << ",\"max_overlap_end\":" << jnum(st1.max_overlap)
-     << ",\"kinetic_energy_start\":" << jnum(ke0) << ",\"kinetic_energy_after_warm\":" << jnum(ke_warm)
-     << ",\"kinetic_energy_end\":" << jnum(ke1)
+     << ",\"max_overlap_end\":" << jnum(st1.max_overlap) << ",\"kinetic_energy_start\":" << jnum(ke0)
+     << ",\"kinetic_energy_after_warm\":" << jnum(ke_warm) << ",\"kinetic_energy_end\":" << jnum(ke1)
      << ",\"memory_bytes\":" << mem << ",\"memory_bytes_per_grain\":" << jnum(n ? double(mem) / n : 0)
      << ",\"memory_parts_bytes\":{" << mem_parts << "}"
      << ",\"rss_bytes\":" << rss1 << ",\"rss_growth_bytes_per_grain\":" << jnum(n ? double(rss1 - rss0) / n : 0)
-     << ",\"peak_rss_bytes\":" << peak_rss_bytes() << ",\"peak_rss_bytes_per_grain\":" << jnum(n ? double(peak_rss_bytes()) / n : 0);
+     << ",\"peak_rss_bytes\":" << peak_rss_bytes()
+     << ",\"peak_rss_bytes_per_grain\":" << jnum(n ? double(peak_rss_bytes()) / n : 0);
   js << ",\"params\":{";
   bool first = true;
   for (auto& [k, v] : ls.params) {
@@ -605,9 +631,8 @@ std::string run_case(const Grains& g, const std::string& law, const Options& o, 
                "kdem_bench_dense: %s %s N=%d threads=%d: %ld steps in %.3f s = %.4g particle-steps/s "
                "(%.1f ns/particle-step), %ld rebuilds, %.2f pairs and %.2f contacts per grain, "
                "%.0f B/grain (Simulation::memory_bytes)\n",
-               g.scene.c_str(), law.c_str(), n, ExecSpace().concurrency(), steps, wall, psps,
-               psps > 0 ? 1e9 / psps : 0, rebuilds, n ? double(pairs) / n : 0, st1.contacts_per_grain,
-               n ? double(mem) / n : 0);
+               g.scene.c_str(), law.c_str(), n, ExecSpace().concurrency(), steps, wall, psps, psps > 0 ? 1e9 / psps : 0,
+               rebuilds, n ? double(pairs) / n : 0, st1.contacts_per_grain, n ? double(mem) / n : 0);
   return js.str();
 }
 
@@ -618,7 +643,8 @@ int run_all(const Options& o) {
   };
   std::vector<std::pair<std::string, long>> sources;  // (data file or "", lattice n)
   if (o.large) {
-    for (long n : {32768L, 262144L}) sources.emplace_back(o.data_dir + "/" + o.scene + "_" + std::to_string(n) + ".data", 0);
+    for (long n : {32768L, 262144L})
+      sources.emplace_back(o.data_dir + "/" + o.scene + "_" + std::to_string(n) + ".data", 0);
   } else if (!o.data.empty()) {
     sources.emplace_back(o.data, 0);
   } else if (o.n > 0) {
@@ -626,14 +652,15 @@ int run_all(const Options& o) {
   } else {
     sources.emplace_back("", o.lattice);
   }
-  const std::vector<std::string> laws =
-      o.large ? std::vector<std::string>{"hooke", "hertz-mindlin"} : o.laws;
+  const std::vector<std::string> laws = o.large ? std::vector<std::string>{"hooke", "hertz-mindlin"} : o.laws;
   for (auto& [path, n_lattice] : sources) {
     if (!path.empty()) {
       std::ifstream probe(path);
       if (!probe)
-        throw kdem::InputError(path + ": no such peer data file; make it with "
-                               "../shared/peers/make_data.sh " + o.data_dir + " (needs LAMMPS: apt-get install --no-install-recommends lammps)");
+        throw kdem::InputError(path +
+                               ": no such peer data file; make it with "
+                               "../shared/peers/make_data.sh " +
+                               o.data_dir + " (needs LAMMPS: apt-get install --no-install-recommends lammps)");
     }
     Grains g = path.empty() ? dense_lattice(static_cast<int>(n_lattice)) : dense_from_lammps(path, o.scene);
     if (o.shuffle > 0) shuffle_grains(g.grains, static_cast<std::uint64_t>(o.shuffle));

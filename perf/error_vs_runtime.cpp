@@ -69,8 +69,10 @@ int main(int argc, char** argv) {
   bool quick = false;
   std::string csv;
   for (int k = 1; k < argc; ++k) {
-    if (!std::strcmp(argv[k], "--quick")) quick = true;
-    else if (!std::strcmp(argv[k], "--csv") && k + 1 < argc) csv = argv[++k];
+    if (!std::strcmp(argv[k], "--quick"))
+      quick = true;
+    else if (!std::strcmp(argv[k], "--csv") && k + 1 < argc)
+      csv = argv[++k];
   }
   Kokkos::initialize(argc, argv);
   {
@@ -88,19 +90,18 @@ int main(int argc, char** argv) {
       std::perror(csv.c_str());
       return 1;
     }
-    std::fprintf(out, "case,dt,dt_over_rayleigh,steps_per_contact,err_force,err_overlap,"
-                      "err_duration,wall_seconds,steps\n");
+    std::fprintf(out,
+                 "case,dt,dt_over_rayleigh,steps_per_contact,err_force,err_overlap,"
+                 "err_duration,wall_seconds,steps\n");
     for (const Case& c : cases) {
       for (const int n : per_contact) {
         ImpactCase ic = c.impact;
         ic.dt = c.exact.duration_exact / n;
         const ImpactResult r = run_impact(ic);
         const auto rel = [](double a, double b) { return std::abs(a - b) / b; };
-        std::fprintf(out, "%s,%.6e,%.6e,%d,%.6e,%.6e,%.6e,%.6e,%ld\n", c.name.c_str(), ic.dt,
-                     ic.dt / c.rayleigh, n, rel(r.peak_force, c.exact.peak_force),
-                     rel(r.peak_overlap, c.exact.peak_overlap),
-                     r.separated ? rel(r.duration, c.exact.duration_exact) : 1.0, r.wall_seconds,
-                     r.steps);
+        std::fprintf(out, "%s,%.6e,%.6e,%d,%.6e,%.6e,%.6e,%.6e,%ld\n", c.name.c_str(), ic.dt, ic.dt / c.rayleigh, n,
+                     rel(r.peak_force, c.exact.peak_force), rel(r.peak_overlap, c.exact.peak_overlap),
+                     r.separated ? rel(r.duration, c.exact.duration_exact) : 1.0, r.wall_seconds, r.steps);
         std::fflush(out);
       }
     }

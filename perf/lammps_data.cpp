@@ -39,9 +39,9 @@ bool parse_numbers(const std::string& s, std::vector<double>& out) {
 }
 
 bool is_section_name(const std::string& s) {
-  static const char* names[] = {"Atoms", "Velocities", "Masses", "Bonds", "Angles", "Dihedrals",
-                                "Impropers", "Pair Coeffs", "PairIJ Coeffs", "Bond Coeffs",
-                                "Ellipsoids", "Lines", "Triangles", "Bodies"};
+  static const char* names[] = {"Atoms",      "Velocities", "Masses",      "Bonds",         "Angles",
+                                "Dihedrals",  "Impropers",  "Pair Coeffs", "PairIJ Coeffs", "Bond Coeffs",
+                                "Ellipsoids", "Lines",      "Triangles",   "Bodies"};
   for (const char* n : names)
     if (s == n) return true;
   return false;
@@ -128,8 +128,7 @@ LammpsData read_lammps_data(const std::string& path) {
       d.grains.z[i] = num[6];
       if (type > d.atom_types) d.atom_types = type;
     } else if (section == "Velocities") {
-      if (!parse_numbers(s, num) || num.size() != 7)
-        throw fail(lineno, "Velocities line needs 'id vx vy vz wx wy wz'");
+      if (!parse_numbers(s, num) || num.size() != 7) throw fail(lineno, "Velocities line needs 'id vx vy vz wx wy wz'");
       auto it = index_of_id.find(static_cast<long>(num[0]));
       if (it == index_of_id.end()) throw fail(lineno, "velocity for unknown atom id");
       const std::size_t i = it->second;
@@ -144,10 +143,11 @@ LammpsData read_lammps_data(const std::string& path) {
     // other sections: skipped
   }
   for (int dim = 0; dim < 3; ++dim)
-    if (!have_box[dim]) throw fail(lineno, std::string("missing '") + "xyz"[dim] + "lo " + "xyz"[dim] + "hi' header line");
+    if (!have_box[dim])
+      throw fail(lineno, std::string("missing '") + "xyz"[dim] + "lo " + "xyz"[dim] + "hi' header line");
   if (atoms_read != n_atoms)
-    throw fail(lineno, "Atoms section has " + std::to_string(atoms_read) + " lines, header says " +
-                           std::to_string(n_atoms));
+    throw fail(lineno,
+               "Atoms section has " + std::to_string(atoms_read) + " lines, header says " + std::to_string(n_atoms));
   if (velocities_read != 0 && velocities_read != n_atoms)
     throw fail(lineno, "Velocities section has " + std::to_string(velocities_read) + " lines for " +
                            std::to_string(n_atoms) + " atoms");

@@ -20,9 +20,9 @@ namespace kdem::perf {
 
 struct LammpsData {
   std::array<real, 3> lo{0, 0, 0}, hi{0, 0, 0};
-  GrainSet grains;             // material = LAMMPS type - 1
-  std::vector<real> density;   // per grain (kg/m^3), from the Atoms section
-  int atom_types = 0;          // largest type seen
+  GrainSet grains;            // material = LAMMPS type - 1
+  std::vector<real> density;  // per grain (kg/m^3), from the Atoms section
+  int atom_types = 0;         // largest type seen
 };
 
 LammpsData read_lammps_data(const std::string& path);

@@ -218,28 +218,30 @@ void cost(int n, int calls, bool with_full, real move, bool reuse) {
   const double full_cpu = double(std::clock() - cpu) / CLOCKS_PER_SEC / calls;
   const double second_full = b.membrane->seconds_second() - s1;
   b.membrane->set_fast_second(true);
-  std::printf("{\"bench\":\"membrane_cost\",\"grains\":%zu,\"threads\":%d,\"pair_seconds_per_call\":%.6g,"
-              "\"membrane_seconds_per_update\":%.6g,\"membrane_share\":%.4f,\"first_cells\":%ld,"
-              "\"first_us_per_cell\":%.4g,\"second_cells\":%ld,\"second_us_per_cell\":%.4g,\"faces\":%ld,"
-              "\"boundary_grains\":%ld,\"membrane_memory_bytes\":%zu,\"pair_cpu_seconds_per_call\":%.6g,"
-              "\"membrane_cpu_seconds_per_update\":%.6g,\"contacts_per_grain\":%.3f,"
-              "\"full_second_membrane_seconds_per_update\":%.6g,\"full_second_membrane_cpu_seconds_per_update\":%.6g,"
-              "\"full_second_us_per_cell\":%.4g,\"fast_fallbacks\":%ld,\"first_cells_reused\":%ld,"
-              "\"reuse_fallbacks\":%ld,\"reuse_resets\":%ld,\"side_force_xhi\":%.17g}\n",
-              g.size(), Kokkos::DefaultExecutionSpace().concurrency(), pair_s, mem_s, mem_s / (pair_s + mem_s), cf / calls,
-              1e6 * first / std::max(cf, 1L), cs / calls, 1e6 * second / std::max(cs, 1L), b.membrane->faces(),
-              b.membrane->boundary_grains(), b.membrane->memory_bytes(), pair_cpu, mem_cpu,
-              2.0 * sim.neighbors().n_pairs / static_cast<double>(g.size()), full_s, full_cpu,
-              1e6 * second_full / std::max(cs, 1L), b.membrane->fast_fallbacks(), b.membrane->cells_reused(),
-              b.membrane->reuse_fallbacks(), b.membrane->reuse_resets(), b.membrane->side_force(1));
+  std::printf(
+      "{\"bench\":\"membrane_cost\",\"grains\":%zu,\"threads\":%d,\"pair_seconds_per_call\":%.6g,"
+      "\"membrane_seconds_per_update\":%.6g,\"membrane_share\":%.4f,\"first_cells\":%ld,"
+      "\"first_us_per_cell\":%.4g,\"second_cells\":%ld,\"second_us_per_cell\":%.4g,\"faces\":%ld,"
+      "\"boundary_grains\":%ld,\"membrane_memory_bytes\":%zu,\"pair_cpu_seconds_per_call\":%.6g,"
+      "\"membrane_cpu_seconds_per_update\":%.6g,\"contacts_per_grain\":%.3f,"
+      "\"full_second_membrane_seconds_per_update\":%.6g,\"full_second_membrane_cpu_seconds_per_update\":%.6g,"
+      "\"full_second_us_per_cell\":%.4g,\"fast_fallbacks\":%ld,\"first_cells_reused\":%ld,"
+      "\"reuse_fallbacks\":%ld,\"reuse_resets\":%ld,\"side_force_xhi\":%.17g}\n",
+      g.size(), Kokkos::DefaultExecutionSpace().concurrency(), pair_s, mem_s, mem_s / (pair_s + mem_s), cf / calls,
+      1e6 * first / std::max(cf, 1L), cs / calls, 1e6 * second / std::max(cs, 1L), b.membrane->faces(),
+      b.membrane->boundary_grains(), b.membrane->memory_bytes(), pair_cpu, mem_cpu,
+      2.0 * sim.neighbors().n_pairs / static_cast<double>(g.size()), full_s, full_cpu,
+      1e6 * second_full / std::max(cs, 1L), b.membrane->fast_fallbacks(), b.membrane->cells_reused(),
+      b.membrane->reuse_fallbacks(), b.membrane->reuse_resets(), b.membrane->side_force(1));
 }
 
 void sweep(int n, int steps, const std::string& list) {
   std::vector<int> ks;
   std::stringstream ss(list);
   for (std::string item; std::getline(ss, item, ',');) ks.push_back(std::atoi(item.c_str()));
-  std::printf("update_every,grains,steps,seconds_per_step,rms_rel_force_error,max_rel_force_error,"
-              "final_force,final_force_rel_to_k1,cpu_seconds_per_step\n");
+  std::printf(
+      "update_every,grains,steps,seconds_per_step,rms_rel_force_error,max_rel_force_error,"
+      "final_force,final_force_rel_to_k1,cpu_seconds_per_step\n");
   double final_k1 = 0;
   for (int k : ks) {
     real L = 0;
@@ -273,8 +275,8 @@ void sweep(int n, int steps, const std::string& list) {
       last = stale;
     }
     if (k == ks.front()) final_k1 = last;
-    std::printf("%d,%zu,%d,%.6g,%.4e,%.4e,%.8g,%.4e,%.6g\n", k, g.size(), steps, sec, std::sqrt(se / steps), mx,
-                last, last / final_k1 - 1, cpu_sec);
+    std::printf("%d,%zu,%d,%.6g,%.4e,%.4e,%.8g,%.4e,%.6g\n", k, g.size(), steps, sec, std::sqrt(se / steps), mx, last,
+                last / final_k1 - 1, cpu_sec);
     std::fflush(stdout);
   }
 }
@@ -375,16 +377,18 @@ void ranks(int m, int calls, real jitter) {
   o[15] = (g1.select_seconds - g0.select_seconds) / calls;
   comm.sum_in_place(v);
   if (!comm.is_root()) return;
-  const char* names[per] = {"update_s", "first_s", "second_s", "gather_all_s", "exchange_s", "recompute_s",
-                            "owned", "ghosts", "first_cells", "second_cells", "balls", "grains_received",
+  const char* names[per] = {"update_s",    "first_s",      "second_s",     "gather_all_s",
+                            "exchange_s",  "recompute_s",  "owned",        "ghosts",
+                            "first_cells", "second_cells", "balls",        "grains_received",
                             "first_cpu_s", "second_cpu_s", "update_cpu_s", "select_s"};
   double worst = 0;
   for (int r = 0; r < nr; ++r) worst = std::max(worst, v[static_cast<std::size_t>(per * r)]);
-  std::printf("{\"bench\":\"membrane_ranks\",\"grains\":%zu,\"ranks\":%d,\"threads\":%d,\"calls\":%d,"
-              "\"seconds_per_update\":%.6g,\"faces\":%ld,\"boundary_grains\":%ld,\"uncertified_first_cells\":%ld,"
-              "\"recomputed_second_cells\":%ld,\"grains_gathered\":%ld,\"fast_fallbacks_rank0\":%ld,\"side_force\":[",
-              n, nr, Kokkos::DefaultExecutionSpace().concurrency(), calls, worst, mem->faces(), mem->boundary_grains(),
-              uncert / calls, recomp / calls, gathered / calls, mem->fast_fallbacks() - fb0);
+  std::printf(
+      "{\"bench\":\"membrane_ranks\",\"grains\":%zu,\"ranks\":%d,\"threads\":%d,\"calls\":%d,"
+      "\"seconds_per_update\":%.6g,\"faces\":%ld,\"boundary_grains\":%ld,\"uncertified_first_cells\":%ld,"
+      "\"recomputed_second_cells\":%ld,\"grains_gathered\":%ld,\"fast_fallbacks_rank0\":%ld,\"side_force\":[",
+      n, nr, Kokkos::DefaultExecutionSpace().concurrency(), calls, worst, mem->faces(), mem->boundary_grains(),
+      uncert / calls, recomp / calls, gathered / calls, mem->fast_fallbacks() - fb0);
   for (int q = 0; q < 6; ++q) std::printf("%s%.12g", q ? "," : "", mem->side_force(q));
   std::printf("],\"per_rank\":{");
   for (int f = 0; f < per; ++f) {
@@ -418,8 +422,10 @@ int main(int argc, char** argv) {
       ranks(arg_int(argc, argv, "--lattice", 27), arg_int(argc, argv, "--calls", 3),
             arg_real(argc, argv, "--jitter", 0.05) * 1e-3);
     } else {
-      std::fprintf(stderr, "usage: kdem_bench_membrane cost [--n N] [--calls C] [--full 0|1] [--move M] [--reuse 0|1] | sweep [--n N] [--steps S] "
-                           "[--every 1,2,5,10,50] | ranks [--lattice M] [--calls C] [--jitter J_mm]\n");
+      std::fprintf(
+          stderr,
+          "usage: kdem_bench_membrane cost [--n N] [--calls C] [--full 0|1] [--move M] [--reuse 0|1] | sweep [--n N] [--steps S] "
+          "[--every 1,2,5,10,50] | ranks [--lattice M] [--calls C] [--jitter J_mm]\n");
     }
   }
   Kokkos::finalize();

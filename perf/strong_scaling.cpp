@@ -70,23 +70,34 @@ struct Options {
 
 Options parse(int argc, char** argv) {
   Options o;
-  if (const char* e = std::getenv("KDEM_PEER_DATA")) o.data_dir = e;
-  else if (const char* h = std::getenv("HOME")) o.data_dir = std::string(h) + "/.cache/kdem/peers";
+  if (const char* e = std::getenv("KDEM_PEER_DATA"))
+    o.data_dir = e;
+  else if (const char* h = std::getenv("HOME"))
+    o.data_dir = std::string(h) + "/.cache/kdem/peers";
   for (int a = 1; a < argc; ++a) {
     const std::string k = argv[a];
     auto val = [&]() -> std::string {
       if (a + 1 >= argc) usage(2);
       return argv[++a];
     };
-    if (k == "--help" || k == "-h") usage(0);
-    else if (k == "--n") o.n = std::atol(val().c_str());
-    else if (k == "--data") o.data = val();
-    else if (k == "--data-dir") o.data_dir = val();
-    else if (k == "--lattice") o.lattice = std::atoi(val().c_str());
-    else if (k == "--steps") o.steps = std::atol(val().c_str());
-    else if (k == "--warm") o.warm = std::atol(val().c_str());
-    else if (k == "--pingpong") o.pingpong = true;
-    else if (k.rfind("--kokkos-", 0) == 0) continue;
+    if (k == "--help" || k == "-h")
+      usage(0);
+    else if (k == "--n")
+      o.n = std::atol(val().c_str());
+    else if (k == "--data")
+      o.data = val();
+    else if (k == "--data-dir")
+      o.data_dir = val();
+    else if (k == "--lattice")
+      o.lattice = std::atoi(val().c_str());
+    else if (k == "--steps")
+      o.steps = std::atol(val().c_str());
+    else if (k == "--warm")
+      o.warm = std::atol(val().c_str());
+    else if (k == "--pingpong")
+      o.pingpong = true;
+    else if (k.rfind("--kokkos-", 0) == 0)
+      continue;
     else {
       std::fprintf(stderr, "kdem_strong_scaling: unknown option '%s'\n", k.c_str());
       usage(2);
@@ -221,8 +232,8 @@ int run(const Options& o) {
   const double n_local = static_cast<double>(sim.particles().n_local);
   std::ostringstream js;
   js << "{\"benchmark\":\"kdem_strong_scaling\",\"source\":\"" << sc.source << "\",\"N\":" << n_total
-     << ",\"ranks\":" << comm.size() << ",\"threads\":" << ExecSpace().concurrency()
-     << ",\"grid\":[" << sim.domain().decomposition().dims[0] << "," << sim.domain().decomposition().dims[1] << ","
+     << ",\"ranks\":" << comm.size() << ",\"threads\":" << ExecSpace().concurrency() << ",\"grid\":["
+     << sim.domain().decomposition().dims[0] << "," << sim.domain().decomposition().dims[1] << ","
      << sim.domain().decomposition().dims[2] << "]"
      << ",\"backend\":\"" << ExecSpace::name() << "\",\"git_hash\":\"" << KDEM_GIT_HASH << "\""
      << ",\"warm_steps\":" << o.warm << ",\"steps\":" << o.steps << ",\"setup_seconds\":" << jnum(comm.max(setup_s))
@@ -235,7 +246,8 @@ int run(const Options& o) {
      << ",\"ghosts_from_other_ranks_mean\":" << jnum(comm.sum(static_cast<double>(cst.ghosts_received)) / comm.size())
      << ",\"update_bytes_per_step_mean\":"
      << jnum(comm.sum(cst.update_bytes) / comm.size() / std::max(1L, cst.ghost_updates))
-     << ",\"update_messages_per_step\":" << jnum(comm.max(static_cast<double>(cst.update_messages)) / std::max(1L, cst.ghost_updates))
+     << ",\"update_messages_per_step\":"
+     << jnum(comm.max(static_cast<double>(cst.update_messages)) / std::max(1L, cst.ghost_updates))
      << ",\"ghost_build_bytes_per_rebuild_mean\":"
      << jnum(comm.sum(cst.build_bytes) / comm.size() / std::max(1L, cst.ghost_builds))
      << ",\"migrated_grains_per_rebuild_mean\":"

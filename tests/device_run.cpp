@@ -50,7 +50,11 @@ int cuda_devices(std::string& why, bool& have_driver) {
   const int rc = init(0);
   if (rc != 0) {
     // 34 = CUDA_ERROR_STUB_LIBRARY, 100 = CUDA_ERROR_NO_DEVICE, 35 = driver too old.
-    why = "cuInit failed (CUresult " + std::to_string(rc) + (rc == 34 ? ": the driver stub, no driver" : rc == 100 ? ": no CUDA device" : "") + ")";
+    why = "cuInit failed (CUresult " + std::to_string(rc) +
+          (rc == 34    ? ": the driver stub, no driver"
+           : rc == 100 ? ": no CUDA device"
+                       : "") +
+          ")";
     have_driver = rc != 34;
     return 0;
   }
@@ -117,7 +121,8 @@ int main(int argc, char** argv) {
     // load (it links libcuda.so.1): give it the toolkit's stub.
     if (const std::string stub = stub_dir(); !have_driver && !stub.empty()) {
       std::string path = stub;
-      if (const char* old = std::getenv("LD_LIBRARY_PATH"); old != nullptr && *old != '\0') path += std::string(":") + old;
+      if (const char* old = std::getenv("LD_LIBRARY_PATH"); old != nullptr && *old != '\0')
+        path += std::string(":") + old;
       setenv("LD_LIBRARY_PATH", path.c_str(), 1);
     }
     return exec(argv + 1);

@@ -145,9 +145,10 @@ TEST_CASE("bonds migrate with their grains: counts and events equal the one-rank
       if (a[k].first.rfind("bonds_", 0) == 0)
         REQUIRE(a[k].second == b[k].second);
       else  // (+ 1e-14 m: overlaps are differences of coordinates up to 12 m, whose ulp is 1.8e-15 m)
-        REQUIRE(std::abs(a[k].second - b[k].second) <=
-                1e-8 * std::max(std::abs(a[k].second), std::abs(b[k].second)) +
-                    (a[k].first == "max_overlap" ? 1e-14 : a[k].first == "max_overlap_ratio" ? 1e-14 / R : 1e-300));
+        REQUIRE(std::abs(a[k].second - b[k].second) <= 1e-8 * std::max(std::abs(a[k].second), std::abs(b[k].second)) +
+                                                           (a[k].first == "max_overlap"         ? 1e-14
+                                                            : a[k].first == "max_overlap_ratio" ? 1e-14 / R
+                                                                                                : 1e-300));
     }
     installed = bp->bond_counts(*par).installed;
   }

@@ -13,10 +13,10 @@
 #include <catch2/catch_test_macros.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
-#include <array>
 #include <random>
 #include <string>
 #include <utility>
@@ -39,7 +39,7 @@ struct Sample {
   real a, jitter, r0, spread, v, margin;
   unsigned seed;
   MembraneSettings m;
-  bool stress;  // also the average-stress stage
+  bool stress;        // also the average-stress stage
   real extend_x = 0;  // the box reaches this much farther in +x (ranks without grains)
 };
 
@@ -131,9 +131,10 @@ TEST_CASE("membrane forces and the average stress agree with the one-rank run", 
   }
   REQUIRE(some_force);
   if (Comm::world().rank() == 0)
-    std::printf("membrane on %d ranks: thermo = one-rank run to 1e-10 over 80 steps; first cells recomputed (max) %ld, "
-                "second cells %ld, grains gathered %ld (of 729)\n",
-                Comm::world().size(), uncertified, recomputed, gathered);
+    std::printf(
+        "membrane on %d ranks: thermo = one-rank run to 1e-10 over 80 steps; first cells recomputed (max) %ld, "
+        "second cells %ld, grains gathered %ld (of 729)\n",
+        Comm::world().size(), uncertified, recomputed, gathered);
 }
 
 namespace {
@@ -210,7 +211,8 @@ TEST_CASE("sparse sample: membrane cells beyond the ghost layer agree with the o
     REQUIRE(boundary_a == boundary_b);
     REQUIRE(mp->faces() == mr->faces());
     REQUIRE(mp->boundary_grains() == mr->boundary_grains());
-    for (int s = 0; s < 6; ++s) require_close(mp->side_force(s), mr->side_force(s), 1e-10, "side force", par->current_step());
+    for (int s = 0; s < 6; ++s)
+      require_close(mp->side_force(s), mr->side_force(s), 1e-10, "side force", par->current_step());
     require_close(mp->sample_volume(), mr->sample_volume(), 1e-10, "sample_volume", par->current_step());
     // The VTK membrane layer (recomputed cells included): per side, sum of a (n . e_s) over all
     // ranks' polygons = the projected area of the force path.
@@ -239,9 +241,10 @@ TEST_CASE("sparse sample: membrane cells beyond the ghost layer agree with the o
   // On several ranks the case must exercise the completion (else it tests nothing).
   if (Comm::world().size() > 1) REQUIRE(recomputed > 0);
   if (Comm::world().rank() == 0)
-    std::printf("sparse membrane on %d ranks: per-grain areas = one-rank run to 1e-10; first cells recomputed (max) "
-                "%ld, second cells %ld, grains gathered %ld (of %zu)\n",
-                Comm::world().size(), uncertified, recomputed, gathered, n_all);
+    std::printf(
+        "sparse membrane on %d ranks: per-grain areas = one-rank run to 1e-10; first cells recomputed (max) "
+        "%ld, second cells %ld, grains gathered %ld (of %zu)\n",
+        Comm::world().size(), uncertified, recomputed, gathered, n_all);
 }
 
 TEST_CASE("ranks without any membrane grain take part in the membrane's collectives", "[mpi][membrane]") {
@@ -263,7 +266,8 @@ TEST_CASE("ranks without any membrane grain take part in the membrane's collecti
   REQUIRE(mp->updates() == mr->updates());
   REQUIRE(mp->faces() == mr->faces());
   REQUIRE(mp->boundary_grains() == mr->boundary_grains());
-  for (int s = 0; s < 6; ++s) require_close(mp->side_force(s), mr->side_force(s), 1e-10, "side force", par->current_step());
+  for (int s = 0; s < 6; ++s)
+    require_close(mp->side_force(s), mr->side_force(s), 1e-10, "side force", par->current_step());
   // (Some rank has no grain here when the box is split in x.)
   const std::int64_t fewest = par->comm().min(static_cast<std::int64_t>(par->particles().n_local));
   if (par->comm().rank() == 0)
@@ -358,9 +362,10 @@ TEST_CASE("the second cells' gather sends every grain whose centre or imaginary 
   REQUIRE(through_imaginary > 0);
   const long total = world.sum(static_cast<std::int64_t>(through_imaginary));
   if (world.rank() == 0)
-    std::printf("gather with imaginary grains on %d ranks: = brute force; %ld grain images through their imaginary "
-                "grains only\n",
-                world.size(), total);
+    std::printf(
+        "gather with imaginary grains on %d ranks: = brute force; %ld grain images through their imaginary "
+        "grains only\n",
+        world.size(), total);
 }
 
 TEST_CASE("a cell that gives up at the known distance is flagged as uncertified, the others are unchanged",
@@ -444,7 +449,8 @@ TEST_CASE("a cell that gives up at the known distance is flagged as uncertified,
     REQUIRE(flagged_l[static_cast<std::size_t>(c.k)]);
   }
   const long extra = static_cast<long>(ul.size()) - static_cast<long>(uf.size());
-  INFO(gave_up << " of " << n << " cells gave up; uncertified " << uf.size() << " (full) / " << ul.size() << " (give_up)");
+  INFO(gave_up << " of " << n << " cells gave up; uncertified " << uf.size() << " (full) / " << ul.size()
+               << " (give_up)");
   REQUIRE(gave_up > 100);
   REQUIRE(extra * 50 <= gave_up);  // (a few: 1 of 530 here)
   if (Comm::world().rank() == 0)

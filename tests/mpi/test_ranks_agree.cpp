@@ -8,9 +8,9 @@
 #include <random>
 
 #include "contact/hooke.hpp"
-#include "tests/support/hooke_stage.hpp"
 #include "contact/pair_stage.hpp"
 #include "core/simulation.hpp"
+#include "tests/support/hooke_stage.hpp"
 
 using namespace kdem;
 

@@ -98,14 +98,11 @@ void run_case(bool periodic) {
 
 }  // namespace
 
-TEST_CASE("grains exactly on sub-domain boundaries, periodic box: each owned once, same run as one rank",
-          "[mpi]") {
+TEST_CASE("grains exactly on sub-domain boundaries, periodic box: each owned once, same run as one rank", "[mpi]") {
   run_case(true);
 }
 
 // Fails when migration keeps an owned pair's history only in the smaller-tag row (the partner's
 // rank then loses it when that grain moves): the 2- and 4-rank runs would leave the one-rank run
 // at the first rebuild with migration.
-TEST_CASE("grains exactly on sub-domain boundaries, closed box: same run as one rank", "[mpi]") {
-  run_case(false);
-}
+TEST_CASE("grains exactly on sub-domain boundaries, closed box: same run as one rank", "[mpi]") { run_case(false); }

@@ -21,12 +21,12 @@
 #include <vtkXMLPPolyDataReader.h>
 #include <vtkXMLPolyDataReader.h>
 
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
-#include <map>
 #include <fstream>
-#include <array>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -94,7 +94,8 @@ TEST_CASE("VTK grains and bonds on several ranks: every grain and bond once", "[
     auto g = read_any(d / "vtk" / ("grains_" + std::to_string(step) + ext));
     REQUIRE(g->GetNumberOfPoints() == 108);
     std::set<long> tags;
-    for (vtkIdType i = 0; i < 108; ++i) tags.insert(static_cast<long>(g->GetPointData()->GetArray("tag")->GetTuple1(i)));
+    for (vtkIdType i = 0; i < 108; ++i)
+      tags.insert(static_cast<long>(g->GetPointData()->GetArray("tag")->GetTuple1(i)));
     CHECK(tags.size() == 108);
 
     auto b = read_any(d / "vtk" / ("bonds_" + std::to_string(step) + ext));
@@ -172,7 +173,8 @@ dir = "out"
   const int with_grains = 1;  // the lowest slab's rank; the others own no grain
   for (long step : {0L, 10L}) {
     INFO("step " << step << " on " << world.size() << " ranks");
-    auto g = test::read_polydata(d / "vtk" / ("grains_" + std::to_string(step) + ext), world.size() > 1 ? with_grains : -1);
+    auto g =
+        test::read_polydata(d / "vtk" / ("grains_" + std::to_string(step) + ext), world.size() > 1 ? with_grains : -1);
     CHECK(g->GetNumberOfPoints() == 4);
     auto b = test::read_polydata(d / "vtk" / ("bonds_" + std::to_string(step) + ext), world.size() > 1 ? 0 : -1);
     CHECK(b->GetNumberOfLines() == 0);

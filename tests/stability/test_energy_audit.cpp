@@ -9,8 +9,8 @@
 #include <catch2/matchers/catch_matchers_string.hpp>
 
 #include <algorithm>
-#include <filesystem>
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <sstream>
 #include <string>
@@ -35,8 +35,8 @@ Row row_of(Simulation& sim) {
 
 struct AuditRun {
   Row first, last;
-  double worst = 0;    // max |balance - balance_0| over the rows
-  double scale = 0;    // max over rows of E_kin + E_elastic + |W_external|
+  double worst = 0;  // max |balance - balance_0| over the rows
+  double scale = 0;  // max over rows of E_kin + E_elastic + |W_external|
   double max_elastic = 0;
 };
 
@@ -58,7 +58,8 @@ AuditRun run_audit(const std::string& text, long steps, int every) {
     if ((s + 1) % every == 0 || s + 1 == steps) {
       const Row r = row_of(*sim);
       out.worst = std::max(out.worst, std::abs(r.at("energy_balance") - out.first.at("energy_balance")));
-      out.scale = std::max(out.scale, r.at("kinetic_energy") + r.at("energy_elastic") + std::abs(r.at("work_external")));
+      out.scale =
+          std::max(out.scale, r.at("kinetic_energy") + r.at("energy_elastic") + std::abs(r.at("work_external")));
       out.max_elastic = std::max(out.max_elastic, r.at("energy_elastic"));
       out.last = r;
     }
@@ -105,8 +106,8 @@ TEST_CASE("energy audit: two Hooke grains, oblique impact with dashpots and fric
   const AuditRun a = run_audit(two_grains, 7500, 20);
   const double e0 = a.first.at("kinetic_energy");
   REQUIRE(e0 > 0);
-  INFO("balance error " << a.worst / e0 << ", dashpot " << a.last.at("energy_dissipated_dashpot") / e0
-                        << ", friction " << a.last.at("energy_dissipated_friction") / e0);
+  INFO("balance error " << a.worst / e0 << ", dashpot " << a.last.at("energy_dissipated_dashpot") / e0 << ", friction "
+                        << a.last.at("energy_dissipated_friction") / e0);
   CHECK(a.last.at("energy_elastic_contact") == 0);  // separated again
   CHECK(a.last.at("contacts") == 0);
   CHECK(a.max_elastic > 0.05 * e0);
@@ -334,7 +335,8 @@ TEST_CASE("energy audit: oblique impacts 5-85 degrees never gain energy, every d
        "rolling_friction = 0.3\nrolling_damping = 0.4\ntwisting_friction = 0.3\ntwisting_damping = 0.4\n", 0.01},
       {"hertz-mindlin-rolling", "law = \"hertz-mindlin\"\n",
        "restitution = 0.5\nrolling_friction = 0.3\nrolling_damping = 0.4\ntwisting_friction = 0.3\n"
-       "twisting_damping = 0.4\n", 0.01}};
+       "twisting_damping = 0.4\n",
+       0.01}};
   for (const Law& law : laws)
     for (bool wall : {false, true})
       for (int deg = 5; deg <= 85; deg += 10) {
@@ -346,11 +348,14 @@ TEST_CASE("energy audit: oblique impacts 5-85 degrees never gain energy, every d
           << "[domain]\nbox = [[-0.01, 0.01], [-0.01, 0.01], [-0.01, 0.01]]\ngravity = [0.0, 0.0, 0.0]\n"
           << "periodic = [false, true, true]\n"
           << "[[material]]\nname = \"m\"\ndensity = 2500.0\nyoungs_modulus = 7.0e8\npoisson_ratio = 0.25\n"
-          << "friction = 0.3\n" << law.restitution << "[contact]\n" << law.contact << "[grains]\nmaterial = \"m\"\n";
+          << "friction = 0.3\n"
+          << law.restitution << "[contact]\n"
+          << law.contact << "[grains]\nmaterial = \"m\"\n";
         const bool spin = std::string(law.name).find("rolling") != std::string::npos;
         if (wall)
           t << "positions = [[-0.0089998, 0.0, 0.0]]\nradii = [0.001]\nvelocities = [[" << -vn << ", " << vt
-            << ", 0.0]]\n" << (spin ? "angular_velocities = [[300.0, 0.0, 0.0]]\n" : "")
+            << ", 0.0]]\n"
+            << (spin ? "angular_velocities = [[300.0, 0.0, 0.0]]\n" : "")
             << "[[wall]]\nname = \"w\"\naxis = \"x\"\nside = \"lo\"\nposition = -0.01\n";
         else
           t << "positions = [[-0.0010001, 0.0, 0.0], [0.0010001, 0.0, 0.0]]\nradii = [0.001, 0.001]\n"

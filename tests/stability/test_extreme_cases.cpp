@@ -63,7 +63,8 @@ std::string two_grain_scene(const std::string& extra_run, const std::string& ext
   return R"(
 [run]
 steps = 10
-)" + extra_run + R"(
+)" + extra_run +
+         R"(
 
 [domain]
 box = [[-0.01, 0.01], [-0.01, 0.01], [-0.01, 0.01]]
@@ -123,8 +124,8 @@ TEST_CASE("coincident centres at run time, limit off: pushed apart along +z, ene
   auto tag = Kokkos::create_mirror_view_and_copy(HostSpace(), sim->particles().tag);
   REQUIRE(sim->particles().n_local == 2);
   const int a = tag(0) == 3 ? 0 : 1, b = 1 - a;  // a = the smaller tag: pushed to +z
-  CHECK(x(a, 2) > x(b, 2) + 0.002);               // separated
-  CHECK(x(a, 0) == 0.001);                         // along z only
+  CHECK(x(a, 2) > x(b, 2) + 0.002);              // separated
+  CHECK(x(a, 0) == 0.001);                       // along z only
   CHECK(x(b, 1) == -0.002);
   CHECK(v(a, 2) + v(b, 2) == Approx(0).margin(1e-12));  // momentum
   const double stored = 0.5 * 1e2 * 0.002 * 0.002;
@@ -165,8 +166,7 @@ shear_strength = 1.0e9
   // At 0.9 x the bond limit the stiff bonded pair vibrates stably (bounded energy) ...
   auto run_at = [&](double frac, long steps) {
     Scene s = read_scene_text(
-        two_grain_scene("dt = " + num(frac * rb.critical.critical_dt) + "\nforce_dt = true", bond),
-        scene_file());
+        two_grain_scene("dt = " + num(frac * rb.critical.critical_dt) + "\nforce_dt = true", bond), scene_file());
     auto sim = build_simulation(s);
     const double k0 = sim->kinetic_energy();
     double kmax = k0;
@@ -200,8 +200,7 @@ TEST_CASE("a [[phase]] dt above the critical step is refused, naming the phase")
     CHECK_THAT(std::string(e.what()), ContainsSubstring("(phase \"fast\") is above the critical time step"));
   }
   // Forced: accepted, with a note.
-  const BuildReport r =
-      time_step_report(read_scene_text(two_grain_scene("force_dt = true", phases), scene_file()));
+  const BuildReport r = time_step_report(read_scene_text(two_grain_scene("force_dt = true", phases), scene_file()));
   CHECK(r.dt_above_critical);
   // Below the limit: fine.
   const std::string ok = "\n[[phase]]\nname = \"slow\"\nsteps = 5\ndt = " + num(0.5 * crit) + "\n";
@@ -217,8 +216,7 @@ TEST_CASE("Hooke critical step (reduced mass): impact energy error at dt_safety 
       const double gap = 1e-6 * (1 + k * 0.37);
       std::string text = two_grain_scene("dt = \"auto\"\ndt_safety = " + num(safety), "");
       const std::string p = "positions = [[-0.00102, 0.0, 0.0], [0.00102, 0.0, 0.0]]";
-      text.replace(text.find(p), p.size(),
-                   "positions = [[" + num(-0.001 - gap) + ", 0.0, 0.0], [0.001, 0.0, 0.0]]");
+      text.replace(text.find(p), p.size(), "positions = [[" + num(-0.001 - gap) + ", 0.0, 0.0], [0.001, 0.0, 0.0]]");
       auto sim = build_simulation(read_scene_text(text, scene_file()));
       const double k0 = sim->kinetic_energy();
       const long steps = static_cast<long>(40 / safety);

@@ -29,7 +29,8 @@ std::string floor_scene(const std::string& z, const std::string& vz, const std::
 [run]
 dt = 1.0e-5
 steps = 10
-)" + extra + R"(
+)" + extra +
+         R"(
 [domain]
 box = [[-1.0, 1.0], [-1.0, 1.0], [-1.0, 1.0]]
 gravity = [0.0, 0.0, 0.0]
@@ -48,9 +49,11 @@ kt = 2000.0
 
 [grains]
 material = "m"
-positions = [[0.0, 0.0, 0.5], [0.0, 0.3, )" + z + R"(]]
+positions = [[0.0, 0.0, 0.5], [0.0, 0.3, )" +
+         z + R"(]]
 radii = [0.05, 0.05]
-velocities = [[0.0, 0.0, 0.0], [0.0, 0.0, )" + vz + R"(]]
+velocities = [[0.0, 0.0, 0.0], [0.0, 0.0, )" +
+         vz + R"(]]
 
 [[wall]]
 name = "floor"

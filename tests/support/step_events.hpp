@@ -34,8 +34,8 @@ inline void on_kernel(const char* name, const std::uint32_t, std::uint64_t* id) 
 inline void on_allocate(const Kokkos::Tools::SpaceHandle, const char*, const void*, const std::uint64_t) {
   if (g_events) ++g_events->allocations;
 }
-inline void on_deep_copy(Kokkos::Tools::SpaceHandle, const char*, const void*, Kokkos::Tools::SpaceHandle,
-                         const char*, const void*, std::uint64_t) {
+inline void on_deep_copy(Kokkos::Tools::SpaceHandle, const char*, const void*, Kokkos::Tools::SpaceHandle, const char*,
+                         const void*, std::uint64_t) {
   if (g_events) ++g_events->deep_copies;
 }
 

@@ -38,7 +38,7 @@ void check_bins(const std::vector<real>& xyz, real min_cell, double max_bins) {
     }
     REQUIRE(b.lo[d] == lo[d]);
     const int nb = d == 0 ? b.nx : (d == 1 ? b.ny : b.nz);
-    REQUIRE(b.cell[d] >= min_cell * (1 - 1e-12));            // a neighbour search stays correct
+    REQUIRE(b.cell[d] >= min_cell * (1 - 1e-12));              // a neighbour search stays correct
     REQUIRE(nb * b.cell[d] >= (hi[d] - lo[d]) * (1 - 1e-12));  // the grid covers the box
   }
   auto bin_of = Kokkos::create_mirror_view_and_copy(HostSpace(), b.bin_of);

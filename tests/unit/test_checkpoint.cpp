@@ -15,9 +15,9 @@
 #include "contact/bond_stage.hpp"
 #include "core/error.hpp"
 #include "core/pair_state.hpp"
+#include "io/bond_events.hpp"
 #include "io/build_simulation.hpp"
 #include "io/checkpoint.hpp"
-#include "io/bond_events.hpp"
 #include "io/scene_reader.hpp"
 #include "io/series.hpp"
 #include "tests/support/io_test_support.hpp"
@@ -143,10 +143,10 @@ TEST_CASE("checkpoint round trip: every dataset survives write -> read -> write"
   // What the round trip covers: all grain fields, the history, the scene text.
   std::vector<std::string> names;
   for (const auto& [n, bytes] : hdf5_dataset_bytes((d / "one.h5").string())) names.push_back(n);
-  for (const char* want : {"grains/x", "grains/v", "grains/w", "grains/f", "grains/torque", "grains/radius",
-                           "grains/mass", "grains/inertia", "grains/material", "grains/tag", "grains/group_mask",
-                           "stages/0/pair_state_0/keys", "stages/0/pair_state_0/values", "scene_text",
-                           "domain/box", "domain/periodic", "domain/gravity"}) {
+  for (const char* want :
+       {"grains/x", "grains/v", "grains/w", "grains/f", "grains/torque", "grains/radius", "grains/mass",
+        "grains/inertia", "grains/material", "grains/tag", "grains/group_mask", "stages/0/pair_state_0/keys",
+        "stages/0/pair_state_0/values", "scene_text", "domain/box", "domain/periodic", "domain/gravity"}) {
     INFO(want);
     CHECK(std::find(names.begin(), names.end(), want) != names.end());
   }
@@ -358,7 +358,9 @@ TEST_CASE("unusable checkpoints are InputErrors with a clear message", "[io][che
   };
   const auto size = fs::file_size(good);
 
-  SECTION("missing file") { CHECK_THROWS_WITH(restore((d / "nope.h5").string(), scene), ContainsSubstring("not an HDF5 file")); }
+  SECTION("missing file") {
+    CHECK_THROWS_WITH(restore((d / "nope.h5").string(), scene), ContainsSubstring("not an HDF5 file"));
+  }
   SECTION("not HDF5 at all") {
     std::ofstream((d / "text.h5").string()) << "step,time\n1,2\n";
     CHECK_THROWS_AS(restore((d / "text.h5").string(), scene), InputError);
@@ -429,7 +431,8 @@ TEST_CASE("unusable checkpoints are InputErrors with a clear message", "[io][che
   }
   SECTION("wrong kdem version") {
     const std::string p = copy("kversion.h5");
-    python("import h5py, numpy\nf = h5py.File('" + p + "', 'r+')\nf.attrs['kdem_version'] = numpy.bytes_(b'0.0.1')\nf.close()\n");
+    python("import h5py, numpy\nf = h5py.File('" + p +
+           "', 'r+')\nf.attrs['kdem_version'] = numpy.bytes_(b'0.0.1')\nf.close()\n");
     CHECK_THROWS_WITH(restore(p, scene), ContainsSubstring("written by kdem 0.0.1"));
   }
   SECTION("missing dataset") {

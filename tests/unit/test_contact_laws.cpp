@@ -24,8 +24,7 @@ namespace {
 // Grain i at the origin-side of +x: d = x_i - x_j = (r, 0, 0) so n = +x.
 // Two grains of radius 1 and mass 2 (m* = 1, R* = 0.5).
 ContactGeometry geometry(real r, Vec3 v_rel, Vec3 n = {1, 0, 0}, real R = 1, real m = 2) {
-  return make_pair_geometry(r * n, r, R, R, m, m, v_rel, Vec3{0, 0, 0}, Vec3{0, 0, 0},
-                            Vec3{0, 0, 0});
+  return make_pair_geometry(r * n, r, R, R, m, m, v_rel, Vec3{0, 0, 0}, Vec3{0, 0, 0}, Vec3{0, 0, 0});
 }
 
 HookeLaw::PairParams hooke_params(real kn, real kt, real gn, real gt, real mu) {
@@ -100,8 +99,7 @@ TEST_CASE("hooke: tangential spring-dashpot with shear history", "[contact][unit
   CHECK(f2.tangential.y == Approx(-(800 * 4e-4 + 1.0)));
 }
 
-TEST_CASE("hooke: Coulomb limit and history consistent with the limited force",
-          "[contact][unit][hooke]") {
+TEST_CASE("hooke: Coulomb limit and history consistent with the limited force", "[contact][unit][hooke]") {
   auto p = hooke_params(1000, 800, 10, 5, 0.005);
   const auto g = geometry(1.9, Vec3{-0.5, 0.2, 0});
   SECTION("passive (default): the dashpot shrinks to the limit, then the spring alone slides") {
@@ -141,8 +139,7 @@ TEST_CASE("hooke: Coulomb limit and history consistent with the limited force",
   }
 }
 
-TEST_CASE("hooke: shear history follows a rotating contact plane, magnitude kept",
-          "[contact][unit][hooke]") {
+TEST_CASE("hooke: shear history follows a rotating contact plane, magnitude kept", "[contact][unit][hooke]") {
   const auto p = hooke_params(1000, 800, 0, 0, 10.0);
   real h[4] = {0, 0, 0, 0};
   HookeLaw::compute(p, geometry(1.9, Vec3{0, 0.2, 0}), 1e-3, h);  // s = (0, 2e-4, 0)
@@ -176,8 +173,7 @@ TEST_CASE("hooke-no-history: dashpot-only tangential force, no history", "[conta
   CHECK(f2.tangential.y == Approx(-0.525));
 }
 
-TEST_CASE("hertz (gran/hertz/history): every coefficient scaled by sqrt(delta R*)",
-          "[contact][unit][hertz]") {
+TEST_CASE("hertz (gran/hertz/history): every coefficient scaled by sqrt(delta R*)", "[contact][unit][hertz]") {
   HertzLaw::PairParams p;
   p.kn = 1000;
   p.kt = 800;
@@ -206,8 +202,7 @@ TEST_CASE("hertz (gran/hertz/history): every coefficient scaled by sqrt(delta R*
   CHECK(-a * (p.kt * h3[1] + p.gamma_t * 0.2) == Approx(f3.tangential.y));
 }
 
-TEST_CASE("hertz-mindlin: Hertz normal force and incremental Mindlin shear force",
-          "[contact][unit][mindlin]") {
+TEST_CASE("hertz-mindlin: Hertz normal force and incremental Mindlin shear force", "[contact][unit][mindlin]") {
   static_assert(HertzMindlinLaw::history_size == 4, "shear force history and the last k_s");
   HertzMindlinLaw::PairParams p;
   p.E_star = 2.5e10;
@@ -229,8 +224,7 @@ TEST_CASE("hertz-mindlin: Hertz normal force and incremental Mindlin shear force
   CHECK(f2.tangential.y == Approx(-2 * ks * 0.05 * dt));
 }
 
-TEST_CASE("hertz-mindlin: sliding reaches and stays at the Coulomb limit",
-          "[contact][unit][mindlin]") {
+TEST_CASE("hertz-mindlin: sliding reaches and stays at the Coulomb limit", "[contact][unit][mindlin]") {
   HertzMindlinLaw::PairParams p;
   p.E_star = 2.5e10;
   p.G_star = 1.1e10;
@@ -259,8 +253,7 @@ TEST_CASE("hertz-mindlin: sliding reaches and stays at the Coulomb limit",
   CHECK(f.tangential.z == Approx(-0.3 * Fn + ks * 0.5 * dt));
 }
 
-TEST_CASE("hertz-mindlin: rigid rotation of the contact plane keeps |F_s|",
-          "[contact][unit][mindlin]") {
+TEST_CASE("hertz-mindlin: rigid rotation of the contact plane keeps |F_s|", "[contact][unit][mindlin]") {
   HertzMindlinLaw::PairParams p;
   p.E_star = 2.5e10;
   p.G_star = 1.1e10;
@@ -297,15 +290,14 @@ TEST_CASE("hertz-mindlin: rigid rotation of the contact plane keeps |F_s|",
 }
 
 TEST_CASE("materials: mixing rules give the hand-computed pair values", "[contact][unit][materials]") {
-  MaterialList mats{material("glass", 48e9, 0.20, 2800, 0.3),
-                    material("steel", 210e9, 0.30, 7800, 0.6)};
+  MaterialList mats{material("glass", 48e9, 0.20, 2800, 0.3), material("steel", 210e9, 0.30, 7800, 0.6)};
   ContactSettings c;
   c.law = ContactLawKind::hertz_mindlin;
   // Hand values: G_glass = 48e9 / 2.4 = 2.0e10, G_steel = 210e9 / 2.6 = 8.0769230769e10.
   // E* = 1 / (0.96 / 48e9 + 0.91 / 210e9), G* = 1 / (1.8 / 2.0e10 + 1.7 / 8.0769230769e10).
   const real E_gs = 4.10958904e10;
   const real G_gs = 9.0051457976e9;
-  const real E_gg = 48e9 / (2 * 0.96);                        // 2.5e10
+  const real E_gg = 48e9 / (2 * 0.96);  // 2.5e10
   const real G_gg = 2.0e10 / (2 * 1.8);
   CHECK(shear_modulus_of(mats[0]) == Approx(2.0e10));
   CHECK(effective_youngs_modulus(mats[0], mats[1]) == Approx(E_gs));
@@ -325,9 +317,8 @@ TEST_CASE("materials: mixing rules give the hand-computed pair values", "[contac
   // The force of a glass (R 10 mm) - steel (R 5 mm) pair at 20 um overlap, by hand.
   const real Ri = 0.01, Rj = 0.005, delta = 2e-5;
   const real Rs = Ri * Rj / (Ri + Rj);
-  const auto g = make_pair_geometry(Vec3{Ri + Rj - delta, 0, 0}, Ri + Rj - delta, Ri, Rj, 0.01,
-                                    0.004, Vec3{0, 0, 0}, Vec3{0, 0, 0}, Vec3{0, 0, 0},
-                                    Vec3{0, 0, 0});
+  const auto g = make_pair_geometry(Vec3{Ri + Rj - delta, 0, 0}, Ri + Rj - delta, Ri, Rj, 0.01, 0.004, Vec3{0, 0, 0},
+                                    Vec3{0, 0, 0}, Vec3{0, 0, 0}, Vec3{0, 0, 0});
   real h[4] = {0, 0, 0, 0};
   const auto f = HertzMindlinLaw::compute(pgs, g, 1e-7, h);
   CHECK(f.force.x == Approx(4.0 / 3.0 * 4.10958904e10 * std::sqrt(Rs) * std::pow(delta, 1.5)));
@@ -421,8 +412,7 @@ TEST_CASE("validation: bad inputs are InputErrors naming the key", "[contact][un
 }
 
 TEST_CASE("critical time step: spring and Rayleigh figures", "[contact][unit][timestep]") {
-  MaterialList mats{material("glass", 48e9, 0.20, 2800, 0.3),
-                    material("limestone", 20e9, 0.25, 2500, 0.3)};
+  MaterialList mats{material("glass", 48e9, 0.20, 2800, 0.3), material("limestone", 20e9, 0.25, 2500, 0.3)};
   ContactSettings c;
   c.law = ContactLawKind::hooke;
   c.kn = 1e5;
@@ -499,15 +489,16 @@ TEST_CASE("critical time step: the tangential spring with rotation governs above
     real h[4] = {0, 0, 0, 0};
     real e0 = 0, emax = 0;
     for (int k = 0; k < 500; ++k) {
-      const ContactGeometry g = make_pair_geometry(Vec3{1.99 * R, 0, 0}, 1.99 * R, R, R, m, m,
-                                                   Vec3{0, vi, 0}, Vec3{0, vj, 0}, Vec3{0, 0, wi}, Vec3{0, 0, wj});
+      const ContactGeometry g = make_pair_geometry(Vec3{1.99 * R, 0, 0}, 1.99 * R, R, R, m, m, Vec3{0, vi, 0},
+                                                   Vec3{0, vj, 0}, Vec3{0, 0, wi}, Vec3{0, 0, wj});
       const auto f = HookeLaw::compute(p, g, dt, h);
       const real tz = -R * cross(g.n, f.tangential).z;  // torque on each grain
       vi += dt * f.tangential.y / m;
       vj -= dt * f.tangential.y / m;
       wi += dt * tz / I;
       wj += dt * tz / I;
-      const real en = 0.5 * m * (vi * vi + vj * vj) + 0.5 * I * (wi * wi + wj * wj) + 0.5 * p.kt * norm2(Vec3{h[0], h[1], h[2]});
+      const real en =
+          0.5 * m * (vi * vi + vj * vj) + 0.5 * I * (wi * wi + wj * wj) + 0.5 * p.kt * norm2(Vec3{h[0], h[1], h[2]});
       if (k == 0) e0 = en;
       emax = std::max(emax, en);
     }
@@ -517,8 +508,7 @@ TEST_CASE("critical time step: the tangential spring with rotation governs above
   CHECK(grows(1.05) > 1e3);
 }
 
-TEST_CASE("hertz-mindlin-damped: restitution dashpots (LIGGGHTS hertz form)",
-          "[contact][unit][mindlin]") {
+TEST_CASE("hertz-mindlin-damped: restitution dashpots (LIGGGHTS hertz form)", "[contact][unit][mindlin]") {
   static_assert(HertzMindlinDampedLaw::history_size == 4, "elastic shear force history and the last k_s");
   MaterialList mats{material("a", 48e9, 0.20, 2800, 0.3), material("b", 48e9, 0.20, 2800, 0.3)};
   mats[0].restitution = 0.5;
@@ -594,15 +584,14 @@ TEST_CASE("law dispatch: one closed list of laws for every factory", "[contact][
 // motion): the stored tangential history turns with them, so it is constant in the co-rotating
 // frame and its energy is constant. Rotation about +x by theta takes (0, s, 0) to
 // (0, s cos theta, s sin theta).
-TEST_CASE("tangential history turns with the pair's common spin about the normal",
-          "[contact][unit][spin]") {
+TEST_CASE("tangential history turns with the pair's common spin about the normal", "[contact][unit][spin]") {
   const real R = 0.5, m = 2, Omega = 10, dt = 1e-4;  // Omega dt = 1e-3 rad per step
   const Vec3 n{1, 0, 0}, w = Omega * n;
-  const int steps = 1000;                           // 1 rad in all
+  const int steps = 1000;  // 1 rad in all
   const real th = steps * Omega * dt;
   auto spun = [&](real delta) {
-    const ContactGeometry g = make_pair_geometry((2 * R - delta) * n, 2 * R - delta, R, R, m, m, Vec3{0, 0, 0},
-                                                 Vec3{0, 0, 0}, w, w);
+    const ContactGeometry g =
+        make_pair_geometry((2 * R - delta) * n, 2 * R - delta, R, R, m, m, Vec3{0, 0, 0}, Vec3{0, 0, 0}, w, w);
     REQUIRE(norm(g.v_t) == 0);
     CHECK(g.spin_n == Approx(Omega));
     return g;

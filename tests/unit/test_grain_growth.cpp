@@ -76,7 +76,8 @@ seed = 1
 box = [[0.0, 0.04], [0.0, 0.04], [0.0, 0.04]]
 periodic = [true, true, true]
 gravity = [0.0, 0.0, 0.0]
-)" + test::glass_material() + test::hooke_contact("1.0e6", "2.857e5", "0.0", "0.0") + R"(
+)" + test::glass_material() + test::hooke_contact("1.0e6", "2.857e5", "0.0", "0.0") +
+                                  R"(
 [grains]
 material = "glass"
 generate = { count = 64, radius = 3.0e-3, method = "lattice", spacing = 1.0e-2 }
@@ -108,7 +109,8 @@ seed = 5
 box = [[0.0, 0.012], [0.0, 0.012], [0.0, 0.012]]
 periodic = [false, false, false]
 gravity = [0.0, 0.0, 0.0]
-)" + test::glass_material() + test::hooke_contact("1.0e5", "2.857e4", "200.0", "100.0") + R"(
+)" + test::glass_material() +
+                  test::hooke_contact("1.0e5", "2.857e4", "200.0", "100.0") + R"(
 [damping]
 local = 0.3
 
@@ -128,7 +130,8 @@ method = "random-loose"
   s += R"(
 [output]
 dir = "out"
-)" + extra_output + R"(
+)" + extra_output +
+       R"(
 [[phase]]
 name = "grow"
 steps = 100000
@@ -158,7 +161,8 @@ seed = 1
 box = [[-0.01, 0.01], [-0.01, 0.01], [-0.01, 0.01]]
 periodic = [false, false, false]
 gravity = [0.0, 0.0, 0.0]
-)" + test::glass_material() + test::hooke_contact("1.0e6", "2.857e5", "0.0", "0.0") + R"(
+)" + test::glass_material() + test::hooke_contact("1.0e6", "2.857e5", "0.0", "0.0") +
+                               R"(
 [grains]
 material = "glass"
 positions = [[-1.12e-3, 0.0, 0.0], [1.12e-3, 0.0, 0.0]]
@@ -225,7 +229,8 @@ TEST_CASE("grow: a contact-free lattice follows R0 (1 + rate dt)^k to the target
   CHECK_THAT(summary, ContainsSubstring("\"until\""));
 }
 
-TEST_CASE("grow: a loose sample in a closed box of fixed walls reaches a mean stress target", "[io][phase][grow][walls]") {
+TEST_CASE("grow: a loose sample in a closed box of fixed walls reaches a mean stress target",
+          "[io][phase][grow][walls]") {
   use_dir("box", box_scene(""));
   const auto r = run_kdem("run scene.toml");
   INFO(r.err);
@@ -262,7 +267,8 @@ TEST_CASE("grow: a restart from a checkpoint written mid-growth gives the same r
   REQUIRE(grow_end > 15600);
   for (long at : {4000L, 15600L}) {  // both mid-growth: a sparse gas, then a contact network forming
     const std::string out = "re" + std::to_string(at);
-    const auto r = run_kdem("run scene.toml --out " + out + " --restart straight/checkpoint-" + std::to_string(at) + ".h5");
+    const auto r =
+        run_kdem("run scene.toml --out " + out + " --restart straight/checkpoint-" + std::to_string(at) + ".h5");
     INFO(r.err);
     REQUIRE(r.status == 0);
     const Table b = read_thermo(work / out / "thermo.csv");

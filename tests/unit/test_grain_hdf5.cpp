@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
+#include "core/domain.hpp"
 #include "core/error.hpp"
 #include "core/kdem_config.hpp"
-#include "core/domain.hpp"
 #include "core/simulation.hpp"
 #include "io/build_simulation.hpp"
 #include "io/grain_hdf5.hpp"
@@ -49,7 +49,8 @@ struct Datasets {
 
 void write_file(const fs::path& path, const Datasets& d) {
   h5::File f = h5::File::create(path.string(), Comm::self());
-  for (const auto& [name, v] : d.reals) h5::write_replicated(f, f.id(), name, v, d.cols.count(name) ? d.cols.at(name) : 0);
+  for (const auto& [name, v] : d.reals)
+    h5::write_replicated(f, f.id(), name, v, d.cols.count(name) ? d.cols.at(name) : 0);
   for (const auto& [name, v] : d.ints) h5::write_replicated(f, f.id(), name, v);
   f.close();
 }
@@ -108,7 +109,7 @@ TEST_CASE("series frames of a fixed box carry no box attributes", "[io][series][
 
 TEST_CASE("HDF5 grain file: a series' last frame restores the grains bit for bit", "[io][grains][hdf5]") {
   const fs::path d = work_dir("grain_hdf5_series");
-    const Scene scene = read_scene_text(periodic_gas(GasScene{}), (d / "gas.toml").string());
+  const Scene scene = read_scene_text(periodic_gas(GasScene{}), (d / "gas.toml").string());
   auto sim = build_simulation(scene);
   sim->setup();
   {
@@ -166,7 +167,7 @@ TEST_CASE("HDF5 grain file: a series' last frame restores the grains bit for bit
 
 TEST_CASE("HDF5 grain file: root datasets read as the same grains from CSV", "[io][grains][hdf5]") {
   const fs::path d = work_dir("grain_hdf5_root");
-    {
+  {
     std::ofstream csv(d / "g.csv");
     csv << "x,y,z,radius,vx,vy,vz,wx,wy,wz,material,tag\n"
            "0.001,0.002,0.003,0.0005,1.5,0,-2,0,30,0,1,7\n"
@@ -227,7 +228,7 @@ TEST_CASE("HDF5 grain file: root datasets read as the same grains from CSV", "[i
 
 TEST_CASE("HDF5 grain file: malformed files are refused naming the dataset", "[io][grains][hdf5]") {
   const fs::path d = work_dir("grain_hdf5_bad");
-    Datasets base;
+  Datasets base;
   base.reals["position"] = {0.001, 0.002, 0.003, 0.004, 0.0025, 0.003};
   base.cols["position"] = 3;
   base.reals["radius"] = {0.0005, 0.00045};

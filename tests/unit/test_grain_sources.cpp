@@ -173,7 +173,9 @@ TEST_CASE("generator: random velocities have zero momentum and the requested rms
   double p[3] = {0, 0, 0}, v2 = 0, pscale = 0;
   for (std::size_t i = 0; i < g.size(); ++i) {
     const double m = std::pow(g.radius[i], 3);  // one material: mass ~ r^3
-    p[0] += m * g.vx[i]; p[1] += m * g.vy[i]; p[2] += m * g.vz[i];
+    p[0] += m * g.vx[i];
+    p[1] += m * g.vy[i];
+    p[2] += m * g.vz[i];
     pscale += m * 0.7;
     v2 += g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i];
   }
@@ -231,13 +233,17 @@ TEST_CASE("CSV reader: errors name the file, the line and the column", "[io][csv
   CHECK_THAT(csv_error("x,y,z,r\n"), StartsWith(p + ":1: unknown column 'r'; allowed: x, y, z, radius"));
   CHECK_THAT(csv_error("x,y,z,radius,x\n"), StartsWith(p + ":1: column 'x' appears twice"));
   CHECK_THAT(csv_error("x,y,z,radius\n"), StartsWith(p + ":1: no grains after the header row"));
-  CHECK_THAT(csv_error("x,y,z,radius\n1,2,3,4\n1,2,abc,4\n"), StartsWith(p + ":3: column 'z': expected a finite number, got 'abc'"));
-  CHECK_THAT(csv_error("x,y,z,radius\n1,2,3,4\n\n1,2,3,nan\n"), StartsWith(p + ":4: column 'radius': expected a finite number"));
+  CHECK_THAT(csv_error("x,y,z,radius\n1,2,3,4\n1,2,abc,4\n"),
+             StartsWith(p + ":3: column 'z': expected a finite number, got 'abc'"));
+  CHECK_THAT(csv_error("x,y,z,radius\n1,2,3,4\n\n1,2,3,nan\n"),
+             StartsWith(p + ":4: column 'radius': expected a finite number"));
   CHECK_THAT(csv_error("x,y,z,radius\n1,2,3\n"), StartsWith(p + ":2: expected 4 fields (as the header), got 3"));
   CHECK_THAT(csv_error("x,y,z,radius,material\n1,2,3,4,wood\n"),
              StartsWith(p + ":2: column 'material': no material named 'wood' (materials: glass, steel)"));
-  CHECK_THAT(csv_error("x,y,z,radius,material\n1,2,3,4,2\n"), StartsWith(p + ":2: column 'material': index 2 is out of range"));
-  CHECK_THAT(csv_error("x,y,z,radius,tag\n1,2,3,4,-1\n"), StartsWith(p + ":2: column 'tag': expected a non-negative integer"));
+  CHECK_THAT(csv_error("x,y,z,radius,material\n1,2,3,4,2\n"),
+             StartsWith(p + ":2: column 'material': index 2 is out of range"));
+  CHECK_THAT(csv_error("x,y,z,radius,tag\n1,2,3,4,-1\n"),
+             StartsWith(p + ":2: column 'tag': expected a non-negative integer"));
   CHECK_THROWS_WITH(read_grain_csv("/nonexistent/kdem.csv", MaterialList(1), 0),
                     StartsWith("/nonexistent/kdem.csv: cannot open grain file"));
 }
@@ -270,12 +276,14 @@ TEST_CASE("grain checks: box, tags, overlaps (with periodic images)", "[io][vali
   GrainSet g = two(0.3, 0.6);
   CHECK_NOTHROW(validate_grains(g, d, 1, 0.5, where));
   g = two(0.3, 1.2);
-  CHECK_THROWS_WITH(validate_grains(g, d, 1, 0.5, where),
-                    StartsWith("src[1]: grain 1 (tag 1): centre x = 1.2 is outside the box [0, 1] (axis not periodic)"));
+  CHECK_THROWS_WITH(
+      validate_grains(g, d, 1, 0.5, where),
+      StartsWith("src[1]: grain 1 (tag 1): centre x = 1.2 is outside the box [0, 1] (axis not periodic)"));
   // Periodic: wrapped into the box, and the overlap across the face is found.
   d = cube_box(1.0, true);
   g = two(0.05, 1.02);
-  CHECK_THROWS_WITH(validate_grains(g, d, 1, 0.5, where), ContainsSubstring("grains 0 (tag 0) and 1 (tag 1) overlap by"));
+  CHECK_THROWS_WITH(validate_grains(g, d, 1, 0.5, where),
+                    ContainsSubstring("grains 0 (tag 0) and 1 (tag 1) overlap by"));
   g = two(0.05, 1.9);
   CHECK_NOTHROW(validate_grains(g, d, 1, 0.5, where));
   CHECK(g.x[1] == Catch::Approx(0.9));
@@ -300,7 +308,8 @@ TEST_CASE("grain checks: box, tags, overlaps (with periodic images)", "[io][vali
   CHECK_THROWS_WITH(validate_grains(g, d, 1, 0.5, where), ContainsSubstring("material index 3 out of range"));
   g = two(0.3, 0.6);
   g.radius[0] = 0;
-  CHECK_THROWS_WITH(validate_grains(g, d, 1, 0.5, where), StartsWith("src[0]: grain 0 (tag 0): radius must be positive, got 0"));
+  CHECK_THROWS_WITH(validate_grains(g, d, 1, 0.5, where),
+                    StartsWith("src[0]: grain 0 (tag 0): radius must be positive, got 0"));
 }
 
 TEST_CASE("grain checks: the cell-grid overlap search equals brute force", "[io][validate]") {
@@ -313,7 +322,9 @@ TEST_CASE("grain checks: the cell-grid overlap search equals brute force", "[io]
     std::mt19937_64 eng(5);
     auto u = [&] { return static_cast<double>(eng() >> 11) * 0x1.0p-53; };
     for (std::size_t i = 0; i < n; ++i) {
-      g.x[i] = 0.01 * u(); g.y[i] = 0.01 * u(); g.z[i] = 0.01 * u();
+      g.x[i] = 0.01 * u();
+      g.y[i] = 0.01 * u();
+      g.z[i] = 0.01 * u();
       g.radius[i] = 2e-4 + 3e-4 * u();
       g.tag[i] = static_cast<tag_t>(i);
     }

@@ -23,8 +23,7 @@ class PoisonStage final : public Stage {
     const int i = index_;
     const real nan = std::numeric_limits<real>::quiet_NaN();  // host-side (constexpr host function)
     Kokkos::parallel_for(
-        "kdem::test::poison", Kokkos::RangePolicy<ExecSpace>(0, 1),
-        KOKKOS_LAMBDA(const int) { f(i, 1) = nan; });
+        "kdem::test::poison", Kokkos::RangePolicy<ExecSpace>(0, 1), KOKKOS_LAMBDA(const int) { f(i, 1) = nan; });
   }
 
  private:
@@ -97,8 +96,7 @@ TEST_CASE("a non-finite velocity is caught at the next step", "[guard]") {
   const auto v = sim->particles().v;
   const real inf = std::numeric_limits<real>::infinity();  // host-side (constexpr host function)
   Kokkos::parallel_for(
-      "kdem::test::poison_v", Kokkos::RangePolicy<ExecSpace>(0, 1),
-      KOKKOS_LAMBDA(const int) { v(2, 0) = inf; });
+      "kdem::test::poison_v", Kokkos::RangePolicy<ExecSpace>(0, 1), KOKKOS_LAMBDA(const int) { v(2, 0) = inf; });
   try {
     sim->run(100);
     FAIL("the guard did not stop the run");

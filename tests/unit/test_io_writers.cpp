@@ -19,9 +19,9 @@
 #include "io/output_file.hpp"
 #include "io/progress.hpp"
 #include "io/progress_columns.hpp"
-#include "io/until_display.hpp"
 #include "io/summary.hpp"
 #include "io/thermo_log.hpp"
+#include "io/until_display.hpp"
 #include "tests/support/scratch.hpp"
 
 using namespace kdem;
@@ -74,8 +74,9 @@ TEST_CASE("json writer: nesting, escaping, numbers", "[io][json]") {
   w.key("a").begin_array().value(1).value(2.5).begin_object().end_object().end_array();
   w.key("e").begin_array().end_array();
   w.end_object();
-  CHECK(w.str() ==
-        R"({"s":"a\"b\\c\n\t\u0001","d":0.1,"i":42,"big":1099511627776,"nan":null,"t":true,"n":null,"a":[1,2.5,{}],"e":[]})");
+  CHECK(
+      w.str() ==
+      R"({"s":"a\"b\\c\n\t\u0001","d":0.1,"i":42,"big":1099511627776,"nan":null,"t":true,"n":null,"a":[1,2.5,{}],"e":[]})");
   JsonWriter bad;
   bad.begin_object();
   CHECK_THROWS(bad.value(1));  // value without a key
@@ -95,7 +96,7 @@ TEST_CASE("thermo log: header, rows, temporary name until finished", "[io][therm
     CHECK_FALSE(std::filesystem::exists(dir / "thermo.csv"));
     // Rows are flushed as they are written (tail -f works).
     CHECK(slurp(dir / "thermo.csv.tmp") == "step,time,kinetic_energy\n0,0,0.1\n10,1e-05,0.3333333333333333\n");
-    CHECK_THROWS(log.write({{"step", 0}, {"kinetic_energy", 0.1}}));             // wrong size
+    CHECK_THROWS(log.write({{"step", 0}, {"kinetic_energy", 0.1}}));              // wrong size
     CHECK_THROWS(log.write({{"step", 0}, {"t", 0.0}, {"kinetic_energy", 0.1}}));  // wrong name
     CHECK(log.rows() == 2);
     CHECK(log.last_row()[2].second == 1.0 / 3.0);
@@ -134,11 +135,11 @@ TEST_CASE("summary: keys and an atomic write", "[io][summary]") {
   write_summary((dir / "summary.json").string(), s);
   CHECK_FALSE(std::filesystem::exists(dir / "summary.json.tmp"));
   const std::string j = slurp(dir / "summary.json");
-  for (const char* key : {"\"kdem_version\": \"0.1.0\"", "\"backend\": \"OpenMP\"", "\"threads\": 2", "\"ranks\": 1",
-                          "\"grains\": 100", "\"steps\": 10", "\"wall_seconds\": 0.5",
-                          "\"particle_steps_per_second\": 2000", "\"peak_memory_bytes\": ", "\"stages\": [",
-                          "\"pair:hooke\"", "\"final\": {", "\"kinetic_energy\": 0.25", "\"status\": \"completed\"",
-                          "\"critical_dt\": ", "\"dt\": ", "\"rebuilds\": ", "a \\\"quoted\\\" path"})
+  for (const char* key :
+       {"\"kdem_version\": \"0.1.0\"", "\"backend\": \"OpenMP\"", "\"threads\": 2", "\"ranks\": 1", "\"grains\": 100",
+        "\"steps\": 10", "\"wall_seconds\": 0.5", "\"particle_steps_per_second\": 2000",
+        "\"peak_memory_bytes\": ", "\"stages\": [", "\"pair:hooke\"", "\"final\": {", "\"kinetic_energy\": 0.25",
+        "\"status\": \"completed\"", "\"critical_dt\": ", "\"dt\": ", "\"rebuilds\": ", "a \\\"quoted\\\" path"})
     CHECK_THAT(j, ContainsSubstring(key));
   CHECK(s.peak_memory_bytes > 0);
   CHECK_THAT(j, !ContainsSubstring("\"phases\""));  // only for multi-phase runs
@@ -176,12 +177,14 @@ TEST_CASE("progress: line text and durations", "[io][progress]") {
   in.phase_done = 300;
   in.phase_elapsed = 3.0;
   in.physics = "contacts 12";
-  CHECK(Progress::line(in) ==
-        "kdem: phase 2/2 press: 300/1200 steps (25.0%), ETA 0:09 | step 1300, elapsed 0:20, 10000 grain-steps/s | contacts 12");
+  CHECK(
+      Progress::line(in) ==
+      "kdem: phase 2/2 press: 300/1200 steps (25.0%), ETA 0:09 | step 1300, elapsed 0:20, 10000 grain-steps/s | contacts 12");
   // A phase that ends by `until`: no ETA (its step count is only a cap), the condition's values.
   in.phase_until = true;
   in.until_text = "time 0.5 / 1";
-  CHECK_THAT(Progress::line(in), StartsWith("kdem: phase 2/2 press: 300 steps (<= 1200), until time 0.5 / 1 | step 1300"));
+  CHECK_THAT(Progress::line(in),
+             StartsWith("kdem: phase 2/2 press: 300 steps (<= 1200), until time 0.5 / 1 | step 1300"));
   CHECK_THAT(Progress::line(in), !ContainsSubstring("ETA"));
   // Disabled or short runs print nothing.
   std::FILE* f = std::tmpfile();
@@ -205,7 +208,8 @@ TEST_CASE("progress: until conditions shown as value / threshold", "[io][progres
   CHECK(UntilDisplay::split_comparisons("axial_strain >= 0.10") == P{{"axial_strain", "0.10"}});
   CHECK(UntilDisplay::split_comparisons("time > 1.5 && (kinetic_energy < 2.0)") ==
         P{{"time", "1.5"}, {"kinetic_energy", "2.0"}});
-  CHECK(UntilDisplay::split_comparisons("(a - b) * 2 <= max(c, 1) || d != 0") == P{{"(a - b) * 2", "max(c, 1)"}, {"d", "0"}});
+  CHECK(UntilDisplay::split_comparisons("(a - b) * 2 <= max(c, 1) || d != 0") ==
+        P{{"(a - b) * 2", "max(c, 1)"}, {"d", "0"}});
   CHECK(UntilDisplay::split_comparisons("a > 1 ? b : c").empty());  // not a chain of comparisons
   CHECK(UntilDisplay::split_comparisons("a").empty());
   CHECK(UntilDisplay::split_comparisons("a < b < c").empty());
@@ -222,8 +226,15 @@ TEST_CASE("progress: until conditions shown as value / threshold", "[io][progres
 }
 
 TEST_CASE("progress: physics columns, default and chosen", "[io][progress]") {
-  std::vector<std::string> cols = {"step", "time", "kinetic_energy", "contacts", "coordination_number",
-                                   "max_overlap", "max_overlap_ratio", "membrane_faces", "mean_stress"};
+  std::vector<std::string> cols = {"step",
+                                   "time",
+                                   "kinetic_energy",
+                                   "contacts",
+                                   "coordination_number",
+                                   "max_overlap",
+                                   "max_overlap_ratio",
+                                   "membrane_faces",
+                                   "mean_stress"};
   ThermoValues row;
   for (std::size_t k = 0; k < cols.size(); ++k) row.emplace_back(cols[k], k == 2 ? 0.0125 : double(k));
   OutputSettings out;
@@ -248,8 +259,9 @@ TEST_CASE("progress: physics columns, default and chosen", "[io][progress]") {
   CHECK(none.text().empty());
   out.progress_columns = {"contacts", "kinetic"};
   out.progress_columns_where = {"s.toml:3:21", "s.toml:3:33"};
-  CHECK_THROWS_WITH(ProgressColumns(out, cols, nullptr),
-                    StartsWith("s.toml:3:33: output.progress_columns[1]: unknown thermo column \"kinetic\"; columns: step, time,"));
+  CHECK_THROWS_WITH(
+      ProgressColumns(out, cols, nullptr),
+      StartsWith("s.toml:3:33: output.progress_columns[1]: unknown thermo column \"kinetic\"; columns: step, time,"));
 }
 
 TEST_CASE("output files: atomic write and directory creation", "[io][files]") {

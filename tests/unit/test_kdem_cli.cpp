@@ -24,8 +24,8 @@
 #endif
 
 using Catch::Matchers::ContainsSubstring;
-using Catch::Matchers::StartsWith;
 using Catch::Matchers::EndsWith;
+using Catch::Matchers::StartsWith;
 namespace fs = std::filesystem;
 
 namespace {
@@ -33,9 +33,7 @@ namespace {
 // Each test case has its own directory: ctest runs the cases as separate processes, maybe
 // side by side.
 fs::path work;
-void use_dir(const std::string& name) {
-  work = kdem::test::fresh_dir("kdem_test_cli_" + name);
-}
+void use_dir(const std::string& name) { work = kdem::test::fresh_dir("kdem_test_cli_" + name); }
 
 std::string slurp(const fs::path& p) {
   std::ifstream f(p);
@@ -125,9 +123,10 @@ TEST_CASE("kdem run: exit 0, thermo.csv and summary.json", "[io][cli]") {
   const double ke0 = std::stod(rows[1].substr(rows[1].find(',', 2) + 1));
   CHECK(ke0 == Catch::Approx(2500.0 * 4.0 / 3.0 * M_PI * 1e-6).epsilon(1e-12));
   const std::string j = slurp(out / "summary.json");
-  for (const char* key : {"\"kdem_version\"", "\"backend\"", "\"threads\": 1", "\"ranks\": 1", "\"grains\": 2",
-                          "\"steps\": 300", "\"wall_seconds\"", "\"particle_steps_per_second\"", "\"peak_memory_bytes\"",
-                          "\"stages\"", "\"critical_dt\"", "\"dt\"", "\"final\"", "\"rebuilds\"", "\"status\": \"completed\""})
+  for (const char* key :
+       {"\"kdem_version\"", "\"backend\"", "\"threads\": 1", "\"ranks\": 1", "\"grains\": 2", "\"steps\": 300",
+        "\"wall_seconds\"", "\"particle_steps_per_second\"", "\"peak_memory_bytes\"", "\"stages\"", "\"critical_dt\"",
+        "\"dt\"", "\"final\"", "\"rebuilds\"", "\"status\": \"completed\""})
     CHECK_THAT(j, ContainsSubstring(key));
   CHECK(r.err.empty());  // --quiet: no progress line
 }
@@ -240,14 +239,16 @@ TEST_CASE("kdem: exit 2 for bad input and usage, with kdem: error: on stderr", "
 TEST_CASE("kdem run / check: output.progress_columns names thermo columns", "[io][cli][progress]") {
   use_dir("progress_columns");
   std::string bad = scene_text;
-  bad.replace(bad.find("dir = \"results\""), 15, "dir = \"results\"\nprogress_columns = [\"kinetic_energy\", \"max_overlap_ratios\"]");
+  bad.replace(bad.find("dir = \"results\""), 15,
+              "dir = \"results\"\nprogress_columns = [\"kinetic_energy\", \"max_overlap_ratios\"]");
   write_scene("bad.toml", bad);
   for (const char* cmd : {"run", "check"}) {
     const Result r = run_kdem(std::string(cmd) + " scenes/bad.toml");
     INFO(cmd << ": " << r.err);
     CHECK(r.status == 2);
-    CHECK_THAT(r.err, StartsWith("kdem: error: scenes/bad.toml:28:39: output.progress_columns[1]: unknown thermo column "
-                                 "\"max_overlap_ratios\"; columns: step, time, kinetic_energy, contacts,"));
+    CHECK_THAT(r.err,
+               StartsWith("kdem: error: scenes/bad.toml:28:39: output.progress_columns[1]: unknown thermo column "
+                          "\"max_overlap_ratios\"; columns: step, time, kinetic_energy, contacts,"));
     CHECK_FALSE(fs::exists(work / "scenes" / "results"));  // bad input: nothing written
   }
   write_scene("two.toml", scene_text);
@@ -257,7 +258,8 @@ TEST_CASE("kdem run / check: output.progress_columns names thermo columns", "[io
   r = run_kdem("run scenes/two.toml --set output.progress_interval=0");
   CHECK(r.status == 2);
   CHECK_THAT(r.err, ContainsSubstring("output.progress_interval: expected a positive number, got 0"));
-  r = run_kdem("run scenes/two.toml --set 'output.progress_columns=[\"contacts\", \"max_overlap\"]' --set output.progress_interval=0.5");
+  r = run_kdem(
+      "run scenes/two.toml --set 'output.progress_columns=[\"contacts\", \"max_overlap\"]' --set output.progress_interval=0.5");
   INFO(r.err);
   CHECK(r.status == 0);
   // With [[phase]] the phase runner's `phase` column is a thermo column too.
@@ -279,15 +281,18 @@ TEST_CASE("kdem run: the summary names the exit reason, the grains at the end an
   CHECK_THAT(r.out, StartsWith("kdem: ended: run.steps reached (300 steps)\nkdem: 2 grains at the end; 300 steps in "));
   const fs::path out = work / "scenes" / "results";
   CHECK_THAT(r.out, ContainsSubstring("kdem: wrote scenes/results/\n"));
-  CHECK_THAT(r.out, ContainsSubstring("  thermo.csv               9 rows, " + std::to_string(fs::file_size(out / "thermo.csv")) + " B\n"));
+  CHECK_THAT(r.out, ContainsSubstring("  thermo.csv               9 rows, " +
+                                      std::to_string(fs::file_size(out / "thermo.csv")) + " B\n"));
   CHECK_THAT(r.out, ContainsSubstring(" KiB (" + std::to_string(fs::file_size(out / "summary.json")) + " bytes)\n"));
   CHECK_THAT(r.out, ContainsSubstring("  summary.json             "));
   const std::string j = slurp(out / "summary.json");
   CHECK_THAT(j, ContainsSubstring("\"grains_final\": 2"));
   CHECK_THAT(j, ContainsSubstring("\"end_reason\": \"run.steps reached (300 steps)\""));
   // The files written before summary.json (it cannot list itself).
-  const std::string files = j.substr(j.find("\"files\": ["), j.find(']', j.find("\"files\": [")) - j.find("\"files\": ["));
-  CHECK_THAT(files, ContainsSubstring("\"path\": \"thermo.csv\",\n      \"bytes\": " + std::to_string(fs::file_size(out / "thermo.csv")) + "\n"));
+  const std::string files =
+      j.substr(j.find("\"files\": ["), j.find(']', j.find("\"files\": [")) - j.find("\"files\": ["));
+  CHECK_THAT(files, ContainsSubstring("\"path\": \"thermo.csv\",\n      \"bytes\": " +
+                                      std::to_string(fs::file_size(out / "thermo.csv")) + "\n"));
   CHECK_THAT(files, !ContainsSubstring("summary.json"));
 }
 
@@ -313,13 +318,15 @@ TEST_CASE("kdem check, --help, --version", "[io][cli]") {
   Result r = run_kdem("check scenes/two.toml --set run.steps=10");
   INFO(r.err);
   CHECK(r.status == 0);
-  for (const char* what : {"grains:              2", "critical time step:", "dt:", "estimated memory:", "stages:", "scene OK"})
+  for (const char* what :
+       {"grains:              2", "critical time step:", "dt:", "estimated memory:", "stages:", "scene OK"})
     CHECK_THAT(r.out, ContainsSubstring(what));
   CHECK_THAT(r.out, ContainsSubstring("/ (thermo.csv, summary.json)\n"));
   // The output line names every file the run will write, not only thermo.csv and summary.json.
   r = run_kdem("check scenes/two.toml --set output.checkpoint_every=5 --set output.series_every=2");
-  CHECK_THAT(r.out, ContainsSubstring("/ (thermo.csv, summary.json, checkpoint-<step>.h5 every 5 steps (newest 3 kept), "
-                                      "series.h5 every 2 steps)\n"));
+  CHECK_THAT(r.out,
+             ContainsSubstring("/ (thermo.csv, summary.json, checkpoint-<step>.h5 every 5 steps (newest 3 kept), "
+                               "series.h5 every 2 steps)\n"));
   CHECK_FALSE(fs::exists(work / "scenes" / "results"));  // check writes nothing
   r = run_kdem("--help");
   CHECK(r.status == 0);

@@ -73,7 +73,9 @@ pid_t spawn(const std::vector<std::string>& args, long file_limit = 0) {
   if (chdir(work.c_str()) != 0) _exit(126);
   setenv("OMP_NUM_THREADS", "1", 1);
   if (file_limit > 0) {
-    struct rlimit rl{static_cast<rlim_t>(file_limit), static_cast<rlim_t>(file_limit)};
+    struct rlimit rl {
+      static_cast<rlim_t>(file_limit), static_cast<rlim_t>(file_limit)
+    };
     setrlimit(RLIMIT_FSIZE, &rl);
   }
   const int out = ::open("stdout.txt", O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -117,7 +119,9 @@ Run run_kdem(const std::vector<std::string>& args, long file_limit = 0) { return
 Run check_under_2500_mib(const std::vector<std::string>& args) {
   const pid_t pid = fork();
   if (pid == 0) {
-    struct rlimit rl{2500ULL << 20, 2500ULL << 20};
+    struct rlimit rl {
+      2500ULL << 20, 2500ULL << 20
+    };
     setrlimit(RLIMIT_AS, &rl);
     if (chdir(work.c_str()) != 0) _exit(126);
     setenv("OMP_NUM_THREADS", "1", 1);
@@ -181,8 +185,8 @@ TEST_CASE("a full disk (file size limit): exit 2 naming the file, every row writ
   }
   // thermo.csv itself reaches the limit (a row every step): the file ends with a whole row.
   const Run r = run_kdem({"run", "scene.toml", "--out", "rows", "--set", "run.thermo_every=1", "--set",
-                      "output.series_every=0", "--set", "output.checkpoint_every=0"},
-                     9000);
+                          "output.series_every=0", "--set", "output.checkpoint_every=0"},
+                         9000);
   INFO(r.err);
   CHECK(r.status == 2);
   CHECK_THAT(r.err, ContainsSubstring("rows/thermo.csv.tmp: no space left"));
@@ -217,10 +221,11 @@ TEST_CASE("a full tmpfs as the output folder: exit 2, rows kept, no partial summ
   CHECK_FALSE(partial_summary);
 }
 
-TEST_CASE("two runs into one output folder: the second exits 2 naming the first and changes nothing", "[faults][lock]") {
+TEST_CASE("two runs into one output folder: the second exits 2 naming the first and changes nothing",
+          "[faults][lock]") {
   use_dir("lock", gas_scene(4000, 120) + "\n");
-  const pid_t first = spawn({"run", "scene.toml", "--out", "out", "--set", "output.series_every=0", "--set",
-                             "output.checkpoint_every=0"});
+  const pid_t first = spawn(
+      {"run", "scene.toml", "--out", "out", "--set", "output.series_every=0", "--set", "output.checkpoint_every=0"});
   // Wait until the first run is writing rows.
   const auto t0 = std::chrono::steady_clock::now();
   while (lines(work / "out/thermo.csv.tmp").size() < 3 &&
@@ -249,7 +254,7 @@ TEST_CASE("a refused restart into the run's own folder changes nothing", "[fault
   REQUIRE(before.count("thermo.csv"));
   REQUIRE(before.count("summary.json"));
   const Run r = run_kdem({"run", "scene.toml", "--out", "out", "--restart", "out", "--set",
-                      "domain.box=[[0.0, 0.007], [0.0, 0.0065], [0.0, 0.0065]]"});
+                          "domain.box=[[0.0, 0.007], [0.0, 0.0065], [0.0, 0.0065]]"});
   INFO(r.err);
   CHECK(r.status == 2);
   CHECK_THAT(r.err, ContainsSubstring("box or periodicity differs"));
@@ -266,7 +271,7 @@ TEST_CASE("restart overrides of the time step or of what sets it are refused, no
     INFO(set << ": " << r.err);
     CHECK(r.status == 2);
     CHECK_THAT(r.err, ContainsSubstring(set.rfind("domain", 0) == 0 ? "the checkpoint was written with gravity"
-                                                                     : "the checkpoint was written with dt = "));
+                                                                    : "the checkpoint was written with dt = "));
   }
   CHECK(snapshot(work / "out") == before);
   // What a restart honours: a longer run and other output settings.
@@ -358,22 +363,26 @@ TEST_CASE("crafted checkpoints are refused like any other grain source", "[fault
     std::function<void(const fs::path&)> damage;
   };
   const std::vector<Case> cases = {
-      {"duplicate", "tag 3 is already used by grain 3", [&](const fs::path& p) {
+      {"duplicate", "tag 3 is already used by grain 3",
+       [&](const fs::path& p) {
          auto t = tags;
          t[7] = 3;
          set_tags(p, t);
        }},
-      {"negative", "tag must be non-negative", [&](const fs::path& p) {
+      {"negative", "tag must be non-negative",
+       [&](const fs::path& p) {
          auto t = tags;
          t[5] = -4;
          set_tags(p, t);
        }},
-      {"nan_time", "inconsistent header", [&](const fs::path& p) {
+      {"nan_time", "inconsistent header",
+       [&](const fs::path& p) {
          kdem::h5::File f = kdem::h5::File::open_write(p.string(), kdem::Comm::self());
          kdem::h5::write_attribute(f, f.id(), "time", std::nan(""));
          f.close();
        }},
-      {"huge", "grains needs about", [&](const fs::path& p) {
+      {"huge", "grains needs about",
+       [&](const fs::path& p) {
          kdem::h5::File f = kdem::h5::File::open_write(p.string(), kdem::Comm::self());
          kdem::h5::Id g = kdem::h5::open_group(f, f.id(), "grains");
          kdem::h5::write_attribute(f, g, "count", static_cast<std::int64_t>(1000000000));
@@ -431,8 +440,8 @@ TEST_CASE("ten million grains under a 2.5 GB memory limit exit 2 with both figur
   SKIP("built with AddressSanitizer: an address-space limit cannot be injected");
 #endif
   use_dir("ten_million", gas_scene(10));
-  const Run r = check_under_2500_mib({"--set", "grains.generate.count=10000000", "--set",
-                                      "domain.box=[[0.0, 0.2], [0.0, 0.2], [0.0, 0.2]]"});
+  const Run r = check_under_2500_mib(
+      {"--set", "grains.generate.count=10000000", "--set", "domain.box=[[0.0, 0.2], [0.0, 0.2], [0.0, 0.2]]"});
   INFO(r.err);
   CHECK(r.status == 2);
   CHECK_THAT(r.err, ContainsSubstring("count = 10000000: the grains and their simulation state needs about 3.2 GiB of "
@@ -525,7 +534,8 @@ TEST_CASE("kill -9 at random moments, then restarts: every run ends as the unint
     if (r.status == 128 + SIGKILL) ++killed;
     // Continue as a user would: from the folder's newest checkpoint, or anew without one.
     for (int attempt = 0; r.status != 0 && attempt < 3; ++attempt) {
-      if (attempt > 0) failed_reruns.push_back("trial " + std::to_string(trial) + ": exit " + std::to_string(r.status) + ": " + r.err);
+      if (attempt > 0)
+        failed_reruns.push_back("trial " + std::to_string(trial) + ": exit " + std::to_string(r.status) + ": " + r.err);
       if (kdem::latest_checkpoint((work / out).string()).empty()) {
         r = run_kdem({"run", "scene.toml", "--out", out});
         ++fresh;

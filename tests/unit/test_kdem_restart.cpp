@@ -164,7 +164,8 @@ void bonded_restart_case(const std::string& name, bool membrane) {
   // 200, 250: between two membrane updates (update_every = 3); 300: at an update step
   for (long at : {200L, 250L, 300L}) {
     const std::string out = "re" + std::to_string(at);
-    const Result r = run_kdem("run scene.toml --out " + out + " --restart straight/checkpoint-" + std::to_string(at) + ".h5");
+    const Result r =
+        run_kdem("run scene.toml --out " + out + " --restart straight/checkpoint-" + std::to_string(at) + ".h5");
     INFO(r.err);
     REQUIRE(r.status == 0);
     // (the restart writes a row at its first step, which need not be a thermo step: rows after it)
@@ -173,7 +174,8 @@ void bonded_restart_case(const std::string& name, bool membrane) {
     CHECK(a == b);
     require_same_datasets(work / "straight/checkpoint-400.h5", work / out / "checkpoint-400.h5");
     // The bond events after the restart point are the same rows.
-    CHECK(event_rows_after(work / out / "bond_events.csv", at) == event_rows_after(work / "straight/bond_events.csv", at));
+    CHECK(event_rows_after(work / out / "bond_events.csv", at) ==
+          event_rows_after(work / "straight/bond_events.csv", at));
   }
   // The checkpoint holds bond state that changed (bonds broke between 200 and 400).
   const auto d200 = kdem::hdf5_dataset_bytes((work / "straight/checkpoint-200.h5").string());
@@ -192,7 +194,8 @@ TEST_CASE("kdem run --restart: servo walls and breaking bonds, bit for bit", "[i
   bonded_restart_case("bonds", false);
 }
 
-TEST_CASE("kdem run --restart: servo walls, breaking bonds and a membrane, bit for bit", "[io][restart][bond][walls][membrane]") {
+TEST_CASE("kdem run --restart: servo walls, breaking bonds and a membrane, bit for bit",
+          "[io][restart][bond][walls][membrane]") {
   if (!kdem::checkpoints_available()) SKIP("built without HDF5");
   bonded_restart_case("membrane", true);
   // The membrane acted: its thermo columns are non-zero after the restart point.
@@ -210,12 +213,14 @@ TEST_CASE("kdem run --restart: a membrane pressure expression of time, bit for b
   std::string text = bonded_scene(true);
   const std::string from = "pressure = [2.0e3, 2.0e3, \"none\"]";
   REQUIRE(text.find(from) != std::string::npos);
-  text.replace(text.find(from), from.size(), "pressure = [\"2.0e3 + 4.0e7 * time\", \"2.0e3 + 10 * phase_step\", \"none\"]");
+  text.replace(text.find(from), from.size(),
+               "pressure = [\"2.0e3 + 4.0e7 * time\", \"2.0e3 + 10 * phase_step\", \"none\"]");
   use_dir("membrane_expression", text);
   REQUIRE(run_kdem("run scene.toml --out straight --set run.steps=220 --set run.thermo_every=1").status == 0);
   for (long at : {100L, 200L}) {  // in the first phase, in the second (phase_step restarts there)
     const std::string out = "re" + std::to_string(at);
-    const Result r = run_kdem("run scene.toml --out " + out + " --set run.steps=220 --set run.thermo_every=1 --restart straight/checkpoint-" +
+    const Result r = run_kdem("run scene.toml --out " + out +
+                              " --set run.steps=220 --set run.thermo_every=1 --restart straight/checkpoint-" +
                               std::to_string(at) + ".h5");
     INFO(r.err);
     REQUIRE(r.status == 0);
@@ -231,8 +236,9 @@ TEST_CASE("kdem run --restart: a membrane pressure expression of time, bit for b
 
 TEST_CASE("kdem run with vtk_every: one .pvd per layer (grains, walls, bonds, membrane)", "[io][vtk][cli]") {
   use_dir("vtk_layers", bonded_scene(true));
-  const Result r = run_kdem("run scene.toml --out v --set run.steps=100 --set phase[0].steps=50 --set phase[1].steps=50"
-                            " --set output.checkpoint_every=0 --set output.vtk_every=50");
+  const Result r = run_kdem(
+      "run scene.toml --out v --set run.steps=100 --set phase[0].steps=50 --set phase[1].steps=50"
+      " --set output.checkpoint_every=0 --set output.vtk_every=50");
   INFO(r.err);
   REQUIRE(r.status == 0);
 #if KDEM_HAVE_VTK
@@ -270,8 +276,9 @@ TEST_CASE("kdem run --restart: rolling and twisting history, bit for bit", "[io]
   // in the same pair state and aux columns as the tangential history.
   if (!kdem::checkpoints_available()) SKIP("built without HDF5");
   use_dir("rolling");
-  const std::string roll = " --set material[0].rolling_friction=0.3 --set material[0].twisting_friction=0.2"
-                           " --set material[0].rolling_damping=0.2";
+  const std::string roll =
+      " --set material[0].rolling_friction=0.3 --set material[0].twisting_friction=0.2"
+      " --set material[0].rolling_damping=0.2";
   REQUIRE(run_kdem("run scene.toml --out straight" + roll).status == 0);
   REQUIRE(run_kdem("run scene.toml --out first --set run.steps=120" + roll).status == 0);
   const Result r = run_kdem("run scene.toml --out second --restart first/checkpoint-120.h5" + roll);
@@ -371,8 +378,8 @@ TEST_CASE("SIGKILL at random moments: the newest complete checkpoint always rest
     ++restarted;
   }
   // How often a kill left a partial checkpoint behind (informative: depends on timing).
-  WARN("kills that left a checkpoint-*.tmp: " << with_partial << " of 6; run took " << run_ms << " ms; "
-                                                << vtk_files << " complete VTK files checked");
+  WARN("kills that left a checkpoint-*.tmp: " << with_partial << " of 6; run took " << run_ms << " ms; " << vtk_files
+                                              << " complete VTK files checked");
   CHECK(restarted >= 1);
   CHECK(reference.size() == 25);
 }
@@ -415,7 +422,8 @@ TEST_CASE("kdem run --restart with an unusable checkpoint exits 2 with a message
   if (std::string(KDEM_PYTHON3).empty()) return;  // no python3 with h5py: the cases above only
   auto edited = [&](const std::string& name, const std::string& code) {
     fs::copy_file(work / "a/checkpoint-60.h5", work / name, fs::copy_options::overwrite_existing);
-    std::ofstream(work / "edit.py") << "import h5py, numpy\nf = h5py.File('" + (work / name).string() + "', 'r+')\n" + code;
+    std::ofstream(work / "edit.py") << "import h5py, numpy\nf = h5py.File('" + (work / name).string() + "', 'r+')\n" +
+                                           code;
     REQUIRE(std::system((std::string(KDEM_PYTHON3) + " " + (work / "edit.py").string()).c_str()) == 0);
     return run_kdem("run scene.toml --out b --restart " + name);
   };
@@ -440,8 +448,10 @@ TEST_CASE("kdem run --restart with an unusable checkpoint exits 2 with a message
                              "d = f['grains/x']\n"
                              "off = d.id.get_chunk_info(0).byte_offset if d.chunks else d.id.get_offset()\n"
                              "f.close()\n"
-                             "g = open('" + (work / "flipped.h5").string() + "', 'r+b')\n"
-                             "g.seek(off + 16)\ng.write(bytes(range(7, 71)))\ng.close()\n");
+                             "g = open('" +
+                                 (work / "flipped.h5").string() +
+                                 "', 'r+b')\n"
+                                 "g.seek(off + 16)\ng.write(bytes(range(7, 71)))\ng.close()\n");
     CHECK(r0.status == 2);
     CHECK_THAT(r0.err, ContainsSubstring("flipped.h5"));
     CHECK_THAT(r0.err, !ContainsSubstring("Segmentation") && !ContainsSubstring("terminate"));
@@ -454,12 +464,14 @@ TEST_CASE("kdem run --restart with six servo walls and phases: bit for bit", "[i
   if (!kdem::checkpoints_available()) SKIP("built without HDF5");
   use_dir("walls");
   const std::string scene_path = std::string(KDEM_SOURCE_DIR) + "/scenes/walls/gain_sweep.toml";
-  const std::string o = scene_path + " --set run.steps=400 --set phase[0].steps=200 --set run.thermo_every=20"
-                                     " --set output.checkpoint_every=100";
+  const std::string o = scene_path +
+                        " --set run.steps=400 --set phase[0].steps=200 --set run.thermo_every=20"
+                        " --set output.checkpoint_every=100";
   REQUIRE(run_kdem("run " + o + " --out straight").status == 0);
   for (long at : {200L, 300L}) {  // at the phase boundary and inside the servo ramp
     const std::string out = "re" + std::to_string(at);
-    const Result r = run_kdem("run " + o + " --out " + out + " --restart straight/checkpoint-" + std::to_string(at) + ".h5");
+    const Result r =
+        run_kdem("run " + o + " --out " + out + " --restart straight/checkpoint-" + std::to_string(at) + ".h5");
     INFO(r.err);
     REQUIRE(r.status == 0);
     CHECK(rows_from(work / out / "thermo.csv", at) == rows_from(work / "straight/thermo.csv", at));
@@ -471,7 +483,8 @@ TEST_CASE("kdem run --restart with six servo walls and phases: bit for bit", "[i
 namespace {
 // Start kdem with stderr to a file; poll the file until `want` appears or `seconds` pass; kill.
 // Returns (stderr text, true if the process was still running when killed).
-std::pair<std::string, bool> run_and_watch(const std::vector<std::string>& args, const std::string& want, double seconds) {
+std::pair<std::string, bool> run_and_watch(const std::vector<std::string>& args, const std::string& want,
+                                           double seconds) {
   const fs::path err = work / "progress_err.txt";
   fs::remove(err);
   const pid_t pid = fork();
@@ -508,8 +521,8 @@ std::pair<std::string, bool> run_and_watch(const std::vector<std::string>& args,
 TEST_CASE("kdem run: a progress line with ETA on stderr for long runs, none with --quiet", "[cli][progress]") {
   use_dir("progress");
   // A run far longer than the test waits: it is killed once the line appeared.
-  const std::vector<std::string> args = {"run", "scene.toml", "--out", "p", "--set", "run.steps=100000000",
-                                         "--set", "output.checkpoint_every=0"};
+  const std::vector<std::string> args = {"run",   "scene.toml",          "--out", "p",
+                                         "--set", "run.steps=100000000", "--set", "output.checkpoint_every=0"};
   {
     const auto [err, running] = run_and_watch(args, "ETA", 25.0);
     INFO(err);

@@ -45,8 +45,7 @@ TEST_CASE("math shim on the device", "[math]") {
       s_cbrt);
   Kokkos::parallel_reduce(
       "kdem::tests::math_exp_log", Kokkos::RangePolicy<ExecSpace>(1, n + 1),
-      KOKKOS_LAMBDA(const int i, real& acc) { acc += math::exp(math::log(static_cast<real>(i))); },
-      s_explog);
+      KOKKOS_LAMBDA(const int i, real& acc) { acc += math::exp(math::log(static_cast<real>(i))); }, s_explog);
   const real expected = 0.5 * n * (n + 1);
   CHECK(s_sqrt == expected);  // sqrt of a perfect square is exact in IEEE arithmetic
   CHECK(s_cbrt == Catch::Approx(expected).epsilon(1e-12));

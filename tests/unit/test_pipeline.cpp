@@ -5,14 +5,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <vector>
-#include <cstring>
 
 #include "contact/hooke.hpp"
-#include "tests/support/hooke_stage.hpp"
 #include "contact/pair_stage.hpp"
 #include "core/simulation.hpp"
+#include "tests/support/hooke_stage.hpp"
 
 using namespace kdem;
 

@@ -167,10 +167,10 @@ TEST_CASE("scene reader: dt = \"auto\", floats as integers, periodic as one bool
 }
 
 TEST_CASE("scene reader: --set overrides by dotted path", "[io][scene][set]") {
-  const Scene s = read_scene_text(base_scene, "test.toml",
-                                  {"run.steps=250", "contact.kn=2e6", "material[0].density=2600",
-                                   "material.0.friction = 0.25", "damping.local=0.2", "domain.gravity=[0,0,0]",
-                                   "output.dir=run1", "contact.law=\"hertz\"", "run.dt=\"auto\""});
+  const Scene s = read_scene_text(
+      base_scene, "test.toml",
+      {"run.steps=250", "contact.kn=2e6", "material[0].density=2600", "material.0.friction = 0.25", "damping.local=0.2",
+       "domain.gravity=[0,0,0]", "output.dir=run1", "contact.law=\"hertz\"", "run.dt=\"auto\""});
   CHECK(s.run.steps == 250);
   CHECK(s.contact.kn == 2e6);
   CHECK(s.materials[0].density == 2600);
@@ -186,7 +186,8 @@ TEST_CASE("scene reader: --set overrides by dotted path", "[io][scene][set]") {
 }
 
 TEST_CASE("scene reader: --set errors name the override", "[io][scene][set]") {
-  CHECK_THAT(error_of(base_scene, {"run.steps=-1"}), StartsWith("--set run.steps=-1: run.steps: expected an integer >= 0"));
+  CHECK_THAT(error_of(base_scene, {"run.steps=-1"}),
+             StartsWith("--set run.steps=-1: run.steps: expected an integer >= 0"));
   CHECK_THAT(error_of(base_scene, {"run.stepz=1"}), StartsWith("--set run.stepz=1: run.stepz: unknown key; allowed:"));
   CHECK_THAT(error_of(base_scene, {"steps"}), ContainsSubstring("expected key=value"));
   CHECK_THAT(error_of(base_scene, {"material[3].density=1"}), ContainsSubstring("index out of range"));
@@ -216,7 +217,8 @@ pressure = [1.0e3, 1.0e3, "none"]
   CHECK_THAT(error_of(walls, {"wall[0].position=0.5"}),
              StartsWith("--set wall[0].position=0.5: wall[0].position: must lie inside domain.box"));
   CHECK_THAT(error_of(walls, {"wall[0].axis=q"}), StartsWith("--set wall[0].axis=q: wall[0].axis: expected"));
-  CHECK_THAT(error_of(walls, {"phase[0].steps=-1"}), StartsWith("--set phase[0].steps=-1: phase[0].steps: expected a positive integer"));
+  CHECK_THAT(error_of(walls, {"phase[0].steps=-1"}),
+             StartsWith("--set phase[0].steps=-1: phase[0].steps: expected a positive integer"));
   CHECK_THAT(error_of(walls, {"membrane.update_every=0"}),
              StartsWith("--set membrane.update_every=0: membrane.update_every: expected an integer >= 1"));
   // A bare word taken as a string keeps the override as its origin too; file values keep FILE:LINE:COL.
@@ -242,18 +244,27 @@ TEST_CASE("scene reader: errors name file:line:column and the dotted key", "[io]
       {"kn = 1.0e6", "kn = \"stiff\"", "test.toml:21:6: contact.kn: expected a number, got \"stiff\""},
       {"kn = 1.0e6", "kn = 1.0e6\nkm = 3", "test.toml:22:1: contact.km: unknown key; allowed: law, kn, kt"},
       {"kn = 1.0e6\n", "", "test.toml:19:1: contact.kn: required key missing for law \"hooke\""},
-      {"law = \"hooke\"", "law = \"spring\"", "test.toml:20:7: contact.law: expected one of hooke, hooke-no-history, hertz, hertz-mindlin"},
+      {"law = \"hooke\"", "law = \"spring\"",
+       "test.toml:20:7: contact.law: expected one of hooke, hooke-no-history, hertz, hertz-mindlin"},
       {"density = 2500.0", "density = 0", "test.toml:14:11: material[0].density: expected a positive number, got 0"},
       {"density = 2500.0\n", "", "test.toml:12:1: material[0].density: required key missing"},
-      {"poisson_ratio = 0.2", "poisson_ratio = 0.7", "test.toml:16:17: material[0].poisson_ratio: expected a number in (-1, 0.5)"},
+      {"poisson_ratio = 0.2", "poisson_ratio = 0.7",
+       "test.toml:16:17: material[0].poisson_ratio: expected a number in (-1, 0.5)"},
       {"friction = 0.5", "friction = -0.1", "test.toml:17:12: material[0].friction: expected a number >= 0"},
-      {"friction = 0.5", "friction = 0.5\nrolling_friction = -0.1", "test.toml:18:20: material[0].rolling_friction: expected a number >= 0"},
-      {"friction = 0.5", "friction = 0.5\ntwisting_friction = -1", "test.toml:18:21: material[0].twisting_friction: expected a number >= 0"},
-      {"friction = 0.5", "friction = 0.5\nrolling_damping = 1.5", "test.toml:18:19: material[0].rolling_damping: expected a number in [0, 1], got 1.5"},
-      {"friction = 0.5", "friction = 0.5\ntwisting_damping = -0.5", "test.toml:18:20: material[0].twisting_damping: expected a number in [0, 1], got -0.5"},
-      {"kn = 1.0e6", "kn = 1.0e6\nrolling_stiffness_factor = 0", "test.toml:22:28: contact.rolling_stiffness_factor: expected a positive number, got 0"},
-      {"kn = 1.0e6", "kn = 1.0e6\ntwisting_stiffness_factor = -2", "test.toml:22:29: contact.twisting_stiffness_factor: expected a positive number, got -2"},
-      {"shear_modulus = 2.9e10", "shear_modulus = 2.9e10\nyoungs_modulus = 7e10", "test.toml:16:18: material[0].youngs_modulus: give shear_modulus or youngs_modulus, not both"},
+      {"friction = 0.5", "friction = 0.5\nrolling_friction = -0.1",
+       "test.toml:18:20: material[0].rolling_friction: expected a number >= 0"},
+      {"friction = 0.5", "friction = 0.5\ntwisting_friction = -1",
+       "test.toml:18:21: material[0].twisting_friction: expected a number >= 0"},
+      {"friction = 0.5", "friction = 0.5\nrolling_damping = 1.5",
+       "test.toml:18:19: material[0].rolling_damping: expected a number in [0, 1], got 1.5"},
+      {"friction = 0.5", "friction = 0.5\ntwisting_damping = -0.5",
+       "test.toml:18:20: material[0].twisting_damping: expected a number in [0, 1], got -0.5"},
+      {"kn = 1.0e6", "kn = 1.0e6\nrolling_stiffness_factor = 0",
+       "test.toml:22:28: contact.rolling_stiffness_factor: expected a positive number, got 0"},
+      {"kn = 1.0e6", "kn = 1.0e6\ntwisting_stiffness_factor = -2",
+       "test.toml:22:29: contact.twisting_stiffness_factor: expected a positive number, got -2"},
+      {"shear_modulus = 2.9e10", "shear_modulus = 2.9e10\nyoungs_modulus = 7e10",
+       "test.toml:16:18: material[0].youngs_modulus: give shear_modulus or youngs_modulus, not both"},
       {"steps = 100", "steps = 1.5", "test.toml:3:9: run.steps: expected an integer, got 1.5"},
       {"steps = 100\n", "", "test.toml:1:1: run.steps: required key missing"},
       {"dt = 1.0e-6", "dt = \"fast\"", "test.toml:2:6: run.dt: expected a positive number or \"auto\""},
@@ -262,17 +273,26 @@ TEST_CASE("scene reader: errors name file:line:column and the dotted key", "[io]
       {"seed = 7", "seed = -7", "test.toml:5:8: run.seed: expected an integer >= 0"},
       {"box = [[0.0, 0.1], [0.0, 0.1], [0.0, 0.1]]", "box = [[0.0, 0.1], [0.2, 0.1], [0.0, 0.1]]",
        "test.toml:8:20: domain.box[1]: the upper bound must be above the lower bound"},
-      {"box = [[0.0, 0.1], [0.0, 0.1], [0.0, 0.1]]", "box = [[0.0, 0.1], [0.0, 0.1]]", "test.toml:8:7: domain.box: expected [[x0, x1], [y0, y1], [z0, z1]]"},
-      {"gravity = [0.0, 0.0, -9.81]", "gravity = [0.0, -9.81]", "test.toml:10:11: domain.gravity: expected an array of 3 numbers"},
-      {"periodic = [false, false, false]", "periodic = [false, 1, false]", "test.toml:9:20: domain.periodic[1]: expected true or false, got 1"},
-      {"radii = [0.01, 0.01]", "radii = [0.01, -0.01]", "test.toml:28:16: grains.radii[1]: grain 1: radius must be positive, got -0.01"},
-      {"radii = [0.01, 0.01]", "radii = [0.01, 0.0]", "test.toml:28:16: grains.radii[1]: grain 1: radius must be positive, got 0.0"},
+      {"box = [[0.0, 0.1], [0.0, 0.1], [0.0, 0.1]]", "box = [[0.0, 0.1], [0.0, 0.1]]",
+       "test.toml:8:7: domain.box: expected [[x0, x1], [y0, y1], [z0, z1]]"},
+      {"gravity = [0.0, 0.0, -9.81]", "gravity = [0.0, -9.81]",
+       "test.toml:10:11: domain.gravity: expected an array of 3 numbers"},
+      {"periodic = [false, false, false]", "periodic = [false, 1, false]",
+       "test.toml:9:20: domain.periodic[1]: expected true or false, got 1"},
+      {"radii = [0.01, 0.01]", "radii = [0.01, -0.01]",
+       "test.toml:28:16: grains.radii[1]: grain 1: radius must be positive, got -0.01"},
+      {"radii = [0.01, 0.01]", "radii = [0.01, 0.0]",
+       "test.toml:28:16: grains.radii[1]: grain 1: radius must be positive, got 0.0"},
       {"radii = [0.01, 0.01]", "radii = [0.01]", "test.toml:28:9: grains.radii: has 1 entries, positions has 2"},
       {"radii = [0.01, 0.01]\n", "", "test.toml:25:1: grains.radii: required with positions"},
-      {"material = \"glass\"\npositions", "material = \"sand\"\npositions", "test.toml:26:12: grains.material: no material named \"sand\" (defined: \"glass\")"},
-      {"[0.0401, 0.05, 0.05]", "[0.2, 0.05, 0.05]", "test.toml:27:34: grains.positions[1]: grain 1 (tag 1): centre x = 0.2 is outside the box [0, 0.1] (axis not periodic)"},
-      {"[0.0401, 0.05, 0.05]", "[0.021, 0.05, 0.05]", "test.toml:27:34: grains.positions[1]: grains 0 (tag 0) and 1 (tag 1) overlap by 0.019 = 1.9 x the smaller radius (limit 0.5)"},
-      {"velocities = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]]", "velocities = [[1.0, 0.0, 0.0]]", "test.toml:29:14: grains.velocities: has 1 entries, positions has 2"},
+      {"material = \"glass\"\npositions", "material = \"sand\"\npositions",
+       "test.toml:26:12: grains.material: no material named \"sand\" (defined: \"glass\")"},
+      {"[0.0401, 0.05, 0.05]", "[0.2, 0.05, 0.05]",
+       "test.toml:27:34: grains.positions[1]: grain 1 (tag 1): centre x = 0.2 is outside the box [0, 0.1] (axis not periodic)"},
+      {"[0.0401, 0.05, 0.05]", "[0.021, 0.05, 0.05]",
+       "test.toml:27:34: grains.positions[1]: grains 0 (tag 0) and 1 (tag 1) overlap by 0.019 = 1.9 x the smaller radius (limit 0.5)"},
+      {"velocities = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]]", "velocities = [[1.0, 0.0, 0.0]]",
+       "test.toml:29:14: grains.velocities: has 1 entries, positions has 2"},
       {"[run]", "[runn]\nx = 1\n[run]", "test.toml:1:2: runn: unknown section; allowed: run, domain, material"},
   };
   for (const auto& c : cases) {
@@ -283,19 +303,25 @@ TEST_CASE("scene reader: errors name file:line:column and the dotted key", "[io]
 
 TEST_CASE("scene reader: more error paths", "[io][scene][errors]") {
   CHECK_THAT(error_of("[run\nsteps = 1"), StartsWith("test.toml:1:5: TOML syntax error:"));
-  CHECK_THAT(error_of(base_scene + "[output]\ndir = 3\n"), StartsWith("test.toml:31:7: output.dir: expected a string, got 3"));
+  CHECK_THAT(error_of(base_scene + "[output]\ndir = 3\n"),
+             StartsWith("test.toml:31:7: output.dir: expected a string, got 3"));
   CHECK_THAT(error_of(base_scene + "[[group]]\nname = \"g\"\nids = [5]\n"),
              StartsWith("test.toml:32:8: group[0].ids[0]: no grain has tag 5"));
   CHECK_THAT(error_of(base_scene + "[[group]]\nname = \"g\"\nids = [0]\nvelocity = \"stopped\"\n"),
              StartsWith("test.toml:33:12: group[0].velocity: expected [vx, vy, vz] or \"fixed\", got \"stopped\""));
-  CHECK_THAT(error_of(base_scene + "[[group]]\nname = \"g\"\nids = []\n"), ContainsSubstring("group[0].ids: the group has no grains"));
-  CHECK_THAT(error_of(base_scene + "[damping]\nlocal = 1.0\n"), StartsWith("test.toml:31:9: damping.local: expected a number in [0, 1)"));
-  CHECK_THAT(error_of(base_scene + "[[contact.friction]]\nmaterials = [\"glass\", \"ice\"]\nvalue = 0.1\n"),
-             StartsWith("test.toml:31:23: contact.friction[0].materials[1]: no material named \"ice\" (defined: \"glass\")"));
-  CHECK_THAT(error_of(base_scene + "[[contact.friction]]\nmaterials = [\"glass\"]\nvalue = 0.1\n"),
-             StartsWith("test.toml:31:13: contact.friction[0].materials: expected two material names, got [\"glass\"]"));
+  CHECK_THAT(error_of(base_scene + "[[group]]\nname = \"g\"\nids = []\n"),
+             ContainsSubstring("group[0].ids: the group has no grains"));
+  CHECK_THAT(error_of(base_scene + "[damping]\nlocal = 1.0\n"),
+             StartsWith("test.toml:31:9: damping.local: expected a number in [0, 1)"));
+  CHECK_THAT(
+      error_of(base_scene + "[[contact.friction]]\nmaterials = [\"glass\", \"ice\"]\nvalue = 0.1\n"),
+      StartsWith("test.toml:31:23: contact.friction[0].materials[1]: no material named \"ice\" (defined: \"glass\")"));
+  CHECK_THAT(
+      error_of(base_scene + "[[contact.friction]]\nmaterials = [\"glass\"]\nvalue = 0.1\n"),
+      StartsWith("test.toml:31:13: contact.friction[0].materials: expected two material names, got [\"glass\"]"));
   // Two grain sources.
-  CHECK_THAT(error_of(replace(base_scene, "material = \"glass\"\npositions", "material = \"glass\"\nfile = \"g.csv\"\npositions")),
+  CHECK_THAT(error_of(replace(base_scene, "material = \"glass\"\npositions",
+                              "material = \"glass\"\nfile = \"g.csv\"\npositions")),
              ContainsSubstring("grains: give exactly one grain source"));
   // No grain source.
   const std::string no_source = base_scene.substr(0, base_scene.find("positions"));
@@ -304,25 +330,30 @@ TEST_CASE("scene reader: more error paths", "[io][scene][errors]") {
   CHECK_THAT(error_of(replace(base_scene, "[contact]\nlaw = \"hooke\"\nkn = 1.0e6\nkt = 2.0e5\ngamma_n = 10.0\n", "")),
              StartsWith("test.toml: contact: required section missing"));
   // [material] instead of [[material]].
-  CHECK_THAT(error_of(replace(base_scene, "[[material]]", "[material]")), ContainsSubstring("write each material as a [[material]] section"));
+  CHECK_THAT(error_of(replace(base_scene, "[[material]]", "[material]")),
+             ContainsSubstring("write each material as a [[material]] section"));
   // Duplicate material names.
-  CHECK_THAT(error_of(replace(base_scene, "[contact]", "[[material]]\nname = \"glass\"\ndensity = 1.0\nfriction = 0.1\n\n[contact]")),
+  CHECK_THAT(error_of(replace(base_scene, "[contact]",
+                              "[[material]]\nname = \"glass\"\ndensity = 1.0\nfriction = 0.1\n\n[contact]")),
              ContainsSubstring("material[1].name: material \"glass\" is defined twice"));
   // Several materials: grains.material is required.
-  CHECK_THAT(error_of(replace(replace(base_scene, "[contact]", "[[material]]\nname = \"ice\"\ndensity = 900.0\nfriction = 0.1\n\n[contact]"),
+  CHECK_THAT(error_of(replace(replace(base_scene, "[contact]",
+                                      "[[material]]\nname = \"ice\"\ndensity = 900.0\nfriction = 0.1\n\n[contact]"),
                               "material = \"glass\"\n", "")),
              ContainsSubstring("grains.material: required key missing: the scene defines several materials"));
   // Law-specific keys.
   CHECK_THAT(error_of(replace(base_scene, "law = \"hooke\"", "law = \"hertz-mindlin\"")),
              StartsWith("test.toml:21:6: contact.kn: not used by law \"hertz-mindlin\""));
-  CHECK_THAT(error_of(replace(replace(base_scene, "shear_modulus = 2.9e10\npoisson_ratio = 0.2\n", ""), "law = \"hooke\"\nkn = 1.0e6\nkt = 2.0e5\ngamma_n = 10.0",
-                              "law = \"hertz-mindlin\"")),
-             ContainsSubstring("contact.law: law \"hertz-mindlin\" needs material[0] (\"glass\") to give shear_modulus"));
+  CHECK_THAT(
+      error_of(replace(replace(base_scene, "shear_modulus = 2.9e10\npoisson_ratio = 0.2\n", ""),
+                       "law = \"hooke\"\nkn = 1.0e6\nkt = 2.0e5\ngamma_n = 10.0", "law = \"hertz-mindlin\"")),
+      ContainsSubstring("contact.law: law \"hertz-mindlin\" needs material[0] (\"glass\") to give shear_modulus"));
 }
 
 TEST_CASE("scene reader: the generator section and its errors", "[io][scene][generate]") {
   const std::string pre = base_scene.substr(0, base_scene.find("positions"));
-  const std::string gen = pre + "[grains.generate]\ncount = 50\nradius = { distribution = \"uniform\", min = 0.004, max = 0.006 }\n";
+  const std::string gen =
+      pre + "[grains.generate]\ncount = 50\nradius = { distribution = \"uniform\", min = 0.004, max = 0.006 }\n";
   const Scene s = read_scene_text(gen, "test.toml");
   REQUIRE(s.grains.size() == 50);
   for (std::size_t i = 0; i < 50; ++i) {
@@ -333,25 +364,33 @@ TEST_CASE("scene reader: the generator section and its errors", "[io][scene][gen
   CHECK_THAT(s.grains_source, ContainsSubstring("random-loose, seed 7"));
   // --set reaches into the generator table.
   CHECK(read_scene_text(gen, "test.toml", {"grains.generate.count=10"}).grains.size() == 10);
-  CHECK(read_scene_text(gen, "test.toml", {"grains.generate.method=\"lattice\"", "grains.generate.lattice=\"hcp\""}).grains.size() == 50);
+  CHECK(read_scene_text(gen, "test.toml", {"grains.generate.method=\"lattice\"", "grains.generate.lattice=\"hcp\""})
+            .grains.size() == 50);
   // Errors.
-  CHECK_THAT(error_of(gen, {"grains.generate.count=0"}), StartsWith("--set grains.generate.count=0: grains.generate.count: expected a positive integer"));
-  CHECK_THAT(error_of(gen + "colour = 1\n"), StartsWith("test.toml:30:1: grains.generate.colour: unknown key; allowed: count, radius"));
+  CHECK_THAT(error_of(gen, {"grains.generate.count=0"}),
+             StartsWith("--set grains.generate.count=0: grains.generate.count: expected a positive integer"));
+  CHECK_THAT(error_of(gen + "colour = 1\n"),
+             StartsWith("test.toml:30:1: grains.generate.colour: unknown key; allowed: count, radius"));
   CHECK_THAT(error_of(replace(gen, "min = 0.004, max = 0.006", "min = 0.006, max = 0.004")),
              StartsWith("test.toml:29:57: grains.generate.radius.max: must be >= min (0.006), got 0.004"));
   CHECK_THAT(error_of(replace(gen, "distribution = \"uniform\"", "distribution = \"normal\"")),
              StartsWith("test.toml:29:27: grains.generate.radius.distribution: expected one of uniform, constant"));
-  CHECK_THAT(error_of(gen + "method = \"poured\"\n"), StartsWith("test.toml:30:10: grains.generate.method: expected one of random-loose, lattice"));
-  CHECK_THAT(error_of(gen + "region = [[0.0, 0.2], [0.0, 0.1], [0.0, 0.1]]\n"),
-             StartsWith("test.toml:30:11: grains.generate.region[0]: the region must lie inside domain.box (0, 0.1), got [0.0, 0.2]"));
+  CHECK_THAT(error_of(gen + "method = \"poured\"\n"),
+             StartsWith("test.toml:30:10: grains.generate.method: expected one of random-loose, lattice"));
+  CHECK_THAT(
+      error_of(gen + "region = [[0.0, 0.2], [0.0, 0.1], [0.0, 0.1]]\n"),
+      StartsWith(
+          "test.toml:30:11: grains.generate.region[0]: the region must lie inside domain.box (0, 0.1), got [0.0, 0.2]"));
   // Too many grains for the region.
   CHECK_THAT(error_of(gen, {"grains.generate.count=5000"}),
              ContainsSubstring("grains.generate: random-loose placement fitted only"));
   CHECK_THAT(error_of(gen, {"grains.generate.count=5000", "grains.generate.method=\"lattice\""}),
              ContainsSubstring("simple cubic lattice with spacing 0.012 holds only 512 of the 5000 grains"));
   // A number is a constant radius.
-  CHECK(read_scene_text(replace(gen, "radius = { distribution = \"uniform\", min = 0.004, max = 0.006 }", "radius = 0.005"), "t.toml")
-            .grains.radius[3] == 0.005);
+  CHECK(
+      read_scene_text(
+          replace(gen, "radius = { distribution = \"uniform\", min = 0.004, max = 0.006 }", "radius = 0.005"), "t.toml")
+          .grains.radius[3] == 0.005);
 }
 
 TEST_CASE("scene reader: CSV grain files relative to the scene", "[io][scene][csv]") {
@@ -379,7 +418,8 @@ TEST_CASE("scene reader: CSV grain files relative to the scene", "[io][scene][cs
     read_scene_text(text, (dir / "scene.toml").string());
     FAIL("no error");
   } catch (const InputError& err) {
-    CHECK_THAT(std::string(err.what()), StartsWith((dir / "g.csv").string() + ":3: grain 1 (tag 1): radius must be positive"));
+    CHECK_THAT(std::string(err.what()),
+               StartsWith((dir / "g.csv").string() + ":3: grain 1 (tag 1): radius must be positive"));
   }
   std::filesystem::remove_all(dir);
 }

@@ -121,19 +121,24 @@ TEST_CASE("scene variables: cycles, unknown names and bad values name the key", 
              ContainsSubstring("t.toml:2:1: variables.a: the variables refer to each other in a cycle: a -> b -> a"));
   CHECK_THAT(resolve_error({number("x", 1), expr("a", "b"), expr("b", "c"), expr("c", "a * x")}),
              ContainsSubstring("variables.a: the variables refer to each other in a cycle: a -> b -> c -> a"));
-  CHECK_THAT(resolve_error({expr("a", "a + 1")}), ContainsSubstring("variables.a: the variables refer to each other in a cycle: a -> a"));
+  CHECK_THAT(resolve_error({expr("a", "a + 1")}),
+             ContainsSubstring("variables.a: the variables refer to each other in a cycle: a -> a"));
   // A dependency that is fine and a cycle behind it: the cycle is named from where it closes.
-  CHECK_THAT(resolve_error({expr("a", "b"), expr("b", "c + 1"), expr("c", "b")}), ContainsSubstring("cycle: b -> c -> b"));
+  CHECK_THAT(resolve_error({expr("a", "b"), expr("b", "c + 1"), expr("c", "b")}),
+             ContainsSubstring("cycle: b -> c -> b"));
   const std::string unknown = resolve_error({number("a", 1), expr("b", "a + time")});
   CHECK_THAT(unknown, ContainsSubstring("t.toml:2:1: variables.b: cannot read expression \"a + time\""));
   CHECK_THAT(unknown, ContainsSubstring("time"));
   CHECK_THAT(resolve_error({expr("b", "(1 + 2")}), ContainsSubstring("variables.b: cannot read expression \"(1 + 2\""));
-  CHECK_THAT(resolve_error({expr("b", "1 / 0")}), ContainsSubstring("variables.b: the expression \"1 / 0\" is not a finite number"));
-  CHECK_THAT(resolve_error({number("a", 0), expr("b", "log(a)")}), ContainsSubstring("variables.b: the expression \"log(a)\" is not a finite number"));
+  CHECK_THAT(resolve_error({expr("b", "1 / 0")}),
+             ContainsSubstring("variables.b: the expression \"1 / 0\" is not a finite number"));
+  CHECK_THAT(resolve_error({number("a", 0), expr("b", "log(a)")}),
+             ContainsSubstring("variables.b: the expression \"log(a)\" is not a finite number"));
   CHECK_THAT(resolve_error({number("a", std::nan(""))}), ContainsSubstring("variables.a: expected a finite number"));
   CHECK_THAT(resolve_error({number("2x", 1)}), ContainsSubstring("variables.2x: \"2x\" is not a valid variable name"));
   CHECK_THAT(resolve_error({number("a-b", 1)}), ContainsSubstring("is not a valid variable name"));
-  CHECK_THAT(resolve_error({number("a", 1), number("a", 2)}), ContainsSubstring("variables.a: variable \"a\" is defined twice"));
+  CHECK_THAT(resolve_error({number("a", 1), number("a", 2)}),
+             ContainsSubstring("variables.a: variable \"a\" is defined twice"));
 }
 
 TEST_CASE("scene variables: a name that is a built-in variable is refused", "[unit][variables]") {
@@ -146,8 +151,9 @@ TEST_CASE("scene variables: a name that is a built-in variable is refused", "[un
     define_scene_variables(vars, {{"lid_force", 1.0, "t.toml:3:1"}}, "the wall targets");
     FAIL("no error");
   } catch (const InputError& e) {
-    CHECK(std::string(e.what()) ==
-          "t.toml:3:1: variables.lid_force: \"lid_force\" is a built-in variable of the wall targets; choose another name");
+    CHECK(
+        std::string(e.what()) ==
+        "t.toml:3:1: variables.lid_force: \"lid_force\" is a built-in variable of the wall targets; choose another name");
   }
 }
 
@@ -178,19 +184,25 @@ steps_per_phase = 400
   CHECK(read_scene_text(base, "test.toml").variables.empty());
 }
 
-TEST_CASE("scene reader: bad [variables] and --set variables name the file or option and key", "[unit][variables][io]") {
+TEST_CASE("scene reader: bad [variables] and --set variables name the file or option and key",
+          "[unit][variables][io]") {
   CHECK_THAT(read_error("[variables]\na = true\n"),
              ContainsSubstring("test.toml:24:5: variables.a: expected a number or an expression string, got"));
-  CHECK_THAT(read_error("[variables]\na = \"  \"\n"), ContainsSubstring("variables.a: expected a number or an expression, got an empty string"));
+  CHECK_THAT(read_error("[variables]\na = \"  \"\n"),
+             ContainsSubstring("variables.a: expected a number or an expression, got an empty string"));
   CHECK_THAT(read_error("[variables]\na = nan\n"), ContainsSubstring("variables.a: expected a finite number"));
-  CHECK_THAT(read_error("[variables]\na = \"b\"\nb = \"a\"\n"),
-             ContainsSubstring("test.toml:24:5: variables.a: the variables refer to each other in a cycle: a -> b -> a"));
-  CHECK_THAT(read_error("[variables]\na = \"b * 2\"\n"), ContainsSubstring("test.toml:24:5: variables.a: cannot read expression \"b * 2\""));
+  CHECK_THAT(
+      read_error("[variables]\na = \"b\"\nb = \"a\"\n"),
+      ContainsSubstring("test.toml:24:5: variables.a: the variables refer to each other in a cycle: a -> b -> a"));
+  CHECK_THAT(read_error("[variables]\na = \"b * 2\"\n"),
+             ContainsSubstring("test.toml:24:5: variables.a: cannot read expression \"b * 2\""));
   // --set may only change a variable the file defines.
   CHECK_THAT(read_error("[variables]\na = 1\nb = 2\n", {"variables.c=3"}),
-             ContainsSubstring("--set variables.c=3: variables.c: the scene defines no variable \"c\" (its [variables]: a, b)"));
+             ContainsSubstring(
+                 "--set variables.c=3: variables.c: the scene defines no variable \"c\" (its [variables]: a, b)"));
   CHECK_THAT(read_error("", {"variables.c=3"}),
-             ContainsSubstring("--set variables.c=3: variables.c: the scene defines no variable \"c\" (its [variables]: none)"));
+             ContainsSubstring(
+                 "--set variables.c=3: variables.c: the scene defines no variable \"c\" (its [variables]: none)"));
   CHECK_THAT(read_error("[variables]\na = 1\nb = \"a\"\n", {"variables.a=b + 1"}),
              ContainsSubstring("variables.a: the variables refer to each other in a cycle: a -> b -> a"));
   CHECK_THAT(read_error("[variables]\na = 1\n", {"variables.a=[1, 2]"}),
@@ -199,11 +211,14 @@ TEST_CASE("scene reader: bad [variables] and --set variables name the file or op
 
 TEST_CASE("scene variables may not be named as a thermo column or a clock variable", "[unit][variables][io]") {
   // A scene without any expression: the names are reserved all the same.
-  CHECK_THAT(build_error("[variables]\ntime = 1\n"),
-             ContainsSubstring("test.toml:24:8: variables.time: \"time\" is a built-in variable of the scene's expressions "
-                               "(a thermo column, dt, phase_time or phase_step); choose another name"));
-  CHECK_THAT(build_error("[variables]\nkinetic_energy = 1\n"), ContainsSubstring("variables.kinetic_energy: \"kinetic_energy\" is a built-in"));
-  CHECK_THAT(build_error("[variables]\nphase_step = 1\n"), ContainsSubstring("variables.phase_step: \"phase_step\" is a built-in"));
+  CHECK_THAT(
+      build_error("[variables]\ntime = 1\n"),
+      ContainsSubstring("test.toml:24:8: variables.time: \"time\" is a built-in variable of the scene's expressions "
+                        "(a thermo column, dt, phase_time or phase_step); choose another name"));
+  CHECK_THAT(build_error("[variables]\nkinetic_energy = 1\n"),
+             ContainsSubstring("variables.kinetic_energy: \"kinetic_energy\" is a built-in"));
+  CHECK_THAT(build_error("[variables]\nphase_step = 1\n"),
+             ContainsSubstring("variables.phase_step: \"phase_step\" is a built-in"));
   CHECK_THAT(build_error("[variables]\ndt = 1\n"), ContainsSubstring("variables.dt: \"dt\" is a built-in"));
   CHECK_THAT(build_error("[variables]\nphase = 1\n"), ContainsSubstring("variables.phase: \"phase\" is a built-in"));
   CHECK(build_error("[variables]\nspeed = 1\n").empty());
@@ -249,17 +264,27 @@ TEST_CASE("user columns: bad names and expressions name the key", "[unit][variab
   auto col = [](const std::string& name, const std::string& expression) {
     return "[[output.column]]\nname = \"" + name + "\"\nexpression = \"" + expression + "\"\n";
   };
-  CHECK_THAT(build_error(col("time", "1")), ContainsSubstring("test.toml:24:8: output.column[0].name: \"time\" is a built-in thermo column; choose another name"));
-  CHECK_THAT(build_error(col("2a", "1")), ContainsSubstring("output.column[0].name: \"2a\" is not a valid column name"));
-  CHECK_THAT(build_error(col("a", "1") + col("a", "2")), ContainsSubstring("output.column[1].name: column \"a\" is defined twice"));
-  CHECK_THAT(build_error("[variables]\na = 1\n" + col("a", "2")), ContainsSubstring("output.column[0].name: \"a\" is a [variables] name"));
+  CHECK_THAT(build_error(col("time", "1")),
+             ContainsSubstring(
+                 "test.toml:24:8: output.column[0].name: \"time\" is a built-in thermo column; choose another name"));
+  CHECK_THAT(build_error(col("2a", "1")),
+             ContainsSubstring("output.column[0].name: \"2a\" is not a valid column name"));
+  CHECK_THAT(build_error(col("a", "1") + col("a", "2")),
+             ContainsSubstring("output.column[1].name: column \"a\" is defined twice"));
+  CHECK_THAT(build_error("[variables]\na = 1\n" + col("a", "2")),
+             ContainsSubstring("output.column[0].name: \"a\" is a [variables] name"));
   const std::string unknown = build_error(col("a", "kinetic_energy * speed"));
-  CHECK_THAT(unknown, ContainsSubstring("test.toml:25:14: output.column[0].expression: cannot read expression \"kinetic_energy * speed\""));
+  CHECK_THAT(unknown,
+             ContainsSubstring(
+                 "test.toml:25:14: output.column[0].expression: cannot read expression \"kinetic_energy * speed\""));
   CHECK_THAT(unknown, ContainsSubstring("kinetic_energy"));
   // A later user column is not a variable of an earlier one.
-  CHECK_THAT(build_error(col("a", "b") + col("b", "1")), ContainsSubstring("output.column[0].expression: cannot read expression \"b\""));
-  CHECK_THAT(read_error("[[output.column]]\nname = \"a\"\n"), ContainsSubstring("output.column[0].expression: required key missing"));
-  CHECK_THAT(read_error("[[output.column]]\nexpression = \"1\"\n"), ContainsSubstring("output.column[0].name: required key missing"));
+  CHECK_THAT(build_error(col("a", "b") + col("b", "1")),
+             ContainsSubstring("output.column[0].expression: cannot read expression \"b\""));
+  CHECK_THAT(read_error("[[output.column]]\nname = \"a\"\n"),
+             ContainsSubstring("output.column[0].expression: required key missing"));
+  CHECK_THAT(read_error("[[output.column]]\nexpression = \"1\"\n"),
+             ContainsSubstring("output.column[0].name: required key missing"));
   CHECK_THAT(read_error(col("a", " ")), ContainsSubstring("output.column[0].expression: must not be empty"));
   CHECK_THAT(read_error(col("a", "1") + "unit = \"Pa\"\n"), ContainsSubstring("output.column[0].unit: unknown key"));
   CHECK_THAT(read_error("[output]\ncolumn = 3\n"), ContainsSubstring("output.column: expected an array of tables"));

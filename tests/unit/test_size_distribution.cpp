@@ -52,7 +52,8 @@ std::vector<double> number_curve(const SieveCurve& c) {
     const double u0 = std::log(c.diameters[k]), u1 = std::log(c.diameters[k + 1]);
     const double density = (c.passing[k + 1] - c.passing[k]) / (u1 - u0);
     double s = 0;
-    for (int i = 0; i < m; ++i) s += density * std::exp(-3 * (u0 + (i + 0.5) * (u1 - u0) / m - std::log(c.diameters[0])));
+    for (int i = 0; i < m; ++i)
+      s += density * std::exp(-3 * (u0 + (i + 0.5) * (u1 - u0) / m - std::log(c.diameters[0])));
     cum[k + 1] = cum[k] + s * (u1 - u0) / m;
   }
   for (double& v : cum) v /= cum.back();
@@ -204,7 +205,8 @@ TEST_CASE("log-normal by mass: the mass-weighted ln d has the given median", "[i
   }
   // Mass-weighted mean of ln d (a ratio estimator): with ln d ~ N(mu_n, s^2) by number and
   // m ~ exp(3 ln d), its variance is exp(9 s^2) (s^2 + 9 s^4) / n.
-  const double se_mass = std::sqrt(std::exp(9 * s.sigma * s.sigma) * (s.sigma * s.sigma + 9 * std::pow(s.sigma, 4)) / n);
+  const double se_mass =
+      std::sqrt(std::exp(9 * s.sigma * s.sigma) * (s.sigma * s.sigma + 9 * std::pow(s.sigma, 4)) / n);
   CHECK(std::abs(smx / sm - std::log(s.median)) < 3 * se_mass);
   // By number: median exp(-3 sigma^2) smaller (Hatch-Choate), the same sigma.
   const Moments m = ln_moments(d);
@@ -230,7 +232,8 @@ TEST_CASE("log-normal truncated: bounds and the truncated-normal moments", "[io]
   const double var = s.sigma * s.sigma * (1 + (a * phi(a) - b * phi(b)) / z - std::pow((phi(a) - phi(b)) / z, 2));
   const Moments m = ln_moments(d);
   CHECK(std::abs(m.mean - mean) < 3 * std::sqrt(var / n));
-  CHECK(std::abs(m.sd - std::sqrt(var)) < 3 * std::sqrt(var / (2.0 * n)) * 1.5);  // sd of sd: ~sd/sqrt(2n) (kurtosis < 3 here)
+  CHECK(std::abs(m.sd - std::sqrt(var)) <
+        3 * std::sqrt(var / (2.0 * n)) * 1.5);  // sd of sd: ~sd/sqrt(2n) (kurtosis < 3 here)
   // Truncation far in the upper tail still samples inside the bounds.
   LogNormalSpec t = s;
   t.min_diameter = 1e-3 * std::exp(0.5 * 6);  // 6 sigma above the median

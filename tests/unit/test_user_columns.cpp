@@ -215,7 +215,9 @@ TEST_CASE("user columns equal their closed forms from the other columns at every
   write_scene();
   REQUIRE(run_kdem("check cols.toml") == 0);
   const std::string check = slurp(work / "stdout.txt");
-  CHECK_THAT(check, ContainsSubstring("variables:           f_conf = 0.08, face = 4e-05, p_conf = 2000, p_ref = 1000, stop_steps = 300"));
+  CHECK_THAT(check,
+             ContainsSubstring(
+                 "variables:           f_conf = 0.08, face = 4e-05, p_conf = 2000, p_ref = 1000, stop_steps = 300"));
   CHECK_THAT(check, ContainsSubstring(",phase,p_check,p_kpa,q_kpa,eta,target_ratio\n"));
   REQUIRE(run_kdem("run cols.toml --out plain --set output.checkpoint_every=0 -q") == 0);
   const Table t = read_csv(work / "plain" / "thermo.csv");
@@ -246,7 +248,8 @@ TEST_CASE("user columns equal their closed forms from the other columns at every
   CHECK(t.rows.back()[t.index.at("step")] == 500);
 }
 
-TEST_CASE("an override of a variable (--set variables.NAME=VALUE) changes the expressions that read it", "[unit][variables][cli]") {
+TEST_CASE("an override of a variable (--set variables.NAME=VALUE) changes the expressions that read it",
+          "[unit][variables][cli]") {
   write_scene();
   REQUIRE(run_kdem("run cols.toml --out base --set output.checkpoint_every=0 -q") == 0);
   REQUIRE(run_kdem("run cols.toml --out swept --set output.checkpoint_every=0 -q --set variables.p_conf=4e3 "
@@ -276,9 +279,10 @@ TEST_CASE("an override of a variable (--set variables.NAME=VALUE) changes the ex
   REQUIRE(run_kdem("check cols.toml --set 'variables.f_conf=p_conf * face / 2'") == 0);
   CHECK_THAT(slurp(work / "stdout.txt"), ContainsSubstring("f_conf = 0.04,"));
   CHECK(run_kdem("check cols.toml --set variables.p_cnof=4e3") == 2);
-  CHECK_THAT(slurp(work / "stderr.txt"),
-             ContainsSubstring("--set variables.p_cnof=4e3: variables.p_cnof: the scene defines no variable \"p_cnof\" (its "
-                               "[variables]: f_conf, face, p_conf, p_ref, stop_steps)"));
+  CHECK_THAT(
+      slurp(work / "stderr.txt"),
+      ContainsSubstring("--set variables.p_cnof=4e3: variables.p_cnof: the scene defines no variable \"p_cnof\" (its "
+                        "[variables]: f_conf, face, p_conf, p_ref, stop_steps)"));
 }
 
 TEST_CASE("a restart from a checkpoint writes the same user columns", "[unit][variables][cli][checkpoint]") {

@@ -45,7 +45,8 @@ thermo_every = 10
 box = [[-0.001, 0.011], [-0.001, 0.011], [-0.001, 0.011]]
 periodic = [false, false, false]
 gravity = [0.0, 0.0, -9.81]
-)" + test::glass_material() + test::hooke_contact("1.0e4", "2857.0", "200.0", "100.0") + R"(
+)" + test::glass_material() + test::hooke_contact("1.0e4", "2857.0", "200.0", "100.0") +
+                                R"(
 
 [grains]
 generate = { count = 27, radius = { distribution = "uniform", min = 0.95e-3, max = 1.05e-3 }, region = [[0.0, 0.0063], [0.0, 0.0063], [0.0, 0.0063]], method = "lattice", spacing = 2.1e-3 }
@@ -284,12 +285,14 @@ namespace {
 struct SurfaceStage final : Stage {
   std::string name() const override { return "surface"; }
   void apply(Simulation&) override {}
-  bool vtk_polygons(const Simulation& sim, std::vector<double>& points, std::vector<std::vector<std::int64_t>>& polygons,
+  bool vtk_polygons(const Simulation& sim, std::vector<double>& points,
+                    std::vector<std::vector<std::int64_t>>& polygons,
                     std::vector<std::pair<std::string, std::vector<double>>>& cell_fields) const {
     // A pentagon and a triangle sharing two corners.
     points = {0, 0, 0, 1, 0, 0, 1.5, 1, 0, 0.5, 1.5, 0, -0.5, 1, 0, 2, 0, 0};
     polygons = {{0, 1, 2, 3, 4}, {1, 5, 2}};
-    cell_fields = {{"pressure", {1.0e5, 2.0e5}}, {"normal", {0, 0, 1, 0, 0, -1}},
+    cell_fields = {{"pressure", {1.0e5, 2.0e5}},
+                   {"normal", {0, 0, 1, 0, 0, -1}},
                    {"step", {double(sim.current_step()), double(sim.current_step())}}};
     return true;
   }

@@ -120,11 +120,13 @@ position = 0.019
 TEST_CASE("scene wall and phase errors name the file, line and key", "[unit][walls][io]") {
   fails("[[wall]]\nname = \"a\"\naxis = \"w\"\nside = \"lo\"\nposition = 0.0\n", "test.toml:24:8: wall[0].axis");
   fails("[[wall]]\nname = \"a\"\naxis = \"z\"\nside = \"lo\"\nposition = 0.5\n", "wall[0].position: must lie inside");
-  fails("[[wall]]\nname = \"a\"\naxis = \"z\"\nside = \"lo\"\nposition = 0.0\ncolour = 1\n", "wall[0].colour: unknown key");
+  fails("[[wall]]\nname = \"a\"\naxis = \"z\"\nside = \"lo\"\nposition = 0.0\ncolour = 1\n",
+        "wall[0].colour: unknown key");
   fails("[[wall]]\nname = \"a\"\naxis = \"z\"\nside = \"lo\"\nposition = 0.0\nservo = { stress = \"1\" }\n",
         "wall[0].servo.max_speed: required");
-  fails("[[wall]]\nname = \"a\"\naxis = \"z\"\nside = \"lo\"\nposition = 0.0\nservo = { stress = \"1\", gain = 0.1, alpha = 0.3 }\n",
-        "alpha: only with gain = \"auto\"");
+  fails(
+      "[[wall]]\nname = \"a\"\naxis = \"z\"\nside = \"lo\"\nposition = 0.0\nservo = { stress = \"1\", gain = 0.1, alpha = 0.3 }\n",
+      "alpha: only with gain = \"auto\"");
   fails("[[phase]]\nsteps = 10\ninstall_bonds = true\n", "phase[0].install_bonds: the scene has no [bond] section");
   fails("[[phase]]\nsteps = 10\ninstall_bonds = 1\n", "phase[0].install_bonds");
   fails("[[phase]]\nsteps = 10\nbond = { install = true }\n", "phase[0].bond: unknown key; allowed: name, steps");
@@ -254,7 +256,8 @@ checkpoint_keep = 10
   REQUIRE(run_kdem("run friction_phase.toml --out full") == 0);
   const auto a = rows_by_step(work / "full" / "thermo.csv");
   // The change acts: the floor's tangential force is 0 while frictionless, not after.
-  const std::string header = slurp(work / "full" / "thermo.csv").substr(0, slurp(work / "full" / "thermo.csv").find('\n'));
+  const std::string header =
+      slurp(work / "full" / "thermo.csv").substr(0, slurp(work / "full" / "thermo.csv").find('\n'));
   std::vector<std::string> cols;
   for (std::stringstream hs(header); hs.good();) {
     std::string c;
@@ -337,7 +340,8 @@ install_bonds = true
 )";
   { std::ofstream(work / "phase_bond.toml") << text; }
   REQUIRE(run_kdem("run phase_bond.toml --out phase_bond") == 0);
-  CHECK_THAT(slurp(work / "stderr.txt"), ContainsSubstring("kdem: phase bonded: steps 50 to 400 (ended by steps, 1 bonds installed)"));
+  CHECK_THAT(slurp(work / "stderr.txt"),
+             ContainsSubstring("kdem: phase bonded: steps 50 to 400 (ended by steps, 1 bonds installed)"));
   const auto rows = rows_by_step(work / "phase_bond" / "thermo.csv");
   auto intact = [&](const std::string& step) {  // bonds_intact is column 8 (after max_overlap_ratio)
     std::stringstream ss(rows.at(step));

@@ -66,7 +66,8 @@ TEST_CASE("bonded sample under uniaxial compression: elastic slope, peak, soften
   rs.dt = dt;
   Simulation sim(ds, rs);
   load_grains(sim.particles(), g, {2500.0});
-  sim.add_group(GroupMotion{"bottom", 0, true, {0, 0, 0}, true, {0, 0, 0}}, std::vector<tag_t>(bottom.begin(), bottom.end()));
+  sim.add_group(GroupMotion{"bottom", 0, true, {0, 0, 0}, true, {0, 0, 0}},
+                std::vector<tag_t>(bottom.begin(), bottom.end()));
   sim.add_group(GroupMotion{"top", 0, true, {0, 0, -vp}, true, {0, 0, 0}}, std::vector<tag_t>(top.begin(), top.end()));
   BondSettings bs;
   bs.normal_stiffness = kbn;
@@ -126,8 +127,8 @@ TEST_CASE("bonded sample under uniaxial compression: elastic slope, peak, soften
                 << first_break << ", peak " << force[peak] << " N at step " << peak_step << ", final " << force.back()
                 << " N; breaks before/after the peak " << before << "/" << after);
   CHECK(std::abs(slope / K - 1) < 0.10);
-  CHECK(peak + 1 < force.size());              // a peak inside the run
-  CHECK(force.back() < 0.7 * force[peak]);     // softening
-  CHECK(after > before);                       // breakage concentrated after the peak
-  CHECK(first_break > 0.5 * peak_step);        // nothing breaks early in the elastic range
+  CHECK(peak + 1 < force.size());           // a peak inside the run
+  CHECK(force.back() < 0.7 * force[peak]);  // softening
+  CHECK(after > before);                    // breakage concentrated after the peak
+  CHECK(first_break > 0.5 * peak_step);     // nothing breaks early in the elastic range
 }

@@ -9,8 +9,8 @@
 // series_fields = ["tag", "cell_volume"] writes the same volumes into DIR/series.h5.
 #include <catch2/catch_test_macros.hpp>
 
-#include <cmath>
 #include <array>
+#include <cmath>
 #include <filesystem>
 #include <map>
 #include <string>
@@ -43,10 +43,12 @@ seed = 17
 
 [domain]
 box = [[0.0, 0.008], [0.0, 0.008], [0.0, 0.008]]
-periodic = )" + periodic + R"(
+periodic = )" +
+         periodic + R"(
 gravity = [0.0, 0.0, 0.0]
 
-)" + test::glass_material() + test::hooke_contact("1.0e4", "2857.0", "50.0", "20.0") + R"(
+)" + test::glass_material() +
+         test::hooke_contact("1.0e4", "2857.0", "50.0", "20.0") + R"(
 [grains]
 material = "glass"
 
@@ -84,8 +86,8 @@ Grains owned(const Simulation& sim) {
 // Voro++'s radical cell volume of every grain (index = row of g).
 std::vector<double> voro_volumes(const Grains& g, const CellVolumeContainer& c) {
   const int n = static_cast<int>(g.tag.size());
-  voro::container_poly con(c.lo[0], c.hi[0], c.lo[1], c.hi[1], c.lo[2], c.hi[2], 4, 4, 4, c.periodic[0],
-                           c.periodic[1], c.periodic[2], 8);
+  voro::container_poly con(c.lo[0], c.hi[0], c.lo[1], c.hi[1], c.lo[2], c.hi[2], 4, 4, 4, c.periodic[0], c.periodic[1],
+                           c.periodic[2], 8);
   for (int i = 0; i < n; ++i) con.put(i, g.x[i], g.y[i], g.z[i], g.r[i]);
   std::vector<double> v(n, -1.0);
   voro::c_loop_all cl(con);
@@ -117,7 +119,7 @@ void check_against_voro(const Simulation& sim, CellVolumes& cells, const CellVol
     worst = std::max(worst, std::abs(v[i] - ref[i]) / mean);
   }
   INFO("cells recomputed with the gathered set: " << cells.recomputed() << "; worst |V - V_voro++| / V_mean = " << worst
-                                                   << "; sum / container = " << sum / c.volume());
+                                                  << "; sum / container = " << sum / c.volume());
   CHECK(worst < 1e-9);
   CHECK(std::abs(sum / c.volume() - 1) < 1e-12);
 }
@@ -198,8 +200,8 @@ update_every = 5
 #if KDEM_HAVE_HDF5
 TEST_CASE("cell volumes in the HDF5 series match Voro++", "[io][cell_volume][series]") {
   const fs::path d = test::fresh_dir("kdem_test_cell_volume_series");
-  const std::string output = "\n[output]\ndir = \"" + d.string() +
-                             "\"\nseries_every = 10\nseries_fields = [\"tag\", \"cell_volume\"]\n";
+  const std::string output =
+      "\n[output]\ndir = \"" + d.string() + "\"\nseries_every = 10\nseries_fields = [\"tag\", \"cell_volume\"]\n";
   Scene scene = read_scene_text(scene_text("[false, false, false]", output), "cells_series.toml");
   auto sim = build_simulation(scene);
   sim->setup();

@@ -48,8 +48,8 @@ TEST_CASE("hertz-mindlin impact of unequal grains of two materials vs closed for
   c.dt = cf.duration / 2000;
   const auto r = run_impact(c);
   REQUIRE(r.separated);
-  INFO("F " << r.peak_force << " / " << cf.peak_force << ", delta " << r.peak_overlap << " / "
-            << cf.peak_overlap << ", t_c " << r.duration << " / " << cf.duration);
+  INFO("F " << r.peak_force << " / " << cf.peak_force << ", delta " << r.peak_overlap << " / " << cf.peak_overlap
+            << ", t_c " << r.duration << " / " << cf.duration);
   CHECK(r.peak_force == Approx(cf.peak_force).epsilon(0.005));
   CHECK(r.peak_overlap == Approx(cf.peak_overlap).epsilon(0.005));
   CHECK(r.duration == Approx(cf.duration).epsilon(0.005));
@@ -98,8 +98,7 @@ TEST_CASE("Chung & Ooi (2011) Test 1: glass and limestone spheres at +-10 m/s (1
     c.dt = 2e-8;  // ~2000 steps per contact; Rayleigh time T_R ~ 13 us (glass)
     const auto r = run_impact(c);
     REQUIRE(r.separated);
-    INFO(row.name << ": F " << r.peak_force << ", delta " << r.peak_overlap << ", t_c "
-                  << r.duration);
+    INFO(row.name << ": F " << r.peak_force << ", delta " << r.peak_overlap << ", t_c " << r.duration);
     CHECK(r.peak_force == Approx(row.force).epsilon(0.01));
     CHECK(r.peak_overlap == Approx(row.overlap).epsilon(0.01));
     CHECK(r.duration == Approx(row.duration).epsilon(0.01));

@@ -38,8 +38,7 @@ ImpactCase hooke_case(real gamma_n, real v0, int steps_per_contact) {
 
 }  // namespace
 
-TEST_CASE("hooke collision, undamped: duration pi sqrt(m*/k_n), restitution 1",
-          "[verification][hooke][collision]") {
+TEST_CASE("hooke collision, undamped: duration pi sqrt(m*/k_n), restitution 1", "[verification][hooke][collision]") {
   const real v0 = 1.0;
   const auto c = hooke_case(0, v0, 2000);
   const real mstar = 0.5 * sphere_mass(2500, 0.01);
@@ -75,8 +74,8 @@ TEST_CASE("hooke collision, damped: restitution exp(-gamma_n pi / (2 omega_d)), 
     const auto r = run_impact(c);
     REQUIRE(r.separated);
     const real e = (r.v2_after.x - r.v1_after.x) / v0;
-    INFO("gamma_n / omega_0 = " << ratio << ": e = " << e << " vs " << e_exact << ", t_c = "
-                                << r.duration << " vs " << tc);
+    INFO("gamma_n / omega_0 = " << ratio << ": e = " << e << " vs " << e_exact << ", t_c = " << r.duration << " vs "
+                                << tc);
     CHECK(e == Approx(e_exact).epsilon(0.005));
     CHECK(r.duration == Approx(tc).epsilon(0.005));
     CHECK(r.momentum_error < 1e-12);

@@ -52,7 +52,8 @@ std::string scene(const std::vector<Grain>& grains, const std::array<double, 3>&
     << "[contact]\nlaw = \"hooke\"\nkn = 1.0e4\nkt = 2.0e3\ngamma_n = 0.0\ngamma_t = 0.0\n"
     << "[grains]\nmaterial = \"glass\"\npositions = [";
   for (std::size_t g = 0; g < grains.size(); ++g)
-    t << (g ? ", " : "") << "[" << num(grains[g].x[0]) << ", " << num(grains[g].x[1]) << ", " << num(grains[g].x[2]) << "]";
+    t << (g ? ", " : "") << "[" << num(grains[g].x[0]) << ", " << num(grains[g].x[1]) << ", " << num(grains[g].x[2])
+      << "]";
   t << "]\nradii = [";
   for (std::size_t g = 0; g < grains.size(); ++g) t << (g ? ", " : "") << num(grains[g].r);
   t << "]\n" << extra;
@@ -95,7 +96,8 @@ bool has_column(const ThermoValues& row, const std::string& name) {
 
 }  // namespace
 
-TEST_CASE("periodic FCC lattice: void ratio, porosity, coordination 12, fabric diag(1/3), stress", "[verification][lab]") {
+TEST_CASE("periodic FCC lattice: void ratio, porosity, coordination 12, fabric diag(1/3), stress",
+          "[verification][lab]") {
   const int n = 3;
   const double a = 2e-3 * std::sqrt(2.0), r0 = a / (2 * std::sqrt(2.0)), delta = 2e-8;
   const double r = r0 + delta / 2;  // each neighbour pair overlaps by delta
@@ -112,7 +114,8 @@ TEST_CASE("periodic FCC lattice: void ratio, porosity, coordination 12, fabric d
   CHECK(column(row, "coordination_number") == Approx(12.0).epsilon(1e-14));
   CHECK(column(row, "mechanical_coordination_number") == Approx(12.0).epsilon(1e-14));
   CHECK(column(row, "rattlers") == 0);
-  for (const char* c : {"fabric_xx", "fabric_yy", "fabric_zz"}) CHECK(column(row, c) == Approx(1.0 / 3.0).epsilon(1e-12));
+  for (const char* c : {"fabric_xx", "fabric_yy", "fabric_zz"})
+    CHECK(column(row, c) == Approx(1.0 / 3.0).epsilon(1e-12));
   for (const char* c : {"fabric_xy", "fabric_xz", "fabric_yz"}) CHECK(std::fabs(column(row, c)) < 1e-14);
   CHECK(column(row, "fabric_deviator") < 1e-12);
   CHECK(column(row, "unbalanced_force_ratio") < 1e-9);
@@ -139,7 +142,8 @@ TEST_CASE("periodic simple cubic lattice: e = s^3 / (4/3 pi r^3) - 1, Z = 6, fab
   CHECK(column(row, "void_ratio") == Approx(s * s * s / (4.0 / 3.0 * pi * r * r * r) - 1).epsilon(1e-12));
   CHECK(column(row, "void_ratio") == Approx(6 / pi - 1).epsilon(1e-4));
   CHECK(column(row, "mechanical_coordination_number") == Approx(6.0).epsilon(1e-14));
-  for (const char* c : {"fabric_xx", "fabric_yy", "fabric_zz"}) CHECK(column(row, c) == Approx(1.0 / 3.0).epsilon(1e-14));
+  for (const char* c : {"fabric_xx", "fabric_yy", "fabric_zz"})
+    CHECK(column(row, c) == Approx(1.0 / 3.0).epsilon(1e-14));
   CHECK(column(row, "fabric_deviator") < 1e-14);
   CHECK(column(row, "unbalanced_force_ratio") < 1e-9);
 }
@@ -170,7 +174,8 @@ TEST_CASE("the unbalanced-force ratio falls to ~0 as a disturbed lattice comes t
   std::vector<Grain> g = simple_cubic(n, s, r);
   g[21].x[0] += 0.05 * (2 * r - s);
   g[42].x[1] -= 0.08 * (2 * r - s);
-  auto sim = build_simulation(read_scene_text(scene(g, {L, L, L}, true, "[damping]\nlocal = 0.7\n", 20000), "rest.toml"));
+  auto sim =
+      build_simulation(read_scene_text(scene(g, {L, L, L}, true, "[damping]\nlocal = 0.7\n", 20000), "rest.toml"));
   sim->setup();
   const double first = column(sim->thermo_values(), "unbalanced_force_ratio");
   CHECK(first > 1e-3);

@@ -101,10 +101,11 @@ VoroCells voro_cells(const Points& p, const std::array<real, 3>& lo, const std::
 }
 
 void check(const Compare& c, double box_volume, const char* what) {
-  std::printf("%s: cells %d, max rel volume err %.3e, max rel area err %.3e, volume sum rel err %.3e, "
-              "neighbour mismatches %d, empty-cell mismatches %d\n",
-              what, c.cells, c.max_vol_err, c.max_area_err, std::abs(c.volume_sum - box_volume) / box_volume,
-              c.neighbour_mismatch, c.missing);
+  std::printf(
+      "%s: cells %d, max rel volume err %.3e, max rel area err %.3e, volume sum rel err %.3e, "
+      "neighbour mismatches %d, empty-cell mismatches %d\n",
+      what, c.cells, c.max_vol_err, c.max_area_err, std::abs(c.volume_sum - box_volume) / box_volume,
+      c.neighbour_mismatch, c.missing);
   CHECK(c.max_vol_err < 1e-9);
   CHECK(c.max_area_err < 1e-9);
   CHECK(std::abs(c.volume_sum - box_volume) / box_volume < 1e-11);
@@ -293,9 +294,10 @@ TEST_CASE("face polygons: ordered corners on the face plane, area and normal fro
     }
     if (v.has[k]) worst_cell = std::max(worst_cell, std::abs(cell_area - v.area[k]) / v.area[k]);
   }
-  std::printf("polygons: %d faces, %d corners; worst |area(corners) - face area| / cell area %.3e, normal %.3e, "
-              "corner off plane %.3e, cell surface vs Voro++ %.3e, non-convex turns %d\n",
-              faces, t.total_face_vertices, worst_area, worst_normal, worst_plane, worst_cell, convex_bad);
+  std::printf(
+      "polygons: %d faces, %d corners; worst |area(corners) - face area| / cell area %.3e, normal %.3e, "
+      "corner off plane %.3e, cell surface vs Voro++ %.3e, non-convex turns %d\n",
+      faces, t.total_face_vertices, worst_area, worst_normal, worst_plane, worst_cell, convex_bad);
   CHECK(faces == t.total_faces);
   CHECK(worst_area < 1e-12);
   CHECK(worst_normal < 1e-9);
@@ -513,10 +515,11 @@ TEST_CASE("reuse between computes (TessellationOptions::reuse_skin) gives the se
         }
         CHECK(bad == 0);
       }
-      std::printf("reuse, skin %.3g R_max, %s: %ld cells, %ld from their cache, %ld caches that did not suffice, "
-                  "%ld new epochs\n",
-                  skin, first_pass ? "boundary cells (stop when interior)" : "complete cells", cells, reused, fallbacks,
-                  resets);
+      std::printf(
+          "reuse, skin %.3g R_max, %s: %ld cells, %ld from their cache, %ld caches that did not suffice, "
+          "%ld new epochs\n",
+          skin, first_pass ? "boundary cells (stop when interior)" : "complete cells", cells, reused, fallbacks,
+          resets);
       CHECK(reused > cells / 8);
       CHECK(resets >= 3);  // the first compute, the move beyond the skin, the permutation
       if (skin < 0.1) CHECK(fallbacks > 0);
@@ -578,9 +581,10 @@ TEST_CASE("kdem voronoi: per-grain volume, faces, surface area and boundary flag
     if (boundary != (walls != 0 ? 1 : 0)) ++bad_boundary;
     if (sides != walls) ++bad_sides;
   }
-  std::printf("kdem voronoi vs Voro++: %d rows, worst rel volume %.3e, surface area %.3e, solid fraction %.3e, face "
-              "count mismatches %d, boundary flag mismatches %d, sides mismatches %d\n",
-              rows, worst_vol, worst_area, worst_fraction, bad_faces, bad_boundary, bad_sides);
+  std::printf(
+      "kdem voronoi vs Voro++: %d rows, worst rel volume %.3e, surface area %.3e, solid fraction %.3e, face "
+      "count mismatches %d, boundary flag mismatches %d, sides mismatches %d\n",
+      rows, worst_vol, worst_area, worst_fraction, bad_faces, bad_boundary, bad_sides);
   CHECK(rows == static_cast<int>(p.size()));
   CHECK(bad_tag == 0);
   CHECK(worst_vol < 1e-9);

@@ -9,9 +9,9 @@
 //    imaginary grains) gives the full second tessellation's per-grain areas to 1e-12.
 #include <catch2/catch_test_macros.hpp>
 
+#include <array>
 #include <cmath>
 #include <cstdio>
-#include <array>
 #include <random>
 #include <vector>
 
@@ -180,9 +180,10 @@ TEST_CASE("uniform pressure on a box-shaped sample: side forces = p x projected 
     const real area = (e.hi[d1] - e.lo[d1]) * (e.hi[d2] - e.lo[d2]);
     const real err = m.side_force(s) / (p * area) - 1;
     const real box_area = (eb.hi[d1] - eb.lo[d1]) * (eb.hi[d2] - eb.lo[d2]);
-    std::printf("side %s: membrane force %.6g N, p x projected area %.6g N, rel err %+.4f "
-                "(vs the spheres' bounding box %+.4f)\n",
-                side_names[s], m.side_force(s), p * area, err, m.side_force(s) / (p * box_area) - 1);
+    std::printf(
+        "side %s: membrane force %.6g N, p x projected area %.6g N, rel err %+.4f "
+        "(vs the spheres' bounding box %+.4f)\n",
+        side_names[s], m.side_force(s), p * area, err, m.side_force(s) / (p * box_area) - 1);
     worst = std::max(worst, std::abs(err));
     CHECK(std::abs(err) < 0.02);
     CHECK(std::abs(m.side_force(s) / (p * box_area) - 1) < 0.06);

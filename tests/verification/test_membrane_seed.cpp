@@ -87,11 +87,12 @@ TEST_CASE("seed's test: walls replaced by a membrane at 100 kPa keep the mean st
     if (r.step >= switch_step + 2000) worst = std::max(worst, std::fabs(dev));
   }
   const Row& last = rows.back();
-  std::printf("seed's test: mean stress %.1f Pa at the switch (step %ld), %.1f Pa after 10,000 membrane steps "
-              "(%+.2f %%); max |deviation| from 2,000 steps on %.2f %%; transient dip %.2f %%; "
-              "sample volume %.4f -> %.4f m^3; kinetic energy %.3g J\n",
-              s0, switch_step, last.mean_stress, 100 * (last.mean_stress / s0 - 1), 100 * worst, 100 * dip,
-              at_switch->volume, last.volume, last.kinetic_energy);
+  std::printf(
+      "seed's test: mean stress %.1f Pa at the switch (step %ld), %.1f Pa after 10,000 membrane steps "
+      "(%+.2f %%); max |deviation| from 2,000 steps on %.2f %%; transient dip %.2f %%; "
+      "sample volume %.4f -> %.4f m^3; kinetic energy %.3g J\n",
+      s0, switch_step, last.mean_stress, 100 * (last.mean_stress / s0 - 1), 100 * worst, 100 * dip, at_switch->volume,
+      last.volume, last.kinetic_energy);
   CHECK(worst < 0.02);
   CHECK(std::fabs(last.mean_stress / s0 - 1) < 0.02);
 }
@@ -147,10 +148,11 @@ TEST_CASE("membrane-confined compression to 10 % axial strain: the sample bulges
   double growth[3];
   for (int b = 0; b < 3; ++b)
     growth[b] = lateral(end, bands[b][0], bands[b][1]) / lateral(start, bands[b][0], bands[b][1]) - 1;
-  std::printf("membrane compression: axial strain %.2f %% (%ld steps); lateral growth bottom %+.2f %%, "
-              "middle %+.2f %%, top %+.2f %%\n",
-              100 * strain, runner.records()[1].end_step - runner.records()[1].start_step, 100 * growth[0],
-              100 * growth[1], 100 * growth[2]);
+  std::printf(
+      "membrane compression: axial strain %.2f %% (%ld steps); lateral growth bottom %+.2f %%, "
+      "middle %+.2f %%, top %+.2f %%\n",
+      100 * strain, runner.records()[1].end_step - runner.records()[1].start_step, 100 * growth[0], 100 * growth[1],
+      100 * growth[2]);
   CHECK(growth[1] > growth[0]);
   CHECK(growth[1] > growth[2]);
   CHECK(growth[1] > 0.01);  // a visible bulge: the middle spreads by more than 1 %

@@ -120,8 +120,8 @@ TEST_CASE("average stress of a simple cubic lattice = closed form (contacts x k_
   // Six fixed walls far from the grains: V = the walls' box (0.03 x 0.03 x 0.03).
   std::string walls = wall("xlo", "x", "lo", 0.0) + wall("xhi", "x", "hi", 0.03) + wall("ylo", "y", "lo", 0.0) +
                       wall("yhi", "y", "hi", 0.03) + wall("zlo", "z", "lo", 0.0) + wall("zhi", "z", "hi", 0.03);
-  const Scene scene = read_scene_text(scene_text(x, r, "[[-0.01, 0.04], [-0.01, 0.04], [-0.01, 0.04]]", walls, 50.0),
-                                      "stress.toml");
+  const Scene scene =
+      read_scene_text(scene_text(x, r, "[[-0.01, 0.04], [-0.01, 0.04], [-0.01, 0.04]]", walls, 50.0), "stress.toml");
   auto sim = build_simulation(scene);
   sim->setup();
   const auto* stage = sim->find_stage<SampleStressStage>();
@@ -144,8 +144,8 @@ TEST_CASE("average stress of a simple cubic lattice = closed form (contacts x k_
   std::vector<double> r2;
   cubic(n, s, R, 0.01, x2, r2);
   for (std::size_t i = 0; i < x2.size(); ++i) x2[i][0] = 0.01 + (x2[i][0] - 0.01) * (2 * R + 1e-5) / s;
-  const Scene scene2 = read_scene_text(scene_text(x2, r2, "[[-0.01, 0.04], [-0.01, 0.04], [-0.01, 0.04]]", walls),
-                                       "stress2.toml");
+  const Scene scene2 =
+      read_scene_text(scene_text(x2, r2, "[[-0.01, 0.04], [-0.01, 0.04], [-0.01, 0.04]]", walls), "stress2.toml");
   auto sim2 = build_simulation(scene2);
   sim2->setup();
   const auto sig2 = sim2->find_stage<SampleStressStage>()->stress(*sim2);
@@ -164,8 +164,8 @@ TEST_CASE("wall stress divides by the current contact area: moving side walls, m
                       wall("xhi", "x", "hi", 0.02, "translate = [2.0, 0.0, 0.0]\n") +
                       wall("ylo", "y", "lo", 0.0, "translate = [0.0, -1.0, 0.0]\n") +
                       wall("yhi", "y", "hi", 0.02, "translate = [0.0, 1.0, 0.0]\n") + wall("zhi", "z", "hi", 0.02);
-  const Scene scene = read_scene_text(scene_text(x, r, "[[-0.05, 0.07], [-0.05, 0.07], [-0.05, 0.07]]", walls),
-                                      "area.toml");
+  const Scene scene =
+      read_scene_text(scene_text(x, r, "[[-0.05, 0.07], [-0.05, 0.07], [-0.05, 0.07]]", walls), "area.toml");
   auto sim = build_simulation(scene);
   sim->setup();
   for (int s = 0; s < 30; ++s) sim->step();  // the grain stays in contact (~45 steps)
@@ -189,8 +189,8 @@ TEST_CASE("wall stress divides by the current contact area: moving side walls, m
                        wall("yhi", "y", "hi", 0.06) + wall("zlo", "z", "lo", 0.005 - R) +
                        wall("zhi", "z", "hi", 0.005 + 2 * 2 * R + R - 1e-5);
   const std::string mem = "[membrane]\ncontainer = \"auto\"\npressure = [1000.0, 1000.0, \"none\"]\nupdate_every = 1\n";
-  const Scene scene2 = read_scene_text(scene_text(x2, r2, "[[-0.05, 0.07], [-0.05, 0.07], [-0.05, 0.07]]", walls2 + mem),
-                                       "area2.toml");
+  const Scene scene2 =
+      read_scene_text(scene_text(x2, r2, "[[-0.05, 0.07], [-0.05, 0.07], [-0.05, 0.07]]", walls2 + mem), "area2.toml");
   auto sim2 = build_simulation(scene2);
   sim2->setup();
   auto* w2 = sim2->find_stage<WallStageBase>();
@@ -215,9 +215,10 @@ Scene membrane_scene(const std::string& extra = "", const std::string& membrane_
   std::vector<double> r;
   cubic(5, 1.98e-3, 1e-3, 0.01, x, r, 5e-5, 3);
   for (std::size_t i = 0; i < r.size(); ++i) r[i] *= 1.0 - 0.05 * ((i * 7) % 5) / 5.0;
-  const std::string mem = "[membrane]\ncontainer = \"auto\"\npressure = [2000.0, \"1500.0 + 1e6 * time\", 1000.0]\n"
-                          "update_every = " + std::to_string(update_every) + "\n" +
-                          membrane_keys;
+  const std::string mem =
+      "[membrane]\ncontainer = \"auto\"\npressure = [2000.0, \"1500.0 + 1e6 * time\", 1000.0]\n"
+      "update_every = " +
+      std::to_string(update_every) + "\n" + membrane_keys;
   return read_scene_text(scene_text(x, r, "[[-0.01, 0.04], [-0.01, 0.04], [-0.01, 0.04]]", mem + extra, 20.0),
                          "membrane_state.toml");
 }
@@ -302,7 +303,8 @@ TEST_CASE("checkpoint restart between two membrane updates continues bit-for-bit
   std::remove(path.c_str());
 }
 
-TEST_CASE("membrane at update_every = 1: reusing the first cells' candidates changes nothing (bit for bit)", "[membrane]") {
+TEST_CASE("membrane at update_every = 1: reusing the first cells' candidates changes nothing (bit for bit)",
+          "[membrane]") {
   // MembraneStage::set_reuse (TessellationOptions::reuse_skin): the same run with every first
   // cell searched at every update must give the same grains and side forces, bit for bit.
   const Scene scene = membrane_scene("", "", 1);
@@ -380,11 +382,11 @@ TEST_CASE("[[phase]] membrane keys: pressures change between phases and follow e
                     ContainsSubstring("phase[0].membrane: give pressure, enabled or both"));
   // A phase membrane without [membrane]: refused when the phases are set up (kdem check, run).
   std::vector<std::array<double, 3>> x = {{0.01, 0.01, 0.01}};
-  const Scene nomem = read_scene_text(
-      scene_text(x, {1e-3}, "[[0.0, 0.02], [0.0, 0.02], [0.0, 0.02]]",
-                 "[[phase]]\nsteps = 5\nmembrane = { enabled = true }\n"),
-      "nomem.toml");
+  const Scene nomem = read_scene_text(scene_text(x, {1e-3}, "[[0.0, 0.02], [0.0, 0.02], [0.0, 0.02]]",
+                                                 "[[phase]]\nsteps = 5\nmembrane = { enabled = true }\n"),
+                                      "nomem.toml");
   auto s2 = build_simulation(nomem);
-  CHECK_THROWS_WITH(PhaseRunner(*s2, nullptr, nomem.phases),
-                    ContainsSubstring("nomem.toml:") && ContainsSubstring("phase[0].membrane: the scene has no [membrane]"));
+  CHECK_THROWS_WITH(
+      PhaseRunner(*s2, nullptr, nomem.phases),
+      ContainsSubstring("nomem.toml:") && ContainsSubstring("phase[0].membrane: the scene has no [membrane]"));
 }

@@ -148,7 +148,8 @@ TEST_CASE("membrane faces as VTK polygons: areas and normals from the corners") 
     const double af = area->GetTuple1(c);
     worst_area = std::max(worst_area, std::abs(a - af) / std::max(af, 1e-6 * mean));
     if (af > 1e-6 * mean)
-      for (int k = 0; k < 3; ++k) worst_normal = std::max(worst_normal, std::abs(0.5 * v[k] / a - normal->GetComponent(c, k)));
+      for (int k = 0; k < 3; ++k)
+        worst_normal = std::max(worst_normal, std::abs(0.5 * v[k] / a - normal->GetComponent(c, k)));
     const int s = static_cast<int>(side->GetTuple1(c));
     if (s < 0 || s > 5) {
       ++bad_side;
@@ -166,12 +167,14 @@ TEST_CASE("membrane faces as VTK polygons: areas and normals from the corners") 
   }
   double worst_side = 0;
   for (int s = 0; s < 6; ++s)
-    worst_side = std::max(worst_side, std::abs(projected[s] - membrane->projected_area(s)) / membrane->projected_area(s));
+    worst_side =
+        std::max(worst_side, std::abs(projected[s] - membrane->projected_area(s)) / membrane->projected_area(s));
   const Vec3 fnet = membrane->net_force();
-  std::printf("membrane VTK: %lld polygons, worst |area(corners) - area| / area %.3e, normal %.3e, projected area per "
-              "side vs the force path %.3e, net force from the polygons (%.3g, %.3g, %.3g) N vs stage (%.3g, %.3g, %.3g)\n",
-              static_cast<long long>(n_poly), worst_area, worst_normal, worst_side, net[0], net[1], net[2], fnet.x,
-              fnet.y, fnet.z);
+  std::printf(
+      "membrane VTK: %lld polygons, worst |area(corners) - area| / area %.3e, normal %.3e, projected area per "
+      "side vs the force path %.3e, net force from the polygons (%.3g, %.3g, %.3g) N vs stage (%.3g, %.3g, %.3g)\n",
+      static_cast<long long>(n_poly), worst_area, worst_normal, worst_side, net[0], net[1], net[2], fnet.x, fnet.y,
+      fnet.z);
   CHECK(worst_area < 1e-9);
   CHECK(worst_normal < 1e-9);
   CHECK(bad_side == 0);

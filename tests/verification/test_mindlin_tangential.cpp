@@ -86,8 +86,8 @@ TEST_CASE("mindlin: a dragged sphere sticks (F_t = k_s u t), then slides at mu F
     const Vec3 Ft = F - Fn * n;
     // Torques on both grains: -R (n x F_t) (the fixed grain's torque is computed all the same).
     const Vec3 tau0 = -R0 * cross(n, Ft), tau1 = -R1 * cross(n, Ft);
-    worst_torque = std::max({worst_torque, std::abs(ht(0, 2) - tau0.z) / (R0 * mu * Fn0),
-                             std::abs(ht(1, 2) - tau1.z) / (R1 * mu * Fn0)});
+    worst_torque = std::max(
+        {worst_torque, std::abs(ht(0, 2) - tau0.z) / (R0 * mu * Fn0), std::abs(ht(1, 2) - tau1.z) / (R1 * mu * Fn0)});
     REQUIRE(Ft.y < 0);  // opposes the motion of grain 0
     if (s < n_stick - 5) {
       // Sticking: the spring force grows linearly (k_s at the current overlap).
@@ -98,10 +98,9 @@ TEST_CASE("mindlin: a dragged sphere sticks (F_t = k_s u t), then slides at mu F
       worst_slide = std::max(worst_slide, std::abs(norm(Ft) / Fn - mu) / mu);
     }
   }
-  INFO("stick error " << worst_stick << ", slide error " << worst_slide << ", torque error "
-                      << worst_torque);
-  CHECK(worst_stick < 1e-3);   // relative to the sliding force
-  CHECK(worst_slide < 1e-9);   // exactly at the Coulomb limit
+  INFO("stick error " << worst_stick << ", slide error " << worst_slide << ", torque error " << worst_torque);
+  CHECK(worst_stick < 1e-3);  // relative to the sliding force
+  CHECK(worst_slide < 1e-9);  // exactly at the Coulomb limit
   CHECK(worst_torque < 1e-9);
 }
 
@@ -137,11 +136,11 @@ TEST_CASE("mindlin: oblique impact on a fixed sphere, gross sliding v_t' = v_t -
     CHECK(rs.v1_after.y == Approx(r.v1_after.y).epsilon(1e-12));
     CHECK(rs.w1_after.z == Approx(r.w1_after.z).epsilon(1e-12));
     const real e = -r.v1_after.x / vn;
-    const real dvt = vt - r.v1_after.y;         // tangential velocity lost by the centre
-    const real dw = r.w1_after.z;               // spin gained (about z)
-    const real slide = mu * (1 + e) * vn;       // impulse ratio limit
-    INFO("tan(theta) = " << tan_theta << ": e = " << e << ", dv_t = " << dvt << " vs "
-                         << slide << ", w' = " << dw << " vs " << -2.5 * slide / R0);
+    const real dvt = vt - r.v1_after.y;    // tangential velocity lost by the centre
+    const real dw = r.w1_after.z;          // spin gained (about z)
+    const real slide = mu * (1 + e) * vn;  // impulse ratio limit
+    INFO("tan(theta) = " << tan_theta << ": e = " << e << ", dv_t = " << dvt << " vs " << slide << ", w' = " << dw
+                         << " vs " << -2.5 * slide / R0);
     CHECK(e == Approx(1.0).epsilon(0.005));
     if (tan_theta >= threshold) {
       CHECK(dvt == Approx(slide).epsilon(0.005));
@@ -170,9 +169,9 @@ TEST_CASE("mindlin: oblique impact on a fixed wall (exact plane), gross sliding 
     dom.lo = {-0.1, -0.1, -0.1};
     dom.hi = {0.1, 0.1, 0.1};
     // Grain touching the wall z = 0 (side lo: grains above it), moving along +x and down.
-    auto ws = walltest::make_wall_sim(dom, cf.duration / 2000,
-                                      walltest::single_grain(Vec3{0, 0, R}, R, Vec3{vt, 0, -vn}),
-                                      contact, mats, {walltest::wall("floor", 2, WallSide::lo, 0.0)});
+    auto ws =
+        walltest::make_wall_sim(dom, cf.duration / 2000, walltest::single_grain(Vec3{0, 0, R}, R, Vec3{vt, 0, -vn}),
+                                contact, mats, {walltest::wall("floor", 2, WallSide::lo, 0.0)});
     bool touched = false, separated = false;
     for (long s = 0; s < 10000 && !separated; ++s) {
       ws.sim->step();
@@ -186,8 +185,8 @@ TEST_CASE("mindlin: oblique impact on a fixed wall (exact plane), gross sliding 
     const walltest::Host h(ws.sim->particles());
     const real e = h.v(0, 2) / vn;
     const real slide = mu * (1 + e) * vn;
-    INFO("tan(theta) = " << tan_theta << ": e = " << e << ", dv_t = " << vt - h.v(0, 0) << " vs "
-                         << slide << ", w_y = " << h.w(0, 1) << " vs " << 2.5 * slide / R);
+    INFO("tan(theta) = " << tan_theta << ": e = " << e << ", dv_t = " << vt - h.v(0, 0) << " vs " << slide
+                         << ", w_y = " << h.w(0, 1) << " vs " << 2.5 * slide / R);
     CHECK(e == Approx(1.0).epsilon(0.005));
     // Sliding throughout: every step's |F_t| = mu F_n, so the impulse ratio is exactly mu
     // (measured to ~1e-14; the tolerance leaves room for other backends' rounding).

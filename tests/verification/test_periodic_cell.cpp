@@ -55,23 +55,25 @@ struct Grain {
 
 // Grains in the periodic box [0, L]^3, Hooke contacts (friction mu), the [periodic_cell] text.
 std::string scene(const std::vector<Grain>& grains, double L, const std::string& cell, double dt, double mu,
-                  const std::string& contact = "kn = 1.0e4\nkt = 1.0e4\ngamma_n = 0.0\ngamma_t = 0.0\n", double skin = 1e-4,
-                  const std::string& run_extra = "") {
+                  const std::string& contact = "kn = 1.0e4\nkt = 1.0e4\ngamma_n = 0.0\ngamma_t = 0.0\n",
+                  double skin = 1e-4, const std::string& run_extra = "") {
   std::ostringstream t;
-  t << "[run]\ndt = " << num(dt) << "\nsteps = 10\nthermo_every = 10\nskin = " << num(skin) << "\n" << run_extra
-    << "[domain]\nbox = [[0.0, " << num(L) << "], [0.0, " << num(L) << "], [0.0, " << num(L) << "]]\n"
+  t << "[run]\ndt = " << num(dt) << "\nsteps = 10\nthermo_every = 10\nskin = " << num(skin) << "\n"
+    << run_extra << "[domain]\nbox = [[0.0, " << num(L) << "], [0.0, " << num(L) << "], [0.0, " << num(L) << "]]\n"
     << "periodic = true\ngravity = [0.0, 0.0, 0.0]\n"
     << "[[material]]\nname = \"glass\"\ndensity = 2500.0\nyoungs_modulus = 7e10\npoisson_ratio = 0.25\nfriction = "
     << num(mu) << "\n"
-    << "[contact]\nlaw = \"hooke\"\n" << contact
-    << "[grains]\nmaterial = \"glass\"\npositions = [";
+    << "[contact]\nlaw = \"hooke\"\n"
+    << contact << "[grains]\nmaterial = \"glass\"\npositions = [";
   for (std::size_t g = 0; g < grains.size(); ++g)
-    t << (g ? ", " : "") << "[" << num(grains[g].x[0]) << ", " << num(grains[g].x[1]) << ", " << num(grains[g].x[2]) << "]";
+    t << (g ? ", " : "") << "[" << num(grains[g].x[0]) << ", " << num(grains[g].x[1]) << ", " << num(grains[g].x[2])
+      << "]";
   t << "]\nradii = [";
   for (std::size_t g = 0; g < grains.size(); ++g) t << (g ? ", " : "") << num(grains[g].r);
   t << "]\nvelocities = [";
   for (std::size_t g = 0; g < grains.size(); ++g)
-    t << (g ? ", " : "") << "[" << num(grains[g].v[0]) << ", " << num(grains[g].v[1]) << ", " << num(grains[g].v[2]) << "]";
+    t << (g ? ", " : "") << "[" << num(grains[g].v[0]) << ", " << num(grains[g].v[1]) << ", " << num(grains[g].v[2])
+      << "]";
   t << "]\n[periodic_cell]\n" << cell;
   return t.str();
 }
@@ -95,7 +97,8 @@ TEST_CASE("a contact-free gas keeps its peculiar velocities under prescribed str
   const std::string cell = "x = { strain_rate = " + num(ex) + " }\ny = { strain_rate = \"" + num(ey) + "\" }\n";
   // dt is above the tiny grains' contact time step: no contact happens (force_dt).
   auto sim = build_simulation(read_scene_text(
-      scene(g, L, cell, dt, 0.3, "kn = 1.0e4\nkt = 1.0e4\ngamma_n = 0.0\ngamma_t = 0.0\n", 1e-4, "force_dt = true\n"), "gas_cell.toml"));
+      scene(g, L, cell, dt, 0.3, "kn = 1.0e4\nkt = 1.0e4\ngamma_n = 0.0\ngamma_t = 0.0\n", 1e-4, "force_dt = true\n"),
+      "gas_cell.toml"));
   auto* cs = sim->find_stage<PeriodicCellStage>();
   REQUIRE(cs != nullptr);
   sim->setup();
@@ -238,8 +241,8 @@ z = { stress = 1.0e5, max_strain_rate = 60.0 }
     for (double c : P) worst = std::max(worst, std::abs(c) / M);
     contacts = column(sim->thermo_values(), "contacts");
   }
-  INFO("largest |peculiar momentum| / M " << worst << " m/s; largest peculiar speed " << speed << " m/s; "
-                                         << contacts << " contacts; mean stress " << cs->measured_stress(0));
+  INFO("largest |peculiar momentum| / M " << worst << " m/s; largest peculiar speed " << speed << " m/s; " << contacts
+                                          << " contacts; mean stress " << cs->measured_stress(0));
   CHECK(contacts > 450);  // jammed: 2 C / N above 3
   CHECK(cs->measured_stress(0) > 1e4);
   CHECK(worst < 1e-9);
@@ -264,10 +267,10 @@ Scene fcc_scene(double mu, double s0, double gamma = 4e4, const std::string& pha
           g.push_back({{(i + b[0] + 0.25) * a, (j + b[1] + 0.25) * a, (k + b[2] + 0.25) * a}, R});
   const std::string servo = "{ stress = " + num(s0) + ", max_strain_rate = 2.0 }";
   const std::string cell = "x = " + servo + "\ny = " + servo + "\nz = " + servo + "\n";
-  return read_scene_text(scene(g, n * a, cell + phases, dt, mu,
-                               "kn = 1.0e5\nkt = 1.0e5\ngamma_n = " + num(gamma) + "\ngamma_t = " + num(gamma) + "\n",
-                               2e-4),
-                         "fcc.toml");
+  return read_scene_text(
+      scene(g, n * a, cell + phases, dt, mu,
+            "kn = 1.0e5\nkt = 1.0e5\ngamma_n = " + num(gamma) + "\ngamma_t = " + num(gamma) + "\n", 2e-4),
+      "fcc.toml");
 }
 
 std::unique_ptr<Simulation> fcc_array(double mu, double s0) { return build_simulation(fcc_scene(mu, s0)); }
@@ -340,8 +343,8 @@ TEST_CASE("Thornton's FCC triaxial test in the periodic cell: s1/s3 = 2 (1 + mu)
   REQUIRE(consolidated);
   CHECK(cs->strain_rate(2) == Approx(-0.5).epsilon(1e-12));
   const double theory = 2 * (1 + mu) / (1 - mu);
-  INFO("peak s1/s3 " << peak << " at cell_strain_z " << strain_at_peak << ", at the end " << final_ratio
-                      << ", theory " << theory << "; lateral stress at the peak " << lateral_at_peak << " Pa");
+  INFO("peak s1/s3 " << peak << " at cell_strain_z " << strain_at_peak << ", at the end " << final_ratio << ", theory "
+                     << theory << "; lateral stress at the peak " << lateral_at_peak << " Pa");
   CHECK(peak == Approx(theory).epsilon(0.003));
   CHECK(final_ratio == Approx(theory).epsilon(0.005));  // the plastic plateau
   CHECK(lateral_at_peak == Approx(s0).epsilon(0.005));

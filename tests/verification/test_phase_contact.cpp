@@ -235,11 +235,11 @@ TEST_CASE("phase: friction 0 -> mu changes the grain-wall sliding limit exactly 
   const GrainState end = state_of(*sim);
   const Vec3 f_end = walls->force(0);
   const double weight_t = mass * g0 * sin_t;
-  INFO("v at the boundary " << v_boundary << " (g sin theta t = " << g0 * sin_t * n0 * dt << "); first frictional step: Fx "
-                            << fx_first << ", mu Fn " << mu * fn_first << "; slipping steps " << slipping_steps
-                            << ", largest |Ft / (mu Fn) - 1| " << worst_coulomb << "; stuck from step " << first_stick
-                            << "; end: v " << end.v[0] << ", Fx " << f_end.x << " (-m g sin theta " << -weight_t
-                            << "), mu Fn " << mu * f_end.z);
+  INFO("v at the boundary " << v_boundary << " (g sin theta t = " << g0 * sin_t * n0 * dt
+                            << "); first frictional step: Fx " << fx_first << ", mu Fn " << mu * fn_first
+                            << "; slipping steps " << slipping_steps << ", largest |Ft / (mu Fn) - 1| " << worst_coulomb
+                            << "; stuck from step " << first_stick << "; end: v " << end.v[0] << ", Fx " << f_end.x
+                            << " (-m g sin theta " << -weight_t << "), mu Fn " << mu * f_end.z);
   // Phase "frictionless": not the least tangential force; the sphere slides at a = g sin theta.
   CHECK(worst_free == 0.0);
   CHECK(fx_last_free == 0.0);
@@ -258,8 +258,8 @@ TEST_CASE("phase: friction 0 -> mu changes the grain-wall sliding limit exactly 
   CHECK(f_end.x == Approx(-weight_t).epsilon(1e-3));
   CHECK(-f_end.x < 0.7 * mu * f_end.z);
   WARN("friction 0 -> 0.5 at step " << n0 << ": Fx = 0 before; |Ft| / (mu Fn) - 1 <= " << worst_coulomb << " over "
-                                    << slipping_steps << " slipping steps; stuck from step " << first_stick << " (Coulomb: "
-                                    << n0 + v_boundary / (g0 * (mu * std::cos(th) - sin_t)) / dt << ")"
+                                    << slipping_steps << " slipping steps; stuck from step " << first_stick
+                                    << " (Coulomb: " << n0 + v_boundary / (g0 * (mu * std::cos(th) - sin_t)) / dt << ")"
                                     << ", Fx / (m g sin theta) = " << -f_end.x / weight_t);
 }
 
@@ -311,13 +311,15 @@ TEST_CASE("phase: bad contact changes are refused naming the key", "[io][phase][
     }
     return std::string();
   };
-  CHECK_THAT(error("[[phase.material]]\nname = \"sand\"\nfriction = 0.1\n"),
-             ContainsSubstring("phase[0].material[0].name: no material named \"sand\" (defined: \"glass\", \"steel\")"));
+  CHECK_THAT(
+      error("[[phase.material]]\nname = \"sand\"\nfriction = 0.1\n"),
+      ContainsSubstring("phase[0].material[0].name: no material named \"sand\" (defined: \"glass\", \"steel\")"));
   CHECK_THAT(error("[[phase.material]]\nname = \"glass\"\nfriction = -0.1\n"),
              ContainsSubstring("phase[0].material[0].friction: expected a number >= 0, got -0.1"));
   CHECK_THAT(error("[[phase.material]]\nname = \"glass\"\nrolling_damping = 2\n"),
              ContainsSubstring("phase[0].material[0].rolling_damping: expected a number in [0, 1], got 2"));
-  CHECK_THAT(error("[[phase.material]]\nname = \"glass\"\n"), ContainsSubstring("phase[0].material[0]: give at least one of"));
+  CHECK_THAT(error("[[phase.material]]\nname = \"glass\"\n"),
+             ContainsSubstring("phase[0].material[0]: give at least one of"));
   CHECK_THAT(error("[[phase.material]]\nname = \"glass\"\ndensity = 3\n"),
              ContainsSubstring("phase[0].material[0].density: unknown key"));
   // Above the scene's largest mu_r (0.3) and 1 / sqrt(1.25 kappa_r) = 0.596 (kappa_r = 2.25) the
@@ -330,11 +332,12 @@ TEST_CASE("phase: bad contact changes are refused naming the key", "[io][phase][
   // Rolling resistance needs a law compiled with it.
   const std::string no_rolling = gas_scene("0.3", "[grains.generate]\ncount = 8\nradius = 0.0005\n", "");
   try {
-    read_scene_text(no_rolling + "[[phase]]\nsteps = 10\n[[phase.material]]\nname = \"glass\"\nrolling_friction = 0.1\n",
-                    "s.toml");
+    read_scene_text(
+        no_rolling + "[[phase]]\nsteps = 10\n[[phase.material]]\nname = \"glass\"\nrolling_friction = 0.1\n", "s.toml");
     FAIL("accepted");
   } catch (const InputError& e) {
-    CHECK_THAT(std::string(e.what()), ContainsSubstring("phase[0].material[0].rolling_friction: the scene's materials have "
-                                                        "no rolling_friction"));
+    CHECK_THAT(std::string(e.what()),
+               ContainsSubstring("phase[0].material[0].rolling_friction: the scene's materials have "
+                                 "no rolling_friction"));
   }
 }

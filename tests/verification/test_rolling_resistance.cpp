@@ -10,8 +10,8 @@
 #include <catch2/catch_approx.hpp>
 #include <catch2/catch_test_macros.hpp>
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <map>
 #include <sstream>
@@ -43,12 +43,13 @@ std::string floor_scene(double theta, double friction, double mu_r, double v, co
   const double delta = mass * g0 * std::cos(theta) / kn;
   std::ostringstream t;
   t.precision(17);
-  t << "[run]\ndt = 1.0e-5\nsteps = 1\n" << (audit ? "energy_audit = true\n" : "")
+  t << "[run]\ndt = 1.0e-5\nsteps = 1\n"
+    << (audit ? "energy_audit = true\n" : "")
     << "[domain]\nbox = [[-0.01, 0.01], [-0.01, 0.01], [0.0, 0.01]]\nperiodic = [true, true, false]\n"
     << "gravity = [" << gx << ", 0.0, " << gz << "]\n"
-    << "[[material]]\nname = \"m\"\ndensity = " << rho << "\nfriction = " << friction
-    << "\nrolling_friction = " << mu_r << "\n" << extra_material
-    << "[contact]\nlaw = \"hooke\"\nkn = " << kn << "\nkt = 2857.0\ngamma_n = 3000.0\n"
+    << "[[material]]\nname = \"m\"\ndensity = " << rho << "\nfriction = " << friction << "\nrolling_friction = " << mu_r
+    << "\n"
+    << extra_material << "[contact]\nlaw = \"hooke\"\nkn = " << kn << "\nkt = 2857.0\ngamma_n = 3000.0\n"
     << "[grains]\nmaterial = \"m\"\npositions = [[0.0, 0.0, " << r - delta << "]]\nradii = [" << r << "]\n"
     << "velocities = [[" << v << ", 0.0, 0.0]]\nangular_velocities = [[" << w[0] << ", " << w[1] << ", " << w[2]
     << "]]\n[[wall]]\nname = \"floor\"\naxis = \"z\"\nside = \"lo\"\nposition = 0.0\n";
@@ -161,8 +162,8 @@ TEST_CASE("rolling resistance: the energy audit closes on a rolling, deceleratin
   // Rolling at the torque limit: the kinetic energy goes into rolling slip (the wall friction
   // column); the balance closes to 1 % of the initial kinetic energy.
   const double w[3] = {0, 100.0, 0};
-  const Scene scene = read_scene_text(floor_scene(0, 0.5, 0.1, 100.0 * r, w, "rolling_damping = 0.3\n", true),
-                                      scene_path());
+  const Scene scene =
+      read_scene_text(floor_scene(0, 0.5, 0.1, 100.0 * r, w, "rolling_damping = 0.3\n", true), scene_path());
   auto sim = build_simulation(scene);
   auto row = [&] {
     std::map<std::string, double> m;
@@ -179,8 +180,8 @@ TEST_CASE("rolling resistance: the energy audit closes on a rolling, deceleratin
     last = row();
     worst = std::max(worst, std::abs(last.at("energy_balance") - first.at("energy_balance")));
   }
-  INFO("kinetic " << last.at("kinetic_energy") / e0 << ", wall friction " << last.at("energy_dissipated_wall_friction") / e0
-                  << ", balance error " << worst / e0);
+  INFO("kinetic " << last.at("kinetic_energy") / e0 << ", wall friction "
+                  << last.at("energy_dissipated_wall_friction") / e0 << ", balance error " << worst / e0);
   CHECK(last.at("kinetic_energy") < 0.7 * e0);
   CHECK(last.at("energy_dissipated_wall_friction") > 0.25 * e0);
   CHECK(worst < 0.01 * e0);

@@ -30,8 +30,8 @@ std::string num(double v) {
 
 // n^3 grains of radius R at spacing s[a] along axis a, the first at 1 mm from the origin; with
 // `walls`, six fixed walls at 5 mm outside the lattice on every side (no grain touches them).
-std::string lattice_scene(int n, double R, const std::array<double, 3>& s, bool walls, std::array<double, 3>* lo = nullptr,
-                          std::array<double, 3>* hi = nullptr) {
+std::string lattice_scene(int n, double R, const std::array<double, 3>& s, bool walls,
+                          std::array<double, 3>* lo = nullptr, std::array<double, 3>* hi = nullptr) {
   std::ostringstream t;
   std::array<double, 3> a{}, b{};
   for (int d = 0; d < 3; ++d) {
@@ -122,7 +122,8 @@ TEST_CASE("simple cubic lattice, overlaps 1e-5 / 1e-5 / 3e-5, far walls: sigma, 
 
 TEST_CASE("a lattice with equal overlaps is isotropic: q = 0, eta = 0", "[verification][stress]") {
   const double R = 1e-3, d = 2e-5;
-  auto sim = build_simulation(read_scene_text(lattice_scene(4, R, {2 * R - d, 2 * R - d, 2 * R - d}, true), "iso.toml"));
+  auto sim =
+      build_simulation(read_scene_text(lattice_scene(4, R, {2 * R - d, 2 * R - d, 2 * R - d}, true), "iso.toml"));
   sim->setup();
   const ThermoValues row = sim->thermo_values();
   CHECK(column(row, "mean_stress") > 0);

@@ -49,7 +49,8 @@ void check_budget(Simulation& sim, const std::map<std::string, long>& per_step) 
     // Every launch is labelled with kdem's prefix (profiles and this budget name each kernel).
     CHECK(kv.first.rfind("kdem::", 0) == 0);
     const std::string suffix = "overlap_ratio";
-    if (kv.first.size() > suffix.size() && kv.first.compare(kv.first.size() - suffix.size(), suffix.size(), suffix) == 0) {
+    if (kv.first.size() > suffix.size() &&
+        kv.first.compare(kv.first.size() - suffix.size(), suffix.size(), suffix) == 0) {
       CHECK(kv.second <= counted / every + 1);
       continue;
     }

@@ -90,8 +90,7 @@ TEST_CASE("hooke sphere on a wall: damped restitution exp(-beta pi / omega_d)", 
   const real beta = gamma_n / 2, wd = std::sqrt(kn / m - beta * beta);
   const real e = std::exp(-beta * M_PI / wd);
   const Bounce b = bounce(c, mats, R, v0, (M_PI / wd) / 4000);
-  INFO("restitution " << b.v_after / v0 << " closed form " << e << "; duration " << b.duration << " vs "
-                      << M_PI / wd);
+  INFO("restitution " << b.v_after / v0 << " closed form " << e << "; duration " << b.duration << " vs " << M_PI / wd);
   CHECK(b.v_after / v0 == Approx(e).epsilon(0.01));
   CHECK(b.duration == Approx(M_PI / wd).epsilon(0.01));
 }
@@ -198,7 +197,8 @@ TEST_CASE("per-grain-per-wall history survives neighbour rebuilds bit for bit", 
     for (const auto& kv : a.first.rows) {
       const auto& rb = b.first.rows.at(kv.first);
       REQUIRE(rb.size() == kv.second.size());
-      for (std::size_t k = 0; k < rb.size(); ++k) same = same && std::memcmp(&rb[k], &kv.second[k], sizeof(double)) == 0;
+      for (std::size_t k = 0; k < rb.size(); ++k)
+        same = same && std::memcmp(&rb[k], &kv.second[k], sizeof(double)) == 0;
       for (std::size_t k = 9; k < rb.size(); ++k) nonzero_history += kv.second[k] != 0.0;
     }
     CHECK(same);
@@ -225,7 +225,8 @@ std::vector<int> brute_force_contacts(const Simulation& sim, const WallStageBase
 }
 }  // namespace
 
-TEST_CASE("the wall kernel's grain list misses no contact with moving walls and resting or fast grains", "[verification][walls]") {
+TEST_CASE("the wall kernel's grain list misses no contact with moving walls and resting or fast grains",
+          "[verification][walls]") {
   MaterialList mats = {material("glass", 5e7, 0.25, 2500, 0.4)};
   ContactSettings c;
   c.law = ContactLawKind::hooke;

@@ -76,7 +76,8 @@ OneContact one_contact(const ServoSpec& servo, real kn = 1e4, real dt = 1e-6) {
 
 }  // namespace
 
-TEST_CASE("servo on one linear contact: e <- (1 - K G dt) e; stability bound K G dt = 2", "[verification][walls][servo]") {
+TEST_CASE("servo on one linear contact: e <- (1 - K G dt) e; stability bound K G dt = 2",
+          "[verification][walls][servo]") {
   for (double kgdt : {0.5, 1.0, 1.5, 1.9, 2.1, 2.5}) {
     // Target 0.1001 N against the initial 0.1 N: small enough that the contact never opens
     // (the error law is linear only while the wall touches the grain).
@@ -150,8 +151,8 @@ TEST_CASE("servo gain auto, max_speed and feed-forward on one linear contact", "
 namespace {
 
 struct RampResult {
-  double worst = 0;       // max over walls and samples after the transient of |F - F_T| / F_T
-  double rms = 0;         // root mean square of the same relative errors
+  double worst = 0;  // max over walls and samples after the transient of |F - F_T| / F_T
+  double rms = 0;    // root mean square of the same relative errors
   double final_stress = 0;
   double strain = 0;
 };
@@ -205,8 +206,9 @@ RampResult stress_ramp(bool feed_forward) {
 
 }  // namespace
 
-TEST_CASE("six servo walls follow a 200 kPa/s stress ramp (rms error < 0.4 %, worst sample < 2 %; gain auto, with and without feed-forward)",
-          "[verification][walls][servo]") {
+TEST_CASE(
+    "six servo walls follow a 200 kPa/s stress ramp (rms error < 0.4 %, worst sample < 2 %; gain auto, with and without feed-forward)",
+    "[verification][walls][servo]") {
   for (bool ff : {false, true}) {
     const RampResult r = stress_ramp(ff);
     INFO("feed_forward " << ff << ": worst |F - F_T| / F_T after the transient " << r.worst << ", rms " << r.rms

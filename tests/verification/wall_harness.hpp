@@ -71,10 +71,16 @@ inline WallSim make_wall_sim(const DomainSettings& dom, real dt, const GrainSet&
 inline GrainSet single_grain(Vec3 x, real R, Vec3 v = {0, 0, 0}, Vec3 w = {0, 0, 0}) {
   GrainSet g;
   g.resize(1);
-  g.x[0] = x.x; g.y[0] = x.y; g.z[0] = x.z;
+  g.x[0] = x.x;
+  g.y[0] = x.y;
+  g.z[0] = x.z;
   g.radius[0] = R;
-  g.vx[0] = v.x; g.vy[0] = v.y; g.vz[0] = v.z;
-  g.wx[0] = w.x; g.wy[0] = w.y; g.wz[0] = w.z;
+  g.vx[0] = v.x;
+  g.vy[0] = v.y;
+  g.vz[0] = v.z;
+  g.wx[0] = w.x;
+  g.wy[0] = w.y;
+  g.wz[0] = w.z;
   g.tag[0] = 0;
   return g;
 }
