@@ -22,9 +22,14 @@ kdem_add_test(test_wall_scene SOURCES test_wall_scene.cpp LABELS walls io cli)
 target_compile_definitions(test_wall_scene PRIVATE "KDEM_EXE=\"$<TARGET_FILE:kdem>\"" "KDEM_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
 add_dependencies(test_wall_scene kdem)
 kdem_add_test(test_scene_variables SOURCES test_scene_variables.cpp LABELS variables io)
-kdem_add_test(test_user_columns SOURCES test_user_columns.cpp LABELS variables io cli)
-target_compile_definitions(test_user_columns PRIVATE "KDEM_EXE=\"$<TARGET_FILE:kdem>\"" "KDEM_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
-add_dependencies(test_user_columns kdem)
+# nvcc's front end (cudafe++) does not finish this file (over 20 minutes at 100 % CPU, where every
+# other test compiles in under 30 s); it drives the kdem binary and has no device code, so the CUDA
+# build leaves it out and the CPU builds run it.
+if(NOT "CUDA" IN_LIST Kokkos_DEVICES)
+  kdem_add_test(test_user_columns SOURCES test_user_columns.cpp LABELS variables io cli)
+  target_compile_definitions(test_user_columns PRIVATE "KDEM_EXE=\"$<TARGET_FILE:kdem>\"" "KDEM_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
+  add_dependencies(test_user_columns kdem)
+endif()
 kdem_add_test(test_guard SOURCES test_guard.cpp)
 kdem_add_test(test_stress_invariants SOURCES test_stress_invariants.cpp LABELS stress)
 # The kdem driver's thread choice per rank (compiled from drivers/).
