@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "boundary/sample_stress.hpp"
-#include "contact/contact_moment.hpp"
+#include "contact/contact_network.hpp"
 #include "core/math.hpp"
 
 namespace kdem {
@@ -86,18 +86,22 @@ PackingFigures PackingMeasures::volume_figures(const Simulation& sim) {
 
 void PackingMeasures::thermo_values(Simulation& sim, ThermoValues& row) {
   const int n_local = sim.particles().n_local;
-  if (static_cast<int>(counts_.extent(0)) < n_local)
-    counts_ = Kokkos::View<int*, MemSpace>("kdem::boundary::grain_contact_counts", n_local + n_local / 8 + 16);
   std::vector<double> net(3 + 6, 0.0);  // contacts, sliding, force sum, fabric
+  Kokkos::View<int*, MemSpace> counts;
   if (const auto* src = sim.find_stage<ContactMomentSource>()) {
-    const ContactFabric cf = src->contact_fabric(sim, counts_);
+    const ContactNetwork cn = src->contact_network(sim);
+    const ContactFabric& cf = cn.fabric;
     net = {cf.contacts, cf.sliding, cf.force_sum};
     net.insert(net.end(), cf.fabric.begin(), cf.fabric.end());
-  } else if (n_local > 0) {
-    Kokkos::deep_copy(counts_, 0);
+    counts = cn.grain_contacts;
+  } else {
+    if (static_cast<int>(counts_.extent(0)) < n_local)
+      counts_ = Kokkos::View<int*, MemSpace>("kdem::boundary::grain_contact_counts", n_local + n_local / 8 + 16);
+    if (n_local > 0) Kokkos::deep_copy(counts_, 0);
+    counts = counts_;
   }
   sim.comm().sum_in_place(net);
-  const std::vector<double> g = grain_sums(sim, &counts_);
+  const std::vector<double> g = grain_sums(sim, &counts);
   const PackingFigures pf = figures_from(g[grain_volume_sum], sim);
   const double contacts = net[0];
   const double n_all = static_cast<double>(sim.grain_count());

@@ -40,6 +40,7 @@ class PackingMeasures final : public Stage {
   void apply(Simulation&) override {}
   std::vector<std::string> thermo_columns() const override;
   void thermo_values(Simulation& sim, ThermoValues& row) override;
+  bool uses_contact_network() const override { return true; }
   std::size_t memory_bytes() const override { return counts_.span() * sizeof(int); }
 
   // Grain and sample volumes, porosity and void ratio only (one reduction over the grains;
@@ -47,6 +48,8 @@ class PackingMeasures final : public Stage {
   static PackingFigures volume_figures(const Simulation& sim);
 
  private:
+  // Zero contact counts for a scene without a contact law (with one, the law's pair stage owns
+  // the counts: ContactNetwork::grain_contacts).
   Kokkos::View<int*, MemSpace> counts_{"kdem::boundary::grain_contact_counts", 0};
 };
 

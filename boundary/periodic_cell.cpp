@@ -8,7 +8,7 @@
 
 #include "contact/bond_book.hpp"
 #include "contact/bond_moment.hpp"
-#include "contact/contact_moment.hpp"
+#include "contact/contact_network.hpp"
 #include "core/error.hpp"
 
 namespace kdem {

@@ -6,7 +6,7 @@
 #include "boundary/stress_invariants.hpp"
 #include "boundary/wall_stage.hpp"
 #include "contact/bond_moment.hpp"
-#include "contact/contact_moment.hpp"
+#include "contact/contact_network.hpp"
 
 namespace kdem {
 
@@ -41,7 +41,7 @@ double SampleStressStage::sample_volume(const Simulation& sim) {
 std::array<double, 9> SampleStressStage::stress(const Simulation& sim, double* volume) const {
   std::vector<double> m(9, 0.0);
   if (const auto* src = sim.find_stage<ContactMomentSource>()) {
-    const std::array<double, 9> local = src->contact_moment(sim);
+    const std::array<double, 9> local = src->contact_network(sim).moment;
     m.assign(local.begin(), local.end());
   }
   if (const auto* bonds = sim.find_stage<BondBook>()) {

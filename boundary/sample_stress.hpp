@@ -34,6 +34,7 @@ class SampleStressStage final : public Stage {
   void apply(Simulation&) override {}
   std::vector<std::string> thermo_columns() const override;
   void thermo_values(Simulation& sim, ThermoValues& row) override;
+  bool uses_contact_network() const override { return true; }
 
   // The full tensor sigma (row-major, compression positive; collective over ranks) and the
   // volume it used.

@@ -9,30 +9,25 @@
 // Pairs with a ghost partner count 1/2 on each of the two owners (the ghost's owner holds the
 // mirror entry), so the sum over ranks counts every contact once.
 // Parallel-bond forces are not included (the moment is that of the contact law's forces).
+// A thermo row measures it with the contact-network sums in one pass (contact/contact_network.hpp);
+// this moment-only pass serves the periodic cell's stress servo within a step.
 #include <array>
 
-#include "contact/contact_fabric.hpp"
 #include "contact/contact_geometry.hpp"
-#include "contact/contact_records.hpp"
 #include "contact/listed_pairs.hpp"
 #include "core/pair_state.hpp"
 #include "core/simulation.hpp"
 
 namespace kdem {
 
-// Implemented by the pair stage; found with Simulation::find_stage<ContactMomentSource>().
-class ContactMomentSource {
- public:
-  virtual ~ContactMomentSource() = default;
-  // This rank's share of M (row-major: M[3 a + b]); not reduced over ranks.
-  virtual std::array<double, 9> contact_moment(const Simulation& sim) const = 0;
-  // This rank's contact-network sums and its owned grains' contact counts
-  // (contact/contact_fabric.hpp); not reduced over ranks.
-  virtual ContactFabric contact_fabric(const Simulation& sim,
-                                       const Kokkos::View<int*, MemSpace>& grain_contacts) const = 0;
-  // One record per pair of the current list (contact/contact_records.hpp), for output frames.
-  virtual PairRecordView pair_records(const Simulation& sim) const = 0;
-};
+// Adds wgt F_a (x) d to m[9] (row-major): the moment of one contact, F_a the law's force on a
+// and d = x_a - x_b (f on b from a is -F_a and l = x_b - x_a = -d, so f (x) l = F_a (x) d).
+KOKKOS_INLINE_FUNCTION void add_contact_moment(double* m, const double wgt, const Vec3& fa, const Vec3& d) {
+  const real f[3] = {fa.x, fa.y, fa.z};
+  const real l[3] = {d.x, d.y, d.z};
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) m[3 * a + b] += wgt * f[a] * l[b];
+}
 
 template <class Law>
 struct ContactMomentKernel {
@@ -41,23 +36,9 @@ struct ContactMomentKernel {
   ListedPairs<Law> pairs;
 
   KOKKOS_INLINE_FUNCTION void operator()(const int i, value_type m) const {
-    const Vec3 xi = load(pairs.x, i);
-    const real ri = pairs.radius(i);
-    for (int k = pairs.offsets(i); k < pairs.offsets(i + 1); ++k) {
-      const int j = pairs.neighbors(k);
-      const Vec3 d = xi - load(pairs.x, j);
-      const real r2 = norm2(d);
-      const real rsum = ri + pairs.radius(j);
-      if (!(r2 < rsum * rsum) || r2 == real(0)) continue;
-      const auto q = pairs.orient(i, j, d, r2);
-      const ContactForce cf = pairs.force(i, j, k, q.g);
-      // f on b from a is -F_a and l = x_b - x_a = -d: f (x) l = F_a (x) d.
-      const double wgt = j < pairs.n_local ? 1.0 : 0.5;
-      const real fa[3] = {cf.force.x, cf.force.y, cf.force.z};
-      const real da[3] = {q.d.x, q.d.y, q.d.z};
-      for (int a = 0; a < 3; ++a)
-        for (int b = 0; b < 3; ++b) m[3 * a + b] += wgt * fa[a] * da[b];
-    }
+    pairs.for_each_contact(i, [&](const int j, const typename ListedPairs<Law>::Pair& q, const ContactForce& cf) {
+      add_contact_moment(m, pairs.weight(j), cf.force, q.d);
+    });
   }
 };
 

@@ -72,6 +72,27 @@ struct ListedPairs {
     return q;
   }
 
+  // Calls f(j, q, cf) for each pair of row i in contact (0 < r < R_i + R_j): j the partner, q
+  // the oriented pair, cf the law's force on a (force()).
+  template <class F>
+  KOKKOS_INLINE_FUNCTION void for_each_contact(const int i, const F& f) const {
+    const Vec3 xi = load(x, i);
+    const real ri = radius(i);
+    for (int k = offsets(i); k < offsets(i + 1); ++k) {
+      const int j = neighbors(k);
+      const Vec3 d = xi - load(x, j);
+      const real r2 = norm2(d);
+      const real rsum = ri + radius(j);
+      if (!(r2 < rsum * rsum) || r2 == real(0)) continue;
+      const Pair q = orient(i, j, d, r2);
+      f(j, q, force(i, j, k, q.g));
+    }
+  }
+
+  // The weight of a pair with partner j in sums over ranks: 1 for an owned partner, 1/2 for a
+  // ghost (its owner holds the mirror entry), so every contact counts once over all ranks.
+  KOKKOS_INLINE_FUNCTION double weight(const int j) const { return j < n_local ? 1.0 : 0.5; }
+
   // The law's force on a for list entry k of row i (partner j), on a copy of its history.
   KOKKOS_INLINE_FUNCTION ContactForce force(const int i, const int j, const int k, const ContactGeometry& g) const {
     History<H> h;

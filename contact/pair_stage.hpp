@@ -29,7 +29,7 @@
 
 #include "contact/bond_book.hpp"
 #include "contact/contact_geometry.hpp"
-#include "contact/contact_moment.hpp"
+#include "contact/contact_network.hpp"
 #include "contact/energy_audit.hpp"
 #include "contact/material_table.hpp"
 #include "contact/material_tables.hpp"
@@ -115,7 +115,7 @@ class PairStage final : public Stage,
   }
 
   std::size_t memory_bytes() const override {
-    std::size_t b = history_.memory_bytes() + buffer_.span() * sizeof(real);
+    std::size_t b = history_.memory_bytes() + buffer_.span() * sizeof(real) + network_counts_.span() * sizeof(int);
     if constexpr (Bonded) b += this->bond_memory_bytes();
     return b;
   }
@@ -161,13 +161,30 @@ class PairStage final : public Stage,
   }
 
   ContactStats stats(const Simulation& sim) const;
-  // Average-stress moment of the contact forces (contact/contact_moment.hpp; thermo rows only).
+  // Average-stress moment of the contact forces (contact/contact_moment.hpp), measured now.
   std::array<double, 9> contact_moment(const Simulation& sim) const override {
     return compute_contact_moment<Law>(params_, history_, sim);
   }
-  ContactFabric contact_fabric(const Simulation& sim,
-                               const Kokkos::View<int*, MemSpace>& grain_contacts) const override {
-    return compute_contact_fabric<Law>(params_, history_, sim, grain_contacts);
+  // Moment and network sums in one pass, kept for the thermo row (contact/contact_network.hpp).
+  ContactNetwork contact_network(const Simulation& sim) const override {
+    const std::uint64_t row = sim.thermo_row();
+    if (row != 0 && network_row_ == row) return network_;
+    const int n_local = sim.particles().n_local;
+    if (static_cast<int>(network_counts_.extent(0)) < n_local)
+      network_counts_ = Kokkos::View<int*, MemSpace>("kdem::pair::grain_contact_counts", n_local + n_local / 8 + 16);
+    network_ = compute_contact_network<Law>(params_, history_, sim, network_counts_);
+    network_row_ = row;
+    if (row != 0) {
+      OverlapExtremes e;
+      e.max_overlap = sim.comm().max(network_.overlaps.max_overlap);
+      e.max_overlap_ratio = sim.comm().max(network_.overlaps.max_overlap_ratio);
+      sim.keep_row_overlap_extremes(e);
+    }
+    return network_;
+  }
+  // A row that reads the network measures it first, so the overlap check shares the pass.
+  void begin_thermo_row(const Simulation& sim) override {
+    if (sim.wants_contact_network()) contact_network(sim);
   }
   // Per-pair records for output frames (contact/contact_records.hpp; never in a step).
   PairRecordView pair_records(const Simulation& sim) const override {
@@ -188,6 +205,10 @@ class PairStage final : public Stage,
   ParamTable params_;
   PairState history_;
   BufferView buffer_{"kdem::pair::buffer", 0};
+  // The last contact_network measurement and the thermo row it belongs to (0: none).
+  mutable Kokkos::View<int*, MemSpace> network_counts_;
+  mutable ContactNetwork network_;
+  mutable std::uint64_t network_row_ = 0;
   // Energy audit sums (AuditSlot), this rank's share; empty unless Audit.
   Kokkos::View<double*, MemSpace> audit_{"kdem::pair::energy_audit", Audit ? audit_slot_count : 0};
   Kokkos::View<double*, MemSpace> audit_step_{"kdem::pair::energy_audit_step", Audit ? audit_slot_count : 0};
@@ -672,18 +693,25 @@ void PairStage<Law, Bonded, Audit>::apply(Simulation& sim) {
 
 template <class Law, bool Bonded, bool Audit>
 ContactStats PairStage<Law, Bonded, Audit>::stats(const Simulation& sim) const {
+  ContactStats out;
+  const OverlapExtremes e = sim.overlap_extremes();  // kept for the row: the overlap check's pass
+  out.max_overlap = e.max_overlap;
+  out.max_overlap_ratio = e.max_overlap_ratio;
+  // Where the row measures the contact network anyway, its contact count; else a count pass.
+  // Totals over ranks: a straddling pair counted 1/2 by each of its two owners.
+  if (sim.wants_contact_network()) {
+    out.contacts = sim.comm().sum(contact_network(sim).fabric.contacts);
+    return out;
+  }
   const auto& p = sim.particles();
   const auto& list = sim.neighbors();
   const auto x = p.x;
   const auto radius = p.radius;
   const auto offs = list.offsets, nbrs = list.neighbors;
   const int n_local = p.n_local;
-  // Three plain reductions (thermo rows only): portable to every Kokkos without a custom reducer.
   double contacts = 0;
-  real max_ov = 0, max_ratio = 0;
-  const auto policy = Kokkos::RangePolicy<ExecSpace>(0, n_local);
   Kokkos::parallel_reduce(
-      "kdem::contact::pair_stats_count", policy,
+      "kdem::contact::pair_stats_count", Kokkos::RangePolicy<ExecSpace>(0, n_local),
       KOKKOS_LAMBDA(const int i, double& c) {
         for (int k = offs(i); k < offs(i + 1); ++k) {
           const int j = nbrs(k);
@@ -691,31 +719,8 @@ ContactStats PairStage<Law, Bonded, Audit>::stats(const Simulation& sim) const {
         }
       },
       contacts);
-  Kokkos::parallel_reduce(
-      "kdem::contact::pair_stats_overlap", policy,
-      KOKKOS_LAMBDA(const int i, real& m) {
-        for (int k = offs(i); k < offs(i + 1); ++k) {
-          const int j = nbrs(k);
-          const real ov = radius(i) + radius(j) - norm(load(x, i) - load(x, j));
-          if (ov > m) m = ov;
-        }
-      },
-      Kokkos::Max<real>(max_ov));
-  Kokkos::parallel_reduce(
-      "kdem::contact::pair_stats_ratio", policy,
-      KOKKOS_LAMBDA(const int i, real& m) {
-        for (int k = offs(i); k < offs(i + 1); ++k) {
-          const int j = nbrs(k);
-          const real ratio = (radius(i) + radius(j) - norm(load(x, i) - load(x, j))) / math::min(radius(i), radius(j));
-          if (ratio > m) m = ratio;
-        }
-      },
-      Kokkos::Max<real>(max_ratio));
-  // With no contact the Max reductions return their identity (lowest real): report 0.
-  // Totals over ranks: a straddling pair counted 1/2 by each of its two owners.
-  const Comm& comm = sim.comm();
-  return ContactStats{comm.sum(contacts), comm.max(math::max(max_ov, real(0))),
-                      comm.max(math::max(max_ratio, real(0)))};
+  out.contacts = sim.comm().sum(contacts);
+  return out;
 }
 
 }  // namespace kdem

@@ -153,36 +153,65 @@ void Simulation::check_finite(const VecView& field, const char* what, const std:
   throw NumericalError(msg.str());
 }
 
-void Simulation::check_overlap() const {
-  const real limit = run_.overlap_limit;
-  if (!(limit > 0) || !set_up_) return;
+OverlapExtremes Simulation::overlap_extremes() const {
+  if (in_thermo_row_ && overlap_row_ == thermo_rows_) return overlap_kept_;
   const auto x = particles_.x;
   const auto radius = particles_.radius;
   const auto offs = neighbors_.offsets, nbrs = neighbors_.neighbors;
   const int n_local = particles_.n_local;
-  // Every rank takes the same collective path (an empty rank reduces 0).
-  const bool have = n_local > 0 && static_cast<int>(offs.extent(0)) >= n_local + 1;
-  double worst = 0;
-  if (have)
+  // Every rank takes the same collective path (an empty rank reduces the identity). One pass
+  // for both maxima: MinMax's min_val holds -(largest overlap), its max_val the largest ratio.
+  Kokkos::MinMaxScalar<real> mm;
+  mm.min_val = Kokkos::reduction_identity<real>::min();
+  mm.max_val = Kokkos::reduction_identity<real>::max();
+  if (set_up_ && n_local > 0 && static_cast<int>(offs.extent(0)) >= n_local + 1)
     Kokkos::parallel_reduce(
         "kdem::core::overlap_ratio", Kokkos::RangePolicy<ExecSpace>(0, n_local),
-        KOKKOS_LAMBDA(const int i, double& m) {
+        KOKKOS_LAMBDA(const int i, Kokkos::MinMaxScalar<real>& m) {
           for (int k = offs(i); k < offs(i + 1); ++k) {
             const int j = nbrs(k);
             real d2 = 0;
             for (int a = 0; a < 3; ++a) d2 += (x(i, a) - x(j, a)) * (x(i, a) - x(j, a));
-            const double ratio = (radius(i) + radius(j) - math::sqrt(d2)) / math::min(radius(i), radius(j));
-            if (ratio > m) m = ratio;
+            // Only a pair that may overlap can raise a maximum above 0 (the margin keeps the pairs
+            // whose rounded overlap is +-0 at exact touch; a non-finite d2 is skipped: the
+            // non-finite check names such a grain).
+            const real rsum = radius(i) + radius(j);
+            if (!(d2 <= rsum * rsum * real(1 + 1e-12))) continue;
+            const real ov = rsum - math::sqrt(d2);
+            const real ratio = ov / math::min(radius(i), radius(j));
+            if (-ov < m.min_val) m.min_val = -ov;
+            if (ratio > m.max_val) m.max_val = ratio;
           }
         },
-        Kokkos::Max<double>(worst));
-  const double global = comm().max(worst);
+        Kokkos::MinMax<real>(mm));
+  OverlapExtremes e;
+  e.max_overlap = comm().max(std::max(-static_cast<double>(mm.min_val), 0.0));
+  e.max_overlap_ratio = comm().max(std::max(static_cast<double>(mm.max_val), 0.0));
+  if (in_thermo_row_) {
+    overlap_row_ = thermo_rows_;
+    overlap_kept_ = e;
+  }
+  return e;
+}
+
+void Simulation::keep_row_overlap_extremes(const OverlapExtremes& e) const {
+  if (!in_thermo_row_) return;
+  overlap_row_ = thermo_rows_;
+  overlap_kept_ = e;
+}
+
+void Simulation::check_overlap() const {
+  const real limit = run_.overlap_limit;
+  if (!(limit > 0) || !set_up_) return;
+  const double global = overlap_extremes().max_overlap_ratio;
   if (!(global > limit)) return;
   // Exceeded (the run stops): find the pair on the host; the rank holding it names the tags.
-  auto hx = Kokkos::create_mirror_view_and_copy(HostSpace(), x);
-  auto hr = Kokkos::create_mirror_view_and_copy(HostSpace(), radius);
-  auto ho = Kokkos::create_mirror_view_and_copy(HostSpace(), offs);
-  auto hn = Kokkos::create_mirror_view_and_copy(HostSpace(), nbrs);
+  const int n_local = particles_.n_local;
+  const bool have = n_local > 0 && static_cast<int>(neighbors_.offsets.extent(0)) >= n_local + 1;
+  auto hx = Kokkos::create_mirror_view_and_copy(HostSpace(), particles_.x);
+  auto hr = Kokkos::create_mirror_view_and_copy(HostSpace(), particles_.radius);
+  auto ho = Kokkos::create_mirror_view_and_copy(HostSpace(), neighbors_.offsets);
+  auto hn = Kokkos::create_mirror_view_and_copy(HostSpace(), neighbors_.neighbors);
   auto ht = Kokkos::create_mirror_view_and_copy(HostSpace(), particles_.tag);
   std::int64_t ti = -1, tj = -1;
   double best = -1;
@@ -338,8 +367,24 @@ std::vector<std::string> Simulation::thermo_columns() const {
   return cols;
 }
 
+bool Simulation::wants_contact_network() const {
+  for (auto& s : stages_)
+    if (s->uses_contact_network()) return true;
+  for (auto& m : measures_)
+    if (m->uses_contact_network()) return true;
+  return derived_ && derived_->uses_contact_network();
+}
+
 ThermoValues Simulation::thermo_values() {
   if (!set_up_) setup();
+  // The row scope (thermo_row()), closed also when a measurement throws.
+  struct RowScope {
+    bool& open;
+    explicit RowScope(bool& o) : open(o) { open = true; }
+    ~RowScope() { open = false; }
+  };
+  ++thermo_rows_;
+  const RowScope scope(in_thermo_row_);
   ThermoValues row;
   row.emplace_back("step", static_cast<double>(step_));
   row.emplace_back("time", time_);
@@ -350,6 +395,7 @@ ThermoValues Simulation::thermo_values() {
   // unchanged by this, so the trajectory is not affected. Collective (thermo rows are); with
   // one rank it refreshes the periodic images.
   domain_.update_ghosts(particles_);
+  for (auto& s : stages_) s->begin_thermo_row(*this);
   check_overlap();
   for (auto& s : stages_) s->thermo_values(*this, row);
   for (auto& m : measures_) m->thermo_values(*this, row);

@@ -38,6 +38,12 @@ struct RunSettings {
 };
 
 // A named set of grains with prescribed motion (held every step).
+// Simulation::overlap_extremes: over the listed grain-grain pairs of all ranks.
+struct OverlapExtremes {
+  double max_overlap = 0;        // m
+  double max_overlap_ratio = 0;  // overlap / smaller radius
+};
+
 struct GroupMotion {
   std::string name;
   int bit = 0;  // bit in Particles::group_mask
@@ -146,6 +152,20 @@ class Simulation {
   // each measure's, then the derived columns'.
   std::vector<std::string> thermo_columns() const;
   ThermoValues thermo_values();
+  // The thermo row being computed: its number (1, 2, ...) while thermo_values() runs, 0
+  // otherwise. The state does not change within a row, so a measurement of it may be kept for
+  // the row's other readers, keyed by this number.
+  std::uint64_t thermo_row() const { return in_thermo_row_ ? thermo_rows_ : 0; }
+  // Whether a stage or measure reads the contact network at thermo rows
+  // (Stage::uses_contact_network).
+  bool wants_contact_network() const;
+  // The largest overlap R_i + R_j - r (m) and overlap ratio (overlap / smaller radius) over the
+  // listed pairs, over all ranks; 0 when no pair overlaps. One pass; collective. Within a thermo
+  // row it is measured once and kept for the row.
+  OverlapExtremes overlap_extremes() const;
+  // Within a thermo row: e (over all ranks, measured from this row's state by another pass) is
+  // the row's overlap_extremes(). Outside a row: no effect.
+  void keep_row_overlap_extremes(const OverlapExtremes& e) const;
   // Throws NumericalError when a pair's overlap ratio exceeds run_settings().overlap_limit
   // (no-op when the limit is 0); collective.
   void check_overlap() const;
@@ -207,6 +227,11 @@ class Simulation {
   double neighbor_seconds_ = 0;
   std::vector<double> stage_seconds_;
   double collective_base_ = 0;
+  // Thermo-row scope (thermo_row()) and the row's overlap extremes.
+  std::uint64_t thermo_rows_ = 0;
+  bool in_thermo_row_ = false;
+  mutable std::uint64_t overlap_row_ = 0;
+  mutable OverlapExtremes overlap_kept_;
 };
 
 }  // namespace kdem

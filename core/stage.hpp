@@ -30,6 +30,12 @@ class Stage : public Checkpointable {
   virtual void on_rebuild(Simulation&) {}
   // Add this stage's forces and torques to the grains.
   virtual void apply(Simulation&) = 0;
+  // Whether thermo_values reads the contact network (ContactMomentSource::contact_network):
+  // the pair stage then measures it in one pass per thermo row for every reader.
+  virtual bool uses_contact_network() const { return false; }
+  // Called at the start of every thermo row, before the overlap check and every thermo_values:
+  // a stage may measure the row's state here once for several readers (Simulation::thermo_row).
+  virtual void begin_thermo_row(const Simulation&) {}
   // Called every step right after the grains' drift, before the rebuild check: boundaries
   // move here (walls: p += u dt, PHYSICS.md "Integration").
   virtual void post_drift(Simulation&) {}

@@ -1,6 +1,6 @@
 #include "io/contact_frame.hpp"
 
-#include "contact/contact_moment.hpp"
+#include "contact/contact_network.hpp"
 
 namespace kdem {
 

@@ -19,7 +19,7 @@
 #include <random>
 
 #include "boundary/sample_stress.hpp"
-#include "contact/contact_moment.hpp"
+#include "contact/contact_network.hpp"
 #include "contact/contact_output.hpp"
 #include "core/kdem_config.hpp"
 #include "core/simulation.hpp"

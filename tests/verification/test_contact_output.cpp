@@ -19,7 +19,7 @@
 #include "boundary/sample_stress.hpp"
 #include "contact/bond_stage.hpp"
 #include "contact/contact_factory.hpp"
-#include "contact/contact_moment.hpp"
+#include "contact/contact_network.hpp"
 #include "contact/contact_output.hpp"
 #include "core/kdem_config.hpp"
 #include "core/simulation.hpp"
@@ -251,5 +251,65 @@ TEST_CASE("bonded lattice: bonded records, sum V sigma = sample stress x volume"
   for (int e = 0; e < 9; ++e) {
     INFO("entry " << e << ": " << sum[e] << " vs " << t[e] * v);
     CHECK(std::abs(sum[e] - t[e] * v) <= 1e-12 * big);
+  }
+}
+
+// A thermo row measures the contact network once for its readers (the pair stage's contact
+// count, the stress, the packing measures) and the overlap extremes once for the pair stage and
+// the overlap check; each row measures anew. Checked against a brute-force pass on the host and
+// against measurements outside a row.
+TEST_CASE("thermo rows: contact counts and overlaps against brute force, each row measured anew", "[contacts]") {
+  const auto dir = test::fresh_dir("contact_output_rows");
+  test::GasScene g;
+  g.count = 160;
+  Scene scene = read_scene_text(test::periodic_gas(g), (dir / "gas.toml").string());
+  auto sim = build_simulation(scene);
+  sim->setup();
+  REQUIRE(sim->wants_contact_network());  // a periodic scene: stress and packing measures
+  const auto* src = sim->find_stage<ContactMomentSource>();
+  REQUIRE(src);
+  auto value = [](const ThermoValues& row, const std::string& name) {
+    for (const auto& kv : row)
+      if (kv.first == name) return kv.second;
+    FAIL("no column " << name);
+    return 0.0;
+  };
+  for (int row_number = 0; row_number < 3; ++row_number) {
+    sim->run(60);
+    CHECK(sim->thermo_row() == 0);
+    const ThermoValues row = sim->thermo_values();
+    CHECK(sim->thermo_row() == 0);
+    // Brute force over the listed pairs (one rank: a ghost partner is a periodic image, 1/2).
+    const auto& p = sim->particles();
+    auto x = Kokkos::create_mirror_view_and_copy(HostSpace(), p.x);
+    auto r = Kokkos::create_mirror_view_and_copy(HostSpace(), p.radius);
+    auto off = Kokkos::create_mirror_view_and_copy(HostSpace(), sim->neighbors().offsets);
+    auto nb = Kokkos::create_mirror_view_and_copy(HostSpace(), sim->neighbors().neighbors);
+    double contacts = 0, max_ov = 0, max_ratio = 0;
+    for (int i = 0; i < p.n_local; ++i)
+      for (int k = off(i); k < off(i + 1); ++k) {
+        const int j = nb(k);
+        double d2 = 0;
+        for (int a = 0; a < 3; ++a) d2 += (x(i, a) - x(j, a)) * (x(i, a) - x(j, a));
+        const double ov = r(i) + r(j) - std::sqrt(d2);
+        if (ov > 0) contacts += j < p.n_local ? 1.0 : 0.5;
+        max_ov = std::max(max_ov, ov);
+        max_ratio = std::max(max_ratio, ov / std::min(r(i), r(j)));
+      }
+    INFO("row " << row_number << ": " << contacts << " contacts");
+    REQUIRE(contacts > 5);  // a dense agitated gas: collisions at every row
+    CHECK(value(row, "contacts") == contacts);
+    CHECK(value(row, "max_overlap") == Catch::Approx(max_ov).epsilon(1e-12));
+    CHECK(value(row, "max_overlap_ratio") == Catch::Approx(max_ratio).epsilon(1e-12));
+    // Outside the row every call measures: the same state gives the row's figures.
+    const ContactNetwork net = src->contact_network(*sim);
+    CHECK(net.fabric.contacts == contacts);
+    const OverlapExtremes e = sim->overlap_extremes();
+    CHECK(e.max_overlap == Catch::Approx(max_ov).epsilon(1e-12));
+    double v = 0;
+    const std::array<double, 9> s = SampleStressStage().stress(*sim, &v);
+    CHECK(value(row, "stress_xx") == Catch::Approx(s[0]).epsilon(1e-12));
+    CHECK(value(row, "stress_zz") == Catch::Approx(s[8]).epsilon(1e-12));
+    REQUIRE(std::abs(s[0]) > 0);
   }
 }
