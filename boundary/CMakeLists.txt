@@ -24,6 +24,7 @@ add_library(kdem_boundary
   wall_factory.cpp
   grain_removal.cpp
   phase.cpp
+  group_drive.cpp            # driven [[group]] velocities and displacements (expressions of time)
   laguerre_tessellation.cpp  # Laguerre cells, membrane
   membrane_stage.cpp
   grain_gather.cpp           # completing Laguerre cells over MPI (membrane, io/cell_volume)

@@ -62,6 +62,11 @@ PhaseRunner::PhaseRunner(Simulation& sim, WallStageBase* walls, std::vector<Phas
       if (!walls_ || walls_->find(wc.wall) < 0)
         throw InputError(wc.where + ".name: no [[wall]] is named \"" + wc.wall + "\"");
     }
+    for (const auto& gc : p.groups) {
+      if (sim_.group_index(gc.group) < 0)
+        throw InputError(gc.where + ".name: no [[group]] is named \"" + gc.group + "\"");
+      if (gc.drive) GroupDrives::check(*gc.drive, sim_.scene_variables());
+    }
     if (p.membrane && !sim_.find_stage<MembraneStage>())
       throw InputError(p.membrane->where + ": the scene has no [membrane] section");
     if (p.periodic_cell && !sim_.find_stage<PeriodicCellStage>())
@@ -128,6 +133,16 @@ void PhaseRunner::apply_settings(const PhaseSpec& p) {
   }
   for (const auto& wc : p.walls)
     if (wc.set_motion) walls_->set_motion(walls_->find(wc.wall), wc.motion, wc.where);
+  for (const auto& gc : p.groups) {
+    const auto k = static_cast<std::size_t>(sim_.group_index(gc.group));
+    const GroupMotion base = constant_group_motion(gc);
+    if (gc.drive) {
+      group_drives(sim_).set(sim_, k, *gc.drive, base);
+    } else {
+      if (auto* d = dynamic_cast<GroupDrives*>(sim_.group_driver())) d->clear(k);
+      sim_.set_group_motion(k, base);
+    }
+  }
   if (p.tables)  // host mixing and one copy per table, into the stages' device tables
     for (const auto& st : sim_.stages())
       if (auto* t = dynamic_cast<MaterialTables*>(st.get())) t->refill_tables(*p.tables);
@@ -166,6 +181,7 @@ void PhaseRunner::begin(std::size_t k) {
     walls_->start_phase(sim_);
   }
   if (MembraneStage* m = sim_.find_stage<MembraneStage>()) m->start_phase(sim_);
+  if (auto* d = dynamic_cast<GroupDrives*>(sim_.group_driver())) d->start_phase(sim_.time());
   if (SampleStrain* s = sim_.find_measure<SampleStrain>()) s->start_phase(sim_, p.reset_strain);
   records_.push_back(rec);
   current_ = k;
@@ -271,6 +287,9 @@ void PhaseRunner::load_state(StateReader& r) {
     records_.push_back(rec);
   }
   for (std::size_t k = 0; k < next_; ++k) apply_settings(phases_[k]);
+  // The group drives' phase_time counts from the start of the phase in force.
+  if (auto* d = dynamic_cast<GroupDrives*>(sim_.group_driver()))
+    if (!records_.empty()) d->start_phase(records_.back().start_time);
   if (r.has("skin")) sim_.run_settings().skin = static_cast<real>(r.attribute_double("skin"));
   if (SampleStrain* s = sim_.find_measure<SampleStrain>()) s->load_references(r);
   if (phase_column_) *phase_column_ = static_cast<double>(current_);

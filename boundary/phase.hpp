@@ -1,5 +1,5 @@
 #pragma once
-// Multi-phase runs ([[phase]] in a scene): each phase may change wall motions, gravity, damping,
+// Multi-phase runs ([[phase]] in a scene): each phase may change wall and group motions, gravity, damping,
 // dt, the membrane and the periodic cell's controls, delete the grains in a box, install bonds,
 // grow the radii (radius expansion, `grow`), and ends after `steps` steps or, earlier, when its
 // `until` expression holds; it may also change the materials' friction and rolling resistance
@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "boundary/expression.hpp"
+#include "boundary/group_drive.hpp"
 #include "boundary/membrane_settings.hpp"
 #include "boundary/periodic_cell_settings.hpp"
 #include "boundary/wall.hpp"
@@ -39,6 +40,14 @@ struct WallChange {
   std::string where;             // "file:line:col: phase[k].wall[j]" for messages
 };
 
+// A phase's group change ([[phase.group]]: name and the motion keys of [[group]]): the group's
+// motion from this phase on (boundary/group_drive.hpp); a driven displacement moves the group
+// from where it is at the phase start.
+struct GroupChange : GroupMotionSpec {
+  std::string group;  // a [[group]] name
+  std::string where;  // "file:line:col: phase[k].group[j]" for messages
+};
+
 // A phase's membrane change ([[phase]] membrane = { pressure = [...], enabled = ... }).
 struct MembraneChange {
   std::optional<std::array<MembranePressure, 3>> pressure;  // all three axes, as [membrane]
@@ -52,6 +61,7 @@ struct PhaseSpec {
   std::string until;     // optional: ends earlier when this expression is true (non-zero)
   long check_every = 0;  // steps between evaluations of `until` (0: the run's thermo_every)
   std::vector<WallChange> walls;
+  std::vector<GroupChange> groups;
   std::optional<MembraneChange> membrane;           // needs [membrane] in the scene
   std::optional<PeriodicCellChange> periodic_cell;  // needs [periodic_cell] in the scene
   std::optional<Vec3> gravity;

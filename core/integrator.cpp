@@ -61,15 +61,14 @@ void apply_group_motion(Particles& p, const GroupMotion& g) {
   const auto mask = p.group_mask;
   const std::uint32_t bit = 1u << g.bit;
   const bool sv = g.set_velocity, sw = g.set_angular_velocity;
+  const bool sx = sv && (g.velocity_axes & 1), sy = sv && (g.velocity_axes & 2), sz = sv && (g.velocity_axes & 4);
   const Vec3 gv = g.velocity, gw = g.angular_velocity;
   Kokkos::parallel_for(
       "kdem::core::group_motion", Kokkos::RangePolicy<ExecSpace>(0, p.n_local), KOKKOS_LAMBDA(const int i) {
         if (!(mask(i) & bit)) return;
-        if (sv) {
-          v(i, 0) = gv.x;
-          v(i, 1) = gv.y;
-          v(i, 2) = gv.z;
-        }
+        if (sx) v(i, 0) = gv.x;
+        if (sy) v(i, 1) = gv.y;
+        if (sz) v(i, 2) = gv.z;
         if (sw) {
           w(i, 0) = gw.x;
           w(i, 1) = gw.y;

@@ -72,8 +72,37 @@ void Simulation::add_group(GroupMotion g, const std::vector<tag_t>& tags) {
       throw InputError(msg.str());
     }
   Kokkos::deep_copy(particles_.group_mask, hmask);
-  prescribed_motion_ = prescribed_motion_ || g.set_velocity || g.set_angular_velocity;
   groups_.push_back(std::move(g));
+  update_prescribed_motion();
+}
+
+int Simulation::group_index(const std::string& name) const {
+  for (std::size_t k = 0; k < groups_.size(); ++k)
+    if (groups_[k].name == name) return static_cast<int>(k);
+  return -1;
+}
+
+void Simulation::set_group_motion(std::size_t k, const GroupMotion& m) {
+  GroupMotion& g = groups_.at(k);
+  const std::string name = g.name;
+  const int bit = g.bit;
+  g = m;
+  g.name = name;
+  g.bit = bit;
+  update_prescribed_motion();
+}
+
+void Simulation::set_group_driver(std::unique_ptr<GroupDriver> d) {
+  group_driver_ = std::move(d);
+  update_prescribed_motion();
+}
+
+void Simulation::update_prescribed_motion() {
+  // A driver may prescribe a velocity from any step on: the kick, the motion and the drift
+  // are then separate passes whatever the groups hold now.
+  prescribed_motion_ = group_driver_ != nullptr;
+  for (const GroupMotion& g : groups_)
+    prescribed_motion_ = prescribed_motion_ || g.set_velocity || g.set_angular_velocity;
 }
 
 real Simulation::interaction_width() const {
@@ -104,6 +133,9 @@ void Simulation::setup(bool compute_initial_forces) {
   // Default skin: 10 % of the mean diameter (LAMMPS granular inputs typically use 0.1-0.5 d).
   skin_ = run_.skin > 0 ? run_.skin : (n_all > 0 ? 0.2 * rsum / static_cast<double>(n_all) : 0.0);
   domain_.check_width(interaction_width());
+  // Driven groups take their velocities at the current time before the initial forces (a
+  // restart keeps the checkpoint's).
+  if (compute_initial_forces && group_driver_) apply_group_motion(time_ - 0.5 * run_.dt, time_ + 0.5 * run_.dt);
   rebuild();
   if (compute_initial_forces) {
     in_setup_forces_ = true;
@@ -231,8 +263,9 @@ int Simulation::half_kick(bool check) {
   return check ? comm().sum(bad) : 0;
 }
 
-void Simulation::apply_group_motion() {
+void Simulation::apply_group_motion(double t0, double t1) {
   if (!prescribed_motion_) return;
+  if (group_driver_) group_driver_->update(*this, t0, t1);
   for (const auto& g : groups_) integrator::apply_group_motion(particles_, g);
 }
 
@@ -278,7 +311,7 @@ void Simulation::step() {
     forces_reset_ = true;
   } else {
     half_kick();
-    apply_group_motion();
+    apply_group_motion(time_, time_ + run_.dt);
     drift();
   }
   for (auto& s : stages_) s->post_drift(*this);
@@ -296,7 +329,7 @@ void Simulation::step() {
     check_finite(particles_.v, "velocity", "the half kick (integrator: check masses and inertias)");
     check_finite(particles_.w, "angular velocity", "the half kick (integrator: check masses and inertias)");
   }
-  apply_group_motion();
+  apply_group_motion(time_ + 0.5 * run_.dt, time_ + 1.5 * run_.dt);
   ++step_;
   time_ += run_.dt;
   if (run_.overlap_limit > 0 && run_.overlap_check_every > 0 && step_ % run_.overlap_check_every == 0) check_overlap();

@@ -45,6 +45,22 @@ struct GroupMotion {
   Vec3 velocity{0, 0, 0};
   bool set_angular_velocity = false;
   Vec3 angular_velocity{0, 0, 0};
+  // With set_velocity: the components held (bit d = component d); the others stay free.
+  int velocity_axes = 7;
+};
+
+class Simulation;
+
+// Sets the groups' prescribed velocities (Simulation::set_group_motion) for the time they
+// apply: update(sim, t0, t1) gives the velocity held over [t0, t1] (s, run time): the coming
+// drift, [t, t + dt], before it; the step's end, [t + dt/2, t + 3 dt/2] (centred on t + dt),
+// after the second half kick; [t - dt/2, t + dt/2] at a fresh setup. Host only, a few
+// expression evaluations per call and no grain work (the integrator's kernel applies the
+// values).
+class GroupDriver {
+ public:
+  virtual ~GroupDriver() = default;
+  virtual void update(Simulation& sim, double t0, double t1) = 0;
 };
 
 class Simulation {
@@ -95,6 +111,14 @@ class Simulation {
   // Groups: mark grains by tag, prescribe motion.
   void add_group(GroupMotion g, const std::vector<tag_t>& tags);
   const std::vector<GroupMotion>& groups() const { return groups_; }
+  // The index of the group named `name` in groups(); -1 when there is no such group.
+  int group_index(const std::string& name) const;
+  // Replaces the prescribed motion of group k (name and bit are kept); from the next
+  // application on (the next step, or the group driver's update).
+  void set_group_motion(std::size_t k, const GroupMotion& m);
+  // The group driver (null: none), consulted before every application of the group motion.
+  void set_group_driver(std::unique_ptr<GroupDriver> d);
+  GroupDriver* group_driver() const { return group_driver_.get(); }
   // The bit of the group named `name` in Particles::group_mask; 0 when there is no such group.
   std::uint32_t group_bit(const std::string& name) const {
     for (const GroupMotion& g : groups_)
@@ -174,7 +198,9 @@ class Simulation {
   // `what` and `where` the value came from; collective.
   void check_finite(const VecView& field, const char* what, const std::string& where) const;
   bool needs_rebuild() const;
-  void apply_group_motion();
+  // The driver's update for [t0, t1] (when there is one), then the motion of every group.
+  void apply_group_motion(double t0, double t1);
+  void update_prescribed_motion();
   int half_kick(bool check = false);  // returns the non-finite count when checking
   void drift();
 
@@ -187,6 +213,7 @@ class Simulation {
   std::unique_ptr<Stage> derived_;
   SceneVariables scene_variables_;
   std::vector<GroupMotion> groups_;
+  std::unique_ptr<GroupDriver> group_driver_;
   // Some group prescribes a velocity or spin: the kick, the motion and the drift are separate
   // passes. Groups that only name grains (for outputs, receivers, removal) keep the fused
   // kick_drift.

@@ -178,24 +178,14 @@ std::unique_ptr<Simulation> build_simulation(const Scene& scene, BuildReport* re
     load_grains(sim->particles(), g, densities);
   }
 
-  for (const GroupSpec& gs : scene.groups) {
-    GroupMotion gm;
+  for (std::size_t k = 0; k < scene.groups.size(); ++k) {
+    const GroupSpec& gs = scene.groups[k];
+    GroupMotion gm = constant_group_motion(gs);
     gm.name = gs.name;
-    if (gs.fixed) {
-      gm.set_velocity = true;
-      gm.velocity = Vec3{0, 0, 0};
-      gm.set_angular_velocity = true;
-      gm.angular_velocity = Vec3{0, 0, 0};
-    }
-    if (gs.velocity) {
-      gm.set_velocity = true;
-      gm.velocity = *gs.velocity;
-    }
-    if (gs.angular_velocity) {
-      gm.set_angular_velocity = true;
-      gm.angular_velocity = *gs.angular_velocity;
-    }
     sim->add_group(gm, gs.ids);  // the bit is the group's index
+    // A driven velocity or displacement (boundary/group_drive.hpp): set from the first step on,
+    // and at setup before the initial forces.
+    if (gs.drive) group_drives(*sim).set(*sim, k, *gs.drive, gm);
   }
 
   // [periodic_cell]: before the pair stage (its apply() sets the images' velocities the contacts

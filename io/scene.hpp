@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "boundary/group_drive.hpp"
 #include "boundary/membrane_settings.hpp"
 #include "boundary/periodic_cell_settings.hpp"
 #include "boundary/phase.hpp"
@@ -21,12 +22,11 @@
 
 namespace kdem {
 
-struct GroupSpec {
+// A [[group]]: its grains and its motion (boundary/group_drive.hpp: fixed, a constant velocity,
+// a driven velocity or displacement, a spin; none of them: a group that only names grains).
+struct GroupSpec : GroupMotionSpec {
   std::string name;
   std::vector<tag_t> ids;
-  bool fixed = false;
-  std::optional<Vec3> velocity;
-  std::optional<Vec3> angular_velocity;
 };
 
 struct OutputSettings {

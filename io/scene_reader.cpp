@@ -26,6 +26,7 @@
 #include "io/scene_bonds.hpp"
 #include "io/scene_cell.hpp"
 #include "io/scene_grading.hpp"
+#include "io/scene_group_motion.hpp"
 #include "io/scene_membrane.hpp"
 #include "io/scene_walls.hpp"
 
@@ -644,7 +645,7 @@ void Reader::read_groups(const toml::node& n, Scene& s) {
   for (std::size_t i = 0; i < arr->size(); ++i) {
     const Section sec{arr->get(i)->as_table(), "group[" + std::to_string(i) + "]"};
     const std::string p = sec.path;
-    check_keys(sec, {"name", "ids", "velocity", "angular_velocity"});
+    check_keys(sec, {"name", "ids", "velocity", "displacement", "angular_velocity"});
     GroupSpec g;
     const toml::node* name = get(sec, "name");
     if (!name) fail_missing(sec, "name", "required key missing");
@@ -662,19 +663,7 @@ void Reader::read_groups(const toml::node& n, Scene& s) {
       if (!tags.count(static_cast<tag_t>(t))) fail(ia.get(k), key, "no grain has tag " + std::to_string(t));
       g.ids.push_back(static_cast<tag_t>(t));
     }
-    if (const toml::node* v = get(sec, "velocity")) {
-      if (v->is_string()) {
-        if (string(*v, p + ".velocity") != "fixed")
-          fail(v, p + ".velocity", "expected [vx, vy, vz] or \"fixed\", got " + describe(*v));
-        g.fixed = true;
-      } else {
-        g.velocity = vec3(*v, p + ".velocity");
-      }
-    }
-    if (const toml::node* w = get(sec, "angular_velocity")) {
-      if (g.fixed) fail(w, p + ".angular_velocity", "a \"fixed\" group has zero spin already");
-      g.angular_velocity = vec3(*w, p + ".angular_velocity");
-    }
+    read_group_motion(*this, *sec.tbl, p, g);  // io/scene_group_motion.hpp
     s.groups.push_back(g);
   }
 }

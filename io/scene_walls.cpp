@@ -7,6 +7,7 @@
 #include "core/error.hpp"
 #include "io/number_format.hpp"
 #include "io/scene_cell.hpp"           // [[phase]] periodic_cell = { ... }
+#include "io/scene_group_motion.hpp"   // [[phase.group]] motion keys
 #include "io/scene_membrane.hpp"       // [[phase]] membrane = { ... }
 #include "io/scene_phase_contact.hpp"  // [[phase.material]], [[phase.friction]]
 
@@ -153,6 +154,29 @@ class WallReader {
     ph.grow_where = in_.where(r) + ": " + key + ".rate";
   }
 
+  // [[phase.group]]: name and the motion keys of [[group]] (io/scene_group_motion.hpp).
+  void groups(const toml::node& n, const std::string& p, PhaseSpec& ph) {
+    const toml::array* ga = n.as_array();
+    if (!ga || !ga->is_array_of_tables())
+      in_.fail(&n, p + ".group", "expected an array of tables: write each change as [[phase.group]]");
+    for (std::size_t j = 0; j < ga->size(); ++j) {
+      const toml::table& gt = *ga->get(j)->as_table();
+      const std::string gp = p + ".group[" + std::to_string(j) + "]";
+      in_.check_keys({&gt, gp}, {"name", "velocity", "displacement", "angular_velocity"});
+      const toml::node* nm = gt.get("name");
+      if (!nm) in_.fail(&gt, gp + ".name", "required key missing (a [[group]] name)");
+      GroupChange gc;
+      gc.group = in_.string(*nm, gp + ".name");
+      if (std::none_of(s_.groups.begin(), s_.groups.end(), [&](const GroupSpec& g) { return g.name == gc.group; }))
+        in_.fail(nm, gp + ".name", "no [[group]] is named \"" + gc.group + "\"");
+      read_group_motion(in_, gt, gp, gc);
+      if (!gc.fixed && !gc.velocity && !gc.drive && !gc.angular_velocity)
+        in_.fail(&gt, gp, "give one of velocity, displacement and angular_velocity");
+      gc.where = in_.where(&gt) + ": " + gp;
+      ph.groups.push_back(gc);
+    }
+  }
+
   void phases(const toml::node& n) {
     const toml::array* arr = n.as_array();
     if (!arr || !arr->is_array_of_tables())
@@ -162,9 +186,9 @@ class WallReader {
     for (std::size_t k = 0; k < arr->size(); ++k) {
       const toml::table& t = *arr->get(k)->as_table();
       const std::string p = "phase[" + std::to_string(k) + "]";
-      in_.check_keys({&t, p},
-                     {"name", "steps", "until", "check_every", "gravity", "dt", "damping", "remove_grains", "wall",
-                      "reset_strain", "membrane", "install_bonds", "material", "friction", "periodic_cell", "grow"});
+      in_.check_keys({&t, p}, {"name", "steps", "until", "check_every", "gravity", "dt", "damping", "remove_grains",
+                               "wall", "reset_strain", "membrane", "install_bonds", "material", "friction",
+                               "periodic_cell", "grow", "group"});
       PhaseSpec ph;
       ph.where = in_.where(&t) + ": " + p;
       ph.name = "phase" + std::to_string(k);
@@ -262,6 +286,7 @@ class WallReader {
           }
         }
       }
+      if (const toml::node* gn = t.get("group")) groups(*gn, p, ph);
       read_phase_contact(in_, t, p, scene, contact_state, ph);  // io/scene_phase_contact.hpp
       s_.phases.push_back(ph);
     }

@@ -308,7 +308,8 @@ TEST_CASE("scene reader: more error paths", "[io][scene][errors]") {
   CHECK_THAT(error_of(base_scene + "[[group]]\nname = \"g\"\nids = [5]\n"),
              StartsWith("test.toml:32:8: group[0].ids[0]: no grain has tag 5"));
   CHECK_THAT(error_of(base_scene + "[[group]]\nname = \"g\"\nids = [0]\nvelocity = \"stopped\"\n"),
-             StartsWith("test.toml:33:12: group[0].velocity: expected [vx, vy, vz] or \"fixed\", got \"stopped\""));
+             StartsWith("test.toml:33:12: group[0].velocity: expected [vx, vy, vz] (numbers, expressions of time or "
+                        "\"free\") or \"fixed\", got \"stopped\""));
   CHECK_THAT(error_of(base_scene + "[[group]]\nname = \"g\"\nids = []\n"),
              ContainsSubstring("group[0].ids: the group has no grains"));
   CHECK_THAT(error_of(base_scene + "[damping]\nlocal = 1.0\n"),
