@@ -25,6 +25,7 @@ add_library(kdem_boundary
   grain_removal.cpp
   phase.cpp
   group_drive.cpp            # driven [[group]] velocities and displacements (expressions of time)
+  receivers.cpp              # [output] receivers: the signals of DIR/signals.csv
   laguerre_tessellation.cpp  # Laguerre cells, membrane
   membrane_stage.cpp
   grain_gather.cpp           # completing Laguerre cells over MPI (membrane, io/cell_volume)

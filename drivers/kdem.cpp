@@ -40,6 +40,7 @@
 #include "io/run_outputs.hpp"
 #include "io/run_report.hpp"
 #include "io/scene_reader.hpp"
+#include "io/signal_log.hpp"
 #include "io/summary.hpp"
 #include "io/thermo_log.hpp"
 
@@ -405,6 +406,9 @@ int cmd_check(const Options& o, Scene& scene) {
              std::to_string(out.checkpoint_keep) + " kept)";
   if (out.series_every > 0) files += ", series.h5 every " + std::to_string(out.series_every) + " steps";
   if (out.vtk_every > 0) files += ", vtk/*.vtp + .pvd every " + std::to_string(out.vtk_every) + " steps";
+  if (!out.receivers.empty())
+    files += ", signals.csv every " + std::to_string(out.receivers_every) + " steps (" +
+             std::to_string(out.receivers.size()) + " receivers)";
   std::cout << "output:              " << scene.output.dir << "/ (" << files << ")\n";
   std::cout << "backend:             " << ExecSpace::name() << ", " << ExecSpace().concurrency() << " threads\n";
   if (comm.parallel()) {
@@ -530,6 +534,9 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
   PhaseRunner phases(*sim, sim->find_stage<WallStageBase>(), scene.phases);
   // Checked before any output is touched: a wrong column name is bad input (exit 2).
   ProgressColumns progress_columns(scene.output, sim->thermo_columns(), sim->find_stage<WallStageBase>());
+  // [output] receivers: DIR/signals.csv (io/signal_log.hpp); null without receivers.
+  // Made before the restart: the receivers' per-grain reference is in checkpoints.
+  const std::unique_ptr<SignalLog> signals = SignalLog::make(scene, *sim);
   // Under MPI: every rank runs this function (all collectives in the same order); rank 0 alone
   // writes thermo.csv and summary.json and prints. Thermo figures are already totals over ranks
   // (Simulation::thermo_values reduces them).
@@ -557,6 +564,7 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
     earlier = continued_thermo(restart, dir, sim->thermo_columns());
     std::remove((dir + "/thermo.csv").c_str());
     std::remove((dir + "/summary.json").c_str());
+    if (signals) signals->prepare(restart, dir);
   });
   if (root) announce_start(rep, restart, lock, run_id, dir, o.quiet);
 
@@ -602,6 +610,7 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
     };
     const ThermoValues first_row = sim->thermo_values();
     if (writes_first_row(earlier, phases, first_step, every, steps)) log.write(first_row);
+    if (signals) signals->start(*sim, dir, restart.step >= 0);
     progress->row(first_row);
     started = true;
     sum.setup_seconds = comm.max(seconds_since(t_start));  // the slowest rank's set-up
@@ -613,6 +622,7 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
       const bool last = s >= steps || (!phases.empty() && phases.finished());
       outputs.after_step(*sim, last);  // before the thermo row: a checkpoint step rebuilds first
       if (s % every == 0 || s == steps || phase_ended) thermo_row();
+      if (signals) signals->after_step(*sim);
       progress->update(s, phases.records());
     }
     const std::vector<PhaseRecord> records = final_phase_records(phases, *sim, sum);
@@ -626,12 +636,14 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
     sum.status = "numerical_error";
     sum.error = e.what();
     log.finish();
+    if (signals) signals->finish();
     if (outputs_ptr) outputs_ptr->finish_after_failure();  // series.h5 of the frames written
     if (root) write_summary(dir + "/summary.json", sum);
     throw;  // ~Progress erases a progress line on a terminal: the error starts a line
   } catch (const InputError& e) {
     if (!started && !earlier.continued) {
       log.abandon();  // the run never started (e.g. checkpoints asked of a build without HDF5)
+      if (signals) signals->abandon();
       throw;
     }
     // An output could not be written (disk full, ...): keep every row written so far under the
@@ -642,6 +654,7 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
     if (root) {
       try {
         log.finish();
+        if (signals) signals->finish();
         write_summary(dir + "/summary.json", sum);
       } catch (const std::exception&) {
       }
@@ -651,6 +664,7 @@ int cmd_run(const Options& o, Scene& scene, clock_type::time_point t_start) {
   fill_summary(sum, *sim, log, t_loop, first_step, true);
   sum.end_reason = end_reason(scene.phases, sum.phases, steps);
   log.finish();
+  if (signals) signals->finish();
   on_root(comm, [&] {
     sum.files = run_output_files(dir, checkpoints);  // summary.json is not there yet
     write_summary(dir + "/summary.json", sum);

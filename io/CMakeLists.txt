@@ -28,6 +28,7 @@ add_library(kdem_io
   scene_reader.cpp
   build_simulation.cpp
   thermo_log.cpp
+  signal_log.cpp             # DIR/signals.csv: the receivers' signals
   summary.cpp
   progress.cpp
   progress_columns.cpp

@@ -71,14 +71,14 @@ std::string run_identity(const RunStart& start, const Scene& scene, const std::v
   return new_run_id(scene.source_text, overrides, t, pid);
 }
 
-ContinuedThermo continued_thermo(const RunStart& start, const std::string& dir,
-                                 const std::vector<std::string>& columns) {
+ContinuedThermo continued_thermo(const RunStart& start, const std::string& dir, const std::vector<std::string>& columns,
+                                 const std::string& file) {
   ContinuedThermo c;
   if (start.step < 0) return c;
   std::error_code ec;
   const std::filesystem::path from = std::filesystem::path(start.info.path).parent_path();
   if (!std::filesystem::equivalent(from.empty() ? std::filesystem::path(".") : from, dir, ec)) return c;
-  c.continued = ThermoLog::earlier_rows(dir, columns, start.step, c.rows, c.has_step);
+  c.continued = ThermoLog::earlier_rows(dir, columns, start.step, c.rows, c.has_step, file);
   return c;
 }
 

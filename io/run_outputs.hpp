@@ -66,8 +66,9 @@ std::string new_run_id(const std::string& scene_text, const std::vector<std::str
 std::string run_identity(const RunStart& start, const Scene& scene, const std::vector<std::string>& overrides,
                          const Comm& comm);
 
-ContinuedThermo continued_thermo(const RunStart& start, const std::string& dir,
-                                 const std::vector<std::string>& columns);
+// `file`: thermo.csv, or another file written as it is (signals.csv).
+ContinuedThermo continued_thermo(const RunStart& start, const std::string& dir, const std::vector<std::string>& columns,
+                                 const std::string& file = "thermo.csv");
 
 class RunOutputs {
  public:

@@ -27,7 +27,7 @@ std::int64_t size_of(const fs::path& path, bool or_tmp) {
 std::vector<OutputFileEntry> run_output_files(const std::string& dir, const std::vector<std::string>& checkpoints) {
   std::vector<OutputFileEntry> files;
   const fs::path d(dir);
-  for (const char* name : {"thermo.csv", "summary.json", "bond_events.csv", "series.h5"}) {
+  for (const char* name : {"thermo.csv", "signals.csv", "summary.json", "bond_events.csv", "series.h5"}) {
     const std::int64_t b = size_of(d / name, std::string(name) == "bond_events.csv");
     if (b >= 0) files.push_back({name, b, ""});
   }

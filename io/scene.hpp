@@ -45,6 +45,11 @@ struct OutputSettings {
   bool progress_columns_given = false;
   std::vector<std::string> progress_columns_where;
   double progress_interval = 10.0;
+  // Receivers (boundary/receivers.hpp): [[group]] names whose signals go to DIR/signals.csv
+  // every receivers_every steps; where each was given ("file:line:col: output.receivers[k]").
+  std::vector<std::string> receivers;
+  std::vector<std::string> receivers_where;
+  long receivers_every = 1;
   // [[output.column]]: user columns of thermo.csv, after the built-in ones (boundary/user_columns.hpp).
   std::vector<UserColumnSpec> columns;
 };

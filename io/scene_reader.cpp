@@ -670,7 +670,7 @@ void Reader::read_groups(const toml::node& n, Scene& s) {
 
 void Reader::read_output(const Section& sec, Scene& s) {
   check_keys(sec, {"dir", "vtk_every", "series_every", "series_fields", "checkpoint_every", "checkpoint_keep",
-                   "progress_columns", "progress_interval", "column"});
+                   "progress_columns", "progress_interval", "column", "receivers", "receivers_every"});
   if (const toml::node* d = get(sec, "dir")) {
     const std::string dir = string(*d, "output.dir");
     if (dir.empty()) fail(d, "output.dir", "must not be empty");
@@ -689,6 +689,27 @@ void Reader::read_output(const Section& sec, Scene& s) {
   every("checkpoint_every", s.output.checkpoint_every, 0);
   every("series_every", s.output.series_every, 0);
   every("vtk_every", s.output.vtk_every, 0);
+  every("receivers_every", s.output.receivers_every, 1);
+  // Receivers: [[group]] names (the groups are read before [output]).
+  if (const toml::node* n = get(sec, "receivers")) {
+    const toml::array& a = array(*n, "output.receivers", "an array of [[group]] names");
+    for (std::size_t k = 0; k < a.size(); ++k) {
+      const std::string key = "output.receivers[" + std::to_string(k) + "]";
+      const std::string name = string(*a.get(k), key);
+      if (std::none_of(s.groups.begin(), s.groups.end(), [&](const GroupSpec& g) { return g.name == name; })) {
+        std::string known;
+        for (const GroupSpec& g : s.groups) known += (known.empty() ? "\"" : ", \"") + g.name + "\"";
+        fail(a.get(k), key,
+             "no [[group]] is named \"" + name + "\" (groups: " + (known.empty() ? std::string("none") : known) + ")");
+      }
+      if (std::find(s.output.receivers.begin(), s.output.receivers.end(), name) != s.output.receivers.end())
+        fail(a.get(k), key, "receiver \"" + name + "\" is given twice");
+      s.output.receivers.push_back(name);
+      s.output.receivers_where.push_back(where(a.get(k)) + ": " + key);
+    }
+  }
+  if (get(sec, "receivers_every") && s.output.receivers.empty())
+    fail(get(sec, "receivers_every"), "output.receivers_every", "only with output.receivers");
   long keep = s.output.checkpoint_keep;
   every("checkpoint_keep", keep, 1);
   s.output.checkpoint_keep = static_cast<int>(std::min<long>(keep, 1000000));

@@ -22,8 +22,8 @@ std::string ThermoLog::format_value(double v) {
   return format_double(v);
 }
 
-ThermoLog::ThermoLog(const std::string& dir, std::vector<std::string> columns, bool write_file)
-    : path_(dir + "/thermo.csv"), columns_(std::move(columns)), write_file_(write_file) {
+ThermoLog::ThermoLog(const std::string& dir, std::vector<std::string> columns, bool write_file, const std::string& file)
+    : path_(dir + "/" + file), columns_(std::move(columns)), write_file_(write_file) {
   open_ = true;
   if (!write_file_) return;
   const std::string tmp = temporary_name(path_);
@@ -90,10 +90,10 @@ void ThermoLog::keep_rows(const std::vector<std::string>& lines) {
 }
 
 bool ThermoLog::earlier_rows(const std::string& dir, const std::vector<std::string>& columns, long step,
-                             std::vector<std::string>& rows, bool& has_step) {
+                             std::vector<std::string>& rows, bool& has_step, const std::string& file) {
   rows.clear();
   has_step = false;
-  const std::string final_path = dir + "/thermo.csv", tmp = temporary_name(final_path);
+  const std::string final_path = dir + "/" + file, tmp = temporary_name(final_path);
   std::error_code ec;
   std::ifstream in(std::filesystem::exists(tmp, ec) ? tmp : final_path, std::ios::binary);
   std::string header;

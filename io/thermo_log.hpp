@@ -26,7 +26,9 @@ namespace kdem {
 
 class ThermoLog {
  public:
-  ThermoLog(const std::string& dir, std::vector<std::string> columns, bool write_file = true);
+  // `file`: the file's name in dir (DIR/signals.csv is written the same way, io/signals).
+  ThermoLog(const std::string& dir, std::vector<std::string> columns, bool write_file = true,
+            const std::string& file = "thermo.csv");
   ~ThermoLog();
   ThermoLog(const ThermoLog&) = delete;
   ThermoLog& operator=(const ThermoLog&) = delete;
@@ -46,11 +48,11 @@ class ThermoLog {
   const ThermoValues& last_row() const { return last_; }
   long rows() const { return rows_; }
 
-  // The data rows of DIR/thermo.csv.tmp (a killed run), else of DIR/thermo.csv, whose step
+  // The data rows of DIR/FILE.tmp (a killed run), else of DIR/FILE (FILE: thermo.csv), whose step
   // column is below `step`, into `rows`; has_step: whether it also holds a row of `step`.
   // False (nothing kept) when neither file exists or its header is not exactly `columns`.
   static bool earlier_rows(const std::string& dir, const std::vector<std::string>& columns, long step,
-                           std::vector<std::string>& rows, bool& has_step);
+                           std::vector<std::string>& rows, bool& has_step, const std::string& file = "thermo.csv");
 
   // One CSV field for a value: integral values (|v| < 2^53) as integers, others round-trip.
   static std::string format_value(double v);

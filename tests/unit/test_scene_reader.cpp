@@ -301,6 +301,65 @@ TEST_CASE("scene reader: errors name file:line:column and the dotted key", "[io]
   }
 }
 
+TEST_CASE("scene reader: driven groups and receivers", "[io][scene][waves]") {
+  const std::string text = base_scene + R"toml(
+[[group]]
+name = "source"
+ids = [0]
+displacement = ["1e-6 * sin(time)", 0.0, "free"]
+
+[[group]]
+name = "shaker"
+ids = [1]
+velocity = [0.5, "free", 0.0]
+
+[[phase]]
+steps = 10
+[[phase.group]]
+name = "shaker"
+velocity = ["1e-3 * phase_time", 0.0, 0.0]
+angular_velocity = [0.0, 0.0, 0.0]
+
+[output]
+receivers = ["shaker", "source"]
+receivers_every = 5
+)toml";
+  const Scene s = read_scene_text(text, "test.toml");
+  REQUIRE(s.groups.size() == 2);
+  REQUIRE(s.groups[0].drive.has_value());
+  const GroupDrive& d = *s.groups[0].drive;
+  CHECK(d.displacement);
+  CHECK(d.axis[0].kind == DriveComponent::Kind::expression);
+  CHECK(d.axis[0].expression == "1e-6 * sin(time)");
+  CHECK(d.axis[0].where == "test.toml:34:17: group[0].displacement[0]");
+  CHECK(d.axis[1].kind == DriveComponent::Kind::number);
+  CHECK(d.axis[2].kind == DriveComponent::Kind::free);
+  CHECK_FALSE(s.groups[0].velocity.has_value());
+  // A velocity with a "free" component is a drive (only all-number velocities stay constant).
+  REQUIRE(s.groups[1].drive.has_value());
+  CHECK_FALSE(s.groups[1].drive->displacement);
+  CHECK(s.groups[1].drive->axis[0].value == 0.5);
+  CHECK(s.groups[1].drive->axis[1].kind == DriveComponent::Kind::free);
+  REQUIRE(s.phases.size() == 1);
+  REQUIRE(s.phases[0].groups.size() == 1);
+  CHECK(s.phases[0].groups[0].group == "shaker");
+  REQUIRE(s.phases[0].groups[0].drive.has_value());
+  CHECK(s.phases[0].groups[0].angular_velocity.has_value());
+  CHECK(s.output.receivers == std::vector<std::string>{"shaker", "source"});
+  CHECK(s.output.receivers_every == 5);
+  // Expressions are parsed when the simulation is built (an unknown name is not the reader's).
+  CHECK(error_of(replace(text, "sin(time)", "sin(tilt)")).empty());
+  CHECK_THAT(error_of(replace(text, "receivers = [\"shaker\", \"source\"]\n", "")),
+             StartsWith("test.toml:49:19: output.receivers_every: only with output.receivers"));
+  CHECK_THAT(error_of(replace(text, "angular_velocity = [0.0, 0.0, 0.0]\n", "displacement = [0, 0, 0]\n")),
+             StartsWith("test.toml:46:16: phase[0].group[0].displacement: not with velocity"));
+  CHECK_THAT(
+      error_of(replace(text, "velocity = [\"1e-3 * phase_time\", 0.0, 0.0]\nangular_velocity = [0.0, 0.0, 0.0]\n", "")),
+      ContainsSubstring("phase[0].group[0]: give one of velocity, displacement and angular_velocity"));
+  CHECK_THAT(error_of(replace(text, "name = \"shaker\"\nvelocity = [\"1e-3", "name = \"shook\"\nvelocity = [\"1e-3")),
+             StartsWith("test.toml:44:8: phase[0].group[0].name: no [[group]] is named \"shook\""));
+}
+
 TEST_CASE("scene reader: more error paths", "[io][scene][errors]") {
   CHECK_THAT(error_of("[run\nsteps = 1"), StartsWith("test.toml:1:5: TOML syntax error:"));
   CHECK_THAT(error_of(base_scene + "[output]\ndir = 3\n"),
