@@ -27,12 +27,13 @@ if(KDEM_ENABLE_VTK)
 endif()
 # The kdem executable under mpiexec on 1, 2 and 4 ranks (tests/mpi/kdem_ranks.py): dense periodic,
 # walled box with servos, bonded sample, radius expansion ([[phase]] grow) (thermo.csv to 1e-10, counts identical), restart written
-# on 2 ranks read on 1 and 4, exit status and messages of errors under MPI.
+# on 2 ranks read on 1 and 4, exit status and messages of errors under MPI, signals.csv of
+# receivers on a driven chain (agreement, restart on other rank counts).
 find_package(Python3 COMPONENTS Interpreter)
 if(KDEM_ENABLE_MPI AND Python3_FOUND AND TARGET kdem)
   set(_cases dense walls bonded grow errors)
   if(KDEM_ENABLE_HDF5)
-    list(APPEND _cases restart)  # checkpoints need HDF5
+    list(APPEND _cases restart signals)  # checkpoints need HDF5
   endif()
   foreach(_case IN LISTS _cases)
     add_test(NAME kdem_ranks_${_case}

@@ -18,6 +18,11 @@ CASE:
   restart  dense scene on 2 ranks with a checkpoint at step 100 and 200 steps; restarted
       through `kdem run --restart` on 1 and 4 ranks: rows 100..200 agree with the 2-rank run
       to 1e-10.
+  signals  tests/mpi/scenes/signals.toml (a chain driven by a [[phase.group]], receivers, one of
+      them a block of 100 grains cut by the sub-domain faces) on 1, 2 and 4 ranks: every column
+      of signals.csv agrees with the 1-rank run to 1e-10 of that column's largest magnitude at
+      every row; written on 2 ranks with a checkpoint at step 400 and restarted from it on 1 and
+      4 ranks into the same folder: the same file.
   errors   exit status and messages under 2 ranks: a scene error (exit 2, printed once), an
       output directory rank 0 cannot create (exit 2, no hang), a grain leaving the box
       (exit 3 on every rank, summary.json "numerical_error" written by rank 0), an error of rank 0
@@ -228,6 +233,50 @@ def run_restart(args):
                        "restart written on 2 ranks, read on %d" % np, first_step=100)
 
 
+def compare_signals(ref_path, path, label):
+    h0, r0 = read_thermo(ref_path)
+    h1, r1 = read_thermo(path)
+    if h0 != h1 or [r[0] for r in r0] != [r[0] for r in r1]:
+        fail("%s: columns or steps differ:\n%s\n%s" % (label, h0, h1))
+    worst = 0.0
+    for k, name in enumerate(h0):
+        scale = max(abs(r[k]) for r in r0 + r1)
+        for a, b in zip(r0, r1):
+            if math.isnan(a[k]) or math.isnan(b[k]) or abs(a[k] - b[k]) > REL * scale:
+                fail("%s: %s differs at step %d: %r vs %r (column scale %g)" % (label, name, a[0], a[k], b[k], scale))
+            if a[k] != b[k]:
+                worst = max(worst, abs(a[k] - b[k]) / scale)
+    print("%s: %d rows x %d columns agree (largest difference / column scale %.3g)" % (label, len(r0), len(h0), worst))
+
+
+def run_signals(args):
+    scene = os.path.join(HERE, "scenes", "signals.toml")
+    outs = {}
+    for np in (1, 2, 4):
+        out = os.path.join(args.work, "signals_np%d" % np)
+        shutil.rmtree(out, ignore_errors=True)
+        extra = ["--set", "output.checkpoint_every=400"] if np == 2 else []
+        mpirun(args, np, ["run", scene, "--out", out, "--quiet"] + extra)
+        outs[np] = out
+    ref = os.path.join(outs[1], "signals.csv")
+    for np in (2, 4):
+        compare_signals(ref, os.path.join(outs[np], "signals.csv"), "signals.csv np%d vs np1" % np)
+    ckpt = os.path.join(outs[2], "checkpoint-400.h5")
+    with open(os.path.join(outs[2], "signals.csv")) as f:
+        written = f.read()
+    for np in (1, 4):
+        out = os.path.join(args.work, "signals_restart_np%d" % np)
+        shutil.rmtree(out, ignore_errors=True)
+        shutil.copytree(outs[2], out)
+        mpirun(args, np, ["run", scene, "--out", out, "--quiet", "--restart", os.path.join(out, "checkpoint-400.h5")])
+        with open(os.path.join(out, "signals.csv")) as f:
+            again = f.read()
+        if again.splitlines()[:82] != written.splitlines()[:82]:
+            fail("restart on %d ranks: signals.csv rows before the checkpoint changed" % np)
+        compare_signals(os.path.join(outs[2], "signals.csv"), os.path.join(out, "signals.csv"),
+                        "signals.csv restarted from %s on %d ranks" % (os.path.basename(ckpt), np))
+
+
 def run_errors(args):
     scene = os.path.join(HERE, "scenes", "dense.toml")
     # 1. An input error every rank finds: exit 2, one message (rank 0's).
@@ -320,13 +369,15 @@ def main():
     ap.add_argument("--kdem", required=True)
     ap.add_argument("--mpiexec", required=True)
     ap.add_argument("--work", required=True)
-    ap.add_argument("case", choices=["dense", "walls", "bonded", "grow", "restart", "errors"])
+    ap.add_argument("case", choices=["dense", "walls", "bonded", "grow", "restart", "errors", "signals"])
     args = ap.parse_args()
     os.makedirs(args.work, exist_ok=True)
     if args.case == "restart":
         run_restart(args)
     elif args.case == "errors":
         run_errors(args)
+    elif args.case == "signals":
+        run_signals(args)
     else:
         run_case(args, args.case)
     print("PASS")

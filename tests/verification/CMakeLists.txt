@@ -67,3 +67,8 @@ kdem_add_test(test_peer_lammps SOURCES test_peer_lammps.cpp LABELS contact peer)
 kdem_add_test(test_step_budget SOURCES test_step_budget.cpp LABELS core)
 target_compile_definitions(test_step_budget PRIVATE "KDEM_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
 kdem_add_test(test_periodic_cell SOURCES test_periodic_cell.cpp LABELS cell)
+# Wave propagation: a driven chain's pulse speed against d sqrt(k/m), driven groups, receivers
+# (signals.csv) and their restart (scenes/verification/wave_chain.toml).
+kdem_add_test(test_wave_chain SOURCES test_wave_chain.cpp LABELS waves cli TIMEOUT 120)
+target_compile_definitions(test_wave_chain PRIVATE "KDEM_EXE=\"$<TARGET_FILE:kdem>\"" "KDEM_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
+add_dependencies(test_wave_chain kdem)
