@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "boundary/group_drive.hpp"
 #include "boundary/membrane_settings.hpp"
 #include "boundary/periodic_cell_settings.hpp"
 #include "boundary/phase.hpp"
@@ -21,12 +22,11 @@
 
 namespace kdem {
 
-struct GroupSpec {
+// A [[group]]: its grains and its motion (boundary/group_drive.hpp: fixed, a constant velocity,
+// a driven velocity or displacement, a spin; none of them: a group that only names grains).
+struct GroupSpec : GroupMotionSpec {
   std::string name;
   std::vector<tag_t> ids;
-  bool fixed = false;
-  std::optional<Vec3> velocity;
-  std::optional<Vec3> angular_velocity;
 };
 
 struct OutputSettings {
@@ -45,6 +45,11 @@ struct OutputSettings {
   bool progress_columns_given = false;
   std::vector<std::string> progress_columns_where;
   double progress_interval = 10.0;
+  // Receivers (boundary/receivers.hpp): [[group]] names whose signals go to DIR/signals.csv
+  // every receivers_every steps; where each was given ("file:line:col: output.receivers[k]").
+  std::vector<std::string> receivers;
+  std::vector<std::string> receivers_where;
+  long receivers_every = 1;
   // [[output.column]]: user columns of thermo.csv, after the built-in ones (boundary/user_columns.hpp).
   std::vector<UserColumnSpec> columns;
 };

@@ -26,6 +26,7 @@
 #include "io/scene_bonds.hpp"
 #include "io/scene_cell.hpp"
 #include "io/scene_grading.hpp"
+#include "io/scene_group_motion.hpp"
 #include "io/scene_membrane.hpp"
 #include "io/scene_walls.hpp"
 
@@ -644,7 +645,7 @@ void Reader::read_groups(const toml::node& n, Scene& s) {
   for (std::size_t i = 0; i < arr->size(); ++i) {
     const Section sec{arr->get(i)->as_table(), "group[" + std::to_string(i) + "]"};
     const std::string p = sec.path;
-    check_keys(sec, {"name", "ids", "velocity", "angular_velocity"});
+    check_keys(sec, {"name", "ids", "velocity", "displacement", "angular_velocity"});
     GroupSpec g;
     const toml::node* name = get(sec, "name");
     if (!name) fail_missing(sec, "name", "required key missing");
@@ -662,26 +663,14 @@ void Reader::read_groups(const toml::node& n, Scene& s) {
       if (!tags.count(static_cast<tag_t>(t))) fail(ia.get(k), key, "no grain has tag " + std::to_string(t));
       g.ids.push_back(static_cast<tag_t>(t));
     }
-    if (const toml::node* v = get(sec, "velocity")) {
-      if (v->is_string()) {
-        if (string(*v, p + ".velocity") != "fixed")
-          fail(v, p + ".velocity", "expected [vx, vy, vz] or \"fixed\", got " + describe(*v));
-        g.fixed = true;
-      } else {
-        g.velocity = vec3(*v, p + ".velocity");
-      }
-    }
-    if (const toml::node* w = get(sec, "angular_velocity")) {
-      if (g.fixed) fail(w, p + ".angular_velocity", "a \"fixed\" group has zero spin already");
-      g.angular_velocity = vec3(*w, p + ".angular_velocity");
-    }
+    read_group_motion(*this, *sec.tbl, p, g);  // io/scene_group_motion.hpp
     s.groups.push_back(g);
   }
 }
 
 void Reader::read_output(const Section& sec, Scene& s) {
   check_keys(sec, {"dir", "vtk_every", "series_every", "series_fields", "checkpoint_every", "checkpoint_keep",
-                   "progress_columns", "progress_interval", "column"});
+                   "progress_columns", "progress_interval", "column", "receivers", "receivers_every"});
   if (const toml::node* d = get(sec, "dir")) {
     const std::string dir = string(*d, "output.dir");
     if (dir.empty()) fail(d, "output.dir", "must not be empty");
@@ -700,6 +689,27 @@ void Reader::read_output(const Section& sec, Scene& s) {
   every("checkpoint_every", s.output.checkpoint_every, 0);
   every("series_every", s.output.series_every, 0);
   every("vtk_every", s.output.vtk_every, 0);
+  every("receivers_every", s.output.receivers_every, 1);
+  // Receivers: [[group]] names (the groups are read before [output]).
+  if (const toml::node* n = get(sec, "receivers")) {
+    const toml::array& a = array(*n, "output.receivers", "an array of [[group]] names");
+    for (std::size_t k = 0; k < a.size(); ++k) {
+      const std::string key = "output.receivers[" + std::to_string(k) + "]";
+      const std::string name = string(*a.get(k), key);
+      if (std::none_of(s.groups.begin(), s.groups.end(), [&](const GroupSpec& g) { return g.name == name; })) {
+        std::string known;
+        for (const GroupSpec& g : s.groups) known += (known.empty() ? "\"" : ", \"") + g.name + "\"";
+        fail(a.get(k), key,
+             "no [[group]] is named \"" + name + "\" (groups: " + (known.empty() ? std::string("none") : known) + ")");
+      }
+      if (std::find(s.output.receivers.begin(), s.output.receivers.end(), name) != s.output.receivers.end())
+        fail(a.get(k), key, "receiver \"" + name + "\" is given twice");
+      s.output.receivers.push_back(name);
+      s.output.receivers_where.push_back(where(a.get(k)) + ": " + key);
+    }
+  }
+  if (get(sec, "receivers_every") && s.output.receivers.empty())
+    fail(get(sec, "receivers_every"), "output.receivers_every", "only with output.receivers");
   long keep = s.output.checkpoint_keep;
   every("checkpoint_keep", keep, 1);
   s.output.checkpoint_keep = static_cast<int>(std::min<long>(keep, 1000000));
