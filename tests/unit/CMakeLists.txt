@@ -112,6 +112,11 @@ if(KDEM_TEST_PYTHON3)
   add_test(NAME "plot_lab" COMMAND "${KDEM_TEST_PYTHON3}" "${CMAKE_CURRENT_SOURCE_DIR}/test_plot_lab.py"
            "$<TARGET_FILE:kdem>" "${PROJECT_SOURCE_DIR}/scripts/plot_lab.py" "${CMAKE_CURRENT_BINARY_DIR}/plot_lab")
   set_tests_properties("plot_lab" PROPERTIES LABELS "unit;io;python" TIMEOUT 120 PASS_REGULAR_EXPRESSION "PASS")
+  # scripts/wave_analysis.py on the signals.csv of scenes/verification/wave_chain.toml.
+  add_test(NAME "wave_analysis" COMMAND "${KDEM_TEST_PYTHON3}" "${CMAKE_CURRENT_SOURCE_DIR}/test_wave_analysis.py"
+           "$<TARGET_FILE:kdem>" "${PROJECT_SOURCE_DIR}/scripts/wave_analysis.py"
+           "${PROJECT_SOURCE_DIR}/scenes/verification/wave_chain.toml" "${CMAKE_CURRENT_BINARY_DIR}/wave_analysis")
+  set_tests_properties("wave_analysis" PROPERTIES LABELS "unit;io;python;waves" TIMEOUT 120 PASS_REGULAR_EXPRESSION "PASS")
   if(KDEM_ENABLE_HDF5)
     add_test(NAME "series_h5py_example" COMMAND "${KDEM_TEST_PYTHON3}"
              "${CMAKE_CURRENT_SOURCE_DIR}/test_series_example.py" "$<TARGET_FILE:kdem>"
