@@ -117,6 +117,13 @@ if(KDEM_TEST_PYTHON3)
            "$<TARGET_FILE:kdem>" "${PROJECT_SOURCE_DIR}/scripts/wave_analysis.py"
            "${PROJECT_SOURCE_DIR}/scenes/verification/wave_chain.toml" "${CMAKE_CURRENT_BINARY_DIR}/wave_analysis")
   set_tests_properties("wave_analysis" PROPERTIES LABELS "unit;io;python;waves" TIMEOUT 120 PASS_REGULAR_EXPRESSION "PASS")
+  # Shear and compression waves of a simple-cubic Hertz-Mindlin lattice at 100 kPa against the
+  # effective-medium speeds (docs/waves.md), measured with scripts/wave_analysis.py.
+  add_test(NAME "sc_lattice_waves" COMMAND "${KDEM_TEST_PYTHON3}"
+           "${PROJECT_SOURCE_DIR}/tests/verification/test_sc_lattice_waves.py" "$<TARGET_FILE:kdem>"
+           "${PROJECT_SOURCE_DIR}/scripts/wave_analysis.py" "${CMAKE_CURRENT_BINARY_DIR}/sc_lattice_waves")
+  set_tests_properties("sc_lattice_waves" PROPERTIES LABELS "verification;waves;python" TIMEOUT 300
+                       PASS_REGULAR_EXPRESSION "PASS")
   if(KDEM_ENABLE_HDF5)
     add_test(NAME "series_h5py_example" COMMAND "${KDEM_TEST_PYTHON3}"
              "${CMAKE_CURRENT_SOURCE_DIR}/test_series_example.py" "$<TARGET_FILE:kdem>"
