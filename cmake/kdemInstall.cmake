@@ -57,7 +57,7 @@ install(FILES
 # What a user of an installed kdem reads and starts from: the documentation (docs/*.md and the
 # figures they show, README.md, CHANGELOG.md) and the example drivers (a CMake project of their
 # own) in share/doc/kdem, the example scenes in
-# share/kdem/scenes and the plotting scripts in share/kdem/scripts (`kdem --help` names
+# share/kdem/scenes and the plotting and analysis scripts in share/kdem/scripts (`kdem --help` names
 # docs/scenes.md: installed as share/doc/kdem/scenes.md).
 install(FILES README.md CHANGELOG.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(DIRECTORY examples/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples USE_SOURCE_PERMISSIONS)
@@ -67,6 +67,7 @@ install(DIRECTORY scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/kdem/scenes USE_S
   FILES_MATCHING PATTERN "*.toml" PATTERN "*.csv" PATTERN "*.py" PATTERN "*.md"
   PATTERN "out" EXCLUDE)
 file(GLOB _kdem_user_scripts CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/scripts/plot*.py")
-install(PROGRAMS ${_kdem_user_scripts} "${PROJECT_SOURCE_DIR}/scripts/thermo_series.py"
+install(PROGRAMS ${_kdem_user_scripts} "${PROJECT_SOURCE_DIR}/scripts/wave_analysis.py"
+  "${PROJECT_SOURCE_DIR}/scripts/thermo_series.py"
   DESTINATION ${CMAKE_INSTALL_DATADIR}/kdem/scripts)
 unset(_kdem_user_scripts)

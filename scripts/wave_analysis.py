@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Wave travel time, velocity and small-strain modulus from a kdem run's signals.csv (docs/waves.md).
 
-usage: scripts/wave_analysis.py OUTDIR --source NAME --receiver NAME --component C --distance D
+usage: scripts/wave_analysis.py OUTDIR --source NAME --receiver NAME --component C
+                                (--distance D | --distance-from SCENE)
                                 [--density RHO | --grain-density RHO_S] [--wave shear|compression]
                                 [--phase NAME] [--t-end T] [--threshold F] [--png FILE] [--json FILE]
 
@@ -11,10 +12,13 @@ signals are the columns SOURCE_C and RECEIVER_C (C one of vx vy vz ux uy uz fx f
 with --phase the steps of that [[phase]] (from summary.json beside signals.csv), cut at --t-end
 (s after the window's start) when given; times are reported from the window's start.
 
-D (m) is the distance the wave travels from the source to the receiver, given by the user: the
-tip-to-tip distance of a bender-element test. With source and receiver groups that are layers of
-grains across the sample, it is the distance between the planes of their centres along the
-propagation axis (the wave leaves the driven grains' centres and is recorded at the receivers').
+D (m) is the distance the wave travels from the source to the receiver: the tip-to-tip distance
+of a bender-element test. With source and receiver groups that are layers of grains across the
+sample, it is the distance between the planes of their centres along the propagation axis (the
+wave leaves the driven grains' centres and is recorded at the receivers'). --distance gives it;
+--distance-from SCENE computes it as the distance between the centroids of the two groups'
+grains (their ids from SCENE's [[group]]s) in the frame of OUTDIR/series.h5 nearest in time to
+the window's start (positions as written: wrapped into the box on periodic axes). Needs h5py.
 
 The travel time t by three methods, each with an error estimate e:
   first arrival   the first time each signal reaches F times its largest magnitude (F = --threshold,
@@ -37,7 +41,7 @@ are not reported.
 Prints the report; --json FILE also writes every figure, --png FILE (default
 OUTDIR/wave_<source>_<receiver>.png) the normalised source and receiver signals with the picked
 arrivals. Exit status 2 with a message naming the file, receiver or column when signals.csv,
-summary.json or thermo.csv is missing or lacks what is asked; 0 otherwise. Needs numpy and
+summary.json, thermo.csv, series.h5 or the scene is missing or lacks what is asked; 0 otherwise. Needs numpy and
 matplotlib (Debian: python3-numpy, python3-matplotlib).
 """
 import argparse
@@ -199,6 +203,45 @@ def bulk_density(path, t0, grain_density):
     return grain_density * (1.0 - c["porosity"][k]), c["porosity"][k]
 
 
+def centroid_distance(path, scene, source, receiver, t0):
+    """(distance, frame step): the distance between the centroids of the grains of the [[group]]s
+    `source` and `receiver` of `scene`, in the frame of series.h5 beside `path` nearest time t0."""
+    import numpy as np
+    import tomllib
+    try:
+        with open(scene, "rb") as f:
+            groups = {g.get("name"): g.get("ids", []) for g in tomllib.load(f).get("group", [])}
+    except OSError as e:
+        raise InputError(f"{scene}: cannot read ({e.strerror})")
+    except tomllib.TOMLDecodeError as e:
+        raise InputError(f"{scene}: not a TOML file ({e})")
+    for name in (source, receiver):
+        if name not in groups:
+            raise InputError(f"{scene}: no [[group]] named '{name}' (groups: {', '.join(groups) or 'none'})")
+    series = os.path.join(os.path.dirname(path) or ".", "series.h5")
+    if not os.path.isfile(series):
+        raise InputError(f"{series} not found (--distance-from reads the grains' positions from it: "
+                         "[output] series_every with the fields tag and position)")
+    import h5py
+    with h5py.File(series, "r") as f:
+        frames = list(f["frames"].values())
+        if not frames:
+            raise InputError(f"{series} has no frame")
+        frame = min(frames, key=lambda fr: abs(float(fr.attrs["time"]) - t0))
+        for need in ("tag", "position"):
+            if need not in frame:
+                raise InputError(f"{series}: no field {need} (series_fields must name tag and position)")
+        tags, x = frame["tag"][:], frame["position"][:]
+        step = int(frame.attrs["step"])
+    centres = []
+    for name in (source, receiver):
+        pick = np.isin(tags, np.array(groups[name], dtype=tags.dtype))
+        if not pick.any():
+            raise InputError(f"{series}: frame {step} holds no grain of the group '{name}'")
+        centres.append(x[pick].mean(axis=0))
+    return float(np.linalg.norm(centres[1] - centres[0])), step
+
+
 def analyse(a):
     """Every figure of the report, as a dict."""
     import numpy as np
@@ -218,8 +261,12 @@ def analyse(a):
         which = a.source if not abs(s).max() > 0 else a.receiver
         raise InputError(f"{path}: {which}_{a.component} does not change in the window: no signal")
     dt = float(t[1] - t[0])
+    if a.distance is None:
+        a.distance, frame = centroid_distance(path, a.distance_from, a.source, a.receiver, float(time[0]))
+    else:
+        frame = None
     out = {"signals": path, "source": a.source, "receiver": a.receiver, "component": a.component,
-           "distance": a.distance, "wave": a.wave, "window_start_time": float(time[0]),
+           "distance": a.distance, "distance_frame": frame, "wave": a.wave, "window_start_time": float(time[0]),
            "sampling_interval": dt, "threshold": a.threshold, "methods": {}}
 
     fa = first_arrival(t, s, r, a.threshold)
@@ -257,7 +304,9 @@ def report(out):
     """The report's lines."""
     lines = [f"signals: {out['signals']}  source {out['source']}, receiver {out['receiver']}, "
              f"component {out['component']}, {out['wave']} wave",
-             f"distance {out['distance']:.6g} m, sampling interval {out['sampling_interval']:.6g} s, "
+             f"distance {out['distance']:.6g} m"
+             + (f" (group centroids, series.h5 frame {out['distance_frame']})" if out["distance_frame"] is not None else "")
+             + f", sampling interval {out['sampling_interval']:.6g} s, "
              f"window from t = {out['window_start_time']:.6g} s"]
     if out["density"] is not None:
         extra = f" (porosity {out['porosity']:.4f})" if "porosity" in out else ""
@@ -315,7 +364,10 @@ def main(argv=None):
     ap.add_argument("--source", required=True, help="the source receiver's name (a [[group]] in [output] receivers)")
     ap.add_argument("--receiver", required=True, help="the receiving receiver's name")
     ap.add_argument("--component", required=True, help="signal component: " + " ".join(COMPONENTS))
-    ap.add_argument("--distance", required=True, type=float, help="source-receiver distance, tip to tip (m)")
+    dist = ap.add_mutually_exclusive_group(required=True)
+    dist.add_argument("--distance", type=float, help="source-receiver distance, tip to tip (m)")
+    dist.add_argument("--distance-from", metavar="SCENE",
+                      help="the distance between the two groups' centroids: ids from SCENE, positions from series.h5")
     ap.add_argument("--density", type=float, help="bulk density rho (kg/m^3)")
     ap.add_argument("--grain-density", type=float, help="grain density; rho = it times (1 - porosity of thermo.csv)")
     ap.add_argument("--wave", choices=["shear", "compression"], default="shear", help="G0 (shear) or M (compression)")
@@ -325,7 +377,7 @@ def main(argv=None):
     ap.add_argument("--png", help="plot file (default OUTDIR/wave_<source>_<receiver>.png)")
     ap.add_argument("--json", help="also write the figures to this JSON file")
     a = ap.parse_args(argv)
-    if not a.distance > 0:
+    if a.distance is not None and not a.distance > 0:
         print(f"wave_analysis.py: error: --distance {a.distance}: must be > 0 (m)", file=sys.stderr)
         return 2
     if not 0 < a.threshold < 1:

@@ -19,8 +19,9 @@ kdem, script, scene, work = sys.argv[1:5]
 shutil.rmtree(work, ignore_errors=True)
 os.makedirs(work)
 out = os.path.join(work, "chain")
-r = subprocess.run([kdem, "run", scene, "--out", out, "--quiet"], capture_output=True, text=True,
-                   env=dict(os.environ, OMP_NUM_THREADS="1"))
+# A series frame at step 0 and at the last step (tag, position: --distance-from).
+r = subprocess.run([kdem, "run", scene, "--out", out, "--quiet", "--set", "output.series_every=100000"],
+                   capture_output=True, text=True, env=dict(os.environ, OMP_NUM_THREADS="1"))
 assert r.returncode == 0, r.stderr
 
 # The scene's figures: radius 5 mm, density 2000 kg/m^3, spacing 9.99 mm, kn = 1e5 N/m.
@@ -68,6 +69,24 @@ p = analyse(out, "--source", "near", "--receiver", "far", "--component", "ux", "
             "--density", "1500", "--png", os.path.join(work, "g0.png"))
 assert p.returncode == 0 and "G0 = " in p.stdout, (p.returncode, p.stdout, p.stderr)
 
+# The distance from the groups' centroids in series.h5 (frames at steps 0 and 1600; the window
+# starts at t = 0: frame 0, where grains 0 and 200 are 200 d apart).
+js = os.path.join(work, "from.json")
+p = analyse(out, "--source", "source", "--receiver", "far", "--component", "ux", "--distance-from", scene,
+            "--json", js, "--png", os.path.join(work, "from.png"))
+assert p.returncode == 0, p.stderr
+with open(js) as f:
+    rep = json.load(f)
+assert rep["distance_frame"] == 0 and abs(rep["distance"] / (200 * d) - 1) < 1e-12, rep["distance"]
+assert "(group centroids, series.h5 frame 0)" in p.stdout, p.stdout
+assert all(abs(x["velocity"] / c - 1) < 0.02 for x in rep["methods"].values()), rep["methods"]
+# A scene without the receiver's group.
+with open(scene) as f:
+    text = f.read()
+lacking = os.path.join(work, "lacking.toml")
+with open(lacking, "w") as f:
+    f.write(text.replace('name = "far"', 'name = "distant"'))
+
 # Bad input: exit 2 and a message naming what is wrong.
 base = ["--source", "near", "--receiver", "far", "--component", "ux", "--distance", "1.0"]
 cases = [
@@ -80,6 +99,10 @@ cases = [
     ([out] + base + ["--phase", "shake"], "no [[phase]] named 'shake'"),
     ([out] + base + ["--grain-density", "2000"], "thermo.csv: no column porosity"),
     ([out] + base + ["--threshold", "1.5"], "--threshold 1.5: must be in (0, 1)"),
+    ([out, "--source", "near", "--receiver", "tip", "--component", "ux", "--distance-from", scene],
+     "unknown receiver 'tip'"),
+    ([out] + base[:-2] + ["--distance-from", os.path.join(work, "none.toml")], "none.toml: cannot read"),
+    ([out] + base[:-2] + ["--distance-from", lacking], "lacking.toml: no [[group]] named 'far'"),
 ]
 for args, want in cases:
     p = analyse(*args)
@@ -94,4 +117,6 @@ with open(os.path.join(cut, "signals.csv"), "w", newline="") as f:
     csv.writer(f).writerows([row[:drop] + row[drop + 1:] for row in table])
 p = analyse(cut, *base)
 assert p.returncode == 2 and "no column far_ux" in p.stderr, (p.returncode, p.stderr)
+p = analyse(cut, "--source", "near", "--receiver", "far", "--component", "vx", "--distance-from", scene)
+assert p.returncode == 2 and "cut/series.h5 not found" in p.stderr, (p.returncode, p.stderr)
 print("PASS")
