@@ -178,7 +178,8 @@ def cross_correlation(t, s, r):
     import numpy as np
     n = len(s)
     dt = t[1] - t[0]
-    xc = np.correlate(r, s, mode="full")[n - 1:]  # xc[k] = sum_j r[j + k] s[j]
+    nfft = 1 << (2 * n - 1).bit_length()  # zero-padded: no wrap-around for lags 0 .. n - 1
+    xc = np.fft.irfft(np.fft.rfft(r, nfft) * np.conj(np.fft.rfft(s, nfft)), nfft)[:n]  # sum_j r[j + k] s[j]
     k = int(xc.argmax())
     off = parabola(xc, k)
     g = gaussian(xc, k)
@@ -302,10 +303,11 @@ def analyse(a):
 
 def report(out):
     """The report's lines."""
+    frame = out["distance_frame"]
     lines = [f"signals: {out['signals']}  source {out['source']}, receiver {out['receiver']}, "
              f"component {out['component']}, {out['wave']} wave",
              f"distance {out['distance']:.6g} m"
-             + (f" (group centroids, series.h5 frame {out['distance_frame']})" if out["distance_frame"] is not None else "")
+             + (f" (group centroids, series.h5 frame {frame})" if frame is not None else "")
              + f", sampling interval {out['sampling_interval']:.6g} s, "
              f"window from t = {out['window_start_time']:.6g} s"]
     if out["density"] is not None:

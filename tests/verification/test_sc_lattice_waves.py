@@ -130,7 +130,8 @@ for name, drive, comp, c, held, wave in runs:
     assert abs(float(row0["mean_stress"]) / p - 1) < 1e-6, (name, row0["mean_stress"])
     js = os.path.join(work, name + ".json")
     q = subprocess.run([sys.executable, script, out, "--source", "near", "--receiver", "far", "--component", comp,
-                        "--distance", repr((FAR - NEAR) * d), "--density", repr(rho_bulk), "--wave", wave, "--json", js],
+                        "--distance", repr((FAR - NEAR) * d), "--density", repr(rho_bulk), "--wave", wave,
+                        "--json", js],
                        capture_output=True, text=True)
     assert q.returncode == 0, (name, q.stderr)
     print(q.stdout, end="")
