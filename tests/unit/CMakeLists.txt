@@ -117,6 +117,11 @@ if(KDEM_TEST_PYTHON3)
            "$<TARGET_FILE:kdem>" "${PROJECT_SOURCE_DIR}/scripts/wave_analysis.py"
            "${PROJECT_SOURCE_DIR}/scenes/verification/wave_chain.toml" "${CMAKE_CURRENT_BINARY_DIR}/wave_analysis")
   set_tests_properties("wave_analysis" PROPERTIES LABELS "unit;io;python;waves" TIMEOUT 120 PASS_REGULAR_EXPRESSION "PASS")
+  # perf/plot_wave_convergence.py on the stored sweep (docs/waves.md "Error against run time").
+  add_test(NAME "plot_wave_convergence" COMMAND "${KDEM_TEST_PYTHON3}"
+           "${CMAKE_CURRENT_SOURCE_DIR}/test_plot_wave_convergence.py" "${PROJECT_SOURCE_DIR}/perf/plot_wave_convergence.py"
+           "${PROJECT_SOURCE_DIR}/docs/perf/wave_convergence_sc_lattice.json" "${CMAKE_CURRENT_BINARY_DIR}/plot_wave_convergence")
+  set_tests_properties("plot_wave_convergence" PROPERTIES LABELS "unit;python;waves" TIMEOUT 120 PASS_REGULAR_EXPRESSION "PASS")
   # Shear and compression waves of a simple-cubic Hertz-Mindlin lattice at 100 kPa against the
   # effective-medium speeds (docs/waves.md), measured with scripts/wave_analysis.py.
   add_test(NAME "sc_lattice_waves" COMMAND "${KDEM_TEST_PYTHON3}"
