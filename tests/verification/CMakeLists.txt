@@ -69,6 +69,11 @@ target_compile_definitions(test_step_budget PRIVATE "KDEM_SOURCE_DIR=\"${PROJECT
 kdem_add_test(test_periodic_cell SOURCES test_periodic_cell.cpp LABELS cell)
 # Wave propagation: a driven chain's pulse speed against d sqrt(k/m), driven groups, receivers
 # (signals.csv) and their restart (scenes/verification/wave_chain.toml).
-kdem_add_test(test_wave_chain SOURCES test_wave_chain.cpp LABELS waves cli TIMEOUT 120)
-target_compile_definitions(test_wave_chain PRIVATE "KDEM_EXE=\"$<TARGET_FILE:kdem>\"" "KDEM_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
-add_dependencies(test_wave_chain kdem)
+# nvcc's front end (cudafe++) does not finish this file (as tests/unit's test_user_columns: over 8
+# minutes at 100 % CPU); it drives the kdem binary and has no device code, so the CUDA build
+# leaves it out and the CPU builds run it.
+if(NOT "CUDA" IN_LIST Kokkos_DEVICES)
+  kdem_add_test(test_wave_chain SOURCES test_wave_chain.cpp LABELS waves cli TIMEOUT 120)
+  target_compile_definitions(test_wave_chain PRIVATE "KDEM_EXE=\"$<TARGET_FILE:kdem>\"" "KDEM_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
+  add_dependencies(test_wave_chain kdem)
+endif()
