@@ -17,43 +17,21 @@ import shutil
 import subprocess
 import sys
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
+from sc_lattice import FAR, NEAR, PER_LAYER, figures, p, scene_text, write_grains  # noqa: E402
+
 kdem, script, work = sys.argv[1:4]
 shutil.rmtree(work, ignore_errors=True)
 os.makedirs(work)
 
-# Glass beads, radius 1 mm, at p = 100 kPa.
-R, rho_s, E, nu, p = 1.0e-3, 2500.0, 7.0e10, 0.25, 1.0e5
-NX, NZ, NEAR, FAR = 3, 200, 20, 70
-E_star = E / (2 * (1 - nu * nu))  # two equal grains: 1 / E* = 2 (1 - nu^2) / E
-G = E / (2 * (1 + nu))
-G_star = G / (2 * (2 - nu))  # 1 / G* = 2 (2 - nu) / G
-R_star = R / 2
-delta = 0.0
-for _ in range(50):  # F(delta) = (4/3) E* sqrt(R*) delta^1.5 = p d^2, d = 2R - delta
-    delta = (p * (2 * R - delta) ** 2 / (4.0 / 3.0 * E_star * math.sqrt(R_star))) ** (2.0 / 3.0)
-d = 2 * R - delta
-a = math.sqrt(R_star * delta)
-k_n, k_t = 2 * E_star * a, 8 * G_star * a
-m = rho_s * 4.0 / 3.0 * math.pi * R ** 3
+NZ = 200
+d, delta, a, k_n, k_t, m = figures()
 c_p = d * math.sqrt(k_n / m)
 c_s = d * math.sqrt(k_t / (2 * m))
 c_s_held = d * math.sqrt(k_t / m)
 print(f"delta = {delta:.6g} m, d = {d:.9g} m, a = {a:.6g} m, k_n = {k_n:.6g} N/m, k_t = {k_t:.6g} N/m")
 print(f"closed forms: c_p = {c_p:.6g} m/s, c_s = {c_s:.6g} m/s (spins held: {c_s_held:.6g} m/s)")
-
-per_layer = NX * NX
-with open(os.path.join(work, "lattice.csv"), "w", newline="") as f:
-    w = csv.writer(f)
-    w.writerow(["tag", "x", "y", "z", "radius"])
-    for k in range(NZ):
-        for j in range(NX):
-            for i in range(NX):
-                w.writerow([k * per_layer + j * NX + i, repr((i + 0.5) * d), repr((j + 0.5) * d), repr((k + 0.5) * d),
-                            repr(R)])
-
-
-def layer(k):
-    return list(range(k * per_layer, (k + 1) * per_layer))
+write_grains(os.path.join(work, "lattice.csv"), d, NZ)
 
 
 def scene(name, drive, c, spins_held):
@@ -66,46 +44,9 @@ def scene(name, drive, c, spins_held):
     A = 2.0e-3 * delta
     held = ""
     if spins_held:
-        rest = [t for t in range(per_layer, NZ * per_layer)]
+        rest = [t for t in range(PER_LAYER, NZ * PER_LAYER)]
         held = f'\n[[group]]\nname = "spinless"\nids = {rest}\nangular_velocity = [0.0, 0.0, 0.0]\n'
-    text = f"""
-[run]
-dt = {dt!r}
-steps = {steps}
-thermo_every = {steps}
-[variables]
-A = {A!r}
-T = {T!r}
-[domain]
-box = [[0.0, {NX * d!r}], [0.0, {NX * d!r}], [0.0, {NZ * d!r}]]
-periodic = true
-gravity = [0.0, 0.0, 0.0]
-[[material]]
-name = "glass"
-density = {rho_s!r}
-youngs_modulus = {E!r}
-poisson_ratio = {nu!r}
-friction = 0.5
-[contact]
-law = "hertz-mindlin"
-[grains]
-material = "glass"
-file = "lattice.csv"
-[[group]]
-name = "source"
-ids = {layer(0)}
-displacement = {drive}
-[[group]]
-name = "near"
-ids = {layer(NEAR)}
-[[group]]
-name = "far"
-ids = {layer(FAR)}
-{held}
-[output]
-dir = "out_{name}"
-receivers = ["source", "near", "far"]
-"""
+    text = scene_text(d, NZ, dt, steps, A, T, drive, extra_groups=held, extra_output=f'dir = "out_{name}"\n')
     path = os.path.join(work, name + ".toml")
     with open(path, "w") as f:
         f.write(text)
